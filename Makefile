@@ -1,0 +1,39 @@
+# The two commands of the README. Each bootstraps .venv from the pinned requirements.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+export MPLBACKEND := Agg
+export OMP_NUM_THREADS := 1
+
+.PHONY: test reproduce lint lab bench clean-venv
+
+$(STAMP): requirements.txt pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -r requirements.txt
+	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+## make test: lint, then the whole test suite (notebooks included)
+test: $(STAMP)
+	$(BIN)/ruff check ultra_lite tests scripts
+	$(BIN)/python -m pytest -q
+
+## make reproduce: the quick profile of Table 1 (one seed, about 15 minutes on two cores)
+reproduce: $(STAMP)
+	$(BIN)/ultra-lite reproduce table1 --profile quick --seeds 1 --workers 2 --out runs/quick
+
+lint: $(STAMP)
+	$(BIN)/ruff check ultra_lite tests scripts
+
+## make lab: JupyterLab on 127.0.0.1 at the notebooks
+lab: $(STAMP)
+	$(BIN)/jupyter lab --ip=127.0.0.1 --no-browser --allow-root --notebook-dir=notebooks
+
+bench: $(STAMP)
+	$(BIN)/ultra-lite bench env
+	$(BIN)/ultra-lite bench train
+
+clean-venv:
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""ultra_lite.envs"""

@@ -1,0 +1,348 @@
+"""Scene schema: the frozen JSON description of a room (or a multi-room apartment).
+
+A scene file (``data/scenes/<id>.json``) holds::
+
+    {
+      "schema": "ultra_lite.scene/1",
+      "id": "kitchen_03", "category": "kitchen", "seed": 1203,
+      "wall_height": 2.5,
+      "rooms": [{"category": "kitchen", "outline": [[x, y], ...]}],
+      "walls": [[[x0, y0], [x1, y1]], ...],
+      "furniture": [{"id": "counter_0", "kind": "counter", "center": [x, y],
+                     "size": [w, d], "z": [0.0, 0.9], "color": [r, g, b]}],
+      "objects":   [{"id": "Toaster_0", "class": "Toaster", "center": [x, y],
+                     "size": [w, d], "z": [0.9, 1.15], "color": [r, g, b],
+                     "on": "counter_0"}]
+    }
+
+All lengths in metres; every box is axis-aligned (``size`` = extent along x and y; ``z`` = base
+and top heights). ``rooms[*].outline`` is a simple rectilinear polygon whose union is the floor;
+``walls`` are the segments that block motion and sight (doorways are gaps between them).
+Objects with ``"on": null`` stand on the floor and block motion; objects on furniture do not add
+to the furniture's footprint. Colours are 0-255 integers.
+
+:func:`load_scene` validates all of it and raises :class:`SceneError` naming the file, the field
+and what is wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+SCHEMA = "ultra_lite.scene/1"
+CATEGORIES = ("kitchen", "living_room", "bedroom", "bathroom")
+APARTMENT = "apartment"
+
+# SAVN's target classes per room category (reference/paper_tables.json, savn_conventions).
+TARGETS = {
+    "kitchen": ("Toaster", "Microwave", "Fridge", "CoffeeMaker", "GarbageCan", "Box", "Bowl"),
+    "living_room": ("Pillow", "Laptop", "Television", "GarbageCan", "Box", "Bowl"),
+    "bedroom": ("HousePlant", "Lamp", "Book", "AlarmClock"),
+    "bathroom": ("Sink", "ToiletPaper", "SoapBottle", "LightSwitch"),
+}
+ALL_TARGETS = tuple(sorted({c for cs in TARGETS.values() for c in cs}))
+
+DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+SCENES_DIR = DATA_DIR / "scenes"
+
+
+class SceneError(ValueError):
+    """A malformed scene file or an unknown scene id."""
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box: furniture or an object."""
+
+    id: str
+    kind: str
+    """Furniture kind (``"counter"``) or object class (``"Toaster"``)."""
+    center: tuple[float, float]
+    size: tuple[float, float]
+    z: tuple[float, float]
+    color: tuple[int, int, int]
+    on: str | None = None
+    """Objects only: id of the furniture it stands on, or None on the floor."""
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax)."""
+        cx, cy = self.center
+        w, d = self.size
+        return (cx - w / 2, cy - d / 2, cx + w / 2, cy + d / 2)
+
+    def corners(self) -> list[tuple[float, float]]:
+        """Footprint corners, counter-clockwise from (xmin, ymin)."""
+        x0, y0, x1, y1 = self.bounds
+        return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+    def edges(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+        c = self.corners()
+        return [(c[k], c[(k + 1) % 4]) for k in range(4)]
+
+
+@dataclass(frozen=True)
+class Room:
+    category: str
+    outline: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
+class Scene:
+    id: str
+    category: str
+    """One of CATEGORIES, or "apartment" for a multi-room scene."""
+    seed: int
+    wall_height: float
+    rooms: tuple[Room, ...]
+    walls: tuple[tuple[tuple[float, float], tuple[float, float]], ...]
+    furniture: tuple[Box, ...] = field(default=())
+    objects: tuple[Box, ...] = field(default=())
+
+    @property
+    def target_classes(self) -> tuple[str, ...]:
+        """Target classes present in the scene, sorted."""
+        return tuple(sorted({o.kind for o in self.objects}))
+
+    def instances(self, cls: str) -> list[Box]:
+        return [o for o in self.objects if o.kind == cls]
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        xs = [p[0] for r in self.rooms for p in r.outline]
+        ys = [p[1] for r in self.rooms for p in r.outline]
+        return (min(xs), min(ys), max(xs), max(ys))
+
+    def room_at(self, x: float, y: float) -> Room | None:
+        """The room whose outline contains (x, y), or None."""
+        for r in self.rooms:
+            if point_in_polygon(x, y, r.outline):
+                return r
+        return None
+
+    def to_dict(self) -> dict:
+        d = {
+            "schema": SCHEMA,
+            "id": self.id,
+            "category": self.category,
+            "seed": self.seed,
+            "wall_height": self.wall_height,
+            "rooms": [{"category": r.category, "outline": [list(p) for p in r.outline]} for r in self.rooms],
+            "walls": [[list(a), list(b)] for a, b in self.walls],
+            "furniture": [_box_dict(b, with_on=False) for b in self.furniture],
+            "objects": [_box_dict(b, with_on=True) for b in self.objects],
+        }
+        return d
+
+    def to_json(self) -> str:
+        """Canonical JSON text (sorted keys are *not* used: field order is the schema's)."""
+        return json.dumps(self.to_dict(), indent=1) + "\n"
+
+
+def _box_dict(b: Box, with_on: bool) -> dict:
+    d = asdict(b)
+    d["center"] = list(b.center)
+    d["size"] = list(b.size)
+    d["z"] = list(b.z)
+    d["color"] = list(b.color)
+    if with_on:
+        d["class"] = d.pop("kind")
+        d = {k: d[k] for k in ("id", "class", "center", "size", "z", "color", "on")}
+    else:
+        d.pop("on")
+        d = {k: d[k] for k in ("id", "kind", "center", "size", "z", "color")}
+    return d
+
+
+def point_in_polygon(x: float, y: float, poly) -> bool:
+    """Even-odd rule point-in-polygon test."""
+    inside = False
+    n = len(poly)
+    for k in range(n):
+        x0, y0 = poly[k]
+        x1, y1 = poly[(k + 1) % n]
+        if (y0 > y) != (y1 > y):
+            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+            if xc > x:
+                inside = not inside
+    return inside
+
+
+# --------------------------------------------------------------------------- validation
+
+
+class _Checker:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, path: str, msg: str):
+        raise SceneError(f"{self.source}: field '{path}': {msg}")
+
+    def get(self, d: dict, key: str, path: str):
+        if not isinstance(d, dict):
+            self.fail(path, f"expected an object, got {type(d).__name__}")
+        if key not in d:
+            self.fail(f"{path}.{key}" if path else key, "missing")
+        return d[key]
+
+    def number(self, v, path: str, lo: float | None = None, hi: float | None = None) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            self.fail(path, f"expected a finite number, got {v!r}")
+        if lo is not None and v < lo:
+            self.fail(path, f"{v!r} is below {lo}")
+        if hi is not None and v > hi:
+            self.fail(path, f"{v!r} is above {hi}")
+        return float(v)
+
+    def point(self, v, path: str) -> tuple[float, float]:
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            self.fail(path, f"expected [x, y], got {v!r}")
+        return (self.number(v[0], f"{path}[0]"), self.number(v[1], f"{path}[1]"))
+
+    def string(self, v, path: str) -> str:
+        if not isinstance(v, str) or not v:
+            self.fail(path, f"expected a non-empty string, got {v!r}")
+        return v
+
+    def color(self, v, path: str) -> tuple[int, int, int]:
+        if (
+            not isinstance(v, (list, tuple))
+            or len(v) != 3
+            or not all(isinstance(c, int) and not isinstance(c, bool) and 0 <= c <= 255 for c in v)
+        ):
+            self.fail(path, f"expected [r, g, b] integers in 0..255, got {v!r}")
+        return (int(v[0]), int(v[1]), int(v[2]))
+
+    def box(self, d, path: str, is_object: bool) -> Box:
+        bid = self.string(self.get(d, "id", path), f"{path}.id")
+        kind = self.string(self.get(d, "class" if is_object else "kind", path), f"{path}.{'class' if is_object else 'kind'}")
+        center = self.point(self.get(d, "center", path), f"{path}.center")
+        size = self.point(self.get(d, "size", path), f"{path}.size")
+        if size[0] <= 0 or size[1] <= 0:
+            self.fail(f"{path}.size", f"sizes must be positive, got {list(size)}")
+        z = self.point(self.get(d, "z", path), f"{path}.z")
+        if not (0 <= z[0] < z[1]):
+            self.fail(f"{path}.z", f"expected 0 <= base < top, got {list(z)}")
+        color = self.color(self.get(d, "color", path), f"{path}.color")
+        on = None
+        if is_object:
+            on = self.get(d, "on", path)
+            if on is not None:
+                on = self.string(on, f"{path}.on")
+        return Box(bid, kind, center, size, z, color, on)
+
+
+def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
+    """Build a :class:`Scene` from its JSON dict, validating every field."""
+    ck = _Checker(source)
+    if not isinstance(d, dict):
+        ck.fail("", f"expected a JSON object at top level, got {type(d).__name__}")
+    schema = ck.get(d, "schema", "")
+    if schema != SCHEMA:
+        ck.fail("schema", f"expected {SCHEMA!r}, got {schema!r}")
+    sid = ck.string(ck.get(d, "id", ""), "id")
+    category = ck.get(d, "category", "")
+    if category not in CATEGORIES + (APARTMENT,):
+        ck.fail("category", f"{category!r} is not one of {CATEGORIES + (APARTMENT,)}")
+    seed = ck.get(d, "seed", "")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        ck.fail("seed", f"expected an integer, got {seed!r}")
+    wall_height = ck.number(ck.get(d, "wall_height", ""), "wall_height", lo=0.5, hi=10.0)
+
+    rooms_raw = ck.get(d, "rooms", "")
+    if not isinstance(rooms_raw, list) or not rooms_raw:
+        ck.fail("rooms", "expected a non-empty list")
+    rooms = []
+    for k, r in enumerate(rooms_raw):
+        rc = ck.get(r, "category", f"rooms[{k}]")
+        if rc not in CATEGORIES:
+            ck.fail(f"rooms[{k}].category", f"{rc!r} is not one of {CATEGORIES}")
+        outline = ck.get(r, "outline", f"rooms[{k}]")
+        if not isinstance(outline, list) or len(outline) < 4:
+            ck.fail(f"rooms[{k}].outline", "expected a list of at least 4 [x, y] points")
+        pts = tuple(ck.point(p, f"rooms[{k}].outline[{m}]") for m, p in enumerate(outline))
+        for m in range(len(pts)):
+            a, b = pts[m], pts[(m + 1) % len(pts)]
+            if a[0] != b[0] and a[1] != b[1]:
+                ck.fail(f"rooms[{k}].outline[{m}]", f"edge {list(a)} -> {list(b)} is not axis-aligned")
+        rooms.append(Room(rc, pts))
+    if category != APARTMENT and (len(rooms) != 1 or rooms[0].category != category):
+        ck.fail("rooms", f"a {category} scene needs exactly one room of category {category!r}")
+
+    walls_raw = ck.get(d, "walls", "")
+    if not isinstance(walls_raw, list) or not walls_raw:
+        ck.fail("walls", "expected a non-empty list of segments")
+    walls = []
+    for k, w in enumerate(walls_raw):
+        if not isinstance(w, list) or len(w) != 2:
+            ck.fail(f"walls[{k}]", f"expected [[x0, y0], [x1, y1]], got {w!r}")
+        a, b = ck.point(w[0], f"walls[{k}][0]"), ck.point(w[1], f"walls[{k}][1]")
+        if a == b:
+            ck.fail(f"walls[{k}]", "segment has zero length")
+        walls.append((a, b))
+
+    ids: set[str] = set()
+    furniture = []
+    for k, f in enumerate(_list(ck, d, "furniture")):
+        b = ck.box(f, f"furniture[{k}]", is_object=False)
+        if b.id in ids:
+            ck.fail(f"furniture[{k}].id", f"duplicate id {b.id!r}")
+        ids.add(b.id)
+        furniture.append(b)
+    furn_ids = {b.id for b in furniture}
+    objects = []
+    for k, o in enumerate(_list(ck, d, "objects")):
+        b = ck.box(o, f"objects[{k}]", is_object=True)
+        if b.id in ids:
+            ck.fail(f"objects[{k}].id", f"duplicate id {b.id!r}")
+        if b.on is not None and b.on not in furn_ids:
+            ck.fail(f"objects[{k}].on", f"{b.on!r} is not a furniture id of this scene")
+        if b.kind not in ALL_TARGETS:
+            ck.fail(f"objects[{k}].class", f"{b.kind!r} is not a target class ({', '.join(ALL_TARGETS)})")
+        ids.add(b.id)
+        objects.append(b)
+    return Scene(sid, category, seed, wall_height, tuple(rooms), tuple(walls), tuple(furniture), tuple(objects))
+
+
+def _list(ck: _Checker, d: dict, key: str) -> list:
+    v = ck.get(d, key, "")
+    if not isinstance(v, list):
+        ck.fail(key, f"expected a list, got {type(v).__name__}")
+    return v
+
+
+def load_scene_file(path: str | Path) -> Scene:
+    """Load and validate one scene file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found")
+    try:
+        d = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise SceneError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+    return scene_from_dict(d, source=str(path))
+
+
+_CACHE: dict[str, Scene] = {}
+
+
+def scene_ids(scenes_dir: Path = SCENES_DIR) -> list[str]:
+    return sorted(p.stem for p in Path(scenes_dir).glob("*.json"))
+
+
+def load_scene(scene_id: str, scenes_dir: Path = SCENES_DIR) -> Scene:
+    """Load a committed scene by id (cached). Unknown ids are a clear error."""
+    key = f"{scenes_dir}/{scene_id}"
+    if key not in _CACHE:
+        path = Path(scenes_dir) / f"{scene_id}.json"
+        if not path.is_file():
+            known = scene_ids(scenes_dir)
+            hint = f" (known: {known[0]} .. {known[-1]}, {len(known)} scenes)" if known else ""
+            raise SceneError(f"unknown scene {scene_id!r}: no file {path}{hint}")
+        scene = load_scene_file(path)
+        if scene.id != scene_id:
+            raise SceneError(f"{path}: field 'id': {scene.id!r} does not match the file name {scene_id!r}")
+        _CACHE[key] = scene
+    return _CACHE[key]
