@@ -1,1 +1,29 @@
-"""ultra_lite.envs"""
+"""Gymnasium envs (image goal, object goal), the batched env, tasks and metrics."""
+
+from ultra_lite.envs.tasks import (
+    EVAL_MAX_STEPS,
+    REWARD_STEP,
+    REWARD_SUCCESS,
+    TRAIN_MAX_STEPS,
+    ImageGoalTask,
+    ObjectGoalEpisode,
+    load_episodes,
+)
+
+IMAGE_GOAL_ID = "UltraLite/ImageGoal-v0"
+OBJECT_GOAL_ID = "UltraLite/ObjectGoal-v0"
+
+
+def register_envs() -> None:
+    """Register both envs with Gymnasium (idempotent). Caps live here, not in the envs."""
+    import gymnasium as gym
+
+    for env_id, entry in ((IMAGE_GOAL_ID, "ImageGoalEnv"), (OBJECT_GOAL_ID, "ObjectGoalEnv")):
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=f"ultra_lite.envs.nav_env:{entry}", max_episode_steps=TRAIN_MAX_STEPS)
+
+
+__all__ = [
+    "EVAL_MAX_STEPS", "IMAGE_GOAL_ID", "OBJECT_GOAL_ID", "REWARD_STEP", "REWARD_SUCCESS", "TRAIN_MAX_STEPS",
+    "ImageGoalTask", "ObjectGoalEpisode", "load_episodes", "register_envs",
+]

@@ -1,1 +1,50 @@
-"""ultra_lite.viz"""
+"""ultra_lite.viz — the paper's figures (matplotlib) and a 3D trajectory viewer (viser).
+
+* :mod:`ultra_lite.viz.figures`: ``plot_trajectories``, ``plot_curriculum`` (Figure 2),
+  ``plot_learning_curves`` (Figure 3), ``plot_subpolicy_grid`` / ``plot_action_distributions`` /
+  ``subpolicy_consistency`` (Figure 4), ``plot_k_sweep`` (Figure 5), ``plot_episode_strip``,
+  ``save_figure`` and loaders for records, tasks and runner jobs.
+* :mod:`ultra_lite.viz.viewer`: ``show(scene, records, tasks) -> ViewerHandle``.
+* :mod:`ultra_lite.viz.commands`: the ``view`` and ``figures`` sub-commands.
+
+The viewer module imports viser; it is loaded lazily (``ultra_lite.viz.show``) so figures do not
+pay for it.
+"""
+
+from .figures import (
+    load_jobs,
+    load_records,
+    load_tasks,
+    plot_action_distributions,
+    plot_curriculum,
+    plot_episode_strip,
+    plot_k_sweep,
+    plot_learning_curves,
+    plot_subpolicy_grid,
+    plot_trajectories,
+    save_figure,
+    subpolicy_consistency,
+)
+
+__all__ = [
+    "load_jobs",
+    "load_records",
+    "load_tasks",
+    "plot_action_distributions",
+    "plot_curriculum",
+    "plot_episode_strip",
+    "plot_k_sweep",
+    "plot_learning_curves",
+    "plot_subpolicy_grid",
+    "plot_trajectories",
+    "save_figure",
+    "show",
+    "subpolicy_consistency",
+]
+
+
+def show(*args, **kwargs):
+    """:func:`ultra_lite.viz.viewer.show` (imported on first use)."""
+    from .viewer import show as _show
+
+    return _show(*args, **kwargs)

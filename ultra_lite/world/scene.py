@@ -45,6 +45,9 @@ TARGETS = {
 }
 ALL_TARGETS = tuple(sorted({c for cs in TARGETS.values() for c in cs}))
 
+OUTLINE_GRID = 0.25
+"""Room outline vertices lie on this grid (the pose lattice's GRID), so walls fall between poses."""
+
 DATA_DIR = Path(__file__).resolve().parents[2] / "data"
 SCENES_DIR = DATA_DIR / "scenes"
 
@@ -267,6 +270,10 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
             a, b = pts[m], pts[(m + 1) % len(pts)]
             if a[0] != b[0] and a[1] != b[1]:
                 ck.fail(f"rooms[{k}].outline[{m}]", f"edge {list(a)} -> {list(b)} is not axis-aligned")
+            if a == b:
+                ck.fail(f"rooms[{k}].outline[{m}]", f"repeated vertex {list(a)}")
+            if any(abs(c / OUTLINE_GRID - round(c / OUTLINE_GRID)) > 1e-6 for c in a):
+                ck.fail(f"rooms[{k}].outline[{m}]", f"vertex {list(a)} is not on the {OUTLINE_GRID} m lattice")
         rooms.append(Room(rc, pts))
     if category != APARTMENT and (len(rooms) != 1 or rooms[0].category != category):
         ck.fail("rooms", f"a {category} scene needs exactly one room of category {category!r}")

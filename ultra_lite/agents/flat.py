@@ -1,0 +1,131 @@
+"""A flat LSTM actor-critic of about the hierarchical policy's size (~0.6M parameters): the
+A3C-from-scratch baseline and the "ULTRA − hierarchical policy" ablation.
+
+Parameter groups, so that the same algorithms apply: ``theta`` = encoder + LSTM + heads (all
+that can carry over between goal types), ``phi`` = the goal embedding (it must be replaced when the
+goal changes from an image to a word vector). In the ablation, Reptile moves ``theta``.
+
+``act`` has the same interface and :class:`~ultra_lite.agents.hierarchical.PolicyOutput` as the
+hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted = False``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from ultra_lite.agents.core import (
+    ConvEncoder,
+    categorical_logp_entropy,
+    categorical_sample,
+    default_init_,
+    head_init_,
+    images_to_tensor,
+)
+from ultra_lite.agents.hierarchical import GoalCache, PolicyOutput, encode_goal_images
+from ultra_lite.world.lattice import NUM_ACTIONS
+
+
+@dataclass
+class FlatState:
+    h: torch.Tensor
+    """(B, H) LSTM hidden."""
+    c: torch.Tensor
+    """(B, H) LSTM cell."""
+    goal_cache: GoalCache = field(default_factory=GoalCache)
+
+    def detach(self) -> FlatState:
+        return FlatState(self.h.detach(), self.c.detach())
+
+
+class GoalEmbedding(nn.Module):
+    """``goal="image"``: [g, x ⊙ g] of encoder features; ``goal="vector"``: a word vector -> (B, E)."""
+
+    def __init__(self, feature_dim: int, goal: str, goal_dim: int | None, embed: int = 64):
+        super().__init__()
+        if goal not in ("image", "vector"):
+            raise ValueError(f"goal={goal!r}: expected 'image' or 'vector'")
+        if goal == "vector" and not goal_dim:
+            raise ValueError("goal='vector' needs goal_dim (the word vectors' dimension)")
+        self.goal = goal
+        self.net = nn.Linear(2 * feature_dim if goal == "image" else int(goal_dim), embed)
+
+    def forward(self, x, goal):
+        return F.relu(self.net(torch.cat([goal, x * goal], dim=-1) if self.goal == "image" else goal))
+
+
+class FlatLSTMPolicy(nn.Module):
+    """Encoder -> [features, goal embedding] -> LSTM -> six-action logits and a value."""
+
+    def __init__(self, goal: str = "image", goal_dim: int | None = None, height: int = 64, width: int = 64,
+                 feature_dim: int = 256, hidden: int = 192, goal_embed: int = 64,
+                 generator: torch.Generator | None = None):
+        super().__init__()
+        self.goal_embed_dim, self.hidden = goal_embed, hidden
+        encoder = ConvEncoder(height, width, feature_dim)
+        self.theta = nn.ModuleDict({
+            "encoder": encoder,
+            "lstm": nn.LSTMCell(feature_dim + goal_embed, hidden),
+            "policy_head": nn.Linear(hidden, NUM_ACTIONS),
+            "value_head": nn.Linear(hidden, 1),
+        })
+        self.phi = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed)
+        self.train_shared = True
+        generator = generator if generator is not None else torch.Generator().manual_seed(0)
+        default_init_(self, generator)
+        head_init_(self.theta["policy_head"], generator, gain=0.01)
+        head_init_(self.theta["value_head"], generator, gain=1.0)
+
+    def shared_parameters(self) -> list[nn.Parameter]:
+        return list(self.theta.parameters())
+
+    def master_parameters(self) -> list[nn.Parameter]:
+        return list(self.phi.parameters())
+
+    def reset_master(self, generator: torch.Generator, goal: str | None = None, goal_dim: int | None = None) -> None:
+        """A fresh goal embedding (for a new goal type when ``goal`` is given)."""
+        if goal is not None:
+            self.phi = GoalEmbedding(self.theta["encoder"].feature_dim, goal, goal_dim, self.goal_embed_dim)
+        default_init_(self.phi, generator)
+
+    @property
+    def goal(self) -> str:
+        return self.phi.goal
+
+    def initial_state(self, batch_size: int) -> FlatState:
+        z = torch.zeros(batch_size, self.hidden)
+        return FlatState(z, z.clone())
+
+    def _step(self, obs, state: FlatState, first):
+        enc = self.theta["encoder"]
+        grad = torch.enable_grad() if self.train_shared else torch.no_grad()
+        with grad:
+            x = enc(images_to_tensor(obs["rgb"]))
+            if self.phi.goal == "image":
+                g = encode_goal_images(enc, obs["goal_rgb"], state.goal_cache)
+            else:
+                g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
+        keep = (~first).float().unsqueeze(-1)
+        z = torch.cat([x, self.phi(x, g)], dim=-1)
+        with grad:
+            h, c = self.theta["lstm"](z, (state.h * keep, state.c * keep))
+            return self.theta["policy_head"](h), self.theta["value_head"](h).squeeze(-1), h, c
+
+    def act(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
+        logits, value, h, c = self._step(obs, state, first)
+        action = categorical_sample(logits, generator)
+        logp, ent = categorical_logp_entropy(logits, action)
+        zero, false = torch.zeros_like(value), torch.zeros_like(first)
+        out = PolicyOutput(
+            action=action, value=value, logp_step=logp, entropy_step=ent,
+            logp_option=zero, entropy_option=zero, option=torch.full_like(action, -1),
+            decision=false, sub_acted=false, logp_sub=zero,
+        )
+        return out, FlatState(h, c, state.goal_cache)
+
+    @torch.no_grad()
+    def value(self, obs: dict, state: FlatState, first: torch.Tensor) -> torch.Tensor:
+        return self._step(obs, state, first)[1]

@@ -1,0 +1,324 @@
+"""The shared hierarchical policy of Section 3.4: a master policy φ and K sub-policies θ_1..θ_K.
+
+Who owns which parameters
+-------------------------
+* **θ (shared, meta-learned, frozen at meta-test)** = the convolutional observation encoder and
+  the K sub-policy heads: ``policy.theta`` (an ``nn.ModuleDict`` with ``encoder`` and
+  ``subpolicies``). The encoder belongs to θ because the paper re-initialises φ for every task:
+  a master that had to learn its own conv encoder from scratch in a warm-up of a few rollouts
+  could not see anything. So the sub-policies are "task-agnostic skills on top of a shared
+  visual trunk", and Reptile (``algos.reptile``) moves the trunk and the heads together.
+* **φ (task-specific, re-initialised per task, new at meta-test)** = ``policy.phi``, a
+  :class:`MasterPolicy`: the goal embedding (goal image in meta-training, word vector in
+  meta-testing), an LSTM over [observation features, goal embedding], and three heads: the
+  option head (which sub-policy, every N steps), the Done head, and the critic V(s_t, g).
+
+Who issues Done (the paper is silent)
+-------------------------------------
+Sub-policies cannot see the goal, so they cannot know when to stop: they act over the five
+movement actions only. **The master issues Done**, through a Bernoulli "Done head" that it
+evaluates at *every* primitive step (not only at option boundaries): when it fires, the agent
+sends ``Done`` instead of the sub-policy's move and the episode ends (SAVN's semantics). A Done
+that could only come at option boundaries would make the image-goal task (stop at an exact pose)
+unreachable whenever the path length is not a multiple of N. The head's initial probability is
+``done_prior`` (default 1/6, what a uniform flat policy over the six actions gives Done), so the
+hierarchical and the flat agents start equally eager to stop. Options still run exactly N
+primitive steps unless the episode ends (by Done or the cap).
+
+The master's LSTM reads every frame (so its Done head and critic are per step), but it picks a
+new option only at episode starts and every N steps.
+
+Shapes (B envs)
+---------------
+=========================  =====================  ==============================================
+``obs["rgb"]``             (B, H, W, 3) uint8      egocentric view
+``obs["goal_rgb"]``        (B, H, W, 3) uint8      image goal (``goal="image"``)
+``obs["goal_vector"]``     (B, D) float32          word-vector goal (``goal="vector"``)
+``first``                  (B,) bool               this obs starts an episode (resets φ's LSTM)
+``SubPolicies(x)``         (B, K, 5) logits        every sub-policy's move logits (θ_1..θ_K)
+``PolicyOutput.*``         (B,)                    see :class:`PolicyOutput`
+=========================  =====================  ==============================================
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from ultra_lite.agents.core import (
+    DONE,
+    NUM_MOVES,
+    ConvEncoder,
+    bernoulli_logp_entropy,
+    categorical_logp_entropy,
+    categorical_sample,
+    default_init_,
+    head_init_,
+    images_to_tensor,
+)
+from ultra_lite.world.lattice import NUM_ACTIONS
+
+
+@dataclass
+class PolicyOutput:
+    """What a policy returns for one primitive step of B envs (every field ``(B,)``).
+
+    The per-step terms (``logp_step``, ``entropy_step``) are trained with the per-step advantage;
+    the option terms (zero where ``decision`` is False) with the option-level advantage.
+    """
+
+    action: torch.Tensor
+    """int64: the primitive action sent to the env (0..5, ``Action``)."""
+    value: torch.Tensor
+    """V(s_t, g), the critic."""
+    logp_step: torch.Tensor
+    """log-probability of the per-step choices: Done head + sub-policy move (flat: the action)."""
+    entropy_step: torch.Tensor
+    logp_option: torch.Tensor
+    """log π_φ(o_t | s_t, g) where a new option was chosen, else 0."""
+    entropy_option: torch.Tensor
+    option: torch.Tensor
+    """int64: the sub-policy in control at this step (-1 for a flat policy)."""
+    decision: torch.Tensor
+    """bool: the master chose ``option`` at this step."""
+    sub_acted: torch.Tensor
+    """bool: a sub-policy chose the primitive action (False when the master issued Done)."""
+    logp_sub: torch.Tensor
+    """log π_θ_o(a_t | s_t) where ``sub_acted``, else 0."""
+
+
+@dataclass
+class GoalCache:
+    """Goal features of the last goal seen, reused while the goal does not change (all B envs of
+    a meta-training task share one goal image: it is encoded once per rollout, not B·T times)."""
+
+    key: np.ndarray | None = None
+    features: torch.Tensor | None = None
+
+
+def encode_goal_images(encoder: nn.Module, goal_rgb: np.ndarray, cache: GoalCache) -> torch.Tensor:
+    """``(B, H, W, 3) uint8 -> (B, F)`` features, from ``cache`` when the goal is unchanged."""
+    if cache.key is not None and cache.key.shape == goal_rgb.shape and np.array_equal(cache.key, goal_rgb):
+        return cache.features
+    if (goal_rgb == goal_rgb[:1]).all():
+        feats = encoder(images_to_tensor(goal_rgb[:1])).expand(len(goal_rgb), -1)
+    else:
+        feats = encoder(images_to_tensor(goal_rgb))
+    cache.key, cache.features = goal_rgb.copy(), feats
+    return feats
+
+
+@dataclass
+class HierState:
+    """Recurrent state of the hierarchical policy for B envs."""
+
+    h: torch.Tensor
+    """(B, H) master LSTM hidden."""
+    c: torch.Tensor
+    """(B, H) master LSTM cell."""
+    option: torch.Tensor
+    """(B,) int64 the option in control."""
+    steps_in_option: torch.Tensor
+    """(B,) int64 primitive steps the current option has run."""
+    goal_cache: GoalCache = field(default_factory=GoalCache)
+
+    def detach(self) -> HierState:
+        """Cut the graph at a rollout boundary (truncated BPTT); the goal cache is dropped."""
+        return HierState(self.h.detach(), self.c.detach(), self.option, self.steps_in_option)
+
+
+class SubPolicies(nn.Module):
+    """K two-layer heads over the observation features θ_1..θ_K (hidden layer H each).
+
+    The K first layers are stored side by side as one ``(F, K·H)`` matrix (one matmul for all
+    heads), the second layers as ``(K, H, 5)``. ``forward(x) (B, F) -> (B, K, 5)`` gives every
+    head's move logits; ``selected(x, option)`` only the heads in control ``(B, 5)`` (cheaper).
+    """
+
+    def __init__(self, num_options: int, feature_dim: int, hidden: int = 64, num_actions: int = NUM_MOVES):
+        super().__init__()
+        self.num_options, self.hidden, self.num_actions = num_options, hidden, num_actions
+        self.w1 = nn.Parameter(torch.empty(feature_dim, num_options * hidden))
+        self.b1 = nn.Parameter(torch.empty(num_options * hidden))
+        self.w2 = nn.Parameter(torch.empty(num_options, hidden, num_actions))
+        self.b2 = nn.Parameter(torch.empty(num_options, num_actions))
+
+    def reset_parameters(self, generator: torch.Generator) -> None:
+        H = self.hidden
+        for k in range(self.num_options):
+            nn.init.kaiming_uniform_(self.w1.data[:, k * H:(k + 1) * H].T, a=math.sqrt(5), generator=generator)
+            nn.init.orthogonal_(self.w2.data[k].T, gain=0.01, generator=generator)
+        bound = 1 / math.sqrt(self.w1.shape[0])
+        nn.init.uniform_(self.b1, -bound, bound, generator=generator)
+        nn.init.zeros_(self.b2)
+
+    def _hidden(self, x: torch.Tensor) -> torch.Tensor:
+        return F.relu(torch.addmm(self.b1, x, self.w1)).view(x.shape[0], self.num_options, self.hidden)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (self._hidden(x).unsqueeze(-2) @ self.w2).squeeze(-2) + self.b2
+
+    def selected(self, x: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
+        """Logits of sub-policy ``option[b]`` for each row: ``(B, F), (B,) -> (B, 5)``."""
+        h = self._hidden(x)[torch.arange(x.shape[0]), option]  # (B, H)
+        return torch.baddbmm(self.b2[option].unsqueeze(1), h.unsqueeze(1), self.w2[option]).squeeze(1)
+
+
+class MasterPolicy(nn.Module):
+    """φ: goal embedding, an LSTM over [features, goal embedding], option/Done/value heads.
+
+    ``goal="image"``: the goal is the encoder's features g of the goal image, embedded together
+    with x ⊙ g (a cheap "does what I see match the goal" signal); ``goal="vector"``: a word vector.
+    """
+
+    def __init__(self, num_options: int, feature_dim: int, goal: str = "image", goal_dim: int | None = None,
+                 hidden: int = 128, goal_embed: int = 64, done_prior: float = 1 / NUM_ACTIONS):
+        super().__init__()
+        if goal not in ("image", "vector"):
+            raise ValueError(f"goal={goal!r}: expected 'image' or 'vector'")
+        if goal == "vector" and not goal_dim:
+            raise ValueError("goal='vector' needs goal_dim (the word vectors' dimension)")
+        if not 0.0 < done_prior < 1.0:
+            raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
+        self.goal, self.done_prior = goal, done_prior
+        goal_in = 2 * feature_dim if goal == "image" else int(goal_dim)
+        self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
+        self.goal_net = nn.Linear(goal_in, goal_embed)
+        self.lstm = nn.LSTMCell(feature_dim + goal_embed, hidden)
+        self.option_head = nn.Linear(hidden, num_options)
+        self.done_head = nn.Linear(hidden, 1)
+        self.value_head = nn.Linear(hidden, 1)
+        self.hidden = hidden
+
+    def reset_parameters(self, generator: torch.Generator) -> None:
+        default_init_(self, generator)
+        head_init_(self.option_head, generator, gain=0.01)
+        head_init_(self.done_head, generator, gain=0.01, bias=math.log(self.done_prior / (1 - self.done_prior)))
+        head_init_(self.value_head, generator, gain=1.0)
+
+    def embed_goal(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """``x (B, F)`` features, ``goal (B, goal_dim)`` -> ``(B, goal_embed)``."""
+        z = torch.cat([goal, x * goal], dim=-1) if self.goal == "image" else goal
+        return F.relu(self.goal_net(z))
+
+    def forward(self, x, goal, hc):
+        """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each ->
+        option logits ``(B, K)``, Done logit ``(B,)``, value ``(B,)``, new (h, c)."""
+        h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
+        return self.option_head(h), self.done_head(h).squeeze(-1), self.value_head(h).squeeze(-1), (h, c)
+
+
+class HierarchicalPolicy(nn.Module):
+    """Master φ + K sub-policies θ (module docstring: parameter ownership and Done).
+
+    ``train_shared=False`` runs θ under ``torch.no_grad()`` (warm-up period, meta-testing): no
+    gradient reaches θ and the encoder's backward pass is skipped (about 3x cheaper).
+    """
+
+    def __init__(self, num_options: int = 7, option_len: int = 4, goal: str = "image", goal_dim: int | None = None,
+                 height: int = 64, width: int = 64, feature_dim: int = 256, master_hidden: int = 128,
+                 sub_hidden: int = 64, done_prior: float = 1 / NUM_ACTIONS, generator: torch.Generator | None = None):
+        super().__init__()
+        if option_len < 1:
+            raise ValueError(f"option_len={option_len}: an option runs at least one step")
+        self.num_options, self.option_len = num_options, option_len
+        self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior)
+        self.theta = nn.ModuleDict({
+            "encoder": ConvEncoder(height, width, feature_dim),
+            "subpolicies": SubPolicies(num_options, feature_dim, sub_hidden),
+        })
+        self.phi = MasterPolicy(num_options, feature_dim, goal, goal_dim, **self.master_kwargs)
+        self.train_shared = True
+        generator = generator if generator is not None else torch.Generator().manual_seed(0)
+        self.theta["encoder"].reset_parameters(generator)
+        self.theta["subpolicies"].reset_parameters(generator)
+        self.phi.reset_parameters(generator)
+
+    # ---------------------------------------------------------------- parameter groups
+    def shared_parameters(self) -> list[nn.Parameter]:
+        """θ: encoder + sub-policies."""
+        return list(self.theta.parameters())
+
+    def master_parameters(self) -> list[nn.Parameter]:
+        """φ: the master."""
+        return list(self.phi.parameters())
+
+    def reset_master(self, generator: torch.Generator, goal: str | None = None, goal_dim: int | None = None) -> None:
+        """Re-initialise φ from ``generator`` (Algorithm 1: a fresh master for every task); with
+        ``goal``/``goal_dim`` a new master for another goal type (meta-testing's word vectors)."""
+        if goal is not None:
+            self.phi = MasterPolicy(self.num_options, self.theta["encoder"].feature_dim, goal, goal_dim,
+                                    **self.master_kwargs)
+        self.phi.reset_parameters(generator)
+
+    @property
+    def goal(self) -> str:
+        return self.phi.goal
+
+    # ---------------------------------------------------------------- acting
+    def initial_state(self, batch_size: int) -> HierState:
+        z = torch.zeros(batch_size, self.phi.hidden)
+        zi = torch.zeros(batch_size, dtype=torch.int64)
+        return HierState(z, z.clone(), zi, zi.clone())
+
+    def _shared_ctx(self):
+        return contextlib.nullcontext() if self.train_shared else torch.no_grad()
+
+    def _features(self, obs: dict, state: HierState):
+        with self._shared_ctx():
+            x = self.theta["encoder"](images_to_tensor(obs["rgb"]))
+            if self.phi.goal == "image":
+                g = encode_goal_images(self.theta["encoder"], obs["goal_rgb"], state.goal_cache)
+            else:
+                g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
+        return x, g
+
+    def _master(self, x, g, state: HierState, first: torch.Tensor):
+        keep = (~first).float().unsqueeze(-1)
+        return self.phi(x, g, (state.h * keep, state.c * keep))
+
+    def act(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
+        """One primitive step for B envs -> (:class:`PolicyOutput`, new :class:`HierState`)."""
+        x, g = self._features(obs, state)
+        opt_logits, done_logit, value, (h, c) = self._master(x, g, state, first)
+
+        # The master picks an option at episode starts and every N steps (MLSH's fixed-length options).
+        decision = first | (state.steps_in_option >= self.option_len)
+        option = torch.where(decision, categorical_sample(opt_logits, generator), state.option)
+        logp_opt, ent_opt = categorical_logp_entropy(opt_logits, option)
+        zero = torch.zeros_like(value)
+        logp_option, entropy_option = torch.where(decision, logp_opt, zero), torch.where(decision, ent_opt, zero)
+
+        # The master's Done head, every step (module docstring: who issues Done).
+        done = torch.rand(done_logit.shape, generator=generator) < torch.sigmoid(done_logit.detach())
+        logp_done, ent_done = bernoulli_logp_entropy(done_logit, done)
+
+        # The sub-policy in control picks a move; it is sent unless the master said Done.
+        with self._shared_ctx():
+            logits = self.theta["subpolicies"].selected(x, option)  # (B, 5)
+        move = categorical_sample(logits, generator)
+        logp_move, ent_move = categorical_logp_entropy(logits, move)
+        sub_acted = ~done
+        logp_sub = torch.where(sub_acted, logp_move, zero)
+        action = torch.where(done, torch.full_like(move, DONE), move)
+
+        out = PolicyOutput(
+            action=action, value=value,
+            logp_step=logp_done + logp_sub, entropy_step=ent_done + torch.where(sub_acted, ent_move, zero),
+            logp_option=logp_option, entropy_option=entropy_option,
+            option=option, decision=decision, sub_acted=sub_acted, logp_sub=logp_sub,
+        )
+        steps = torch.where(decision, torch.ones_like(state.steps_in_option), state.steps_in_option + 1)
+        return out, HierState(h, c, option, steps, state.goal_cache)
+
+    @torch.no_grad()
+    def value(self, obs: dict, state: HierState, first: torch.Tensor) -> torch.Tensor:
+        """V(s, g) ``(B,)`` without advancing the state (the bootstrap value at a rollout's end)."""
+        x, g = self._features(obs, state)
+        return self._master(x, g, state, first)[2]

@@ -1,0 +1,302 @@
+"""Synchronous batched advantage actor-critic (A2C) — the two-core stand-in for the paper's A3C.
+
+The paper (and SAVN, whose settings it follows) trains with *asynchronous* A3C: many worker
+processes, each with its own env, applying gradients to shared weights. On a two-core laptop the
+honest equivalent is the synchronous version: one process steps B envs in lockstep, collects a
+rollout of T steps ``(T, B)``, and applies one gradient step to the whole batch. The objective
+is A3C's (policy gradient with a learned baseline, entropy bonus, value loss); only the
+asynchrony is gone. Wherever a result is labelled "A3C" in this kit, it is this algorithm.
+
+One update is three public steps a notebook can call one cell at a time::
+
+    rollout = collect_rollout(runner, policy, num_steps=20, generator=g)  # (T, B) tensors
+    loss, stats = a2c_loss(rollout, config)                               # Eq.: see below
+    apply_gradients(loss, optimizer, params, config.max_grad_norm)
+
+Loss (means over the T·B steps)::
+
+    A_t      = GAE(γ, λ) of the per-step critic V(s_t, g)          -> Done head, sub-policy moves
+    A^opt_k  = GAE over options: R_k = Σ_{i<L_k} γ^i r (the option's reward, summed over its
+               L_k steps), next value γ^{L_k} V(s_{t_k + L_k})      -> the master's option choice
+    loss     = -(logp_step · A + logp_option · A^opt) - c_ent · (H_step + H_option)
+               + c_v · ½ (V - (A + V))²
+
+Storage (``Rollout`` fields, all ``(T, B)`` unless noted):
+
+=====================  =======  ====================================================
+field                  dtype    meaning
+=====================  =======  ====================================================
+``reward``             float    env reward r_t
+``done``               bool     the step ended its episode (Done or cap)
+``success``            bool     Done succeeded at this step
+``value``              float    V(s_t, g) (with graph)
+``logp_step``          float    log-prob of the per-step choices (with graph)
+``logp_option``        float    log π_φ(o | s, g) at decision steps, else 0
+``entropy_*``          float    entropies of the same
+``option``             int64    sub-policy in control (-1: flat policy)
+``decision``           bool     the master chose a new option at this step
+``sub_acted``          bool     a sub-policy chose the primitive action
+``logp_sub``           float    log π_θ_o(a_t | s_t) where ``sub_acted``
+``bootstrap_value``    (B,)     V(s_T, g) of the observation after the last step
+=====================  =======  ====================================================
+
+A truncated episode (the step cap) is treated as terminal: with same-step autoreset its last
+observation is gone, and at a 50-step cap with -0.01 a step the bias is negligible (SAVN does
+the same).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from ultra_lite.agents.hierarchical import PolicyOutput
+
+
+@dataclass
+class A2CConfig:
+    """Actor-critic settings (SAVN's A3C defaults where they apply; paper_tables.json)."""
+
+    gamma: float = 0.99
+    """Discount (SAVN 0.99)."""
+    gae_lambda: float = 1.0
+    """GAE λ (SAVN's gae_tau = 1.0: plain n-step returns)."""
+    entropy_coef: float = 0.01
+    """Entropy bonus (SAVN 0.01)."""
+    value_coef: float = 0.5
+    """Value-loss weight (SAVN 0.5)."""
+    max_grad_norm: float = 10.0
+    """Gradient-norm clip. SAVN's 100 never binds; 10 only catches the rare huge first updates."""
+    rollout_steps: int = 20
+    """T: steps per env per update. SAVN uses 50 with one env per worker; with B=16 envs a
+    batch of 320 frames per update is already larger, and shorter rollouts update more often."""
+
+
+# --------------------------------------------------------------------------- collecting
+
+
+@dataclass
+class Runner:
+    """An env with its current observation and the policy's recurrent state, carried across
+    rollouts (so that episodes run on through rollout boundaries)."""
+
+    env: object
+    obs: dict
+    first: torch.Tensor
+    """(B,) bool: ``obs`` starts an episode."""
+    state: object
+    ep_return: np.ndarray = field(default=None)
+    ep_length: np.ndarray = field(default=None)
+
+    @classmethod
+    def start(cls, env, policy, obs: dict | None = None) -> Runner:
+        """Reset ``env`` (unless ``obs`` is given) and start a fresh policy state."""
+        obs = env.reset() if obs is None else obs
+        B = env.num_envs
+        return cls(env, obs, torch.ones(B, dtype=torch.bool), policy.initial_state(B),
+                   np.zeros(B, dtype=np.float64), np.zeros(B, dtype=np.int64))
+
+
+@dataclass
+class Episodes:
+    """Episodes that finished during a rollout (one entry each)."""
+
+    success: list = field(default_factory=list)
+    length: list = field(default_factory=list)
+    ret: list = field(default_factory=list)
+    L: list = field(default_factory=list)
+
+    def extend(self, other: Episodes) -> None:
+        for k in ("success", "length", "ret", "L"):
+            getattr(self, k).extend(getattr(other, k))
+
+    @property
+    def count(self) -> int:
+        return len(self.success)
+
+    def success_rate(self) -> float:
+        return float(np.mean(self.success)) if self.success else 0.0
+
+
+@dataclass
+class Rollout:
+    """T steps of B envs (module docstring: the table of fields)."""
+
+    reward: torch.Tensor
+    done: torch.Tensor
+    success: torch.Tensor
+    value: torch.Tensor
+    logp_step: torch.Tensor
+    entropy_step: torch.Tensor
+    logp_option: torch.Tensor
+    entropy_option: torch.Tensor
+    option: torch.Tensor
+    decision: torch.Tensor
+    sub_acted: torch.Tensor
+    logp_sub: torch.Tensor
+    bootstrap_value: torch.Tensor
+    episodes: Episodes
+
+    @property
+    def num_frames(self) -> int:
+        return self.reward.numel()
+
+
+_STACKED = ("value", "logp_step", "entropy_step", "logp_option", "entropy_option", "option", "decision",
+            "sub_acted", "logp_sub")
+
+
+def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Generator) -> Rollout:
+    """Step ``runner.env`` for ``num_steps`` with ``policy``; keeps the autograd graph of every
+    log-probability and value so that :func:`a2c_loss` needs no second forward pass."""
+    runner.state = runner.state.detach()  # truncated BPTT: gradients stop at the rollout start
+    env = runner.env
+    outs: list[PolicyOutput] = []
+    rewards, dones, successes = [], [], []
+    episodes = Episodes()
+    for _ in range(num_steps):
+        out, runner.state = policy.act(runner.obs, runner.state, runner.first, generator)
+        runner.obs, reward, terminated, truncated, info = env.step(out.action.numpy())
+        done = terminated | truncated
+        runner.ep_return += reward
+        runner.ep_length += 1
+        for k in np.flatnonzero(done):
+            episodes.success.append(bool(info["success"][k]))
+            episodes.length.append(int(runner.ep_length[k]))
+            episodes.ret.append(float(runner.ep_return[k]))
+            episodes.L.append(int(info["shortest_path_length"][k]))
+        runner.ep_return[done] = 0.0
+        runner.ep_length[done] = 0
+        runner.first = torch.from_numpy(done.copy())  # the next obs starts a new episode (critical!)
+        outs.append(out)
+        rewards.append(torch.from_numpy(np.asarray(reward, dtype=np.float32)))
+        dones.append(runner.first)
+        successes.append(torch.from_numpy(np.asarray(info["success"], dtype=bool)))
+    bootstrap = policy.value(runner.obs, runner.state, runner.first)
+    stacked = {k: torch.stack([getattr(o, k) for o in outs]) for k in _STACKED}
+    return Rollout(reward=torch.stack(rewards), done=torch.stack(dones), success=torch.stack(successes),
+                   bootstrap_value=bootstrap.detach(), episodes=episodes, **stacked)
+
+
+# --------------------------------------------------------------------------- advantages
+
+
+def gae(reward: torch.Tensor, value: torch.Tensor, done: torch.Tensor, bootstrap_value: torch.Tensor,
+        gamma: float, lam: float) -> torch.Tensor:
+    """Generalised advantage estimates ``(T, B)`` from ``reward, value, done (T, B)`` and
+    ``bootstrap_value (B,)``; ``done[t]`` cuts the return after step t."""
+    T = reward.shape[0]
+    value = value.detach()
+    adv = torch.zeros_like(reward)
+    last = torch.zeros_like(bootstrap_value)
+    next_value = bootstrap_value
+    for t in reversed(range(T)):
+        live = (~done[t]).float()
+        delta = reward[t] + gamma * next_value * live - value[t]
+        last = delta + gamma * lam * live * last
+        adv[t] = last
+        next_value = value[t]
+    return adv
+
+
+def option_rewards(reward: torch.Tensor, decision: torch.Tensor, done: torch.Tensor, gamma: float):
+    """The master's reward: the sum of an option's rewards (discounted within the option).
+
+    ``reward, decision, done (T, B)`` -> ``R, discount (T, B)``, non-zero only at decision steps
+    t_k: ``R = Σ_{i<L} γ^i r_{t_k+i}`` over the option's L steps inside the rollout, and
+    ``discount = γ^L`` (0 when the option's last step ended the episode). An option still running
+    at the rollout's end is cut there. With ``gamma=1`` R is the plain sum.
+    """
+    T = reward.shape[0]
+    R, disc = torch.zeros_like(reward), torch.zeros_like(reward)
+    acc_r = torch.zeros_like(reward[0])
+    acc_d = torch.ones_like(reward[0])
+    for t in reversed(range(T)):
+        ends_here = done[t] | (decision[t + 1] if t + 1 < T else torch.ones_like(done[t]))
+        acc_r = torch.where(ends_here, reward[t], reward[t] + gamma * acc_r)
+        acc_d = torch.where(done[t], torch.zeros_like(acc_d), torch.where(ends_here, torch.full_like(acc_d, gamma),
+                                                                           gamma * acc_d))
+        R[t] = torch.where(decision[t], acc_r, torch.zeros_like(acc_r))
+        disc[t] = torch.where(decision[t], acc_d, torch.zeros_like(acc_d))
+    return R, disc
+
+
+def option_advantages(reward, value, done, decision, bootstrap_value, gamma: float, lam: float) -> torch.Tensor:
+    """GAE at the master's time scale ``(T, B)``, non-zero at decision steps only:
+    ``A_k = R_k + γ^{L_k} V(s_{t_{k+1}}) - V(s_{t_k}) + λ γ^{L_k} A_{k+1}`` (semi-MDP TD errors of
+    :func:`option_rewards`). The option cut at the rollout's end bootstraps from ``bootstrap_value``."""
+    T = reward.shape[0]
+    value = value.detach()
+    R, disc = option_rewards(reward, decision, done, gamma)
+    adv = torch.zeros_like(reward)
+    next_v, next_a = bootstrap_value.clone(), torch.zeros_like(bootstrap_value)
+    for t in reversed(range(T)):
+        if t + 1 < T:
+            boundary = decision[t + 1] & ~done[t]
+            next_v = torch.where(boundary, value[t + 1], next_v)
+            next_a = torch.where(boundary, adv[t + 1], next_a)
+        a = R[t] + disc[t] * next_v - value[t] + lam * disc[t] * next_a
+        adv[t] = torch.where(decision[t], a, torch.zeros_like(a))
+    return adv
+
+
+def route_to_subpolicies(option: torch.Tensor, sub_acted: torch.Tensor, num_options: int) -> torch.Tensor:
+    """Which sub-policy produced each step: ``option, sub_acted (T, B)`` -> ``(T, B, K)`` bool,
+    True at ``[t, b, k]`` iff sub-policy k chose the primitive action at step t of env b."""
+    k = torch.arange(num_options)
+    return (option.unsqueeze(-1) == k) & sub_acted.unsqueeze(-1)
+
+
+# --------------------------------------------------------------------------- loss and update
+
+
+def a2c_loss(rollout: Rollout, config: A2CConfig, num_options: int = 0) -> tuple[torch.Tensor, dict]:
+    """The actor-critic loss of one rollout (module docstring) and its logged parts.
+
+    ``num_options > 0`` also logs each sub-policy's policy loss and step count (routing).
+    """
+    r = rollout
+    adv = gae(r.reward, r.value, r.done, r.bootstrap_value, config.gamma, config.gae_lambda)
+    adv_opt = option_advantages(r.reward, r.value, r.done, r.decision, r.bootstrap_value, config.gamma,
+                                config.gae_lambda)
+    n = r.reward.numel()
+    returns = adv + r.value.detach()
+    # Per-step choices: the Done head (φ; a flat policy's whole action) and the move of the
+    # sub-policy that acted (θ_o), which is routed to that sub-policy.
+    loss_step = -((r.logp_step - r.logp_sub) * adv).sum() / n
+    loss_sub = torch.zeros(())
+    stats = {}
+    if num_options:
+        route = route_to_subpolicies(r.option, r.sub_acted, num_options).float()  # (T, B, K)
+        per_sub = -(route * (r.logp_sub * adv).unsqueeze(-1)).sum((0, 1)) / n  # (K,)
+        loss_sub = per_sub.sum()
+        stats["losses/subpolicy"] = per_sub.detach().tolist()
+        stats["charts/subpolicy_steps"] = route.sum((0, 1)).long().tolist()
+    else:
+        loss_sub = -(r.logp_sub * adv).sum() / n
+    loss_option = -(r.logp_option * adv_opt).sum() / n
+    loss_policy = loss_step + loss_sub + loss_option
+    entropy = (r.entropy_step.sum() + r.entropy_option.sum()) / n
+    loss_value = 0.5 * ((returns - r.value) ** 2).mean()
+    loss = loss_policy - config.entropy_coef * entropy + config.value_coef * loss_value
+    stats.update({
+        "losses/policy": float(loss_policy.detach()),
+        "losses/option": float(loss_option.detach()),
+        "losses/value": float(loss_value.detach()),
+        "losses/entropy": float(entropy.detach()),
+        "losses/total": float(loss.detach()),
+        "charts/mean_reward": float(r.reward.mean()),
+        "charts/decisions": int(r.decision.sum()),
+    })
+    return loss, stats
+
+
+def apply_gradients(loss: torch.Tensor, optimizer: torch.optim.Optimizer, params, max_grad_norm: float) -> float:
+    """Backward, clip the gradient norm of ``params``, step. Returns the norm before clipping."""
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    norm = torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
+    optimizer.step()
+    return float(norm)

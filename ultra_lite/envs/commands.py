@@ -1,0 +1,49 @@
+"""CLI: ``ultra-lite bench env|train`` and ``ultra-lite demo``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="speed benchmarks (env: the simulator; train: the learner)")
+    p.add_argument("what", choices=["env", "train", "all"])
+    p.add_argument("--scene", default=None, help="scene id (default: the largest training scene)")
+    p.add_argument("--quick", action="store_true", help="shorter timings")
+    p.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
+    p.set_defaults(func=_bench)
+
+    p = sub.add_parser("demo", help="walk one object-goal episode along its shortest path; print L and SPL; write PNGs")
+    p.add_argument("--scene", default="kitchen_00")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("runs/demo"))
+    p.set_defaults(func=_demo)
+
+
+def _bench(args) -> int:
+    from ultra_lite.provenance import atomic_write_json, provenance, setup_torch
+
+    setup_torch(1)
+    results = {}
+    if args.what in ("env", "all"):
+        from ultra_lite.envs.bench import bench_env, format_report
+
+        results["env"] = bench_env(args.scene, quick=args.quick)
+        print(format_report(results["env"]))
+    if args.what in ("train", "all"):
+        from ultra_lite.algos.bench import bench_train, format_report as fmt_train
+
+        results["train"] = bench_train(quick=args.quick)
+        print(fmt_train(results["train"]))
+    if args.json:
+        atomic_write_json(args.json, {"results": results, "provenance": provenance()})
+    return 0
+
+
+def _demo(args) -> int:
+    from ultra_lite.envs.demo import run_demo
+
+    res = run_demo(args.scene, seed=args.seed, out_dir=args.out)
+    print(json.dumps({k: v for k, v in res.items() if k != "images"}, indent=1))
+    return 0

@@ -1,0 +1,38 @@
+"""Means and 95% confidence intervals across seeds (Student's t; no SciPy needed)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+# Two-sided 97.5% quantiles of Student's t for 1..30 degrees of freedom.
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
+         2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
+         2.045, 2.042)
+
+
+def t975(dof: int) -> float:
+    """The t quantile for a two-sided 95% interval (the normal 1.960 beyond 30 dof)."""
+    if dof < 1:
+        raise ValueError(f"dof={dof}: a confidence interval needs at least two values")
+    return _T975[dof - 1] if dof <= len(_T975) else 1.960
+
+
+def mean_ci(values: Sequence[float]) -> tuple[float, float]:
+    """``(mean, half_width)`` of the 95% CI; half width is NaN for a single value."""
+    xs = [float(v) for v in values if v is not None and not math.isnan(float(v))]
+    if not xs:
+        return float("nan"), float("nan")
+    m = sum(xs) / len(xs)
+    if len(xs) < 2:
+        return m, float("nan")
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1))
+    return m, t975(len(xs) - 1) * sd / math.sqrt(len(xs))
+
+
+def fmt_ci(mean: float, half: float, digits: int = 2) -> str:
+    if math.isnan(mean):
+        return "—"
+    if math.isnan(half):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ± {half:.{digits}f}"

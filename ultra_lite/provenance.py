@@ -1,0 +1,73 @@
+"""Provenance that travels with every result file: git commit, versions, machine, time."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def git_commit(root: Path = ROOT) -> str:
+    """The checkout's commit, with ``-dirty`` when the tree has uncommitted changes ("unknown" outside git)."""
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True).stdout.strip()
+        return sha + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and of the packages that shape results."""
+    out = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for name in ("ultra_lite", "torch", "numpy", "pymunk", "gymnasium"):
+        try:
+            mod = __import__(name)
+            out[name] = getattr(mod, "__version__", getattr(mod, "version", "?"))
+        except ImportError:
+            out[name] = "missing"
+    return out
+
+
+def provenance() -> dict:
+    """Everything a result file needs to say where it came from."""
+    return {
+        "git_commit": git_commit(),
+        "versions": versions(),
+        "cpu_count": os.cpu_count(),
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write a file so that a reader never sees it half-written (write to a temp file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_json(path: str | Path, obj) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=1, sort_keys=False) + "\n")
+
+
+def setup_torch(threads: int = 1) -> None:
+    """One torch thread per process and flushed denormals (an update was once 3x slower without)."""
+    import torch
+
+    torch.set_num_threads(threads)
+    torch.set_flush_denormal(True)

@@ -1,0 +1,140 @@
+"""The pymunk world of a scene: what blocks the agent's body (DESIGN.md, "The world").
+
+Walls are static segments, furniture and floor-standing objects static boxes; the agent is a
+kinematic circle of radius ``agent_radius`` (0.2 m). A position is free when the circle placed
+there overlaps nothing (touching is allowed: a contact counts only when it penetrates by more
+than ``TOUCH_EPS``, so that the 0.05 m furniture grid and the 0.25 m pose lattice never sit on a
+floating-point tie) and its centre lies on the floor (the union of the room outlines).
+
+A move is legal when the destination is free and the circle swept along the way touches
+nothing (a pymunk segment query of the agent's radius).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+
+from .scene import Scene
+
+AGENT_RADIUS = 0.2
+"""Radius of the agent's body in metres (DESIGN.md: "about 0.2 m")."""
+TOUCH_EPS = 1e-6
+"""Penetration in metres below which a contact is a touch, not a collision."""
+
+_AGENT_CATEGORY = 0b1
+_SCENERY_FILTER = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ _AGENT_CATEGORY)
+
+
+def points_on_floor(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Whether points lie on the floor: inside or on the boundary of some room outline.
+
+    ``x``, ``y``: arrays of one shape; returns a bool array of that shape. The boundary counts
+    as floor so that doorways (shared edges between rooms) are floor; outer boundaries are
+    walls, which the body test rules out anyway.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    out = np.zeros(np.broadcast(x, y).shape, dtype=bool)
+    for room in scene.rooms:
+        out |= _in_closed_polygon(x, y, np.asarray(room.outline, dtype=float))
+    return out
+
+
+def _in_closed_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Even-odd test vectorized over points, with the boundary counted as inside."""
+    inside = np.zeros(np.broadcast(x, y).shape, dtype=bool)
+    on_edge = np.zeros_like(inside)
+    n = len(poly)
+    for k in range(n):
+        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % n]
+        crosses = (y0 > y) != (y1 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        inside ^= crosses & (xc > x)
+        # Edges are axis-aligned (the schema checks it), so "on the edge" is a box test.
+        on_edge |= (
+            (np.minimum(x0, x1) - 1e-9 <= x)
+            & (x <= np.maximum(x0, x1) + 1e-9)
+            & (np.minimum(y0, y1) - 1e-9 <= y)
+            & (y <= np.maximum(y0, y1) + 1e-9)
+        )
+    return inside | on_edge
+
+
+def _in_closed_polygon_scalar(x: float, y: float, poly) -> bool:
+    """Scalar twin of :func:`_in_closed_polygon` (numpy is slow for one point)."""
+    inside = False
+    n = len(poly)
+    for k in range(n):
+        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % n]
+        if min(x0, x1) - 1e-9 <= x <= max(x0, x1) + 1e-9 and min(y0, y1) - 1e-9 <= y <= max(y0, y1) + 1e-9:
+            return True
+        if (y0 > y) != (y1 > y) and x0 + (y - y0) * (x1 - x0) / (y1 - y0) > x:
+            inside = not inside
+    return inside
+
+
+class World:
+    """A scene's static geometry in a pymunk space, plus the agent's kinematic circle.
+
+    Attributes: ``scene``, ``space`` (pymunk.Space), ``agent_body``, ``agent_shape``,
+    ``agent_radius``, and ``shape_owner`` mapping each static shape to the id of what it stands
+    for (``"wall[3]"``, ``"bed_0"``, ``"GarbageCan_1"``), for error messages.
+    """
+
+    def __init__(self, scene: Scene, agent_radius: float = AGENT_RADIUS):
+        self.scene = scene
+        self.agent_radius = float(agent_radius)
+        self.space = pymunk.Space()
+        self.shape_owner: dict[pymunk.Shape, str] = {}
+        static = self.space.static_body
+        for k, (a, b) in enumerate(scene.walls):
+            self._add(pymunk.Segment(static, a, b, 0.0), f"wall[{k}]")
+        for box in scene.furniture + tuple(o for o in scene.objects if o.on is None):
+            self._add(pymunk.Poly(static, box.corners()), box.id)
+        self.agent_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.agent_shape = pymunk.Circle(self.agent_body, self.agent_radius)
+        # The agent never reports itself in its own queries.
+        self.agent_shape.filter = pymunk.ShapeFilter(
+            categories=_AGENT_CATEGORY, mask=pymunk.ShapeFilter.ALL_MASKS() ^ _AGENT_CATEGORY
+        )
+        self.space.add(self.agent_body, self.agent_shape)
+
+    def _add(self, shape: pymunk.Shape, owner: str) -> None:
+        self.space.add(shape)
+        self.shape_owner[shape] = owner
+
+    def on_floor(self, x: float, y: float) -> bool:
+        """Whether (x, y) is inside or on the boundary of a room outline."""
+        return any(_in_closed_polygon_scalar(x, y, room.outline) for room in self.scene.rooms)
+
+    def blockers(self, x: float, y: float) -> list[str]:
+        """Ids of what the agent's circle at (x, y) penetrates (walls as ``wall[k]``), sorted."""
+        self.agent_body.position = (float(x), float(y))
+        hits = self.space.shape_query(self.agent_shape)
+        owners = {
+            self.shape_owner[h.shape]
+            for h in hits
+            if any(p.distance < -TOUCH_EPS for p in h.contact_point_set.points)
+        }
+        return sorted(owners)
+
+    def is_free(self, x: float, y: float) -> bool:
+        """True when the agent's circle fits at (x, y) and (x, y) is on the floor."""
+        return self.on_floor(x, y) and not self.blockers(x, y)
+
+    def can_move(self, x0: float, y0: float, x1: float, y1: float) -> bool:
+        """True when the circle can slide from (x0, y0) to (x1, y1) without hitting anything.
+
+        The start is assumed free; the destination must be free and the segment swept by the
+        circle (a pymunk segment query of radius ``agent_radius - TOUCH_EPS``) must hit nothing.
+        """
+        return self.is_free(x1, y1) and self.sweep_clear(x0, y0, x1, y1)
+
+    def sweep_clear(self, x0: float, y0: float, x1: float, y1: float) -> bool:
+        """True when the circle swept from (x0, y0) to (x1, y1) penetrates nothing."""
+        hit = self.space.segment_query_first(
+            (float(x0), float(y0)), (float(x1), float(y1)), self.agent_radius - TOUCH_EPS, _SCENERY_FILTER
+        )
+        return hit is None
