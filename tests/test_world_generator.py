@@ -8,7 +8,15 @@ import pytest
 from ultra_lite.world import generator as gen
 from ultra_lite.world.graph import pose_graph
 from ultra_lite.world.lattice import GRID
-from ultra_lite.world.scene import ALL_TARGETS, APARTMENT, CATEGORIES, SCENES_DIR, TARGETS, load_scene, scene_ids
+from ultra_lite.world.scene import (
+    ALL_TARGETS,
+    APARTMENT,
+    CATEGORIES,
+    SCENES_DIR,
+    TARGETS,
+    load_scene,
+    scene_ids,
+)
 from ultra_lite.world.visibility import visibility_table
 
 ALL_IDS = [gen.scene_id(c, k) for c, k in gen.all_scene_specs()]
@@ -53,7 +61,10 @@ def test_room_outline_and_size(sid):
     x0, y0, x1, y1 = scene.bounds()
     assert 2.5 <= x1 - x0 <= 7.0 and 2.5 <= y1 - y0 <= 7.0
     # A wall along every outline edge.
-    edges = {tuple(sorted((room.outline[k], room.outline[(k + 1) % len(room.outline)]))) for k in range(len(room.outline))}
+    edges = {
+        tuple(sorted((room.outline[k], room.outline[(k + 1) % len(room.outline)])))
+        for k in range(len(room.outline))
+    }
     assert edges == {tuple(sorted(w)) for w in scene.walls}
 
 

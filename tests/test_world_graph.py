@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from world_helpers import box, rect_scene
+from test_world_helpers import box, rect_scene
 
 from ultra_lite.world.graph import PoseGraph, pose_graph
 from ultra_lite.world.lattice import GRID, Action, LatticePose, PoseError, apply_action_kinematics, to_lattice
@@ -26,7 +26,7 @@ def test_free_positions_respect_walls_and_furniture():
     world = World(SCENE)
     assert world.is_free(0.25, 0.25)  # 0.25 m from two walls
     assert not world.is_free(0.0, 0.75)  # on a wall
-    assert not world.is_free(1.75, 0.75)  # 0.02 m above the counter
+    assert not world.is_free(1.25, 0.95)  # 0.18 m from the counter
     assert not world.is_free(3.0, 0.75)  # off the floor
     assert world.blockers(1.25, 0.5) == ["counter_0"]
     assert world.blockers(0.1, 0.1) == ["wall[0]", "wall[3]"]
@@ -135,8 +135,8 @@ def test_unreachable_pocket_is_dropped_and_named():
     "pose, message",
     [
         ((0.3, 0.5, 0, 0), r"x=0\.3 is not a multiple of 0\.25"),
-        ((0.5, 0.5, 10, 0), r"heading=10 is not a multiple of 45"),
-        ((0.5, 0.5, 0, 15), r"horizon=15 is not one of \(-30, 0, 30\)"),
+        ((0.5, 0.5, 10, 0), r"heading=10(\.0)? is not a multiple of 45"),
+        ((0.5, 0.5, 0, 15), r"horizon=15(\.0)? is not one of \(-30, 0, 30\)"),
         ((1.25, 0.5, 0, 0), r"\(1\.25, 0\.5\) is inside or too close to counter_0"),
         ((0.0, 0.5, 0, 0), r"\(0\.0, 0\.5\) is inside or too close to wall\[3\]"),
         ((5.0, 0.5, 0, 0), r"\(5\.0, 0\.5\) is not on the floor"),

@@ -105,17 +105,17 @@ class BatchedImageGoalEnv(_BatchedNav):
     def __init__(self, scenes="meta_train", num_envs: int = 16, seed: int = 0,
                  max_steps: int = TRAIN_MAX_STEPS, width: int = 64, height: int = 64):
         super().__init__(scenes, num_envs, seed, max_steps, width, height)
-        self.spec = ImageGoalSpec(self.table)
+        self.goals = ImageGoalSpec(self.table)
         self.task: ImageGoalTask | None = None
         self._task_start: EpisodeStart | None = None
         self._goal = np.zeros_like(self._rgb)
 
     def set_task(self, task: ImageGoalTask | None) -> None:
         self.task = task
-        self._task_start = None if task is None else self.spec.start_from_task(task)
+        self._task_start = None if task is None else self.goals.start_from_task(task)
 
     def _next_start(self, k: int) -> EpisodeStart:
-        ep = self._task_start or self.spec.start_from_task(self.spec.sample_task(self.rng))
+        ep = self._task_start or self.goals.start_from_task(self.goals.sample_task(self.rng))
         g = self.table.images(np.array([ep.target_pose]))
         self._goal[k] = g[0]
         return ep
@@ -124,7 +124,7 @@ class BatchedImageGoalEnv(_BatchedNav):
         return {"goal_rgb": self._goal.copy()}
 
     def _success(self, k: int, g: int) -> bool:
-        return self.spec.is_success(self.core.starts[k], g)
+        return self.goals.is_success(self.core.starts[k], g)
 
 
 class BatchedObjectGoalEnv(_BatchedNav):
@@ -137,7 +137,7 @@ class BatchedObjectGoalEnv(_BatchedNav):
         if episodes is not None and isinstance(scenes, str):
             scenes = sorted({e.scene for e in episodes})
         super().__init__(scenes, num_envs, seed, max_steps, width, height)
-        self.spec = ObjectGoalSpec(self.table)
+        self.goals = ObjectGoalSpec(self.table)
         self.episodes = episodes
         self._next_episode = 0
         self.episode_index = np.full(num_envs, -1, dtype=np.int64)
@@ -145,13 +145,13 @@ class BatchedObjectGoalEnv(_BatchedNav):
 
     def _next_start(self, k: int) -> EpisodeStart:
         if self.episodes is None:
-            ep = self.spec.sample(self.rng)
+            ep = self.goals.sample(self.rng)
         elif self._next_episode < len(self.episodes):
-            ep = episode_start_from_fixed(self.spec, self.episodes[self._next_episode])
+            ep = episode_start_from_fixed(self.goals, self.episodes[self._next_episode])
             self.episode_index[k] = self._next_episode
             self._next_episode += 1
         else:
-            ep = self.core.starts[k] or episode_start_from_fixed(self.spec, self.episodes[0])
+            ep = self.core.starts[k] or episode_start_from_fixed(self.goals, self.episodes[0])
             self.episode_index[k] = -1
         self._cls[k] = ep.target_cls
         return ep
@@ -172,7 +172,7 @@ class BatchedObjectGoalEnv(_BatchedNav):
         return self.episodes is not None and self._next_episode >= len(self.episodes) and (self.episode_index < 0).all()
 
     def _goal_obs(self) -> dict:
-        return {"goal_class": self._cls.copy(), "goal_vector": self.spec.vectors[self._cls]}
+        return {"goal_class": self._cls.copy(), "goal_vector": self.goals.vectors[self._cls]}
 
     def _success(self, k: int, g: int) -> bool:
-        return self.spec.is_success(self.core.starts[k], g)
+        return self.goals.is_success(self.core.starts[k], g)

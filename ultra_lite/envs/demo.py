@@ -12,7 +12,7 @@ from ultra_lite.world.lattice import Action
 
 def shortest_path_actions(env) -> list[int]:
     """The actions that follow a shortest path from the env's current pose to success, then Done."""
-    core, spec = env.core, env.spec
+    core, spec = env.core, env.goals
     g = int(core.pose[0])
     s = env.table.scene_of[g]
     target = core.starts[0].target_label

@@ -98,7 +98,7 @@ class _NavEnv(gym.Env):
         return None
 
     def _success(self, k: int, g: int) -> bool:
-        return self.spec.is_success(self.core.starts[k], g)
+        return self.goals.is_success(self.core.starts[k], g)
 
 
 class ImageGoalEnv(_NavEnv):
@@ -107,13 +107,13 @@ class ImageGoalEnv(_NavEnv):
     def __init__(self, split: str = "meta_train", scenes=None, width: int = 64, height: int = 64,
                  render_mode: str | None = None):
         super().__init__(split, scenes, width, height, render_mode)
-        self.spec = ImageGoalSpec(self.table)
+        self.goals = ImageGoalSpec(self.table)
         self.observation_space = spaces.Dict({"rgb": self._rgb_space, "goal_rgb": self._rgb_space})
         self._goal = np.zeros(self._rgb_space.shape, dtype=np.uint8)
 
     def set_task(self, task: ImageGoalTask) -> tuple[dict, dict]:
         """Start an episode of a fixed task (s_0, s*, o*)."""
-        ep = self.spec.start_from_task(task)
+        ep = self.goals.start_from_task(task)
         self._goal = self.table.images(np.array([ep.target_pose]))[0]
         return self._begin(ep)
 
@@ -121,7 +121,7 @@ class ImageGoalEnv(_NavEnv):
         super().reset(seed=seed)
         options = dict(options or {})
         s = self._scene_option(options)
-        task = self.spec.sample_task(self.np_random, s)
+        task = self.goals.sample_task(self.np_random, s)
         task = ImageGoalTask(task.scene, options.get("pose") or task.start, options.get("target") or task.target)
         return self.set_task(task)
 
@@ -135,20 +135,20 @@ class ObjectGoalEnv(_NavEnv):
     def __init__(self, split: str = "train", scenes=None, width: int = 64, height: int = 64,
                  render_mode: str | None = None):
         super().__init__(split, scenes, width, height, render_mode)
-        self.spec = ObjectGoalSpec(self.table)
-        dim = self.spec.vectors.shape[1]
+        self.goals = ObjectGoalSpec(self.table)
+        dim = self.goals.vectors.shape[1]
         self.observation_space = spaces.Dict({
             "rgb": self._rgb_space,
             "goal_class": spaces.Discrete(len(ALL_TARGETS)),
-            "goal_vector": spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float32),
+            "goal_vector": spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32),  # unit-norm word vectors
         })
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         options = dict(options or {})
-        ep = self.spec.sample(self.np_random, self._scene_option(options), options.get("pose"), options.get("target"))
+        ep = self.goals.sample(self.np_random, self._scene_option(options), options.get("pose"), options.get("target"))
         return self._begin(ep)
 
     def _get_obs(self) -> dict:
         c = self.core.starts[0].target_cls
-        return {"rgb": self._rgb(), "goal_class": np.int64(c), "goal_vector": self.spec.vectors[c].copy()}
+        return {"rgb": self._rgb(), "goal_class": np.int64(c), "goal_vector": self.goals.vectors[c].copy()}

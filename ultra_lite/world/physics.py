@@ -6,8 +6,11 @@ there overlaps nothing (touching is allowed: a contact counts only when it penet
 than ``TOUCH_EPS``, so that the 0.05 m furniture grid and the 0.25 m pose lattice never sit on a
 floating-point tie) and its centre lies on the floor (the union of the room outlines).
 
-A move is legal when the destination is free and the circle swept along the way touches
-nothing (a pymunk segment query of the agent's radius).
+A move is legal when the destination is free and the circle swept along the way penetrates
+nothing: a shape query of a kinematic *capsule* (a pymunk Segment of the agent's radius from start
+to destination, exactly the swept area). Not ``Space.segment_query`` with a radius: Chipmunk
+walks its spatial index with the thin segment, so it misses a box whose bounding box lies within
+the radius but off the segment (a diagonal step clipping a furniture corner).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
+from .lattice import GRID
 from .scene import Scene
 
 AGENT_RADIUS = 0.2
@@ -23,7 +27,10 @@ TOUCH_EPS = 1e-6
 """Penetration in metres below which a contact is a touch, not a collision."""
 
 _AGENT_CATEGORY = 0b1
-_SCENERY_FILTER = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ _AGENT_CATEGORY)
+# The agent's shapes see the scenery but never themselves or each other.
+_AGENT_FILTER = pymunk.ShapeFilter(
+    categories=_AGENT_CATEGORY, mask=pymunk.ShapeFilter.ALL_MASKS() ^ _AGENT_CATEGORY
+)
 
 
 def points_on_floor(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -95,11 +102,12 @@ class World:
             self._add(pymunk.Poly(static, box.corners()), box.id)
         self.agent_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         self.agent_shape = pymunk.Circle(self.agent_body, self.agent_radius)
-        # The agent never reports itself in its own queries.
-        self.agent_shape.filter = pymunk.ShapeFilter(
-            categories=_AGENT_CATEGORY, mask=pymunk.ShapeFilter.ALL_MASKS() ^ _AGENT_CATEGORY
-        )
-        self.space.add(self.agent_body, self.agent_shape)
+        self.agent_shape.filter = _AGENT_FILTER
+        # The swept capsule of a move; its body stays at the origin, its endpoints are set per query.
+        self._sweep_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self._sweep_shape = pymunk.Segment(self._sweep_body, (0.0, 0.0), (GRID, 0.0), self.agent_radius)
+        self._sweep_shape.filter = _AGENT_FILTER
+        self.space.add(self.agent_body, self.agent_shape, self._sweep_body, self._sweep_shape)
 
     def _add(self, shape: pymunk.Shape, owner: str) -> None:
         self.space.add(shape)
@@ -112,13 +120,17 @@ class World:
     def blockers(self, x: float, y: float) -> list[str]:
         """Ids of what the agent's circle at (x, y) penetrates (walls as ``wall[k]``), sorted."""
         self.agent_body.position = (float(x), float(y))
-        hits = self.space.shape_query(self.agent_shape)
-        owners = {
-            self.shape_owner[h.shape]
-            for h in hits
-            if any(p.distance < -TOUCH_EPS for p in h.contact_point_set.points)
-        }
-        return sorted(owners)
+        return self._penetrated(self.agent_shape)
+
+    def _penetrated(self, shape: pymunk.Shape) -> list[str]:
+        hits = self.space.shape_query(shape)
+        return sorted(
+            {
+                self.shape_owner[h.shape]
+                for h in hits
+                if any(p.distance < -TOUCH_EPS for p in h.contact_point_set.points)
+            }
+        )
 
     def is_free(self, x: float, y: float) -> bool:
         """True when the agent's circle fits at (x, y) and (x, y) is on the floor."""
@@ -127,14 +139,11 @@ class World:
     def can_move(self, x0: float, y0: float, x1: float, y1: float) -> bool:
         """True when the circle can slide from (x0, y0) to (x1, y1) without hitting anything.
 
-        The start is assumed free; the destination must be free and the segment swept by the
-        circle (a pymunk segment query of radius ``agent_radius - TOUCH_EPS``) must hit nothing.
+        The destination must be free and the capsule swept by the circle must penetrate nothing.
         """
         return self.is_free(x1, y1) and self.sweep_clear(x0, y0, x1, y1)
 
     def sweep_clear(self, x0: float, y0: float, x1: float, y1: float) -> bool:
         """True when the circle swept from (x0, y0) to (x1, y1) penetrates nothing."""
-        hit = self.space.segment_query_first(
-            (float(x0), float(y0)), (float(x1), float(y1)), self.agent_radius - TOUCH_EPS, _SCENERY_FILTER
-        )
-        return hit is None
+        self._sweep_shape.unsafe_set_endpoints((float(x0), float(y0)), (float(x1), float(y1)))
+        return not self._penetrated(self._sweep_shape)

@@ -1,4 +1,4 @@
-"""Small hand-made scenes for the world tests."""
+"""Small hand-made scenes shared by the world tests (no tests of its own)."""
 
 from __future__ import annotations
 

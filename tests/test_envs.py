@@ -1,0 +1,195 @@
+"""The Gymnasium envs and the batched env: API, determinism, semantics, bad input."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import ultra_lite  # noqa: F401  (registers the envs)
+from ultra_lite.envs import IMAGE_GOAL_ID, OBJECT_GOAL_ID, ImageGoalTask
+from ultra_lite.envs.batched import BatchedImageGoalEnv, BatchedObjectGoalEnv
+from ultra_lite.envs.demo import shortest_path_actions
+from ultra_lite.world.lattice import Action, PoseError
+
+SCENES = ["kitchen_00", "bathroom_00"]
+
+
+@pytest.fixture(scope="module")
+def obj_env():
+    return gym.make(OBJECT_GOAL_ID, scenes=SCENES, render_mode="rgb_array").unwrapped
+
+
+@pytest.mark.parametrize("env_id", [IMAGE_GOAL_ID, OBJECT_GOAL_ID])
+def test_check_env(env_id):
+    env = gym.make(env_id, scenes=SCENES, render_mode="rgb_array")
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+@pytest.mark.parametrize("env_id", [IMAGE_GOAL_ID, OBJECT_GOAL_ID])
+def test_two_envs_with_one_seed_step_in_lockstep(env_id):
+    a = gym.make(env_id, scenes=SCENES)
+    b = gym.make(env_id, scenes=SCENES)
+    oa, ia = a.reset(seed=123)
+    ob, ib = b.reset(seed=123)
+    assert ia == ib
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        act = int(rng.integers(0, 6))
+        sa, sb = a.step(act), b.step(act)
+        for k in sa[0]:
+            assert np.array_equal(sa[0][k], sb[0][k])
+        assert sa[1:] == sb[1:]
+        if sa[2] or sa[3]:
+            break
+
+
+def test_registered_cap_truncates():
+    env = gym.make(OBJECT_GOAL_ID, scenes=SCENES)
+    env.reset(seed=0)
+    for t in range(50):
+        _, r, term, trunc, _ = env.step(int(Action.RotateLeft))
+        assert not term
+    assert trunc and t == 49
+    assert r == pytest.approx(-0.01)
+
+
+def test_info_keys_and_pinned_reset(obj_env):
+    obs, info = obj_env.reset(seed=1, options={"scene": "kitchen_00", "target": "Fridge" if "Fridge" in obj_env.goals.visible[0] else sorted(obj_env.goals.visible[0])[0]})
+    for key in ("scene", "pose", "target", "shortest_path_length", "collided"):
+        assert key in info
+    assert info["scene"] == "kitchen_00"
+    start = info["pose"]
+    obs2, info2 = obj_env.reset(seed=99, options={"scene": "kitchen_00", "pose": start, "target": info["target"]})
+    assert info2["pose"] == start and info2["shortest_path_length"] == info["shortest_path_length"]
+    assert np.array_equal(obs["rgb"], obs2["rgb"])
+
+
+def test_shortest_path_succeeds_with_reward_and_L(obj_env):
+    obs, info = obj_env.reset(seed=3)
+    actions = shortest_path_actions(obj_env)
+    assert len(actions) == info["shortest_path_length"]  # L - 1 moves, then Done
+    total = 0.0
+    for a in actions:
+        obs, r, term, trunc, info = obj_env.step(a)
+        total += r
+    assert term and info["success"] is True
+    assert r == 5.0 and total == pytest.approx(5.0 - 0.01 * (len(actions) - 1))
+
+
+def test_done_elsewhere_fails_and_terminates(obj_env):
+    obj_env.reset(seed=4)
+    _, r, term, _, info = obj_env.step(int(Action.Done))
+    assert term and info["success"] is False and r == pytest.approx(-0.01)
+
+
+def test_image_goal_success_is_target_position_and_heading():
+    env = gym.make(IMAGE_GOAL_ID, scenes=SCENES).unwrapped
+    obs, info = env.reset(seed=0, options={"scene": "kitchen_00"})
+    target = info["target"]
+    # Pin the start at the target with another horizon: Done succeeds at once (horizon is ignored).
+    start = (target[0], target[1], target[2], 30 if target[3] != 30 else 0)
+    obs, info = env.set_task(ImageGoalTask("kitchen_00", start, target))
+    assert info["shortest_path_length"] == 1
+    _, r, term, _, info = env.step(int(Action.Done))
+    assert info["success"] and r == 5.0
+    # Same position, other heading: not a success.
+    turned = (target[0], target[1], (target[2] + 45) % 360, 0)
+    env.set_task(ImageGoalTask("kitchen_00", turned, target))
+    _, _, _, _, info = env.step(int(Action.Done))
+    assert not info["success"]
+
+
+def test_goal_image_is_the_view_at_the_target():
+    env = gym.make(IMAGE_GOAL_ID, scenes=SCENES).unwrapped
+    obs, info = env.reset(seed=5)
+    target = info["target"]
+    obs2, _ = env.set_task(ImageGoalTask(info["scene"], target, target))
+    assert np.array_equal(obs["goal_rgb"], obs2["rgb"])
+
+
+def test_batched_matches_single_env_semantics():
+    b = BatchedObjectGoalEnv(SCENES, num_envs=4, seed=0, max_steps=10)
+    obs = b.reset()
+    assert obs["rgb"].shape == (4, 64, 64, 3) and obs["goal_vector"].dtype == np.float32
+    finished = 0
+    for _ in range(25):
+        obs, r, term, trunc, info = b.step(np.full(4, int(Action.RotateRight)))
+        assert r.dtype == np.float32 and r.shape == (4,)
+        finished += int((term | trunc).sum())
+        assert not term.any()
+    assert finished == 8  # every env truncated at steps 10 and 20, and autoreset
+
+
+def test_batched_autoreset_returns_new_first_obs():
+    b = BatchedObjectGoalEnv(SCENES, num_envs=2, seed=1, max_steps=50)
+    b.reset()
+    obs, r, term, trunc, info = b.step(np.array([int(Action.Done), int(Action.RotateLeft)]))
+    assert term[0] and not term[1]
+    assert b.core.steps[0] == 0 and b.core.steps[1] == 1
+    assert np.array_equal(obs["rgb"][0], b.table.images(b.core.pose[:1])[0])
+
+
+def test_batched_image_goal_task_runs_for_all_envs():
+    b = BatchedImageGoalEnv(SCENES, num_envs=3, seed=0)
+    task = b.goals.sample_task(np.random.default_rng(0))
+    b.set_task(task)
+    obs = b.reset()
+    assert (obs["goal_rgb"] == obs["goal_rgb"][0]).all()
+    assert [p for p in b.poses] == [task.start] * 3
+
+
+def test_batched_fixed_episodes_run_once_each():
+    from ultra_lite.envs.tasks import ObjectGoalEpisode
+
+    single = gym.make(OBJECT_GOAL_ID, scenes=SCENES).unwrapped
+    eps = []
+    for s in range(3):
+        _, info = single.reset(seed=s)
+        cat = info["scene"].rsplit("_", 1)[0]
+        eps.append(ObjectGoalEpisode(info["scene"], cat, info["pose"], info["target"], info["shortest_path_length"]))
+    b = BatchedObjectGoalEnv(SCENES, num_envs=2, seed=0, episodes=eps)
+    b.reset()
+    seen = []
+    while not b.exhausted:
+        _, _, term, trunc, info = b.step(np.full(2, int(Action.Done)))
+        seen += [int(i) for i, d in zip(info["episode_index"], term | trunc) if d and i >= 0]
+    assert sorted(seen) == [0, 1, 2]
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+def test_illegal_action_is_a_clear_error(obj_env):
+    obj_env.reset(seed=0)
+    with pytest.raises(ValueError, match="action=7"):
+        obj_env.step(7)
+    b = BatchedObjectGoalEnv(SCENES, num_envs=2, seed=0)
+    b.reset()
+    with pytest.raises(ValueError, match=r"action: \[-1\]"):
+        b.step(np.array([0, -1]))
+    with pytest.raises(ValueError, match="shape"):
+        b.step(np.array([0, 1, 2]))
+
+
+def test_unknown_scene_pose_and_target_are_clear_errors(obj_env):
+    with pytest.raises(ValueError, match="'living_room_99' is not one of"):
+        obj_env.reset(options={"scene": "living_room_99"})
+    with pytest.raises(PoseError, match="x=0.3"):
+        obj_env.reset(options={"scene": "kitchen_00", "pose": (0.3, 1.0, 0, 0)})
+    with pytest.raises(ValueError, match="'Television' is not a visible target class"):
+        obj_env.reset(options={"scene": "bathroom_00", "target": "Television"})
+    with pytest.raises(ValueError, match="unknown split"):
+        BatchedObjectGoalEnv("nonsense", num_envs=1)
+
+
+def test_fixed_episodes_regenerate_and_are_valid():
+    from ultra_lite.envs.episodes import PER_CATEGORY, generate_episodes
+    from ultra_lite.envs.tasks import load_episodes
+
+    for split in ("val", "test"):
+        eps = load_episodes(split)
+        assert eps == generate_episodes(split)
+        assert len(eps) == 4 * PER_CATEGORY[split]
+        assert sum(e.L >= 5 for e in eps) >= 0.3 * len(eps)  # a healthy share of long episodes
+    with pytest.raises(ValueError, match="split='train'"):
+        load_episodes("train")

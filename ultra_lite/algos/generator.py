@@ -1,0 +1,202 @@
+"""The task generator (Section 3.3): its walk, its reward (Eq. 3) and its update.
+
+Per task: :func:`generator_rollout` walks π_μ^G from s_0 and returns the task (s_0, s*, o*);
+after the meta-learner has trained on it, :func:`generator_reward` evaluates Eq. 3
+
+    R_G = k (1 − r) − λ n + η Σ_{s_t ∈ τ} Σ_{π' ∈ Π} KL(π'(·|s_t) ‖ π(·|s_t))
+
+and :func:`generator_update` applies REINFORCE with a learned baseline. The KL sum is computed
+by :func:`diversity_kl` with Π = the last four policies (:class:`PolicyHistory`, parameter
+snapshots evaluated on the *current* trajectory's states).
+
+Note on Π, read literally from Algorithm 1: μ is appended to Π right after it is updated, so the
+newest snapshot equals the policy that walks the next task and contributes KL = 0; the other
+three carry the diversity signal.
+
+How R_G is spread over the walk for REINFORCE (it sums to R_G): −λ for each action executed,
+η Σ_{π'} KL at each state, and k(1 − r) at the last state.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ultra_lite.agents.core import categorical_kl, categorical_logp_entropy, categorical_sample, images_to_tensor
+from ultra_lite.agents.generator import STOP, GeneratorPolicy
+from ultra_lite.envs.tasks import ImageGoalTask
+
+
+@dataclass
+class GeneratorRollout:
+    """One walk of π_μ^G: states s_0..s_n (n actions executed, n <= max_steps)."""
+
+    task: ImageGoalTask
+    """(s_0, s*, o*): scene, start pose, target pose (o* is the env's image at s*)."""
+    pose_indices: np.ndarray
+    """(n+1,) scene-local pose indices s_0..s_n."""
+    actions: np.ndarray
+    """(m,) actions chosen (0..4 moves, 5 = Stop); m = n, or n + 1 when it chose Stop."""
+    images: torch.Tensor
+    """(n+1, 3, H, W) the generator's views."""
+    step_frac: torch.Tensor
+    """(n+1,) steps taken / cap at each state."""
+    logp: torch.Tensor
+    """(m,) log π_μ(a_t | s_t), with graph."""
+    entropy: torch.Tensor
+    """(m,)"""
+    value: torch.Tensor
+    """(n+1,) baseline, with graph."""
+    distance: int
+    """Fewest actions from s_0 to s* (position and heading: the image-goal success test)."""
+
+    @property
+    def num_steps(self) -> int:
+        return len(self.pose_indices) - 1
+
+
+def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator) -> GeneratorRollout:
+    """Walk π_μ^G in ``runtime`` (an ``envs.runtime.SceneRuntime``) from pose ``start_index``
+    until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8)."""
+    graph, cap = runtime.graph, policy.max_steps
+    poses, actions, logps, ents, values, imgs, fracs = [int(start_index)], [], [], [], [], [], []
+    while True:
+        n = len(poses) - 1
+        img = images_to_tensor(runtime.images([poses[-1]]))
+        frac = torch.tensor([n / cap])
+        logits, value = policy(img, frac)
+        imgs.append(img)
+        fracs.append(frac)
+        values.append(value)
+        if n >= cap:
+            break
+        a = categorical_sample(logits, generator)
+        lp, ent = categorical_logp_entropy(logits, a)
+        actions.append(int(a))
+        logps.append(lp)
+        ents.append(ent)
+        if int(a) == STOP:
+            break
+        poses.append(int(graph.next_pose[poses[-1], int(a)]))
+    s0, sT = poses[0], poses[-1]
+    p0, pT = graph.poses[s0], graph.poses[sT]
+    mask = (graph.poses[:, 0] == pT[0]) & (graph.poses[:, 1] == pT[1]) & (graph.poses[:, 2] == pT[2])
+    distance = int(graph.distance_to(mask)[s0]) if tuple(p0[:3]) != tuple(pT[:3]) else 0
+    task = ImageGoalTask(runtime.scene.id, graph.pose_tuple(s0), graph.pose_tuple(sT))
+    return GeneratorRollout(
+        task=task, pose_indices=np.asarray(poses), actions=np.asarray(actions, dtype=np.int64),
+        images=torch.cat(imgs), step_frac=torch.cat(fracs),
+        logp=torch.cat(logps) if logps else torch.zeros(0), entropy=torch.cat(ents) if ents else torch.zeros(0),
+        value=torch.cat(values), distance=distance,
+    )
+
+
+class PolicyHistory:
+    """Π: parameter snapshots of the last ``maxlen`` generator policies (Algorithm 1, lines 23-26)."""
+
+    def __init__(self, maxlen: int = 4):
+        self.maxlen = maxlen
+        self.policies: deque[GeneratorPolicy] = deque(maxlen=maxlen)
+
+    def append(self, policy: GeneratorPolicy) -> None:
+        """Π.append(μ), dropping the oldest when full (``deque`` does the ``pop(0)``)."""
+        snap = copy.deepcopy(policy)
+        snap.requires_grad_(False)
+        self.policies.append(snap)
+
+    def __len__(self) -> int:
+        return len(self.policies)
+
+    def state_dicts(self) -> list[dict]:
+        return [p.state_dict() for p in self.policies]
+
+    def load_state_dicts(self, template: GeneratorPolicy, states: list[dict]) -> None:
+        self.policies.clear()
+        for s in states:
+            snap = copy.deepcopy(template)
+            snap.load_state_dict(s)
+            snap.requires_grad_(False)
+            self.policies.append(snap)
+
+
+@torch.no_grad()
+def diversity_kl(policy: GeneratorPolicy, history, images: torch.Tensor, step_frac: torch.Tensor) -> torch.Tensor:
+    """Σ_{π' ∈ Π} KL(π'(·|s_t) ‖ π(·|s_t)) at each state of the walk: ``(T,)``.
+
+    ``history``: a :class:`PolicyHistory` or a list of policies; ``images (T, 3, H, W)``,
+    ``step_frac (T,)`` the current trajectory's states. Zero for an empty Π.
+    """
+    policies = history.policies if isinstance(history, PolicyHistory) else history
+    out = torch.zeros(images.shape[0])
+    if not policies:
+        return out
+    logits = policy(images, step_frac)[0]
+    for old in policies:
+        out += categorical_kl(old(images, step_frac)[0], logits)
+    return out
+
+
+@dataclass(frozen=True)
+class GeneratorReward:
+    """The three terms of Eq. 3 and their sum."""
+
+    success_term: float
+    """k (1 − r)"""
+    step_term: float
+    """−λ n"""
+    diversity_term: float
+    """η · KL sum"""
+    total: float
+    """R_G"""
+
+
+def generator_reward(success_rate: float, num_steps: int, kl: float, k: float, lam: float, eta: float) -> GeneratorReward:
+    """Eq. 3: R_G = k (1 − r) − λ n + η · kl, with each term kept for the log."""
+    if not 0.0 <= success_rate <= 1.0:
+        raise ValueError(f"success_rate={success_rate}: must lie in [0, 1]")
+    if num_steps < 0:
+        raise ValueError(f"num_steps={num_steps}: must be >= 0")
+    success_term = k * (1.0 - success_rate)  # Eq. 1: R_f = k (1 − r)
+    step_term = -lam * num_steps
+    diversity_term = eta * kl  # Eq. 2: D, weighted by η
+    return GeneratorReward(success_term, step_term, diversity_term, success_term + step_term + diversity_term)
+
+
+def generator_update(policy: GeneratorPolicy, optimizer: torch.optim.Optimizer, rollout: GeneratorRollout,
+                     kl_per_state: torch.Tensor, success_rate: float, k: float, lam: float, eta: float,
+                     entropy_coef: float = 0.01, value_coef: float = 0.5, max_grad_norm: float = 10.0) -> dict:
+    """REINFORCE with a learned baseline on one walk, rewarded by Eq. 3 (Algorithm 1, line 22).
+
+    Per-state rewards (they sum to R_G): −λ per action executed, η·KL at every state, k(1 − r)
+    at the last; returns-to-go are undiscounted (a walk is at most the cap long).
+    """
+    n, T = rollout.num_steps, rollout.value.shape[0]
+    reward = eta * kl_per_state.clone()
+    reward[:n] -= lam
+    reward[-1] += k * (1.0 - success_rate)
+    returns = torch.flip(torch.cumsum(torch.flip(reward, [0]), 0), [0])  # (T,)
+    m = rollout.logp.shape[0]  # states where an action was chosen (all but a capped last one)
+    adv = (returns - rollout.value.detach())[:m]
+    loss_policy = -(rollout.logp * adv).sum()
+    loss_value = 0.5 * ((returns - rollout.value) ** 2).sum()
+    entropy = rollout.entropy.sum()
+    loss = (loss_policy + value_coef * loss_value - entropy_coef * entropy) / T
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(policy.parameters(), max_grad_norm)
+    optimizer.step()
+    terms = generator_reward(success_rate, n, float(kl_per_state.sum()), k, lam, eta)
+    return {
+        "reward/success_term": terms.success_term,
+        "reward/step_term": terms.step_term,
+        "reward/diversity_term": terms.diversity_term,
+        "reward/total": terms.total,
+        "generator/kl": float(kl_per_state.sum()),
+        "losses/generator_policy": float(loss_policy.detach()) / T,
+        "losses/generator_value": float(loss_value.detach()) / T,
+        "losses/generator_entropy": float(entropy.detach()) / max(m, 1),
+    }
