@@ -46,7 +46,7 @@ def test_two_envs_with_one_seed_step_in_lockstep(env_id):
 def test_registered_cap_truncates():
     env = gym.make(OBJECT_GOAL_ID, scenes=SCENES)
     env.reset(seed=0)
-    for t in range(50):
+    for t in range(50):  # noqa: B007 (t is checked after the loop)
         _, r, term, trunc, _ = env.step(int(Action.RotateLeft))
         assert not term
     assert trunc and t == 49

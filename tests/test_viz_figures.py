@@ -62,6 +62,7 @@ def test_trajectory_segments_equal_steps_and_are_coloured_by_option(scene, tmp_p
         np.testing.assert_allclose(seg, [rec["poses"][t][:2], rec["poses"][t + 1][:2]])
     assert len(by_gid(ax, "start")) == 1 and len(by_gid(ax, "end")) == 1
     assert len(by_gid(ax, "highlight")) == 2  # both Toasters outlined
+    assert fig._repr_png_().startswith(b"\x89PNG")  # how a notebook shows it
     path = save_figure(fig, tmp_path / "sub" / "traj")
     assert path.suffix == ".png" and path.stat().st_size > 1000
 

@@ -130,6 +130,9 @@ def test_stops_cleanly_and_snapshot():
     h = show(scene, records=[make_record()], port=None)
     html = h.snapshot_html()
     assert "__VISER_EMBED_DATA__" in html
+    pytest.importorskip("IPython")
+    assert "srcdoc" in h.show_in_notebook(snapshot=True).data  # static snapshot, kept in the notebook
+    assert h.show_in_notebook().src == h.url  # the live server in an IFrame
     port = h.port
     assert port_open("127.0.0.1", port)
     h.stop()

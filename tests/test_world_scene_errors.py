@@ -38,6 +38,11 @@ def test_bad_json_names_line_and_column(tmp_path):
         load_scene_file(_write(tmp_path, "{oops"))
 
 
+def _on_object(d: dict) -> dict:
+    """The first object standing on furniture."""
+    return next(o for o in d["objects"] if o["on"] is not None)
+
+
 def _mutate(good, fn):
     d = copy.deepcopy(good)
     fn(d)
@@ -80,6 +85,11 @@ def _mutate(good, fn):
             lambda d: d["rooms"][0].__setitem__("outline", [[0, 0], [3.1, 0], [3.1, 3], [0, 3]]),
             r"field 'rooms\[0\]\.outline\[1\]': vertex \[3\.1, 0\.0\] is not on the 0\.25 m lattice",
         ),
+        (
+            lambda d: _on_object(d)["z"].__setitem__(0, 0.1),
+            r"field 'objects\[\d+\]\.z': base 0\.1 is not the top",
+        ),
+        (lambda d: _on_object(d)["center"].__setitem__(0, 9.0), r"field 'objects\[\d+\]\.center': footprint"),
         (
             lambda d: d["walls"].__setitem__(0, [[0, 0], [0, 0]]),
             r"field 'walls\[0\]': segment has zero length",

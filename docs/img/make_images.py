@@ -5,7 +5,7 @@ The scenes, collisions, shortest distances, visibility and camera frames are the
 learner's runs are committed, and every picture says so in its title:
 
 * four **scripted sub-policies** (0: go straight, turn left when blocked; 1: turn right and
-  step; 2: turn left and step; 3: look around) and a **greedy master** that picks, every
+  step; 2: turn left and step; 3: zig-zag) and a **greedy master** that picks, every
   ``N = 3`` steps, the sub-policy whose next two calls bring the agent closest (true BFS
   distance) to a pose where the target is visible, then issues Done;
 * a **random-walk generator** whose walks grow longer with the task index (Figure 2);
@@ -29,7 +29,6 @@ from ultra_lite.render.camera import Camera
 from ultra_lite.viz import figures as F
 from ultra_lite.world.graph import pose_graph
 from ultra_lite.world.lattice import Action
-from ultra_lite.world.scene import load_scene
 
 OUT = Path(__file__).resolve().parent
 N = 3  # primitive steps per sub-policy call
@@ -45,7 +44,9 @@ def subpolicy_action(k: int, g, idx: int, t: int) -> int:
         return RR if (t % 2 == 0 or blocked) else MA
     if k == 2:
         return RL if (t % 2 == 0 or blocked) else MA
-    return (LD, LU, RL, RL)[t % 4]
+    if blocked:
+        return RR
+    return (MA, RL, MA, RR)[t % 4]  # zig-zag
 
 
 def run_subpolicy(g, k: int, idx: int, steps: int, t0: int = 0):
@@ -93,11 +94,13 @@ def pick_start(g, rng, dist, lo: int = 10, hi: int = 30) -> int:
     return int(rng.choice(cand))
 
 
-def curriculum(g, rng, start: int, n_tasks: int = 40) -> list[dict]:
+def curriculum(g, rng, start: int, n_tasks: int = 30) -> list[dict]:
     tasks = []
     for i in range(n_tasks):
-        length = int(2 + 0.6 * i + rng.integers(0, 3))
+        length = int(2 + 0.5 * i + rng.integers(0, 3))
         poses = [start]
+        for _ in range(int(rng.integers(0, 8))):  # face a random direction first
+            poses.append(int(g.next_pose[poses[-1], RL]))
         for _ in range(length):
             a = int(rng.choice([MA, RL, RR], p=[0.7, 0.15, 0.15]))
             poses.append(int(g.next_pose[poses[-1], a]))
@@ -138,9 +141,9 @@ def main() -> int:
     g = pose_graph("kitchen_01")
     recs = []
     for target in ("Fridge", "Microwave", "Toaster"):
-        start = pick_start(g, rng, g.distance_to_visible(target))
+        start = pick_start(g, rng, g.distance_to_visible(target), lo=16, hi=40)
         recs.append(greedy_episode(g, start, target))
-    fig = F.plot_trajectories(g.scene, recs[:1])
+    fig = F.plot_trajectories(g.scene, recs)
     fig.axes[0].set_title(fig.axes[0].get_title() + "\n" + tag.strip(), fontsize=10)
     F.save_figure(fig, OUT / "topdown_trajectories.png", close=True)
 
@@ -191,7 +194,6 @@ def main() -> int:
         F.save_figure(fig, OUT / "k_sweep.png", close=True)
     for p in sorted(OUT.glob("*.png")):
         print(p.relative_to(OUT.parent.parent), f"{p.stat().st_size // 1024} KiB")
-    _ = load_scene  # scenes are loaded through pose_graph
     return 0
 
 

@@ -26,7 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ultra_lite.agents.core import categorical_kl, categorical_logp_entropy, categorical_sample, images_to_tensor
+from ultra_lite.agents.core import (
+    categorical_kl,
+    categorical_logp_entropy,
+    categorical_sample,
+    images_to_tensor,
+)
 from ultra_lite.agents.generator import STOP, GeneratorPolicy
 from ultra_lite.envs.tasks import ImageGoalTask
 

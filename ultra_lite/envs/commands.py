@@ -32,7 +32,8 @@ def _bench(args) -> int:
         results["env"] = bench_env(args.scene, quick=args.quick)
         print(format_report(results["env"]))
     if args.what in ("train", "all"):
-        from ultra_lite.algos.bench import bench_train, format_report as fmt_train
+        from ultra_lite.algos.bench import bench_train
+        from ultra_lite.algos.bench import format_report as fmt_train
 
         results["train"] = bench_train(quick=args.quick)
         print(fmt_train(results["train"]))

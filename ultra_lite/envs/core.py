@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ultra_lite.envs.metrics import path_length_from_actions
 from ultra_lite.envs.runtime import SceneTable, word_vectors
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, ImageGoalTask, ObjectGoalEpisode
-from ultra_lite.envs.metrics import path_length_from_actions
 from ultra_lite.world.lattice import NUM_ACTIONS, Action, LatticePose, PoseError, from_lattice, to_lattice
 from ultra_lite.world.scene import ALL_TARGETS
 

@@ -111,7 +111,8 @@ def _run_local(todo, job_fn, out_dir, workers, bar) -> None:
 
 def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar) -> None:
     try:
-        from dask.distributed import Client, LocalCluster, as_completed as dask_completed
+        from dask.distributed import Client, LocalCluster
+        from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise RuntimeError("backend='dask' needs the optional extra: pip install 'ultra_lite[cluster]'") from None
     cluster = None

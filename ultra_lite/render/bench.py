@@ -33,8 +33,8 @@ def free_lattice_poses(scene: Scene, radius: float = AGENT_RADIUS) -> np.ndarray
     x0, y0, x1, y1 = scene.bounds()
     i = np.arange(int(np.floor(x0 / GRID)), int(np.ceil(x1 / GRID)) + 1)
     j = np.arange(int(np.floor(y0 / GRID)), int(np.ceil(y1 / GRID)) + 1)
-    I, J = np.meshgrid(i, j, indexing="ij")
-    X, Y = I * GRID, J * GRID
+    ii, jj = np.meshgrid(i, j, indexing="ij")
+    X, Y = ii * GRID, jj * GRID
     ok = np.zeros(X.shape, dtype=bool)
     for room in scene.rooms:
         ok |= _points_in_polygon(X, Y, room.outline)
@@ -47,7 +47,7 @@ def free_lattice_poses(scene: Scene, radius: float = AGENT_RADIUS) -> np.ndarray
         ddx = np.maximum(np.maximum(bx0 - X, X - bx1), 0)
         ddy = np.maximum(np.maximum(by0 - Y, Y - by1), 0)
         ok &= np.hypot(ddx, ddy) >= radius
-    pos = np.stack([I[ok], J[ok]], axis=-1)
+    pos = np.stack([ii[ok], jj[ok]], axis=-1)
     hv = np.array([(h, v) for h in range(NUM_HEADINGS) for v in range(len(HORIZONS_DEG))])
     P = np.concatenate([np.repeat(pos, len(hv), axis=0), np.tile(hv, (len(pos), 1))], axis=1)
     return P.astype(np.int64)

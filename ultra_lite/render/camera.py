@@ -56,8 +56,17 @@ Depth (``render_depth`` or ``Camera(depth=True)``): ``(H, W)`` float32 metres, t
 distance of each pixel's surface (the same ``t`` as above; floor/ceiling pixels by the row formulas;
 box tops by the top plane). Not along the pitched optical axis.
 
-Speed: everything is float32 and vectorized over a batch of poses (``render_batch``); the batch is
-internally processed in chunks of :data:`CHUNK` poses, ordered by horizon.
+Speed: everything is float32 and vectorized over a batch of poses (``render_batch``, processed in
+chunks of :data:`CHUNK` poses). Rays are cast against all walls and boxes at once with the segment /
+box axis outermost, so every numpy kernel runs over long contiguous ``(N, W)`` planes. Per column the
+box faces in front of the wall are sorted by distance (a packed ``int32`` key: distance bits with the
+face index in the low bits). The column is then cut into constant-label row *segments* at the
+projected face and background boundaries (a small sort of at most ``4 + 2k`` row numbers, ``k`` the
+number of visible faces); each segment's label (nearest covering face, else ceiling / wall /
+baseboard / floor) is found at the column level, written at its first row and carried down the
+column by a running maximum. A pixel's colour is then one table look-up: segments with a constant
+colour point into a per-batch table of column colours, floor and ceiling pixels into a per-camera
+table indexed by horizon, row and checker parity (precomputed per horizon and heading).
 """
 
 from __future__ import annotations
@@ -91,7 +100,7 @@ __all__ = [
 
 MIN_SIZE = 32
 MAX_SIZE = 128
-CHUNK = 128
+CHUNK = 64
 """Poses rendered together in one vectorized pass (keeps the working set in cache)."""
 
 _BIG = np.float32(100.0)
@@ -140,9 +149,28 @@ def shade(d):
 
 
 def _pack(rgb: np.ndarray) -> np.ndarray:
-    """Float RGB (..., 3) in 0..255 -> little-endian uint32 R | G << 8 | B << 16 | 255 << 24."""
+    """Float RGB (..., 3) in 0..255 -> uint32 ``R | G << 8 | B << 16`` (top byte 0)."""
     c = np.clip(rgb + 0.5, 0, 255).astype(np.uint32)
-    return (c[..., 0] | (c[..., 1] << 8) | (c[..., 2] << 16) | np.uint32(0xFF000000)).astype("<u4")
+    return c[..., 0] | (c[..., 1] << 8) | (c[..., 2] << 16)
+
+
+def _unpack_into(col: np.ndarray, out: np.ndarray) -> None:
+    """Packed ``(P,)`` uint32 colours (top byte 0) -> ``out``, a uint8 array of ``P * 3`` bytes.
+
+    Four pixels make three little-endian words, so this is five vector ops instead of a slow
+    strided 4-to-3 byte copy.
+    """
+    P = col.size
+    pad = (-P) % 4
+    if pad:
+        col = np.concatenate([col.reshape(-1), np.zeros(pad, dtype=np.uint32)])
+    q = col.reshape(-1, 4)
+    w = np.empty((len(q), 3), dtype="<u4")
+    p1, p2 = q[:, 1], q[:, 2]
+    np.bitwise_or(q[:, 0], p1 << 24, out=w[:, 0])
+    np.bitwise_or(p1 >> 8, p2 << 16, out=w[:, 1])
+    np.bitwise_or(p2 >> 16, q[:, 3] << 8, out=w[:, 2])
+    out.reshape(-1)[:] = w.view(np.uint8).reshape(-1)[: P * 3]
 
 
 def _check_size(name: str, value) -> int:
@@ -190,17 +218,17 @@ class Camera:
 
         # ---- per-horizon vertical shift (rows): y = cy - f (z - h) / d - shift[v]
         self._shift = np.array([f * math.tan(math.radians(hd)) for hd in HORIZONS_DEG], dtype=np.float64)
-        self._rows = np.arange(H, dtype=np.uint8)[None, :, None]
 
-        # ---- walls
+        # ---- walls, as (S, 1, 1) columns so they broadcast against (N, W) planes
         walls = np.array(scene.walls, dtype=np.float64).reshape(-1, 2, 2)
-        self._wax, self._way = walls[:, 0, 0].astype(f32), walls[:, 0, 1].astype(f32)
         ex, ey = walls[:, 1, 0] - walls[:, 0, 0], walls[:, 1, 1] - walls[:, 0, 1]
-        self._wex, self._wey = ex.astype(f32), ey.astype(f32)
         wl = np.hypot(ex, ey)
+        col3 = lambda a: np.asarray(a, dtype=f32).reshape(-1, 1, 1)  # noqa: E731
+        self._wax, self._way, self._wex, self._wey = col3(walls[:, 0, 0]), col3(walls[:, 0, 1]), col3(ex), col3(ey)
         self._wux, self._wuy = (ex / wl).astype(f32), (ey / wl).astype(f32)
         # a wall along y has an x normal: brighter
         self._wside = (_SIDE_Y + (_SIDE_X - _SIDE_Y) * np.abs(ey / wl)).astype(f32)
+        self._wbits = max(1, int(math.ceil(math.log2(max(len(walls), 2)))))
 
         # ---- boxes (furniture then objects)
         boxes = list(scene.furniture) + list(scene.objects)
@@ -226,6 +254,7 @@ class Camera:
         self._wall_rgb = np.array([p.wall for p in self._palettes], dtype=f32)
         self._trim_rgb = np.array([p.trim for p in self._palettes], dtype=f32)
         self._build_floor_ceiling_tables(ceiling)
+        self._nw_cache: dict[int, np.ndarray] = {}
 
     # ------------------------------------------------------------------ precomputation
     def _build_room_grid(self):
@@ -249,36 +278,56 @@ class Camera:
         return g[iy, ix]
 
     def _build_floor_ceiling_tables(self, ceiling_rgb):
-        H, f, h = self.height, self.f, self.camera_height
+        """Static colour table (room, horizon, row, checker parity) and the per-(horizon, heading)
+        floor coordinate tables.
+
+        Row r of horizon v is floor if it is below the horizon line, else ceiling (whose two parity
+        entries are equal), so one table serves both.
+        """
+        H, W, f, h = self.height, self.width, self.f, self.camera_height
         r = np.arange(H) + 0.5
         nv = len(HORIZONS_DEG)
-        fdist = np.full((nv, H), np.inf)
-        cdist = np.full((nv, H), np.inf)
-        for v in range(nv):
-            off = r - self.cy + self._shift[v]
-            with np.errstate(divide="ignore"):
-                fdist[v] = np.where(off > 0, f * h / np.where(off > 0, off, 1), np.inf)
-                coff = -off
-                cdist[v] = np.where(coff > 0, f * (self.wall_height - h) / np.where(coff > 0, coff, 1), np.inf)
+        off = r[None, :] - self.cy + self._shift[:, None]  # (nv, H): > 0 below the horizon
+        below = off > 0
+        with np.errstate(divide="ignore"):
+            fdist = np.where(below, f * h / np.where(below, off, 1), np.inf)
+            cdist = np.where(~below, f * (self.wall_height - h) / np.where(~below, -off, 1), np.inf)
         fd = np.minimum(fdist, 1e3)
+        cd = np.minimum(cdist, 1e3)
         # checker contrast fades as a pixel's floor footprint approaches the tile size
         footprint = np.maximum(fd * fd / (f * h), fd / f)
         contrast = np.clip(1.0 - (footprint / self._tile - 0.2) / 0.4, 0.0, 1.0)
-        sh = shade(fd.astype(np.float32)).astype(np.float64)
+        fsh = shade(fd.astype(np.float32)).astype(np.float64)[..., None]
+        csh = shade(cd.astype(np.float32)).astype(np.float64)[..., None]
+        ceil_rgb = csh * np.asarray(ceiling_rgb, dtype=np.float64)  # (nv, H, 3)
         tab = np.zeros((len(self._palettes), nv, H, 2, 3))
         for k, p in enumerate(self._palettes):
             a, b = np.array(p.floor[0], float), np.array(p.floor[1], float)
             mean = (a + b) / 2
             for par, tone in enumerate((a, b)):
-                tab[k, :, :, par] = sh[..., None] * (mean + contrast[..., None] * (tone - mean))
-        self._floor_tab = _pack(tab).reshape(-1)
-        self._floor_room_stride = nv * H * 2
+                floor_rgb = fsh * (mean + contrast[..., None] * (tone - mean))
+                tab[k, :, :, par] = np.where(below[..., None], floor_rgb, ceil_rgb)
+        self._static = _pack(tab).reshape(-1)
+        self._room_stride = nv * H * 2
+        # floor hit coordinates relative to the camera, in tiles (metres for apartments), per
+        # (row, horizon * 8 + heading, column); 0 on ceiling rows
+        d = np.where(below, fd, 0.0)  # (nv, H)
+        scale = 1.0 if self._multi else 1.0 / self._tile
+        fx = d[:, None, :, None] * self._dirx.astype(np.float64)[None, :, None, :] * scale  # (nv, 8, H, W)
+        fy = d[:, None, :, None] * self._diry.astype(np.float64)[None, :, None, :] * scale
+        self._ftx = np.ascontiguousarray(fx.reshape(nv * NUM_HEADINGS, H, W).transpose(1, 0, 2), dtype=np.float32)
+        self._fty = np.ascontiguousarray(fy.reshape(nv * NUM_HEADINGS, H, W).transpose(1, 0, 2), dtype=np.float32)
+        base = (2 * (np.arange(nv)[:, None] * H + np.arange(H)[None, :])).astype(np.int32)  # (nv, H)
+        self._fbase = np.ascontiguousarray(np.broadcast_to(base.T[:, :, None], (H, nv, W)))
+        self._roff = (np.arange(H, dtype=np.float32) + np.float32(0.5))[:, None]  # (H, 1)
         self._fdist = fdist.astype(np.float32)
         self._cdist = cdist.astype(np.float32)
-        cd = np.minimum(cdist, 1e3).astype(np.float32)
-        self._ceil_tab = _pack(shade(cd)[..., None].astype(np.float64) * np.asarray(ceiling_rgb, float))  # (nv, H)
-        self._floor_row0 = [int(np.argmax(np.isfinite(fdist[v]))) if np.isfinite(fdist[v]).any() else H
-                            for v in range(nv)]
+
+    def _nwidx(self, n: int) -> np.ndarray:
+        a = self._nw_cache.get(n)
+        if a is None:
+            a = self._nw_cache[n] = np.arange(n * self.width, dtype=np.int32)
+        return a
 
     # ------------------------------------------------------------------ public API
     @property
@@ -301,13 +350,14 @@ class Camera:
         return self.render(pose, depth=True)[1]
 
     def render_depth_batch(self, poses) -> np.ndarray:
+        """Depth of lattice poses ``(N, 4)``: (N, H, W) float32."""
         return self.render_batch(poses, depth=True)[1]
 
     def render_batch(self, poses, depth: bool | None = None, out: np.ndarray | None = None):
         """Render lattice poses ``(N, 4)`` int ``(i, j, h, v)`` -> uint8 ``(N, H, W, 3)``.
 
-        ``out``: optional preallocated uint8 (N, H, W, 3) array to write into. With depth (argument
-        or flag) returns ``(rgb, depth)`` with depth float32 (N, H, W).
+        ``out``: optional preallocated C-contiguous uint8 (N, H, W, 3) array to write into. With
+        depth (argument or flag) returns ``(rgb, depth)`` with depth float32 (N, H, W).
         """
         want_depth = self.depth if depth is None else bool(depth)
         poses = self._check_poses(poses)
@@ -315,25 +365,11 @@ class Camera:
         H, W = self.height, self.width
         if out is None:
             out = np.empty((n, H, W, 3), dtype=np.uint8)
-        elif out.shape != (n, H, W, 3) or out.dtype != np.uint8:
-            raise ValueError(f"render_batch: out must be uint8 {(n, H, W, 3)}, got {out.dtype} {out.shape}")
+        elif out.shape != (n, H, W, 3) or out.dtype != np.uint8 or not out.flags.c_contiguous:
+            raise ValueError(f"render_batch: out must be C-contiguous uint8 {(n, H, W, 3)}, got {out.dtype} {out.shape}")
         dep = np.empty((n, H, W), dtype=np.float32) if want_depth else None
-        if n:
-            order = np.argsort(poses[:, 3], kind="stable")
-            sp = poses[order]
-            identity = bool(np.all(np.diff(order) == 1))
-            for s in range(0, n, CHUNK):
-                idx = order[s:s + CHUNK]
-                img, d = self._render_chunk(sp[s:s + CHUNK], want_depth)
-                rgb = img.view(np.uint8).reshape(len(idx), H, W, 4)[..., :3]
-                if n <= CHUNK and identity:
-                    out[...] = rgb
-                    if want_depth:
-                        dep[...] = d
-                else:
-                    out[idx] = rgb
-                    if want_depth:
-                        dep[idx] = d
+        for s in range(0, n, CHUNK):
+            self._render_chunk(poses[s:s + CHUNK], out[s:s + CHUNK], None if dep is None else dep[s:s + CHUNK])
         return (out, dep) if want_depth else out
 
     def _check_poses(self, poses) -> np.ndarray:
@@ -359,176 +395,197 @@ class Camera:
         return arr
 
     # ------------------------------------------------------------------ the ray caster
-    def _render_chunk(self, poses: np.ndarray, want_depth: bool):
+    def _render_chunk(self, poses: np.ndarray, out: np.ndarray, dep_out):
         f32 = np.float32
         N = len(poses)
         H, W = self.height, self.width
-        f, cy, ch = f32(self.f), self.cy, f32(self.camera_height)
-        px = (poses[:, 0] * GRID).astype(f32)
-        py = (poses[:, 1] * GRID).astype(f32)
+        NW = N * W
+        f, ch = f32(self.f), f32(self.camera_height)
+        nw = self._nwidx(N).reshape(N, W)
         hh, vv = poses[:, 2], poses[:, 3]
-        dx, dy = self._dirx[hh], self._diry[hh]  # (N, W)
-        c0 = (cy - self._shift[vv]).astype(f32)[:, None]  # (N, 1): horizon row
-        rows = self._rows
+        PX = np.repeat((poses[:, 0] * GRID).astype(f32), W).reshape(N, W)
+        PY = np.repeat((poses[:, 1] * GRID).astype(f32), W).reshape(N, W)
+        C0 = np.repeat((self.cy - self._shift[vv]).astype(f32), W).reshape(N, W)  # horizon row
+        DX, DY = self._dirx[hh], self._diry[hh]  # (N, W)
 
-        # ---- nearest wall per column
-        apx = self._wax[None, :] - px[:, None]  # (N, S)
-        apy = self._way[None, :] - py[:, None]
-        tnum = (apx * self._wey - apy * self._wex)[:, None, :]
-        dx3, dy3 = dx[:, :, None], dy[:, :, None]
+        # ---- nearest wall per column: rays vs all segments, (S, N, W)
+        apx, apy = self._wax - PX, self._way - PY
         with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / (dx3 * self._wey - dy3 * self._wex)  # (N, W, S)
-            t = tnum * inv
-            s = (apx[:, None, :] * dy3 - apy[:, None, :] * dx3) * inv
+            inv = 1.0 / (DX * self._wey - DY * self._wex)
+            t = (apx * self._wey - apy * self._wex) * inv
+            s = (apx * DY - apy * DX) * inv
             ok = (t > _EPS) & (s >= f32(-1e-5)) & (s <= f32(1 + 1e-5))
         t = np.where(ok, t, _BIG)
-        wi = np.argmin(t, axis=-1)  # (N, W)
-        tw = np.take_along_axis(t, wi[..., None], axis=-1)[..., 0]  # (N, W)
+        low = np.int32((1 << self._wbits) - 1)
+        key = (t.view(np.int32) & ~low) | np.arange(len(t), dtype=np.int32)[:, None, None]
+        wi = key.min(axis=0) & low  # (N, W)
+        tw = np.take(t, wi * NW + nw)
 
-        # wall colour per column
-        hx, hy = px[:, None] + tw * dx, py[:, None] + tw * dy
+        # wall and baseboard colours per column
+        hx, hy = PX + tw * DX, PY + tw * DY
         along = hx * self._wux[wi] + hy * self._wuy[wi]
         foot = tw * self._dirlen[hh] / f
         stripe_c = np.clip(f32(1.5) - foot * f32(6.0), 0, 1)  # fade stripes when a column spans > ~0.1 m
-        stripe = f32(1.0) + f32(0.07) * stripe_c * np.where((along * f32(1 / 0.4)) % 1 < 0.5, f32(1), f32(-1))
-        wfac = self._wside[wi] * shade(tw) * stripe
+        stripe = f32(1.0) + f32(0.06) * stripe_c * np.where((along * f32(1 / 0.4)) % 1 < 0.5, f32(1), f32(-1))
+        side = self._wside[wi] * shade(tw)
         if self._multi:
             back = tw - f32(0.05)
-            room = self._room_lookup(px[:, None] + back * dx, py[:, None] + back * dy)
+            room = self._room_lookup(PX + back * DX, PY + back * DY)
             wall_rgb, trim_rgb = self._wall_rgb[room], self._trim_rgb[room]
         else:
             wall_rgb, trim_rgb = self._wall_rgb[0], self._trim_rgb[0]
-        wall_col = _pack(wall_rgb * wfac[..., None])  # (N, W)
-        trim_col = _pack(trim_rgb * (self._wside[wi] * shade(tw))[..., None])
         fy = f / tw
-        top_w = _row(c0 - (f32(self.wall_height) - ch) * fy, H)
-        bot_w = _row(c0 + ch * fy, H)
-        base_w = _row(c0 + (ch - f32(_BASEBOARD)) * fy, H)
+        top_w = _row(C0 - (f32(self.wall_height) - ch) * fy, H)
+        bot_w = _row(C0 + ch * fy, H)
+        base_w = _row(C0 + (ch - f32(_BASEBOARD)) * fy, H)
 
-        # ---- background: ceiling / wall / baseboard / floor
-        ceil = self._ceil_tab[vv][:, :, None]  # (N, H, 1)
-        img = np.where(rows < top_w[:, None, :], ceil, wall_col[:, None, :])
-        np.copyto(img, trim_col[:, None, :], where=(rows - base_w[:, None, :]) < (bot_w - base_w)[:, None, :])
-        dep = None
-        if want_depth:
-            dep = np.where(rows < top_w[:, None, :], self._cdist[vv][:, :, None], tw[:, None, :])
-        self._draw_floor(img, dep, px, py, dx, dy, vv, bot_w)
+        # ---- box faces in front of the wall, nearest first: (k, N, W)
+        k, faces = self._box_faces(PX, PY, DX, DY, hh, C0, tw, nw)
 
-        # ---- boxes
-        if len(self.boxes):
-            self._draw_boxes(img, dep, px, py, dx, dy, hh, vv, c0, tw)
-        return img, dep
+        # ---- colour table for this chunk: static | wall | baseboard | faces
+        S0 = len(self._static)
+        table = np.empty(S0 + NW * (2 + k), dtype=np.uint32)
+        table[:S0] = self._static
+        table[S0:S0 + NW] = _pack(wall_rgb * (side * stripe)[..., None]).reshape(-1)
+        table[S0 + NW:S0 + 2 * NW] = _pack(trim_rgb * side[..., None]).reshape(-1)
+        if k:
+            table[S0 + 2 * NW:] = faces["col"].reshape(-1)
 
-    def _draw_floor(self, img, dep, px, py, dx, dy, vv, bot_w):
-        """Floor checker from the floor hit's world coordinates, per horizon group (vv is sorted)."""
+        # ---- segments: start rows of every run of constant label, sorted per column
+        M = 4 + 2 * k
+        starts = np.empty((N, W, M), dtype=np.uint8)
+        starts[..., 0] = 0
+        starts[..., 1] = top_w
+        starts[..., 2] = base_w
+        starts[..., 3] = bot_w
+        if k:
+            starts[..., 4:4 + k] = faces["top"].transpose(1, 2, 0)
+            starts[..., 4 + k:] = faces["bot"].transpose(1, 2, 0)
+        starts.sort(axis=-1)
+        b = np.ascontiguousarray(starts.transpose(2, 0, 1))  # (M, N, W)
+        length = np.empty_like(b)
+        np.subtract(b[1:], b[:-1], out=length[:-1])
+        np.subtract(np.uint8(H), b[-1], out=length[-1])
+        # label at each segment start: 0 = textured (ceiling / floor), else a table index
+        val = np.where(b < top_w, 0, np.where(b < base_w, S0 + nw, np.where(b < bot_w, S0 + NW + nw, 0)))
+        if want_d := dep_out is not None:
+            segd = np.where((b < top_w) | (b >= bot_w), f32(np.nan), tw)
+            segz = np.where(b < top_w, f32(self.wall_height), f32(0.0))
+        for j in range(k - 1, -1, -1):
+            cov = (b >= faces["top"][j]) & (b < faces["bot"][j])
+            val = np.where(cov, S0 + (2 + j) * NW + nw, val)
+            if want_d:
+                segd = np.where(cov, faces["depth"][j], segd)
+                segz = np.where(cov, faces["zplane"][j], segz)
+        enc = val.astype(np.int32) | (np.arange(M, dtype=np.int32) << 24)[:, None, None]
+        # ---- per pixel: write each segment's code at its first row, carry it down the column
+        ids = np.zeros((H, N, W), dtype=np.int32)
+        nz = length > 0
+        ids.reshape(-1)[(b.astype(np.int32) * NW + nw)[nz]] = enc[nz]
+        for r in range(1, H):
+            np.maximum(ids[r], ids[r - 1], out=ids[r])
+        tex = self._floor_texture(PX, PY, hh, vv)  # (H, N, W) static-table indices
+        idx = np.maximum(ids & np.int32(0xFFFFFF), tex)
+        col = np.take(table, idx)  # (H, N, W)
+        _unpack_into(np.ascontiguousarray(col.transpose(1, 0, 2)), out)
+        if want_d:
+            g = (ids >> 24) * NW + nw
+            dconst = np.take(segd.reshape(-1), g)
+            zp = np.take(segz.reshape(-1), g)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                plane = f * (ch - zp) / (self._roff[:, :, None] - C0)
+            plane = np.clip(np.nan_to_num(plane, nan=_BIG, posinf=_BIG, neginf=_BIG), 0, _BIG)
+            dep_out[...] = np.where(np.isnan(dconst), plane, dconst).transpose(1, 0, 2)
+
+    def _floor_texture(self, PX, PY, hh, vv) -> np.ndarray:
+        """(H, N, W) int32 static-table index of the floor (checker) / ceiling at every pixel."""
         f32 = np.float32
-        H = self.height
-        N = len(vv)
-        bounds = np.flatnonzero(np.diff(vv)) + 1
-        starts = np.concatenate([[0], bounds]).astype(int)
-        ends = np.concatenate([bounds, [N]]).astype(int)
-        inv_tile = f32(1.0 / self._tile)
+        vh = vv * NUM_HEADINGS + hh
+        FX = self._ftx[:, vh]  # (H, N, W)
+        FY = self._fty[:, vh]
+        base = self._fbase[:, vv]
         off = f32(4096.0)
-        for a, b in zip(starts, ends, strict=True):
-            v = int(vv[a])
-            r0 = self._floor_row0[v]
-            if r0 >= H:
-                continue
-            d = self._fdist[v, r0:][None, :, None]  # (1, Hf, 1)
-            sl = slice(a, b)
-            if self._multi:
-                x = d * dx[sl, None, :] + px[sl, None, None]
-                y = d * dy[sl, None, :] + py[sl, None, None]
-                ix = (x * inv_tile + off).astype(np.int32)
-                iy = (y * inv_tile + off).astype(np.int32)
-                room = self._room_lookup(x, y)
-                idx = room * self._floor_room_stride + ((ix + iy) & 1)
-            else:
-                ix = (d * (dx[sl, None, :] * inv_tile) + (px[sl] * inv_tile + off)[:, None, None]).astype(np.int32)
-                iy = (d * (dy[sl, None, :] * inv_tile) + (py[sl] * inv_tile + off)[:, None, None]).astype(np.int32)
-                idx = (ix + iy) & 1
-            idx += (v * H + np.arange(r0, H, dtype=np.int32))[None, :, None] * 2
-            col = np.take(self._floor_tab, idx)
-            mask = self._rows[:, r0:] >= bot_w[sl, None, :]
-            np.copyto(img[sl, r0:], col, where=mask)
-            if dep is not None:
-                np.copyto(dep[sl, r0:], np.broadcast_to(d, mask.shape), where=mask)
+        if self._multi:
+            inv_tile = f32(1.0 / self._tile)
+            X, Y = FX + PX, FY + PY
+            ix = (X * inv_tile + off).astype(np.int32)
+            iy = (Y * inv_tile + off).astype(np.int32)
+            tex = ((ix + iy) & 1) | base
+            tex += self._room_lookup(X, Y) * np.int32(self._room_stride)
+            return tex
+        inv_tile = f32(1.0 / self._tile)
+        ix = (FX + (PX * inv_tile + off)).astype(np.int32)
+        iy = (FY + (PY * inv_tile + off)).astype(np.int32)
+        ix += iy
+        ix &= 1
+        ix |= base
+        return ix
 
-    def _draw_boxes(self, img, dep, px, py, dx, dy, hh, vv, c0, tw):
-        f32 = np.float32
-        H = self.height
+    def _box_faces(self, PX, PY, DX, DY, hh, C0, tw, nw):
+        """Visible box faces per column, nearest first -> ``(k, dict of (k, N, W) arrays)``.
+
+        Slab method per (box, column): the near face at ``t_in`` and the far face at ``t_out``
+        (whose visible part is the box's top, or bottom, surface); faces more than ``_WALL_TOL``
+        behind the nearest wall are dropped.
+        """
         B = len(self.boxes)
+        if B == 0:
+            return 0, {}
+        f32 = np.float32
+        N, W = PX.shape
+        NW = N * W
+        H = self.height
         f, ch = f32(self.f), f32(self.camera_height)
-        idx_x, idx_y = self._invdx[hh][:, :, None], self._invdy[hh][:, :, None]  # (N, W, 1)
-        tx0 = (self._bx0[None, :] - px[:, None])[:, None, :] * idx_x  # (N, W, B)
-        tx1 = (self._bx1[None, :] - px[:, None])[:, None, :] * idx_x
-        ty0 = (self._by0[None, :] - py[:, None])[:, None, :] * idx_y
-        ty1 = (self._by1[None, :] - py[:, None])[:, None, :] * idx_y
+        IDX, IDY = self._invdx[hh], self._invdy[hh]
+        c = lambda a: a[:, None, None]  # noqa: E731
+        tx0 = (c(self._bx0) - PX) * IDX  # (B, N, W)
+        tx1 = (c(self._bx1) - PX) * IDX
+        ty0 = (c(self._by0) - PY) * IDY
+        ty1 = (c(self._by1) - PY) * IDY
         txn, txf = np.minimum(tx0, tx1), np.maximum(tx0, tx1)
         tyn, tyf = np.minimum(ty0, ty1), np.maximum(ty0, ty1)
         tin, tout = np.maximum(txn, tyn), np.minimum(txf, tyf)
-        lim = (tw + _WALL_TOL)[:, :, None]
+        lim = tw + _WALL_TOL
         hit = (tin < tout) & (tout > _EPS)
-        near_ok = hit & (tin > _EPS) & (tin < lim)
-        far_ok = hit & (tout < lim)
-        tc = np.concatenate([tin, tout], axis=-1)  # (N, W, 2B): candidates near 0..B-1, far B..2B-1
-        okc = np.concatenate([near_ok, far_ok], axis=-1)
-        counts = okc.sum(axis=-1)
-        k = int(counts.max()) if counts.size else 0
+        tc = np.concatenate([tin, tout])  # (2B, N, W): near faces 0..B-1, far faces B..2B-1
+        okc = np.concatenate([hit & (tin > _EPS) & (tin < lim), hit & (tout < lim)])
+        k = int(okc.sum(axis=0).max())
         if k == 0:
-            return
-        bits = self._bbits
-        inf_bits = np.int32(0x7F800000)
-        low = np.int32((1 << bits) - 1)
-        key = np.where(okc, tc, np.float32(np.inf)).view(np.int32) & ~low
-        key |= np.arange(2 * B, dtype=np.int32)
+            return 0, {}
+        low = np.int32((1 << self._bbits) - 1)
+        key = np.where(okc, tc, f32(np.inf)).view(np.int32) & ~low
+        key |= np.arange(2 * B, dtype=np.int32)[:, None, None]
+        key = np.ascontiguousarray(key.reshape(2 * B, NW).T)  # (NW, 2B)
         key.sort(axis=-1)
-        key = key[..., :k]  # (N, W, k) nearest first
-        valid = key < inf_bits
+        key = np.ascontiguousarray(key[:, :k].T).reshape(k, N, W)  # nearest first
+        valid = key < np.int32(0x7F800000)
         ci = key & low
-        t = np.take_along_axis(tc, ci, axis=-1)
-        t = np.where(valid, t, _BIG)
+        t = np.where(valid, np.take(tc, ci * NW + nw), _BIG)
         far = ci >= B
         b = np.where(far, ci - B, ci)
         zb, zt = self._bzb[b], self._bzt[b]
-        # face brightness: near faces by orientation (+ dark vertical edges), far faces are tops/bottoms
-        xface = np.take_along_axis(txn > tyn, b, axis=-1)
-        hxk = px[:, None, None] + t * dx[:, :, None]
-        hyk = py[:, None, None] + t * dy[:, :, None]
+        # near faces: brightness by orientation, darkened near the box's vertical edges
+        xface = np.take(txn > tyn, b * NW + nw)
+        hxk, hyk = PX + t * DX, PY + t * DY
         edge_dist = np.where(
             xface,
             np.minimum(hyk - self._by0[b], self._by1[b] - hyk),
             np.minimum(hxk - self._bx0[b], self._bx1[b] - hxk),
         )
-        edge = edge_dist < t * (f32(0.7) / f)
-        fac = np.where(xface, f32(_SIDE_X), f32(_SIDE_Y)) * np.where(edge, f32(_EDGE), f32(1.0))
+        fac = np.where(xface, f32(_SIDE_X), f32(_SIDE_Y))
+        fac = np.where(edge_dist < t * (f32(0.7) / f), fac * f32(_EDGE), fac)
+        # far faces show as the top (or, above eye level, the bottom) surface
         fac = np.where(far, np.where(zt <= ch, f32(_TOP), f32(_BOTTOM)), fac) * shade(t)
-        col = _pack(self._bcol[b] * fac[..., None])  # (N, W, k)
         fy = f / t
-        top = _row(c0[:, :, None] - (zt - ch) * fy, H)
-        bot = _row(c0[:, :, None] - (zb - ch) * fy, H)
-        span = np.where(valid, bot - top, np.uint8(0)).astype(np.uint8)
-        # transpose to (N, k, W) so each rank is a contiguous (N, W) slab
-        top, span, col = (np.ascontiguousarray(a.transpose(0, 2, 1)) for a in (top, span, col))
-        if dep is not None:
-            tlo = np.where(far, np.take_along_axis(tin, b, axis=-1), t).transpose(0, 2, 1)
-            thi = t.transpose(0, 2, 1)
-            zp = np.where(far, np.where(zt <= ch, zt, zb), zt).transpose(0, 2, 1)
-            farT = far.transpose(0, 2, 1)
-            roff = (np.arange(H, dtype=np.float32)[None, :] + f32(0.5) - c0)[:, :, None]  # (N, H, 1)
-        rows = self._rows
-        for j in range(k - 1, -1, -1):
-            cover = (rows - top[:, j, None, :]) < span[:, j, None, :]
-            np.copyto(img, col[:, j, None, :], where=cover)
-            if dep is not None:
-                dj = np.broadcast_to(thi[:, j, None, :], cover.shape)
-                if farT[:, j].any():
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        plane = f * (ch - zp[:, j, None, :]) / roff
-                    plane = np.clip(np.nan_to_num(plane, nan=0.0, posinf=0.0, neginf=0.0),
-                                    tlo[:, j, None, :], thi[:, j, None, :])
-                    dj = np.where(farT[:, j, None, :], plane, dj)
-                np.copyto(dep, dj, where=cover)
+        top = _row(C0 - (zt - ch) * fy, H)
+        bot = _row(C0 - (zb - ch) * fy, H)
+        top = np.where(valid, top, np.uint8(H))
+        bot = np.where(valid, bot, np.uint8(H))
+        faces = {"col": _pack(self._bcol[b] * fac[..., None]), "top": top, "bot": bot}
+        # depth: near faces at t; tops/bottoms by their plane (NaN marks "plane")
+        faces["depth"] = np.where(far, f32(np.nan), t)
+        faces["zplane"] = np.where(zt <= ch, zt, zb)
+        return k, faces
 
 
 def _row(y, H: int) -> np.ndarray:
@@ -549,4 +606,3 @@ def _points_in_polygon(X: np.ndarray, Y: np.ndarray, poly) -> np.ndarray:
         xc = x0 + (Y - y0) * (x1 - x0) / (y1 - y0)
         inside ^= crosses & (xc > X)
     return inside
-

@@ -1,7 +1,8 @@
 """The paper's figures in matplotlib, as functions a notebook calls and the CLI saves.
 
-Every ``plot_*`` function returns a :class:`matplotlib.figure.Figure` built without pyplot (so a
-notebook shows it exactly once, and it is safe from threads); :func:`save_figure` writes it. The
+Every ``plot_*`` function returns a :class:`matplotlib.figure.Figure` built without pyplot (a
+:class:`NotebookFigure`: a notebook shows it exactly once, as the cell's value, and it is safe
+from threads); :func:`save_figure` writes it. The
 scene is drawn here with matplotlib patches (floor polygons, wall segments, furniture and
 object rectangles), so that figures do not depend on the raster renderer and their artists can
 be counted. Artists that carry data have a ``gid`` (``"trajectory"``, ``"task"``, ``"curve"``,
@@ -52,6 +53,7 @@ from ultra_lite.world.scene import Scene, load_scene
 __all__ = [
     "ACTION_NAMES",
     "FLOOR_COLORS",
+    "NotebookFigure",
     "SUBPOLICY_COLORS",
     "as_scene",
     "draw_scene",
@@ -59,6 +61,7 @@ __all__ = [
     "load_jobs",
     "load_records",
     "load_tasks",
+    "mean_ci95",
     "plot_action_distributions",
     "plot_curriculum",
     "plot_episode_strip",
@@ -67,8 +70,10 @@ __all__ = [
     "plot_subpolicy_grid",
     "plot_trajectories",
     "save_figure",
+    "split_k_suffix",
     "subpolicy_color",
     "subpolicy_consistency",
+    "t_quantile_975",
 ]
 
 ACTION_NAMES = tuple(a.name for a in Action)
@@ -152,8 +157,20 @@ def _darker(rgb, f: float = 0.6) -> tuple[float, float, float]:
     return tuple(f * v for v in rgb)
 
 
+class NotebookFigure(Figure):
+    """A pyplot-free :class:`~matplotlib.figure.Figure` that Jupyter shows as a PNG when it is a
+    cell's value, once (pyplot figures would be shown a second time by the inline backend)."""
+
+    def _repr_png_(self) -> bytes:
+        import io
+
+        buf = io.BytesIO()
+        self.savefig(buf, format="png", dpi=100, facecolor="white")
+        return buf.getvalue()
+
+
 def _new_figure(w: float, h: float) -> Figure:
-    return Figure(figsize=(w, h), dpi=100, layout="constrained")
+    return NotebookFigure(figsize=(w, h), dpi=100, layout="constrained")
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 150, close: bool = False) -> Path:
@@ -363,8 +380,9 @@ def draw_trajectory(ax, record: Mapping, color_by: str = "option", color=None, l
 
     ``color_by``: ``"option"`` (the sub-policy that acted), ``"time"`` (step index, viridis) or
     ``"none"`` (the single ``color``). In-place steps (rotations, looks, Done) are zero-length
-    segments and so invisible, but they are counted: ``len(segments) == len(poses) - 1``.
-    Marks the start (green circle + heading) and the end (red square + heading).
+    segments, counted all the same (``len(segments) == len(poses) - 1``), and rotations and looks
+    are also shown as small dots in the acting colour. Marks the start (green circle + heading)
+    and the end (red square + heading).
     """
     poses = _poses(record)
     n = max(len(poses) - 1, 0)
@@ -379,7 +397,13 @@ def draw_trajectory(ax, record: Mapping, color_by: str = "option", color=None, l
     lc = LineCollection(segs, colors=colors, linewidths=lw, capstyle="round", zorder=zorder,
                         alpha=alpha, gid="trajectory")
     ax.add_collection(lc)
-    out: dict[str, Any] = {"segments": lc, "start": None, "end": None}
+    out: dict[str, Any] = {"segments": lc, "start": None, "end": None, "turns": None}
+    # in-place steps (rotations, looks) would be invisible: a small dot in the acting colour
+    still = [t for t in range(n) if np.allclose(poses[t, :2], poses[t + 1, :2]) and
+             not np.allclose(poses[t, 2:], poses[t + 1, 2:])]
+    if still and markers:
+        out["turns"] = ax.scatter(poses[still, 0], poses[still, 1], s=26, c=[colors[t] for t in still],
+                                  edgecolors="white", linewidths=0.6, zorder=zorder + 1, alpha=alpha, gid="turns")
     if markers and len(poses):
         out["start"] = ax.scatter([poses[0, 0]], [poses[0, 1]], s=70, c=START_COLOR, edgecolors="black",
                                   linewidths=0.8, zorder=zorder + 2, gid="start")
@@ -476,7 +500,7 @@ def plot_trajectories(scene, records: Mapping | Sequence[Mapping], color_by: str
             title += f" — {sum(succ)}/{len(succ)} success"
     ax.set_title(title, fontsize=10)
     _style_map_axes(ax)
-    if legend:
+    if legend and records:
         extra = _marker_legend_handles(bool(class_targets), pose_targets)
         if color_by == "option":
             _option_legend(ax, all_opts, extra=extra, loc="upper left", bbox_to_anchor=(1.01, 1.0))
@@ -887,7 +911,8 @@ def plot_k_sweep(run_dir_or_jobs, methods: Sequence[str] | None = None, percent:
 
     Uses the jobs that record ``K`` (``job["K"]`` or ``config["K"]``); a method is drawn when it
     has at least two K values. Solid lines: all episodes; dashed: episodes with L >= 5.
-    ``percent`` (default: when every metric is <= 1) shows the metrics as percentages.
+    Metrics recorded as fractions (all <= 1) are shown as percentages (``percent``, default on
+    when the values are fractions or already look like percentages, i.e. <= 100).
     """
     jobs = load_jobs(run_dir_or_jobs) if isinstance(run_dir_or_jobs, (str, Path)) else list(run_dir_or_jobs)
     table: dict[str, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
@@ -900,9 +925,10 @@ def plot_k_sweep(run_dir_or_jobs, methods: Sequence[str] | None = None, percent:
         raise ValueError("plot_k_sweep: no method has results at two or more values of K")
     vals = [float(v) for m in order for ms in table[m].values() for mt in ms for v in mt.values()
             if isinstance(v, (int, float))]
+    fractions = bool(vals) and max(vals) <= 1.0
     if percent is None:
-        percent = bool(vals) and max(vals) <= 1.0
-    scale = 100.0 if percent else 1.0
+        percent = fractions or max(vals) <= 100.0
+    scale = 100.0 if (percent and fractions) else 1.0
     fig = _new_figure(9.0, 3.8)
     axes = [fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)]
     cmap = colormaps["tab10"]
@@ -992,9 +1018,13 @@ def plot_episode_strip(scene, record: Mapping, n_frames: int = 8, camera=None, i
     draw_scene(ax_map, scene, highlight=[tgt] if isinstance(tgt, str) else None, labels=True)
     draw_trajectory(ax_map, record, color_by="option")
     _draw_target(ax_map, tgt)
+    seen: Counter = Counter()
     for n, t in enumerate(steps):
         x, y = poses[t, :2]
-        ax_map.annotate(str(n + 1), (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7,
+        key = (round(x, 3), round(y, 3))
+        dx = 4 + 10 * seen[key]  # labels of poses at the same spot side by side
+        seen[key] += 1
+        ax_map.annotate(str(n + 1), (x, y), xytext=(dx, 4), textcoords="offset points", fontsize=7,
                         zorder=12, bbox={"boxstyle": "circle,pad=0.15", "fc": "white", "ec": "black", "lw": 0.5})
     ok = "success" if record.get("success") else "failure"
     ax_map.set_title(f"{scene.id} — {tgt if isinstance(tgt, str) else 'goal pose'} — {ok}", fontsize=9)

@@ -285,8 +285,10 @@ class ViewerHandle:
         if snapshot:
             import html
 
-            obj = HTML(f'<iframe srcdoc="{html.escape(self.snapshot_html(), quote=True)}" width="100%" '
-                       f'height="{height}" style="border:1px solid #ddd"></iframe>')
+            # wrapped in a div, as viser does, so that IPython does not suggest IFrame
+            obj = HTML(f'<div style="border:1px solid #ddd"><iframe srcdoc="'
+                       f'{html.escape(self.snapshot_html(), quote=True)}" width="100%" height="{height}" '
+                       f'style="border:none;display:block"></iframe></div>')
         else:
             obj = IFrame(self.url, width="100%", height=height)
         display(obj)

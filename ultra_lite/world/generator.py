@@ -355,9 +355,11 @@ class _Item:
     on: int | None = None
     """Index of the host furniture (objects only)."""
     edge: int | None = None
-    """Wall placements: the outline edge, the offset along it and the width/depth used."""
+    """Index of the outline edge it stands against (None when not against a wall)."""
     s: tuple[int, int] = (0, 0)
+    """Span along that edge, cm from its start."""
     t: tuple[int, int] = (0, 0)
+    """Span away from the wall (inward), cm."""
 
 
 @dataclass
@@ -400,28 +402,24 @@ def _place_on_wall(
 
 
 def _place_relative(rng, room: _Room, anchor: _Item, w: int, d: int, how: str) -> tuple | None:
-    """Beside the anchor against the same wall, or in front of it (as a coffee table)."""
+    """Beside the anchor against the same wall (a nightstand) or in front of it (a coffee table).
+
+    Returns (rect, edge, s-span, t-span) as :func:`_place_on_wall`, or None.
+    """
     edge = room.edges[anchor.edge]
     if how == "beside":
         gap = 5
         options = [(anchor.s[0] - gap - w, anchor.s[0] - gap), (anchor.s[1] + gap, anchor.s[1] + gap + w)]
-        order = rng.permutation(2)
-        for o in order:
+        for o in rng.permutation(2):
             s0, s1 = options[int(o)]
-            if s0 < 0 or s1 > edge.length:
-                continue
-            r = edge.rect(s0, s1, 0, d)
-            if room.fits(r):
+            if s0 >= 0 and s1 <= edge.length and room.fits(r := edge.rect(s0, s1, 0, d)):
                 return r, anchor.edge, (s0, s1), (0, d)
         return None
-    gap = _snap(rng, 40, 50)
-    mid = (anchor.s[0] + anchor.s[1]) // 2
-    s0 = mid - w // 2 // _STEP_CM * _STEP_CM
-    t0 = anchor.t[1] + gap
+    # In front: centred on the anchor (half-width snapped to 5 cm), 40-50 cm out, 30 cm to spare.
+    s0 = (anchor.s[0] + anchor.s[1]) // 2 - (w // 2) // _STEP_CM * _STEP_CM
+    t0 = anchor.t[1] + _snap(rng, 40, 50)
     r = edge.rect(s0, s0 + w, t0, t0 + d)
-    if room.fits(r, gap=30):
-        return r, None, (s0, s0 + w), (t0, t0 + d)
-    return None
+    return (r, None, (s0, s0 + w), (t0, t0 + d)) if room.fits(r, gap=30) else None
 
 
 def _place_free(rng, room: _Room, w: int, d: int, tries: int = 40) -> Rect | None:
@@ -513,6 +511,7 @@ def _place_on_host(rng, room: _Room, hosts: list[int], cls: str, w: int, d: int,
 
 
 def _place_on_floor(rng, room: _Room, spec: ObjectSpec, w: int, d: int, h: int):
+    """On the floor (``on`` null) against a wall, beside its anchor if it has one, or a switch."""
     if spec.floor == "switch":
         placed = _place_on_wall(rng, room, w, d)
         return None if placed is None else _Item(spec.cls, placed[0], SWITCH_Z_CM)

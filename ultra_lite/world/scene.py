@@ -306,11 +306,22 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
             ck.fail(f"objects[{k}].id", f"duplicate id {b.id!r}")
         if b.on is not None and b.on not in furn_ids:
             ck.fail(f"objects[{k}].on", f"{b.on!r} is not a furniture id of this scene")
+        if b.on is not None:
+            _check_on_host(ck, f"objects[{k}]", b, next(f for f in furniture if f.id == b.on))
         if b.kind not in ALL_TARGETS:
             ck.fail(f"objects[{k}].class", f"{b.kind!r} is not a target class ({', '.join(ALL_TARGETS)})")
         ids.add(b.id)
         objects.append(b)
     return Scene(sid, category, seed, wall_height, tuple(rooms), tuple(walls), tuple(furniture), tuple(objects))
+
+
+def _check_on_host(ck: _Checker, path: str, obj: Box, host: Box, tol: float = 1e-6) -> None:
+    """An object on furniture stands on its top, within its footprint."""
+    if abs(obj.z[0] - host.z[1]) > tol:
+        ck.fail(f"{path}.z", f"base {obj.z[0]!r} is not the top {host.z[1]!r} of its furniture {host.id!r}")
+    (ox0, oy0, ox1, oy1), (hx0, hy0, hx1, hy1) = obj.bounds, host.bounds
+    if ox0 < hx0 - tol or oy0 < hy0 - tol or ox1 > hx1 + tol or oy1 > hy1 + tol:
+        ck.fail(f"{path}.center", f"footprint {list(obj.bounds)} is not on its furniture {host.id!r} {list(host.bounds)}")
 
 
 def _list(ck: _Checker, d: dict, key: str) -> list:

@@ -18,8 +18,10 @@ Sample points: a 3x3 grid over the footprint (corners, edge midpoints, centre) p
 footprint point nearest to the camera, all pulled 1 cm inside the footprint so that a point is
 never exactly on a wall the object stands against. Taking the nearest point as a sample makes
 rule 1 equivalent to "the nearest point of the footprint is within max_dist" whenever that point
-is itself in view. This is a deliberately simple, documented stand-in for AI2-THOR's ray casts;
-the raster camera draws the same boxes, so what is visible here is what is drawn.
+is itself in view. This is a deliberately simple, documented stand-in for AI2-THOR's ray casts,
+using the same boxes, heights and field of view (``lattice.FOV_DEG``, ``CAMERA_HEIGHT``) as the
+raster camera; it tests a handful of points, not pixels, so the two can disagree at the margins
+(a sliver of an object at the image's edge).
 
 Everything is vectorized over camera positions: :func:`visibility_table` computes, for N floor
 positions and K instances, a ``(N, 8, 3, K)`` table over the 8 headings and 3 horizons.

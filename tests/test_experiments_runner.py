@@ -1,0 +1,82 @@
+"""The sweep runner: resumes after a kill without recomputing finished jobs; dask backend."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from ultra_lite.experiments.runner import Job, load_results, result_path, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def counting_job(method, seed, profile, run_dir):
+    """A stand-in job: counts its calls in the run dir, sleeps a little, returns fixed metrics."""
+    calls = Path(run_dir) / "calls"
+    calls.write_text(str(int(calls.read_text()) + 1 if calls.exists() else 1))
+    time.sleep(float(os.environ.get("FAKE_JOB_SLEEP", "0")))
+    v = 10.0 * seed + len(method)
+    return {"method": method.upper(), "metrics": {"success_all": v, "spl_all": v / 2, "success_l5": v / 3, "spl_l5": v / 4}}
+
+
+def test_local_sweep_writes_results_and_skips_finished(tmp_path):
+    jobs = [Job("aa", s, "smoke") for s in range(3)]
+    res = run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False)
+    assert [r["metrics"]["success_all"] for r in res] == [2.0, 12.0, 22.0]
+    assert all("git_commit" in r["provenance"] and "wall_time_s" in r for r in res)
+    mtimes = [result_path(tmp_path, j).stat().st_mtime_ns for j in jobs]
+    run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False)
+    assert [result_path(tmp_path, j).stat().st_mtime_ns for j in jobs] == mtimes
+    assert all((tmp_path / "runs" / j.key / "calls").read_text() == "1" for j in jobs)
+    assert len(load_results(tmp_path)) == 3
+
+
+def test_resume_after_kill_keeps_finished_jobs(tmp_path):
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(ROOT / 'tests')!r})
+        from test_experiments_runner import counting_job
+        from ultra_lite.experiments.runner import Job, run_sweep
+        run_sweep([Job("bb", s, "smoke") for s in range(4)], counting_job, {str(tmp_path)!r}, workers=1, progress=False)
+    """)
+    env = {**os.environ, "FAKE_JOB_SLEEP": "0.6"}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not result_path(tmp_path, Job("bb", 0, "smoke")).exists():
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "jobs").glob("*.json")}
+    assert 1 <= len(done_before) < 4
+    subprocess.run([sys.executable, "-c", script], env={**env, "FAKE_JOB_SLEEP": "0"}, check=True)
+    after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "jobs").glob("*.json")}
+    assert len(after) == 4
+    for name, mtime in done_before.items():
+        assert after[name] == mtime  # finished jobs were not recomputed
+        key = name.removesuffix(".json")
+        assert (tmp_path / "runs" / key / "calls").read_text() == "1"
+    assert not list((tmp_path / "jobs").glob(".*.tmp"))  # no half-written files
+
+
+def test_bad_arguments_are_clear_errors(tmp_path):
+    with pytest.raises(ValueError, match="backend='slurm'"):
+        run_sweep([Job("aa", 0, "smoke")], counting_job, tmp_path, backend="slurm", progress=False)
+    with pytest.raises(ValueError, match="workers=0"):
+        run_sweep([Job("aa", 0, "smoke")], counting_job, tmp_path, workers=0, progress=False)
+    (tmp_path / "jobs" / "zz__seed0.json").write_text("{not json")
+    with pytest.raises(ValueError, match="corrupt result file"):
+        load_results(tmp_path)
+
+
+def test_dask_backend_runs_a_two_job_sweep(tmp_path):
+    pytest.importorskip("dask.distributed")
+    jobs = [Job("cc", s, "smoke") for s in range(2)]
+    res = run_sweep(jobs, counting_job, tmp_path, workers=2, backend="dask", progress=False)
+    assert sorted(r["seed"] for r in res) == [0, 1]
+    assert json.loads(result_path(tmp_path, jobs[1]).read_text())["metrics"]["success_all"] == 12.0

@@ -1,0 +1,339 @@
+"""ULTRA meta-training: Algorithm 1 of the paper, line by line.
+
+::
+
+     1  randomly initialise θ, φ, μ
+     2  Π ← [ ]
+     3  while not converged:                                   (config.num_tasks tasks)
+     4-8    s_0 ← start; walk π_μ^G from s_0 to s_T; s* ← s_T, o* ← o_T; SetTask(s_0, s*, o*)
+     9-12   warm-up: W rollouts of π_{φ,θ}, each followed by an update of φ only
+    13      θ̃ ← θ
+    14-18   joint period: J rollouts of π_{φ,θ̃}, each followed by an update of φ and θ̃
+    20      θ ← θ + β(θ̃ − θ)                                  (Reptile, sub-policies only)
+    22      R_G by Eq. 3 from the success rate r; update π_μ^G
+    23-26   Π.append(μ), keeping the last four
+
+φ is re-initialised for every task (Section 3.4: "φ is randomly initialized at first"). One
+"rollout" is T steps of B envs that all run the task (an A2C batch; the pseudocode's
+``collect rollout`` / update pair), so W and J count updates. r is the success rate over every
+episode that finished during the task's W + J rollouts.
+
+Which tensors are which: ``meta_theta`` is θ; ``policy.theta`` is the working copy (θ during
+the warm-up, θ̃ during the joint period, reset to θ after Reptile); ``policy.phi`` is φ.
+
+:func:`meta_train` is the loop with logging, checkpoints and resume; :func:`run_task` is one
+iteration, callable from a notebook cell. Per-task log fields (``meta_train.jsonl``):
+
+========================  ================================================================
+``task``                  index i; ``scene``, ``start``, ``target`` the task's poses
+``generator/steps``       n, actions the generator executed (the curriculum)
+``generator/distance``    fewest actions from s_0 to s* (position and heading)
+``learner/success_rate``  r; ``learner/episodes`` how many episodes it is over
+``reward/*``              Eq. 3's three terms and R_G
+``losses/warmup_*``,      the A2C losses (means over the period)
+``losses/joint_*``
+``losses/generator_*``    μ's REINFORCE losses
+``reptile/step_norm``     ‖θ̃ − θ‖ before the Reptile step
+``charts/fps``            frames per second of the task (walk + W + J rollouts + updates)
+========================  ================================================================
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout
+from ultra_lite.algos.generator import (
+    PolicyHistory,
+    diversity_kl,
+    generator_rollout,
+    generator_update,
+)
+from ultra_lite.algos.reptile import reptile_step
+from ultra_lite.envs.batched import BatchedImageGoalEnv
+from ultra_lite.envs.tasks import ImageGoalTask
+from ultra_lite.provenance import setup_torch
+from ultra_lite.runs import (
+    STREAM_INIT,
+    STREAM_TASK,
+    MetaTrainConfig,
+    RunDir,
+    config_hash,
+    load_checkpoint,
+    load_state,
+    save_checkpoint,
+    seeded,
+)
+
+TIMING_KEYS = ("charts/fps", "time/task_s", "time/elapsed_s")
+"""Log fields that depend on the machine's speed (everything else is fixed by seed and profile)."""
+
+
+def make_learner(config: MetaTrainConfig, generator: torch.Generator):
+    """The meta-learner π_{φ,θ} for image goals (hierarchical, or flat for the ablation)."""
+    s = config.image_size
+    if config.policy == "hierarchical":
+        return HierarchicalPolicy(config.num_options, config.option_len, goal="image", height=s, width=s,
+                                  generator=generator)
+    if config.policy == "flat":
+        return FlatLSTMPolicy(goal="image", height=s, width=s, generator=generator)
+    raise ValueError(f"policy={config.policy!r}: expected 'hierarchical' or 'flat'")
+
+
+@dataclass
+class MetaLearnerState:
+    """Everything Algorithm 1 carries from one task to the next (and what a checkpoint holds)."""
+
+    config: MetaTrainConfig
+    env: BatchedImageGoalEnv
+    policy: torch.nn.Module
+    """π_{φ,θ}: ``policy.theta`` the working copy of θ, ``policy.phi`` = φ."""
+    meta_theta: torch.nn.Module
+    """θ, the meta parameters Reptile moves."""
+    meta_optimizer: torch.optim.Optimizer
+    """SGD(θ, lr=β): applies the Reptile pseudo-gradient."""
+    mu: GeneratorPolicy
+    """π_μ^G."""
+    mu_optimizer: torch.optim.Optimizer
+    history: PolicyHistory
+    """Π."""
+    starts: dict = field(default_factory=dict)
+    """scene id -> fixed start pose index (``config.start == "scene"``)."""
+    tasks_done: int = 0
+
+
+def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
+    """Algorithm 1, lines 1-2: randomly initialise θ, φ, μ; Π ← [ ]."""
+    rng, gen = seeded(config.seed, STREAM_INIT)
+    env = BatchedImageGoalEnv(config.scenes, config.num_envs, seed=config.seed,
+                              max_steps=config.max_episode_steps, width=config.image_size, height=config.image_size)
+    policy = make_learner(config, gen)
+    meta_theta = copy.deepcopy(policy.theta)
+    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen)
+    starts = {}
+    for sid, rt in zip(env.table.scene_ids, env.table.runtimes):
+        level = np.flatnonzero(rt.graph.poses[:, 3] == 1)  # horizon 0: episodes start looking ahead
+        starts[sid] = int(level[rng.integers(len(level))])
+    return MetaLearnerState(
+        config=config, env=env, policy=policy, meta_theta=meta_theta,
+        meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta),
+        mu=mu, mu_optimizer=torch.optim.Adam(mu.parameters(), lr=config.generator_lr),
+        history=PolicyHistory(config.history), starts=starts,
+    )
+
+
+def _update(loss: torch.Tensor, optimizers, params, max_grad_norm: float) -> None:
+    for opt in optimizers:
+        opt.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
+    for opt in optimizers:
+        opt.step()
+
+
+def _mean_stats(all_stats: list[dict], prefix: str) -> dict:
+    out = {}
+    for key in ("losses/policy", "losses/option", "losses/value", "losses/entropy"):
+        vals = [s[key] for s in all_stats if key in s]
+        if vals:
+            out[f"losses/{prefix}_{key.split('/')[1]}"] = float(np.mean(vals))
+    return out
+
+
+def run_task(ms: MetaLearnerState, task_index: int) -> dict:
+    """One iteration of Algorithm 1's while loop (lines 4-26) for task ``task_index``; returns
+    its log record. All draws come from generators seeded by (seed, task_index)."""
+    cfg, env, policy = ms.config, ms.env, ms.policy
+    rng, gen = seeded(cfg.seed, STREAM_TASK, task_index)
+    t0 = time.perf_counter()
+    scene_idx = int(rng.integers(len(env.table.scene_ids)))
+    scene_id, runtime = env.table.scene_ids[scene_idx], env.table.runtimes[scene_idx]
+
+    # Algorithm 1, line 4: s_0 <- e_i.start_state
+    if cfg.start == "scene":
+        s0 = ms.starts[scene_id]
+    else:
+        level = np.flatnonzero(runtime.graph.poses[:, 3] == 1)
+        s0 = int(level[rng.integers(len(level))])
+    # Lines 5-8: walk π_μ^G from s_0; s* <- s_T, o* <- o_T; SetTask(s_0, s*, o*)
+    if cfg.generator == "adversarial":
+        walk = generator_rollout(ms.mu, runtime, s0, gen)
+        task = walk.task
+        gen_steps, distance = walk.num_steps, walk.distance
+    elif cfg.generator == "random":
+        walk = None
+        task = env.spec.sample_task(rng, scene_idx)
+        start = env.spec.start_from_task(task)
+        gen_steps, distance = 0, start.L - 1
+    else:
+        raise ValueError(f"generator={cfg.generator!r}: expected 'adversarial' or 'random'")
+    env.set_task(task)
+
+    # Section 3.4: φ is randomly initialised for every task; the working copy starts at θ.
+    policy.reset_master(gen)
+    policy.theta.load_state_dict(ms.meta_theta.state_dict())
+    runner = Runner.start(env, policy)
+    episodes = Episodes()
+    frames = 0
+    K = getattr(policy, "num_options", 0)
+
+    # Lines 9-12: warm-up period, W rollouts; φ <- φ + α∇_φ J (θ fixed: run under no_grad)
+    policy.train_shared = False
+    phi_opt = torch.optim.Adam(policy.master_parameters(), lr=cfg.master_lr)
+    warm_stats = []
+    for _w in range(cfg.warmup_updates):
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 10
+        loss, stats = a2c_loss(rollout, cfg.a2c, K)
+        _update(loss, [phi_opt], policy.master_parameters(), cfg.a2c.max_grad_norm)  # line 11
+        episodes.extend(rollout.episodes)
+        frames += rollout.num_frames
+        warm_stats.append(stats)
+
+    # Line 13: θ̃ = θ (policy.theta already holds θ: the warm-up did not touch it)
+    policy.train_shared = True
+    theta_opt = torch.optim.Adam(policy.shared_parameters(), lr=cfg.shared_lr)
+    # Lines 14-18: joint period, J rollouts; φ and θ̃ both take a step on each
+    joint_stats = []
+    for _j in range(cfg.joint_updates):
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 15
+        loss, stats = a2c_loss(rollout, cfg.a2c, K)
+        _update(loss, [phi_opt, theta_opt], list(policy.parameters()), cfg.a2c.max_grad_norm)  # lines 16-17
+        episodes.extend(rollout.episodes)
+        frames += rollout.num_frames
+        joint_stats.append(stats)
+
+    # Line 20: θ <- θ + β(θ̃ − θ), an SGD step on the pseudo-gradient θ − θ̃ (sub-policies only)
+    step_norm = reptile_step(ms.meta_theta.parameters(), policy.theta.parameters(), ms.meta_optimizer)
+    policy.theta.load_state_dict(ms.meta_theta.state_dict())
+
+    # Line 22: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G
+    r = episodes.success_rate()
+    record = {
+        "task": task_index, "scene": scene_id, "start": list(task.start), "target": list(task.target),
+        "generator/steps": gen_steps, "generator/distance": distance,
+        "learner/success_rate": r, "learner/episodes": episodes.count,
+        "learner/mean_length": float(np.mean(episodes.length)) if episodes.length else 0.0,
+    }
+    if walk is not None:
+        kl = diversity_kl(ms.mu, ms.history, walk.images, walk.step_frac)  # Eq. 2 over τ and Π
+        record.update(generator_update(ms.mu, ms.mu_optimizer, walk, kl, r, cfg.k, cfg.lam, cfg.eta))
+        # Lines 23-26: if len(Π) == 4: Π.pop(0); Π.append(μ)
+        ms.history.append(ms.mu)
+    record.update(_mean_stats(warm_stats, "warmup"))
+    record.update(_mean_stats(joint_stats, "joint"))
+    if K:
+        record["charts/subpolicy_steps"] = np.sum([s["charts/subpolicy_steps"] for s in joint_stats + warm_stats],
+                                                  axis=0).tolist()
+    dt = time.perf_counter() - t0
+    record["reptile/step_norm"] = step_norm
+    record["charts/frames"] = frames
+    record["charts/fps"] = frames / dt
+    record["time/task_s"] = dt
+    ms.tasks_done = task_index + 1
+    return record
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+
+def checkpoint_state(ms: MetaLearnerState) -> dict:
+    return {
+        "meta_theta": ms.meta_theta.state_dict(),
+        "meta_optimizer": ms.meta_optimizer.state_dict(),
+        "mu": ms.mu.state_dict(),
+        "mu_optimizer": ms.mu_optimizer.state_dict(),
+        "history": ms.history.state_dicts(),
+        "starts": dict(ms.starts),
+        "tasks_done": ms.tasks_done,
+    }
+
+
+def save_meta_checkpoint(ms: MetaLearnerState, path) -> Path:
+    meta = {"kind": "meta_train", "config_hash": config_hash(ms.config), "config": asdict(ms.config),
+            "tasks_done": ms.tasks_done}
+    return save_checkpoint(path, checkpoint_state(ms), meta)
+
+
+def restore_meta_learner(ms: MetaLearnerState, path) -> None:
+    """Load a meta-training checkpoint into ``ms`` (same config required)."""
+    state, _ = load_checkpoint(path, {"kind": "meta_train", "config_hash": config_hash(ms.config)})
+    load_state(ms.meta_theta, state["meta_theta"], "θ (encoder + sub-policies)", path)
+    ms.policy.theta.load_state_dict(ms.meta_theta.state_dict())
+    load_state(ms.mu, state["mu"], "the generator μ", path)
+    ms.meta_optimizer.load_state_dict(state["meta_optimizer"])
+    ms.mu_optimizer.load_state_dict(state["mu_optimizer"])
+    ms.history.load_state_dicts(ms.mu, state["history"])
+    ms.starts = dict(state["starts"])
+    ms.tasks_done = int(state["tasks_done"])
+
+
+def load_meta_theta(path, policy) -> dict:
+    """Load θ of a meta-training checkpoint into ``policy.theta``; returns the sidecar."""
+    state, meta = load_checkpoint(path, {"kind": "meta_train"})
+    load_state(policy.theta, state["meta_theta"], "θ (encoder + sub-policies)", path)
+    return meta
+
+
+# --------------------------------------------------------------------------- the loop
+
+
+def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_after: int | None = None,
+               progress: bool = True) -> MetaLearnerState:
+    """Run Algorithm 1 for ``config.num_tasks`` tasks.
+
+    With ``out`` the run is logged to ``out/meta_train.jsonl``, checkpointed every
+    ``config.checkpoint_every`` tasks (and at the end) and resumed from its last checkpoint if
+    the directory already holds one. ``stop_after`` ends the call after that many tasks in total
+    (an interruption on purpose, for tests and notebooks). Returns the final state (θ is
+    ``state.meta_theta``; ``meta_checkpoint_path(out)`` names the last checkpoint).
+    """
+    setup_torch()
+    ms = init_meta_learner(config)  # Algorithm 1, lines 1-2
+    run = RunDir(out) if out is not None else None
+    if run is not None:
+        latest = run.latest("meta_train")
+        if latest is not None:
+            restore_meta_learner(ms, latest)
+        run.truncate_log("meta_train", ms.tasks_done)
+    end = config.num_tasks if stop_after is None else min(config.num_tasks, stop_after)
+    bar = tqdm(range(ms.tasks_done, end), desc="meta-train", disable=not progress, initial=ms.tasks_done,
+               total=config.num_tasks, dynamic_ncols=True)
+    recent = []
+    t_start = time.perf_counter()
+    for i in bar:  # Algorithm 1, line 3: while not converged
+        record = run_task(ms, i)
+        record["time/elapsed_s"] = time.perf_counter() - t_start
+        recent = (recent + [record])[-20:]
+        bar.set_postfix({
+            "gen_steps": f"{np.mean([x['generator/steps'] for x in recent]):.1f}",
+            "dist": f"{np.mean([x['generator/distance'] for x in recent]):.1f}",
+            "r": f"{np.mean([x['learner/success_rate'] for x in recent]):.2f}",
+            "R_G": f"{np.mean([x.get('reward/total', 0.0) for x in recent]):.2f}",
+            "fps": f"{record['charts/fps']:.0f}",
+        })
+        if run is not None:
+            run.log("meta_train", record)
+            if ms.tasks_done % config.checkpoint_every == 0 or ms.tasks_done == config.num_tasks:
+                save_meta_checkpoint(ms, run.checkpoint(f"meta_train_{ms.tasks_done:06d}"))
+    if run is not None and ms.tasks_done == end and run.latest("meta_train") != run.checkpoint(
+            f"meta_train_{ms.tasks_done:06d}"):
+        save_meta_checkpoint(ms, run.checkpoint(f"meta_train_{ms.tasks_done:06d}"))
+    return ms
+
+
+def meta_checkpoint_path(out: str | Path) -> Path | None:
+    """The last meta-training checkpoint of a run directory."""
+    return RunDir(out).latest("meta_train")
+
+
+def task_of_record(record: dict) -> ImageGoalTask:
+    """The :class:`ImageGoalTask` a log record describes (for figures and replays)."""
+    return ImageGoalTask(record["scene"], tuple(record["start"]), tuple(record["target"]))

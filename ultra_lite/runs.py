@@ -1,0 +1,336 @@
+"""Run directories, checkpoints, seeding and the learner's config dataclasses and profiles.
+
+A run directory holds::
+
+    DIR/config.json          the full config (profile, seed, every setting)
+    DIR/provenance.json      git commit, versions, machine, time
+    DIR/meta_train.jsonl     one line per meta-training task (Algorithm 1's loop)
+    DIR/transfer.jsonl       one line per transfer validation
+    DIR/checkpoints/NAME.pt  state dicts (``torch.save``; loaded with ``weights_only=True``)
+    DIR/checkpoints/NAME.json   sidecar: what the .pt holds, its sha256, the config it was made with
+
+Determinism: every random draw of task ``i`` comes from generators seeded by ``(seed, stream, i)``
+(:func:`seeded`), never from global state, so a resumed run only needs the networks, the
+optimizers and Π from its last checkpoint to continue exactly where the uninterrupted run would.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ultra_lite.algos.a2c import A2CConfig
+from ultra_lite.provenance import atomic_write_json, provenance
+
+CHECKPOINT_SCHEMA = "ultra_lite.checkpoint/1"
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that is missing, corrupt, or does not match the config it is loaded into."""
+
+
+# --------------------------------------------------------------------------- configs
+
+
+@dataclass
+class MetaTrainConfig:
+    """Algorithm 1 (ULTRA meta-training). The paper leaves N, W, J, k, λ, η, β and the generator's
+    cap unstated; each value's reason is in its docstring."""
+
+    seed: int = 0
+    """Seeds every generator of the run (networks, tasks, sampling)."""
+    num_tasks: int = 150
+    """Tasks the generator proposes (iterations of Algorithm 1's while loop)."""
+    scenes: str = "meta_train"
+    """Split the tasks come from (60 scenes; no object labels are used)."""
+    num_envs: int = 16
+    """B envs, all running the current task: a rollout is (T, B) = 320 frames."""
+    image_size: int = 64
+    """Camera resolution (square)."""
+    max_episode_steps: int = 50
+    """Episode cap in meta-training (SAVN's training cap)."""
+    policy: str = "hierarchical"
+    """"hierarchical" (ULTRA) or "flat" (the "− hierarchical policy" ablation: Reptile on all but the goal embedding)."""
+    num_options: int = 7
+    """K sub-policies (the paper's default; Figure 5 sweeps 4..10)."""
+    option_len: int = 4
+    """N primitive steps per option: ~12 master decisions in a 50-step episode; one option can turn
+    90° or walk 1 m, a skill-sized chunk on a 0.25 m / 45° lattice."""
+    warmup_updates: int = 4
+    """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). A fresh master needs a few
+    updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
+    joint_updates: int = 4
+    """J: joint rollouts updating φ and θ̃ (lines 14-18); as many as the warm-up, so that r is
+    measured half on adaptation and half on joint training."""
+    master_lr: float = 1e-3
+    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates,
+    so 10x SAVN's 1e-4."""
+    shared_lr: float = 3e-4
+    """α for θ̃ (Adam, fresh per task). Smaller than φ's: θ̃ − θ is a few steps of this size."""
+    reptile_beta: float = 0.5
+    """β of θ ← θ + β(θ̃ − θ) (line 20). β = 1 would be plain sequential fine-tuning (the
+    "− meta-RL update" ablation); 0.5 averages over consecutive tasks."""
+    generator: str = "adversarial"
+    """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
+    training" ablation; μ is then not used)."""
+    generator_max_steps: int = 30
+    """The generator's step cap: 30 actions reach across the largest rooms (7 m = 28 cells)."""
+    generator_lr: float = 1e-3
+    """Adam step of μ: one walk per update, so a moderately fast learner."""
+    k: float = 1.0
+    """k of Eq. 3, the success-rate term's scale; sets the unit of R_G."""
+    lam: float = 0.02
+    """λ of Eq. 3: one extra step must lower r by 2% to pay, so the generator lengthens tasks
+    only while the learner still solves them (the "easiest task it cannot complete")."""
+    eta: float = 0.05
+    """η of Eq. 3: KL sums are ~0.1-1 nats over a walk; 0.05 keeps diversity a tie-breaker."""
+    history: int = 4
+    """|Π|: the last four policies (Section 3.3)."""
+    start: str = "scene"
+    """Where walks start: "scene" = one fixed start per scene (e_i.start_state; Figure 2 draws
+    tasks from one start) or "random" = a new random start per task."""
+    checkpoint_every: int = 25
+    """Tasks between checkpoints (a resumed run restarts at the last one)."""
+    a2c: A2CConfig = field(default_factory=A2CConfig)
+    """Actor-critic settings shared by warm-up and joint period."""
+
+
+@dataclass
+class TransferConfig:
+    """Meta-testing (Section 3.6): θ frozen, a new master with the word vector as goal."""
+
+    seed: int = 0
+    """Seeds the new master, the envs and the sampling."""
+    scenes: str = "train"
+    """Training split (20 scenes, object goal)."""
+    num_envs: int = 16
+    """B envs."""
+    updates: int = 300
+    """A2C updates of the master (each (T, B) frames)."""
+    master_lr: float = 1e-3
+    """Adam step of the new master (same as in meta-training)."""
+    freeze_shared: bool = True
+    """Freeze θ (the paper's meta-testing). False fine-tunes everything (the A3C-style baselines)."""
+    eval_every: int = 50
+    """Updates between validations (the best validation checkpoint is kept)."""
+    val_episodes: int = 0
+    """Validation episodes used per check (0 = all; a fixed, evenly spaced subset otherwise)."""
+    select_metric: str = "spl_all"
+    """Validation figure that picks the checkpoint ("success_all" or "spl_all")."""
+    eval_envs: int = 32
+    """Envs stepping the fixed evaluation episodes."""
+    a2c: A2CConfig = field(default_factory=A2CConfig)
+    """Actor-critic settings."""
+
+
+@dataclass
+class RunConfig:
+    """A whole ``ultra-lite train ultra`` run: meta-training, then transfer."""
+
+    profile: str = "quick"
+    """Profile the settings came from."""
+    seed: int = 0
+    """The run's seed (copied into both stages)."""
+    meta_train: MetaTrainConfig = field(default_factory=MetaTrainConfig)
+    transfer: TransferConfig = field(default_factory=TransferConfig)
+
+
+PROFILES: dict[str, dict] = {
+    # seconds: for tests
+    "smoke": {
+        "meta_train": dict(num_tasks=3, num_envs=4, warmup_updates=1, joint_updates=1, generator_max_steps=8,
+                           checkpoint_every=2, a2c=dict(rollout_steps=8)),
+        "transfer": dict(num_envs=4, updates=4, eval_every=2, val_episodes=8, eval_envs=8, a2c=dict(rollout_steps=8)),
+    },
+    # a few minutes: the README's command
+    "quick": {
+        "meta_train": dict(num_tasks=150),
+        "transfer": dict(updates=300, eval_every=60, val_episodes=200),
+    },
+    # tens of minutes
+    "full": {
+        "meta_train": dict(num_tasks=600, warmup_updates=6, joint_updates=6),
+        "transfer": dict(updates=1500, eval_every=150, val_episodes=0),
+    },
+}
+
+
+def _apply(obj, overrides: dict):
+    for k, v in overrides.items():
+        cur = getattr(obj, k)
+        if is_dataclass(cur) and isinstance(v, dict):
+            _apply(cur, v)
+        else:
+            setattr(obj, k, v)
+    return obj
+
+
+def make_config(profile: str = "quick", seed: int = 0) -> RunConfig:
+    """The settings of a profile ("smoke", "quick", "full") with ``seed``."""
+    if profile not in PROFILES:
+        raise ValueError(f"profile={profile!r}: expected one of {sorted(PROFILES)}")
+    p = PROFILES[profile]
+    cfg = RunConfig(profile=profile, seed=seed)
+    _apply(cfg.meta_train, p.get("meta_train", {}))
+    _apply(cfg.transfer, p.get("transfer", {}))
+    cfg.meta_train.seed = cfg.transfer.seed = seed
+    return cfg
+
+
+def config_from_dict(cls, d: dict):
+    """Rebuild a (nested) config dataclass from its ``asdict``; unknown keys are an error."""
+    out = cls()
+    unknown = sorted(set(d) - {f.name for f in fields(cls)})
+    if unknown:
+        raise ValueError(f"{cls.__name__}: unknown settings {unknown}")
+    for k, v in d.items():
+        cur = getattr(out, k)
+        setattr(out, k, config_from_dict(type(cur), v) if is_dataclass(cur) and isinstance(v, dict) else v)
+    return out
+
+
+def config_hash(cfg) -> str:
+    """sha256 of a config's canonical JSON (what a checkpoint must match to be resumed)."""
+    d = asdict(cfg) if is_dataclass(cfg) else cfg
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- seeding
+
+
+def seeded(seed: int, *key: int) -> tuple[np.random.Generator, torch.Generator]:
+    """A numpy Generator and a torch.Generator for one stream ``key`` of the run ``seed``
+    (``numpy.random.SeedSequence`` spawn keys: independent, reproducible, no global state)."""
+    ss = np.random.SeedSequence(seed, spawn_key=tuple(int(k) for k in key))
+    a, b = ss.generate_state(2, dtype=np.uint64)
+    return np.random.default_rng(int(a)), torch.Generator().manual_seed(int(b) & ((1 << 63) - 1))
+
+
+STREAM_INIT, STREAM_TASK, STREAM_TRANSFER, STREAM_EVAL = 0, 1, 2, 3
+
+
+# --------------------------------------------------------------------------- run directory
+
+
+class RunDir:
+    """A run's directory (module docstring: its layout)."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.checkpoints = self.path / "checkpoints"
+
+    def init(self, config) -> None:
+        """Create the directory and write config + provenance. An existing run must have the same
+        config (that is what lets it be resumed); otherwise this is an error."""
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.checkpoints.mkdir(exist_ok=True)
+        cfg = asdict(config) if is_dataclass(config) else config
+        cfile = self.path / "config.json"
+        if cfile.exists():
+            old = json.loads(cfile.read_text())
+            if old != cfg:
+                diff = sorted(k for k in set(old) | set(cfg) if old.get(k) != cfg.get(k))
+                raise ValueError(f"{cfile}: the run directory holds another config (differs in {diff}); "
+                                 "use a new --out or the same settings to resume")
+        else:
+            atomic_write_json(cfile, cfg)
+        atomic_write_json(self.path / "provenance.json", provenance())
+
+    def log_path(self, stream: str) -> Path:
+        return self.path / f"{stream}.jsonl"
+
+    def log(self, stream: str, record: dict) -> None:
+        with open(self.log_path(stream), "a") as f:
+            f.write(json.dumps(record) + "\n")
+
+    def read_log(self, stream: str) -> list[dict]:
+        p = self.log_path(stream)
+        if not p.exists():
+            return []
+        return [json.loads(line) for line in p.read_text().splitlines() if line.strip()]
+
+    def truncate_log(self, stream: str, keep: int) -> None:
+        """Keep the first ``keep`` records (after a resume: drop what the lost work had logged)."""
+        recs = self.read_log(stream)[:keep]
+        from ultra_lite.provenance import atomic_write_text
+
+        atomic_write_text(self.log_path(stream), "".join(json.dumps(r) + "\n" for r in recs))
+
+    def checkpoint(self, name: str) -> Path:
+        return self.checkpoints / f"{name}.pt"
+
+    def latest(self, prefix: str) -> Path | None:
+        """The highest-numbered ``prefix_NNNNNN.pt`` with its sidecar, or None."""
+        found = sorted(self.checkpoints.glob(f"{prefix}_*.pt")) if self.checkpoints.exists() else []
+        found = [p for p in found if p.with_suffix(".json").exists()]
+        return found[-1] if found else None
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+
+def save_checkpoint(path: str | Path, state: dict, meta: dict) -> Path:
+    """Write ``state`` (tensors, state dicts, numbers, strings) to ``path`` (.pt) and ``meta`` plus
+    the file's sha256 to the JSON sidecar; both atomically, the sidecar last."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    data = buf.getvalue()
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+    sidecar = {"schema": CHECKPOINT_SCHEMA, "file": path.name, "sha256": hashlib.sha256(data).hexdigest(),
+               "keys": sorted(state), **meta}
+    atomic_write_json(path.with_suffix(".json"), sidecar)
+    return path
+
+
+def load_checkpoint(path: str | Path, expect: dict | None = None) -> tuple[dict, dict]:
+    """Load a checkpoint written by :func:`save_checkpoint` -> ``(state, meta)``.
+
+    Raises :class:`CheckpointError` when the file or its sidecar is missing, the bytes do not
+    match the sidecar's sha256 (corrupt or truncated), torch cannot read it, or a key of
+    ``expect`` (e.g. ``{"kind": "meta_train", "config_hash": ...}``) differs from the sidecar."""
+    path = Path(path)
+    side = path.with_suffix(".json")
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such checkpoint")
+    if not side.is_file():
+        raise CheckpointError(f"{path}: its sidecar {side.name} is missing (an incomplete save?)")
+    try:
+        meta = json.loads(side.read_text())
+    except json.JSONDecodeError as e:
+        raise CheckpointError(f"{side}: not valid JSON ({e})") from None
+    if meta.get("schema") != CHECKPOINT_SCHEMA:
+        raise CheckpointError(f"{side}: schema {meta.get('schema')!r}, expected {CHECKPOINT_SCHEMA!r}")
+    data = path.read_bytes()
+    if hashlib.sha256(data).hexdigest() != meta.get("sha256"):
+        raise CheckpointError(f"{path}: contents do not match the sha256 in {side.name} (corrupt or truncated)")
+    for k, v in (expect or {}).items():
+        if meta.get(k) != v:
+            raise CheckpointError(f"{path}: {k} is {meta.get(k)!r}, expected {v!r} (a checkpoint of another run?)")
+    try:
+        state = torch.load(io.BytesIO(data), weights_only=True)
+    except Exception as e:  # noqa: BLE001 - any unpickling failure means an unreadable file
+        raise CheckpointError(f"{path}: torch could not read it ({type(e).__name__}: {e})") from None
+    return state, meta
+
+
+def load_state(module: torch.nn.Module, state: dict, what: str, path) -> None:
+    """``module.load_state_dict(state)`` with a :class:`CheckpointError` naming the mismatch."""
+    try:
+        module.load_state_dict(state)
+    except RuntimeError as e:
+        first = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise CheckpointError(f"{path}: {what} does not fit this model ({first}; "
+                              "was it saved with other settings, e.g. K or the image size?)") from None
