@@ -191,9 +191,12 @@ class MasterPolicy(nn.Module):
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.goal_net = nn.Linear(goal_in, goal_embed)
         self.lstm = nn.LSTMCell(feature_dim + goal_embed, hidden)
+        # Image goals: the Done and value heads also read cos(x, g), which is exactly 1 when the
+        # view is the goal image; a fresh master can learn "stop on a match" in a few updates.
+        extra = 1 if goal == "image" else 0
         self.option_head = nn.Linear(hidden, num_options)
-        self.done_head = nn.Linear(hidden, 1)
-        self.value_head = nn.Linear(hidden, 1)
+        self.done_head = nn.Linear(hidden + extra, 1)
+        self.value_head = nn.Linear(hidden + extra, 1)
         self.hidden = hidden
 
     def reset_parameters(self, generator: torch.Generator) -> None:
@@ -211,7 +214,8 @@ class MasterPolicy(nn.Module):
         """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each ->
         option logits ``(B, K)``, Done logit ``(B,)``, value ``(B,)``, new (h, c)."""
         h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
-        return self.option_head(h), self.done_head(h).squeeze(-1), self.value_head(h).squeeze(-1), (h, c)
+        z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
+        return self.option_head(h), self.done_head(z).squeeze(-1), self.value_head(z).squeeze(-1), (h, c)
 
 
 class HierarchicalPolicy(nn.Module):

@@ -170,8 +170,8 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         gen_steps, distance = walk.num_steps, walk.distance
     elif cfg.generator == "random":
         walk = None
-        task = env.spec.sample_task(rng, scene_idx)
-        start = env.spec.start_from_task(task)
+        task = env.goals.sample_task(rng, scene_idx)
+        start = env.goals.start_from_task(task)
         gen_steps, distance = 0, start.L - 1
     else:
         raise ValueError(f"generator={cfg.generator!r}: expected 'adversarial' or 'random'")

@@ -154,23 +154,48 @@ def _pack(rgb: np.ndarray) -> np.ndarray:
     return c[..., 0] | (c[..., 1] << 8) | (c[..., 2] << 16)
 
 
-def _unpack_into(col: np.ndarray, out: np.ndarray) -> None:
-    """Packed ``(P,)`` uint32 colours (top byte 0) -> ``out``, a uint8 array of ``P * 3`` bytes.
+def _pack_scaled(rgb: np.ndarray, idx, fac: np.ndarray) -> np.ndarray:
+    """``_pack(rgb[idx] * fac[..., None])`` without a trailing colour axis (which numpy loops over
+    slowly): ``rgb`` (K, 3) float32 table, ``idx`` int array or None (then ``rgb`` is one colour)."""
+    out = None
+    for ch in range(3):
+        c = rgb[..., ch] if idx is None else rgb[:, ch][idx]
+        v = c * fac
+        v += np.float32(0.5)
+        np.clip(v, 0, 255, out=v)
+        u = v.astype(np.uint32)
+        if ch:
+            u <<= 8 * ch
+            out |= u
+        else:
+            out = u
+    return out
 
-    Four pixels make three little-endian words, so this is five vector ops instead of a slow
+
+def _unpack_into(col: np.ndarray, out: np.ndarray, tmp: np.ndarray) -> None:
+    """Packed uint32 colours (top byte 0), C-contiguous, size ``P`` a multiple of 4 -> ``out``, a
+    C-contiguous uint8 array of ``P * 3`` bytes; ``tmp``: uint32 scratch of shape ``(2, P // 4)``.
+
+    Four pixels make three little-endian words, so this is a few vector ops instead of a slow
     strided 4-to-3 byte copy.
     """
     P = col.size
-    pad = (-P) % 4
-    if pad:
-        col = np.concatenate([col.reshape(-1), np.zeros(pad, dtype=np.uint32)])
     q = col.reshape(-1, 4)
-    w = np.empty((len(q), 3), dtype="<u4")
+    flat = out.reshape(-1)
+    direct = flat.size % 4 == 0
+    w = flat.view("<u4").reshape(-1, 3) if direct else np.empty((P // 4, 3), dtype="<u4")
+    a, b = tmp[0, : len(q)], tmp[1, : len(q)]
     p1, p2 = q[:, 1], q[:, 2]
-    np.bitwise_or(q[:, 0], p1 << 24, out=w[:, 0])
-    np.bitwise_or(p1 >> 8, p2 << 16, out=w[:, 1])
-    np.bitwise_or(p2 >> 16, q[:, 3] << 8, out=w[:, 2])
-    out.reshape(-1)[:] = w.view(np.uint8).reshape(-1)[: P * 3]
+    np.left_shift(p1, 24, out=a)
+    np.bitwise_or(q[:, 0], a, out=w[:, 0])
+    np.right_shift(p1, 8, out=a)
+    np.left_shift(p2, 16, out=b)
+    np.bitwise_or(a, b, out=w[:, 1])
+    np.right_shift(p2, 16, out=a)
+    np.left_shift(q[:, 3], 8, out=b)
+    np.bitwise_or(a, b, out=w[:, 2])
+    if not direct:
+        flat[:] = w.view(np.uint8).reshape(-1)[: flat.size]
 
 
 def _check_size(name: str, value) -> int:
@@ -255,6 +280,7 @@ class Camera:
         self._trim_rgb = np.array([p.trim for p in self._palettes], dtype=f32)
         self._build_floor_ceiling_tables(ceiling)
         self._nw_cache: dict[int, np.ndarray] = {}
+        self._ws_cache: dict[int, dict] = {}
 
     # ------------------------------------------------------------------ precomputation
     def _build_room_grid(self):
@@ -328,6 +354,29 @@ class Camera:
         if a is None:
             a = self._nw_cache[n] = np.arange(n * self.width, dtype=np.int32)
         return a
+
+    def _workspace(self, n: int) -> dict:
+        """Preallocated per-pixel buffers for a chunk of ``n`` poses (large temporaries are slow:
+        every fresh allocation of a megabyte costs page faults). Makes a Camera unsafe to use from
+        several threads at once."""
+        ws = self._ws_cache.get(n)
+        if ws is None:
+            if len(self._ws_cache) >= 3:
+                self._ws_cache.pop(next(iter(self._ws_cache)))
+            H, W = self.height, self.width
+            P = n * H * W
+            P4 = -(-P // 4) * 4
+            ws = {
+                "ids": np.empty((H, n, W), dtype=np.int32),
+                "fa": np.empty((H, n, W), dtype=np.float32),
+                "ia": np.empty((H, n, W), dtype=np.int32),
+                "ib": np.empty((H, n, W), dtype=np.int32),
+                "col": np.empty((H, n, W), dtype=np.uint32),
+                "colT": np.zeros(P4, dtype=np.uint32),
+                "tmp": np.empty((2, P4 // 4), dtype=np.uint32),
+            }
+            self._ws_cache[n] = ws
+        return ws
 
     # ------------------------------------------------------------------ public API
     @property
@@ -431,9 +480,8 @@ class Camera:
         if self._multi:
             back = tw - f32(0.05)
             room = self._room_lookup(PX + back * DX, PY + back * DY)
-            wall_rgb, trim_rgb = self._wall_rgb[room], self._trim_rgb[room]
         else:
-            wall_rgb, trim_rgb = self._wall_rgb[0], self._trim_rgb[0]
+            room = None
         fy = f / tw
         top_w = _row(C0 - (f32(self.wall_height) - ch) * fy, H)
         bot_w = _row(C0 + ch * fy, H)
@@ -446,8 +494,10 @@ class Camera:
         S0 = len(self._static)
         table = np.empty(S0 + NW * (2 + k), dtype=np.uint32)
         table[:S0] = self._static
-        table[S0:S0 + NW] = _pack(wall_rgb * (side * stripe)[..., None]).reshape(-1)
-        table[S0 + NW:S0 + 2 * NW] = _pack(trim_rgb * side[..., None]).reshape(-1)
+        wall_rgb = self._wall_rgb if self._multi else self._wall_rgb[0]
+        trim_rgb = self._trim_rgb if self._multi else self._trim_rgb[0]
+        table[S0:S0 + NW] = _pack_scaled(wall_rgb, room, side * stripe).reshape(-1)
+        table[S0 + NW:S0 + 2 * NW] = _pack_scaled(trim_rgb, room, side).reshape(-1)
         if k:
             table[S0 + 2 * NW:] = faces["col"].reshape(-1)
 
@@ -468,26 +518,39 @@ class Camera:
         np.subtract(np.uint8(H), b[-1], out=length[-1])
         # label at each segment start: 0 = textured (ceiling / floor), else a table index
         val = np.where(b < top_w, 0, np.where(b < base_w, S0 + nw, np.where(b < bot_w, S0 + NW + nw, 0)))
-        if want_d := dep_out is not None:
+        want_d = dep_out is not None
+        if want_d:
             segd = np.where((b < top_w) | (b >= bot_w), f32(np.nan), tw)
             segz = np.where(b < top_w, f32(self.wall_height), f32(0.0))
-        for j in range(k - 1, -1, -1):
-            cov = (b >= faces["top"][j]) & (b < faces["bot"][j])
-            val = np.where(cov, S0 + (2 + j) * NW + nw, val)
+        if k:
+            win = np.full(b.shape, k, dtype=np.uint8)  # nearest face covering the segment start
+            for j in range(k - 1, -1, -1):
+                cov = (b >= faces["top"][j]) & (b < faces["bot"][j])
+                win = np.where(cov, np.uint8(j), win)
+            anyf = win < k
+            winc = np.minimum(win, np.uint8(k - 1)).astype(np.int32)
+            val = np.where(anyf, (S0 + 2 * NW) + winc * NW + nw, val)
             if want_d:
-                segd = np.where(cov, faces["depth"][j], segd)
-                segz = np.where(cov, faces["zplane"][j], segz)
+                g = winc * NW + nw
+                segd = np.where(anyf, np.take(faces["depth"], g), segd)
+                segz = np.where(anyf, np.take(faces["zplane"], g), segz)
         enc = val.astype(np.int32) | (np.arange(M, dtype=np.int32) << 24)[:, None, None]
         # ---- per pixel: write each segment's code at its first row, carry it down the column
-        ids = np.zeros((H, N, W), dtype=np.int32)
+        ws = self._workspace(N)
+        ids = ws["ids"]
+        ids.fill(0)
         nz = length > 0
         ids.reshape(-1)[(b.astype(np.int32) * NW + nw)[nz]] = enc[nz]
         for r in range(1, H):
             np.maximum(ids[r], ids[r - 1], out=ids[r])
-        tex = self._floor_texture(PX, PY, hh, vv)  # (H, N, W) static-table indices
-        idx = np.maximum(ids & np.int32(0xFFFFFF), tex)
-        col = np.take(table, idx)  # (H, N, W)
-        _unpack_into(np.ascontiguousarray(col.transpose(1, 0, 2)), out)
+        idx = self._floor_texture(PX, PY, hh, vv, ws)  # (H, N, W) static-table indices, in ws["ia"]
+        low24 = ws["ib"]
+        np.bitwise_and(ids, np.int32(0xFFFFFF), out=low24)
+        np.maximum(idx, low24, out=idx)
+        col = np.take(table, idx, out=ws["col"])  # (H, N, W)
+        colT = ws["colT"]
+        np.copyto(colT[: N * H * W].reshape(N, H, W), col.transpose(1, 0, 2))
+        _unpack_into(colT, out, ws["tmp"])
         if want_d:
             g = (ids >> 24) * NW + nw
             dconst = np.take(segd.reshape(-1), g)
@@ -497,29 +560,35 @@ class Camera:
             plane = np.clip(np.nan_to_num(plane, nan=_BIG, posinf=_BIG, neginf=_BIG), 0, _BIG)
             dep_out[...] = np.where(np.isnan(dconst), plane, dconst).transpose(1, 0, 2)
 
-    def _floor_texture(self, PX, PY, hh, vv) -> np.ndarray:
-        """(H, N, W) int32 static-table index of the floor (checker) / ceiling at every pixel."""
+    def _floor_texture(self, PX, PY, hh, vv, ws) -> np.ndarray:
+        """(H, N, W) int32 static-table index of the floor (checker) / ceiling at every pixel, in
+        ``ws["ia"]`` (clobbers ``ws["fa"]`` and ``ws["ib"]``)."""
         f32 = np.float32
         vh = vv * NUM_HEADINGS + hh
-        FX = self._ftx[:, vh]  # (H, N, W)
-        FY = self._fty[:, vh]
-        base = self._fbase[:, vv]
         off = f32(4096.0)
-        if self._multi:
-            inv_tile = f32(1.0 / self._tile)
-            X, Y = FX + PX, FY + PY
-            ix = (X * inv_tile + off).astype(np.int32)
-            iy = (Y * inv_tile + off).astype(np.int32)
-            tex = ((ix + iy) & 1) | base
-            tex += self._room_lookup(X, Y) * np.int32(self._room_stride)
-            return tex
         inv_tile = f32(1.0 / self._tile)
-        ix = (FX + (PX * inv_tile + off)).astype(np.int32)
-        iy = (FY + (PY * inv_tile + off)).astype(np.int32)
-        ix += iy
-        ix &= 1
-        ix |= base
-        return ix
+        fa, ia, ib = ws["fa"], ws["ia"], ws["ib"]
+        if self._multi:
+            X = np.take(self._ftx, vh, axis=1) + PX
+            Y = np.take(self._fty, vh, axis=1) + PY
+            np.copyto(ia, X * inv_tile + off, casting="unsafe")
+            np.copyto(ib, Y * inv_tile + off, casting="unsafe")
+            ia += ib
+            ia &= 1
+            ia |= np.take(self._fbase, vv, axis=1)
+            ia += self._room_lookup(X, Y) * np.int32(self._room_stride)
+            return ia
+        np.take(self._ftx, vh, axis=1, out=fa)
+        fa += PX * inv_tile + off
+        np.copyto(ia, fa, casting="unsafe")  # truncation = floor (all positive)
+        np.take(self._fty, vh, axis=1, out=fa)
+        fa += PY * inv_tile + off
+        np.copyto(ib, fa, casting="unsafe")
+        ia += ib
+        ia &= 1
+        np.take(self._fbase, vv, axis=1, out=ib)
+        ia |= ib
+        return ia
 
     def _box_faces(self, PX, PY, DX, DY, hh, C0, tw, nw):
         """Visible box faces per column, nearest first -> ``(k, dict of (k, N, W) arrays)``.
@@ -581,7 +650,7 @@ class Camera:
         bot = _row(C0 - (zb - ch) * fy, H)
         top = np.where(valid, top, np.uint8(H))
         bot = np.where(valid, bot, np.uint8(H))
-        faces = {"col": _pack(self._bcol[b] * fac[..., None]), "top": top, "bot": bot}
+        faces = {"col": _pack_scaled(self._bcol, b, fac), "top": top, "bot": bot}
         # depth: near faces at t; tops/bottoms by their plane (NaN marks "plane")
         faces["depth"] = np.where(far, f32(np.nan), t)
         faces["zplane"] = np.where(zt <= ch, zt, zb)
