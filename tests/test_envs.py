@@ -193,3 +193,12 @@ def test_fixed_episodes_regenerate_and_are_valid():
         assert sum(e.L >= 5 for e in eps) >= 0.3 * len(eps)  # a healthy share of long episodes
     with pytest.raises(ValueError, match="split='train'"):
         load_episodes("train")
+
+
+def test_bench_env_reports_every_figure():
+    from ultra_lite.envs.bench import TARGETS, bench_env, format_report
+
+    res = bench_env("bathroom_00", quick=True)
+    for key in TARGETS:
+        assert res[key] > 0
+    assert "bathroom_00" in format_report(res)

@@ -54,7 +54,6 @@ class _BatchedNav:
         self.core = NavCore(self.table, num_envs, max_steps)
         self.num_envs = num_envs
         self.rng = np.random.default_rng(seed)
-        self._rgb = np.zeros((num_envs, height, width, 3), dtype=np.uint8)
 
     def _next_start(self, k: int) -> EpisodeStart:
         raise NotImplementedError
@@ -66,7 +65,7 @@ class _BatchedNav:
         raise NotImplementedError
 
     def _obs(self) -> dict:
-        return {"rgb": self.table.images(self.core.pose, out=self._rgb).copy(), **self._goal_obs()}
+        return {"rgb": self.table.images(self.core.pose), **self._goal_obs()}
 
     def reset(self, seed: int | None = None) -> dict:
         if seed is not None:
@@ -108,7 +107,7 @@ class BatchedImageGoalEnv(_BatchedNav):
         self.goals = ImageGoalSpec(self.table)
         self.task: ImageGoalTask | None = None
         self._task_start: EpisodeStart | None = None
-        self._goal = np.zeros_like(self._rgb)
+        self._goal = np.zeros((num_envs, height, width, 3), dtype=np.uint8)
 
     def set_task(self, task: ImageGoalTask | None) -> None:
         self.task = task

@@ -15,7 +15,7 @@ import numpy as np
 from ultra_lite.world.scene import load_scene
 
 TARGETS = {
-    "raw_renders_per_s_batch": (">=", 7000.0),
+    "raw_batch_renders_per_s": (">=", 7000.0),
     "env_steps_per_s_1": (">=", 50000.0),
     "env_steps_per_s_64": (">=", 500000.0),
     "reset_repeat_ms": ("<=", 50.0),
@@ -49,12 +49,20 @@ def bench_env(scene_id: str | None = None, quick: bool = False) -> dict:
     out["scene"] = scene_id
     scene = load_scene(scene_id)
 
+    # First reset of a scene: pose graph, visibility, distances, camera — nothing cached yet.
+    from ultra_lite.world import graph as graph_module
+
+    graph_module._GRAPHS.pop(scene_id, None)
+    get_runtime.cache_clear()
     t0 = time.perf_counter()
-    rt = get_runtime.__wrapped__(scene_id, 64, 64)  # a fresh runtime: first reset builds the graph cache
+    BatchedObjectGoalEnv([scene_id], num_envs=1, seed=0).reset()
     out["reset_first_ms"] = 1e3 * (time.perf_counter() - t0)
+    rt = get_runtime(scene_id, 64, 64)
     out["num_poses"] = int(len(rt.graph.poses))
 
-    out.update({f"raw_{k}": v for k, v in bench_render(scene, n=300 if quick else 2000).items()})
+    raw = bench_render(scene, n=300 if quick else 2000)
+    out["raw_single_renders_per_s"] = raw["single_renders_per_s"]
+    out["raw_batch_renders_per_s"] = raw["batch_renders_per_s"]
 
     world = World(scene)
     xs = rt.graph.poses[:200, 0] * 0.25
@@ -64,22 +72,36 @@ def bench_env(scene_id: str | None = None, quick: bool = False) -> dict:
         world.can_move(float(x), float(y), float(x) + 0.25, float(y))
     out["move_collision_us"] = 1e6 * (time.perf_counter() - t0) / len(xs)
 
-    for b in (1, 16, 64):
+    from ultra_lite.envs.nav_env import ObjectGoalEnv
+
+    single = ObjectGoalEnv(scenes=[scene_id])
+    single.reset(seed=0)
+    single.table.images(np.arange(single.table.num_poses))  # warm the cache: steps are look-ups
+    moves = np.random.default_rng(0).integers(0, 5, size=4096).tolist()  # no Done: one long episode
+    i = [0]
+
+    def one_step():
+        single.step(moves[i[0] & 4095])
+        i[0] += 1
+
+    dt, n = _timeit(one_step, min_time)
+    out["env_steps_per_s_1"] = n / dt
+
+    for b in (16, 64):
         env = BatchedObjectGoalEnv([scene_id], num_envs=b, seed=0)
         env.reset()
-        env.table.images(np.arange(env.table.num_poses))  # warm the cache: steps are look-ups
-        rng = np.random.default_rng(0)
-        acts = rng.integers(0, 5, size=(256, b))  # no Done: episodes run to the cap
+        env.table.images(np.arange(env.table.num_poses))
+        acts = np.random.default_rng(0).integers(0, 5, size=(256, b))  # no Done: episodes run to the cap
         i = [0]
 
-        def one(env=env, acts=acts, i=i):
+        def batch_step(env=env, acts=acts, i=i):
             env.step(acts[i[0] % 256])
             i[0] += 1
 
-        dt, n = _timeit(one, min_time)
+        dt, n = _timeit(batch_step, min_time)
         out[f"env_steps_per_s_{b}"] = n * b / dt
 
-    def reset_again():
+    def reset_again():  # a later reset of the same scene: everything is cached
         env.reset()
 
     dt, n = _timeit(reset_again, min_time)

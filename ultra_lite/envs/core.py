@@ -66,7 +66,7 @@ class NavCore:
         a = np.asarray(actions)
         if a.shape != (self.num_envs,):
             raise ValueError(f"actions: expected shape ({self.num_envs},), got {a.shape}")
-        if not np.issubdtype(a.dtype, np.integer) or a.min() < 0 or a.max() >= NUM_ACTIONS:
+        if a.dtype.kind not in "iu" or a.min() < 0 or a.max() >= NUM_ACTIONS:
             bad = a[(a < 0) | (a >= NUM_ACTIONS)] if np.issubdtype(a.dtype, np.number) else a
             raise ValueError(f"action: {bad.tolist()[:4]} is not one of the six actions 0..{NUM_ACTIONS - 1} ({', '.join(x.name for x in Action)})")
         a = a.astype(np.int64)
@@ -81,6 +81,19 @@ class NavCore:
         terminated = done
         truncated = ~done & (self.steps >= self.max_steps)
         return reward, terminated, truncated, success, collided
+
+    def step_one(self, action: int, is_success) -> tuple[float, bool, bool, bool, bool]:
+        """:meth:`step` for a single episode (``num_envs == 1``) in scalar code: the Gymnasium
+        env's hot path. Returns ``reward, terminated, truncated, success, collided``."""
+        g = int(self.pose[0])
+        collided = bool(self.table.collided[g, action])
+        g = int(self.table.next_pose[g, action])
+        self.pose[0] = g
+        self.steps[0] += 1
+        done = action == Action.Done
+        success = bool(done and is_success(0, g))
+        reward = REWARD_SUCCESS if success else REWARD_STEP
+        return reward, done, (not done) and self.steps[0] >= self.max_steps, success, collided
 
     def public_pose(self, k: int) -> tuple:
         g = int(self.pose[k])
@@ -107,6 +120,7 @@ class ObjectGoalSpec:
         self.table = table
         self.vectors, self.classes = word_vectors()
         # Per scene, per class present: success mask and distance (actions) to it.
+        self._starts: dict[tuple[int, str], np.ndarray] = {}
         self.visible: list[dict[str, np.ndarray]] = []
         self.dist: list[dict[str, np.ndarray]] = []
         for rt in table.runtimes:
@@ -120,14 +134,20 @@ class ObjectGoalSpec:
             self.dist.append(dist)
 
     def start_from(self, scene_idx: int, start, target: str) -> EpisodeStart:
+        """An episode from a public start pose ``(x, y, heading, horizon)`` (validated)."""
+        self._check_target(scene_idx, target)
+        return self._start_at(scene_idx, _local_index(self.table, scene_idx, start, "pose"), target, start)
+
+    def _check_target(self, scene_idx: int, target: str) -> None:
         if target not in self.visible[scene_idx]:
             sid = self.table.scene_ids[scene_idx]
             raise ValueError(f"target: {target!r} is not a visible target class of scene {sid!r} "
                              f"(have: {sorted(self.visible[scene_idx])})")
-        local = _local_index(self.table, scene_idx, start, "pose")
+
+    def _start_at(self, scene_idx: int, local: int, target: str, shown=None) -> EpisodeStart:
         d = int(self.dist[scene_idx][target][local])
         if d < 0:
-            raise PoseError(f"pose: {start!r} cannot reach a view of {target!r}")
+            raise PoseError(f"pose: {shown!r} cannot reach a view of {target!r}")
         g = int(self.table.to_global(scene_idx, local))
         return EpisodeStart(scene_idx, g, path_length_from_actions(d), target, ALL_TARGETS.index(target))
 
@@ -138,15 +158,15 @@ class ObjectGoalSpec:
         if target is None:
             classes = sorted(self.visible[scene_idx])
             target = classes[int(rng.integers(len(classes)))]
-        if start is None:
-            rt = self.table.runtimes[scene_idx]
-            d = self.dist[scene_idx].get(target)
-            if d is None:
-                return self.start_from(scene_idx, (0, 0, 0, 0), target)  # raises the clear error
-            ok = np.flatnonzero((d > 0) & (rt.graph.poses[:, 3] == START_HORIZON))
-            local = int(ok[rng.integers(len(ok))])
-            start = from_lattice(LatticePose(*map(int, rt.graph.poses[local])))
-        return self.start_from(scene_idx, start, target)
+        if start is not None:
+            return self.start_from(scene_idx, start, target)
+        self._check_target(scene_idx, target)
+        key = (scene_idx, target)
+        if key not in self._starts:
+            poses = self.table.runtimes[scene_idx].graph.poses
+            self._starts[key] = np.flatnonzero((self.dist[scene_idx][target] > 0) & (poses[:, 3] == START_HORIZON))
+        ok = self._starts[key]
+        return self._start_at(scene_idx, int(ok[rng.integers(len(ok))]), target)
 
     def is_success(self, ep: EpisodeStart, g: int) -> bool:
         s = self.table.scene_of[g]

@@ -70,13 +70,12 @@ class _NavEnv(gym.Env):
     def step(self, action):
         if not self.action_space.contains(action):
             raise ValueError(f"action={action!r} is not one of the six actions 0..5 ({', '.join(a.name for a in Action)})")
-        reward, terminated, truncated, success, collided = self.core.step(np.array([int(action)]), self._success)
-        self._collided = bool(collided[0])
-        self._path.append(self.core.public_pose(0))
+        reward, terminated, _, success, self._collided = self.core.step_one(int(action), self._success)
         info = self._get_info()
-        if terminated[0]:
-            info["success"] = bool(success[0])
-        return self._get_obs(), float(reward[0]), bool(terminated[0]), False, info
+        self._path.append(info["pose"])
+        if terminated:
+            info["success"] = success
+        return self._get_obs(), reward, terminated, False, info
 
     def _get_info(self) -> dict:
         ep = self.core.starts[0]
@@ -89,7 +88,7 @@ class _NavEnv(gym.Env):
         }
 
     def _rgb(self) -> np.ndarray:
-        return self.table.images(self.core.pose[:1])[0]
+        return self.table.image(int(self.core.pose[0]))
 
     def render(self):
         if self.render_mode == "rgb_array":

@@ -99,15 +99,18 @@ class SceneTable:
     def to_global(self, scene_idx: int, local_idx) -> np.ndarray:
         return np.asarray(local_idx, dtype=np.int64) + self.offsets[scene_idx]
 
-    def images(self, g: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Images at global pose indices ``g (N,)`` → ``(N, H, W, 3)`` uint8."""
-        missing = g[~self._filled[g]]
-        if missing.size:
-            self._fill(np.unique(missing))
-        if out is None:
-            return self._images[g]
-        np.take(self._images, g, axis=0, out=out)
-        return out
+    def images(self, g: np.ndarray) -> np.ndarray:
+        """Images at global pose indices ``g (N,)`` → a new ``(N, H, W, 3)`` uint8 array."""
+        filled = self._filled[g]
+        if not filled.all():
+            self._fill(np.unique(g[~filled]))
+        return np.take(self._images, g, axis=0)  # faster than fancy indexing, and than take(out=)
+
+    def image(self, g: int) -> np.ndarray:
+        """The image at one global pose index (a new array)."""
+        if not self._filled[g]:
+            self._fill(np.array([g]))
+        return self._images[g].copy()
 
     def _fill(self, g: np.ndarray) -> None:
         for s in np.unique(self.scene_of[g]):
