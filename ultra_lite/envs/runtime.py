@@ -115,5 +115,6 @@ class SceneTable:
     def _fill(self, g: np.ndarray) -> None:
         for s in np.unique(self.scene_of[g]):
             sel = g[self.scene_of[g] == s]
-            self._images[sel] = self.runtimes[s].images(self.local_of[sel])
+            rt = self.runtimes[s]  # render straight into the table: the runtime's own cache stays empty
+            self._images[sel] = rt.camera.render_batch(rt.graph.poses[self.local_of[sel]])
         self._filled[g] = True

@@ -2,7 +2,9 @@
 
 ``bench_render(scene)`` returns a plain dict; ``ultra-lite bench env`` prints it next to the env
 step numbers. Measure on one core (``OMP_NUM_THREADS=1``; numpy's element-wise kernels are
-single-threaded anyway).
+single-threaded anyway). Rates are best-of-several runs, timed by default with the process's CPU
+clock (``time.process_time``), so that other work on a shared machine does not distort them;
+``clock="wall"`` uses ``time.perf_counter`` instead.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import time
 
 import numpy as np
 
-from ..world.lattice import GRID, HORIZONS_DEG, NUM_HEADINGS
+from ..world.lattice import GRID, HORIZONS_DEG, NUM_HEADINGS, LatticePose
 from ..world.scene import Scene
 from .cache import PoseImageCache
 from .camera import Camera
@@ -53,63 +55,78 @@ def free_lattice_poses(scene: Scene, radius: float = AGENT_RADIUS) -> np.ndarray
     return P.astype(np.int64)
 
 
-def _rate(fn, count: int, min_time: float) -> float:
+def _rate(fn, count: int, min_time: float, clock=time.process_time) -> float:
     """Items per second of ``fn()`` (which handles ``count`` items), best of repeated runs."""
     fn()  # warm-up
     best = float("inf")
     spent, reps = 0.0, 0
+    # process_time ticks coarsely on some systems: never divide by a zero interval
     while spent < min_time or reps < 3:
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        dt = time.perf_counter() - t0
-        best = min(best, dt)
+        dt = clock() - t0
+        best = min(best, max(dt, 1e-9))
         spent += dt
         reps += 1
     return count / best
 
 
-def bench_render(scene: Scene, n: int = 2000, batch: int = 256, width: int = 64, height: int = 64,
-                 lookup_batch: int = 64, seed: int = 0, min_time: float = 0.3) -> dict:
-    """Measure the camera on ``scene``.
+def bench_render(
+    scene: Scene,
+    n: int = 2000,
+    batch: int = 256,
+    width: int = 64,
+    height: int = 64,
+    lookup_batch: int = 64,
+    seed: int = 0,
+    min_time: float = 0.3,
+    poses=None,
+    clock: str = "process",
+) -> dict:
+    """Measure the camera on ``scene`` (one core; see the module docstring for the clock).
 
-    Returns a dict with keys ``scene``, ``width``, ``height``, ``boxes``, ``walls``, ``poses``
-    (free lattice poses), ``single_renders_per_s`` (``Camera.render`` one pose per call, over
-    ``min(n, 500)`` poses), ``batch_renders_per_s`` (``render_batch`` of ``batch`` poses),
-    ``batch_size``, ``cached_lookups_per_s`` (images/s from :class:`PoseImageCache` for batches of
-    ``lookup_batch`` cached poses), ``cached_single_lookups_per_s`` (one pose per call),
-    ``lookup_batch``, ``cache_fill_s`` (time to fill the whole cache) and ``cache_mb``.
+    ``poses``: the lattice poses to use, ``(P, 4)`` int (default :func:`free_lattice_poses`, in
+    ``(i, j, h, v)`` order like the world's pose graph). Returns a dict with keys ``scene``,
+    ``width``, ``height``, ``boxes``, ``walls``, ``poses`` (how many), ``clock``,
+    ``single_renders_per_s`` (``Camera.render``, one pose per call, over ``min(n, 500)`` random
+    poses), ``batch_renders_per_s`` (``render_batch`` of ``batch`` random poses),
+    ``batch_size``, ``fill_renders_per_s`` and ``cache_fill_s`` (``PoseImageCache.fill_all``: all
+    poses in order, where poses differing only in horizon share their ray casting),
+    ``cached_lookups_per_s`` (images/s for batches of ``lookup_batch`` cached poses, ``get`` into
+    a preallocated array), ``cached_single_lookups_per_s`` (one pose per ``get``), ``lookup_batch``
+    and ``cache_mb``.
     """
+    if clock not in ("process", "wall"):
+        raise ValueError(f"bench_render: clock={clock!r} must be 'process' or 'wall'")
+    tick = time.process_time if clock == "process" else time.perf_counter
     cam = Camera(scene, width=width, height=height)
-    poses = free_lattice_poses(scene)
+    poses = free_lattice_poses(scene) if poses is None else cam._check_poses(poses)
     if len(poses) == 0:
         raise ValueError(f"bench_render: scene {scene.id!r} has no free lattice pose")
     rng = np.random.default_rng(seed)
     sample = poses[rng.integers(0, len(poses), size=max(n, batch))]
     ns = min(n, 500)
-    tuples = [tuple(int(c) for c in p) for p in sample[:ns]]
-    from ..world.lattice import LatticePose
-
-    lp = [LatticePose(*p) for p in tuples]
+    lp = [LatticePose(*(int(c) for c in p)) for p in sample[:ns]]
 
     def single():
         for p in lp:
             cam.render(p)
 
-    single_rate = _rate(single, ns, min_time)
+    single_rate = _rate(single, ns, min_time, tick)
     nb = max(batch, (n // batch) * batch)
     big = sample[:nb] if len(sample) >= nb else sample[rng.integers(0, len(sample), size=nb)]
     out = np.empty((batch,) + cam.shape, dtype=np.uint8)
 
     def batched():
         for s in range(0, nb, batch):
-            cam.render_batch(big[s:s + batch], out=out)
+            cam.render_batch(big[s : s + batch], out=out)
 
-    batch_rate = _rate(batched, nb, min_time)
+    batch_rate = _rate(batched, nb, min_time, tick)
 
     cache = PoseImageCache(cam, poses)
-    t0 = time.perf_counter()
+    t0 = tick()
     cache.fill_all()
-    fill_s = time.perf_counter() - t0
+    fill_s = max(tick() - t0, 1e-9)
     idx = rng.integers(0, len(poses), size=(256, lookup_batch))
     lout = np.empty((lookup_batch,) + cam.shape, dtype=np.uint8)
 
@@ -117,14 +134,14 @@ def bench_render(scene: Scene, n: int = 2000, batch: int = 256, width: int = 64,
         for row in idx:
             cache.get(row, out=lout)
 
-    lookup_rate = _rate(lookups, idx.size, min_time)
+    lookup_rate = _rate(lookups, idx.size, min_time, tick)
     one = idx[:, :1]
 
     def single_lookups():
         for row in one:
             cache.get(row)
 
-    single_lookup_rate = _rate(single_lookups, len(one), min_time)
+    single_lookup_rate = _rate(single_lookups, len(one), min_time, tick)
     return {
         "scene": scene.id,
         "width": width,
@@ -132,12 +149,14 @@ def bench_render(scene: Scene, n: int = 2000, batch: int = 256, width: int = 64,
         "boxes": len(cam.boxes),
         "walls": len(scene.walls),
         "poses": int(len(poses)),
+        "clock": clock,
         "single_renders_per_s": round(single_rate, 1),
         "batch_renders_per_s": round(batch_rate, 1),
         "batch_size": batch,
+        "fill_renders_per_s": round(len(poses) / fill_s, 1),
+        "cache_fill_s": round(fill_s, 4),
         "cached_lookups_per_s": round(lookup_rate, 1),
         "cached_single_lookups_per_s": round(single_lookup_rate, 1),
         "lookup_batch": lookup_batch,
-        "cache_fill_s": round(fill_s, 4),
         "cache_mb": round(cache.nbytes / 2**20, 2),
     }

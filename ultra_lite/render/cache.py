@@ -39,7 +39,11 @@ class PoseImageCache:
         P = len(self.poses)
         H, W = camera.height, camera.width
         self.image_bytes = H * W * 3
-        if isinstance(max_bytes, bool) or not isinstance(max_bytes, (int, np.integer)) or max_bytes < self.image_bytes:
+        if (
+            isinstance(max_bytes, bool)
+            or not isinstance(max_bytes, (int, np.integer))
+            or max_bytes < self.image_bytes
+        ):
             raise ValueError(
                 f"PoseImageCache: max_bytes={max_bytes!r} must be an integer of at least one image "
                 f"({self.image_bytes} bytes at {W}x{H})"
@@ -78,8 +82,15 @@ class PoseImageCache:
         return int((self._owner >= 0).sum() if self.bounded else self._filled.sum())
 
     def stats(self) -> dict:
-        return {"poses": len(self.poses), "capacity": self.capacity, "bounded": self.bounded,
-                "filled": self.num_filled, "hits": self.hits, "misses": self.misses, "nbytes": self.nbytes}
+        return {
+            "poses": len(self.poses),
+            "capacity": self.capacity,
+            "bounded": self.bounded,
+            "filled": self.num_filled,
+            "hits": self.hits,
+            "misses": self.misses,
+            "nbytes": self.nbytes,
+        }
 
     def index_of(self, poses) -> np.ndarray:
         """Pose indices of lattice poses ``(N, 4)``; a pose not in the cache's list is a KeyError."""
@@ -94,14 +105,18 @@ class PoseImageCache:
         found = keys[pos] == kq if len(keys) else np.zeros(len(kq), dtype=bool)
         if not found.all():
             bad = q[~found][0]
-            raise KeyError(f"PoseImageCache.index_of: pose {tuple(int(c) for c in bad)} is not one of the cache's poses")
+            raise KeyError(
+                f"PoseImageCache.index_of: pose {tuple(int(c) for c in bad)} is not one of the cache's poses"
+            )
         return order[pos]
 
     # ------------------------------------------------------------------ look-ups
     def _check_indices(self, indices) -> np.ndarray:
         idx = np.asarray(indices)
         if idx.ndim != 1 or (idx.size and not np.issubdtype(idx.dtype, np.integer)):
-            raise ValueError(f"PoseImageCache.get: indices must be a 1-D integer array, got {idx.dtype} {idx.shape}")
+            raise ValueError(
+                f"PoseImageCache.get: indices must be a 1-D integer array, got {idx.dtype} {idx.shape}"
+            )
         if idx.size and (idx.min() < 0 or idx.max() >= len(self.poses)):
             bad = idx[(idx < 0) | (idx >= len(self.poses))][0]
             raise IndexError(f"PoseImageCache.get: pose index {int(bad)} is outside 0..{len(self.poses) - 1}")
@@ -118,13 +133,17 @@ class PoseImageCache:
         filled = self._filled[idx]
         if not filled.all():
             miss = np.unique(idx[~filled])
-            self._store[miss] = self.camera.render_batch(self.poses[miss])
+            a, b = int(miss[0]), int(miss[-1]) + 1
+            if b - a == len(miss):  # a contiguous run (fill_all): render straight into the store
+                self.camera.render_batch(self.poses[a:b], out=self._store[a:b])
+            else:
+                self._store[miss] = self.camera.render_batch(self.poses[miss])
             self._filled[miss] = True
             self.misses += len(miss)
             self.hits += int(filled.sum())
         else:
             self.hits += len(idx)
-        return np.take(self._store, idx, axis=0, out=out)
+        return np.take(self._store, idx, axis=0, out=out, mode="clip")
 
     def _get_bounded(self, idx: np.ndarray, out):
         tick = self._tick
@@ -148,7 +167,9 @@ class PoseImageCache:
             self._last[new] = tick
             need = len(miss) - len(new)
             if need > 0:
-                evict = np.argpartition(self._last, need - 1)[:need] if need < self.capacity else np.arange(need)
+                evict = (
+                    np.argpartition(self._last, need - 1)[:need] if need < self.capacity else np.arange(need)
+                )
                 self._slot[self._owner[evict]] = -1
                 new = np.concatenate([new, evict])
             self._owner[new] = miss
@@ -160,7 +181,7 @@ class PoseImageCache:
         else:
             self.hits += len(idx)
         self._last[slots] = tick
-        return np.take(self._store, slots, axis=0, out=out)
+        return np.take(self._store, slots, axis=0, out=out, mode="clip")
 
     def fill_all(self, chunk: int = 1024) -> int:
         """Render every pose not yet cached (a bounded cache: the first ``capacity`` poses). Returns
@@ -171,7 +192,7 @@ class PoseImageCache:
             todo = np.flatnonzero(~self._filled)
         chunk = max(1, min(chunk, self.capacity))
         for s in range(0, len(todo), chunk):
-            self.get(todo[s:s + chunk])
+            self.get(todo[s : s + chunk])
         return int(len(todo))
 
 

@@ -39,10 +39,10 @@ Walls run from the floor to ``scene.wall_height`` (= the ceiling), so the neares
 column hides everything behind it. Every box is hit by a column ray at most twice (slab method):
 the *near* face at ``t_in`` and the *far* face at ``t_out``; where the far face shows above the near
 face's top (or below its bottom) it is exactly the box's top (bottom) surface, and is drawn a little
-lighter. All box faces in front of the nearest wall are sorted by distance and painted far to near
-over the background (ceiling, wall, baseboard, floor), so low boxes let you see what is behind them
-above their tops, and objects on furniture show above the furniture. Nothing is capped: every hit
-in front of the wall is drawn.
+lighter. All box faces in front of the nearest wall are sorted by distance and the nearest face
+covering a pixel wins over the background (ceiling, wall, baseboard, floor), so low boxes let you
+see what is behind them above their tops, and objects on furniture show above the furniture. Every
+face in front of the wall is drawn (up to 60 per column, far more than any scene has).
 
 Looks: per-room-category palettes (:data:`PALETTES`: floor tones, tile size, wall, baseboard and
 ceiling colours); a floor checker computed from the floor hit's world coordinates and vertical wall
@@ -57,7 +57,9 @@ distance of each pixel's surface (the same ``t`` as above; floor/ceiling pixels 
 box tops by the top plane). Not along the pitched optical axis.
 
 Speed: everything is float32 and vectorized over a batch of poses (``render_batch``, processed in
-chunks of :data:`CHUNK` poses). Rays are cast against all walls and boxes at once with the segment /
+chunks of :data:`CHUNK` poses; poses that differ only in horizon share their ray casting). Internal
+``np.take`` calls use ``mode="clip"`` (indices are in range by construction), which numpy does not
+buffer. Rays are cast against all walls and boxes at once with the segment /
 box axis outermost, so every numpy kernel runs over long contiguous ``(N, W)`` planes. Per column the
 box faces in front of the wall are sorted by distance (a packed ``int32`` key: distance bits with the
 face index in the low bits). The column is then cut into constant-label row *segments* at the
@@ -66,13 +68,18 @@ number of visible faces); each segment's label (nearest covering face, else ceil
 baseboard / floor) is found at the column level, written at its first row and carried down the
 column by a running maximum. A pixel's colour is then one table look-up: segments with a constant
 colour point into a per-batch table of column colours, floor and ceiling pixels into a per-camera
-table indexed by horizon, row and checker parity (precomputed per horizon and heading).
+table indexed by horizon, row and checker parity. The parity itself is tabulated: on the lattice
+the camera position's offset in tiles takes only a few fractional values (``GRID / tile`` is a
+small fraction), so the checker of a frame is two bit-table look-ups (shared between cameras).
+Large per-pixel buffers come from one process-wide scratch pool (a few MB at 64x64), so cameras
+must not render from two threads at once (processes are fine).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -108,6 +115,8 @@ _BIG = np.float32(100.0)
 _EPS = np.float32(1e-4)
 _WALL_TOL = np.float32(0.02)
 """A box face up to this far behind the nearest wall is still drawn (boxes flush to a wall)."""
+_MAX_FACES = 60
+"""At most this many box faces per column are drawn (the nearest; segment codes keep 7 bits)."""
 _BASEBOARD = 0.08
 _ROOM_CELL = 0.05
 
@@ -127,12 +136,22 @@ class Palette:
 
 
 PALETTES: dict[str, Palette] = {
-    "kitchen": Palette(((214, 206, 190), (150, 142, 130)), 0.4, (226, 206, 150), (112, 92, 70), (240, 237, 226)),
-    "living_room": Palette(((166, 116, 74), (128, 86, 54)), 0.3, (164, 186, 150), (84, 64, 46), (236, 232, 220)),
-    "bedroom": Palette(((140, 134, 170), (112, 106, 144)), 0.6, (212, 176, 184), (104, 84, 104), (240, 234, 236)),
-    "bathroom": Palette(((228, 234, 238), (140, 164, 178)), 0.3, (146, 200, 210), (80, 112, 124), (244, 246, 246)),
+    "kitchen": Palette(
+        ((214, 206, 190), (150, 142, 130)), 0.4, (226, 206, 150), (112, 92, 70), (240, 237, 226)
+    ),
+    "living_room": Palette(
+        ((166, 116, 74), (128, 86, 54)), 0.3, (164, 186, 150), (84, 64, 46), (236, 232, 220)
+    ),
+    "bedroom": Palette(
+        ((140, 134, 170), (112, 106, 144)), 0.6, (212, 176, 184), (104, 84, 104), (240, 234, 236)
+    ),
+    "bathroom": Palette(
+        ((228, 234, 238), (140, 164, 178)), 0.3, (146, 200, 210), (80, 112, 124), (244, 246, 246)
+    ),
 }
-DEFAULT_PALETTE = Palette(((190, 190, 190), (150, 150, 150)), 0.4, (200, 200, 200), (100, 100, 100), (236, 236, 236))
+DEFAULT_PALETTE = Palette(
+    ((190, 190, 190), (150, 150, 150)), 0.4, (200, 200, 200), (100, 100, 100), (236, 236, 236)
+)
 
 _SIDE_X = 1.0
 """Brightness of faces whose normal points along x ..."""
@@ -145,7 +164,8 @@ _EDGE = 0.6
 
 def shade(d):
     """Distance shading factor (float32 array or scalar)."""
-    return np.clip(np.float32(1.05) - np.float32(0.08) * d, np.float32(0.4), np.float32(1.0))
+    s = np.float32(1.05) - np.float32(0.08) * d  # np.minimum/maximum: np.clip's wrapper is slow
+    return np.minimum(np.maximum(s, np.float32(0.4)), np.float32(1.0))
 
 
 def _pack(rgb: np.ndarray) -> np.ndarray:
@@ -162,7 +182,8 @@ def _pack_scaled(rgb: np.ndarray, idx, fac: np.ndarray) -> np.ndarray:
         c = rgb[..., ch] if idx is None else rgb[:, ch][idx]
         v = c * fac
         v += np.float32(0.5)
-        np.clip(v, 0, 255, out=v)
+        np.maximum(v, np.float32(0), out=v)
+        np.minimum(v, np.float32(255), out=v)
         u = v.astype(np.uint32)
         if ch:
             u <<= 8 * ch
@@ -213,8 +234,9 @@ class Camera:
     :meth:`render` and :meth:`render_batch` return ``(rgb, depth)``.
     """
 
-    def __init__(self, scene: Scene, width: int = 64, height: int = 64, fov_deg: float = FOV_DEG,
-                 depth: bool = False):
+    def __init__(
+        self, scene: Scene, width: int = 64, height: int = 64, fov_deg: float = FOV_DEG, depth: bool = False
+    ):
         self.width = W = _check_size("width", width)
         self.height = H = _check_size("height", height)
         if isinstance(fov_deg, bool) or not isinstance(fov_deg, (int, float)) or not 10 <= fov_deg <= 150:
@@ -249,7 +271,12 @@ class Camera:
         ex, ey = walls[:, 1, 0] - walls[:, 0, 0], walls[:, 1, 1] - walls[:, 0, 1]
         wl = np.hypot(ex, ey)
         col3 = lambda a: np.asarray(a, dtype=f32).reshape(-1, 1, 1)  # noqa: E731
-        self._wax, self._way, self._wex, self._wey = col3(walls[:, 0, 0]), col3(walls[:, 0, 1]), col3(ex), col3(ey)
+        self._wax, self._way, self._wex, self._wey = (
+            col3(walls[:, 0, 0]),
+            col3(walls[:, 0, 1]),
+            col3(ex),
+            col3(ey),
+        )
         self._wux, self._wuy = (ex / wl).astype(f32), (ey / wl).astype(f32)
         # a wall along y has an x normal: brighter
         self._wside = (_SIDE_Y + (_SIDE_X - _SIDE_Y) * np.abs(ey / wl)).astype(f32)
@@ -280,7 +307,6 @@ class Camera:
         self._trim_rgb = np.array([p.trim for p in self._palettes], dtype=f32)
         self._build_floor_ceiling_tables(ceiling)
         self._nw_cache: dict[int, np.ndarray] = {}
-        self._ws_cache: dict[int, dict] = {}
 
     # ------------------------------------------------------------------ precomputation
     def _build_room_grid(self):
@@ -299,8 +325,12 @@ class Camera:
 
     def _room_lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         g = self._room_grid
-        ix = np.clip(((x - self._room_origin[0]) * np.float32(1 / _ROOM_CELL)).astype(np.int32), 0, g.shape[1] - 1)
-        iy = np.clip(((y - self._room_origin[1]) * np.float32(1 / _ROOM_CELL)).astype(np.int32), 0, g.shape[0] - 1)
+        ix = np.clip(
+            ((x - self._room_origin[0]) * np.float32(1 / _ROOM_CELL)).astype(np.int32), 0, g.shape[1] - 1
+        )
+        iy = np.clip(
+            ((y - self._room_origin[1]) * np.float32(1 / _ROOM_CELL)).astype(np.int32), 0, g.shape[0] - 1
+        )
         return g[iy, ix]
 
     def _build_floor_ceiling_tables(self, ceiling_rgb):
@@ -341,8 +371,14 @@ class Camera:
         scale = 1.0 if self._multi else 1.0 / self._tile
         fx = d[:, None, :, None] * self._dirx.astype(np.float64)[None, :, None, :] * scale  # (nv, 8, H, W)
         fy = d[:, None, :, None] * self._diry.astype(np.float64)[None, :, None, :] * scale
-        self._ftx = np.ascontiguousarray(fx.reshape(nv * NUM_HEADINGS, H, W).transpose(1, 0, 2), dtype=np.float32)
-        self._fty = np.ascontiguousarray(fy.reshape(nv * NUM_HEADINGS, H, W).transpose(1, 0, 2), dtype=np.float32)
+        self._parity = None if self._multi else _parity_tables(self, fx, fy)
+        if self._parity is None:
+            self._ftx = np.ascontiguousarray(
+                fx.reshape(nv * NUM_HEADINGS, H, W).transpose(1, 0, 2), dtype=np.float32
+            )
+            self._fty = np.ascontiguousarray(
+                fy.reshape(nv * NUM_HEADINGS, H, W).transpose(1, 0, 2), dtype=np.float32
+            )
         base = (2 * (np.arange(nv)[:, None] * H + np.arange(H)[None, :])).astype(np.int32)  # (nv, H)
         self._fbase = np.ascontiguousarray(np.broadcast_to(base.T[:, :, None], (H, nv, W)))
         self._roff = (np.arange(H, dtype=np.float32) + np.float32(0.5))[:, None]  # (H, 1)
@@ -356,27 +392,24 @@ class Camera:
         return a
 
     def _workspace(self, n: int) -> dict:
-        """Preallocated per-pixel buffers for a chunk of ``n`` poses (large temporaries are slow:
-        every fresh allocation of a megabyte costs page faults). Makes a Camera unsafe to use from
-        several threads at once."""
-        ws = self._ws_cache.get(n)
-        if ws is None:
-            if len(self._ws_cache) >= 3:
-                self._ws_cache.pop(next(iter(self._ws_cache)))
-            H, W = self.height, self.width
-            P = n * H * W
-            P4 = -(-P // 4) * 4
-            ws = {
-                "ids": np.empty((H, n, W), dtype=np.int32),
-                "fa": np.empty((H, n, W), dtype=np.float32),
-                "ia": np.empty((H, n, W), dtype=np.int32),
-                "ib": np.empty((H, n, W), dtype=np.int32),
-                "col": np.empty((H, n, W), dtype=np.uint32),
-                "colT": np.zeros(P4, dtype=np.uint32),
-                "tmp": np.empty((2, P4 // 4), dtype=np.uint32),
-            }
-            self._ws_cache[n] = ws
-        return ws
+        """Per-pixel buffers for a chunk of ``n`` poses: views of the process-wide scratch pool
+        (:func:`_scratch`), because large fresh temporaries are slow (every new megabyte costs page
+        faults) and one pool serves every camera of the process."""
+        H, W = self.height, self.width
+        P = n * H * W
+        P4 = -(-P // 4) * 4
+        shape = (H, n, W)
+        return {
+            "ids": _scratch("ids", np.int32, shape),
+            "fa": _scratch("fa", np.float32, shape),
+            "ia": _scratch("ia", np.int32, shape),
+            "ib": _scratch("ib", np.int32, shape),
+            "col": _scratch("col", np.uint32, shape),
+            "u8a": _scratch("u8a", np.uint8, shape),
+            "u8b": _scratch("u8b", np.uint8, shape),
+            "colT": _scratch("colT", np.uint32, (P4,)),
+            "tmp": _scratch("tmp", np.uint32, (2, P4 // 4)),
+        }
 
     # ------------------------------------------------------------------ public API
     @property
@@ -415,10 +448,14 @@ class Camera:
         if out is None:
             out = np.empty((n, H, W, 3), dtype=np.uint8)
         elif out.shape != (n, H, W, 3) or out.dtype != np.uint8 or not out.flags.c_contiguous:
-            raise ValueError(f"render_batch: out must be C-contiguous uint8 {(n, H, W, 3)}, got {out.dtype} {out.shape}")
+            raise ValueError(
+                f"render_batch: out must be C-contiguous uint8 {(n, H, W, 3)}, got {out.dtype} {out.shape}"
+            )
         dep = np.empty((n, H, W), dtype=np.float32) if want_depth else None
         for s in range(0, n, CHUNK):
-            self._render_chunk(poses[s:s + CHUNK], out[s:s + CHUNK], None if dep is None else dep[s:s + CHUNK])
+            self._render_chunk(
+                poses[s : s + CHUNK], out[s : s + CHUNK], None if dep is None else dep[s : s + CHUNK]
+            )
         return (out, dep) if want_depth else out
 
     def _check_poses(self, poses) -> np.ndarray:
@@ -428,7 +465,9 @@ class Camera:
         if arr.ndim == 1 and arr.shape == (4,):
             arr = arr[None]
         if arr.ndim != 2 or arr.shape[1] != 4:
-            raise ValueError(f"render_batch: poses must be an (N, 4) integer array (i, j, h, v), got shape {arr.shape}")
+            raise ValueError(
+                f"render_batch: poses must be an (N, 4) integer array (i, j, h, v), got shape {arr.shape}"
+            )
         if arr.size and not np.issubdtype(arr.dtype, np.integer):
             if not np.all(arr == np.round(arr)):
                 raise ValueError("render_batch: poses must be integer lattice indices (i, j, h, v)")
@@ -436,11 +475,15 @@ class Camera:
         if arr.size:
             if arr[:, 2].min() < 0 or arr[:, 2].max() >= NUM_HEADINGS:
                 bad = arr[(arr[:, 2] < 0) | (arr[:, 2] >= NUM_HEADINGS)][0]
-                raise ValueError(f"render_batch: heading index h={bad[2]} (pose {tuple(bad)}) is outside 0..7")
+                raise ValueError(
+                    f"render_batch: heading index h={bad[2]} (pose {tuple(bad)}) is outside 0..7"
+                )
             nv = len(HORIZONS_DEG)
             if arr[:, 3].min() < 0 or arr[:, 3].max() >= nv:
                 bad = arr[(arr[:, 3] < 0) | (arr[:, 3] >= nv)][0]
-                raise ValueError(f"render_batch: horizon index v={bad[3]} (pose {tuple(bad)}) is outside 0..{nv - 1}")
+                raise ValueError(
+                    f"render_batch: horizon index v={bad[3]} (pose {tuple(bad)}) is outside 0..{nv - 1}"
+                )
         return arr
 
     # ------------------------------------------------------------------ the ray caster
@@ -451,10 +494,132 @@ class Camera:
         NW = N * W
         f, ch = f32(self.f), f32(self.camera_height)
         nw = self._nwidx(N).reshape(N, W)
-        hh, vv = poses[:, 2], poses[:, 3]
+        vv = poses[:, 3]
+        C0 = np.repeat((self.cy - self._shift[vv]).astype(f32), W).reshape(N, W)  # horizon row
+
+        # ---- ray casting depends on (i, j, h) only: poses differing in horizon share it
+        key = ((poses[:, 0] + 2**20) << 25) | ((poses[:, 1] + 2**20) << 3) | poses[:, 2]
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        dedup = len(first) < N
+        rays = self._cast(poses[first] if dedup else poses)
+        k = len(rays.pop("k")) if "k" in rays else 0
+        if dedup:
+            rays = {name: (a[:, inverse] if a.ndim == 3 else a[inverse]) for name, a in rays.items()}
+        tw = rays["tw"]
+
+        # ---- rows of the wall, its baseboard and the box faces, per pose
+        fy = f / tw
+        top_w = _row(C0 - (f32(self.wall_height) - ch) * fy, H)
+        bot_w = _row(C0 + ch * fy, H)
+        base_w = _row(C0 + (ch - f32(_BASEBOARD)) * fy, H)
+        faces = {}
+        if k:
+            fy = f / rays["t"]
+            top = _row(C0 - (rays["zt"] - ch) * fy, H)
+            bot = _row(C0 - (rays["zb"] - ch) * fy, H)
+            valid = rays["valid"]
+            top = np.where(valid, top, np.uint8(H))
+            bot = np.where(valid, bot, np.uint8(H))
+            faces = {
+                "top": top,
+                "bot": bot,
+                "span": bot - top,
+                "depth": rays["depth"],
+                "zplane": rays["zplane"],
+            }
+
+        # ---- colour table for this chunk: static | wall | baseboard | faces
+        S0 = len(self._static)
+        table = np.empty(S0 + NW * (2 + k), dtype=np.uint32)
+        table[:S0] = self._static
+        table[S0 : S0 + NW] = rays["wall"].reshape(-1)
+        table[S0 + NW : S0 + 2 * NW] = rays["trim"].reshape(-1)
+        if k:
+            table[S0 + 2 * NW :] = rays["col"].reshape(-1)
+
+        # ---- segments: start rows of every run of constant label, sorted per column
+        M = 4 + 2 * k
+        starts = np.empty((N, W, M), dtype=np.uint8)
+        starts[..., 0] = 0
+        starts[..., 1] = top_w
+        starts[..., 2] = base_w
+        starts[..., 3] = bot_w
+        if k:
+            starts[..., 4 : 4 + k] = faces["top"].transpose(1, 2, 0)
+            starts[..., 4 + k :] = faces["bot"].transpose(1, 2, 0)
+        starts.sort(axis=-1)
+        b = np.ascontiguousarray(starts.transpose(2, 0, 1))  # (M, N, W)
+        length = np.empty_like(b)
+        np.subtract(b[1:], b[:-1], out=length[:-1])
+        np.subtract(np.uint8(H), b[-1], out=length[-1])
+        # label at each segment start: 0 = textured (ceiling / floor), else a table index
+        val = np.where(b < top_w, 0, np.where(b < base_w, S0 + nw, np.where(b < bot_w, S0 + NW + nw, 0)))
+        want_d = dep_out is not None
+        if want_d:
+            segd = np.where((b < top_w) | (b >= bot_w), f32(np.nan), tw)
+            segz = np.where(b < top_w, f32(self.wall_height), f32(0.0))
+        if k:
+            # nearest face covering each segment start: score = max over covering faces of k - j
+            # (uint8 arithmetic only; ``(b - top) < span`` is ``top <= b < bot`` with wrap-around)
+            score = np.zeros(b.shape, dtype=np.uint8)
+            tmp = np.empty(b.shape, dtype=np.uint8)
+            for j in range(k):
+                np.subtract(b, faces["top"][j], out=tmp)
+                cov = np.less(tmp, faces["span"][j], out=tmp.view(bool))
+                np.multiply(cov.view(np.uint8), np.uint8(k - j), out=tmp)
+                np.maximum(score, tmp, out=score)
+            anyf = score > 0
+            winc = (np.int32(k) - score) % np.int32(k)
+            val = np.where(anyf, (S0 + 2 * NW) + winc * NW + nw, val)
+            if want_d:
+                g = winc * NW + nw
+                segd = np.where(anyf, np.take(faces["depth"], g, mode="clip"), segd)
+                segz = np.where(anyf, np.take(faces["zplane"], g, mode="clip"), segz)
+        enc = val.astype(np.int32) | (np.arange(M, dtype=np.int32) << 24)[:, None, None]
+        # ---- per pixel: write each segment's code at its first row, carry it down the column
+        ws = self._workspace(N)
+        ids = ws["ids"]
+        ids.fill(0)
+        nz = length > 0
+        ids.reshape(-1)[(b.astype(np.int32) * NW + nw)[nz]] = enc[nz]
+        if N * W <= 256:  # few poses: one accumulate call beats H small calls
+            np.maximum.accumulate(ids, axis=0, out=ids)
+        else:
+            for r in range(1, H):
+                np.maximum(ids[r], ids[r - 1], out=ids[r])
+        idx = self._floor_texture(poses, ws)  # (H, N, W) static-table indices, in ws["ia"]
+        low24 = ws["ib"]
+        np.bitwise_and(ids, np.int32(0xFFFFFF), out=low24)
+        np.maximum(idx, low24, out=idx)
+        col = np.take(table, idx, out=ws["col"], mode="clip")  # (H, N, W)
+        colT = ws["colT"]
+        np.copyto(colT[: N * H * W].reshape(N, H, W), col.transpose(1, 0, 2))
+        _unpack_into(colT, out, ws["tmp"])
+        if want_d:
+            g = (ids >> 24) * NW + nw
+            dconst = np.take(segd.reshape(-1), g, mode="clip")
+            zp = np.take(segz.reshape(-1), g, mode="clip")
+            with np.errstate(divide="ignore", invalid="ignore"):
+                plane = f * (ch - zp) / (self._roff[:, :, None] - C0)
+            plane = np.clip(np.nan_to_num(plane, nan=_BIG, posinf=_BIG, neginf=_BIG), 0, _BIG)
+            dep_out[...] = np.where(np.isnan(dconst), plane, dconst).transpose(1, 0, 2)
+
+    def _cast(self, poses: np.ndarray) -> dict:
+        """Column rays of ``(U, 4)`` poses against walls and boxes -> per-ray arrays.
+
+        ``tw`` (U, W) nearest wall distance; ``wall``, ``trim`` (U, W) packed colours; and, when some
+        box face is visible, ``(k, U, W)`` arrays of the nearest faces: ``t``, ``zb``, ``zt``, ``col``,
+        ``valid``, ``depth``, ``zplane`` plus a ``k`` marker of shape ``(k,)``.
+        """
+        f32 = np.float32
+        N = len(poses)
+        W = self.width
+        NW = N * W
+        f = f32(self.f)
+        nw = self._nwidx(N).reshape(N, W)
+        hh = poses[:, 2]
         PX = np.repeat((poses[:, 0] * GRID).astype(f32), W).reshape(N, W)
         PY = np.repeat((poses[:, 1] * GRID).astype(f32), W).reshape(N, W)
-        C0 = np.repeat((self.cy - self._shift[vv]).astype(f32), W).reshape(N, W)  # horizon row
         DX, DY = self._dirx[hh], self._diry[hh]  # (N, W)
 
         # ---- nearest wall per column: rays vs all segments, (S, N, W)
@@ -468,13 +633,15 @@ class Camera:
         low = np.int32((1 << self._wbits) - 1)
         key = (t.view(np.int32) & ~low) | np.arange(len(t), dtype=np.int32)[:, None, None]
         wi = key.min(axis=0) & low  # (N, W)
-        tw = np.take(t, wi * NW + nw)
+        tw = np.take(t, wi * NW + nw, mode="clip")
 
         # wall and baseboard colours per column
         hx, hy = PX + tw * DX, PY + tw * DY
         along = hx * self._wux[wi] + hy * self._wuy[wi]
         foot = tw * self._dirlen[hh] / f
-        stripe_c = np.clip(f32(1.5) - foot * f32(6.0), 0, 1)  # fade stripes when a column spans > ~0.1 m
+        stripe_c = np.minimum(
+            np.maximum(f32(1.5) - foot * f32(6.0), f32(0)), f32(1)
+        )  # fade beyond ~0.1 m/column
         stripe = f32(1.0) + f32(0.06) * stripe_c * np.where((along * f32(1 / 0.4)) % 1 < 0.5, f32(1), f32(-1))
         side = self._wside[wi] * shade(tw)
         if self._multi:
@@ -482,116 +649,65 @@ class Camera:
             room = self._room_lookup(PX + back * DX, PY + back * DY)
         else:
             room = None
-        fy = f / tw
-        top_w = _row(C0 - (f32(self.wall_height) - ch) * fy, H)
-        bot_w = _row(C0 + ch * fy, H)
-        base_w = _row(C0 + (ch - f32(_BASEBOARD)) * fy, H)
-
-        # ---- box faces in front of the wall, nearest first: (k, N, W)
-        k, faces = self._box_faces(PX, PY, DX, DY, hh, C0, tw, nw)
-
-        # ---- colour table for this chunk: static | wall | baseboard | faces
-        S0 = len(self._static)
-        table = np.empty(S0 + NW * (2 + k), dtype=np.uint32)
-        table[:S0] = self._static
         wall_rgb = self._wall_rgb if self._multi else self._wall_rgb[0]
         trim_rgb = self._trim_rgb if self._multi else self._trim_rgb[0]
-        table[S0:S0 + NW] = _pack_scaled(wall_rgb, room, side * stripe).reshape(-1)
-        table[S0 + NW:S0 + 2 * NW] = _pack_scaled(trim_rgb, room, side).reshape(-1)
-        if k:
-            table[S0 + 2 * NW:] = faces["col"].reshape(-1)
+        rays = {
+            "tw": tw,
+            "wall": _pack_scaled(wall_rgb, room, side * stripe),
+            "trim": _pack_scaled(trim_rgb, room, side),
+        }
+        rays.update(self._box_faces(PX, PY, DX, DY, hh, tw, nw))
+        return rays
 
-        # ---- segments: start rows of every run of constant label, sorted per column
-        M = 4 + 2 * k
-        starts = np.empty((N, W, M), dtype=np.uint8)
-        starts[..., 0] = 0
-        starts[..., 1] = top_w
-        starts[..., 2] = base_w
-        starts[..., 3] = bot_w
-        if k:
-            starts[..., 4:4 + k] = faces["top"].transpose(1, 2, 0)
-            starts[..., 4 + k:] = faces["bot"].transpose(1, 2, 0)
-        starts.sort(axis=-1)
-        b = np.ascontiguousarray(starts.transpose(2, 0, 1))  # (M, N, W)
-        length = np.empty_like(b)
-        np.subtract(b[1:], b[:-1], out=length[:-1])
-        np.subtract(np.uint8(H), b[-1], out=length[-1])
-        # label at each segment start: 0 = textured (ceiling / floor), else a table index
-        val = np.where(b < top_w, 0, np.where(b < base_w, S0 + nw, np.where(b < bot_w, S0 + NW + nw, 0)))
-        want_d = dep_out is not None
-        if want_d:
-            segd = np.where((b < top_w) | (b >= bot_w), f32(np.nan), tw)
-            segz = np.where(b < top_w, f32(self.wall_height), f32(0.0))
-        if k:
-            win = np.full(b.shape, k, dtype=np.uint8)  # nearest face covering the segment start
-            for j in range(k - 1, -1, -1):
-                cov = (b >= faces["top"][j]) & (b < faces["bot"][j])
-                win = np.where(cov, np.uint8(j), win)
-            anyf = win < k
-            winc = np.minimum(win, np.uint8(k - 1)).astype(np.int32)
-            val = np.where(anyf, (S0 + 2 * NW) + winc * NW + nw, val)
-            if want_d:
-                g = winc * NW + nw
-                segd = np.where(anyf, np.take(faces["depth"], g), segd)
-                segz = np.where(anyf, np.take(faces["zplane"], g), segz)
-        enc = val.astype(np.int32) | (np.arange(M, dtype=np.int32) << 24)[:, None, None]
-        # ---- per pixel: write each segment's code at its first row, carry it down the column
-        ws = self._workspace(N)
-        ids = ws["ids"]
-        ids.fill(0)
-        nz = length > 0
-        ids.reshape(-1)[(b.astype(np.int32) * NW + nw)[nz]] = enc[nz]
-        for r in range(1, H):
-            np.maximum(ids[r], ids[r - 1], out=ids[r])
-        idx = self._floor_texture(PX, PY, hh, vv, ws)  # (H, N, W) static-table indices, in ws["ia"]
-        low24 = ws["ib"]
-        np.bitwise_and(ids, np.int32(0xFFFFFF), out=low24)
-        np.maximum(idx, low24, out=idx)
-        col = np.take(table, idx, out=ws["col"])  # (H, N, W)
-        colT = ws["colT"]
-        np.copyto(colT[: N * H * W].reshape(N, H, W), col.transpose(1, 0, 2))
-        _unpack_into(colT, out, ws["tmp"])
-        if want_d:
-            g = (ids >> 24) * NW + nw
-            dconst = np.take(segd.reshape(-1), g)
-            zp = np.take(segz.reshape(-1), g)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                plane = f * (ch - zp) / (self._roff[:, :, None] - C0)
-            plane = np.clip(np.nan_to_num(plane, nan=_BIG, posinf=_BIG, neginf=_BIG), 0, _BIG)
-            dep_out[...] = np.where(np.isnan(dconst), plane, dconst).transpose(1, 0, 2)
-
-    def _floor_texture(self, PX, PY, hh, vv, ws) -> np.ndarray:
+    def _floor_texture(self, poses, ws) -> np.ndarray:
         """(H, N, W) int32 static-table index of the floor (checker) / ceiling at every pixel, in
-        ``ws["ia"]`` (clobbers ``ws["fa"]`` and ``ws["ib"]``)."""
+        ``ws["ia"]`` (clobbers ``ws["ib"]``, ``ws["fa"]`` and the uint8 scratch)."""
         f32 = np.float32
+        N, W = len(poses), self.width
+        hh, vv = poses[:, 2], poses[:, 3]
         vh = vv * NUM_HEADINGS + hh
         off = f32(4096.0)
         inv_tile = f32(1.0 / self._tile)
         fa, ia, ib = ws["fa"], ws["ia"], ws["ib"]
+        PX = np.repeat((poses[:, 0] * GRID).astype(f32), W).reshape(N, W)
+        PY = np.repeat((poses[:, 1] * GRID).astype(f32), W).reshape(N, W)
         if self._multi:
-            X = np.take(self._ftx, vh, axis=1) + PX
-            Y = np.take(self._fty, vh, axis=1) + PY
+            X = np.take(self._ftx, vh, axis=1, mode="clip") + PX
+            Y = np.take(self._fty, vh, axis=1, mode="clip") + PY
             np.copyto(ia, X * inv_tile + off, casting="unsafe")
             np.copyto(ib, Y * inv_tile + off, casting="unsafe")
             ia += ib
             ia &= 1
-            ia |= np.take(self._fbase, vv, axis=1)
+            ia |= np.take(self._fbase, vv, axis=1, mode="clip")
             ia += self._room_lookup(X, Y) * np.int32(self._room_stride)
             return ia
-        np.take(self._ftx, vh, axis=1, out=fa)
+        if self._parity is not None:
+            bits, q, p = self._parity
+            i, j = poses[:, 0], poses[:, 1]
+            ia8, ib8 = ws["u8a"], ws["u8b"]
+            np.take(bits[0], vh * q + (i * p) % q, axis=1, out=ia8, mode="clip")
+            np.take(bits[1], vh * q + (j * p) % q, axis=1, out=ib8, mode="clip")
+            ia8 ^= ib8
+            ia8 ^= np.repeat((((i * p) // q + (j * p) // q) & 1).astype(np.uint8), self.width).reshape(
+                -1, self.width
+            )
+            np.take(self._fbase, vv, axis=1, out=ia, mode="clip")
+            ia |= ia8
+            return ia
+        np.take(self._ftx, vh, axis=1, out=fa, mode="clip")
         fa += PX * inv_tile + off
         np.copyto(ia, fa, casting="unsafe")  # truncation = floor (all positive)
-        np.take(self._fty, vh, axis=1, out=fa)
+        np.take(self._fty, vh, axis=1, out=fa, mode="clip")
         fa += PY * inv_tile + off
         np.copyto(ib, fa, casting="unsafe")
         ia += ib
         ia &= 1
-        np.take(self._fbase, vv, axis=1, out=ib)
+        np.take(self._fbase, vv, axis=1, out=ib, mode="clip")
         ia |= ib
         return ia
 
-    def _box_faces(self, PX, PY, DX, DY, hh, C0, tw, nw):
-        """Visible box faces per column, nearest first -> ``(k, dict of (k, N, W) arrays)``.
+    def _box_faces(self, PX, PY, DX, DY, hh, tw, nw) -> dict:
+        """Visible box faces per column, nearest first -> dict of ``(k, N, W)`` arrays (empty if none).
 
         Slab method per (box, column): the near face at ``t_in`` and the far face at ``t_out``
         (whose visible part is the box's top, or bottom, surface); faces more than ``_WALL_TOL``
@@ -599,18 +715,19 @@ class Camera:
         """
         B = len(self.boxes)
         if B == 0:
-            return 0, {}
+            return {}
         f32 = np.float32
         N, W = PX.shape
         NW = N * W
-        H = self.height
         f, ch = f32(self.f), f32(self.camera_height)
+        bx0, by0, bx1, by1 = self._bx0, self._by0, self._bx1, self._by1
+        bzb, bzt, bcol = self._bzb, self._bzt, self._bcol
         IDX, IDY = self._invdx[hh], self._invdy[hh]
         c = lambda a: a[:, None, None]  # noqa: E731
-        tx0 = (c(self._bx0) - PX) * IDX  # (B, N, W)
-        tx1 = (c(self._bx1) - PX) * IDX
-        ty0 = (c(self._by0) - PY) * IDY
-        ty1 = (c(self._by1) - PY) * IDY
+        tx0 = (c(bx0) - PX) * IDX  # (B, N, W)
+        tx1 = (c(bx1) - PX) * IDX
+        ty0 = (c(by0) - PY) * IDY
+        ty1 = (c(by1) - PY) * IDY
         txn, txf = np.minimum(tx0, tx1), np.maximum(tx0, tx1)
         tyn, tyf = np.minimum(ty0, ty1), np.maximum(ty0, ty1)
         tin, tout = np.maximum(txn, tyn), np.minimum(txf, tyf)
@@ -618,9 +735,9 @@ class Camera:
         hit = (tin < tout) & (tout > _EPS)
         tc = np.concatenate([tin, tout])  # (2B, N, W): near faces 0..B-1, far faces B..2B-1
         okc = np.concatenate([hit & (tin > _EPS) & (tin < lim), hit & (tout < lim)])
-        k = int(okc.sum(axis=0).max())
+        k = min(int(okc.sum(axis=0).max()), _MAX_FACES)
         if k == 0:
-            return 0, {}
+            return {}
         low = np.int32((1 << self._bbits) - 1)
         key = np.where(okc, tc, f32(np.inf)).view(np.int32) & ~low
         key |= np.arange(2 * B, dtype=np.int32)[:, None, None]
@@ -629,37 +746,85 @@ class Camera:
         key = np.ascontiguousarray(key[:, :k].T).reshape(k, N, W)  # nearest first
         valid = key < np.int32(0x7F800000)
         ci = key & low
-        t = np.where(valid, np.take(tc, ci * NW + nw), _BIG)
+        t = np.where(valid, np.take(tc, ci * NW + nw, mode="clip"), _BIG)
         far = ci >= B
         b = np.where(far, ci - B, ci)
-        zb, zt = self._bzb[b], self._bzt[b]
+        zb, zt = bzb[b], bzt[b]
         # near faces: brightness by orientation, darkened near the box's vertical edges
-        xface = np.take(txn > tyn, b * NW + nw)
+        xface = np.take(txn > tyn, b * NW + nw, mode="clip")
         hxk, hyk = PX + t * DX, PY + t * DY
         edge_dist = np.where(
             xface,
-            np.minimum(hyk - self._by0[b], self._by1[b] - hyk),
-            np.minimum(hxk - self._bx0[b], self._bx1[b] - hxk),
+            np.minimum(hyk - by0[b], by1[b] - hyk),
+            np.minimum(hxk - bx0[b], bx1[b] - hxk),
         )
         fac = np.where(xface, f32(_SIDE_X), f32(_SIDE_Y))
         fac = np.where(edge_dist < t * (f32(0.7) / f), fac * f32(_EDGE), fac)
         # far faces show as the top (or, above eye level, the bottom) surface
         fac = np.where(far, np.where(zt <= ch, f32(_TOP), f32(_BOTTOM)), fac) * shade(t)
-        fy = f / t
-        top = _row(C0 - (zt - ch) * fy, H)
-        bot = _row(C0 - (zb - ch) * fy, H)
-        top = np.where(valid, top, np.uint8(H))
-        bot = np.where(valid, bot, np.uint8(H))
-        faces = {"col": _pack_scaled(self._bcol, b, fac), "top": top, "bot": bot}
-        # depth: near faces at t; tops/bottoms by their plane (NaN marks "plane")
-        faces["depth"] = np.where(far, f32(np.nan), t)
-        faces["zplane"] = np.where(zt <= ch, zt, zb)
-        return k, faces
+        return {
+            "k": np.zeros(k, dtype=np.int8),
+            "t": t,
+            "zb": zb,
+            "zt": zt,
+            "valid": valid,
+            "col": _pack_scaled(bcol, b, fac),
+            # depth: near faces at t; tops/bottoms by their plane (NaN marks "plane")
+            "depth": np.where(far, f32(np.nan), t),
+            "zplane": np.where(zt <= ch, zt, zb),
+        }
+
+
+_PARITY_CACHE: dict = {}
+_SCRATCH: dict[str, np.ndarray] = {}
+
+
+def _scratch(name: str, dtype, shape) -> np.ndarray:
+    """A C-contiguous ``shape`` view of the named process-wide scratch buffer (grown on demand).
+
+    Shared by all cameras of the process, which is why a render must not run in two threads at
+    once; the contents are garbage on entry.
+    """
+    size = int(np.prod(shape))
+    buf = _SCRATCH.get(name)
+    if buf is None or buf.dtype != dtype or buf.size < size:
+        buf = _SCRATCH[name] = np.empty(max(size, 1), dtype=dtype)
+    return buf[:size].reshape(shape)
+
+
+def _parity_tables(cam: Camera, fx: np.ndarray, fy: np.ndarray):
+    """Checker parity bits of the floor, tabulated over the lattice's position phases.
+
+    On the lattice ``x = i * GRID``, so ``x / tile = i * p / q`` for the fraction ``GRID / tile = p /
+    q``: the checker index ``floor(fx + x / tile)`` is ``floor(fx + ((i p) mod q) / q) + (i p) div
+    q``. The first term is tabulated per (row, horizon * 8 + heading, phase, column) as a bit, so a
+    frame's floor is two table look-ups and two XORs. ``fx, fy``: (nv, 8, H, W) float64 floor hit
+    offsets in tiles. Returns ``(bits (2, H, nv * 8 * q, W) uint8, q, p)`` shared between cameras of
+    the same geometry, or None when ``GRID / tile`` is not a small fraction.
+    """
+    frac = Fraction(GRID / cam._tile).limit_denominator(64)
+    if abs(float(frac) - GRID / cam._tile) > 1e-9:
+        return None
+    p, q = frac.numerator, frac.denominator
+    key = (cam.width, cam.height, cam.fov_deg, cam._tile, cam.camera_height)
+    hit = _PARITY_CACHE.get(key)
+    if hit is None:
+        nv, nh, H, W = fx.shape
+        ph = (np.arange(q) / q)[None, None, :, None, None]
+        bits = np.empty((2, H, nv * nh * q, W), dtype=np.uint8)
+        for a, t in enumerate((fx, fy)):
+            b = (np.floor(t[:, :, None] + ph).astype(np.int64) & 1).astype(np.uint8)  # (nv, 8, q, H, W)
+            bits[a] = b.reshape(nv * nh * q, H, W).transpose(1, 0, 2)
+        if len(_PARITY_CACHE) >= 8:
+            _PARITY_CACHE.pop(next(iter(_PARITY_CACHE)))
+        hit = _PARITY_CACHE[key] = (bits, q, p)
+    return hit
 
 
 def _row(y, H: int) -> np.ndarray:
     """First row whose centre is at or below the continuous row coordinate y, clipped to 0..H, uint8."""
-    return np.clip(np.ceil(y - np.float32(0.5)), 0, H).astype(np.uint8)
+    r = np.ceil(y - np.float32(0.5))
+    return np.minimum(np.maximum(r, np.float32(0)), np.float32(H)).astype(np.uint8)
 
 
 def _points_in_polygon(X: np.ndarray, Y: np.ndarray, poly) -> np.ndarray:

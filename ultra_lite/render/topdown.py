@@ -10,7 +10,8 @@ uint8 ``(size, size, 3)`` image, north (+y) up, east (+x) right:
 * ``highlight``: object ids (any iterable of str) drawn with a gold ring (e.g. the target's instances);
 * ``path``: a polyline through the poses' positions, each step coloured by ``options`` (an option /
   sub-policy index per step, colour ``OPTION_COLORS[k % len(OPTION_COLORS)]``) or blue without;
-* ``pose``: the agent as a disc (radius 0.2 m) with a heading tick and a faint 90-degree view wedge.
+* ``pose``: the agent as a disc (radius 0.2 m) with a heading tick and a faint 90-degree view wedge
+  reaching the visibility distance (1 m).
 
 Coordinates: :func:`world_to_pixel` gives the :class:`WorldToPixel` transform used for everything:
 continuous pixel coordinates ``(col, row)`` where pixel ``(r, c)`` covers ``[c, c+1) x [r, r+1)``.
@@ -24,12 +25,13 @@ integer ``(N, 4)`` array of lattice poses ``(i, j, h, v)``. ``options`` has one 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..world.lattice import GRID, LatticePose
+from ..world.lattice import GRID, VISIBILITY_DISTANCE, LatticePose
 from ..world.scene import Scene
 from .camera import DEFAULT_PALETTE, PALETTES, _points_in_polygon
 
@@ -61,7 +63,10 @@ _AGENT = (230, 60, 40)
 
 @dataclass(frozen=True)
 class WorldToPixel:
-    """World metres -> continuous pixel coordinates: ``col = (x - x0) * scale``, ``row = (y0 - y) * scale``."""
+    """World metres -> continuous pixel coordinates.
+
+    ``col = (x - x0) * scale``, ``row = (y0 - y) * scale``.
+    """
 
     scale: float
     """Pixels per metre."""
@@ -194,7 +199,9 @@ def _path_xy(path) -> np.ndarray:
             raise ValueError(f"draw_topdown: path array must be (N, 2) or (N, 4), got shape {path.shape}")
         if np.issubdtype(path.dtype, np.integer):
             if path.shape[1] != 4:
-                raise ValueError("draw_topdown: an integer path array must be lattice poses (N, 4) (i, j, h, v)")
+                raise ValueError(
+                    "draw_topdown: an integer path array must be lattice poses (N, 4) (i, j, h, v)"
+                )
             return path[:, :2].astype(np.float64) * GRID
         return path[:, :2].astype(np.float64)
     pts = []
@@ -205,7 +212,9 @@ def _path_xy(path) -> np.ndarray:
         try:
             x, y = float(p[0]), float(p[1])
         except (TypeError, ValueError, IndexError):
-            raise ValueError(f"draw_topdown: path[{k}]={p!r} is not a LatticePose nor an (x, y, ...) tuple") from None
+            raise ValueError(
+                f"draw_topdown: path[{k}]={p!r} is not a LatticePose nor an (x, y, ...) tuple"
+            ) from None
         pts.append((x, y))
     return np.array(pts, dtype=np.float64).reshape(-1, 2)
 
@@ -217,17 +226,17 @@ def _pose_xyh(pose) -> tuple[float, float, float]:
     try:
         x, y, hd = float(pose[0]), float(pose[1]), float(pose[2])
     except (TypeError, ValueError, IndexError):
-        raise ValueError(f"draw_topdown: pose={pose!r} is not a LatticePose nor an (x, y, heading, horizon) tuple") from None
+        raise ValueError(
+            f"draw_topdown: pose={pose!r} is not a LatticePose nor an (x, y, heading, horizon) tuple"
+        ) from None
     return x, y, math.radians(hd)
 
 
-def draw_topdown(scene: Scene, size: int = 256, pose=None, path=None, options=None, highlight=None) -> np.ndarray:
-    """Draw the scene from above -> uint8 ``(size, size, 3)``; see the module docstring."""
-    size = _check_size(size)
+def _static_layer(scene: Scene, size: int) -> np.ndarray:
+    """Floors, lattice lines, furniture, objects and walls as float32 (size, size, 3)."""
     tf = world_to_pixel(scene, size)
     cv = _Canvas(size, _BACKGROUND)
     sc = tf.scale
-
     # floors (pixel-centre membership; the walls cover the boundaries)
     X, Y = tf.inverse(cv.cc, cv.rr)
     X, Y = np.broadcast_to(X, (size, size)), np.broadcast_to(Y, (size, size))
@@ -266,6 +275,29 @@ def draw_topdown(scene: Scene, size: int = 256, pose=None, path=None, options=No
     for (ax, ay), (bx, by) in scene.walls:
         cv.segment(tf(ax, ay), tf(bx, by), _WALL, ww)
 
+    return cv.img
+
+
+@functools.lru_cache(maxsize=16)
+def _static_layer_cached(scene: Scene, size: int) -> np.ndarray:
+    img = _static_layer(scene, size)
+    img.setflags(write=False)
+    return img
+
+
+def draw_topdown(
+    scene: Scene, size: int = 256, pose=None, path=None, options=None, highlight=None
+) -> np.ndarray:
+    """Draw the scene from above -> uint8 ``(size, size, 3)``; see the module docstring."""
+    size = _check_size(size)
+    tf = world_to_pixel(scene, size)
+    cv = _Canvas(size, _BACKGROUND)
+    sc = tf.scale
+    try:  # the static layer is cached per (scene, size) up to 512 px (at most 16 of them)
+        cv.img[...] = _static_layer_cached(scene, size) if size <= 512 else _static_layer(scene, size)
+    except TypeError:  # a scene built with lists is not hashable: draw it every time
+        cv.img[...] = _static_layer(scene, size)
+
     # highlighted objects
     if highlight is not None:
         if isinstance(highlight, str):
@@ -274,7 +306,9 @@ def draw_topdown(scene: Scene, size: int = 256, pose=None, path=None, options=No
         known = {o.id for o in scene.objects} | {f.id for f in scene.furniture}
         unknown = sorted(ids - known)
         if unknown:
-            raise ValueError(f"draw_topdown: highlight id {unknown[0]!r} is not an object of scene {scene.id!r}")
+            raise ValueError(
+                f"draw_topdown: highlight id {unknown[0]!r} is not an object of scene {scene.id!r}"
+            )
         for o in list(scene.objects) + list(scene.furniture):
             if o.id in ids:
                 x0, y0, x1, y1 = o.bounds
@@ -302,14 +336,16 @@ def draw_topdown(scene: Scene, size: int = 256, pose=None, path=None, options=No
             color = OPTION_COLORS[opts[min(k, len(opts) - 1)] % len(OPTION_COLORS)] if opts else _PATH
             cv.disc(cols[k], rows[k], pw * 0.9, _darken(color, 0.3))
         cv.disc(cols[0], rows[0], pw * 1.6, (255, 255, 255))
-        cv.disc(cols[0], rows[0], pw * 1.1, _PATH if not opts else OPTION_COLORS[opts[0] % len(OPTION_COLORS)])
+        cv.disc(
+            cols[0], rows[0], pw * 1.1, _PATH if not opts else OPTION_COLORS[opts[0] % len(OPTION_COLORS)]
+        )
 
     # agent
     if pose is not None:
         x, y, th = _pose_xyh(pose)
         c, r = tf(x, y)
         rad = AGENT_RADIUS * sc
-        cv.wedge(c, r, 1.0 * sc, th, math.pi / 4, (255, 255, 210), 0.35)
+        cv.wedge(c, r, VISIBILITY_DISTANCE * sc, th, math.pi / 4, (255, 255, 210), 0.35)
         cv.disc(c, r, rad + max(1.0, 0.02 * sc), (255, 255, 255))
         cv.disc(c, r, rad, _AGENT)
         tip = (c + math.cos(th) * rad * 1.6, r - math.sin(th) * rad * 1.6)
