@@ -2,7 +2,7 @@
 
 A run directory holds::
 
-    DIR/config.json          the full config (profile, seed, every setting)
+    DIR/config.json          every setting, per stage: {"profile", "seed", "meta_train": {...}, "transfer": {...}}
     DIR/provenance.json      git commit, versions, machine, time
     DIR/meta_train.jsonl     one line per meta-training task (Algorithm 1's loop)
     DIR/transfer.jsonl       one line per transfer validation
@@ -49,8 +49,8 @@ class MetaTrainConfig:
     """Seeds every generator of the run (networks, tasks, sampling)."""
     num_tasks: int = 150
     """Tasks the generator proposes (iterations of Algorithm 1's while loop)."""
-    scenes: str = "meta_train"
-    """Split the tasks come from (60 scenes; no object labels are used)."""
+    scenes: str | list = "meta_train"
+    """Split the tasks come from (60 scenes; no object labels are used), or a list of scene ids."""
     num_envs: int = 16
     """B envs, all running the current task: a rollout is (T, B) = 320 frames."""
     image_size: int = 64
@@ -64,15 +64,21 @@ class MetaTrainConfig:
     option_len: int = 4
     """N primitive steps per option: ~12 master decisions in a 50-step episode; one option can turn
     90° or walk 1 m, a skill-sized chunk on a 0.25 m / 45° lattice."""
+    done_prior: float = 1 / 6
+    """Initial probability of the master's Done head at each step: 1/6, what a uniform flat
+    policy over the six actions gives Done (so the hierarchical and flat agents start alike)."""
+    sub_init_gain: float = 1.0
+    """Scale of the sub-policies' initial output weights (``agents.hierarchical.SubPolicies``):
+    distinct random skills from the start, so that the first masters' choices matter."""
     warmup_updates: int = 4
     """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). A fresh master needs a few
     updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
     joint_updates: int = 4
     """J: joint rollouts updating φ and θ̃ (lines 14-18); as many as the warm-up, so that r is
     measured half on adaptation and half on joint training."""
-    master_lr: float = 1e-3
-    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates,
-    so 10x SAVN's 1e-4."""
+    master_lr: float = 3e-3
+    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates:
+    30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3; 1e-2 was not tried)."""
     shared_lr: float = 3e-4
     """α for θ̃ (Adam, fresh per task). Smaller than φ's: θ̃ − θ is a few steps of this size."""
     reptile_beta: float = 0.5
@@ -109,8 +115,8 @@ class TransferConfig:
 
     seed: int = 0
     """Seeds the new master, the envs and the sampling."""
-    scenes: str = "train"
-    """Training split (20 scenes, object goal)."""
+    scenes: str | list = "train"
+    """Training split (20 scenes, object goal), or a list of scene ids."""
     num_envs: int = 16
     """B envs."""
     updates: int = 300
@@ -227,21 +233,23 @@ class RunDir:
         self.path = Path(path)
         self.checkpoints = self.path / "checkpoints"
 
-    def init(self, config) -> None:
-        """Create the directory and write config + provenance. An existing run must have the same
-        config (that is what lets it be resumed); otherwise this is an error."""
+    def init(self, stage: str, config, extra: dict | None = None) -> None:
+        """Create the directory, record ``config`` under ``config.json[stage]`` (``extra`` at the
+        top level, e.g. profile and seed) and refresh provenance. A stage that is already recorded
+        must have the same config (that is what lets it be resumed); otherwise this is an error."""
         self.path.mkdir(parents=True, exist_ok=True)
         self.checkpoints.mkdir(exist_ok=True)
-        cfg = asdict(config) if is_dataclass(config) else config
+        cfg = asdict(config) if is_dataclass(config) else dict(config)
         cfile = self.path / "config.json"
-        if cfile.exists():
-            old = json.loads(cfile.read_text())
-            if old != cfg:
-                diff = sorted(k for k in set(old) | set(cfg) if old.get(k) != cfg.get(k))
-                raise ValueError(f"{cfile}: the run directory holds another config (differs in {diff}); "
-                                 "use a new --out or the same settings to resume")
-        else:
-            atomic_write_json(cfile, cfg)
+        body = json.loads(cfile.read_text()) if cfile.exists() else {}
+        old = body.get(stage)
+        if old is not None and old != cfg:
+            diff = sorted(k for k in set(old) | set(cfg) if old.get(k) != cfg.get(k))
+            raise ValueError(f"{cfile}: the run directory holds another {stage} config (differs in {diff}); "
+                             "use a new --out, or the same settings to resume")
+        body.update(extra or {})
+        body[stage] = cfg
+        atomic_write_json(cfile, body)
         atomic_write_json(self.path / "provenance.json", provenance())
 
     def log_path(self, stream: str) -> Path:
@@ -269,7 +277,7 @@ class RunDir:
 
     def latest(self, prefix: str) -> Path | None:
         """The highest-numbered ``prefix_NNNNNN.pt`` with its sidecar, or None."""
-        found = sorted(self.checkpoints.glob(f"{prefix}_*.pt")) if self.checkpoints.exists() else []
+        found = sorted(self.checkpoints.glob(f"{prefix}_[0-9]*.pt")) if self.checkpoints.exists() else []
         found = [p for p in found if p.with_suffix(".json").exists()]
         return found[-1] if found else None
 

@@ -38,14 +38,14 @@ def images_to_tensor(rgb) -> torch.Tensor:
 
 
 def default_init_(module: nn.Module, generator: torch.Generator) -> None:
-    """Re-draw every Linear/Conv/LSTM parameter of ``module`` as torch's defaults would, but from
-    ``generator`` (Kaiming-uniform weights, uniform ±1/sqrt(fan_in) biases; LSTM uniform ±1/sqrt(H))."""
+    """Re-draw every Linear/Conv/LSTM parameter of ``module`` from ``generator``: orthogonal
+    weights with the ReLU gain sqrt(2) and zero biases (CleanRL's ``layer_init``: activations keep
+    their scale through the layers); LSTMs uniform ±1/sqrt(H) as torch's default."""
     for m in module.modules():
         if isinstance(m, (nn.Linear, nn.Conv2d)):
-            nn.init.kaiming_uniform_(m.weight, a=math.sqrt(5), generator=generator)
+            nn.init.orthogonal_(m.weight, gain=math.sqrt(2), generator=generator)
             if m.bias is not None:
-                fan_in = m.weight[0].numel()
-                nn.init.uniform_(m.bias, -1 / math.sqrt(fan_in), 1 / math.sqrt(fan_in), generator=generator)
+                nn.init.zeros_(m.bias)
         elif isinstance(m, (nn.LSTMCell, nn.LSTM)):
             bound = 1 / math.sqrt(m.hidden_size)
             for p in m.parameters():
@@ -80,6 +80,7 @@ class ConvEncoder(nn.Module):
             n = self.convs(torch.zeros(1, 3, height, width)).shape[1]
         self.fc = nn.Linear(n, feature_dim)
         self.feature_dim = feature_dim
+        self.image_size = height if height == width else (height, width)
 
     def reset_parameters(self, generator: torch.Generator) -> None:
         default_init_(self, generator)

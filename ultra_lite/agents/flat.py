@@ -11,6 +11,7 @@ hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted 
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 
 import torch
@@ -51,6 +52,7 @@ class GoalEmbedding(nn.Module):
         if goal == "vector" and not goal_dim:
             raise ValueError("goal='vector' needs goal_dim (the word vectors' dimension)")
         self.goal = goal
+        self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.net = nn.Linear(2 * feature_dim if goal == "image" else int(goal_dim), embed)
 
     def forward(self, x, goal):
@@ -95,14 +97,24 @@ class FlatLSTMPolicy(nn.Module):
     def goal(self) -> str:
         return self.phi.goal
 
+    def _shared_ctx(self):
+        return contextlib.nullcontext() if self.train_shared else torch.no_grad()
+
     def initial_state(self, batch_size: int) -> FlatState:
         z = torch.zeros(batch_size, self.hidden)
         return FlatState(z, z.clone())
 
+    def _theta(self, name: str, *args):
+        """Run θ's module ``name``; with ``train_shared=False`` on detached weights, so that
+        gradients still reach φ (the goal embedding feeds the LSTM) but never θ."""
+        m = self.theta[name]
+        if self.train_shared:
+            return m(*args)
+        return torch.func.functional_call(m, {k: v.detach() for k, v in m.named_parameters()}, args)
+
     def _step(self, obs, state: FlatState, first):
         enc = self.theta["encoder"]
-        grad = torch.enable_grad() if self.train_shared else torch.no_grad()
-        with grad:
+        with self._shared_ctx():
             x = enc(images_to_tensor(obs["rgb"]))
             if self.phi.goal == "image":
                 g = encode_goal_images(enc, obs["goal_rgb"], state.goal_cache)
@@ -110,9 +122,8 @@ class FlatLSTMPolicy(nn.Module):
                 g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
         keep = (~first).float().unsqueeze(-1)
         z = torch.cat([x, self.phi(x, g)], dim=-1)
-        with grad:
-            h, c = self.theta["lstm"](z, (state.h * keep, state.c * keep))
-            return self.theta["policy_head"](h), self.theta["value_head"](h).squeeze(-1), h, c
+        h, c = self._theta("lstm", z, (state.h * keep, state.c * keep))
+        return self._theta("policy_head", h), self._theta("value_head", h).squeeze(-1), h, c
 
     def act(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
         logits, value, h, c = self._step(obs, state, first)

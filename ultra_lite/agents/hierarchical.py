@@ -136,14 +136,21 @@ class HierState:
 class SubPolicies(nn.Module):
     """K two-layer heads over the observation features θ_1..θ_K (hidden layer H each).
 
+    ``init_gain`` scales the output layers' initial weights. It is 1, not the usual 0.01 of policy
+    heads: with near-uniform heads all K sub-policies would start identical and the master's
+    choice would not matter until θ had differentiated them; distinct random skills give the
+    first masters something to choose between.
+
     The K first layers are stored side by side as one ``(F, K·H)`` matrix (one matmul for all
     heads), the second layers as ``(K, H, 5)``. ``forward(x) (B, F) -> (B, K, 5)`` gives every
     head's move logits; ``selected(x, option)`` only the heads in control ``(B, 5)`` (cheaper).
     """
 
-    def __init__(self, num_options: int, feature_dim: int, hidden: int = 64, num_actions: int = NUM_MOVES):
+    def __init__(self, num_options: int, feature_dim: int, hidden: int = 64, num_actions: int = NUM_MOVES,
+                 init_gain: float = 1.0):
         super().__init__()
         self.num_options, self.hidden, self.num_actions = num_options, hidden, num_actions
+        self.init_gain = init_gain
         self.w1 = nn.Parameter(torch.empty(feature_dim, num_options * hidden))
         self.b1 = nn.Parameter(torch.empty(num_options * hidden))
         self.w2 = nn.Parameter(torch.empty(num_options, hidden, num_actions))
@@ -152,10 +159,9 @@ class SubPolicies(nn.Module):
     def reset_parameters(self, generator: torch.Generator) -> None:
         H = self.hidden
         for k in range(self.num_options):
-            nn.init.kaiming_uniform_(self.w1.data[:, k * H:(k + 1) * H].T, a=math.sqrt(5), generator=generator)
-            nn.init.orthogonal_(self.w2.data[k].T, gain=0.01, generator=generator)
-        bound = 1 / math.sqrt(self.w1.shape[0])
-        nn.init.uniform_(self.b1, -bound, bound, generator=generator)
+            nn.init.orthogonal_(self.w1.data[:, k * H:(k + 1) * H].T, gain=math.sqrt(2), generator=generator)
+            nn.init.orthogonal_(self.w2.data[k].T, gain=self.init_gain, generator=generator)
+        nn.init.zeros_(self.b1)
         nn.init.zeros_(self.b2)
 
     def _hidden(self, x: torch.Tensor) -> torch.Tensor:
@@ -227,7 +233,8 @@ class HierarchicalPolicy(nn.Module):
 
     def __init__(self, num_options: int = 7, option_len: int = 4, goal: str = "image", goal_dim: int | None = None,
                  height: int = 64, width: int = 64, feature_dim: int = 256, master_hidden: int = 128,
-                 sub_hidden: int = 64, done_prior: float = 1 / NUM_ACTIONS, generator: torch.Generator | None = None):
+                 sub_hidden: int = 64, done_prior: float = 1 / NUM_ACTIONS, sub_init_gain: float = 1.0,
+                 generator: torch.Generator | None = None):
         super().__init__()
         if option_len < 1:
             raise ValueError(f"option_len={option_len}: an option runs at least one step")
@@ -235,7 +242,7 @@ class HierarchicalPolicy(nn.Module):
         self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior)
         self.theta = nn.ModuleDict({
             "encoder": ConvEncoder(height, width, feature_dim),
-            "subpolicies": SubPolicies(num_options, feature_dim, sub_hidden),
+            "subpolicies": SubPolicies(num_options, feature_dim, sub_hidden, init_gain=sub_init_gain),
         })
         self.phi = MasterPolicy(num_options, feature_dim, goal, goal_dim, **self.master_kwargs)
         self.train_shared = True

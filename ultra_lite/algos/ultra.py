@@ -82,6 +82,7 @@ def make_learner(config: MetaTrainConfig, generator: torch.Generator):
     s = config.image_size
     if config.policy == "hierarchical":
         return HierarchicalPolicy(config.num_options, config.option_len, goal="image", height=s, width=s,
+                                  done_prior=config.done_prior, sub_init_gain=config.sub_init_gain,
                                   generator=generator)
     if config.policy == "flat":
         return FlatLSTMPolicy(goal="image", height=s, width=s, generator=generator)
@@ -299,6 +300,7 @@ def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_a
     ms = init_meta_learner(config)  # Algorithm 1, lines 1-2
     run = RunDir(out) if out is not None else None
     if run is not None:
+        run.init("meta_train", config)
         latest = run.latest("meta_train")
         if latest is not None:
             restore_meta_learner(ms, latest)
@@ -321,11 +323,8 @@ def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_a
         })
         if run is not None:
             run.log("meta_train", record)
-            if ms.tasks_done % config.checkpoint_every == 0 or ms.tasks_done == config.num_tasks:
+            if ms.tasks_done % config.checkpoint_every == 0 or ms.tasks_done == end:
                 save_meta_checkpoint(ms, run.checkpoint(f"meta_train_{ms.tasks_done:06d}"))
-    if run is not None and ms.tasks_done == end and run.latest("meta_train") != run.checkpoint(
-            f"meta_train_{ms.tasks_done:06d}"):
-        save_meta_checkpoint(ms, run.checkpoint(f"meta_train_{ms.tasks_done:06d}"))
     return ms
 
 

@@ -1,0 +1,117 @@
+"""The learner's networks: shapes, parameter ownership (θ vs φ), options and Done."""
+
+import numpy as np
+import pytest
+import torch
+
+from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy, SubPolicies
+from ultra_lite.agents.core import DONE, ConvEncoder, images_to_tensor
+from ultra_lite.algos.a2c import Runner, collect_rollout
+from ultra_lite.algos.toy import ToyCorridorEnv
+from ultra_lite.provenance import setup_torch
+
+setup_torch()  # one thread, flushed denormals: the speeds the tests' budgets assume
+
+
+def n_params(module):
+    return sum(p.numel() for p in module.parameters())
+
+
+def test_encoder_shape():
+    enc = ConvEncoder(64, 64, 256)
+    x = images_to_tensor(np.zeros((5, 64, 64, 3), dtype=np.uint8))
+    assert x.shape == (5, 3, 64, 64)
+    assert enc(x).shape == (5, 256)
+
+
+def test_theta_phi_partition_and_sizes():
+    hier = HierarchicalPolicy(goal="vector", goal_dim=384)
+    theta = {id(p) for p in hier.shared_parameters()}
+    phi = {id(p) for p in hier.master_parameters()}
+    assert not theta & phi
+    assert theta | phi == {id(p) for p in hier.parameters()}
+    assert {id(p) for p in hier.theta["encoder"].parameters()} <= theta  # the encoder is part of θ
+    flat = FlatLSTMPolicy(goal="vector", goal_dim=384)
+    assert 0.7 < n_params(flat) / n_params(hier) < 1.4  # "of similar size"
+
+
+def test_reset_master_is_seeded_and_leaves_theta():
+    pol = HierarchicalPolicy(generator=torch.Generator().manual_seed(1))
+    theta0 = {k: v.clone() for k, v in pol.theta.state_dict().items()}
+    pol.reset_master(torch.Generator().manual_seed(7))
+    a = {k: v.clone() for k, v in pol.phi.state_dict().items()}
+    pol.reset_master(torch.Generator().manual_seed(7))
+    b = pol.phi.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert all(torch.equal(theta0[k], v) for k, v in pol.theta.state_dict().items())
+    pol.reset_master(torch.Generator().manual_seed(8))
+    assert not all(torch.equal(a[k], v) for k, v in pol.phi.state_dict().items())
+
+
+def test_subpolicies_selected_matches_all():
+    sp = SubPolicies(7, 16, hidden=8)
+    sp.reset_parameters(torch.Generator().manual_seed(0))
+    x = torch.randn(5, 16, generator=torch.Generator().manual_seed(1))
+    opt = torch.tensor([0, 3, 6, 3, 1])
+    assert torch.allclose(sp(x)[torch.arange(5), opt], sp.selected(x, opt), atol=1e-6)
+
+
+def test_option_runs_exactly_n_steps_unless_episode_ends():
+    N = 3
+    env = ToyCorridorEnv(num_envs=6, length=6, max_steps=7, task=None, seed=0)
+    pol = HierarchicalPolicy(num_options=4, option_len=N, goal="vector", goal_dim=6,
+                             done_prior=0.15, generator=torch.Generator().manual_seed(0))
+    runner = Runner.start(env, pol)
+    r = collect_rollout(runner, pol, 60, torch.Generator().manual_seed(1))
+    dec, opt, done = r.decision.numpy(), r.option.numpy(), r.done.numpy()
+    assert dec[0].all()  # every env starts an episode, so the master decides
+    checked_cut = checked_full = 0
+    for b in range(env.num_envs):
+        starts = np.flatnonzero(dec[:, b])
+        for s, e in zip(starts[:-1], starts[1:]):
+            assert (opt[s:e, b] == opt[s, b]).all()  # the option does not change inside
+            if done[s:e, b].any():
+                assert done[e - 1, b] and e - s <= N  # cut short only by the end of an episode
+                checked_cut += 1
+            else:
+                assert e - s == N
+                checked_full += 1
+    assert checked_cut > 0 and checked_full > 0
+
+
+def test_done_comes_from_the_master_only():
+    env = ToyCorridorEnv(num_envs=8, length=6, task=None)
+    pol = HierarchicalPolicy(goal="vector", goal_dim=6, generator=torch.Generator().manual_seed(0))
+    r = collect_rollout(Runner.start(env, pol), pol, 30, torch.Generator().manual_seed(2))
+    # A Done step is exactly a step where no sub-policy acted; sub-policies only emit moves.
+    steps = r.done & ~r.sub_acted
+    assert steps.any()
+    assert torch.equal(r.logp_sub[~r.sub_acted], torch.zeros(int((~r.sub_acted).sum())))
+
+
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_train_shared_false_gives_theta_no_gradient(cls):
+    env = ToyCorridorEnv(num_envs=4, length=6)
+    pol = cls(goal="image", generator=torch.Generator().manual_seed(0))
+    pol.train_shared = False
+    r = collect_rollout(Runner.start(env, pol), pol, 5, torch.Generator().manual_seed(0))
+    (r.logp_step.sum() + r.logp_option.sum() + r.value.sum()).backward()
+    assert all(p.grad is None for p in pol.shared_parameters())
+    assert any(p.grad is not None for p in pol.master_parameters())
+
+
+def test_generator_policy_shapes():
+    mu = GeneratorPolicy(max_steps=10)
+    logits, value = mu(torch.zeros(4, 3, 64, 64), torch.zeros(4))
+    assert logits.shape == (4, 6) and value.shape == (4,)
+    assert torch.allclose(logits.softmax(-1), torch.full((4, 6), 1 / 6), atol=0.02)  # starts near uniform
+
+
+def test_actions_are_valid():
+    env = ToyCorridorEnv(num_envs=4, length=6)
+    for pol in (HierarchicalPolicy(goal="image"), FlatLSTMPolicy(goal="image")):
+        r = collect_rollout(Runner.start(env, pol), pol, 10, torch.Generator().manual_seed(0))
+        assert r.reward.shape == (10, 4)
+    out, _ = pol.act(env.reset(), pol.initial_state(4), torch.ones(4, dtype=torch.bool),
+                     torch.Generator().manual_seed(0))
+    assert ((out.action >= 0) & (out.action <= DONE)).all()

@@ -1,0 +1,172 @@
+"""Algorithm 1 end to end: φ fresh per task, θ carried over, warm-up leaves θ alone, logs,
+checkpoints and resume; then transfer and evaluation."""
+
+import copy
+import json
+
+import pytest
+import torch
+
+from ultra_lite.algos import ultra
+from ultra_lite.algos.transfer import evaluate, load_policy, train_master
+from ultra_lite.algos.ultra import TIMING_KEYS, init_meta_learner, meta_train, run_task
+from ultra_lite.provenance import setup_torch
+from ultra_lite.runs import CheckpointError, RunDir, make_config
+
+setup_torch()
+
+SCENES = ["kitchen_00", "bedroom_00", "bathroom_00"]
+
+
+def smoke(num_tasks=3, **kw):
+    cfg = make_config("smoke", seed=3).meta_train
+    cfg.scenes, cfg.num_tasks = list(SCENES), num_tasks
+    for k, v in kw.items():
+        setattr(cfg, k, v)
+    return cfg
+
+
+def equal_states(a, b):
+    return all(torch.equal(a[k], b[k]) for k in a) and a.keys() == b.keys()
+
+
+def test_phi_fresh_per_task_theta_carried_over(monkeypatch):
+    ms = init_meta_learner(smoke())
+    fresh, trained = [], []
+    original = ms.policy.reset_master
+
+    def spy(gen, *a, **k):
+        trained.append(copy.deepcopy(ms.policy.phi.state_dict()))
+        original(gen, *a, **k)
+        fresh.append(copy.deepcopy(ms.policy.phi.state_dict()))
+        theta_at_start.append(copy.deepcopy(ms.meta_theta.state_dict()))
+
+    theta_at_start = []
+    monkeypatch.setattr(ms.policy, "reset_master", spy)
+    thetas = []
+    for i in range(2):
+        run_task(ms, i)
+        thetas.append(copy.deepcopy(ms.meta_theta.state_dict()))
+    # φ at the start of task 1 is a fresh draw, not the φ task 0 trained
+    assert not equal_states(fresh[1], trained[1])
+    assert not equal_states(fresh[0], fresh[1])
+    # θ carries over: task 1 starts from θ after task 0's Reptile step, which moved it
+    assert equal_states(theta_at_start[1], thetas[0])
+    assert not equal_states(theta_at_start[0], thetas[0])
+    assert equal_states(ms.policy.theta.state_dict(), ms.meta_theta.state_dict())
+
+
+def test_warmup_leaves_theta_unchanged():
+    ms = init_meta_learner(smoke(joint_updates=0, warmup_updates=2))
+    theta0 = copy.deepcopy(ms.meta_theta.state_dict())
+    phi_before = copy.deepcopy(ms.policy.phi.state_dict())
+    rec = run_task(ms, 0)
+    assert equal_states(theta0, ms.meta_theta.state_dict())
+    assert equal_states(theta0, ms.policy.theta.state_dict())
+    assert rec["reptile/step_norm"] == 0.0
+    assert not equal_states(phi_before, ms.policy.phi.state_dict())
+
+
+def test_smoke_run_logs_and_checkpoints(tmp_path):
+    cfg = smoke()
+    meta_train(cfg, tmp_path, progress=False)
+    run = RunDir(tmp_path)
+    log = run.read_log("meta_train")
+    assert [r["task"] for r in log] == [0, 1, 2]
+    for key in ("generator/steps", "generator/distance", "learner/success_rate", "reward/success_term",
+                "reward/step_term", "reward/diversity_term", "reward/total", "losses/joint_value",
+                "losses/generator_policy", "charts/fps"):
+        assert key in log[0], key
+    assert json.loads((tmp_path / "config.json").read_text())["meta_train"]["num_tasks"] == 3
+    assert "git_commit" in json.loads((tmp_path / "provenance.json").read_text())
+    assert run.latest("meta_train").name == "meta_train_000003.pt"
+
+
+def strip(log):
+    return [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in log]
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    cfg = smoke(num_tasks=4)
+    a = meta_train(cfg, tmp_path / "a", progress=False)
+    # b: stopped after 1 task, resumed; c: "crashed" after 3 tasks with the checkpoint at 2
+    # surviving and a stray log line that the resume must drop.
+    meta_train(cfg, tmp_path / "b", progress=False, stop_after=1)
+    b = meta_train(cfg, tmp_path / "b", progress=False)
+    meta_train(cfg, tmp_path / "c", progress=False, stop_after=3)
+    (tmp_path / "c" / "checkpoints" / "meta_train_000003.pt").unlink()
+    c = meta_train(cfg, tmp_path / "c", progress=False)
+    ref = strip(RunDir(tmp_path / "a").read_log("meta_train"))
+    for other, d in ((b, "b"), (c, "c")):
+        assert strip(RunDir(tmp_path / d).read_log("meta_train")) == ref
+        assert equal_states(a.meta_theta.state_dict(), other.meta_theta.state_dict())
+        assert equal_states(a.mu.state_dict(), other.mu.state_dict())
+
+
+def test_same_seed_same_numbers_other_seed_differs():
+    r1 = run_task(init_meta_learner(smoke()), 0)
+    r2 = run_task(init_meta_learner(smoke()), 0)
+    assert strip([r1]) == strip([r2])
+    cfg = smoke()
+    cfg.seed = 4
+    r3 = run_task(init_meta_learner(cfg), 0)
+    assert strip([r3]) != strip([r1])
+
+
+def test_bad_checkpoints_are_clear_errors(tmp_path):
+    cfg = smoke(num_tasks=2)
+    meta_train(cfg, tmp_path, progress=False)
+    ckpt = RunDir(tmp_path).latest("meta_train")
+    ms = init_meta_learner(cfg)
+    with open(ckpt, "r+b") as f:  # flip a byte: corrupt
+        f.seek(100)
+        b = f.read(1)
+        f.seek(100)
+        f.write(bytes([b[0] ^ 0xFF]))
+    with pytest.raises(CheckpointError, match="sha256"):
+        ultra.restore_meta_learner(ms, ckpt)
+    other = smoke(num_tasks=2, num_options=4)
+    meta_train(other, tmp_path / "k4", progress=False)
+    with pytest.raises(CheckpointError, match="config_hash"):
+        ultra.restore_meta_learner(ms, RunDir(tmp_path / "k4").latest("meta_train"))
+    from ultra_lite.agents import HierarchicalPolicy
+
+    with pytest.raises(CheckpointError, match="does not fit"):
+        ultra.load_meta_theta(RunDir(tmp_path / "k4").latest("meta_train"), HierarchicalPolicy(num_options=7))
+    with pytest.raises(ValueError, match="another meta_train config"):
+        meta_train(other, tmp_path, progress=False)
+
+
+def test_transfer_and_evaluate_end_to_end(tmp_path):
+    cfg = make_config("smoke", seed=0)
+    cfg.meta_train.scenes = list(SCENES)
+    ms = meta_train(cfg.meta_train, tmp_path, progress=False)
+    theta = copy.deepcopy(ms.meta_theta.state_dict())
+    cfg.transfer.scenes = ["kitchen_01", "bedroom_01"]
+    res = train_master(ms.policy, cfg.transfer, tmp_path, progress=False)
+    assert len(res["history"]) == 2 and "val/spl_all" in res["best"]
+    assert equal_states(theta, res["policy"].theta.state_dict())  # θ frozen in meta-testing
+    policy, meta = load_policy(tmp_path / "checkpoints" / "transfer_best.pt")
+    assert meta["policy_spec"]["goal"] == "vector"
+    ev = evaluate(policy, "val", num_envs=8, limit=10)
+    assert ev["summary"]["n_all"] == 10
+    rec = ev["records"][0]
+    assert {"scene", "target", "L", "steps", "success", "spl", "poses", "actions", "options"} <= set(rec)
+    assert len(rec["poses"]) == rec["steps"] + 1 == len(rec["actions"]) + 1 == len(rec["options"]) + 1
+    assert set(ev["by_category"]) <= {"kitchen", "living_room", "bedroom", "bathroom"}
+
+
+def test_transfer_resume_equals_uninterrupted(tmp_path):
+    from ultra_lite.agents import HierarchicalPolicy
+
+    cfg = make_config("smoke", seed=1).transfer
+    cfg.scenes = ["kitchen_01", "bedroom_01"]
+    cfg.val_episodes = 4
+    base = HierarchicalPolicy(generator=torch.Generator().manual_seed(5))
+    a = train_master(copy.deepcopy(base), cfg, tmp_path / "a", progress=False)
+    train_master(copy.deepcopy(base), cfg, tmp_path / "b", progress=False, stop_after=1)
+    b = train_master(copy.deepcopy(base), cfg, tmp_path / "b", progress=False)
+    drop = {"charts/fps"}
+    assert [{k: v for k, v in h.items() if k not in drop} for h in a["history"]] == \
+        [{k: v for k, v in h.items() if k not in drop} for h in b["history"]]
+    assert equal_states(a["policy"].state_dict(), b["policy"].state_dict())

@@ -1,0 +1,161 @@
+"""``ultra-lite bench train``: how fast the learner trains on this machine.
+
+Measured on the object-goal env at 64x64 (four training scenes, one per room category, their
+pose-image caches filled first: the steady state of a run, whose cache fills once per pose) with
+the hierarchical policy, B envs, T-step rollouts, one torch thread per process:
+
+* **end-to-end** frames/s: env steps + forward + loss + backward + optimizer step — what a
+  training run gets;
+* **learner-only** frames/s: the same updates on observations collected beforehand (no env in
+  the loop), i.e. the ceiling the env could let the learner reach;
+* their **ratio** (how much the env costs), and
+* **two worker processes** running end-to-end at once: their summed frames/s against one.
+
+Two update modes: ``joint`` trains every parameter (meta-training's joint period, the A3C
+baselines: the expensive case); ``master`` freezes θ (warm-up, meta-testing: no encoder backward).
+Targets on the two-core laptop: end-to-end >= 3k frames/s per process, >= 70% of learner-only,
+two processes >= 1.7x one.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+
+import numpy as np
+import torch
+
+from ultra_lite.agents import HierarchicalPolicy
+from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, collect_rollout
+from ultra_lite.provenance import setup_torch
+
+TARGETS = {"e2e_fps_per_process": 3000.0, "e2e_over_learner": 0.70, "two_process_speedup": 1.7}
+
+
+class _ReplayEnv:
+    """Replays pre-collected steps with the batched env's interface (learner-only timing)."""
+
+    def __init__(self, steps: list, first_obs: dict, num_envs: int):
+        self.steps, self.first_obs, self.num_envs, self.t = steps, first_obs, num_envs, 0
+
+    def reset(self, seed=None):
+        self.t = 0
+        return self.first_obs
+
+    def step(self, actions):
+        out = self.steps[self.t % len(self.steps)]
+        self.t += 1
+        return out
+
+
+def bench_scenes() -> list[str]:
+    """One training scene per room category (the first of each in the split)."""
+    from ultra_lite.world.splits import split_scenes
+
+    scenes = split_scenes("train")
+    return [next(s for s in scenes if s.startswith(c)) for c in ("kitchen", "living_room", "bedroom", "bathroom")]
+
+
+def _setup(num_envs: int, seed: int, mode: str):
+    from ultra_lite.envs.batched import BatchedObjectGoalEnv
+    from ultra_lite.envs.runtime import word_vectors
+
+    setup_torch(1)
+    env = BatchedObjectGoalEnv(bench_scenes(), num_envs, seed=seed)
+    env.table.images(np.arange(env.table.num_poses))  # render every pose once: time the steady state
+    policy = HierarchicalPolicy(goal="vector", goal_dim=int(word_vectors()[0].shape[1]),
+                                generator=torch.Generator().manual_seed(seed))
+    policy.train_shared = mode == "joint"
+    params = list(policy.parameters()) if mode == "joint" else policy.master_parameters()
+    return env, policy, params
+
+
+def _train(env, policy, params, updates: int, rollout_steps: int, seed: int) -> float:
+    """Run ``updates`` A2C updates; returns frames/s."""
+    cfg = A2CConfig(rollout_steps=rollout_steps)
+    gen = torch.Generator().manual_seed(seed)
+    opt = torch.optim.Adam(params, lr=1e-4)
+    runner = Runner.start(env, policy)
+    frames, t0 = 0, time.perf_counter()
+    for _ in range(updates):
+        rollout = collect_rollout(runner, policy, cfg.rollout_steps, gen)
+        loss, _ = a2c_loss(rollout, cfg, policy.num_options)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
+        opt.step()
+        frames += rollout.num_frames
+    return frames / (time.perf_counter() - t0)
+
+
+def end_to_end(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint",
+               seed: int = 0) -> float:
+    """End-to-end training frames/s in this process."""
+    env, policy, params = _setup(num_envs, seed, mode)
+    _train(env, policy, params, 2, rollout_steps, seed)  # warm-up: allocator, caches
+    return _train(env, policy, params, updates, rollout_steps, seed)
+
+
+def learner_only(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint",
+                 seed: int = 0) -> float:
+    """The same updates on pre-collected observations (no env stepping in the loop)."""
+    env, policy, params = _setup(num_envs, seed, mode)
+    obs = env.reset()
+    rng = np.random.default_rng(seed)
+    steps = [env.step(rng.integers(0, 6, num_envs)) for _ in range(rollout_steps * 4)]
+    replay = _ReplayEnv(steps, obs, num_envs)
+    _train(replay, policy, params, 2, rollout_steps, seed)
+    return _train(replay, policy, params, updates, rollout_steps, seed)
+
+
+def _worker(args) -> float:
+    return end_to_end(*args)
+
+
+def two_processes(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint") -> list[float]:
+    """End-to-end frames/s of two worker processes running at the same time (one each)."""
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(2) as pool:
+        return pool.map(_worker, [(num_envs, updates, rollout_steps, mode, s) for s in (0, 1)])
+
+
+def bench_train(quick: bool = False, num_envs: int = 16, rollout_steps: int = 20, modes=("joint", "master")) -> dict:
+    """All the figures (module docstring) as a dict: per mode ``e2e_fps``, ``learner_fps``,
+    ``e2e_over_learner``, ``two_process_fps`` (each worker), ``two_process_speedup``, plus
+    ``targets`` and ``settings``."""
+    updates = 10 if quick else 30
+    out = {"settings": {"num_envs": num_envs, "rollout_steps": rollout_steps, "updates": updates,
+                        "image": "64x64", "env": f"BatchedObjectGoalEnv({bench_scenes()})", "policy": "HierarchicalPolicy K=7"},
+           "targets": TARGETS}
+    for mode in modes:
+        e2e = end_to_end(num_envs, updates, rollout_steps, mode)
+        learner = learner_only(num_envs, updates, rollout_steps, mode)
+        two = two_processes(num_envs, updates, rollout_steps, mode)
+        out[mode] = {
+            "e2e_fps": e2e, "learner_fps": learner, "e2e_over_learner": e2e / learner,
+            "two_process_fps": two, "two_process_speedup": sum(two) / e2e,
+        }
+    return out
+
+
+def format_report(res: dict) -> str:
+    """The figures as a few lines of text, with the targets."""
+    t = res["targets"]
+    lines = [f"train bench ({res['settings']['policy']}, B={res['settings']['num_envs']}, "
+             f"T={res['settings']['rollout_steps']}, {res['settings']['image']}, one thread per process)"]
+    for mode in ("joint", "master"):
+        if mode not in res:
+            continue
+        r = res[mode]
+        ok = lambda v, target: "ok" if v >= target else "BELOW TARGET"  # noqa: E731
+        lines += [
+            f"  [{mode}] end-to-end {r['e2e_fps']:,.0f} frames/s ({ok(r['e2e_fps'], t['e2e_fps_per_process'])} "
+            f">= {t['e2e_fps_per_process']:,.0f})",
+            f"  [{mode}] learner-only {r['learner_fps']:,.0f} frames/s; end-to-end/learner "
+            f"{100 * r['e2e_over_learner']:.0f}% ({ok(r['e2e_over_learner'], t['e2e_over_learner'])} "
+            f">= {100 * t['e2e_over_learner']:.0f}%)",
+            f"  [{mode}] two processes {' + '.join(f'{v:,.0f}' for v in r['two_process_fps'])} = "
+            f"{r['two_process_speedup']:.2f}x one ({ok(r['two_process_speedup'], t['two_process_speedup'])} "
+            f">= {t['two_process_speedup']}x)",
+        ]
+    return "\n".join(lines)

@@ -1,0 +1,244 @@
+"""Meta-testing (Section 3.6): freeze θ, train a new master on object-goal navigation, evaluate.
+
+* :func:`train_master` — θ (encoder + sub-policies) frozen; a fresh master φ whose goal is the
+  target's word vector, trained with A2C on the 20 training scenes; every ``eval_every``
+  updates it is validated on the fixed validation episodes and the best checkpoint is kept.
+* :func:`evaluate` — runs a policy on the fixed episodes of a split, once each, and returns
+  per-episode records plus the paper's summary (Success and SPL in percent, all and L >= 5)
+  and the same per room category.
+
+Evaluation samples actions from the policy (seeded by the run's seed), as training does and as
+SAVN's evaluation does.
+
+Per-episode record (``evaluate(...)["records"]``):
+
+==============  ==========================================================================
+``scene``       scene id; ``category`` its room category; ``target`` the class
+``L``           shortest path in poses, start included (``envs.metrics``)
+``steps``       actions taken, Done included
+``success``     Done while the target was visible; ``spl`` S·L/max(steps, L)
+``poses``       ``[[x, y, heading, horizon], ...]`` start included (steps + 1 entries)
+``actions``     the primitive actions (``Action`` values)
+``options``     the sub-policy in control at each step (-1 for a flat policy)
+==============  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout
+from ultra_lite.envs.batched import BatchedObjectGoalEnv
+from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
+from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, ObjectGoalEpisode, load_episodes
+from ultra_lite.provenance import atomic_write_json, setup_torch
+from ultra_lite.runs import (
+    STREAM_EVAL,
+    STREAM_TRANSFER,
+    CheckpointError,
+    RunDir,
+    TransferConfig,
+    config_hash,
+    load_checkpoint,
+    load_state,
+    save_checkpoint,
+    seeded,
+)
+
+# --------------------------------------------------------------------------- policies from specs
+
+
+def policy_spec(policy) -> dict:
+    """What is needed to rebuild ``policy`` before loading its state dict (checkpoint sidecars)."""
+    enc = policy.theta["encoder"]
+    spec = {"policy": "hierarchical" if isinstance(policy, HierarchicalPolicy) else "flat",
+            "goal": policy.goal, "goal_dim": int(policy.phi.goal_dim),
+            "image_size": int(enc.image_size), "feature_dim": int(enc.feature_dim)}
+    if isinstance(policy, HierarchicalPolicy):
+        spec.update(num_options=policy.num_options, option_len=policy.option_len)
+    return spec
+
+
+def build_policy(spec: dict, generator: torch.Generator | None = None):
+    """A policy of the architecture ``spec`` describes (weights to be loaded)."""
+    s = spec["image_size"]
+    goal_dim = spec.get("goal_dim") if spec["goal"] == "vector" else None
+    if spec["policy"] == "hierarchical":
+        return HierarchicalPolicy(spec["num_options"], spec["option_len"], goal=spec["goal"], goal_dim=goal_dim,
+                                  height=s, width=s, feature_dim=spec["feature_dim"], generator=generator)
+    if spec["policy"] == "flat":
+        return FlatLSTMPolicy(goal=spec["goal"], goal_dim=goal_dim, height=s, width=s,
+                              feature_dim=spec["feature_dim"], generator=generator)
+    raise CheckpointError(f"policy spec {spec}: unknown policy kind {spec['policy']!r}")
+
+
+def save_policy(path, policy, meta: dict | None = None) -> Path:
+    """A policy checkpoint: its whole state dict + ``policy_spec`` in the sidecar."""
+    return save_checkpoint(path, {"policy": policy.state_dict()},
+                           {"kind": "policy", "policy_spec": policy_spec(policy), **(meta or {})})
+
+
+def load_policy(path):
+    """Rebuild and load a policy saved by :func:`save_policy` -> ``(policy, sidecar)``."""
+    state, meta = load_checkpoint(path, {"kind": "policy"})
+    policy = build_policy(meta["policy_spec"])
+    load_state(policy, state["policy"], "the policy", path)
+    return policy, meta
+
+
+# --------------------------------------------------------------------------- evaluation
+
+
+def _public_pose(env, g: int) -> list:
+    rt = env.table.runtimes[env.table.scene_of[g]]
+    x, y, heading, horizon = rt.graph.pose_tuple(int(env.table.local_of[g]))
+    return [float(x), float(y), int(heading), int(horizon)]
+
+
+@torch.no_grad()
+def evaluate(policy, split: str | list[ObjectGoalEpisode] = "val", *, num_envs: int = 32, seed: int = 0,
+             limit: int = 0, max_steps: int = EVAL_MAX_STEPS, progress: bool = False) -> dict:
+    """Run every fixed episode of ``split`` once -> ``{"records", "summary", "by_category"}``.
+
+    ``limit > 0`` keeps an evenly spaced subset of that many episodes (validation during
+    training). The policy must take word-vector goals (``policy.goal == "vector"``).
+    """
+    episodes = load_episodes(split) if isinstance(split, str) else list(split)
+    if limit and limit < len(episodes):
+        episodes = [episodes[i] for i in np.linspace(0, len(episodes) - 1, limit).round().astype(int)]
+    _, gen = seeded(seed, STREAM_EVAL)
+    was_training = policy.train_shared
+    policy.train_shared = False
+    env = BatchedObjectGoalEnv(num_envs=min(num_envs, len(episodes)), seed=seed, max_steps=max_steps,
+                               episodes=episodes)
+    obs = env.reset()
+    state = policy.initial_state(env.num_envs)
+    first = torch.ones(env.num_envs, dtype=torch.bool)
+    records: list[dict | None] = [None] * len(episodes)
+    bar = tqdm(total=len(episodes), desc="evaluate", disable=not progress)
+    while not env.exhausted:
+        index = env.episode_index.copy()
+        for k in np.flatnonzero(index >= 0):
+            if records[index[k]] is None:
+                ep = episodes[index[k]]
+                records[index[k]] = {"scene": ep.scene, "category": ep.category, "target": ep.target, "L": ep.L,
+                                     "poses": [_public_pose(env, int(env.core.pose[k]))], "actions": [], "options": []}
+        out, state = policy.act(obs, state, first, gen)
+        obs, _, terminated, truncated, info = env.step(out.action.numpy())
+        done = terminated | truncated
+        for k in np.flatnonzero(index >= 0):
+            rec = records[index[k]]
+            rec["actions"].append(int(out.action[k]))
+            rec["options"].append(int(out.option[k]))
+            rec["poses"].append(_public_pose(env, int(info["pose_index"][k])))
+            if done[k]:
+                rec["steps"] = int(info["episode_steps"][k])
+                rec["success"] = bool(info["success"][k])
+                rec["spl"] = spl_term(rec["success"], rec["L"], rec["steps"])
+                bar.update(1)
+        first = torch.from_numpy(done.copy())
+    bar.close()
+    policy.train_shared = was_training
+    return {"records": records, "summary": summarize(records), "by_category": summarize_by(records, "category")}
+
+
+# --------------------------------------------------------------------------- training the master
+
+
+def prepare_transfer_policy(policy, config: TransferConfig, generator: torch.Generator):
+    """Algorithm's meta-testing set-up: a new master with the word vector as goal; θ frozen."""
+    vectors, _ = word_vectors()
+    policy.reset_master(generator, goal="vector", goal_dim=int(vectors.shape[1]))
+    policy.train_shared = not config.freeze_shared
+    return policy
+
+
+def train_master(policy, config: TransferConfig, out: str | Path | None = None, *, progress: bool = True,
+                 stop_after: int | None = None) -> dict:
+    """Meta-testing: train a new master on ``config.scenes`` (object goal), θ frozen, and keep
+    the checkpoint that does best on validation. ``policy`` carries the meta-trained θ; its
+    master is replaced. Resumes from ``out``'s last transfer checkpoint. Returns ``{"best",
+    "history", "policy"}`` with ``policy`` holding the best validation weights."""
+    setup_torch()
+    _, gen = seeded(config.seed, STREAM_TRANSFER)
+    prepare_transfer_policy(policy, config, gen)
+    params = policy.master_parameters() + ([] if config.freeze_shared else policy.shared_parameters())
+    optimizer = torch.optim.Adam(params, lr=config.master_lr)
+    env = BatchedObjectGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=TRAIN_MAX_STEPS)
+    num_periods = -(-config.updates // config.eval_every)
+    run = RunDir(out) if out is not None else None
+    history, best, best_state, period0 = [], None, None, 0
+    expect = {"kind": "transfer", "config_hash": config_hash(config)}
+    if run is not None:
+        run.init("transfer", config)
+        latest = run.latest("transfer")
+        if latest is not None:
+            state, meta = load_checkpoint(latest, expect)
+            load_state(policy, state["policy"], "the policy", latest)
+            optimizer.load_state_dict(state["optimizer"])
+            best_state, period0 = state["best_policy"], int(state["periods_done"])
+            history = run.read_log("transfer")[:period0]
+            best = max(history, key=lambda h: h[f"val/{config.select_metric}"]) if history else None
+        run.truncate_log("transfer", period0)
+    end = num_periods if stop_after is None else min(num_periods, stop_after)
+    bar = tqdm(range(period0, end), desc="transfer", disable=not progress, initial=period0, total=num_periods)
+    for p in bar:
+        # Each period starts from envs re-seeded by (seed, p): a resumed run replays it exactly.
+        rng, gen = seeded(config.seed, STREAM_TRANSFER, p + 1)
+        runner = Runner.start(env, policy, env.reset(seed=int(rng.integers(2**31))))
+        episodes, t0, frames, losses = Episodes(), time.perf_counter(), 0, []
+        for _u in range(min(config.eval_every, config.updates - p * config.eval_every)):
+            rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, gen)
+            loss, stats = a2c_loss(rollout, config.a2c, getattr(policy, "num_options", 0))
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(params, config.a2c.max_grad_norm)
+            optimizer.step()
+            episodes.extend(rollout.episodes)
+            frames += rollout.num_frames
+            losses.append(stats)
+        fps = frames / (time.perf_counter() - t0)
+        val = evaluate(policy, "val", num_envs=config.eval_envs, seed=config.seed, limit=config.val_episodes)
+        record = {
+            "period": p, "updates": min((p + 1) * config.eval_every, config.updates), "frames": frames,
+            "train/success_rate": episodes.success_rate(), "train/episodes": episodes.count,
+            "train/mean_return": float(np.mean(episodes.ret)) if episodes.ret else 0.0,
+            "losses/policy": float(np.mean([s["losses/policy"] for s in losses])),
+            "losses/value": float(np.mean([s["losses/value"] for s in losses])),
+            "losses/entropy": float(np.mean([s["losses/entropy"] for s in losses])),
+            **{f"val/{k}": v for k, v in val["summary"].items()},
+            "charts/fps": fps,
+        }
+        history.append(record)
+        if best is None or record[f"val/{config.select_metric}"] > best[f"val/{config.select_metric}"]:
+            best = record
+            best_state = {k: v.clone() for k, v in policy.state_dict().items()}
+            if run is not None:
+                save_policy(run.checkpoint("transfer_best"), policy, {"val": val["summary"], "period": p})
+        bar.set_postfix({"train_r": f"{record['train/success_rate']:.2f}",
+                         "val_succ": f"{record['val/success_all']:.1f}", "val_spl": f"{record['val/spl_all']:.1f}",
+                         "fps": f"{fps:.0f}"})
+        if run is not None:
+            run.log("transfer", record)
+            save_checkpoint(run.checkpoint(f"transfer_{p + 1:06d}"),
+                            {"policy": policy.state_dict(), "optimizer": optimizer.state_dict(),
+                             "best_policy": best_state, "periods_done": p + 1},
+                            {**expect, "config": asdict(config), "periods_done": p + 1})
+    if best_state is not None:
+        policy.load_state_dict(best_state)
+    return {"best": best, "history": history, "policy": policy}
+
+
+def write_results(out: str | Path, name: str, result: dict) -> Path:
+    """``out/results/NAME.json``: summary, per-category figures and the per-episode records."""
+    path = Path(out) / "results" / f"{name}.json"
+    atomic_write_json(path, result)
+    return path
