@@ -108,6 +108,12 @@ def bernoulli_logp_entropy(logit: torch.Tensor, value: torch.Tensor) -> tuple[to
     return torch.where(value, logp1, logp0), -(p1 * logp1 + (1 - p1) * logp0)
 
 
+def bernoulli_kl(p: torch.Tensor, prior: float) -> torch.Tensor:
+    """KL(Bernoulli(p) ‖ Bernoulli(prior)) elementwise (p a tensor of probabilities)."""
+    p = p.clamp(1e-6, 1 - 1e-6)
+    return p * (torch.log(p) - math.log(prior)) + (1 - p) * (torch.log1p(-p) - math.log1p(-prior))
+
+
 def categorical_kl(logits_p: torch.Tensor, logits_q: torch.Tensor) -> torch.Tensor:
     """KL(p || q) per row of two ``(..., n)`` logit tensors -> ``(...)``."""
     lp, lq = F.log_softmax(logits_p, dim=-1), F.log_softmax(logits_q, dim=-1)

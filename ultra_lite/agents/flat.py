@@ -12,6 +12,7 @@ hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted 
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass, field
 
 import torch
@@ -19,7 +20,9 @@ from torch import nn
 from torch.nn import functional as F
 
 from ultra_lite.agents.core import (
+    DONE,
     ConvEncoder,
+    bernoulli_kl,
     categorical_logp_entropy,
     categorical_sample,
     default_init_,
@@ -64,9 +67,11 @@ class FlatLSTMPolicy(nn.Module):
 
     def __init__(self, goal: str = "image", goal_dim: int | None = None, height: int = 64, width: int = 64,
                  feature_dim: int = 256, hidden: int = 192, goal_embed: int = 64,
-                 generator: torch.Generator | None = None):
+                 done_prior: float = 1 / NUM_ACTIONS, generator: torch.Generator | None = None):
         super().__init__()
-        self.goal_embed_dim, self.hidden = goal_embed, hidden
+        if not 0.0 < done_prior < 1.0:
+            raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
+        self.goal_embed_dim, self.hidden, self.done_prior = goal_embed, hidden, done_prior
         encoder = ConvEncoder(height, width, feature_dim)
         self.theta = nn.ModuleDict({
             "encoder": encoder,
@@ -79,6 +84,10 @@ class FlatLSTMPolicy(nn.Module):
         generator = generator if generator is not None else torch.Generator().manual_seed(0)
         default_init_(self, generator)
         head_init_(self.theta["policy_head"], generator, gain=0.01)
+        # Done's initial probability is ``done_prior`` (the moves share the rest evenly), as the
+        # hierarchical master's Done head: both agents start equally eager to stop.
+        with torch.no_grad():
+            self.theta["policy_head"].bias[DONE] = math.log(done_prior * (NUM_ACTIONS - 1) / (1 - done_prior))
         head_init_(self.theta["value_head"], generator, gain=1.0)
 
     def shared_parameters(self) -> list[nn.Parameter]:
@@ -134,6 +143,7 @@ class FlatLSTMPolicy(nn.Module):
             action=action, value=value, logp_step=logp, entropy_step=ent,
             logp_option=zero, entropy_option=zero, option=torch.full_like(action, -1),
             decision=false, sub_acted=false, logp_sub=zero,
+            done_kl=bernoulli_kl(torch.softmax(logits, dim=-1)[:, DONE], self.done_prior),
         )
         return out, FlatState(h, c, state.goal_cache)
 

@@ -55,6 +55,7 @@ from ultra_lite.agents.core import (
     DONE,
     NUM_MOVES,
     ConvEncoder,
+    bernoulli_kl,
     bernoulli_logp_entropy,
     categorical_logp_entropy,
     categorical_sample,
@@ -91,6 +92,9 @@ class PolicyOutput:
     """bool: a sub-policy chose the primitive action (False when the master issued Done)."""
     logp_sub: torch.Tensor
     """log π_θ_o(a_t | s_t) where ``sub_acted``, else 0."""
+    done_kl: torch.Tensor | None = None
+    """KL(π(Done | s_t) ‖ Bernoulli(done_prior)) of this step's Done probability against the
+    policy's prior (``algos.a2c``'s ``done_kl_coef`` penalises it); None: not available."""
 
 
 @dataclass
@@ -196,10 +200,14 @@ class MasterPolicy(nn.Module):
         goal_in = 2 * feature_dim if goal == "image" else int(goal_dim)
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.goal_net = nn.Linear(goal_in, goal_embed)
+        # Word-vector goals: gated attention (Chaplot et al., 2018), x ⊙ σ(W g), is the LSTM's
+        # visual input and is read by the Done and value heads too: "is the named class in view"
+        # becomes a nearly linear read-out instead of an interaction the LSTM must discover.
+        self.goal_gate = nn.Linear(int(goal_dim), feature_dim) if goal == "vector" else None
         self.lstm = nn.LSTMCell(feature_dim + goal_embed, hidden)
         # Image goals: the Done and value heads also read cos(x, g), which is exactly 1 when the
         # view is the goal image; a fresh master can learn "stop on a match" in a few updates.
-        extra = 1 if goal == "image" else 0
+        extra = 1 if goal == "image" else feature_dim
         self.option_head = nn.Linear(hidden, num_options)
         self.done_head = nn.Linear(hidden + extra, 1)
         self.value_head = nn.Linear(hidden + extra, 1)
@@ -219,8 +227,13 @@ class MasterPolicy(nn.Module):
     def forward(self, x, goal, hc):
         """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each ->
         option logits ``(B, K)``, Done logit ``(B,)``, value ``(B,)``, new (h, c)."""
-        h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
-        z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
+        if self.goal == "image":
+            h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
+            z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1)
+        else:
+            xg = x * torch.sigmoid(self.goal_gate(goal))
+            h, c = self.lstm(torch.cat([xg, self.embed_goal(x, goal)], dim=-1), hc)
+            z = torch.cat([h, xg], dim=-1)
         return self.option_head(h), self.done_head(z).squeeze(-1), self.value_head(z).squeeze(-1), (h, c)
 
 
@@ -324,6 +337,7 @@ class HierarchicalPolicy(nn.Module):
             logp_step=logp_done + logp_sub, entropy_step=ent_done + torch.where(sub_acted, ent_move, zero),
             logp_option=logp_option, entropy_option=entropy_option,
             option=option, decision=decision, sub_acted=sub_acted, logp_sub=logp_sub,
+            done_kl=bernoulli_kl(torch.sigmoid(done_logit), self.phi.done_prior),
         )
         steps = torch.where(decision, torch.ones_like(state.steps_in_option), state.steps_in_option + 1)
         return out, HierState(h, c, option, steps, state.goal_cache)

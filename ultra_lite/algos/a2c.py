@@ -69,6 +69,12 @@ class A2CConfig:
     """Value-loss weight (SAVN 0.5)."""
     max_grad_norm: float = 10.0
     """Gradient-norm clip. SAVN's 100 never binds; 10 only catches the rare huge first updates."""
+    done_kl_coef: float = 0.0
+    """Weight of KL(π(Done|s) ‖ Bernoulli(done_prior)) per step (0 = off). With +5 for success
+    and −0.01 a step, a policy that rarely succeeds earns more by stopping at once than by
+    exploring, so the Done probability runs away to ~1/3 within ~100 updates, before any
+    target detector is learned (docs/tuning.md); this keeps Done near its prior unless the
+    advantage of stopping in a state is large (a success)."""
     rollout_steps: int = 20
     """T: steps per env per update. SAVN uses 50 with one env per worker; with B=16 envs a
     batch of 320 frames per update is already larger, and shorter rollouts update more often."""
@@ -138,6 +144,8 @@ class Rollout:
     logp_sub: torch.Tensor
     bootstrap_value: torch.Tensor
     episodes: Episodes
+    done_kl: torch.Tensor | None = None
+    """(T, B) KL of the Done probability against the policy's prior (with graph), or None."""
 
     @property
     def num_frames(self) -> int:
@@ -176,6 +184,8 @@ def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Gen
         successes.append(torch.from_numpy(np.asarray(info["success"], dtype=bool)))
     bootstrap = policy.value(runner.obs, runner.state, runner.first)
     stacked = {k: torch.stack([getattr(o, k) for o in outs]) for k in _STACKED}
+    if all(getattr(o, "done_kl", None) is not None for o in outs):
+        stacked["done_kl"] = torch.stack([o.done_kl for o in outs])
     return Rollout(reward=torch.stack(rewards), done=torch.stack(dones), success=torch.stack(successes),
                    bootstrap_value=bootstrap.detach(), episodes=episodes, **stacked)
 
@@ -281,6 +291,10 @@ def a2c_loss(rollout: Rollout, config: A2CConfig, num_options: int = 0) -> tuple
     entropy = (r.entropy_step.sum() + r.entropy_option.sum()) / n
     loss_value = 0.5 * ((returns - r.value) ** 2).mean()
     loss = loss_policy - config.entropy_coef * entropy + config.value_coef * loss_value
+    if config.done_kl_coef and r.done_kl is not None:
+        done_kl = r.done_kl.mean()
+        loss = loss + config.done_kl_coef * done_kl
+        stats["losses/done_kl"] = float(done_kl.detach())
     stats.update({
         "losses/policy": float(loss_policy.detach()),
         "losses/option": float(loss_option.detach()),

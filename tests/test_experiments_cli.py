@@ -1,0 +1,144 @@
+"""``ultra-lite reproduce`` end to end under smoke, its argument errors, and ``ultra-lite report``
+on synthetic result directories (one where ULTRA wins as in the paper, one where it loses)."""
+
+import json
+
+import pytest
+
+from ultra_lite.cli import main
+from ultra_lite.experiments.registry import METHODS
+from ultra_lite.experiments.report import END, START, claims, update_readme
+from ultra_lite.experiments.tables import paper_rows
+
+
+def test_reproduce_smoke_table_end_to_end(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = main(["reproduce", "table1", "--profile", "smoke", "--workers", "1", "--out", str(out), "--no-progress"])
+    assert rc == 0
+    for name in ("table1.md", "table1.csv", "summary.md", "fig3_learning_curves.png"):
+        assert (out / name).is_file(), name
+    assert not (out / "table2.md").exists()
+    md = (out / "table1.md").read_text()
+    for row in paper_rows("table1"):
+        assert f"| {row} | 1 |" in md
+    assert len(list((out / "jobs").glob("*.json"))) == 5
+    # Rerunning the same command recomputes nothing.
+    capsys.readouterr()
+    assert main(["reproduce", "table1", "--profile", "smoke", "--workers", "1", "--out", str(out), "--no-progress"]) == 0
+    assert "done " not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["reproduce", "table9"], "'table9'"),
+    (["reproduce", "table1", "--profile", "huge"], "'huge'"),
+    (["reproduce", "table1", "--methods", "ultra,ultra2"], "'ultra2'"),
+    (["reproduce", "table1", "--backend", "slurm"], "'slurm'"),
+])
+def test_reproduce_bad_arguments_are_clear_errors(args, needle, capsys, tmp_path):
+    assert main(args + ["--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "valid" in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_reproduce_rejects_zero_workers(capsys):
+    with pytest.raises(SystemExit):
+        main(["reproduce", "table1", "--workers", "0"])
+    assert "at least 1" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- report
+
+
+def _job(key, metrics, seed=0, curve=None, K=None):
+    spec = METHODS[key]
+    return {"method_key": key, "seed": seed, "profile": "full", "method": spec.name,
+            "K": spec.K if K is None else K, "metrics": dict(zip(("success_all", "spl_all", "success_l5", "spl_l5"),
+                                                                  metrics)),
+            "curve": curve or {"iterations": [0, 10, 20, 30, 40, 50, 60], "reward": [0, 0, 0, 0, 0, 0, 0]},
+            "wall_time_s": 60.0, "provenance": {"git_commit": "abc123"}}
+
+
+def _curve(rise_at):
+    its = [0, 10, 20, 30, 40, 50, 60, 70, 80, 90]
+    return {"iterations": its, "reward": [0.0 if i < rise_at else 1.0 for i in its]}
+
+
+def _write(dir_, jobs):
+    (dir_ / "jobs").mkdir(parents=True)
+    for j in jobs:
+        (dir_ / "jobs" / f"{j['method_key']}__seed{j['seed']}.json").write_text(json.dumps(j))
+
+
+def _paper_like(tmp_path, ultra_wins=True):
+    t1 = paper_rows("table1")
+    jobs = []
+    for seed in (0, 1, 2):
+        jitter = 0.1 * seed
+        for key, rise in (("random", 0), ("a3c", 60), ("diayn", 70), ("curiosity", 60), ("ultra", 20)):
+            m = [v + jitter for v in t1[METHODS[key].name]]
+            if key == "ultra" and not ultra_wins:
+                m = [v * 0.5 for v in m]
+                rise = 80
+            jobs.append(_job(key, m, seed, curve=_curve(rise) if key != "random" else None))
+        for k, spl in ((4, 8.0), (5, 9.0), (6, 10.5), (8, 11.0), (9, 10.8), (10, 10.0)):
+            jobs.append(_job(f"ultra_k{k}", [20 + k, spl + jitter, 15, 6], seed))
+    d = tmp_path / ("win" if ultra_wins else "lose")
+    _write(d, jobs)
+    return d
+
+
+def test_claims_hold_where_ultra_wins_as_in_the_paper(tmp_path):
+    d = _paper_like(tmp_path, ultra_wins=True)
+    from ultra_lite.experiments.runner import load_results
+
+    cs = {c.key: c for c in claims(load_results(d))}
+    assert all(c.holds for c in cs.values()), {k: c.text for k, c in cs.items()}
+    assert "53% higher" in cs["spl_gain"].text  # (11.57 - 7.58) / 7.58 ≈ 53%
+
+
+def test_claims_fail_where_ultra_loses(tmp_path):
+    d = _paper_like(tmp_path, ultra_wins=False)
+    from ultra_lite.experiments.runner import load_results
+
+    cs = {c.key: c for c in claims(load_results(d))}
+    assert cs["ordering"].holds is False and cs["spl_gain"].holds is False
+    assert "lower than A3C" in cs["spl_gain"].text
+    assert cs["convergence"].holds is False and cs["long_horizon"].holds is False
+
+
+def test_report_rewrites_only_the_results_section(tmp_path):
+    d = _paper_like(tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# Title\n\nintro\n\n## Results\n\n{START}\nold text\n{END}\n\n## After\n\nkept\n")
+    assert main(["report", "--results", str(d), "--readme", str(readme), "--check"]) == 1
+    assert main(["report", "--results", str(d), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert text.startswith("# Title\n\nintro\n") and text.endswith("## After\n\nkept\n") and "old text" not in text
+    section = text[text.index(START):text.index(END)]
+    assert "### Table 1" in section and "| ULTRA | 3 |" in section and "±" in section
+    assert "![Figure 3" in section and "win/fig3_learning_curves.png" in section
+    assert "![Figure 5" in section and (d / "fig5_k_sweep.png").is_file()
+    assert "**ordering: holds.**" in section and "**k_curve: holds.**" in section
+    assert main(["report", "--results", str(d), "--readme", str(readme), "--check"]) == 0
+    assert not update_readme(d, readme)
+
+
+def test_report_states_failures_and_appends_without_markers(tmp_path):
+    d = _paper_like(tmp_path, ultra_wins=False)
+    readme = tmp_path / "README.md"
+    readme.write_text("# Title\n")
+    (d / "notes.md").write_text("We tried a larger master learning rate.\n")
+    assert main(["report", "--results", str(d), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "## Results" in text and START in text and END in text
+    assert "### Notes\n\nWe tried a larger master learning rate." in text
+    assert "**spl_gain: does not hold.**" in text and "**ordering: does not hold.**" in text
+
+
+def test_report_without_results_is_a_clear_error(tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text("# Title\n")
+    (tmp_path / "empty" / "jobs").mkdir(parents=True)
+    assert main(["report", "--results", str(tmp_path / "empty"), "--readme", str(readme)]) == 2
+    assert "no finished jobs" in capsys.readouterr().err

@@ -1,0 +1,151 @@
+"""The registry, the profiles, the baselines' pieces, and every method end to end under smoke."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from ultra_lite.algos.baselines import (
+    CurriculumConfig,
+    CurriculumImageGoalEnv,
+    RandomPolicy,
+    curriculum_distance,
+)
+from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
+from ultra_lite.experiments.profiles import PROFILES, get_profile
+from ultra_lite.experiments.registry import METHODS, TABLES, get_method, method_by_name, methods_for
+from ultra_lite.experiments.tables import paper_rows
+from ultra_lite.world.splits import split_scenes
+
+METRIC_KEYS = ("success_all", "spl_all", "success_l5", "spl_l5")
+
+
+# --------------------------------------------------------------------------- registry
+
+
+@pytest.mark.parametrize("table", ["table1", "table2"])
+def test_registry_has_every_paper_row_by_its_exact_name(table):
+    names = {METHODS[k].name for k in TABLES[table]}
+    assert names == set(paper_rows(table))
+
+
+def test_registry_keys_and_figures():
+    assert [METHODS[k].K for k in TABLES["fig5"]] == [4, 5, 6, 7, 8, 9, 10]
+    assert TABLES["fig3"] == TABLES["table1"]
+    assert set(TABLES["all"]) == set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
+    assert all(k.replace("_", "").isalnum() and k.islower() for k in METHODS)
+    assert method_by_name("ULTRA - meta-RL update").key == "ultra_no_meta"
+
+
+def test_registry_methods_differ_only_where_the_paper_says():
+    assert get_method("a3c").pretrain == "none" and get_method("a3c").transfer == "scratch"
+    assert get_method("ultra_no_hier").policy == "flat" and get_method("ultra_no_hier").ultra_policy == "flat"
+    assert get_method("ultra_no_adv").ultra_generator == "random"
+    assert get_method("ultra_no_meta").pretrain == "no_meta"
+    for k in ("diayn", "curiosity", "ultra", "ultra_no_meta", "ultra_no_adv"):
+        assert get_method(k).transfer == "frozen"
+
+
+@pytest.mark.parametrize("call, value", [(get_method, "ultra2"), (methods_for, "table3"), (get_profile, "huge")])
+def test_unknown_names_are_clear_errors(call, value):
+    with pytest.raises(ValueError) as e:
+        call(value)
+    msg = str(e.value)
+    assert repr(value) in msg and "valid" in msg
+
+
+# --------------------------------------------------------------------------- profiles and fairness
+
+
+def test_profiles_budgets_are_consistent():
+    for p in PROFILES.values():
+        assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update <= p.pretrain_frames
+        assert p.val_every <= p.transfer_updates
+    assert PROFILES["full"].default_seeds >= 3
+    assert PROFILES["full"].test_episodes == 0  # all 1000 fixed test episodes
+
+
+def test_every_method_gets_the_same_budgets():
+    prof = get_profile("quick")
+    configs = {k: job_config(get_method(k), prof, 0) for k in TABLES["all"]}
+    transfers = {json.dumps({**c["transfer"], "mode": None}, sort_keys=True) for c in configs.values()}
+    assert len(transfers) == 1
+    frames = set()
+    for c in configs.values():
+        pre = c["pretrain"]
+        if pre is None:
+            continue
+        s = pre["settings"]
+        if pre["kind"] == "ultra":
+            frames.add(s["num_tasks"] * (s["warmup_updates"] + s["joint_updates"]) * s["num_envs"]
+                       * s["a2c"]["rollout_steps"])
+        elif pre["kind"] == "no_meta":
+            frames.add(s["updates"] // s["updates_per_task"] * s["updates_per_task"] * s["num_envs"]
+                       * s["a2c"]["rollout_steps"])
+        else:
+            frames.add(s["updates"] * s["num_envs"] * s["a2c"]["rollout_steps"])
+    assert frames == {prof.pretrain_frames}
+
+
+def test_fixed_subset_is_evenly_spaced_and_stable():
+    xs = list(range(100))
+    assert fixed_subset(xs, 5) == [0, 25, 50, 74, 99]
+    assert fixed_subset(xs, 0) == xs and fixed_subset(xs, 500) == xs
+
+
+# --------------------------------------------------------------------------- baselines' pieces
+
+
+def test_curriculum_schedule_and_env_starts_near_the_target():
+    cfg = CurriculumConfig(updates=11, start_distance=1, final_distance=21)
+    assert [curriculum_distance(u, cfg) for u in (0, 5, 10)] == [1, 11, 21]
+    env = CurriculumImageGoalEnv(split_scenes("meta_train")[:2], num_envs=8, seed=0, max_distance=2)
+    env.reset()
+    for _ in range(3):
+        assert all(1 <= s.L - 1 <= 2 for s in env.core.starts)  # L counts poses: actions + 1
+        env.step(np.full(8, 5))  # Done: every env starts a new episode
+
+
+def test_random_policy_draws_all_six_actions():
+    pol = RandomPolicy()
+    out, _ = pol.act({}, pol.initial_state(600), torch.ones(600, dtype=torch.bool), torch.Generator().manual_seed(0))
+    assert set(out.action.tolist()) == set(range(6))
+
+
+# --------------------------------------------------------------------------- every method under smoke
+
+
+@pytest.mark.parametrize("key", TABLES["all"])
+def test_every_method_trains_and_evaluates_under_smoke(key, tmp_path):
+    res = run_method(key, 0, "smoke", tmp_path / key)
+    spec = get_method(key)
+    assert res["method"] == spec.name and res["K"] == spec.K
+    prof = get_profile("smoke")
+    assert res["metrics"]["n_all"] == prof.test_episodes
+    for k in METRIC_KEYS:
+        v = res["metrics"][k]
+        assert v != v or 0.0 <= v <= 100.0  # NaN only for an empty L>=5 bucket
+    c = res["curve"]
+    assert len(c["iterations"]) == len(c["reward"]) >= 2 and c["iterations"][0] == 0
+    assert c["iterations"][-1] == prof.transfer_updates
+    assert res["config"]["method"]["key"] == key and "fairness" in res["config"]
+    assert set(res["per_category"]) <= {"kitchen", "living_room", "bedroom", "bathroom"}
+    if spec.pretrain != "none":
+        assert res["pretrain"]["wall_s"] >= 0.0
+
+
+def test_job_resumes_without_recomputing(tmp_path):
+    run_dir = tmp_path / "ultra"
+    first = run_method("ultra", 0, "smoke", run_dir)
+    pre = run_dir / "checkpoints" / "pretrain_final.pt"
+    assert pre.is_file() and (run_dir / "test.json").is_file()
+    # A finished job returns its saved result.
+    assert run_method("ultra", 0, "smoke", run_dir)["metrics"] == first["metrics"]
+    # Lose the test phase: pre-training and meta-testing are reloaded from their checkpoints, not rerun.
+    (run_dir / "test.json").unlink()
+    mtime = pre.stat().st_mtime_ns
+    log = (run_dir / "pretrain" / "meta_train.jsonl").read_text()
+    again = run_method("ultra", 0, "smoke", run_dir)
+    assert pre.stat().st_mtime_ns == mtime and (run_dir / "pretrain" / "meta_train.jsonl").read_text() == log
+    assert again["metrics"] == first["metrics"] and again["curve"] == first["curve"]

@@ -1,0 +1,299 @@
+"""The baselines' pre-training loops (Tables 1 and 2), the random policy, and the loop plumbing
+(settings, checkpoints) that ``algos.diayn`` and ``algos.icm`` share.
+
+Every loop here reuses the learner's public steps (``collect_rollout``, ``a2c_loss``, the
+generator's ``generator_rollout`` / ``generator_update``) and differs from ULTRA only where the
+paper says the baseline differs:
+
+=========================  ===================================================================
+:func:`pretrain_image_goal`  "A3C + random generator" (``curriculum=False``): image-goal A2C on
+                             uniformly random (start, target) pairs, every target an episode of
+                             one task, one persistent hierarchical policy trained whole.
+                             "A3C + hand-crafted generator" (``curriculum=True``): the same, but
+                             the start is drawn at most ``max_distance`` actions from the target,
+                             growing linearly from ``start_distance`` to ``final_distance`` over
+                             training (Kulhánek et al. 2019's curriculum).
+:func:`pretrain_no_meta`     "ULTRA − meta-RL update": ULTRA's adversarial generator and Eq. 3,
+                             but its targets are episodes of one task: one persistent policy,
+                             φ never re-initialised, φ and θ trained directly (no θ̃, no Reptile).
+                             The same W + J updates per task as Algorithm 1.
+:class:`RandomPolicy`        "Random": a uniformly random action (Done included) at each step.
+=========================  ===================================================================
+
+Resuming: each loop checkpoints every ``checkpoint_every`` updates (tasks for
+:func:`pretrain_no_meta`) into ``run_dir/checkpoints/<prefix>_NNNNNN.pt`` and continues from the
+last one. Networks, optimizers and the update count are restored; every update's random draws
+come from ``seeded(seed, stream, update)``, and the envs restart their episodes on resume.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+import torch
+
+from ultra_lite.agents import GeneratorPolicy, HierarchicalPolicy
+from ultra_lite.algos.a2c import A2CConfig, Episodes, Runner, a2c_loss, collect_rollout
+from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
+from ultra_lite.envs.batched import BatchedImageGoalEnv
+from ultra_lite.envs.core import START_HORIZON, EpisodeStart
+from ultra_lite.envs.tasks import TRAIN_MAX_STEPS, ImageGoalTask
+from ultra_lite.runs import (
+    MetaTrainConfig,
+    RunDir,
+    config_hash,
+    load_checkpoint,
+    save_checkpoint,
+    seeded,
+)
+from ultra_lite.world.lattice import NUM_ACTIONS
+
+STREAM_PRETRAIN = 10
+"""Seed stream of the baselines' pre-training updates (``runs.seeded``; Algorithm 1 uses 0-3)."""
+
+_ULTRA = MetaTrainConfig()
+
+
+@dataclass
+class PretrainConfig:
+    """Settings every pre-training loop shares (the same values as Algorithm 1's, where they apply)."""
+
+    seed: int = 0
+    updates: int = 480
+    """A2C updates of T × B frames (the pre-training budget)."""
+    scenes: str = "meta_train"
+    """The 60 meta-training scenes; no object labels are used."""
+    num_envs: int = 16
+    image_size: int = 64
+    max_episode_steps: int = TRAIN_MAX_STEPS
+    num_options: int = 7
+    """K sub-policies."""
+    option_len: int = _ULTRA.option_len
+    """N primitive steps per option."""
+    master_lr: float = _ULTRA.master_lr
+    """Adam step of the master φ (and of other small heads)."""
+    shared_lr: float = _ULTRA.shared_lr
+    """Adam step of θ (encoder + sub-policies)."""
+    checkpoint_every: int = 50
+    a2c: A2CConfig = field(default_factory=A2CConfig)
+
+
+@dataclass
+class CurriculumConfig(PretrainConfig):
+    """The hand-crafted generator's schedule (``pretrain_image_goal(curriculum=True)``)."""
+
+    start_distance: int = 1
+    """Largest start-to-target distance (actions) at the first update."""
+    final_distance: int = 20
+    """... at the last update: about what the adversarial generator's 30-step walks reach."""
+
+
+@dataclass
+class NoMetaConfig(PretrainConfig):
+    """``pretrain_no_meta``: Algorithm 1's generator settings, W + J updates per task."""
+
+    updates_per_task: int = _ULTRA.warmup_updates + _ULTRA.joint_updates
+    generator_max_steps: int = _ULTRA.generator_max_steps
+    generator_lr: float = _ULTRA.generator_lr
+    k: float = _ULTRA.k
+    lam: float = _ULTRA.lam
+    eta: float = _ULTRA.eta
+    history: int = _ULTRA.history
+
+
+# --------------------------------------------------------------------------- plumbing
+
+
+class LoopCheckpoints:
+    """Numbered checkpoints of one loop in ``run_dir`` (only the latest is kept); no-ops without
+    a ``run_dir``."""
+
+    def __init__(self, run_dir, prefix: str, config):
+        self.run = RunDir(run_dir) if run_dir is not None else None
+        self.prefix, self.hash = prefix, config_hash(config)
+
+    def restore(self, objects: dict) -> tuple[int, dict]:
+        """Load the latest checkpoint into ``objects`` (modules, optimizers); returns
+        ``(updates_done, extra)`` or ``(0, {})`` when there is none."""
+        latest = self.run.latest(self.prefix) if self.run is not None else None
+        if latest is None:
+            return 0, {}
+        state, _ = load_checkpoint(latest, {"kind": self.prefix, "config_hash": self.hash})
+        for k, obj in objects.items():
+            obj.load_state_dict(state[k])
+        return int(state["updates_done"]), state.get("extra", {})
+
+    def save(self, objects: dict, updates_done: int, extra: dict | None = None) -> None:
+        if self.run is None:
+            return
+        old = sorted(self.run.checkpoints.glob(f"{self.prefix}_*.pt")) if self.run.checkpoints.exists() else []
+        state = {k: obj.state_dict() for k, obj in objects.items()}
+        state.update(updates_done=updates_done, extra=extra or {})
+        path = save_checkpoint(self.run.checkpoint(f"{self.prefix}_{updates_done:06d}"), state,
+                               {"kind": self.prefix, "config_hash": self.hash, "updates_done": updates_done})
+        for p in old:
+            if p != path:
+                p.unlink(missing_ok=True)
+                p.with_suffix(".json").unlink(missing_ok=True)
+
+
+def make_hierarchical(config: PretrainConfig, goal: str, goal_dim: int | None, generator: torch.Generator):
+    s = config.image_size
+    return HierarchicalPolicy(config.num_options, config.option_len, goal=goal, goal_dim=goal_dim, height=s,
+                              width=s, done_prior=_ULTRA.done_prior, sub_init_gain=_ULTRA.sub_init_gain,
+                              generator=generator)
+
+
+def whole_policy_optimizer(policy, config: PretrainConfig) -> torch.optim.Optimizer:
+    """Adam over φ (``master_lr``) and θ (``shared_lr``): a policy trained whole."""
+    return torch.optim.Adam([{"params": policy.master_parameters(), "lr": config.master_lr},
+                             {"params": policy.shared_parameters(), "lr": config.shared_lr}])
+
+
+def a2c_update(policy, optimizer: torch.optim.Optimizer, rollout, config: A2CConfig) -> dict:
+    """One A2C step on a rollout; returns the logged losses."""
+    loss, stats = a2c_loss(rollout, config, getattr(policy, "num_options", 0))
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_([p for g in optimizer.param_groups for p in g["params"]], config.max_grad_norm)
+    optimizer.step()
+    return stats
+
+
+def summary_of(episodes: Episodes, frames: int, t0: float, **extra) -> dict:
+    return {"frames": frames, "episodes": episodes.count, "success_rate": episodes.success_rate(),
+            "mean_return": float(np.mean(episodes.ret)) if episodes.ret else 0.0,
+            "wall_s": round(time.perf_counter() - t0, 2), **extra}
+
+
+# --------------------------------------------------------------------------- Random
+
+
+class RandomPolicy:
+    """The "Random" row: a uniformly random action of the six (Done included) at every step.
+    Implements the ``act`` interface the evaluation loop uses (``out.action``)."""
+
+    train_shared = False
+
+    def initial_state(self, batch_size: int):
+        return batch_size
+
+    def act(self, obs: dict, state, first: torch.Tensor, generator: torch.Generator):
+        action = torch.randint(0, NUM_ACTIONS, (len(first),), generator=generator)
+        return SimpleNamespace(action=action), state
+
+
+# --------------------------------------------------------------------------- A3C + generators
+
+
+class CurriculumImageGoalEnv(BatchedImageGoalEnv):
+    """Image-goal episodes whose start is at most ``max_distance`` actions from the target (the
+    hand-crafted generator): a uniformly random target, then a start drawn uniformly among the
+    poses (horizon 0) 1..``max_distance`` actions away."""
+
+    def __init__(self, *args, max_distance: int = 1, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.max_distance = max_distance
+
+    def _next_start(self, k: int) -> EpisodeStart:
+        s = int(self.rng.integers(len(self.table.scene_ids)))
+        rt = self.table.runtimes[s]
+        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        target = int(level[self.rng.integers(len(level))])
+        d = self.goals.distances(int(self.table.to_global(s, target)))[level]
+        ok = level[(d >= 1) & (d <= self.max_distance)]
+        if not ok.size:
+            ok = level[d >= 1]
+        start = int(ok[self.rng.integers(len(ok))])
+        task = ImageGoalTask(rt.scene.id, rt.graph.pose_tuple(start), rt.graph.pose_tuple(target))
+        ep = self.goals.start_from_task(task)
+        self._goal[k] = self.table.images(np.array([ep.target_pose]))[0]
+        return ep
+
+
+def curriculum_distance(update: int, config: CurriculumConfig) -> int:
+    """The hand-crafted schedule: linear from ``start_distance`` to ``final_distance``."""
+    frac = update / max(1, config.updates - 1)
+    return int(round(config.start_distance + frac * (config.final_distance - config.start_distance)))
+
+
+def pretrain_image_goal(config: PretrainConfig, curriculum: bool = False, run_dir=None) -> tuple[dict, dict]:
+    """"A3C + random generator" / "A3C + hand-crafted generator" pre-training (module docstring).
+    Returns ``(θ state dict, summary)``."""
+    _, gen = seeded(config.seed, STREAM_PRETRAIN)
+    kw = dict(num_envs=config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
+              width=config.image_size, height=config.image_size)
+    env = CurriculumImageGoalEnv(config.scenes, **kw) if curriculum else BatchedImageGoalEnv(config.scenes, **kw)
+    env.set_task(None)  # a new random target every episode: all targets are episodes of one task
+    policy = make_hierarchical(config, "image", None, gen)
+    opt = whole_policy_optimizer(policy, config)
+    ckpt = LoopCheckpoints(run_dir, "curriculum" if curriculum else "random_gen", config)
+    objects = {"policy": policy, "optimizer": opt}
+    done, _ = ckpt.restore(objects)
+    runner = Runner.start(env, policy)
+    episodes, frames, t0 = Episodes(), 0, time.perf_counter()
+    for u in range(done, config.updates):
+        if curriculum:
+            env.max_distance = curriculum_distance(u, config)
+        _, g = seeded(config.seed, STREAM_PRETRAIN, u)
+        rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, g)
+        a2c_update(policy, opt, rollout, config.a2c)
+        episodes.extend(rollout.episodes)
+        frames += rollout.num_frames
+        if (u + 1) % config.checkpoint_every == 0 or u + 1 == config.updates:
+            ckpt.save(objects, u + 1)
+    return policy.theta.state_dict(), summary_of(episodes, frames, t0, updates=config.updates,
+                                                  final_distance=getattr(env, "max_distance", None))
+
+
+# --------------------------------------------------------------------------- ULTRA − meta-RL update
+
+
+def pretrain_no_meta(config: NoMetaConfig, run_dir=None) -> tuple[dict, dict]:
+    """"ULTRA − meta-RL update" pre-training (module docstring). ``config.updates`` is rounded
+    down to whole tasks of ``updates_per_task``. Returns ``(θ state dict, summary)``."""
+    rng, gen = seeded(config.seed, STREAM_PRETRAIN)
+    env = BatchedImageGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
+                              width=config.image_size, height=config.image_size)
+    policy = make_hierarchical(config, "image", None, gen)
+    opt = whole_policy_optimizer(policy, config)
+    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen)
+    mu_opt = torch.optim.Adam(mu.parameters(), lr=config.generator_lr)
+    history = PolicyHistory(config.history)
+    # One fixed start per scene, as Algorithm 1's default (e_i.start_state).
+    starts = []
+    for rt in env.table.runtimes:
+        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        starts.append(int(level[rng.integers(len(level))]))
+    ckpt = LoopCheckpoints(run_dir, "no_meta", config)
+    objects = {"policy": policy, "optimizer": opt, "mu": mu, "mu_optimizer": mu_opt}
+    num_tasks = max(1, config.updates // config.updates_per_task)
+    done, extra = ckpt.restore(objects)
+    if extra.get("history"):
+        history.load_state_dicts(mu, extra["history"])
+    episodes, frames, t0, steps = Episodes(), 0, time.perf_counter(), []
+    for i in range(done, num_tasks):
+        trng, g = seeded(config.seed, STREAM_PRETRAIN, i)
+        s = int(trng.integers(len(env.table.scene_ids)))
+        walk = generator_rollout(mu, env.table.runtimes[s], starts[s], g)
+        env.set_task(walk.task)
+        runner = Runner.start(env, policy)  # every env starts the new task; φ is *not* re-initialised
+        task_eps = Episodes()
+        for _ in range(config.updates_per_task):
+            rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, g)
+            a2c_update(policy, opt, rollout, config.a2c)  # φ and θ directly, no θ̃, no Reptile
+            task_eps.extend(rollout.episodes)
+            frames += rollout.num_frames
+        r = task_eps.success_rate()
+        kl = diversity_kl(mu, history, walk.images, walk.step_frac)
+        generator_update(mu, mu_opt, walk, kl, r, config.k, config.lam, config.eta)  # Eq. 3
+        history.append(mu)
+        episodes.extend(task_eps)
+        steps.append(walk.num_steps)
+        if (i + 1) % config.checkpoint_every == 0 or i + 1 == num_tasks:
+            ckpt.save(objects, i + 1, {"history": history.state_dicts()})
+    return policy.theta.state_dict(), summary_of(episodes, frames, t0, tasks=num_tasks,
+                                                  mean_generator_steps=float(np.mean(steps)) if steps else None)

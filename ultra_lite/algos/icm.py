@@ -1,0 +1,178 @@
+"""Curiosity (ICM, Pathak et al. 2017) as the paper's Curiosity baseline: the hierarchical policy
+is trained on the meta-training scenes with curiosity as its only reward, then θ is frozen under
+a new master in meta-testing (as ULTRA's transfer).
+
+The intrinsic curiosity module has its own feature space φ(s) (a conv encoder), learned by an
+inverse model that predicts a_t from (φ(s_t), φ(s_{t+1})); a forward model predicts φ(s_{t+1})
+from (φ(s_t), a_t), and its error is the reward::
+
+    r^i_t = η · ½ ‖ f(φ(s_t), a_t) − φ(s_{t+1}) ‖²             (ICM's intrinsic reward)
+    L_ICM = (1 − β) · CE(g(φ(s_t), φ(s_{t+1})), a_t) + β · ½ ‖ f(φ(s_t), a_t) − sg[φ(s_{t+1})] ‖²
+
+The forward loss does not move φ (stop-gradient ``sg``: the features are the inverse model's, as
+in Burda et al.'s "IDF" study, so they cannot collapse to make prediction trivial). Steps that end
+an episode have no successor (same-step autoreset) and get r^i = 0 and no ICM loss.
+
+The policy sees no goal: its master reads a constant zero "goal vector" (``goal_dim = 1``), so the
+whole hierarchical policy (master, sub-policies, encoder) learns to explore; no extrinsic reward
+is used. The rollout of D's ``collect_rollout`` is kept as is; only its ``reward`` is replaced by
+r^i before ``a2c_loss``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from ultra_lite.agents.core import ConvEncoder, images_to_tensor
+from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout
+from ultra_lite.algos.baselines import (
+    STREAM_PRETRAIN,
+    LoopCheckpoints,
+    PretrainConfig,
+    make_hierarchical,
+    whole_policy_optimizer,
+)
+from ultra_lite.envs.batched import BatchedImageGoalEnv
+from ultra_lite.runs import seeded
+from ultra_lite.world.lattice import NUM_ACTIONS
+
+
+@dataclass
+class ICMConfig(PretrainConfig):
+    eta: float = 0.01
+    """η, the intrinsic reward's scale (Pathak et al.'s 0.01 on a summed squared error)."""
+    beta: float = 0.2
+    """β, the forward loss's weight against the inverse loss (Pathak et al.'s 0.2)."""
+    icm_lr: float = 1e-3
+    """Adam step of the ICM."""
+    feature_dim: int = 128
+    """Width of φ(s)."""
+
+
+def intrinsic_reward(predicted_next: torch.Tensor, next_features: torch.Tensor, eta: float) -> torch.Tensor:
+    """``η · ½ ‖ predicted − actual ‖²`` over the last dimension: ``(..., F), (..., F) -> (...)``."""
+    return eta * 0.5 * (predicted_next - next_features).pow(2).sum(-1)
+
+
+class ICM(nn.Module):
+    """φ (conv encoder), the inverse model g and the forward model f."""
+
+    def __init__(self, image_size: int = 64, feature_dim: int = 128, hidden: int = 256,
+                 num_actions: int = NUM_ACTIONS):
+        super().__init__()
+        self.num_actions = num_actions
+        self.encoder = ConvEncoder(image_size, image_size, feature_dim)
+        self.inverse = nn.Sequential(nn.Linear(2 * feature_dim, hidden), nn.ReLU(), nn.Linear(hidden, num_actions))
+        self.forward_model = nn.Sequential(nn.Linear(feature_dim + num_actions, hidden), nn.ReLU(),
+                                           nn.Linear(hidden, feature_dim))
+
+    def predict_next(self, features: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """f(φ(s_t), a_t): ``(N, F), (N,) -> (N, F)``."""
+        return self.forward_model(torch.cat([features, F.one_hot(action, self.num_actions).float()], dim=-1))
+
+    def forward(self, feats: torch.Tensor, next_feats: torch.Tensor, action: torch.Tensor, eta: float, beta: float):
+        """Intrinsic reward (no graph) and ICM loss of N transitions given their features."""
+        pred = self.predict_next(feats, action)
+        reward = intrinsic_reward(pred.detach(), next_feats.detach(), eta)
+        inverse_loss = F.cross_entropy(self.inverse(torch.cat([feats, next_feats], dim=-1)), action)
+        forward_loss = 0.5 * (pred - next_feats.detach()).pow(2).sum(-1).mean()
+        return reward, (1 - beta) * inverse_loss + beta * forward_loss, inverse_loss, forward_loss
+
+
+class GoalFreeRecorder:
+    """Wraps an image-goal env for goal-free exploration: the goal is replaced by a constant zero
+    vector, and every step's view and action are recorded for the ICM."""
+
+    def __init__(self, env):
+        self.env, self.num_envs = env, env.num_envs
+        self.views: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.dones: list[np.ndarray] = []
+
+    def _obs(self, obs: dict) -> dict:
+        return {"rgb": obs["rgb"], "goal_vector": np.zeros((self.num_envs, 1), dtype=np.float32)}
+
+    def reset(self, seed=None) -> dict:
+        obs = self.env.reset(seed)
+        self.views = [obs["rgb"]]
+        return self._obs(obs)
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.env.step(actions)
+        self.actions.append(np.asarray(actions))
+        self.dones.append(terminated | truncated)
+        self.views.append(obs["rgb"])
+        return self._obs(obs), reward, terminated, truncated, info
+
+    def take(self):
+        """The last rollout's ``views (T+1, B, H, W, 3)``, ``actions, dones (T, B)``; keeps the last view."""
+        out = np.stack(self.views), np.stack(self.actions), np.stack(self.dones)
+        self.views, self.actions, self.dones = [self.views[-1]], [], []
+        return out
+
+
+def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]:
+    """Train the hierarchical policy on curiosity alone (module docstring). Returns ``(θ state dict, summary)``."""
+    _, gen = seeded(config.seed, STREAM_PRETRAIN)
+    base = BatchedImageGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
+                               width=config.image_size, height=config.image_size)
+    base.set_task(None)
+    env = GoalFreeRecorder(base)
+    policy = make_hierarchical(config, "vector", 1, gen)
+    opt = whole_policy_optimizer(policy, config)
+    icm = ICM(config.image_size, config.feature_dim)
+    icm_opt = torch.optim.Adam(icm.parameters(), lr=config.icm_lr)
+    ckpt = LoopCheckpoints(run_dir, "icm", config)
+    objects = {"policy": policy, "optimizer": opt, "icm": icm, "icm_optimizer": icm_opt}
+    done, _ = ckpt.restore(objects)
+    runner = Runner.start(env, policy)
+    K = config.num_options
+    rewards, inv_losses, fwd_losses, frames, t0 = [], [], [], 0, time.perf_counter()
+    for u in range(done, config.updates):
+        _, g = seeded(config.seed, STREAM_PRETRAIN, u)
+        rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, g)
+        views, actions, dones = env.take()
+        T, B = actions.shape
+        feats = icm.encoder(images_to_tensor(views.reshape(-1, *views.shape[2:]))).view(T + 1, B, -1)
+        live = torch.from_numpy(~dones).reshape(-1)  # transitions within one episode
+        a = torch.from_numpy(actions.astype(np.int64)).reshape(-1)
+        f0, f1 = feats[:-1].reshape(T * B, -1), feats[1:].reshape(T * B, -1)
+        r_int, icm_loss, inv, fwd = icm(f0[live], f1[live], a[live], config.eta, config.beta)
+        reward = torch.zeros(T * B)
+        reward[live] = r_int
+        # ALGO LOGIC: curiosity is the only reward (no extrinsic term)
+        rollout = dataclasses.replace(rollout, reward=reward.view(T, B))
+        loss, _ = a2c_loss(rollout, config.a2c, K)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(list(policy.parameters()), config.a2c.max_grad_norm)
+        opt.step()
+        icm_opt.zero_grad(set_to_none=True)
+        icm_loss.backward()
+        icm_opt.step()
+        rewards.append(float(reward.mean()))
+        inv_losses.append(float(inv.detach()))
+        fwd_losses.append(float(fwd.detach()))
+        frames += T * B
+        if log is not None:
+            log({"update": u, "icm/reward": rewards[-1], "losses/icm_inverse": inv_losses[-1],
+                 "losses/icm_forward": fwd_losses[-1]})
+        if (u + 1) % config.checkpoint_every == 0 or u + 1 == config.updates:
+            ckpt.save(objects, u + 1)
+    tail = max(1, len(rewards) // 5)
+
+    def last(xs):
+        return float(np.mean(xs[-tail:])) if xs else None
+
+    summary = {"frames": frames, "updates": config.updates, "wall_s": round(time.perf_counter() - t0, 2),
+               "icm/reward_first": float(np.mean(rewards[:tail])) if rewards else None,
+               "icm/reward_final": last(rewards), "losses/icm_inverse_final": last(inv_losses),
+               "losses/icm_forward_final": last(fwd_losses)}
+    return policy.theta.state_dict(), summary

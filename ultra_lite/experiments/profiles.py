@@ -1,0 +1,107 @@
+"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``full``.
+
+Every budget is per (method, seed) job and the same for every method (fairness):
+
+* pre-training: ``pretrain_frames`` learner frames on the meta-training scenes for every method
+  that pre-trains (ULTRA's tasks are sized so that tasks × (W + J) × T × B equals it; the
+  generator's own walk, at most ``generator_max_steps`` moves a task, is not counted);
+* meta-testing: ``transfer_updates`` A2C updates of T × B frames on the training scenes, a
+  validation every ``val_every`` updates on the same fixed validation episodes (the best one is
+  kept), the same fixed test episodes, and the learning curve of Figure 3 (reward averaged over
+  the same ``curve_tasks`` fixed evaluation tasks, ``curve_points`` times).
+
+Measured (two shared cores, one torch thread per process, other jobs running beside it, load
+average ~3.5): ``reproduce table1 --profile quick --seeds 1 --workers 2`` took 10 min 53 s (jobs:
+Curiosity 419 s, DIAYN 388 s, ULTRA 252 s, A3C 196 s, Random 4 s; each job's ``wall_time_s`` and
+``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
+frames = 38 Algorithm-1 tasks of (W + J) x T x B = 2,560; 300 meta-testing updates = 96,000
+frames) and adds all 1000 test episodes, 200 validation episodes, Table 2, the K sweep and three
+seeds: 16 methods x 3 seeds = 48 jobs, estimated 75-125 minutes on two workers from the rates
+above (not yet run). On this machine these budgets are far below the paper's: every method is
+still close to Random after them (see the README's Results), so the tables measure the pipeline
+more than the methods; scale ``pretrain_frames`` and ``transfer_updates`` up on a bigger machine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    num_envs: int
+    """B envs in pre-training and meta-testing."""
+    rollout_steps: int
+    """T steps per env per A2C update: an update is T × B frames."""
+    pretrain_frames: int
+    """Learner frames of pre-training (every method that pre-trains gets the same)."""
+    transfer_updates: int
+    """Meta-testing A2C updates (the same for every method, Random excepted)."""
+    val_every: int
+    """Updates between validations (the best validation SPL picks the meta-testing checkpoint)."""
+    val_episodes: int
+    """Fixed validation episodes per validation (0 = all 400; else an evenly spaced fixed subset)."""
+    test_episodes: int
+    """Fixed test episodes (0 = all 1000; else an evenly spaced fixed subset, the same for all)."""
+    curve_points: int
+    """Evaluations of the Figure 3 curve over meta-testing (plus one before the first update)."""
+    curve_tasks: int = 10
+    """Fixed evaluation tasks the curve's reward is averaged over (the paper's 10)."""
+    warmup_updates: int = 4
+    """W of Algorithm 1 (ULTRA and its ablations; ``no_meta`` uses W + J updates per task)."""
+    joint_updates: int = 4
+    """J of Algorithm 1."""
+    generator_max_steps: int = 30
+    """Step cap of the task generator's walk."""
+    image_size: int = 64
+    eval_envs: int = 32
+    """Envs stepping the fixed evaluation episodes."""
+    checkpoint_every: int = 50
+    """Updates (tasks for Algorithm 1) between checkpoints inside a phase."""
+    default_seeds: int = 1
+    """Seeds when ``--seeds`` is not given."""
+
+    @property
+    def frames_per_update(self) -> int:
+        return self.num_envs * self.rollout_steps
+
+    @property
+    def pretrain_updates(self) -> int:
+        return max(1, self.pretrain_frames // self.frames_per_update)
+
+    @property
+    def ultra_tasks(self) -> int:
+        """Algorithm 1's tasks in ``pretrain_frames``."""
+        return max(1, self.pretrain_updates // (self.warmup_updates + self.joint_updates))
+
+    @property
+    def transfer_frames(self) -> int:
+        return self.transfer_updates * self.frames_per_update
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.update(frames_per_update=self.frames_per_update, pretrain_updates=self.pretrain_updates,
+                 ultra_tasks=self.ultra_tasks, transfer_frames=self.transfer_frames)
+        return d
+
+
+PROFILES: dict[str, Profile] = {
+    # seconds per job: every code path, not a result
+    "smoke": Profile("smoke", num_envs=4, rollout_steps=8, pretrain_frames=128, transfer_updates=4, val_every=2,
+                     val_episodes=4, test_episodes=8, curve_points=2, curve_tasks=4, warmup_updates=1,
+                     joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every=2),
+    # Table 1 at one seed in about 15 minutes on two cores (make reproduce)
+    "quick": Profile("quick", num_envs=16, rollout_steps=20, pretrain_frames=97_280, transfer_updates=300,
+                     val_every=75, val_episodes=100, test_episodes=400, curve_points=15),
+    # every table and figure at three seeds in about 150 minutes on two cores
+    "full": Profile("full", num_envs=16, rollout_steps=20, pretrain_frames=97_280, transfer_updates=300,
+                    val_every=75, val_episodes=200, test_episodes=0, curve_points=15, default_seeds=3),
+}
+
+
+def get_profile(name: str) -> Profile:
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"profile {name!r} is not known; valid profiles: {', '.join(PROFILES)}") from None

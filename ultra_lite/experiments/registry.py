@@ -1,0 +1,144 @@
+"""The method registry: every row of the paper's Tables 1 and 2 and every point of Figures 3 and 5.
+
+One :class:`MethodSpec` per method, keyed by a CLI-safe name (``ultra``, ``a3c``, ...); ``name``
+is the paper's row label exactly as in ``data/reference/paper_tables.json`` (what the tables
+match on). A method is three choices, and nothing else differs between methods:
+
+* ``pretrain`` — what happens on the 60 meta-training scenes (no object labels), with the same
+  budget in frames for every method that pre-trains (``Profile.pretrain_frames``):
+
+  ================  ==========================================================================
+  ``none``          nothing (Random; A3C learns from scratch in meta-testing)
+  ``ultra``         Algorithm 1 (``algos.ultra.meta_train``): adversarial generator, master φ
+                    re-initialised per task, Reptile on θ. Its ablations are its own settings:
+                    ``policy="flat"`` (− hierarchical policy), ``generator="random"``
+                    (− adversarial training)
+  ``no_meta``       the adversarial generator's tasks as episodes of one task: one persistent
+                    hierarchical policy, φ and θ trained directly by A2C, no Reptile
+                    (``algos.baselines.pretrain_no_meta``; − meta-RL update)
+  ``random_gen``    image-goal A2C on uniformly random targets (``algos.baselines``)
+  ``handcrafted``   image-goal A2C, start sampled near the target, the distance growing over
+                    training (``algos.baselines``)
+  ``diayn``         the K sub-policies as DIAYN skills (``algos.diayn``)
+  ``icm``           the hierarchical policy trained on ICM's curiosity reward (``algos.icm``)
+  ================  ==========================================================================
+
+* ``policy`` — ``hierarchical`` (K sub-policies + master, the paper's) or ``flat`` (an LSTM
+  actor-critic of about the same size), or ``random`` (uniform actions).
+* ``transfer`` — how meta-testing trains on the 20 training scenes (word-vector goals; the same
+  budget in frames, validation selection and test episodes for every method):
+
+  ==============  ============================================================================
+  ``frozen``      θ (encoder + sub-policies) frozen, a new master φ trained (Section 3.6)
+  ``finetune``    a new goal module, then every parameter trained (the pre-training baselines:
+                  "fine-tuning the parameters")
+  ``scratch``     the same as ``finetune`` from a random initialisation (A3C from scratch)
+  ``none``        no training (Random)
+  ==============  ============================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+DEFAULT_K = 7
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    key: str
+    """CLI-safe key; the runner's job files are ``<key>__seed<k>.json``."""
+    name: str
+    """The paper's row label (Tables 1 and 2), or ``ULTRA (K=k)`` for Figure 5."""
+    pretrain: str
+    """``none``, ``ultra``, ``no_meta``, ``random_gen``, ``handcrafted``, ``diayn``, ``icm``."""
+    transfer: str
+    """``frozen``, ``finetune``, ``scratch``, ``none``."""
+    policy: str = "hierarchical"
+    """``hierarchical``, ``flat`` or ``random``."""
+    K: int | None = DEFAULT_K
+    """Sub-policies (None for the flat and random policies)."""
+    ultra_policy: str = "hierarchical"
+    """Algorithm 1's learner (``pretrain="ultra"`` only): ``hierarchical`` or ``flat``."""
+    ultra_generator: str = "adversarial"
+    """Algorithm 1's tasks (``pretrain="ultra"`` only): ``adversarial`` or ``random``."""
+    description: str = ""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _ultra_k(k: int) -> MethodSpec:
+    return MethodSpec(f"ultra_k{k}", f"ULTRA (K={k})", "ultra", "frozen", K=k,
+                      description=f"ULTRA with K = {k} sub-policies (Figure 5)")
+
+
+_SPECS = (
+    MethodSpec("random", "Random", "none", "none", policy="random", K=None,
+               description="uniformly random action at every step (Done included)"),
+    MethodSpec("a3c", "A3C (learn from scratch)", "none", "scratch",
+               description="the hierarchical policy (K = 7) trained whole, from scratch, in meta-testing only"),
+    MethodSpec("diayn", "DIAYN", "diayn", "frozen",
+               description="the K sub-policies learned as DIAYN skills (reward log q(z|s) − log p(z)) on the "
+                           "meta-training scenes, then frozen under a new master, as ULTRA's transfer"),
+    MethodSpec("curiosity", "Curiosity", "icm", "frozen",
+               description="the hierarchical policy trained on ICM's curiosity reward (forward-model error in "
+                           "an inverse-model feature space) on the meta-training scenes, then θ frozen under a "
+                           "new master, as ULTRA's transfer"),
+    MethodSpec("ultra", "ULTRA", "ultra", "frozen",
+               description="Algorithm 1 (adversarial generator, fresh master per task, Reptile on θ), "
+                           "then θ frozen under a new master"),
+    MethodSpec("a3c_random_gen", "A3C + random generator", "random_gen", "finetune",
+               description="image-goal A2C pre-training on random targets (all targets episodes of one task), "
+                           "then fine-tuned whole"),
+    MethodSpec("a3c_handcrafted_gen", "A3C + hand-crafted generator", "handcrafted", "finetune",
+               description="image-goal A2C pre-training with starts sampled near the target, the distance "
+                           "growing linearly over training, then fine-tuned whole"),
+    MethodSpec("ultra_no_hier", "ULTRA - hierarchical policy", "ultra", "finetune", policy="flat", K=None,
+               ultra_policy="flat",
+               description="Algorithm 1 with a flat LSTM actor-critic (Reptile on all but the goal embedding), "
+                           "then fine-tuned whole (a flat policy has no skills to freeze)"),
+    MethodSpec("ultra_no_meta", "ULTRA - meta-RL update", "no_meta", "frozen",
+               description="the adversarial generator's targets as episodes of one task: one persistent "
+                           "hierarchical policy trained directly by A2C, no fresh master, no Reptile; then θ "
+                           "frozen under a new master"),
+    MethodSpec("ultra_no_adv", "ULTRA - adversarial training", "ultra", "frozen", ultra_generator="random",
+               description="Algorithm 1 with uniformly random targets as the meta-training tasks"),
+    *(_ultra_k(k) for k in (4, 5, 6, 7, 8, 9, 10)),
+)
+
+METHODS: dict[str, MethodSpec] = {s.key: s for s in _SPECS}
+
+# Figure 5's K = 7 point is the main ULTRA run (the same settings), not a second job.
+TABLES: dict[str, list[str]] = {
+    "table1": ["random", "a3c", "diayn", "curiosity", "ultra"],
+    "table2": ["a3c", "a3c_random_gen", "a3c_handcrafted_gen", "ultra", "ultra_no_hier", "ultra_no_meta",
+               "ultra_no_adv"],
+    "fig3": ["random", "a3c", "diayn", "curiosity", "ultra"],
+    "fig5": ["ultra_k4", "ultra_k5", "ultra_k6", "ultra", "ultra_k8", "ultra_k9", "ultra_k10"],
+}
+TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"]))
+
+
+def get_method(key: str) -> MethodSpec:
+    """The spec of ``key``; an unknown key is a ``ValueError`` listing the valid ones."""
+    try:
+        return METHODS[key]
+    except KeyError:
+        raise ValueError(f"method {key!r} is not registered; valid methods: {', '.join(METHODS)}") from None
+
+
+def methods_for(table: str) -> list[str]:
+    """The method keys a table or figure needs (``table1``, ``table2``, ``fig3``, ``fig5``, ``all``)."""
+    try:
+        return list(TABLES[table])
+    except KeyError:
+        raise ValueError(f"table {table!r} is not known; valid tables: {', '.join(TABLES)}") from None
+
+
+def method_by_name(name: str) -> MethodSpec:
+    """The spec whose paper row label is ``name``."""
+    for s in _SPECS:
+        if s.name == name:
+            return s
+    raise ValueError(f"no method is labelled {name!r}; labels: {', '.join(s.name for s in _SPECS)}")

@@ -1,0 +1,337 @@
+"""Outputs of a reproduction (tables, figures, summary) and the README's Results section.
+
+Every number written here is computed from the result files (``DIR/jobs/*.json``); the claims
+are tests on those numbers, stated plainly whether they hold or not:
+
+==================  ===========================================================================
+claim               test on our numbers (means across seeds)
+==================  ===========================================================================
+``ordering``        Table 1's methods sorted by SPL (All) and by Success (All) in the paper's
+                    order (ULTRA > Curiosity > A3C > DIAYN > Random), and ULTRA first on all
+                    four metrics
+``spl_gain``        ULTRA's relative SPL (All) gain over A3C (learn from scratch) is positive
+                    (the paper: +53%); the size is reported beside the paper's
+``long_horizon``    that relative gain, in Success and in SPL, is larger on L ≥ 5 than on All
+``convergence``     iterations until a curve first reaches 90% of its rise (start to the mean of
+                    its last three points), ULTRA against the median of the pre-trained and
+                    from-scratch baselines: at most half (the paper: about a third), with ULTRA's
+                    final reward at least theirs
+``k_curve``         Success and SPL rise from K = 4 to K = 7, and K = 7 has the best SPL of
+                    K = 4..10 (the paper: flat success and falling SPL beyond 7)
+==================  ===========================================================================
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ultra_lite.experiments.registry import METHODS, TABLES
+from ultra_lite.experiments.runner import load_results
+from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.experiments.tables import METRICS, paper_rows, render_table
+from ultra_lite.provenance import atomic_write_text
+
+START, END = "<!-- results:start -->", "<!-- results:end -->"
+FIG3, FIG5 = "fig3_learning_curves.png", "fig5_k_sweep.png"
+NOTES = "notes.md"
+"""Optional, hand-written: what was tried where a claim does not hold (shown after the claims)."""
+TABLE1_ORDER = ("ULTRA", "Curiosity", "A3C (learn from scratch)", "DIAYN", "Random")
+"""Table 1's rows, best first, in the paper (the same order by Success and by SPL)."""
+ULTRA, A3C = "ULTRA", "A3C (learn from scratch)"
+CONVERGENCE_BASELINES = ("A3C (learn from scratch)", "DIAYN", "Curiosity")
+PAPER_SPL_GAIN = 100.0 * (11.47 - 7.48) / 7.48
+
+
+@dataclass
+class Claim:
+    key: str
+    paper: str
+    holds: bool | None
+    """None: not measurable from these results (rows missing, no curve, ...)."""
+    text: str
+
+    @property
+    def verdict(self) -> str:
+        return {True: "holds", False: "does not hold", None: "not measured"}[self.holds]
+
+
+# --------------------------------------------------------------------------- numbers
+
+
+def by_method(results: Sequence[dict]) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {}
+    for r in results:
+        out.setdefault(r["method"], []).append(r)
+    return out
+
+
+def means(results: Sequence[dict]) -> dict[str, dict[str, float]]:
+    """Method name -> metric -> mean across seeds."""
+    return {m: {k: mean_ci([r["metrics"][k] for r in rs])[0] for k in METRICS} for m, rs in by_method(results).items()}
+
+
+def relative_gain(ours: float, base: float) -> float:
+    """100 (ours − base) / base; ±inf when base is 0 and ours is not, NaN when both are."""
+    if base == 0:
+        return float("nan") if ours == 0 else math.copysign(float("inf"), ours)
+    return 100.0 * (ours - base) / base
+
+
+def fmt_gain(g: float) -> str:
+    return "undefined (both 0)" if math.isnan(g) else f"{g:+.0f}%"
+
+
+def mean_curve(runs: Sequence[dict]) -> tuple[np.ndarray, np.ndarray] | None:
+    """Seeds' curves averaged on their common iterations (None without curves)."""
+    curves = [r.get("curve") or {} for r in runs]
+    curves = [c for c in curves if c.get("iterations") and c.get("reward")]
+    if not curves:
+        return None
+    common = sorted(set.intersection(*[set(c["iterations"]) for c in curves]))
+    if not common:
+        return None
+    ys = [[dict(zip(c["iterations"], c["reward"]))[i] for i in common] for c in curves]
+    return np.asarray(common, dtype=float), np.mean(ys, axis=0)
+
+
+def convergence_iteration(iterations: np.ndarray, reward: np.ndarray, frac: float = 0.9) -> float | None:
+    """First iteration where the curve reaches ``frac`` of its rise (start to the mean of its last
+    three points); None when it does not rise."""
+    final = float(np.mean(reward[-3:]))
+    rise = final - float(reward[0])
+    if rise <= 0:
+        return None
+    hit = np.flatnonzero(reward >= reward[0] + frac * rise)
+    return float(iterations[hit[0]])
+
+
+# --------------------------------------------------------------------------- claims
+
+
+def claim_ordering(m: dict) -> Claim:
+    paper = "ULTRA > Curiosity > A3C > DIAYN > Random on Success and SPL (Table 1)"
+    rows = [r for r in TABLE1_ORDER if r in m]
+    if len(rows) < len(TABLE1_ORDER):
+        missing = [r for r in TABLE1_ORDER if r not in m]
+        return Claim("ordering", paper, None, f"Table 1 is incomplete here (missing: {', '.join(missing)}).")
+    texts, ok = [], True
+    for key, label in (("spl_all", "SPL (All)"), ("success_all", "Success (All)")):
+        order = sorted(rows, key=lambda r: -m[r][key])
+        same = all(m[a][key] > m[b][key] for a, b in zip(TABLE1_ORDER, TABLE1_ORDER[1:]))  # strictly, ties fail
+        ok &= same
+        chain = f"{order[0]} {m[order[0]][key]:.2f}"
+        for a, b in zip(order, order[1:]):
+            chain += f" {'>' if m[a][key] > m[b][key] else '='} {b} {m[b][key]:.2f}"
+        texts.append(f"by {label}: {chain}" + (" (the paper's order)" if same else " (not the paper's order)"))
+    best = all(m[ULTRA][k] > max(m[r][k] for r in rows if r != ULTRA) for k in METRICS)
+    texts.append("ULTRA is first on all four metrics" if best else "ULTRA is not first on all four metrics")
+    return Claim("ordering", paper, ok and best, "; ".join(texts) + ".")
+
+
+def claim_spl_gain(m: dict) -> Claim:
+    paper = f"ULTRA's SPL (All) is {PAPER_SPL_GAIN:.0f}% higher than A3C's (11.47 vs 7.48)"
+    if ULTRA not in m or A3C not in m:
+        return Claim("spl_gain", paper, None, "ULTRA or A3C (learn from scratch) was not run.")
+    u, a = m[ULTRA]["spl_all"], m[A3C]["spl_all"]
+    g = relative_gain(u, a)
+    if math.isnan(g):
+        return Claim("spl_gain", paper, False, f"both SPLs are 0 ({u:.2f} vs {a:.2f}): no gain.")
+    word = "higher" if g > 0 else "lower"
+    return Claim("spl_gain", paper, g > 0,
+                 f"ULTRA's SPL (All) is {abs(g):.0f}% {word} than A3C's ({u:.2f} vs {a:.2f}; the paper: "
+                 f"+{PAPER_SPL_GAIN:.0f}%).")
+
+
+def claim_long_horizon(m: dict) -> Claim:
+    paper = "the gap over A3C is larger on L≥5 (Success 20.57 vs 9.43) than on All (27.74 vs 19.20)"
+    if ULTRA not in m or A3C not in m:
+        return Claim("long_horizon", paper, None, "ULTRA or A3C (learn from scratch) was not run.")
+    parts, ok = [], True
+    for label, k_all, k_l5 in (("Success", "success_all", "success_l5"), ("SPL", "spl_all", "spl_l5")):
+        g_all = relative_gain(m[ULTRA][k_all], m[A3C][k_all])
+        g_l5 = relative_gain(m[ULTRA][k_l5], m[A3C][k_l5])
+        larger = not math.isnan(g_l5) and (math.isnan(g_all) or g_l5 > g_all) and g_l5 > 0
+        ok &= larger
+        parts.append(f"{label}: {fmt_gain(g_l5)} on L≥5 vs {fmt_gain(g_all)} on All")
+    return Claim("long_horizon", paper, ok, "ULTRA's relative gain over A3C, " + "; ".join(parts)
+                 + (" — larger on L≥5." if ok else " — not larger on L≥5 in both."))
+
+
+def claim_convergence(results: Sequence[dict]) -> Claim:
+    paper = "ULTRA converges in about a third of the baselines' iterations (Figure 3)"
+    groups = by_method(results)
+    if ULTRA not in groups:
+        return Claim("convergence", paper, None, "ULTRA was not run.")
+    cu = mean_curve(groups[ULTRA])
+    bases = {b: mean_curve(groups[b]) for b in CONVERGENCE_BASELINES if b in groups}
+    bases = {b: c for b, c in bases.items() if c is not None}
+    if cu is None or not bases:
+        return Claim("convergence", paper, None, "no learning curves for ULTRA and the baselines.")
+    t_u = convergence_iteration(*cu)
+    t_b = {b: convergence_iteration(*c) for b, c in bases.items()}
+    desc = ", ".join(f"{b} {'—' if t is None else f'{t:.0f}'}" for b, t in t_b.items())
+    if t_u is None:
+        return Claim("convergence", paper, False, f"ULTRA's meta-testing reward does not rise (baselines: {desc}).")
+    known = [t for t in t_b.values() if t is not None]
+    if not known:
+        return Claim("convergence", paper, None, f"ULTRA reaches 90% of its rise at iteration {t_u:.0f}; no "
+                     f"baseline's curve rises, so there is nothing to compare with.")
+    ratio = t_u / statistics.median(known)
+    final_u = float(np.mean(cu[1][-3:]))
+    final_b = max(float(np.mean(c[1][-3:])) for c in bases.values())
+    ok = ratio <= 0.5 and final_u >= final_b
+    return Claim("convergence", paper, ok,
+                 f"iterations to 90% of the rise: ULTRA {t_u:.0f}, {desc}; ULTRA needs {ratio:.2f} of the baselines' "
+                 f"median; final reward ULTRA {final_u:.3f} vs best baseline {final_b:.3f}.")
+
+
+def claim_k_curve(results: Sequence[dict]) -> Claim:
+    paper = "Success and SPL rise from K=4 to K=7; beyond 7 success is flat and SPL drops (Figure 5)"
+    per_k: dict[int, list[dict]] = {}
+    for r in results:
+        if r.get("K") is not None and r["method"].split(" (K=")[0] == ULTRA:
+            per_k.setdefault(int(r["K"]), []).append(r["metrics"])
+    if not {4, 7} <= set(per_k) or len(per_k) < 3:
+        return Claim("k_curve", paper, None, "the K sweep was not run (needs K = 4, 7 and more).")
+    s = {k: float(np.mean([x["success_all"] for x in v])) for k, v in sorted(per_k.items())}
+    p = {k: float(np.mean([x["spl_all"] for x in v])) for k, v in sorted(per_k.items())}
+    rise = s[7] > s[4] and p[7] > p[4]
+    best = max(p, key=p.get) == 7
+    text = ("Success by K: " + ", ".join(f"{k}: {v:.2f}" for k, v in s.items()) + "; SPL by K: "
+            + ", ".join(f"{k}: {v:.2f}" for k, v in p.items()) + ". "
+            + ("Both rise from 4 to 7" if rise else "They do not both rise from 4 to 7")
+            + ("; K = 7 has the best SPL." if best else f"; the best SPL is at K = {max(p, key=p.get)}, not 7."))
+    return Claim("k_curve", paper, rise and best, text)
+
+
+def claims(results: Sequence[dict]) -> list[Claim]:
+    m = means(results)
+    return [claim_ordering(m), claim_spl_gain(m), claim_long_horizon(m), claim_convergence(results),
+            claim_k_curve(results)]
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def tables_present(results: Sequence[dict]) -> list[str]:
+    """Tables with at least one row run that is not shared with the other table."""
+    names = {r["method"] for r in results}
+    t1, t2 = set(paper_rows("table1")), set(paper_rows("table2"))
+    out = []
+    if names & (t1 - t2) or (names & t1 and not names & (t2 - t1)):
+        out.append("table1")
+    if names & (t2 - t1):
+        out.append("table2")
+    return out
+
+
+def write_figures(out_dir: Path, results: Sequence[dict]) -> list[Path]:
+    from ultra_lite.viz.figures import plot_k_sweep, plot_learning_curves, save_figure
+
+    written = []
+    names = [METHODS[k].name for k in TABLES["fig3"]]
+    if any(r["method"] in names and (r.get("curve") or {}).get("iterations") for r in results):
+        fig = plot_learning_curves(out_dir, methods=[n for n in names if any(r["method"] == n for r in results)])
+        written.append(save_figure(fig, out_dir / FIG3, close=True))
+    try:
+        fig = plot_k_sweep(out_dir, methods=[ULTRA])
+    except ValueError:
+        fig = None  # fewer than two values of K
+    if fig is not None:
+        written.append(save_figure(fig, out_dir / FIG5, close=True))
+    return written
+
+
+def job_times(results: Sequence[dict]) -> str:
+    lines = ["| job | seed | wall time (s) | pre-train (s) | meta-test (s) | test (s) |", "|---|---|---|---|---|---|"]
+    for r in sorted(results, key=lambda r: (r.get("method_key", ""), r.get("seed", 0))):
+        ph = r.get("phase_wall_s") or {}
+        lines.append(f"| {r.get('method_key', r['method'])} | {r.get('seed', '')} | {r.get('wall_time_s', '')} | "
+                     f"{ph.get('pretrain', '')} | {ph.get('transfer', '')} | {ph.get('test', '')} |")
+    return "\n".join(lines) + "\n"
+
+
+def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | None = None, level: int = 3) -> str:
+    """The tables, figures and claims as markdown (figure links relative to ``link_base``)."""
+    h = "#" * level
+    link_base = link_base or out_dir
+    profiles = sorted({r.get("profile", "?") for r in results})
+    seeds = sorted({r.get("seed") for r in results})
+    commits = sorted({(r.get("provenance") or {}).get("git_commit", "?") for r in results})
+    total = sum(float(r.get("wall_time_s", 0)) for r in results)
+    parts = [f"Generated from the result files in `{out_dir}` ({len(results)} jobs; profile "
+             f"{', '.join(profiles)}; seeds {', '.join(map(str, seeds))}; commit {', '.join(commits)}; "
+             f"{total / 60:.0f} job-minutes in all). Ours: mean ± 95% CI across seeds (Student t; a single seed has "
+             "no interval), in percent, on the fixed test episodes; the paper's numbers beside them (AI2-THOR).\n"]
+    for t in tables_present(results):
+        md, _ = render_table(t, results)
+        parts.append(f"{h} {'Table 1' if t == 'table1' else 'Table 2'}\n\n{md}")
+    for name, title in ((FIG3, "Figure 3: meta-testing learning curves"), (FIG5, "Figure 5: number of sub-policies")):
+        if (out_dir / name).is_file():
+            rel = os.path.relpath(out_dir / name, link_base)
+            parts.append(f"{h} {title}\n\n![{title}]({rel})\n")
+    lines = [f"{h} Which of the paper's claims hold here\n"]
+    for c in claims(results):
+        lines.append(f"- **{c.key}: {c.verdict}.** Paper: {c.paper}. Here: {c.text}")
+    parts.append("\n".join(lines) + "\n")
+    notes = out_dir / NOTES
+    if notes.is_file():  # the authors' words on what was tried where a claim fails (no numbers of ours)
+        parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
+    return "\n".join(parts)
+
+
+def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
+    """Tables (md, csv), figures and ``summary.md`` from every finished job in ``out_dir`` (earlier
+    sweeps into the same directory included)."""
+    out_dir = Path(out_dir)
+    results = load_results(out_dir)
+    written = []
+    for t in tables_present(results):
+        md, csv = render_table(t, results)
+        for ext, text in (("md", md), ("csv", csv)):
+            atomic_write_text(out_dir / f"{t}.{ext}", text)
+            written.append(out_dir / f"{t}.{ext}")
+    written += write_figures(out_dir, results)
+    summary = f"# Reproduction summary{f' ({table})' if table else ''}\n\n" + results_markdown(out_dir, results, level=2)
+    summary += "\n## Jobs\n\n" + job_times(results)
+    atomic_write_text(out_dir / "summary.md", summary)
+    written.append(out_dir / "summary.md")
+    return written
+
+
+def readme_section(results_dir: Path, readme: Path) -> str:
+    results = load_results(results_dir)
+    if not results:
+        raise ValueError(f"{results_dir}: no finished jobs (expected {results_dir}/jobs/*.json)")
+    missing = [n for n in (FIG3, FIG5) if not (results_dir / n).is_file()]
+    if missing:
+        write_figures(results_dir, results)
+    return results_markdown(results_dir, results, link_base=readme.parent, level=3)
+
+
+def update_readme(results_dir: Path, readme: Path, check: bool = False) -> bool:
+    """Replace the README's text between the results markers (appended under ``## Results`` when
+    the markers are absent). Returns whether the README changed (with ``check``: would change)."""
+    results_dir, readme = Path(results_dir), Path(readme)
+    if not readme.is_file():
+        raise FileNotFoundError(f"{readme}: no such README")
+    text = readme.read_text()
+    body = f"{START}\n{readme_section(results_dir, readme)}{END}"
+    if START in text and END in text and text.index(START) < text.index(END):
+        new = text[: text.index(START)] + body + text[text.index(END) + len(END):]
+    elif START in text or END in text:
+        raise ValueError(f"{readme}: has only one of the markers {START} / {END}, or them in the wrong order")
+    else:
+        new = text.rstrip("\n") + f"\n\n## Results\n\n{body}\n"
+    if check or new == text:
+        return new != text
+    atomic_write_text(readme, new)
+    return True
+
