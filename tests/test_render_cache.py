@@ -87,3 +87,19 @@ def test_index_of_and_errors(setup):
         PoseImageCache(cam, poses, max_bytes=100)
     with pytest.raises(ValueError, match="heading"):
         PoseImageCache(cam, np.array([[1, 1, 9, 0]]))
+
+
+def test_get_one_matches_get():
+    from ultra_lite.render.cache import PoseImageCache
+    from ultra_lite.render.camera import Camera
+    from ultra_lite.world.graph import pose_graph
+    from ultra_lite.world.scene import load_scene
+
+    scene = load_scene("bathroom_00")
+    graph = pose_graph(scene)
+    cache = PoseImageCache(Camera(scene), graph.poses)
+    first = cache.get_one(5)  # a miss: rendered through get()
+    again = cache.get_one(5)  # a hit: the fast path
+    assert np.array_equal(first, again) and np.array_equal(again, cache.get([5])[0])
+    again[:] = 0
+    assert cache.get_one(5).any()  # a copy, not a view into the store

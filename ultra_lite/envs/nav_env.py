@@ -68,7 +68,7 @@ class _NavEnv(gym.Env):
         return self._get_obs(), self._get_info()
 
     def step(self, action):
-        if not self.action_space.contains(action):
+        if not (isinstance(action, (int, np.integer)) and 0 <= action < NUM_ACTIONS):
             raise ValueError(f"action={action!r} is not one of the six actions 0..5 ({', '.join(a.name for a in Action)})")
         reward, terminated, _, success, self._collided = self.core.step_one(int(action), self._success)
         info = self._get_info()

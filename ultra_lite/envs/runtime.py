@@ -36,9 +36,10 @@ class SceneRuntime:
         return self.cache.get(np.asarray(indices, dtype=np.int64).reshape(-1))
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=None)
 def get_runtime(scene_id: str, width: int = 64, height: int = 64) -> SceneRuntime:
-    """The shared runtime of a scene (cached per process)."""
+    """The shared runtime of a scene (cached per process: its image cache fills as poses are visited,
+    at most ``P x H x W x 3`` bytes, e.g. 119 MB for the largest room at 64x64)."""
     scene = load_scene(scene_id)
     graph = pose_graph(scene)
     camera = Camera(scene, width=width, height=height)
@@ -65,7 +66,9 @@ class SceneTable:
     """Several scenes' pose graphs concatenated under one global pose index.
 
     ``next_pose (P_total, 6)`` and ``collided (P_total, 6)`` are the graphs' transition tables with
-    offsets applied; ``images(g)`` gathers cached egocentric images for global indices ``g``.
+    offsets applied; ``images(g)`` gathers egocentric images for global indices ``g`` from the
+    scenes' shared caches (:func:`get_runtime`), so every env of a process that visits a pose
+    reuses the one image rendered for it.
     """
 
     def __init__(self, scene_ids, width: int = 64, height: int = 64):
@@ -82,9 +85,6 @@ class SceneTable:
         self.scene_of = np.repeat(np.arange(len(sizes)), sizes)
         self.local_of = np.concatenate([np.arange(n) for n in sizes])
         self.height, self.width = height, width
-        # np.zeros maps pages lazily: only the poses that are actually visited cost memory.
-        self._images = np.zeros((int(self.offsets[-1]), height, width, 3), dtype=np.uint8)
-        self._filled = np.zeros(int(self.offsets[-1]), dtype=bool)
 
     @property
     def num_poses(self) -> int:
@@ -101,20 +101,17 @@ class SceneTable:
 
     def images(self, g: np.ndarray) -> np.ndarray:
         """Images at global pose indices ``g (N,)`` → a new ``(N, H, W, 3)`` uint8 array."""
-        filled = self._filled[g]
-        if not filled.all():
-            self._fill(np.unique(g[~filled]))
-        return np.take(self._images, g, axis=0)  # faster than fancy indexing, and than take(out=)
+        g = np.asarray(g, dtype=np.int64)
+        scenes = self.scene_of[g]
+        first = scenes[0] if len(g) else 0
+        if (scenes == first).all():  # the common case (one task, one scene): a single gather
+            return self.runtimes[first].images(self.local_of[g])
+        out = np.empty((len(g), self.height, self.width, 3), dtype=np.uint8)
+        for s in np.unique(scenes):
+            sel = scenes == s
+            out[sel] = self.runtimes[s].images(self.local_of[g[sel]])
+        return out
 
     def image(self, g: int) -> np.ndarray:
         """The image at one global pose index (a new array)."""
-        if not self._filled[g]:
-            self._fill(np.array([g]))
-        return self._images[g].copy()
-
-    def _fill(self, g: np.ndarray) -> None:
-        for s in np.unique(self.scene_of[g]):
-            sel = g[self.scene_of[g] == s]
-            rt = self.runtimes[s]  # render straight into the table: the runtime's own cache stays empty
-            self._images[sel] = rt.camera.render_batch(rt.graph.poses[self.local_of[sel]])
-        self._filled[g] = True
+        return self.runtimes[self.scene_of[g]].cache.get_one(self.local_of[g])

@@ -145,6 +145,15 @@ class PoseImageCache:
             self.hits += len(idx)
         return np.take(self._store, idx, axis=0, out=out, mode="clip")
 
+    def get_one(self, index: int) -> np.ndarray:
+        """One pose's image ``(H, W, 3)`` (a new array): the single-env hot path, without the
+        batch checks of :meth:`get` when the image is already cached."""
+        i = int(index)
+        if not self.bounded and 0 <= i < len(self.poses) and self._filled[i]:
+            self.hits += 1
+            return self._store[i].copy()
+        return self.get([i])[0]
+
     def _get_bounded(self, idx: np.ndarray, out):
         tick = self._tick
         self._tick += 1
