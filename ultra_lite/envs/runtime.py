@@ -36,7 +36,7 @@ class SceneRuntime:
         return self.cache.get(np.asarray(indices, dtype=np.int64).reshape(-1))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def get_runtime(scene_id: str, width: int = 64, height: int = 64) -> SceneRuntime:
     """The shared runtime of a scene (cached per process: its image cache fills as poses are visited,
     at most ``P x H x W x 3`` bytes, e.g. 119 MB for the largest room at 64x64)."""
