@@ -115,3 +115,23 @@ def test_actions_are_valid():
     out, _ = pol.act(env.reset(), pol.initial_state(4), torch.ones(4, dtype=torch.bool),
                      torch.Generator().manual_seed(0))
     assert ((out.action >= 0) & (out.action <= DONE)).all()
+
+
+def test_done_prior_and_done_kl():
+    import math
+
+    import torch
+
+    from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
+    from ultra_lite.agents.core import bernoulli_kl
+
+    flat = FlatLSTMPolicy(goal="vector", goal_dim=8, height=64, width=64, done_prior=0.05)
+    assert math.isclose(float(torch.softmax(flat.theta["policy_head"].bias, 0)[-1]), 0.05, rel_tol=1e-5)
+    assert float(bernoulli_kl(torch.tensor([0.05]), 0.05)) < 1e-6
+    assert float(bernoulli_kl(torch.tensor([0.5]), 0.05)) > 0.5
+    hier = HierarchicalPolicy(3, 2, goal="vector", goal_dim=8, height=64, width=64, done_prior=0.05)
+    obs = {"rgb": torch.zeros(2, 64, 64, 3, dtype=torch.uint8), "goal_vector": torch.zeros(2, 8)}
+    first = torch.ones(2, dtype=torch.bool)
+    for pol in (flat, hier):
+        out, _ = pol.act(obs, pol.initial_state(2), first, torch.Generator().manual_seed(0))
+        assert out.done_kl.shape == (2,) and float(out.done_kl.max()) < 1e-3

@@ -200,14 +200,10 @@ class MasterPolicy(nn.Module):
         goal_in = 2 * feature_dim if goal == "image" else int(goal_dim)
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.goal_net = nn.Linear(goal_in, goal_embed)
-        # Word-vector goals: gated attention (Chaplot et al., 2018), x ⊙ σ(W g), is the LSTM's
-        # visual input and is read by the Done and value heads too: "is the named class in view"
-        # becomes a nearly linear read-out instead of an interaction the LSTM must discover.
-        self.goal_gate = nn.Linear(int(goal_dim), feature_dim) if goal == "vector" else None
         self.lstm = nn.LSTMCell(feature_dim + goal_embed, hidden)
         # Image goals: the Done and value heads also read cos(x, g), which is exactly 1 when the
         # view is the goal image; a fresh master can learn "stop on a match" in a few updates.
-        extra = 1 if goal == "image" else feature_dim
+        extra = 1 if goal == "image" else 0
         self.option_head = nn.Linear(hidden, num_options)
         self.done_head = nn.Linear(hidden + extra, 1)
         self.value_head = nn.Linear(hidden + extra, 1)
@@ -227,13 +223,8 @@ class MasterPolicy(nn.Module):
     def forward(self, x, goal, hc):
         """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each ->
         option logits ``(B, K)``, Done logit ``(B,)``, value ``(B,)``, new (h, c)."""
-        if self.goal == "image":
-            h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
-            z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1)
-        else:
-            xg = x * torch.sigmoid(self.goal_gate(goal))
-            h, c = self.lstm(torch.cat([xg, self.embed_goal(x, goal)], dim=-1), hc)
-            z = torch.cat([h, xg], dim=-1)
+        h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
+        z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
         return self.option_head(h), self.done_head(z).squeeze(-1), self.value_head(z).squeeze(-1), (h, c)
 
 
