@@ -3,7 +3,6 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-export MPLBACKEND := Agg
 export OMP_NUM_THREADS := 1
 
 .PHONY: test reproduce lint lab bench clean-venv
@@ -18,11 +17,11 @@ $(STAMP): requirements.txt pyproject.toml
 ## make test: lint, then the whole test suite (notebooks included)
 test: $(STAMP)
 	$(BIN)/ruff check ultra_lite tests scripts
-	$(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 ## make reproduce: the quick profile of Table 1 (one seed, about 15 minutes on two cores)
 reproduce: $(STAMP)
-	$(BIN)/ultra-lite reproduce table1 --profile quick --seeds 1 --workers 2 --out runs/quick
+	MPLBACKEND=Agg $(BIN)/ultra-lite reproduce table1 --profile quick --seeds 1 --workers 2 --out runs/quick
 
 lint: $(STAMP)
 	$(BIN)/ruff check ultra_lite tests scripts

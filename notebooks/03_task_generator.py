@@ -1,0 +1,350 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 3. The task generator and its reward (Eq. 3)
+#
+# Meta-training in ULTRA needs tasks, and nobody labels them. A second agent, the **task
+# generator** $\pi^G_\mu$, makes them up (Section 3.3): it starts at $s_0$, walks, and stops at
+# $s_T$; its view $o_T$ there becomes the goal image, and the task for the meta-learner is
+# *"from $s_0$, reach the place that looks like $o_T$"*.
+#
+# What walk should it take? The paper rewards it with
+#
+# $$R_G = \underbrace{k\,(1 - r)}_{\text{success}} \;-\; \underbrace{\lambda\, n}_{\text{step efficiency}}
+# \;+\; \underbrace{\eta \sum_{s_t \in \tau} \sum_{\pi' \in \Pi} D_{KL}\big(\pi'(\cdot|s_t)\,\|\,\pi(\cdot|s_t)\big)}_{\text{diversity}}
+# \qquad \text{(Eq. 3)}$$
+#
+# with $r$ the meta-learner's success rate on the task, $n$ the generator's number of actions,
+# and $\Pi$ its last four policies. This notebook takes the three terms one at a time, and then
+# trains the generator with different weights $k, \lambda, \eta$ to see what each does to the
+# tasks it proposes.
+
+# %%
+# %matplotlib inline
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+import ultra_lite  # noqa: F401
+from ultra_lite.agents import STOP, GeneratorPolicy
+from ultra_lite.agents.core import categorical_kl
+from ultra_lite.algos.generator import (
+    PolicyHistory,
+    diversity_kl,
+    generator_reward,
+    generator_rollout,
+    generator_update,
+)
+from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.exercises import budget
+from ultra_lite.provenance import setup_torch
+from ultra_lite.runs import MetaTrainConfig
+from ultra_lite.viz.figures import draw_scene
+from ultra_lite.world import GRID
+
+setup_torch()  # one torch thread, flushed denormals (DESIGN.md: both matter on this CPU)
+BUDGET = budget()
+BUDGET
+
+# %% [markdown]
+# ## The generator's walk
+#
+# $\pi^G_\mu$ sees its own 64×64 view and the fraction of its step cap already used (without it, a
+# memoryless walker could not learn "walk about n steps, then stop"). It chooses one of the five
+# movement actions or **Stop**. A fresh generator stops with probability 1/6 at each step, so its
+# first tasks are short: the curriculum starts easy by construction.
+
+# %%
+runtime = get_runtime("living_room_00")  # scene + pose graph + camera + image cache
+scene, graph = runtime.scene, runtime.graph
+i, j = graph.positions[len(graph.positions) // 2]
+s0 = graph.index((i * GRID, j * GRID, 0, 0))
+
+mu = GeneratorPolicy(max_steps=30, generator=torch.Generator().manual_seed(0))
+print(f"π_μ^G: {sum(p.numel() for p in mu.parameters()):,} parameters; actions 0-4 = moves, {STOP} = Stop; cap {mu.max_steps}")
+
+gen = torch.Generator().manual_seed(0)
+walks = [generator_rollout(mu, runtime, s0, gen) for _ in range(20)]
+print("steps n of 20 walks:", [w.num_steps for w in walks])
+print("the first task:", walks[0].task)
+
+
+# %%
+def draw_walks(ax, walks, title, cmap="Blues"):
+    draw_scene(ax, scene)
+    colors = plt.get_cmap(cmap)(np.linspace(0.35, 1.0, len(walks)))
+    for w, c in zip(walks, colors):
+        xy = graph.poses[w.pose_indices, :2] * GRID
+        ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1.8, zorder=6)
+        ax.scatter(*xy[-1], color=c, edgecolors="black", s=25, zorder=7)
+    ax.scatter(i * GRID, j * GRID, s=120, c="tab:green", edgecolors="black", zorder=8)
+    ax.set_title(title, fontsize=10)
+
+
+longest = max(walks, key=lambda w: w.num_steps)
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), gridspec_kw={"width_ratios": [1.4, 0.7, 0.7]})
+draw_walks(axes[0], walks, "20 walks of a fresh generator from s_0 (green)")
+axes[1].imshow(runtime.images([longest.pose_indices[0]])[0]); axes[1].set_title("o_0: the view at s_0")
+axes[2].imshow(runtime.images([longest.pose_indices[-1]])[0]); axes[2].set_title(f"o_T = o*, the goal ({longest.num_steps} steps)")
+axes[1].axis("off"); axes[2].axis("off");
+
+# %% [markdown]
+# Each walk records its states, the log-probabilities of its actions (with their autograd graph,
+# for REINFORCE) and the task's true difficulty: `distance`, the fewest actions from $s_0$ to
+# $s^*$'s position and heading (the image-goal success test). A walk of 12 steps that comes back
+# near its start is an easy task; `distance` knows that, `num_steps` does not.
+
+# %%
+print([(w.num_steps, w.distance) for w in walks])
+
+# %% [markdown]
+# ## Eq. 3, term by term
+#
+# `generator_reward(success_rate, num_steps, kl, k, lam, eta)` returns the three terms and their
+# sum. The kit's defaults (the paper gives none; `MetaTrainConfig` says why each was chosen):
+
+# %%
+cfg = MetaTrainConfig()
+print(f"k = {cfg.k}, λ = {cfg.lam}, η = {cfg.eta}, |Π| = {cfg.history}, step cap = {cfg.generator_max_steps}")
+for r, n, kl in ((1.0, 3, 0.0), (0.2, 3, 0.0), (0.2, 20, 0.0), (0.2, 20, 2.0)):
+    terms = generator_reward(r, n, kl, cfg.k, cfg.lam, cfg.eta)
+    print(f"r={r:.1f} n={n:2d} KL={kl:.1f}:  k(1-r)={terms.success_term:+.3f}  -λn={terms.step_term:+.3f}  "
+          f"ηKL={terms.diversity_term:+.3f}  R_G={terms.total:+.3f}")
+
+# %% [markdown]
+# **Success**, $R_f = k(1-r)$ (Eq. 1): the generator is paid for tasks the meta-learner *fails*.
+# Alone, it would make impossible tasks.
+#
+# **Step efficiency**, $-\lambda n$: every action costs. Alone, it would make no task at all. Together
+# they ask for *the easiest task the meta-learner cannot yet complete*: one more step is worth
+# taking only if it lowers $r$ by more than $\lambda/k$.
+#
+# Suppose the meta-learner solves tasks up to a distance $c$ (its "reach") and fails beyond, with
+# a soft edge: $r(d) = 1/(1 + e^{(d - c)/w})$. If the generator needs about $n = d$ steps for a
+# task of distance $d$, its expected reward is $k(1 - r(d)) - \lambda d$. Where is its maximum?
+
+# %%
+d = np.arange(0, 31)
+
+
+def success_curve(d, reach, width=1.5):
+    return 1 / (1 + np.exp((d - reach) / width))
+
+
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+for lam in (0.005, 0.02, 0.05):
+    R = 1.0 * (1 - success_curve(d, reach=6)) - lam * d
+    axes[0].plot(d, R, label=f"λ = {lam}")
+    axes[0].scatter(d[R.argmax()], R.max(), zorder=5)
+axes[0].plot(d, success_curve(d, reach=6), "k:", label="r(d), reach 6")
+axes[0].set_xlabel("task distance d"); axes[0].set_ylabel("k(1 - r) - λd  (k = 1)")
+axes[0].set_title("the step cost pulls the best task back to the learner's edge", fontsize=10)
+axes[0].legend(fontsize=8)
+reaches = np.arange(2, 21)
+for lam in (0.005, 0.02, 0.05):
+    best = [d[(1 - success_curve(d, c) - lam * d).argmax()] for c in reaches]
+    axes[1].plot(reaches, best, marker="o", ms=3, label=f"λ = {lam}")
+axes[1].plot(reaches, reaches, "k:", label="d = reach")
+axes[1].set_xlabel("the learner's reach c"); axes[1].set_ylabel("best task distance")
+axes[1].set_title("as the learner improves, the best task moves out: a curriculum", fontsize=10)
+axes[1].legend(fontsize=8);
+
+# %% [markdown]
+# **Diversity**, $\eta \sum_{s_t\in\tau}\sum_{\pi'\in\Pi} D_{KL}(\pi'(\cdot|s_t)\,\|\,\pi(\cdot|s_t))$ (Eq. 2):
+# on the states of *this* walk, how differently do the last four generators (kept as parameter
+# snapshots in `PolicyHistory`) act from the current one? The generator is paid for changing its
+# behaviour, which pushes it to explore new directions instead of proposing the same task again.
+#
+# `diversity_kl` evaluates it state by state. With Π holding the policy itself the KL is zero;
+# after a few updates it is not:
+
+# %%
+history = PolicyHistory(maxlen=4)
+history.append(mu)
+walk = walks[0] if walks[0].num_steps > 2 else longest
+print("Π = [μ]:            KL per state", diversity_kl(mu, history, walk.images, walk.step_frac).numpy().round(4))
+opt = torch.optim.Adam(mu.parameters(), lr=1e-3)
+for _ in range(3):  # three updates rewarded by a made-up success rate
+    w = generator_rollout(mu, runtime, s0, gen)
+    generator_update(mu, opt, w, diversity_kl(mu, history, w.images, w.step_frac), 0.3, cfg.k, cfg.lam, cfg.eta)
+    history.append(mu)
+kl = diversity_kl(mu, history, walk.images, walk.step_frac)
+print(f"after 3 updates:    KL per state {kl.numpy().round(4)}  (|Π| = {len(history)}; the newest snapshot is μ itself)")
+
+# %% [markdown]
+# One thing the formula hides: the KL is *summed over the walk's states*, so it also pays for
+# length. A large η can outweigh λ and make walks long again. We will see it below.
+#
+# ## Training the generator: what each weight does
+#
+# In ULTRA, $r$ comes from the meta-learner actually training on each task (notebook 6). To see the
+# generator's side alone, we replace the meta-learner by the soft-edged success curve above with a
+# fixed reach of 6 actions, and train $\pi^G_\mu$ with `generator_update` (REINFORCE with a learned
+# baseline on Eq. 3, exactly as Algorithm 1 does, line 22) under different weights.
+
+# %%
+UPDATES = BUDGET.pick(default=150, ci=6)
+
+
+def train_generator(k=1.0, lam=0.02, eta=0.05, reach=6.0, updates=UPDATES, seed=0):
+    """Train a fresh generator against a simulated learner; returns per-task steps, distance, target."""
+    gen = torch.Generator().manual_seed(seed)
+    mu = GeneratorPolicy(30, generator=torch.Generator().manual_seed(seed))
+    opt = torch.optim.Adam(mu.parameters(), lr=1e-3)
+    history = PolicyHistory(4)
+    log = {"steps": [], "distance": [], "target": [], "walks": []}
+    for _ in range(updates):
+        walk = generator_rollout(mu, runtime, s0, gen)  # Algorithm 1, line 5
+        r = float(success_curve(walk.distance, reach))  # stand-in for the meta-learner's success rate
+        kl = diversity_kl(mu, history, walk.images, walk.step_frac)  # Eq. 2 over τ and Π
+        generator_update(mu, opt, walk, kl, r, k, lam, eta)  # Eq. 3 + REINFORCE (line 22)
+        history.append(mu)  # lines 23-26
+        log["steps"].append(walk.num_steps)
+        log["distance"].append(walk.distance)
+        log["target"].append(tuple(graph.poses[walk.pose_indices[-1], :2]))
+        log["walks"].append(walk)
+    return log
+
+
+def smooth(x, w=15):
+    x = np.asarray(x, dtype=float)
+    return np.array([x[max(0, t - w + 1):t + 1].mean() for t in range(len(x))])
+
+
+sweeps = {
+    "λ (step cost)": [dict(lam=lam, eta=0.0) for lam in (0.0, 0.02, 0.1)],
+    "k (success scale)": [dict(k=k, lam=0.02, eta=0.0) for k in (0.3, 1.0, 3.0)],
+    "η (diversity)": [dict(lam=0.02, eta=eta) for eta in (0.0, 5.0, 20.0)],
+}
+runs = {name: [(s, train_generator(**s)) for s in settings] for name, settings in sweeps.items()}
+
+# %%
+fig, axes = plt.subplots(2, 3, figsize=(14, 6.5), sharex=True)
+for col, (name, results) in enumerate(runs.items()):
+    for settings, log in results:
+        label = ", ".join(f"{key}={val}" for key, val in settings.items())
+        axes[0, col].plot(smooth(log["steps"]), label=label)
+        axes[1, col].plot(smooth(log["distance"]), label=label)
+    axes[0, col].set_title(f"varying {name}", fontsize=10)
+    axes[0, col].legend(fontsize=7)
+axes[0, 0].set_ylabel("walk length n (moving avg.)")
+axes[1, 0].set_ylabel("task distance (moving avg.)")
+for ax in axes[1]:
+    ax.set_xlabel("generator update (task)")
+fig.suptitle("the proposed tasks under different weights of Eq. 3 (simulated learner of reach 6)", y=1.0);
+
+# %% [markdown]
+# What to look for (your numbers will differ a little with the seed):
+#
+# * **λ**: with no step cost the walks grow to the cap (a long walk is never worse); a large λ
+#   makes the generator stop at once (n = 0, a trivial task); in between it settles on short walks.
+# * **k** scales the success term against the step cost: a larger k makes failure worth more
+#   steps, so tasks get longer. Only the ratio λ/k matters, up to the size of the diversity term.
+# * **η**: a large η pays per state visited, so it lengthens walks even at λ = 0.02 — and the walks
+#   wander (long n, modest distance). A small η barely changes the curves: it is a tie-breaker.
+#
+# All runs share a seed, so their first tasks are the same; they part as the rewards differ.
+#
+# The left plot above has a second lesson: with λ = 0.05 the best task drops to d = 0 once the
+# learner's reach passes about 14. A task of distance d can never pay more than k − λd, so no task
+# beyond k/λ steps is worth proposing, and a generator facing a strong learner gives up. λ must be
+# small against k for the curriculum to keep growing.
+#
+# Does η spread the tasks out? Here are the last tasks of each η run, with the number of distinct
+# cells they end in. Against a learner that never changes and in a run this short, expect little
+# difference: the per-state sum buys length more than spread. Diversity earns its keep when the
+# learner improves and the generator must keep finding new tasks (notebook 6).
+
+# %%
+last = BUDGET.pick(default=40, ci=5)
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+for ax, (settings, log) in zip(axes, runs["η (diversity)"]):
+    targets = log["target"][-last:]
+    draw_walks(ax, log["walks"][-last:], f"η = {settings['eta']}: last {last} tasks, "
+               f"{len(set(targets))} distinct end cells")
+fig.tight_layout()
+
+# %% [markdown]
+# The kit's defaults (k = 1, λ = 0.02, η = 0.05) make the step cost bind — one more step must
+# lower r by 2% — and keep diversity a tie-breaker; notebook 6 shows the curriculum they give
+# against the real meta-learner.
+#
+# ## Summary
+#
+# * The generator walks from $s_0$ and stops; its final view is the goal image of a new task.
+# * Eq. 3 pays it for tasks the learner fails ($k(1-r)$), charges it per step ($\lambda n$), and pays
+#   it for acting unlike its last four policies on the states it visits ($\eta\sum\sum D_{KL}$).
+# * Success and step cost together ask for the easiest task the learner cannot complete; as the
+#   learner improves, that task moves out: the curriculum.
+# * The weights set the balance: λ/k sets how far past the learner's edge a task may go; η pays for
+#   novelty, and, being summed over states, also for length.
+#
+# ## Exercises
+#
+# **3.1 Eq. 3.** Write `eq3_reward(success_rate, num_steps, kl, k, lam, eta)` returning $R_G$ as a
+# float. *Judged against `generator_reward(...).total` on a grid of values.*
+
+# %% tags=["exercise"]
+def eq3_reward(success_rate, num_steps, kl, k, lam, eta):
+    """Returns R_G = k (1 - r) - λ n + η · kl (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_eq3_reward
+
+check_eq3_reward(eq3_reward)
+
+# %% [markdown]
+# **3.2 The diversity sum.** Write `diversity_term(current_logits, previous_logits)`:
+# `current_logits` is a `(T, 6)` tensor of the current policy's logits on the walk's T states,
+# `previous_logits` a list of `(T, 6)` tensors, one per policy in Π. Return
+# $\sum_t \sum_{\pi'} D_{KL}(\pi'(\cdot|s_t)\,\|\,\pi(\cdot|s_t))$ as a float. Mind the direction:
+# the expectation is under the *old* policy π'. (`torch.log_softmax` helps; do not call
+# `categorical_kl`.) *Judged on random logits, identical policies (0) and a case where the two
+# directions of the KL differ.*
+
+# %% tags=["exercise"]
+def diversity_term(current_logits, previous_logits):
+    """current_logits: (T, 6) tensor; previous_logits: list of (T, 6) tensors. Returns a float."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_diversity_term
+
+check_diversity_term(diversity_term)
+
+# %% [markdown]
+# **3.3 The generator's best task.** Given a learner's success rates `r[d]` on tasks of distance
+# `d = 0, 1, ..., D` (an array), and assuming a task of distance d costs d steps, write
+# `preferred_distance(r, k, lam)`: the d that maximises $k(1 - r[d]) - \lambda d$ (the smallest
+# such d on ties). *Judged on success curves of several shapes, including a learner that solves
+# everything and one that solves nothing.*
+
+# %% tags=["exercise"]
+def preferred_distance(r, k, lam):
+    """r: (D+1,) success rates by task distance. Returns the best distance (an int)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_preferred_distance
+
+check_preferred_distance(preferred_distance)

@@ -1,0 +1,214 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 7. Transfer to object-goal navigation
+#
+# Meta-training never saw an object label. Meta-testing (Section 3.6) is where labels arrive:
+# *"we fix the learned sub-policies from meta-training process, and employ A3C to train a new
+# master policy on a few new scenes. The inputs of the master policy are the egocentric
+# observation of current state and the word embedding of the target object."* Then the agent is
+# evaluated on unseen scenes.
+#
+# So: θ (encoder + sub-policies) frozen; a **new** master φ whose goal is a **word vector**;
+# A2C on the 20 training scenes with SAVN's rewards; the checkpoint chosen on the validation
+# episodes; the numbers reported on the test episodes.
+
+# %%
+# %matplotlib inline
+import warnings
+
+warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+import ultra_lite  # noqa: F401
+from ultra_lite.algos.transfer import evaluate, train_master
+from ultra_lite.algos.ultra import make_learner, meta_train
+from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.exercises import budget
+from ultra_lite.provenance import setup_torch
+from ultra_lite.runs import TransferConfig, load_checkpoint, make_config, seeded
+from ultra_lite.viz.figures import plot_episode_strip, plot_trajectories
+from ultra_lite.world import split_scenes
+from ultra_lite.world.scene import DATA_DIR
+
+setup_torch()
+BUDGET = budget()
+BUDGET
+
+# %% [markdown]
+# ## Word vectors
+#
+# The target is named to the master by a fixed embedding of its class name: 384-dimensional unit
+# vectors from all-MiniLM-L6-v2, computed once by `scripts/make_embeddings.py` and frozen in
+# `data/embeddings/targets.json`. (The paper used GloVe; any fixed embedding plays the same role.)
+# Similar names get similar vectors, which is all the master can exploit:
+
+# %%
+vectors, classes = word_vectors()
+print(vectors.shape, "unit norm:", np.allclose(np.linalg.norm(vectors, axis=1), 1.0, atol=1e-5))
+similarity = vectors @ vectors.T  # cosine similarity of unit vectors
+plt.figure(figsize=(7, 6))
+plt.imshow(similarity, cmap="viridis")
+plt.xticks(range(len(classes)), classes, rotation=90, fontsize=8)
+plt.yticks(range(len(classes)), classes, fontsize=8)
+plt.colorbar(label="cosine similarity")
+plt.title("the 18 target classes' word vectors");
+
+# %% [markdown]
+# ## The θ to transfer
+#
+# Meta-testing starts from a meta-trained θ. The committed reference results hold ULTRA's θ after
+# the full meta-training; if they are not there, we meta-train a few tasks here (far too few to
+# learn much — this notebook is about the mechanics; notebook 8 has the numbers).
+
+# %%
+meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
+reference = sorted((DATA_DIR / "results" / "full").glob("**/ultra__seed0/**/pretrain_final.pt"))
+policy = make_learner(meta_config, seeded(0, 0)[1])
+if reference:
+    state, _ = load_checkpoint(reference[0], {"kind": "pretrain"})
+    policy.theta.load_state_dict(state["theta"])
+    print("θ from the committed reference run:", reference[0].relative_to(DATA_DIR))
+else:
+    meta_config.num_tasks = BUDGET.pick(default=12, ci=2)
+    meta_config.scenes = split_scenes("meta_train")[::6]  # ten meta-training scenes
+    ms = meta_train(meta_config, progress=False)
+    policy.theta.load_state_dict(ms.meta_theta.state_dict())
+    print(f"no committed reference θ (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+          f"{meta_config.num_tasks} tasks here instead")
+
+# %% [markdown]
+# ## Training the new master
+#
+# `train_master(policy, TransferConfig)` replaces the master with a fresh one whose goal is the word
+# vector (`policy.reset_master(generator, goal="vector", goal_dim=384)`), freezes θ
+# (`train_shared = False`: the encoder and sub-policies run under `no_grad`, and only φ is in the
+# optimizer), trains with A2C on the training scenes, validates every `eval_every` updates on the
+# fixed validation episodes and keeps the best checkpoint by validation SPL.
+
+# %%
+transfer_config = TransferConfig(
+    updates=BUDGET.pick(default=80, ci=4), eval_every=BUDGET.pick(default=40, ci=2),
+    val_episodes=BUDGET.pick(default=40, ci=8), num_envs=BUDGET.pick(default=16, ci=4), eval_envs=16)
+print(transfer_config)
+result = train_master(policy, transfer_config, progress=False)
+policy = result["policy"]  # holds the best validation weights
+for h in result["history"]:
+    print(f"after {h['updates']:4d} updates: training success {100 * h['train/success_rate']:5.1f}% | "
+          f"validation Success {h['val/success_all']:5.1f}%  SPL {h['val/spl_all']:5.2f}%")
+frozen = all(not p.requires_grad or p.grad is None for p in policy.shared_parameters())
+print("θ received no gradient:", frozen, "| best by validation SPL:", result["best"]["updates"], "updates")
+
+# %% [markdown]
+# ## Evaluation on the test episodes
+#
+# `evaluate(policy, "test")` plays every fixed test episode once (cap 100 steps) and returns the
+# per-episode records, the paper's summary (Success and SPL in percent, all and L ≥ 5) and the same
+# per room category. The records carry the poses, actions and the sub-policy in control at each
+# step, so they can be drawn.
+
+# %%
+test = evaluate(policy, "test", limit=BUDGET.pick(default=200, ci=16))
+print("test:", {k: round(v, 2) if isinstance(v, float) else v for k, v in test["summary"].items()})
+cats = list(test["by_category"])
+fig, ax = plt.subplots(figsize=(7, 2.8))
+ax.bar(np.arange(len(cats)) - 0.2, [test["by_category"][c]["success_all"] for c in cats], 0.4, label="Success")
+ax.bar(np.arange(len(cats)) + 0.2, [test["by_category"][c]["spl_all"] for c in cats], 0.4, label="SPL")
+ax.set_xticks(range(len(cats)), cats)
+ax.set_ylabel("%")
+ax.legend()
+ax.set_title("per room category (test subset)", fontsize=10);
+
+# %%
+records = test["records"]
+episode = max(records, key=lambda r: (r["success"], min(r["steps"], 30)))  # a success if there is one
+others = [r for r in records if r["scene"] == episode["scene"] and r is not episode][:3]
+plot_trajectories(episode["scene"], [episode] + others, color_by="option")
+
+# %%
+plot_episode_strip(episode["scene"], episode, n_frames=8)
+
+# %% [markdown]
+# A master trained for a few dozen updates on a θ meta-trained for a dozen tasks is barely better
+# than chance; do not read anything into these numbers. The comparison the paper makes — ULTRA's θ
+# against DIAYN's, Curiosity's, and against learning from scratch, all with the same meta-testing
+# budget — is Table 1, in notebook 8.
+#
+# ## Summary
+#
+# * Meta-testing keeps θ frozen and learns a new master whose goal is the target's word vector; only
+#   the master is in the optimizer.
+# * The best master is chosen on the fixed validation episodes; the reported numbers come from the
+#   fixed test episodes, overall, on L ≥ 5 and per room category.
+# * `evaluate` returns per-episode records with poses, actions and options, which the figures and the
+#   viewer draw.
+#
+# ## Exercises
+#
+# **7.1 Nearest targets.** Write `nearest_targets(vectors, classes, query, k)`: the `k` classes whose
+# word vectors are most similar (cosine) to the vector of class `query`, most similar first,
+# `query` itself excluded. `vectors` is `(C, D)` (not necessarily unit norm), `classes` the names in
+# row order. *Judged on the kit's word vectors and on made-up ones.*
+
+# %% tags=["exercise"]
+def nearest_targets(vectors, classes, query, k):
+    """Returns a list of k class names, most similar first."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_nearest_targets
+
+check_nearest_targets(nearest_targets)
+
+# %% [markdown]
+# **7.2 What meta-testing trains.** Write `transfer_parameters(policy)`: the list of parameters a
+# meta-testing optimizer must be given for a hierarchical policy — the master's, none of θ's.
+# *Judged on a fresh policy: every master parameter in, no encoder or sub-policy parameter.*
+
+# %% tags=["exercise"]
+def transfer_parameters(policy):
+    """policy: a HierarchicalPolicy. Returns a list of torch parameters."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_transfer_parameters
+
+check_transfer_parameters(transfer_parameters)
+
+# %% [markdown]
+# **7.3 Checkpoint selection.** Write `select_best(history, metric)`: from a list of validation
+# records (dicts as in `result["history"]`, each with `"updates"` and `"val/<metric>"`), return the
+# record with the highest `val/<metric>`, the earliest on ties. *Judged on made-up histories
+# including ties.*
+
+# %% tags=["exercise"]
+def select_best(history, metric):
+    """history: list of dicts; metric: e.g. "spl_all". Returns the chosen dict."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_select_best
+
+check_select_best(select_best)

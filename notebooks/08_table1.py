@@ -1,0 +1,235 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 8. Table 1: ULTRA against the baselines
+#
+# The paper's main result (Table 1): on AI2-THOR's 20 test scenes, ULTRA beats a random agent,
+# A3C trained from scratch, and two unsupervised pre-training methods — DIAYN (diverse skills)
+# and Curiosity (ICM) — on Success and SPL, with the largest gap on the long episodes (L ≥ 5).
+# Every method gets the same meta-testing budget: a new master (or the whole policy, for the
+# baselines that fine-tune) trained on the 20 training scenes with word-vector goals.
+#
+# Reproducing the table takes tens of minutes per method and seed, more than a notebook should
+# run. This notebook **reads the committed reference results** (`data/results/full/`, written by
+# `ultra-lite reproduce all --profile full` with three seeds) and puts them beside the paper's; it
+# reruns only what takes seconds.
+
+# %%
+# %matplotlib inline
+import math  # noqa: F401 - for the exercises
+import tempfile
+import warnings
+
+warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
+
+import matplotlib.pyplot as plt
+import numpy as np
+from IPython.display import Markdown, display
+
+import ultra_lite  # noqa: F401
+from ultra_lite.exercises import budget
+from ultra_lite.experiments.methods import FAIRNESS, run_method
+from ultra_lite.experiments.registry import get_method, methods_for
+from ultra_lite.experiments.report import claims, relative_gain
+from ultra_lite.experiments.runner import Job, load_results, run_sweep
+from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
+from ultra_lite.provenance import setup_torch
+from ultra_lite.viz.figures import plot_learning_curves
+from ultra_lite.world.scene import DATA_DIR
+
+setup_torch()
+BUDGET = budget()
+BUDGET
+
+# %% [markdown]
+# ## The paper's numbers
+#
+# In percent, on the test episodes; "L ≥ 5" keeps the episodes whose shortest path has at least 5
+# poses (notebook 2). From `data/reference/paper_tables.json`:
+
+# %%
+paper = paper_rows("table1")
+lines = ["| Method | " + " | ".join(HEADERS[k] for k in METRICS) + " |", "|---" * (len(METRICS) + 1) + "|"]
+lines += [f"| {m} | " + " | ".join(f"{v:.2f}" for v in row) + " |" for m, row in paper.items()]
+display(Markdown("\n".join(lines)))
+gain = relative_gain(paper["ULTRA"][1], paper["A3C (learn from scratch)"][1])
+print(f"ULTRA's relative SPL gain over A3C: {gain:.2f}% (the paper's '53.34%')")
+print(f"on L ≥ 5: Success {paper['ULTRA'][2]:.2f} vs {paper['A3C (learn from scratch)'][2]:.2f} "
+      f"({relative_gain(paper['ULTRA'][2], paper['A3C (learn from scratch)'][2]):+.0f}% relative)")
+
+# %% [markdown]
+# The rows, and what each method pre-trains on the 60 meta-training scenes (the registry,
+# `ultra_lite.experiments.registry`, keys them by a CLI-safe name):
+
+# %%
+for key in methods_for("table1"):
+    spec = get_method(key)
+    print(f"{key:<10} {spec.name:<26} pre-train: {spec.pretrain:<6} meta-test: {spec.transfer:<8} {spec.description}")
+print("\nFairness:", FAIRNESS)
+
+# %% [markdown]
+# ## The committed reference results
+#
+# Each job (method, seed) of the full sweep wrote `jobs/<method>__seed<k>.json`: its test
+# metrics, per-category figures, its meta-testing learning curve, its whole config and its
+# provenance (git commit, versions, machine). `render_table` puts the mean ± 95% confidence
+# interval across seeds beside the paper's number.
+
+# %%
+FULL = DATA_DIR / "results" / "full"
+committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
+table1 = [r for r in committed if r["method"] in paper]
+if table1:
+    markdown, _ = render_table("table1", table1)
+    display(Markdown(markdown))
+else:
+    print(f"The full results are not committed yet: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
+          "Until they are, this notebook shows the paper's numbers and a seconds-long rerun below;\n"
+          "`make reproduce` (about 15 minutes) gives Table 1 at the quick profile.")
+
+
+# %%
+def plot_beside_paper(results, table, title):
+    rows = paper_rows(table)
+    by = {}
+    for r in results:
+        by.setdefault(r["method"], []).append(r["metrics"])
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.4), sharey=False)
+    names = list(rows)
+    x = np.arange(len(names))
+    for ax, k in zip(axes, METRICS):
+        ours = [mean_ci([m[k] for m in by[n]]) if n in by else (np.nan, np.nan) for n in names]
+        ax.bar(x - 0.2, [rows[n][METRICS.index(k)] for n in names], 0.4, label="paper", color="tab:gray")
+        ax.bar(x + 0.2, [m for m, _ in ours], 0.4, yerr=[0 if np.isnan(h) else h for _, h in ours], capsize=3,
+               label="ultra_lite (95% CI)", color="tab:blue")
+        ax.set_xticks(x, [n.split(" (")[0] for n in names], rotation=35, ha="right", fontsize=8)
+        ax.set_title(HEADERS[k], fontsize=10)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title, y=1.02)
+    return fig
+
+
+if table1:
+    plot_beside_paper(table1, "table1", "Table 1: the paper (AI2-THOR) beside ultra_lite (64×64 raster rooms)")
+    for c in claims(committed):
+        print(f"[{c.verdict}] {c.key}: {c.text}")
+
+# %% [markdown]
+# ## A rerun you can afford
+#
+# `ultra-lite reproduce table1 --profile P` runs one job per (method, seed) through
+# `experiments.runner.run_sweep` and `experiments.methods.run_method` (pre-train → meta-test →
+# test). The same two functions, here, at the **smoke** profile: every code path, seconds per
+# job, numbers that mean nothing (a handful of updates, eight test episodes). The Random row
+# needs no training, so it runs at the **quick** profile and its number *is* meaningful.
+
+# %%
+out = tempfile.mkdtemp(prefix="table1_")
+smoke_keys = methods_for("table1") if not BUDGET.ci else ["random", "ultra"]
+jobs = [Job(k, 0, "smoke") for k in smoke_keys]
+smoke = run_sweep(jobs, run_method, out, workers=1, progress=False)
+markdown, _ = render_table("table1", smoke)
+display(Markdown("**smoke profile (plumbing only):**\n\n" + markdown))
+
+# %%
+random_quick = run_sweep([Job("random", 0, "quick")], run_method, tempfile.mkdtemp(prefix="random_"), workers=1,
+                         progress=False)[0]
+m = random_quick["metrics"]
+print(f"Random at the quick profile, {m['n_all']} test episodes: Success {m['success_all']:.2f}%  SPL {m['spl_all']:.2f}%  "
+      f"| L≥5: Success {m['success_l5']:.2f}%  SPL {m['spl_l5']:.2f}%  (paper: {paper['Random']})")
+
+# %% [markdown]
+# Expect our Random well below the paper's 8.21%: our fixed episodes never start with the target
+# in view, and a uniformly random agent says Done one step in six, so it rarely gets anywhere
+# (notebook 2). Levels differ between AI2-THOR and these rooms; the tables compare the *ordering*
+# and the *gaps* between methods.
+#
+# ## Figure 3: meta-testing learning curves
+#
+# The paper's Figure 3 plots the reward averaged over 10 evaluation tasks during meta-testing, and
+# claims ULTRA converges in about a third of the baselines' iterations. Each job records that
+# curve (`result["curve"]`); `plot_learning_curves` draws the mean and a 95% band across seeds.
+
+# %%
+curves = table1 or smoke
+plot_learning_curves(curves)
+
+# %% [markdown]
+# ## Summary
+#
+# * Table 1 compares pre-training methods by what a new master achieves on their θ with the same
+#   meta-testing budget: Success and SPL, all episodes and L ≥ 5, on fixed test episodes.
+# * The numbers to read are the committed full results (three seeds, mean ± 95% CI); a notebook
+#   reruns only the smoke profile, which checks the plumbing, not the claims.
+# * The claims tested on our numbers (`experiments.report.claims`): the ordering, the relative SPL
+#   gain over A3C, the larger gap on L ≥ 5, the faster convergence, the K curve.
+#
+# ## Exercises
+#
+# **8.1 Relative gain.** Write `relative_gain_percent(ours, base)`: $100\,(\text{ours} -
+# \text{base}) / \text{base}$ (base is never 0 here). *Judged on the paper's SPL numbers (the
+# "53.34%") and others.*
+
+# %% tags=["exercise"]
+def relative_gain_percent(ours, base):
+    """Returns 100 (ours - base) / base (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_relative_gain_percent
+
+check_relative_gain_percent(relative_gain_percent)
+
+# %% [markdown]
+# **8.2 A confidence interval across seeds.** Write `mean_ci95(values)`: the mean of the values and
+# the half-width of its 95% confidence interval, $t_{0.975,\,n-1}\, s / \sqrt{n}$ with $s$ the sample
+# standard deviation (ddof = 1); for a single value the half-width is `nan`. Use
+# `ultra_lite.experiments.stats.t975(dof)` for the t quantile. Return `(mean, half_width)`.
+# *Judged against `experiments.stats.mean_ci` on 1, 2, 3 and 10 values.*
+
+# %% tags=["exercise"]
+def mean_ci95(values):
+    """values: a list of floats. Returns (mean, half_width)."""
+    from ultra_lite.experiments.stats import t975  # noqa: F401
+
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_mean_ci95
+
+check_mean_ci95(mean_ci95)
+
+# %% [markdown]
+# **8.3 The ordering.** Write `ranking(table, metric)`: the method names of `table` (a dict name →
+# list of the four metrics in `METRICS` order, like `paper_rows("table1")`) sorted by `metric`
+# (one of `METRICS`), best first. *Judged on the paper's tables and on made-up ones.*
+
+# %% tags=["exercise"]
+def ranking(table, metric):
+    """table: dict name -> [success_all, spl_all, success_l5, spl_l5]. Returns a list of names."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_ranking
+
+check_ranking(ranking)

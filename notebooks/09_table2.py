@@ -1,0 +1,182 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 9. Table 2: the ablations
+#
+# Which parts of ULTRA matter? The paper's Table 2 removes one component at a time, and adds two
+# stronger baselines that pre-train A3C on the meta-training scenes:
+#
+# | row | what changes |
+# |---|---|
+# | A3C + random generator | A3C pre-trained on image goals at random targets (all targets one task), then fine-tuned |
+# | A3C + hand-crafted generator | the same, starting near the target and moving the start away over training |
+# | ULTRA − hierarchical policy | a flat LSTM actor-critic, updated whole, in Algorithm 1 |
+# | ULTRA − meta-RL update | targets as episodes of one task: one persistent policy, no fresh master, no Reptile |
+# | ULTRA − adversarial training | random targets instead of the generator's curriculum |
+#
+# As in notebook 8, the full reproduction is too long for a notebook: we **read the committed
+# reference results** (`data/results/full/`) and rerun only the seconds-long smoke profile.
+
+# %%
+# %matplotlib inline
+import tempfile
+import warnings
+
+warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
+
+import matplotlib.pyplot as plt
+import numpy as np
+from IPython.display import Markdown, display
+
+import ultra_lite  # noqa: F401
+from ultra_lite.exercises import budget
+from ultra_lite.experiments.methods import run_method
+from ultra_lite.experiments.registry import get_method, methods_for
+from ultra_lite.experiments.runner import Job, load_results, run_sweep
+from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
+from ultra_lite.provenance import setup_torch
+from ultra_lite.world.scene import DATA_DIR
+
+setup_torch()
+BUDGET = budget()
+BUDGET
+
+# %% [markdown]
+# ## The registry's rows
+#
+# Each row is three choices — what to pre-train on the meta-training scenes, which policy, how to
+# meta-test — and nothing else differs (same encoder, sizes, budgets, episodes):
+
+# %%
+for key in methods_for("table2"):
+    spec = get_method(key)
+    print(f"{key:<20} {spec.name:<30} pre-train: {spec.pretrain:<11} policy: {spec.policy:<12} "
+          f"meta-test: {spec.transfer}")
+
+# %% [markdown]
+# ## What each removal costs, in the paper
+#
+# The cost of removing a component is ULTRA's number minus the ablation's, per metric:
+
+# %%
+paper = paper_rows("table2")
+ultra = np.array(paper["ULTRA"])
+rows = [name for name in paper if name != "ULTRA"]
+cost = {name: ultra - np.array(paper[name]) for name in rows}
+fig, axes = plt.subplots(1, 4, figsize=(15, 3.2), sharey=True)
+for ax, k in zip(axes, range(4)):
+    ax.barh(rows, [cost[n][k] for n in rows], color=["tab:gray" if n.startswith("A3C") else "tab:red" for n in rows])
+    ax.set_title(f"ULTRA − row: {HEADERS[METRICS[k]]}", fontsize=9)
+    ax.axvline(0, color="black", lw=0.8)
+fig.suptitle("Table 2 (paper): how many points each row is below ULTRA", y=1.03);
+
+# %% [markdown]
+# In the paper every removal costs most on L ≥ 5: the adversarial curriculum most of all (without
+# it, ULTRA is barely better than A3C), then the hierarchy and the meta-RL update. Pre-training A3C
+# helps little or not at all: the hand-crafted curriculum gains a point or so, the random
+# generator's SPL is even below plain A3C's.
+#
+# ## The committed reference results
+
+# %%
+FULL = DATA_DIR / "results" / "full"
+committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
+table2 = [r for r in committed if r["method"] in paper]
+if table2:
+    markdown, _ = render_table("table2", table2)
+    display(Markdown(markdown))
+    by_seed = {}
+    for r in table2:
+        by_seed.setdefault(r["method"], {})[r["seed"]] = r["metrics"]
+    for name in rows:
+        if name in by_seed and "ULTRA" in by_seed:
+            seeds = sorted(set(by_seed[name]) & set(by_seed["ULTRA"]))
+            parts = []
+            for k in METRICS:
+                m, h = mean_ci([by_seed["ULTRA"][s][k] - by_seed[name][s][k] for s in seeds])
+                parts.append(f"{HEADERS[k]} {m:+.2f} ± {h:.2f}")
+            print(f"ULTRA − {name} ({len(seeds)} paired seeds): " + "; ".join(parts))
+else:
+    print(f"The full results are not committed yet: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
+          "`ultra-lite reproduce table2 --profile quick` reruns Table 2 at one seed (about 20 minutes).")
+
+# %% [markdown]
+# ## A smoke rerun
+#
+# Every row at the smoke profile: the whole pipeline of each ablation runs (pre-training with its
+# own algorithm, meta-testing, test episodes) in seconds, and the numbers mean nothing.
+
+# %%
+keys = methods_for("table2") if not BUDGET.ci else ["ultra", "ultra_no_adv"]
+smoke = run_sweep([Job(k, 0, "smoke") for k in keys], run_method, tempfile.mkdtemp(prefix="table2_"), workers=1,
+                  progress=False)
+markdown, _ = render_table("table2", smoke)
+display(Markdown("**smoke profile (plumbing only):**\n\n" + markdown))
+for r in smoke:
+    print(f"{r['method']:<30} pre-training {r['phase_wall_s']['pretrain']:5.1f} s, meta-testing "
+          f"{r['phase_wall_s']['transfer']:5.1f} s, test {r['phase_wall_s']['test']:4.1f} s")
+
+# %% [markdown]
+# Seeds matter for ablations more than for anything else: a difference of one or two points is
+# within seed noise at this scale. That is why the costs above are computed on **paired** seeds
+# (ULTRA and the ablation with the same seed share the seed of every stage and the same episodes)
+# with a 95% interval.
+#
+# ## Summary
+#
+# * Table 2 removes the hierarchy, the meta-RL update and the adversarial curriculum one at a time,
+#   and gives A3C the benefit of pre-training with a random or a hand-crafted generator.
+# * The cost of a removal is ULTRA's metric minus the ablation's; in the paper all three removals
+#   cost most on long episodes, the curriculum most of all.
+# * Ablation differences are small against seed noise: compare paired seeds, with intervals.
+#
+# ## Exercises
+#
+# **9.1 The cost of each removal.** Write `removal_costs(table, metric)`: for a table like
+# `paper_rows("table2")` (name → the four metrics in `METRICS` order), a dict from each row whose
+# name starts with `"ULTRA - "` to ULTRA's `metric` minus that row's. *Judged on the paper's Table 2
+# and a made-up table.*
+
+# %% tags=["exercise"]
+def removal_costs(table, metric):
+    """table: dict name -> four metrics; metric: one of METRICS. Returns dict ablation -> cost."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_removal_costs
+
+check_removal_costs(removal_costs)
+
+# %% [markdown]
+# **9.2 Paired seeds.** Write `paired_difference(a, b)`: `a` and `b` map seed → a metric (the same
+# seeds may not all be present in both). Return the mean and 95% half-width of `a[s] − b[s]` over
+# the seeds present in both, as `(mean, half_width)` — `experiments.stats.mean_ci` may help.
+# *Judged on made-up results, including a seed missing from one side.*
+
+# %% tags=["exercise"]
+def paired_difference(a, b):
+    """a, b: dict seed -> float. Returns (mean, half_width) of the paired differences."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_paired_difference
+
+check_paired_difference(paired_difference)

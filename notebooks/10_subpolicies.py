@@ -1,0 +1,201 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 10. The sub-policies: how many, and what they do
+#
+# Two figures of the paper look inside the hierarchy:
+#
+# * **Figure 5** sweeps the number of sub-policies K from 4 to 10: success and SPL rise up to K = 7;
+#   beyond it success is flat and SPL drops. Too few skills cannot express the behaviour; too many
+#   split the meta-training experience and make the master's choice harder.
+# * **Figure 4** runs each sub-policy alone from the same start in different scenes: each behaves
+#   consistently ("go straight and bypass obstacles", "turn right", "turn left"). That consistency
+#   is what makes them *skills* a new master can compose.
+#
+# The K sweep is seven ULTRA runs per seed: we read it from the committed reference results. For
+# Figure 4 we need one θ: the committed one if it is there, else a short meta-training here.
+
+# %%
+# %matplotlib inline
+import tempfile
+import warnings
+
+warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
+
+import numpy as np
+from IPython.display import display
+
+import ultra_lite  # noqa: F401
+from ultra_lite.algos.ultra import make_learner, meta_train
+from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.exercises import budget
+from ultra_lite.experiments.methods import run_method
+from ultra_lite.experiments.runner import Job, load_results, run_sweep
+from ultra_lite.provenance import setup_torch
+from ultra_lite.runs import load_checkpoint, make_config, seeded
+from ultra_lite.viz.figures import ACTION_NAMES, plot_action_distributions, plot_k_sweep, plot_subpolicy_grid
+from ultra_lite.viz.figures import subpolicy_consistency
+from ultra_lite.viz.rollouts import subpolicy_records
+from ultra_lite.world import split_scenes
+from ultra_lite.world.scene import DATA_DIR
+
+setup_torch()
+BUDGET = budget()
+BUDGET
+
+# %% [markdown]
+# ## Figure 5: the K sweep
+#
+# `ultra-lite reproduce fig5` runs ULTRA with K = 4, 5, …, 10 (the K = 7 point is the main ULTRA
+# run), three seeds each at the full profile. `plot_k_sweep` draws success and SPL against K, mean
+# ± 95% CI across seeds, solid for all episodes and dashed for L ≥ 5.
+
+# %%
+FULL = DATA_DIR / "results" / "full"
+committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
+sweep = [r for r in committed if r.get("K") is not None and r["method"].startswith("ULTRA") and "-" not in r["method"]]
+if len({r["K"] for r in sweep}) >= 2:
+    display(plot_k_sweep(sweep))
+else:
+    print(f"No K sweep in the committed results ({FULL.relative_to(DATA_DIR.parent)}/jobs/ "
+          f"{'has none' if committed else 'is not there yet'}).\n"
+          "Below: the sweep's plumbing at the smoke profile (numbers that mean nothing).")
+    keys = ["ultra_k4", "ultra", "ultra_k10"] if not BUDGET.ci else ["ultra_k4", "ultra"]
+    smoke = run_sweep([Job(k, 0, "smoke") for k in keys], run_method, tempfile.mkdtemp(prefix="fig5_"), workers=1,
+                      progress=False)
+    display(plot_k_sweep(smoke))
+
+# %% [markdown]
+# The paper's claim, from `data/reference/paper_tables.json`: *"success and SPL rise from K=4 to K=7
+# sub-policies; beyond 7 success is flat and SPL drops"*. `experiments.report.claims` tests it on our
+# numbers (notebook 8 prints the verdicts).
+#
+# ## A θ to look at
+
+# %%
+meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
+policy = make_learner(meta_config, seeded(0, 0)[1])
+reference = sorted(FULL.glob("**/ultra__seed0/**/pretrain_final.pt"))
+if reference:
+    state, _ = load_checkpoint(reference[0], {"kind": "pretrain"})
+    policy.theta.load_state_dict(state["theta"])
+    print("θ from the committed reference run:", reference[0].relative_to(DATA_DIR))
+else:
+    meta_config.num_tasks = BUDGET.pick(default=20, ci=2)
+    meta_config.scenes = split_scenes("meta_train")[::6]
+    policy.theta.load_state_dict(meta_train(meta_config, progress=False).meta_theta.state_dict())
+    print(f"no committed reference θ (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+          f"{meta_config.num_tasks} tasks here (barely trained)")
+
+
+# %% [markdown]
+# ## Figure 4: each sub-policy alone
+#
+# A sub-policy sees only the camera image and picks one of the five moves. Running sub-policy k
+# alone (`ultra_lite.viz.rollouts.subpolicy_records`) means: at every step, encode the view with
+# θ's encoder, take sub-policy k's most probable move (deterministic, so a record shows the skill
+# rather than sampling noise), step the pose graph. Every run starts from the same place in each
+# scene — the reachable point nearest the room's centre, facing east (`central_start`) — here in
+# four test scenes the meta-learner has never seen, one per room category.
+
+# %%
+scenes = [next(s for s in split_scenes("test") if s.startswith(cat)) for cat in ("kitchen", "living_room", "bedroom", "bathroom")]
+records = subpolicy_records(policy, scenes, steps=BUDGET.pick(default=16, ci=6))  # {(k, scene): record}
+print(len(records), "records; sub-policy 0 in", scenes[0], "chose", [ACTION_NAMES[a] for a in records[0, scenes[0]]["actions"]])
+plot_subpolicy_grid(records)
+
+# %% [markdown]
+# "Consistent behaviour" as a number (`subpolicy_consistency`): for each sub-policy, the
+# distribution of the moves it chose in each scene, compared across scenes with the Jensen–Shannon
+# divergence (in bits); consistency is 1 − the mean divergence over scene pairs — 1 when the
+# sub-policy does the same thing everywhere.
+
+# %%
+result = subpolicy_consistency(records)
+for k, v in result["subpolicies"].items():
+    favourite = ACTION_NAMES[int(np.argmax(sum(v["counts"].values())))]
+    print(f"sub-policy {k}: consistency {v['consistency']:.2f}, mostly {favourite}")
+print(f"mean consistency {result['mean_consistency']:.2f}")
+plot_action_distributions(result)
+
+# %% [markdown]
+# Read the scores with the maps beside them. With a barely trained θ each sub-policy is a random
+# but distinct function of the image (the heads start with large random output weights, so that
+# the first masters have different skills to choose between), and a sub-policy that looks down and
+# stays there (a LookDown at the limit changes nothing, so the same view brings the same move), or
+# spins on the spot, scores as perfectly "consistent". A skill worth the name is consistent
+# *and* goes somewhere; the paper's Figure 4 — and the committed θ, when it is there — is the
+# trained picture: a few clear behaviours, each the same in every room.
+#
+# ## Summary
+#
+# * Figure 5: the number of sub-policies is a trade-off; the paper finds K = 7 best, and the kit
+#   uses K = 7 by default.
+# * Figure 4: a sub-policy run alone shows its skill; consistency across scenes is measured with
+#   the Jensen–Shannon divergence between its action distributions.
+#
+# ## Exercises
+#
+# **10.1 An action distribution.** Write `action_distribution(actions, num_actions)`: the fraction
+# of `actions` (a list of ints) equal to each of `0 .. num_actions − 1`, as a numpy array summing to
+# 1. *Judged on made-up action lists, Done included.*
+
+# %% tags=["exercise"]
+def action_distribution(actions, num_actions):
+    """actions: list of ints. Returns a (num_actions,) float array summing to 1."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_action_distribution
+
+check_action_distribution(action_distribution)
+
+# %% [markdown]
+# **10.2 The Jensen–Shannon divergence.** Write `jensen_shannon(p, q)` in **bits**: with
+# $m = (p + q)/2$, $\mathrm{JSD} = \tfrac12 D_{KL}(p\|m) + \tfrac12 D_{KL}(q\|m)$, where terms with
+# zero probability contribute 0. It is 0 for identical distributions and 1 for disjoint ones.
+# *Judged against the kit's implementation on identical, disjoint and random distributions.*
+
+# %% tags=["exercise"]
+def jensen_shannon(p, q):
+    """p, q: probability vectors (numpy arrays). Returns the JSD in bits (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_jensen_shannon
+
+check_jensen_shannon(jensen_shannon)
+
+# %% [markdown]
+# **10.3 Consistency.** Write `consistency(distributions)`: `distributions` maps a scene to one
+# sub-policy's action distribution in that scene; return 1 − the mean JSD (bits) over all pairs of
+# scenes (`nan` with fewer than two scenes). *Judged against `subpolicy_consistency`.*
+
+# %% tags=["exercise"]
+def consistency(distributions):
+    """distributions: dict scene -> probability vector. Returns a float in [0, 1] (or nan)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_consistency
+
+check_consistency(consistency)

@@ -1,0 +1,160 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 11. The 3D viewer
+#
+# Top-down maps (notebooks 1–10) show where the agent went; the 3D viewer shows what it was
+# like: the room extruded from its JSON, the agent's camera frustum with the egocentric image at
+# every step, trajectories coloured by the sub-policy that acted, and the generator's tasks.
+# It is a [viser](https://viser.studio) web server that `ultra_lite.viz.show(...)` starts on
+# **127.0.0.1** (local only) at a free port; open the URL in a browser, or embed it below.
+#
+# From a shell the same viewer is `ultra-lite view --scene kitchen_00 --run RUN_DIR`. On a remote
+# machine, forward the port: `ssh -L PORT:127.0.0.1:PORT host`.
+
+# %%
+# %matplotlib inline
+import math  # noqa: F401 - for the exercises
+
+import numpy as np
+import torch
+
+import ultra_lite  # noqa: F401
+from ultra_lite.agents import GeneratorPolicy
+from ultra_lite.algos.generator import generator_rollout
+from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.exercises import budget
+from ultra_lite.provenance import setup_torch
+from ultra_lite.viz import show
+from ultra_lite.viz.figures import plot_trajectories
+from ultra_lite.world import Action
+
+setup_torch()
+BUDGET = budget()
+BUDGET
+
+# %% [markdown]
+# ## Something to show
+#
+# The viewer draws plain dicts: **episode records** `{"scene", "target", "poses", "actions",
+# "options", "success"}` (what `algos.transfer.evaluate` returns; `poses` start included, one per
+# step) and **generator tasks** `{"task_index", "scene", "start", "target", "path"}`. Without a
+# trained agent we make both: shortest-path episodes to three targets, and the walks of a fresh
+# task generator.
+
+# %%
+SCENE = "kitchen_00"
+runtime = get_runtime(SCENE)
+graph = runtime.graph
+start = graph.index((3.0, 0.5, 90, 0))
+
+
+def shortest_path_record(graph, start, target):
+    path = graph.shortest_path(start, graph.visible_mask(target))
+    actions = [int(np.flatnonzero(graph.next_pose[a] == b)[0]) for a, b in zip(path, path[1:])] + [int(Action.Done)]
+    poses = [graph.pose_tuple(k) for k in path] + [graph.pose_tuple(path[-1])]
+    return {"scene": graph.scene.id, "target": target, "poses": poses, "actions": actions,
+            "options": [-1] * len(actions), "success": True}
+
+
+records = [shortest_path_record(graph, start, t) for t in ("Microwave", "GarbageCan", "CoffeeMaker")]
+mu, gen = GeneratorPolicy(max_steps=20, generator=torch.Generator().manual_seed(0)), torch.Generator().manual_seed(0)
+walks = [generator_rollout(mu, runtime, start, gen) for _ in range(BUDGET.pick(default=12, ci=3))]
+tasks = [{"task_index": i, "scene": SCENE, "start": list(w.task.start), "target": list(w.task.target),
+          "path": [graph.pose_tuple(int(k)) for k in w.pose_indices]} for i, w in enumerate(walks)]
+print([len(r["actions"]) for r in records], "steps;", len(tasks), "generator tasks")
+plot_trajectories(SCENE, records, color_by="episode")
+
+# %% [markdown]
+# ## Start the server
+#
+# `show(scene, records=..., tasks=...)` returns a `ViewerHandle` at once; the server runs in the
+# background until `handle.stop()`. The GUI (in the browser) has an episode dropdown, a step slider,
+# play/pause, and toggles for the layers.
+
+# %%
+handle = show(SCENE, records=records, tasks=tasks, host="127.0.0.1")
+print("viewer at", handle.url, "(bound to", handle.host + ")")
+
+# %% [markdown]
+# The handle drives the same state as the GUI: `set_episode(i)`, `set_time(t)`, `play()`,
+# `pause()`. In a notebook, `handle.show_in_notebook()` embeds the live page in an IFrame (it works
+# while this kernel runs), and `show_in_notebook(snapshot=True)` embeds a static, self-contained
+# snapshot of the 3D scene that survives in a saved notebook.
+#
+# Under the CI budget the notebook only starts and stops the server (no browser is there to look).
+
+# %%
+if not BUDGET.ci:
+    handle.set_episode(1)
+    handle.set_time(4)
+    print("agent at step 4 of episode 1:", handle.pose_at(4))
+    handle.show_in_notebook(height=480)
+
+# %% [markdown]
+# When you are done, stop it (the port is closed when `stop` returns; `with show(...) as h:` does
+# this for you):
+
+# %%
+handle.stop()
+print("stopped:", handle.url)
+
+# %% [markdown]
+# ## Summary
+#
+# * `ultra_lite.viz.show(scene, records, tasks)` serves the scene in 3D on 127.0.0.1, with the
+#   episodes, the generator's tasks and the agent's camera at every step; `ultra-lite view` is the
+#   same from a shell.
+# * The viewer reads the same plain records as every figure: poses (start included), actions,
+#   options, success; and tasks with their paths.
+# * Always `stop()` the handle (or use it as a context manager).
+#
+# ## Exercises
+#
+# **11.1 An episode record.** Write `record_from_actions(graph, start, actions)`: step the pose
+# graph from pose index `start` through `actions` (`graph.next_pose`; a Done leaves the pose as it
+# is) and return `{"poses": [...], "actions": [...]}` with the public poses
+# (`graph.pose_tuple(idx)`), the start included, one more pose than actions. *Judged on walks in two
+# scenes, collisions included.*
+
+# %% tags=["exercise"]
+def record_from_actions(graph, start, actions):
+    """graph: a PoseGraph; start: a pose index; actions: list of ints. Returns a dict."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_record_from_actions
+
+check_record_from_actions(record_from_actions)
+
+# %% [markdown]
+# **11.2 Metres travelled.** Write `path_length_m(record)`: the distance the agent's position moved
+# over an episode record, the sum of the straight-line distances between consecutive poses'
+# `(x, y)` (rotations and looks add nothing). *Judged on the records above and on made-up ones.*
+
+# %% tags=["exercise"]
+def path_length_m(record):
+    """record: a dict with "poses" [(x, y, heading, horizon), ...]. Returns metres (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_path_length_m
+
+check_path_length_m(path_length_m)

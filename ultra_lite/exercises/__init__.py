@@ -1,0 +1,65 @@
+"""The course's exercises: the budget switch and one ``check_...()`` per exercise.
+
+A notebook's exercise is a stub function (``# YOUR CODE HERE``); the cell after it calls its
+check, which runs the function on fixed inputs and compares the answers with the reference
+solution (:mod:`ultra_lite.exercises.solutions`). A check returns a :class:`CheckResult` that is
+truthy only when solved, and never raises on an unanswered stub (unless
+``ULTRA_LITE_STRICT_CHECKS=1``), so a student notebook always runs top to bottom.
+
+``tests/test_exercises.py`` proves both sides for every exercise: the notebook's stub fails its
+check, the reference solution passes it.
+"""
+
+from ultra_lite.exercises.budget import BUDGET_ENV, Budget, budget
+from ultra_lite.exercises.grading import STRICT_ENV, CheckResult, Grader
+from ultra_lite.exercises.nb01 import check_apply_action, check_pose_from_index, check_run_random_episodes
+from ultra_lite.exercises.nb02 import check_bfs_distances, check_episode_L, check_spl_percent
+from ultra_lite.exercises.nb03 import check_diversity_term, check_eq3_reward, check_preferred_distance
+from ultra_lite.exercises.nb04 import check_decision_mask, check_option_return, check_route
+from ultra_lite.exercises.nb05 import check_adapt_copy, check_reptile_batched, check_reptile_update
+from ultra_lite.exercises.nb06 import check_curriculum_slope, check_frames_per_task, check_generator_returns
+from ultra_lite.exercises.nb07 import check_nearest_targets, check_select_best, check_transfer_parameters
+from ultra_lite.exercises.nb08 import check_mean_ci95, check_ranking, check_relative_gain_percent
+from ultra_lite.exercises.nb09 import check_paired_difference, check_removal_costs
+from ultra_lite.exercises.nb10 import check_action_distribution, check_consistency, check_jensen_shannon
+from ultra_lite.exercises.nb11 import check_path_length_m, check_record_from_actions
+
+__all__ = [
+    "BUDGET_ENV",
+    "STRICT_ENV",
+    "Budget",
+    "CheckResult",
+    "Grader",
+    "budget",
+    "check_action_distribution",
+    "check_adapt_copy",
+    "check_apply_action",
+    "check_bfs_distances",
+    "check_consistency",
+    "check_curriculum_slope",
+    "check_decision_mask",
+    "check_diversity_term",
+    "check_eq3_reward",
+    "check_frames_per_task",
+    "check_generator_returns",
+    "check_jensen_shannon",
+    "check_mean_ci95",
+    "check_nearest_targets",
+    "check_option_return",
+    "check_paired_difference",
+    "check_path_length_m",
+    "check_preferred_distance",
+    "check_ranking",
+    "check_record_from_actions",
+    "check_relative_gain_percent",
+    "check_removal_costs",
+    "check_reptile_batched",
+    "check_reptile_update",
+    "check_route",
+    "check_select_best",
+    "check_episode_L",
+    "check_spl_percent",
+    "check_transfer_parameters",
+    "check_pose_from_index",
+    "check_run_random_episodes",
+]

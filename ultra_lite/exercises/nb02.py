@@ -1,0 +1,61 @@
+"""Checks for notebook 02 (shortest paths, Success and SPL). The expected answers come from the
+library itself (``PoseGraph.bfs_from``, ``metrics.summarize``, the frozen episodes); the reference
+solutions in ``solutions/nb02.py`` agree with them (``tests/test_exercises.py``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ultra_lite.exercises.grading import CheckResult, Grader
+
+
+def check_bfs_distances(bfs_distances) -> CheckResult:
+    """Three starts in each of two scenes, against ``PoseGraph.bfs_from``."""
+    from ultra_lite.world.graph import pose_graph
+
+    g = Grader("check_bfs_distances", bfs_distances)
+    with g:
+        for sid in ("kitchen_00", "bathroom_02"):
+            graph = pose_graph(sid)
+            for start in (0, graph.num_poses // 2, graph.num_poses - 1):
+                got = g.call(graph.next_pose, start)
+                g.equal(got, graph.bfs_from(start).astype(np.int64),
+                        f"bfs_distances(next_pose of {sid}, start={start})")
+    return g.result()
+
+
+def check_spl_percent(spl_percent) -> CheckResult:
+    """Hand-made records (optimal, detour, failure, a path shorter than L) and 200 random ones."""
+    from ultra_lite.envs.metrics import summarize
+
+    rng = np.random.default_rng(0)
+    random_records = [{"success": bool(rng.random() < 0.4), "L": int(rng.integers(1, 20)),
+                       "steps": int(rng.integers(1, 101))} for _ in range(200)]
+    cases = [
+        ("one optimal episode", [{"success": True, "L": 6, "steps": 6}]),
+        ("a detour twice as long", [{"success": True, "L": 6, "steps": 12}]),
+        ("optimal, detour, failure", [{"success": True, "L": 3, "steps": 3}, {"success": True, "L": 6, "steps": 12},
+                                      {"success": False, "L": 8, "steps": 100}]),
+        ("a lucky path shorter than L (SPL stays at most 1)", [{"success": True, "L": 5, "steps": 3}]),
+        ("200 random records", random_records),
+    ]
+    g = Grader("check_spl_percent", spl_percent)
+    with g:
+        for name, recs in cases:
+            got = g.call(recs)
+            g.close(got, summarize(recs)["spl_all"], f"spl_percent({name})")
+    return g.result()
+
+
+def check_episode_L(episode_L) -> CheckResult:
+    """The first 40 fixed validation episodes (ten scenes), against their frozen L."""
+    from ultra_lite.envs.tasks import load_episodes
+    from ultra_lite.world.graph import pose_graph
+
+    g = Grader("check_episode_L", episode_L)
+    with g:
+        for ep in load_episodes("val")[::10][:40]:
+            got = g.call(pose_graph(ep.scene), ep.start, ep.target)
+            g.equal(got, ep.L,
+                    f"episode_L(graph of {ep.scene}, start={ep.start}, target={ep.target!r})")
+    return g.result()

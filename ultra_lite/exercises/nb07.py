@@ -1,0 +1,67 @@
+"""Checks for notebook 07 (transfer)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb07 as solution
+
+
+def check_nearest_targets(nearest_targets) -> CheckResult:
+    from ultra_lite.envs.runtime import word_vectors
+
+    vectors, classes = word_vectors()
+    made_up = np.array([[1.0, 0.0], [2.0, 0.1], [0.0, 3.0], [-1.0, 0.0], [1.0, 1.0]])
+    names = ["east", "east-ish", "north", "west", "north-east"]
+    g = Grader("check_nearest_targets", nearest_targets)
+    with g:
+        for vecs, cls, query, k in ((vectors, classes, "Microwave", 3), (vectors, classes, "Pillow", 5),
+                                    (vectors, classes, "Sink", 1), (made_up, names, "east", 4)):
+            got = g.call(vecs, list(cls), query, k)
+            got = list(got) if isinstance(got, (list, tuple, np.ndarray)) else got
+            g.equal(got, solution.nearest_targets(vecs, list(cls), query, k),
+                    f"nearest_targets({'word vectors' if vecs is vectors else 'made-up 2-d vectors'}, query={query!r}, k={k})")
+    return g.result()
+
+
+def check_transfer_parameters(transfer_parameters) -> CheckResult:
+    import torch
+
+    from ultra_lite.agents import HierarchicalPolicy
+
+    policy = HierarchicalPolicy(num_options=3, goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
+    master = {id(p) for p in policy.master_parameters()}
+    shared = {id(p) for p in policy.shared_parameters()}
+    g = Grader("check_transfer_parameters", transfer_parameters)
+    with g:
+        got = g.call(policy, copy_inputs=False)
+        try:
+            ids = [id(p) for p in got]
+        except TypeError:
+            g.fail(f"transfer_parameters(policy) — expected a list of parameters, got {got!r}")
+        g.true(not (set(ids) & shared), "transfer_parameters(policy)",
+               f"{len(set(ids) & shared)} of θ's parameters (encoder or sub-policies) are in it; θ stays frozen")
+        g.true(master <= set(ids), "transfer_parameters(policy)",
+               f"{len(master - set(ids))} of the master's {len(master)} parameters are missing")
+        g.equal(len(set(ids)), len(master), "transfer_parameters(policy): number of parameters")
+    return g.result()
+
+
+def check_select_best(select_best) -> CheckResult:
+    histories = {
+        "rising": [{"updates": 50 * (i + 1), "val/spl_all": s, "val/success_all": 2 * s} for i, s in enumerate((1, 2, 3))],
+        "peaked": [{"updates": 50 * (i + 1), "val/spl_all": s, "val/success_all": 10 - s}
+                   for i, s in enumerate((1, 5, 2, 4))],
+        "a tie (the earliest wins)": [{"updates": 50 * (i + 1), "val/spl_all": s, "val/success_all": s}
+                                      for i, s in enumerate((0.5, 3.0, 3.0, 1.0))],
+        "one record": [{"updates": 10, "val/spl_all": 0.0, "val/success_all": 0.0}],
+    }
+    g = Grader("check_select_best", select_best)
+    with g:
+        for name, history in histories.items():
+            for metric in ("spl_all", "success_all"):
+                got = g.call(history, metric)
+                want = solution.select_best(history, metric)
+                g.equal(got, want, f"select_best({name} history, {metric!r})")
+    return g.result()

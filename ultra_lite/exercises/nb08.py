@@ -1,0 +1,52 @@
+"""Checks for notebook 08 (Table 1)."""
+
+from __future__ import annotations
+
+import math
+
+from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb08 as solution
+
+
+def check_relative_gain_percent(relative_gain_percent) -> CheckResult:
+    from ultra_lite.experiments.report import relative_gain
+
+    g = Grader("check_relative_gain_percent", relative_gain_percent)
+    with g:
+        for ours, base in ((11.47, 7.48), (27.74, 19.20), (20.57, 9.43), (5.0, 10.0), (3.0, 3.0)):
+            g.close(g.call(ours, base), relative_gain(ours, base), f"relative_gain_percent(ours={ours}, base={base})")
+    return g.result()
+
+
+def check_mean_ci95(mean_ci95) -> CheckResult:
+    from ultra_lite.experiments.stats import mean_ci
+
+    g = Grader("check_mean_ci95", mean_ci95)
+    with g:
+        for values in ([27.7], [10.0, 12.0], [11.47, 10.2, 12.9], [float(v) for v in range(10)]):
+            got = g.call(list(values))
+            case = f"mean_ci95({values})"
+            g.true(isinstance(got, (tuple, list)) and len(got) == 2, case, f"expected (mean, half_width), got {got!r}")
+            want = mean_ci(values)
+            g.close(got[0], want[0], case + ": the mean")
+            if math.isnan(want[1]):
+                g.true(isinstance(got[1], float) and math.isnan(got[1]), case,
+                       f"a single value has no interval: expected nan as the half-width, got {got[1]!r}")
+            else:
+                g.close(got[1], want[1], case + ": the half-width", rtol=1e-4)
+    return g.result()
+
+
+def check_ranking(ranking) -> CheckResult:
+    from ultra_lite.experiments.tables import METRICS, paper_rows
+
+    made_up = {"a": [1.0, 9.0, 3.0, 0.0], "b": [2.0, 8.0, 1.0, 5.0], "c": [3.0, 7.0, 2.0, 4.0]}
+    g = Grader("check_ranking", ranking)
+    with g:
+        for name, table in (("paper_rows('table1')", paper_rows("table1")), ("paper_rows('table2')", paper_rows("table2")),
+                            ("a made-up table", made_up)):
+            for metric in METRICS:
+                got = g.call(dict(table), metric)
+                g.equal(list(got) if isinstance(got, (list, tuple)) else got, solution.ranking(table, metric),
+                        f"ranking({name}, {metric!r})")
+    return g.result()

@@ -1,0 +1,47 @@
+"""Checks for notebook 09 (Table 2)."""
+
+from __future__ import annotations
+
+import math
+
+from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb09 as solution
+
+
+def check_removal_costs(removal_costs) -> CheckResult:
+    from ultra_lite.experiments.tables import METRICS, paper_rows
+
+    made_up = {"ULTRA": [10.0, 5.0, 8.0, 4.0], "ULTRA - x": [7.0, 5.5, 2.0, 1.0], "A3C": [1.0, 1.0, 1.0, 1.0]}
+    g = Grader("check_removal_costs", removal_costs)
+    with g:
+        for name, table in (("paper_rows('table2')", paper_rows("table2")), ("a made-up table", made_up)):
+            for metric in METRICS:
+                got = g.call(dict(table), metric)
+                want = solution.removal_costs(table, metric)
+                case = f"removal_costs({name}, {metric!r})"
+                g.true(isinstance(got, dict), case, f"expected a dict ablation -> cost, got {got!r}")
+                g.equal(sorted(got), sorted(want), case + ": the ablations")
+                for row in want:
+                    g.close(got[row], want[row], f"{case}[{row!r}]")
+    return g.result()
+
+
+def check_paired_difference(paired_difference) -> CheckResult:
+    cases = [
+        ("three paired seeds", {0: 12.0, 1: 10.5, 2: 11.0}, {0: 9.0, 1: 9.5, 2: 8.0}),
+        ("a seed missing from b", {0: 12.0, 1: 10.5, 2: 11.0, 3: 30.0}, {0: 9.0, 1: 9.5, 2: 8.0}),
+        ("one common seed", {0: 5.0, 4: 1.0}, {4: 0.5, 7: 2.0}),
+    ]
+    g = Grader("check_paired_difference", paired_difference)
+    with g:
+        for name, a, b in cases:
+            got = g.call(a, b)
+            case = f"paired_difference({name})"
+            g.true(isinstance(got, (tuple, list)) and len(got) == 2, case, f"expected (mean, half_width), got {got!r}")
+            want = solution.paired_difference(a, b)
+            g.close(got[0], want[0], case + ": the mean")
+            if math.isnan(want[1]):
+                g.true(math.isnan(float(got[1])), case, f"one pair has no interval: expected nan, got {got[1]!r}")
+            else:
+                g.close(got[1], want[1], case + ": the half-width", rtol=1e-4)
+    return g.result()

@@ -1,0 +1,56 @@
+"""Checks for notebook 11 (the 3D viewer)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb11 as solution
+
+
+def _walks():
+    from ultra_lite.world.graph import pose_graph
+
+    rng = np.random.default_rng(0)
+    out = []
+    for sid in ("kitchen_00", "bathroom_02"):
+        graph = pose_graph(sid)
+        for n in (0, 1, 25):
+            start = int(rng.integers(graph.num_poses))
+            actions = rng.integers(0, 6, n).tolist()
+            out.append((sid, graph, start, actions))
+    return out
+
+
+def check_record_from_actions(record_from_actions) -> CheckResult:
+    g = Grader("check_record_from_actions", record_from_actions)
+    with g:
+        for sid, graph, start, actions in _walks():
+            case = f"record_from_actions(graph of {sid}, start={start}, {len(actions)} actions)"
+            got = g.call(graph, start, list(actions), copy_inputs=False)
+            want = solution.record_from_actions(graph, start, actions)
+            g.true(isinstance(got, dict) and "poses" in got and "actions" in got, case,
+                   f"expected a dict with 'poses' and 'actions', got {got!r}")
+            g.equal(len(got["poses"]), len(want["poses"]), case + ": number of poses (start included)")
+            for t, (a, b) in enumerate(zip(got["poses"], want["poses"])):
+                try:
+                    a = tuple(float(c) for c in a)
+                except (TypeError, ValueError):
+                    g.fail(f"{case}: pose {t} — expected (x, y, heading, horizon), got {a!r}")
+                g.close(a, tuple(float(c) for c in b), f"{case}: pose {t}")
+            g.equal([int(a) for a in got["actions"]], want["actions"], case + ": actions")
+    return g.result()
+
+
+def check_path_length_m(path_length_m) -> CheckResult:
+    records = [("a straight line of 4 steps east", {"poses": [(0.25 * i, 1.0, 0, 0) for i in range(5)]}),
+               ("rotations only", {"poses": [(1.0, 1.0, 45 * i, 0) for i in range(6)]}),
+               ("one diagonal step", {"poses": [(1.0, 1.0, 45, 0), (1.25, 1.25, 45, 0)]}),
+               ("a start alone", {"poses": [(2.0, 2.0, 0, 0)]})]
+    records += [(f"a random walk in {sid}", solution.record_from_actions(graph, start, actions))
+                for sid, graph, start, actions in _walks()[2::3]]
+    g = Grader("check_path_length_m", path_length_m)
+    with g:
+        for name, rec in records:
+            g.close(g.call(rec), solution.path_length_m(rec), f"path_length_m({name})")
+    return g.result()

@@ -1,0 +1,35 @@
+"""Solutions to notebook 04 (options)."""
+
+from __future__ import annotations
+
+import torch
+
+
+def decision_mask(first, option_len):
+    """first: (T, B) bool tensor (first[0] all True). Returns (T, B) bool: the master decides."""
+    T, B = first.shape
+    decision = torch.zeros(T, B, dtype=torch.bool)
+    steps_in_option = torch.zeros(B, dtype=torch.int64)
+    for t in range(T):
+        decision[t] = first[t] | (steps_in_option >= option_len)
+        steps_in_option = torch.where(decision[t], torch.ones_like(steps_in_option), steps_in_option + 1)
+    return decision
+
+
+def route(option, sub_acted, num_options):
+    """option: (T, B) int64; sub_acted: (T, B) bool. Returns a (T, B, K) bool tensor."""
+    k = torch.arange(num_options)
+    return (option.unsqueeze(-1) == k) & sub_acted.unsqueeze(-1)
+
+
+def option_return(reward, decision, done):
+    """reward: (T, B) float; decision, done: (T, B) bool. Returns (T, B) float."""
+    T = reward.shape[0]
+    out = torch.zeros_like(reward)
+    running = torch.zeros_like(reward[0])
+    for t in reversed(range(T)):
+        # The option running at t ends after t if the episode ends there or the master decides at t + 1.
+        ends_after_t = done[t] | (decision[t + 1] if t + 1 < T else torch.ones_like(done[t]))
+        running = torch.where(ends_after_t, reward[t], reward[t] + running)
+        out[t] = torch.where(decision[t], running, torch.zeros_like(running))
+    return out

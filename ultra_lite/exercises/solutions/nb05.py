@@ -1,0 +1,29 @@
+"""Solutions to notebook 05 (Reptile)."""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+
+
+def reptile_update(theta, theta_tilde, beta):
+    """theta, theta_tilde: lists of tensors. Returns a list of new tensors."""
+    return [p + beta * (q - p) for p, q in zip(theta, theta_tilde)]
+
+
+def reptile_batched(theta, adapted, beta):
+    """theta: list of tensors; adapted: list of n such lists. Returns a list of new tensors."""
+    n = len(adapted)
+    return [p + beta * sum(a[k] - p for a in adapted) / n for k, p in enumerate(theta)]
+
+
+def adapt_copy(model, x, y, steps, lr):
+    """Returns the adapted copy of model (a torch.nn.Module)."""
+    model = copy.deepcopy(model)
+    opt = torch.optim.SGD(model.parameters(), lr=lr)
+    for _ in range(steps):
+        opt.zero_grad()
+        ((model(x) - y) ** 2).mean().backward()
+        opt.step()
+    return model

@@ -1,0 +1,18 @@
+"""Solutions to notebook 09 (Table 2)."""
+
+from __future__ import annotations
+
+from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.experiments.tables import METRICS
+
+
+def removal_costs(table, metric):
+    """table: dict name -> four metrics; metric: one of METRICS. Returns dict ablation -> cost."""
+    k = METRICS.index(metric)
+    return {name: table["ULTRA"][k] - row[k] for name, row in table.items() if name.startswith("ULTRA - ")}
+
+
+def paired_difference(a, b):
+    """a, b: dict seed -> float. Returns (mean, half_width) of the paired differences."""
+    seeds = sorted(set(a) & set(b))
+    return mean_ci([a[s] - b[s] for s in seeds])
