@@ -142,3 +142,23 @@ def test_report_without_results_is_a_clear_error(tmp_path, capsys):
     (tmp_path / "empty" / "jobs").mkdir(parents=True)
     assert main(["report", "--results", str(tmp_path / "empty"), "--readme", str(readme)]) == 2
     assert "no finished jobs" in capsys.readouterr().err
+
+
+def test_a_win_within_noise_is_not_established(tmp_path):
+    from ultra_lite.experiments.runner import load_results
+
+    # One seed, ULTRA's SPL 5% above A3C's: points the paper's way, but no interval to show it.
+    one = [_job("a3c", [1.5, 0.69, 0.0, 0.0]), _job("ultra", [1.0, 0.72, 0.0, 0.0])]
+    _write(tmp_path / "one", one)
+    c = {c.key: c for c in claims(load_results(tmp_path / "one"))}["spl_gain"]
+    assert c.holds and not c.established and c.verdict.startswith("not established")
+    assert "1 seed(s)" in c.text
+    # Three seeds whose intervals overlap: still not established.
+    noisy = [_job("a3c", [1.5, 0.69 + d, 0, 0], s) for s, d in enumerate((-0.3, 0.0, 0.3))]
+    noisy += [_job("ultra", [1.5, 0.72 + d, 0, 0], s) for s, d in enumerate((-0.3, 0.0, 0.3))]
+    _write(tmp_path / "noisy", noisy)
+    c = {c.key: c for c in claims(load_results(tmp_path / "noisy"))}["spl_gain"]
+    assert not c.established and "intervals overlap" in c.text
+    # The paper-like results separate clearly: established.
+    cs = claims(load_results(_paper_like(tmp_path)))
+    assert all(c.established for c in cs)

@@ -56,9 +56,14 @@ class Claim:
     holds: bool | None
     """None: not measurable from these results (rows missing, no curve, ...)."""
     text: str
+    established: bool = True
+    """False when the numbers point the paper's way but cannot tell it from noise (one seed, or
+    overlapping 95% confidence intervals): the verdict is then "not established"."""
 
     @property
     def verdict(self) -> str:
+        if self.holds and not self.established:
+            return "not established (the direction agrees, but within noise)"
         return {True: "holds", False: "does not hold", None: "not measured"}[self.holds]
 
 
@@ -211,10 +216,38 @@ def claim_k_curve(results: Sequence[dict]) -> Claim:
     return Claim("k_curve", paper, rise and best, text)
 
 
+def separated(results: Sequence[dict], a: str, b: str, key: str) -> tuple[bool, str]:
+    """Whether methods ``a`` and ``b`` differ beyond noise on ``key``: at least two seeds each
+    and 95% confidence intervals that do not overlap. Returns the answer and why not."""
+    rs = by_method(results)
+    na, nb = len(rs.get(a, [])), len(rs.get(b, []))
+    if min(na, nb) < 2:
+        return False, f"{min(na, nb)} seed(s): no confidence interval"
+    ma, ha = mean_ci([r["metrics"][key] for r in rs[a]])
+    mb, hb = mean_ci([r["metrics"][key] for r in rs[b]])
+    if abs(ma - mb) <= ha + hb:
+        return False, f"the 95% intervals overlap ({ma:.2f} ± {ha:.2f} vs {mb:.2f} ± {hb:.2f})"
+    return True, ""
+
+
 def claims(results: Sequence[dict]) -> list[Claim]:
+    """Every claim; one that holds only on means that noise could explain is marked not established."""
     m = means(results)
-    return [claim_ordering(m), claim_spl_gain(m), claim_long_horizon(m), claim_convergence(results),
-            claim_k_curve(results)]
+    out = [claim_ordering(m), claim_spl_gain(m), claim_long_horizon(m), claim_convergence(results),
+           claim_k_curve(results)]
+    checks = {"ordering": ("success_all", "spl_all"), "spl_gain": ("spl_all",),
+              "long_horizon": ("success_l5", "spl_l5")}
+    for c in out:
+        if c.holds and c.key in checks:
+            rivals = [r for r in TABLE1_ORDER if r != ULTRA and r in m] if c.key == "ordering" else [A3C]
+            why = [w for key in checks[c.key] for r in rivals for ok, w in [separated(results, ULTRA, r, key)] if not ok]
+            if why:
+                c.established = False
+                c.text += f" Not separable from noise: {why[0]}."
+        elif c.holds and c.key in ("convergence", "k_curve") and min(len(v) for v in by_method(results).values()) < 2:
+            c.established = False
+            c.text += " Not separable from noise: one seed, no confidence interval."
+    return out
 
 
 # --------------------------------------------------------------------------- outputs
