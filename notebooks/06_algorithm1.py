@@ -54,6 +54,7 @@ from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import RunDir, make_config
 from ultra_lite.viz.figures import NotebookFigure, plot_curriculum
 from ultra_lite.world import split_scenes
+from ultra_lite.experiments.runner import reference_results_dir
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -187,7 +188,7 @@ with tempfile.TemporaryDirectory() as tmp:
 # each ULTRA job's meta-training log; this cell reads one if it is there.
 
 # %%
-logs = sorted((DATA_DIR / "results" / "full").glob("**/meta_train.jsonl"))
+logs = sorted(reference_results_dir().glob("**/meta_train.jsonl"))
 if logs:
     full = RunDir(logs[0].parent).read_log("meta_train")
     print(f"{logs[0].relative_to(DATA_DIR)}: {len(full)} tasks")
@@ -196,7 +197,7 @@ if logs:
     display(fig)
     display(plot_curriculum(as_tasks(full), max_scenes=3))
 else:
-    state_of = "hold no meta-training log" if (DATA_DIR / "results" / "full").is_dir() else "are not committed yet"
+    state_of = "hold no meta-training log" if reference_results_dir().is_dir() else "are not committed yet"
     print(f"The full reference results {state_of} (data/results/full/**/meta_train.jsonl).\n"
           "`ultra-lite train ultra --profile quick --no-transfer --out runs/ultra_quick` meta-trains 150 tasks\n"
           "(a few minutes on two cores); RunDir('runs/ultra_quick').read_log('meta_train') then gives a longer curriculum.")

@@ -80,3 +80,12 @@ def test_dask_backend_runs_a_two_job_sweep(tmp_path):
     res = run_sweep(jobs, counting_job, tmp_path, workers=2, backend="dask", progress=False)
     assert sorted(r["seed"] for r in res) == [0, 1]
     assert json.loads(result_path(tmp_path, jobs[1]).read_text())["metrics"]["success_all"] == 12.0
+
+
+def test_reference_results_fall_back_to_the_quick_run():
+    from ultra_lite.experiments.runner import reference_results_dir
+    from ultra_lite.world.scene import DATA_DIR
+
+    ref = reference_results_dir()
+    expected = "full" if (DATA_DIR / "results" / "full" / "jobs").is_dir() else "quick"
+    assert ref.name == expected and len(load_results(ref)) >= 5

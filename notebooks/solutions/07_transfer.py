@@ -48,6 +48,7 @@ from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import TransferConfig, load_checkpoint, make_config, seeded
 from ultra_lite.viz.figures import plot_episode_strip, plot_trajectories
 from ultra_lite.world import split_scenes
+from ultra_lite.experiments.runner import reference_results_dir
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -82,7 +83,7 @@ plt.title("the 18 target classes' word vectors");
 
 # %%
 meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
-reference = sorted((DATA_DIR / "results" / "full").glob("**/ultra__seed0/**/pretrain_final.pt"))
+reference = sorted(reference_results_dir().glob("**/ultra__seed0/**/pretrain_final.pt"))
 policy = make_learner(meta_config, seeded(0, 0)[1])
 if reference:
     state, _ = load_checkpoint(reference[0], {"kind": "pretrain"})

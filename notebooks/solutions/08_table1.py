@@ -47,7 +47,7 @@ from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import FAIRNESS, run_method
 from ultra_lite.experiments.registry import get_method, methods_for
 from ultra_lite.experiments.report import claims, relative_gain
-from ultra_lite.experiments.runner import Job, load_results, run_sweep
+from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.experiments.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
@@ -93,14 +93,14 @@ print("\nFairness:", FAIRNESS)
 # interval across seeds beside the paper's number.
 
 # %%
-FULL = DATA_DIR / "results" / "full"
+FULL = reference_results_dir()  # data/results/full, or quick until full is committed
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 table1 = [r for r in committed if r["method"] in paper]
 if table1:
     markdown, _ = render_table("table1", table1)
     display(Markdown(markdown))
 else:
-    print(f"The full results are not committed yet: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
+    print(f"No committed results: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
           "Until they are, this notebook shows the paper's numbers and a seconds-long rerun below;\n"
           "`make reproduce` (about 15 minutes) gives Table 1 at the quick profile.")
 

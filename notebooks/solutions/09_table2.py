@@ -48,7 +48,7 @@ import ultra_lite  # noqa: F401
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.registry import get_method, methods_for
-from ultra_lite.experiments.runner import Job, load_results, run_sweep
+from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.experiments.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
@@ -96,7 +96,7 @@ fig.suptitle("Table 2 (paper): how many points each row is below ULTRA", y=1.03)
 # ## The committed reference results
 
 # %%
-FULL = DATA_DIR / "results" / "full"
+FULL = reference_results_dir()  # data/results/full, or quick until full is committed
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 table2 = [r for r in committed if r["method"] in paper]
 if table2:
@@ -114,7 +114,7 @@ if table2:
                 parts.append(f"{HEADERS[k]} {m:+.2f} ± {h:.2f}")
             print(f"ULTRA − {name} ({len(seeds)} paired seeds): " + "; ".join(parts))
 else:
-    print(f"The full results are not committed yet: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
+    print(f"No committed results: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
           "`ultra-lite reproduce table2 --profile quick` reruns Table 2 at one seed (about 20 minutes).")
 
 # %% [markdown]

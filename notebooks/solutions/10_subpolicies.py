@@ -46,7 +46,7 @@ from ultra_lite.algos.ultra import make_learner, meta_train
 from ultra_lite.envs.runtime import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
-from ultra_lite.experiments.runner import Job, load_results, run_sweep
+from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import load_checkpoint, make_config, seeded
 from ultra_lite.viz.figures import ACTION_NAMES, plot_action_distributions, plot_k_sweep, plot_subpolicy_grid
@@ -67,7 +67,7 @@ BUDGET
 # ± 95% CI across seeds, solid for all episodes and dashed for L ≥ 5.
 
 # %%
-FULL = DATA_DIR / "results" / "full"
+FULL = reference_results_dir()  # data/results/full, or quick until full is committed
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 sweep = [r for r in committed if r.get("K") is not None and r["method"].startswith("ULTRA") and "-" not in r["method"]]
 if len({r["K"] for r in sweep}) >= 2:

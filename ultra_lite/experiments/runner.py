@@ -35,6 +35,15 @@ class Job:
         return f"{self.method}__seed{self.seed}"
 
 
+def reference_results_dir() -> Path:
+    """The committed reference results the notebooks read: ``data/results/full`` once it holds
+    jobs, else ``data/results/quick`` (the quick profile, one seed)."""
+    from ultra_lite.world.scene import DATA_DIR
+
+    full = DATA_DIR / "results" / "full"
+    return full if (full / "jobs").is_dir() else DATA_DIR / "results" / "quick"
+
+
 def result_path(out_dir: Path, job: Job) -> Path:
     return Path(out_dir) / "jobs" / f"{job.key}.json"
 
