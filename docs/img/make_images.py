@@ -65,6 +65,7 @@ def main(argv=None) -> int:
     F.save_figure(fig, OUT / "learning_curves.png", close=True)
     if any(j.get("K") not in (None, 7) for j in jobs):
         fig = F.plot_k_sweep(run)
+        fig.suptitle("Number of sub-policies K (mean ± 95% CI across seeds)" + tag, fontsize=11)
         F.save_figure(fig, OUT / "k_sweep.png", close=True)
     else:
         (OUT / "k_sweep.png").unlink(missing_ok=True)
