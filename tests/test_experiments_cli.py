@@ -162,3 +162,16 @@ def test_a_win_within_noise_is_not_established(tmp_path):
     # The paper-like results separate clearly: established.
     cs = claims(load_results(_paper_like(tmp_path)))
     assert all(c.established for c in cs)
+
+
+def test_readme_results_section_is_what_report_writes(monkeypatch):
+    """The README's numbers come from the committed results, through `ultra-lite report`."""
+    from pathlib import Path
+
+    from ultra_lite.cli import main
+    from ultra_lite.experiments.runner import reference_results_dir
+
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root)  # the section names the results directory as the README's reader sees it
+    results = str(reference_results_dir().relative_to(root))
+    assert main(["report", "--results", results, "--readme", "README.md", "--check"]) == 0
