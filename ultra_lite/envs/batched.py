@@ -62,7 +62,8 @@ class _BatchedNav:
         raise NotImplementedError
 
     def _success(self, k: int, g: int) -> bool:
-        raise NotImplementedError
+        """Does a Done at global pose ``g`` end episode ``k`` in success (the goal spec decides)."""
+        return self.goals.is_success(self.core.starts[k], g)
 
     def _obs(self) -> dict:
         return {"rgb": self.table.images(self.core.pose), **self._goal_obs()}
@@ -122,9 +123,6 @@ class BatchedImageGoalEnv(_BatchedNav):
     def _goal_obs(self) -> dict:
         return {"goal_rgb": self._goal.copy()}
 
-    def _success(self, k: int, g: int) -> bool:
-        return self.goals.is_success(self.core.starts[k], g)
-
 
 class BatchedObjectGoalEnv(_BatchedNav):
     """Object-goal navigation, batched. Random episodes from ``scenes``, or, with
@@ -172,6 +170,3 @@ class BatchedObjectGoalEnv(_BatchedNav):
 
     def _goal_obs(self) -> dict:
         return {"goal_class": self._cls.copy(), "goal_vector": self.goals.vectors[self._cls]}
-
-    def _success(self, k: int, g: int) -> bool:
-        return self.goals.is_success(self.core.starts[k], g)
