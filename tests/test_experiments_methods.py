@@ -69,8 +69,11 @@ def test_profiles_budgets_are_consistent():
 def test_every_method_gets_the_same_budgets():
     prof = get_profile("quick")
     configs = {k: job_config(get_method(k), prof, 0) for k in TABLES["all"]}
-    transfers = {json.dumps({**c["transfer"], "mode": None}, sort_keys=True) for c in configs.values()}
+    transfers = {json.dumps({**c["transfer"], "mode": None, "freeze_shared": None}, sort_keys=True)
+                 for c in configs.values()}
     assert len(transfers) == 1
+    for c in configs.values():  # the one difference: whether meta-testing trains θ
+        assert c["transfer"]["freeze_shared"] == (c["transfer"]["mode"] == "frozen")
     frames = set()
     for c in configs.values():
         pre = c["pretrain"]

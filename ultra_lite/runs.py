@@ -121,8 +121,11 @@ class TransferConfig:
     """B envs."""
     updates: int = 300
     """A2C updates of the master (each (T, B) frames)."""
-    master_lr: float = 1e-3
-    """Adam step of the new master (same as in meta-training)."""
+    master_lr: float = 3e-3
+    """Adam step of the new master: meta-training's α_φ (``MetaTrainConfig.master_lr``)."""
+    shared_lr: float = 3e-4
+    """Adam step of θ when it is not frozen (fine-tuned and from-scratch baselines):
+    meta-training's θ̃ step (``MetaTrainConfig.shared_lr``)."""
     freeze_shared: bool = True
     """Freeze θ (the paper's meta-testing). False fine-tunes everything (the A3C-style baselines)."""
     eval_every: int = 50
@@ -133,6 +136,12 @@ class TransferConfig:
     """Validation figure that picks the checkpoint ("success_all" or "spl_all")."""
     eval_envs: int = 32
     """Envs stepping the fixed evaluation episodes."""
+    image_size: int = 64
+    """Camera resolution (the policy's encoder must match it)."""
+    curve_points: int = 0
+    """Figure 3: evaluations of the curve over meta-testing, plus one before the first update (0 = no curve)."""
+    curve_tasks: int = 10
+    """Figure 3: fixed evaluation tasks (the first validation episodes, evenly spaced) the curve averages over."""
     a2c: A2CConfig = field(default_factory=A2CConfig)
     """Actor-critic settings."""
 

@@ -34,7 +34,7 @@ import torch
 from tqdm.auto import tqdm
 
 from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
-from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
@@ -103,25 +103,39 @@ def _public_pose(env, g: int) -> list:
     return [float(x), float(y), int(heading), int(horizon)]
 
 
+def fixed_subset(episodes: list, n: int) -> list:
+    """``n`` evenly spaced episodes (all when ``n`` is 0 or too large): the same for every method."""
+    if n <= 0 or n >= len(episodes):
+        return list(episodes)
+    idx = np.linspace(0, len(episodes) - 1, n).round().astype(int)
+    return [episodes[i] for i in idx]
+
+
 @torch.no_grad()
 def evaluate(policy, split: str | list[ObjectGoalEpisode] = "val", *, num_envs: int = 32, seed: int = 0,
-             limit: int = 0, max_steps: int = EVAL_MAX_STEPS, progress: bool = False) -> dict:
+             limit: int = 0, max_steps: int = EVAL_MAX_STEPS, image_size: int = 64, trace: bool = True,
+             progress: bool = False) -> dict:
     """Run every fixed episode of ``split`` once -> ``{"records", "summary", "by_category"}``.
 
-    ``limit > 0`` keeps an evenly spaced subset of that many episodes (validation during
-    training). The policy must take word-vector goals (``policy.goal == "vector"``).
+    ``limit > 0`` keeps an evenly spaced subset of that many episodes (:func:`fixed_subset`).
+    The policy must take word-vector goals (``policy.goal == "vector"``), or be the Random
+    policy. ``trace=False`` leaves ``poses``, ``actions`` and ``options`` out of the records
+    (the sweep's result files keep only the figures). Actions are sampled from a generator
+    seeded by ``(seed, STREAM_EVAL)``: the same policy and seed give the same records.
     """
     episodes = load_episodes(split) if isinstance(split, str) else list(split)
-    if limit and limit < len(episodes):
-        episodes = [episodes[i] for i in np.linspace(0, len(episodes) - 1, limit).round().astype(int)]
+    episodes = fixed_subset(episodes, limit)
+    if not episodes:
+        raise ValueError("evaluate: no episodes to run (split or limit is empty)")
     _, gen = seeded(seed, STREAM_EVAL)
-    was_training = policy.train_shared
+    was_training = getattr(policy, "train_shared", False)
     policy.train_shared = False
     env = BatchedObjectGoalEnv(num_envs=min(num_envs, len(episodes)), seed=seed, max_steps=max_steps,
-                               episodes=episodes)
+                               episodes=episodes, width=image_size, height=image_size)
     obs = env.reset()
     state = policy.initial_state(env.num_envs)
     first = torch.ones(env.num_envs, dtype=torch.bool)
+    ret = np.zeros(env.num_envs)
     records: list[dict | None] = [None] * len(episodes)
     bar = tqdm(total=len(episodes), desc="evaluate", disable=not progress)
     while not env.exhausted:
@@ -129,53 +143,94 @@ def evaluate(policy, split: str | list[ObjectGoalEpisode] = "val", *, num_envs: 
         for k in np.flatnonzero(index >= 0):
             if records[index[k]] is None:
                 ep = episodes[index[k]]
-                records[index[k]] = {"scene": ep.scene, "category": ep.category, "target": ep.target, "L": ep.L,
-                                     "poses": [_public_pose(env, int(env.core.pose[k]))], "actions": [], "options": []}
+                records[index[k]] = {"scene": ep.scene, "category": ep.category, "target": ep.target, "L": ep.L}
+                if trace:
+                    records[index[k]].update(poses=[_public_pose(env, int(env.core.pose[k]))], actions=[], options=[])
         out, state = policy.act(obs, state, first, gen)
-        obs, _, terminated, truncated, info = env.step(out.action.numpy())
+        obs, reward, terminated, truncated, info = env.step(out.action.numpy())
+        ret += reward
         done = terminated | truncated
+        option = getattr(out, "option", None)
         for k in np.flatnonzero(index >= 0):
             rec = records[index[k]]
-            rec["actions"].append(int(out.action[k]))
-            rec["options"].append(int(out.option[k]))
-            rec["poses"].append(_public_pose(env, int(info["pose_index"][k])))
+            if trace:
+                rec["actions"].append(int(out.action[k]))
+                rec["options"].append(-1 if option is None else int(option[k]))
+                rec["poses"].append(_public_pose(env, int(info["pose_index"][k])))
             if done[k]:
                 rec["steps"] = int(info["episode_steps"][k])
                 rec["success"] = bool(info["success"][k])
                 rec["spl"] = spl_term(rec["success"], rec["L"], rec["steps"])
+                rec["reward"] = float(ret[k])
                 bar.update(1)
+        ret[done] = 0.0
         first = torch.from_numpy(done.copy())
     bar.close()
     policy.train_shared = was_training
     return {"records": records, "summary": summarize(records), "by_category": summarize_by(records, "category")}
 
 
+def mean_reward(records: list[dict]) -> float:
+    """Figure 3's figure: the episodes' return (+5 success, -0.01 a step), averaged."""
+    return float(np.mean([r["reward"] for r in records]))
+
+
 # --------------------------------------------------------------------------- training the master
 
 
 def prepare_transfer_policy(policy, config: TransferConfig, generator: torch.Generator):
-    """Algorithm's meta-testing set-up: a new master with the word vector as goal; θ frozen."""
+    """Algorithm's meta-testing set-up: a new master with the word vector as goal; θ frozen
+    unless ``config.freeze_shared`` is False (the fine-tuned and from-scratch baselines)."""
     vectors, _ = word_vectors()
     policy.reset_master(generator, goal="vector", goal_dim=int(vectors.shape[1]))
     policy.train_shared = not config.freeze_shared
     return policy
 
 
+def transfer_optimizer(policy, config: TransferConfig) -> tuple[torch.optim.Optimizer, list]:
+    """Adam over φ at ``master_lr`` and, when θ is not frozen, θ at ``shared_lr``."""
+    groups = [{"params": policy.master_parameters(), "lr": config.master_lr}]
+    if not config.freeze_shared:
+        groups.append({"params": policy.shared_parameters(), "lr": config.shared_lr})
+    return torch.optim.Adam(groups), [p for g in groups for p in g["params"]]
+
+
+def curve_updates(config: TransferConfig) -> list[int]:
+    """Updates before which Figure 3's curve is evaluated: 0 (before meta-testing), ...,
+    ``updates`` (the end); ``curve_points + 1`` evenly spaced values (none when 0)."""
+    if config.curve_points <= 0:
+        return []
+    return sorted({int(x) for x in np.linspace(0, config.updates, config.curve_points + 1).round()})
+
+
 def train_master(policy, config: TransferConfig, out: str | Path | None = None, *, progress: bool = True,
                  stop_after: int | None = None) -> dict:
-    """Meta-testing: train a new master on ``config.scenes`` (object goal), θ frozen, and keep
-    the checkpoint that does best on validation. ``policy`` carries the meta-trained θ; its
-    master is replaced. Resumes from ``out``'s last transfer checkpoint. Returns ``{"best",
-    "history", "policy"}`` with ``policy`` holding the best validation weights."""
+    """Meta-testing: train a new master on ``config.scenes`` (object goal) and keep the
+    checkpoint that does best on validation. ``policy`` carries the pre-trained θ; its master is
+    replaced. θ is frozen (the paper's meta-testing) unless ``config.freeze_shared`` is False.
+
+    Training runs in periods of ``eval_every`` updates, each ending in a validation on the
+    fixed validation episodes and a checkpoint in ``out`` (only the newest is kept, plus
+    ``transfer_best``); a rerun resumes from it and ends where an uninterrupted run would.
+    With ``curve_points > 0`` it also records Figure 3's curve: the mean reward on the first
+    ``curve_tasks`` validation episodes (evenly spaced) at :func:`curve_updates`.
+
+    Returns ``{"best", "history", "curve", "policy"}`` with ``policy`` holding the best
+    validation weights."""
     setup_torch()
     _, gen = seeded(config.seed, STREAM_TRANSFER)
     prepare_transfer_policy(policy, config, gen)
-    params = policy.master_parameters() + ([] if config.freeze_shared else policy.shared_parameters())
-    optimizer = torch.optim.Adam(params, lr=config.master_lr)
-    env = BatchedObjectGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=TRAIN_MAX_STEPS)
+    optimizer, params = transfer_optimizer(policy, config)
+    size = config.image_size
+    env = BatchedObjectGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=TRAIN_MAX_STEPS,
+                               width=size, height=size)
     num_periods = -(-config.updates // config.eval_every)
+    val_eps = fixed_subset(load_episodes("val"), config.val_episodes)
+    curve_eps = fixed_subset(load_episodes("val"), config.curve_tasks)
+    curve_at = curve_updates(config)
     run = RunDir(out) if out is not None else None
     history, best, best_state, period0 = [], None, None, 0
+    curve = {"iterations": [], "reward": [], "frames": []}
     expect = {"kind": "transfer", "config_hash": config_hash(config)}
     if run is not None:
         run.init("transfer", config)
@@ -185,9 +240,19 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
             load_state(policy, state["policy"], "the policy", latest)
             optimizer.load_state_dict(state["optimizer"])
             best_state, period0 = state["best_policy"], int(state["periods_done"])
+            curve = state.get("curve", curve)
             history = run.read_log("transfer")[:period0]
             best = max(history, key=lambda h: h[f"val/{config.select_metric}"]) if history else None
         run.truncate_log("transfer", period0)
+
+    def curve_point(u: int) -> None:
+        if u in curve_at and u not in curve["iterations"]:
+            res = evaluate(policy, curve_eps, num_envs=config.eval_envs, seed=config.seed, image_size=size,
+                           trace=False)
+            curve["iterations"].append(u)
+            curve["reward"].append(mean_reward(res["records"]))
+            curve["frames"].append(u * config.num_envs * config.a2c.rollout_steps)
+
     end = num_periods if stop_after is None else min(num_periods, stop_after)
     bar = tqdm(range(period0, end), desc="transfer", disable=not progress, initial=period0, total=num_periods)
     for p in bar:
@@ -195,20 +260,21 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
         rng, gen = seeded(config.seed, STREAM_TRANSFER, p + 1)
         runner = Runner.start(env, policy, env.reset(seed=int(rng.integers(2**31))))
         episodes, t0, frames, losses = Episodes(), time.perf_counter(), 0, []
-        for _u in range(min(config.eval_every, config.updates - p * config.eval_every)):
+        u0 = p * config.eval_every
+        for u in range(u0, min(u0 + config.eval_every, config.updates)):
+            curve_point(u)
             rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, gen)
             loss, stats = a2c_loss(rollout, config.a2c, getattr(policy, "num_options", 0))
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(params, config.a2c.max_grad_norm)
-            optimizer.step()
+            apply_gradients(loss, optimizer, params, config.a2c.max_grad_norm)
             episodes.extend(rollout.episodes)
             frames += rollout.num_frames
             losses.append(stats)
-        fps = frames / (time.perf_counter() - t0)
-        val = evaluate(policy, "val", num_envs=config.eval_envs, seed=config.seed, limit=config.val_episodes)
+        fps = frames / max(time.perf_counter() - t0, 1e-9)
+        updates_done = min(u0 + config.eval_every, config.updates)
+        curve_point(updates_done)
+        val = evaluate(policy, val_eps, num_envs=config.eval_envs, seed=config.seed, image_size=size, trace=False)
         record = {
-            "period": p, "updates": min((p + 1) * config.eval_every, config.updates), "frames": frames,
+            "period": p, "updates": updates_done, "frames": frames,
             "train/success_rate": episodes.success_rate(), "train/episodes": episodes.count,
             "train/mean_return": float(np.mean(episodes.ret)) if episodes.ret else 0.0,
             "losses/policy": float(np.mean([s["losses/policy"] for s in losses])),
@@ -228,13 +294,19 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
                          "fps": f"{fps:.0f}"})
         if run is not None:
             run.log("transfer", record)
-            save_checkpoint(run.checkpoint(f"transfer_{p + 1:06d}"),
-                            {"policy": policy.state_dict(), "optimizer": optimizer.state_dict(),
-                             "best_policy": best_state, "periods_done": p + 1},
-                            {**expect, "config": asdict(config), "periods_done": p + 1})
+            old = [q for q in run.checkpoints.glob("transfer_[0-9]*.pt")]
+            path = save_checkpoint(run.checkpoint(f"transfer_{p + 1:06d}"),
+                                   {"policy": policy.state_dict(), "optimizer": optimizer.state_dict(),
+                                    "best_policy": best_state, "periods_done": p + 1, "curve": curve},
+                                   {**expect, "config": asdict(config), "periods_done": p + 1})
+            for q in old:  # keep only the newest period checkpoint (the best is transfer_best)
+                if q != path:
+                    q.unlink(missing_ok=True)
+                    q.with_suffix(".json").unlink(missing_ok=True)
     if best_state is not None:
         policy.load_state_dict(best_state)
-    return {"best": best, "history": history, "policy": policy}
+    policy.train_shared = False
+    return {"best": best, "history": history, "curve": curve, "policy": policy}
 
 
 def write_results(out: str | Path, name: str, result: dict) -> Path:

@@ -7,13 +7,14 @@ the test table.
    (``experiments.registry``), with the profile's frame budget; θ is saved as
    ``checkpoints/pretrain_final.pt`` (Algorithm 1 keeps its own log and checkpoints in
    ``run_dir/pretrain/``).
-2. **meta-test** (:func:`meta_test`): a new master with the word vector as goal, trained by A2C
+2. **meta-test** (:func:`meta_test`, i.e. ``algos.transfer.train_master``, the same loop as
+   ``ultra-lite transfer``): a new master with the word vector as goal, trained by A2C
    on the 20 training scenes (``frozen``: θ fixed; ``finetune``/``scratch``: everything), for
    ``transfer_updates`` updates; validation on the fixed validation episodes every ``val_every``
    updates keeps the best master (by SPL); Figure 3's curve is the reward averaged over
    ``curve_tasks`` fixed evaluation tasks (the first validation episodes, evenly spaced),
    ``curve_points`` times. Checkpointed at every validation (``checkpoints/transfer_*.pt``).
-3. **test** (:func:`evaluate_episodes`): the selected policy on the fixed test episodes
+3. **test** (``algos.transfer.evaluate``): the selected policy on the fixed test episodes
    (``test.json``: every episode's record and the summary).
 
 Every method gets the same encoder and network sizes, frame budgets, episodes and
@@ -22,7 +23,6 @@ hyperparameters; ``job_config`` writes all of it into the result (and ``run_dir/
 
 from __future__ import annotations
 
-import copy
 import json
 import time
 from dataclasses import asdict
@@ -32,20 +32,19 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
-from ultra_lite.algos.a2c import A2CConfig, Episodes, Runner, collect_rollout
+from ultra_lite.algos.a2c import A2CConfig
 from ultra_lite.algos.baselines import (
     CurriculumConfig,
     NoMetaConfig,
     PretrainConfig,
     RandomPolicy,
-    a2c_update,
     pretrain_image_goal,
     pretrain_no_meta,
 )
 from ultra_lite.algos.diayn import DIAYNConfig, pretrain_diayn
 from ultra_lite.algos.icm import ICMConfig, pretrain_icm
+from ultra_lite.algos.transfer import curve_updates, evaluate, fixed_subset, mean_reward, train_master
 from ultra_lite.algos.ultra import meta_train
-from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
@@ -57,6 +56,7 @@ from ultra_lite.runs import (
     STREAM_TRANSFER,
     MetaTrainConfig,
     RunDir,
+    TransferConfig,
     config_hash,
     load_checkpoint,
     save_checkpoint,
@@ -112,12 +112,20 @@ def pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
     }[spec.pretrain]()
 
 
-def transfer_settings(prof: Profile) -> dict:
-    ultra = MetaTrainConfig()
-    return {"updates": prof.transfer_updates, "num_envs": prof.num_envs, "frames": prof.transfer_frames,
-            "master_lr": ultra.master_lr, "shared_lr": ultra.shared_lr, "max_episode_steps": TRAIN_MAX_STEPS,
-            "eval_max_steps": EVAL_MAX_STEPS, "select_metric": "spl_all", "a2c": asdict(A2CConfig(
-                rollout_steps=prof.rollout_steps))}
+def transfer_config(spec: MethodSpec, prof: Profile, seed: int) -> TransferConfig:
+    """Meta-testing's settings (``algos.transfer.train_master``), the same for every method but
+    whether θ is frozen (``spec.transfer``: ``frozen`` for ULTRA and its kin, else trained)."""
+    return TransferConfig(
+        seed=seed, scenes="train", num_envs=prof.num_envs, updates=prof.transfer_updates,
+        freeze_shared=spec.transfer == "frozen", eval_every=prof.val_every, val_episodes=prof.val_episodes,
+        select_metric="spl_all", eval_envs=prof.eval_envs, image_size=prof.image_size,
+        curve_points=prof.curve_points, curve_tasks=prof.curve_tasks, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
+
+
+def transfer_settings(spec: MethodSpec, prof: Profile, seed: int) -> dict:
+    """What the job's config records of meta-testing."""
+    return {"frames": prof.transfer_frames, "max_episode_steps": TRAIN_MAX_STEPS, "eval_max_steps": EVAL_MAX_STEPS,
+            **asdict(transfer_config(spec, prof, seed))}
 
 
 def architecture(spec: MethodSpec, prof: Profile) -> dict:
@@ -141,16 +149,8 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int) -> dict:
     return {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
             "architecture": architecture(spec, prof),
             "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
-            "transfer": {"mode": spec.transfer, **transfer_settings(prof)},
+            "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed)},
             "fairness": FAIRNESS, "tuning": TUNING}
-
-
-def fixed_subset(episodes: list, n: int) -> list:
-    """``n`` evenly spaced episodes (all when ``n`` is 0 or too large): the same for every method."""
-    if n <= 0 or n >= len(episodes):
-        return list(episodes)
-    idx = np.linspace(0, len(episodes) - 1, n).round().astype(int)
-    return [episodes[i] for i in idx]
 
 
 def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator):
@@ -164,49 +164,6 @@ def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator):
     ultra = MetaTrainConfig()
     return HierarchicalPolicy(spec.K or 7, ultra.option_len, goal="vector", goal_dim=dim, height=s, width=s,
                               done_prior=ultra.done_prior, sub_init_gain=ultra.sub_init_gain, generator=generator)
-
-
-# --------------------------------------------------------------------------- evaluation
-
-
-@torch.no_grad()
-def evaluate_episodes(policy, episodes: list, seed: int, num_envs: int = 32, image_size: int = 64) -> list[dict]:
-    """Run ``policy`` once on each fixed episode (cap ``EVAL_MAX_STEPS``); one record per episode,
-    in order: ``scene, category, target, L, success, steps, reward``. Actions are sampled from
-    a generator seeded by ``seed`` (the same draws for the same policy)."""
-    if not episodes:
-        return []
-    env = BatchedObjectGoalEnv(num_envs=min(num_envs, len(episodes)), seed=seed, max_steps=EVAL_MAX_STEPS,
-                               episodes=episodes, width=image_size, height=image_size)
-    gen = torch.Generator().manual_seed(int(seed))
-    shared = getattr(policy, "train_shared", False)
-    policy.train_shared = False
-    obs = env.reset()
-    B = env.num_envs
-    first = torch.ones(B, dtype=torch.bool)
-    state = policy.initial_state(B)
-    ret = np.zeros(B)
-    records: list[dict | None] = [None] * len(episodes)
-    while not env.exhausted:
-        out, state = policy.act(obs, state, first, gen)
-        obs, reward, terminated, truncated, info = env.step(out.action.numpy())
-        ret += reward
-        done = terminated | truncated
-        for k in np.flatnonzero(done):
-            i = int(info["episode_index"][k])
-            if i >= 0:
-                e = episodes[i]
-                records[i] = {"scene": e.scene, "category": e.category, "target": e.target, "L": e.L,
-                              "success": bool(info["success"][k]), "steps": int(info["episode_steps"][k]),
-                              "reward": float(ret[k])}
-        ret[done] = 0.0
-        first = torch.from_numpy(done.copy())
-    policy.train_shared = shared
-    return records
-
-
-def mean_reward(records: list[dict]) -> float:
-    return float(np.mean([r["reward"] for r in records]))
 
 
 # --------------------------------------------------------------------------- phases
@@ -253,83 +210,23 @@ def pretrain_phase(spec: MethodSpec, prof: Profile, seed: int, run_dir: Path) ->
     return theta, summary
 
 
-def _curve_at(prof: Profile) -> list[int]:
-    """Updates before which the curve is evaluated (0 = before meta-testing), plus the end."""
-    return sorted({int(x) for x in np.linspace(0, prof.transfer_updates, prof.curve_points + 1).round()})
-
-
 def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path | None) -> dict:
-    """Phase 2 (module docstring). Trains ``policy`` in place, leaves the best validation state
-    loaded, and returns the curve, the validation history and the frames used."""
-    curve_eps = fixed_subset(load_episodes("val"), prof.curve_tasks)
-    val_eps = fixed_subset(load_episodes("val"), prof.val_episodes)
-    eval_seed = int(seeded(seed, STREAM_EVAL)[0].integers(2**31))
-    s = prof.image_size
-    curve_at = _curve_at(prof)
-
-    def curve_point() -> float:
-        return mean_reward(evaluate_episodes(policy, curve_eps, eval_seed, prof.eval_envs, s))
-
+    """Phase 2 (module docstring): ``algos.transfer.train_master`` with :func:`transfer_config`.
+    Trains ``policy`` in place, leaves the best validation state loaded, and returns the curve,
+    the validation history and the frames used."""
+    cfg = transfer_config(spec, prof, seed)
     if spec.transfer == "none":  # Random: nothing learns; its curve is flat by construction
-        r = curve_point()
-        return {"curve": {"iterations": curve_at, "reward": [r] * len(curve_at), "frames": [0] * len(curve_at)},
+        at = curve_updates(cfg)
+        eps = fixed_subset(load_episodes("val"), cfg.curve_tasks)
+        r = mean_reward(evaluate(policy, eps, num_envs=cfg.eval_envs, seed=seed, image_size=cfg.image_size,
+                                 trace=False)["records"])
+        return {"curve": {"iterations": at, "reward": [r] * len(at), "frames": [0] * len(at)},
                 "validation": [], "frames": 0, "best_update": 0}
-
-    tr = transfer_settings(prof)
-    frozen = spec.transfer == "frozen"
-    policy.train_shared = not frozen
-    groups = [{"params": policy.master_parameters(), "lr": tr["master_lr"]}]
-    if not frozen:
-        groups.append({"params": policy.shared_parameters(), "lr": tr["shared_lr"]})
-    opt = torch.optim.Adam(groups)
-    a2c = A2CConfig(rollout_steps=prof.rollout_steps)
-    env = BatchedObjectGoalEnv("train", prof.num_envs, seed=seed, max_steps=TRAIN_MAX_STEPS, width=s, height=s)
-
-    run = RunDir(run_dir) if run_dir is not None else None
-    expect = {"kind": "transfer", "config_hash": config_hash({"spec": spec.as_dict(), **tr, "seed": seed})}
-    done, curve, val_hist, best = 0, {"iterations": [], "reward": [], "frames": []}, [], None
-    latest = run.latest("transfer") if run is not None else None
-    if latest is not None:
-        state, _ = load_checkpoint(latest, expect)
-        policy.load_state_dict(state["policy"])
-        opt.load_state_dict(state["optimizer"])
-        done, curve, val_hist = int(state["updates_done"]), state["curve"], state["validation"]
-        best = {"score": state["best_score"], "update": state["best_update"], "state": state["best_policy"]}
-
-    runner = Runner.start(env, policy)
-    episodes = Episodes()
-    for u in range(done, prof.transfer_updates + 1):
-        if u in curve_at and u not in curve["iterations"]:
-            curve["iterations"].append(u)
-            curve["reward"].append(curve_point())
-            curve["frames"].append(u * prof.frames_per_update)
-        if u == prof.transfer_updates:
-            break
-        _, g = seeded(seed, STREAM_TRANSFER, u)
-        rollout = collect_rollout(runner, policy, prof.rollout_steps, g)
-        a2c_update(policy, opt, rollout, a2c)
-        episodes.extend(rollout.episodes)
-        n = u + 1
-        if n % prof.val_every == 0 or n == prof.transfer_updates:
-            summ = summarize(evaluate_episodes(policy, val_eps, eval_seed, prof.eval_envs, s))
-            val_hist.append({"update": n, **summ})
-            score = summ["spl_all"]
-            if best is None or score > best["score"]:
-                best = {"score": score, "update": n, "state": copy.deepcopy(policy.state_dict())}
-            if run is not None:
-                old = sorted(run.checkpoints.glob("transfer_*.pt")) if run.checkpoints.exists() else []
-                path = save_checkpoint(run.checkpoint(f"transfer_{n:06d}"), {
-                    "policy": policy.state_dict(), "optimizer": opt.state_dict(), "updates_done": n,
-                    "curve": curve, "validation": val_hist, "best_score": best["score"],
-                    "best_update": best["update"], "best_policy": best["state"]}, {**expect, "updates_done": n})
-                for p in old:
-                    if p != path:
-                        p.unlink(missing_ok=True)
-                        p.with_suffix(".json").unlink(missing_ok=True)
-    policy.load_state_dict(best["state"])
-    policy.train_shared = False
-    return {"curve": curve, "validation": val_hist, "frames": prof.transfer_frames, "best_update": best["update"],
-            "train_success_rate": episodes.success_rate() if episodes.count else None}
+    res = train_master(policy, cfg, run_dir, progress=False)
+    val = [{"update": h["updates"], **{k[4:]: v for k, v in h.items() if k.startswith("val/")}} for h in res["history"]]
+    train = [h["train/success_rate"] for h in res["history"] if h["train/episodes"]]
+    return {"curve": res["curve"], "validation": val, "frames": prof.transfer_frames,
+            "best_update": res["best"]["updates"], "train_success_rate": float(np.mean(train)) if train else None}
 
 
 # --------------------------------------------------------------------------- the job
@@ -357,8 +254,9 @@ def run_method(method_key: str, seed: int, profile: str, run_dir) -> dict:
     transfer = meta_test(policy, spec, prof, seed, run_dir)
     t_tr = time.perf_counter() - t0 - t_pre
     test_eps = fixed_subset(load_episodes("test"), prof.test_episodes)
-    eval_seed = int(seeded(seed, STREAM_EVAL, 1)[0].integers(2**31))
-    records = evaluate_episodes(policy, test_eps, eval_seed, prof.eval_envs, prof.image_size)
+    test_seed = int(seeded(seed, STREAM_EVAL, 1)[0].integers(2**31))
+    records = evaluate(policy, test_eps, num_envs=prof.eval_envs, seed=test_seed, image_size=prof.image_size,
+                       trace=False)["records"]
     metrics = summarize(records)
     result = {
         "method": spec.name, "K": spec.K, "metrics": metrics, "per_category": summarize_by(records, "category"),
