@@ -90,7 +90,7 @@ print("\nFairness:", FAIRNESS)
 # interval across seeds beside the paper's number.
 
 # %%
-FULL = reference_results_dir()  # data/results/full, or quick until full is committed
+FULL = reference_results_dir()  # data/results/full
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 table1 = [r for r in committed if r["method"] in paper]
 if table1:

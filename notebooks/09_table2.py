@@ -93,7 +93,7 @@ fig.suptitle("Table 2 (paper): how many points each row is below ULTRA", y=1.03)
 # ## The committed reference results
 
 # %%
-FULL = reference_results_dir()  # data/results/full, or quick until full is committed
+FULL = reference_results_dir()  # data/results/full
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 table2 = [r for r in committed if r["method"] in paper]
 if table2:

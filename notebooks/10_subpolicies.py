@@ -64,7 +64,7 @@ BUDGET
 # ± 95% CI across seeds, solid for all episodes and dashed for L ≥ 5.
 
 # %%
-FULL = reference_results_dir()  # data/results/full, or quick until full is committed
+FULL = reference_results_dir()  # data/results/full
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 sweep = [r for r in committed if r.get("K") is not None and r["method"].startswith("ULTRA") and "-" not in r["method"]]
 if len({r["K"] for r in sweep}) >= 2:

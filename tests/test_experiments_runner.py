@@ -82,10 +82,15 @@ def test_dask_backend_runs_a_two_job_sweep(tmp_path):
     assert json.loads(result_path(tmp_path, jobs[1]).read_text())["metrics"]["success_all"] == 12.0
 
 
-def test_reference_results_fall_back_to_the_quick_run():
+def test_the_committed_reference_results_are_the_full_profile():
+    from ultra_lite.experiments.registry import TABLES
     from ultra_lite.experiments.runner import reference_results_dir
-    from ultra_lite.world.scene import DATA_DIR
 
     ref = reference_results_dir()
-    expected = "full" if (DATA_DIR / "results" / "full" / "jobs").is_dir() else "quick"
-    assert ref.name == expected and len(load_results(ref)) >= 5
+    results = load_results(ref)
+    assert ref.name == "full" and {r["profile"] for r in results} == {"full"}
+    seeds = {}
+    for r in results:
+        seeds.setdefault(r["method_key"], set()).add(r["seed"])
+    assert set(seeds) == set(TABLES["all"])  # both tables and both figures
+    assert all(len(s) >= 3 for s in seeds.values())  # three seeds or more, every method

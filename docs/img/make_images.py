@@ -1,6 +1,6 @@
 """Regenerate the README pictures in docs/img/ from a real run (``ultra-lite reproduce`` output).
 
-    python docs/img/make_images.py --run data/results/quick
+    python docs/img/make_images.py --run data/results/full
 
 Every picture is drawn from that directory's result files and checkpoints — nothing synthetic:
 
@@ -21,14 +21,8 @@ import argparse
 import sys
 from pathlib import Path
 
-import torch
-
-from ultra_lite.algos.transfer import evaluate
-from ultra_lite.experiments.methods import make_policy
-from ultra_lite.experiments.profiles import get_profile
-from ultra_lite.experiments.registry import get_method
+from ultra_lite.algos.transfer import evaluate, load_policy
 from ultra_lite.render.camera import Camera
-from ultra_lite.runs import load_checkpoint
 from ultra_lite.viz import figures as F
 from ultra_lite.viz.rollouts import subpolicy_records
 from ultra_lite.world.scene import load_scene
@@ -37,15 +31,12 @@ OUT = Path(__file__).resolve().parent
 FIG4_SCENES = ("kitchen_01", "living_room_03", "bedroom_00", "bathroom_03")
 
 
-def ultra_policy(job_dir: Path, profile: str):
-    """ULTRA's transferred policy (its best validation checkpoint) from a job directory."""
-    ckpts = sorted((job_dir / "checkpoints").glob("transfer_*.pt"))
-    if not ckpts:
-        raise FileNotFoundError(f"{job_dir}: no transfer checkpoint")
-    state, _ = load_checkpoint(ckpts[-1], {"kind": "transfer"})
-    policy = make_policy(get_method("ultra"), get_profile(profile), torch.Generator().manual_seed(0))
-    policy.load_state_dict(state["best_policy"])
-    return policy
+def ultra_policy(job_dir: Path):
+    """ULTRA's transferred policy (its best validation checkpoint, ``transfer_best``) from a job directory."""
+    best = job_dir / "checkpoints" / "transfer_best.pt"
+    if not best.is_file():
+        raise FileNotFoundError(f"{best}: no transfer checkpoint")
+    return load_policy(best)[0]
 
 
 def main(argv=None) -> int:
@@ -76,7 +67,7 @@ def main(argv=None) -> int:
     fig.suptitle("Tasks proposed by ULTRA's generator (start to s*), darker = later" + tag, fontsize=11)
     F.save_figure(fig, OUT / "curriculum.png", close=True)
 
-    policy = ultra_policy(job_dir, profile)
+    policy = ultra_policy(job_dir)
     sub = subpolicy_records(policy, FIG4_SCENES, steps=16)
     fig = F.plot_subpolicy_grid(sub)
     fig.suptitle("ULTRA's sub-policies, each run alone for 16 steps from the same start" + tag, fontsize=11)

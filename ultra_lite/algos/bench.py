@@ -108,15 +108,29 @@ def learner_only(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20,
     return _train(replay, policy, params, updates, rollout_steps, seed)
 
 
-def _worker(args) -> float:
-    return end_to_end(*args)
+def _worker(args, barrier, results) -> None:
+    num_envs, updates, rollout_steps, mode, seed = args
+    env, policy, params = _setup(num_envs, seed, mode)
+    _train(env, policy, params, 2, rollout_steps, seed)  # warm-up, as end_to_end
+    barrier.wait()  # both processes time the same window (not one's training against the other's set-up)
+    results.put((seed, _train(env, policy, params, updates, rollout_steps, seed)))
 
 
 def two_processes(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint") -> list[float]:
-    """End-to-end frames/s of two worker processes running at the same time (one each)."""
+    """End-to-end frames/s of two worker processes training at the same time (one each). Each
+    sets up and warms up on its own; a barrier then starts both timed windows together."""
     ctx = mp.get_context("spawn")
-    with ctx.Pool(2) as pool:
-        return pool.map(_worker, [(num_envs, updates, rollout_steps, mode, s) for s in (0, 1)])
+    barrier, results = ctx.Barrier(2), ctx.Queue()
+    procs = [ctx.Process(target=_worker, args=((num_envs, updates, rollout_steps, mode, s), barrier, results))
+             for s in (0, 1)]
+    for q in procs:
+        q.start()
+    try:
+        out = dict(results.get(timeout=600) for _ in procs)
+    finally:
+        for q in procs:
+            q.join(timeout=60)
+    return [out[s] for s in (0, 1)]
 
 
 def bench_train(quick: bool = False, num_envs: int = 16, rollout_steps: int = 20, modes=("joint", "master")) -> dict:

@@ -1,4 +1,5 @@
-"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``full``.
+"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``full``
+(the committed reference results) and ``long`` (ten times the per-job budgets).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 
@@ -97,6 +98,10 @@ PROFILES: dict[str, Profile] = {
     # every table and figure at three seeds in about 150 minutes on two cores
     "full": Profile("full", num_envs=16, rollout_steps=20, pretrain_frames=97_280, transfer_updates=300,
                     val_every=75, val_episodes=200, test_episodes=0, curve_points=15, default_seeds=3),
+    # ten times the per-job budgets (~1 M pre-training + ~1 M meta-testing frames): does more data
+    # change the picture? About 20 minutes an ULTRA job, 11 an A3C job, on one core.
+    "long": Profile("long", num_envs=16, rollout_steps=20, pretrain_frames=972_800, transfer_updates=3000,
+                    val_every=300, val_episodes=200, test_episodes=0, curve_points=15),
 }
 
 

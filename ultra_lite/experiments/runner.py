@@ -36,12 +36,11 @@ class Job:
 
 
 def reference_results_dir() -> Path:
-    """The committed reference results the notebooks read: ``data/results/full`` once it holds
-    jobs, else ``data/results/quick`` (the quick profile, one seed)."""
+    """The committed reference results the notebooks and README read: ``data/results/full``
+    (``ultra-lite reproduce all --profile full``, copied by ``scripts/commit_results.py``)."""
     from ultra_lite.world.scene import DATA_DIR
 
-    full = DATA_DIR / "results" / "full"
-    return full if (full / "jobs").is_dir() else DATA_DIR / "results" / "quick"
+    return DATA_DIR / "results" / "full"
 
 
 def result_path(out_dir: Path, job: Job) -> Path:

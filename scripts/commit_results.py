@@ -1,0 +1,65 @@
+"""Copy an ``ultra-lite reproduce`` output directory into the repository, without the bulk.
+
+    python scripts/commit_results.py runs/full data/results/full
+
+Everything that makes the tables, figures and claims is copied as is: ``jobs/*.json`` (each
+job's metrics, config, seed, versions and git commit), the tables, figures and ``summary.md``,
+and per job its ``config.json``, ``provenance.json``, ``test.json`` (every test episode's record)
+and logs (``*.jsonl``). Of the checkpoints only what the notebooks and README pictures read is
+kept: ULTRA's meta-trained θ (``ultra__seed*/checkpoints/pretrain_final.*``) and seed 0's
+transferred policy (``ultra__seed0/checkpoints/transfer_best.*``). The rest (intermediate
+checkpoints, every other method's weights: ~10 MB a job) is left out, and listed in
+``DST/LEFT_OUT.txt``. A rerun of the same command recreates it, bit for bit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+KEEP_CHECKPOINTS = {
+    "pretrain_final": lambda job: job.startswith("ultra__seed"),
+    "transfer_best": lambda job: job == "ultra__seed0",
+}
+
+
+def keep(rel: Path) -> bool:
+    """Whether ``rel`` (a path inside the reproduce directory) is copied."""
+    parts = rel.parts
+    if "checkpoints" not in parts:
+        return True
+    if len(parts) != 4 or parts[0] != "runs" or parts[2] != "checkpoints":
+        return False  # e.g. runs/JOB/pretrain/checkpoints/...: Algorithm 1's intermediate state
+    rule = KEEP_CHECKPOINTS.get(Path(parts[3]).stem)
+    return bool(rule and rule(parts[1]))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("src", type=Path)
+    ap.add_argument("dst", type=Path)
+    a = ap.parse_args(argv)
+    if not (a.src / "jobs").is_dir():
+        print(f"{a.src}: not a reproduce output directory (no jobs/)", file=sys.stderr)
+        return 1
+    if a.dst.exists():
+        shutil.rmtree(a.dst)
+    left_out = []
+    for path in sorted(p for p in a.src.rglob("*") if p.is_file()):
+        rel = path.relative_to(a.src)
+        if keep(rel):
+            (a.dst / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, a.dst / rel)
+        else:
+            left_out.append(f"{rel}\t{path.stat().st_size}")
+    (a.dst / "LEFT_OUT.txt").write_text("files of the run not committed (path, bytes); rerun to recreate\n"
+                                        + "\n".join(left_out) + "\n")
+    size = sum(p.stat().st_size for p in a.dst.rglob("*") if p.is_file())
+    print(f"copied {a.src} -> {a.dst}: {size / 1e6:.1f} MB; left out {len(left_out)} files")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
