@@ -1,0 +1,37 @@
+"""scripts/commit_results.py keeps the figures and the checkpoints the notebooks read, nothing else."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("commit_results", ROOT / "scripts" / "commit_results.py")
+commit_results = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(commit_results)
+
+
+def test_keep_rules():
+    keep = commit_results.keep
+    assert keep(Path("jobs/ultra__seed0.json")) and keep(Path("table1.md"))
+    assert keep(Path("runs/a3c__seed1/test.json")) and keep(Path("runs/ultra__seed2/pretrain/meta_train.jsonl"))
+    assert keep(Path("runs/ultra__seed2/checkpoints/pretrain_final.pt"))
+    assert keep(Path("runs/ultra__seed0/checkpoints/transfer_best.json"))
+    assert not keep(Path("runs/ultra__seed1/checkpoints/transfer_best.pt"))
+    assert not keep(Path("runs/ultra_k4__seed0/checkpoints/pretrain_final.pt"))
+    assert not keep(Path("runs/ultra__seed0/checkpoints/transfer_000004.pt"))
+    assert not keep(Path("runs/ultra__seed0/pretrain/checkpoints/meta_train_000038.pt"))
+
+
+def test_copy_lists_what_it_left_out(tmp_path):
+    src, dst = tmp_path / "run", tmp_path / "committed"
+    files = {"jobs/a3c__seed0.json": "{}", "runs/a3c__seed0/test.json": "{}",
+             "runs/a3c__seed0/checkpoints/transfer_000300.pt": "x" * 10}
+    for rel, text in files.items():
+        (src / rel).parent.mkdir(parents=True, exist_ok=True)
+        (src / rel).write_text(text)
+    assert commit_results.main([str(src), str(dst)]) == 0
+    assert json.loads((dst / "jobs/a3c__seed0.json").read_text()) == {}
+    assert (dst / "runs/a3c__seed0/test.json").is_file()
+    assert not (dst / "runs/a3c__seed0/checkpoints").exists()
+    assert "runs/a3c__seed0/checkpoints/transfer_000300.pt\t10" in (dst / "LEFT_OUT.txt").read_text()
+    assert commit_results.main([str(tmp_path / "nothing"), str(dst)]) == 1
