@@ -136,6 +136,20 @@ def test_report_states_failures_and_appends_without_markers(tmp_path):
     assert "**spl_gain: does not hold.**" in text and "**ordering: does not hold.**" in text
 
 
+def test_report_writes_a_named_section_and_leaves_the_main_one(tmp_path, capsys):
+    d = _paper_like(tmp_path, ultra_wins=False)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# Title\n\n{START}\nold main\n{END}\n\n<!-- long:start -->\nold long\n<!-- long:end -->\n")
+    assert main(["report", "--results", str(d), "--readme", str(readme), "--section", "long"]) == 0
+    text = readme.read_text()
+    assert "old main" in text and "old long" not in text and "**spl_gain: does not hold.**" in text
+    assert text.index("<!-- long:start -->") < text.index("**spl_gain") < text.index("<!-- long:end -->")
+    assert main(["report", "--results", str(d), "--readme", str(readme), "--section", "long", "--check"]) == 0
+    # A section whose markers are missing is an error naming them, and the README is untouched.
+    assert main(["report", "--results", str(d), "--readme", str(readme), "--section", "other"]) == 2
+    assert "<!-- other:start -->" in capsys.readouterr().err and readme.read_text() == text
+
+
 def test_report_without_results_is_a_clear_error(tmp_path, capsys):
     readme = tmp_path / "README.md"
     readme.write_text("# Title\n")

@@ -49,6 +49,9 @@ def register(subparsers) -> None:
     r.add_argument("--results", default="data/results/full", help="a reproduce output directory")
     r.add_argument("--readme", default="README.md", help="the README to rewrite")
     r.add_argument("--check", action="store_true", help="only say whether the README is up to date (exit 1 if not)")
+    r.add_argument("--section", default="results",
+                   help="the README section to write, between <!-- SECTION:start --> and <!-- SECTION:end --> "
+                        "(default results)")
     r.set_defaults(func=cmd_report)
 
 
@@ -89,11 +92,11 @@ def cmd_report(args) -> int:
     from ultra_lite.experiments.report import update_readme
 
     try:
-        changed = update_readme(Path(args.results), Path(args.readme), check=args.check)
+        changed = update_readme(Path(args.results), Path(args.readme), check=args.check, section=args.section)
     except (ValueError, FileNotFoundError) as e:
         return _fail(str(e))
     if args.check:
-        print(f"{args.readme}: {'out of date' if changed else 'up to date'}")
+        print(f"{args.readme} ({args.section}): {'out of date' if changed else 'up to date'}")
         return 1 if changed else 0
-    print(f"{'rewrote' if changed else 'unchanged'}: the results section of {args.readme}")
+    print(f"{'rewrote' if changed else 'unchanged'}: the {args.section} section of {args.readme}")
     return 0

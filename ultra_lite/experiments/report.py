@@ -349,22 +349,32 @@ def readme_section(results_dir: Path, readme: Path) -> str:
     return results_markdown(results_dir, results, link_base=readme.parent, level=3)
 
 
-def update_readme(results_dir: Path, readme: Path, check: bool = False) -> bool:
-    """Replace the README's text between the results markers (appended under ``## Results`` when
-    the markers are absent). Returns whether the README changed (with ``check``: would change)."""
+def markers(section: str = "results") -> tuple[str, str]:
+    """The README's comment markers around a generated section (``results``: the main one)."""
+    if not section.replace("-", "").replace("_", "").isalnum():
+        raise ValueError(f"section={section!r}: use letters, digits, '-' or '_'")
+    return f"<!-- {section}:start -->", f"<!-- {section}:end -->"
+
+
+def update_readme(results_dir: Path, readme: Path, check: bool = False, section: str = "results") -> bool:
+    """Replace the README's text between the ``section`` markers (:func:`markers`; for the main
+    ``results`` section appended under ``## Results`` when the markers are absent). Returns
+    whether the README changed (with ``check``: would change)."""
     results_dir, readme = Path(results_dir), Path(readme)
     if not readme.is_file():
         raise FileNotFoundError(f"{readme}: no such README")
+    start, end = markers(section)
     text = readme.read_text()
-    body = f"{START}\n{readme_section(results_dir, readme)}{END}"
-    if START in text and END in text and text.index(START) < text.index(END):
-        new = text[: text.index(START)] + body + text[text.index(END) + len(END):]
-    elif START in text or END in text:
-        raise ValueError(f"{readme}: has only one of the markers {START} / {END}, or them in the wrong order")
-    else:
+    body = f"{start}\n{readme_section(results_dir, readme)}{end}"
+    if start in text and end in text and text.index(start) < text.index(end):
+        new = text[: text.index(start)] + body + text[text.index(end) + len(end):]
+    elif start in text or end in text:
+        raise ValueError(f"{readme}: has only one of the markers {start} / {end}, or them in the wrong order")
+    elif section == "results":
         new = text.rstrip("\n") + f"\n\n## Results\n\n{body}\n"
+    else:
+        raise ValueError(f"{readme}: no markers {start} / {end} to write the section {section!r} between")
     if check or new == text:
         return new != text
     atomic_write_text(readme, new)
     return True
-
