@@ -20,6 +20,7 @@ two processes >= 1.7x one.
 from __future__ import annotations
 
 import multiprocessing as mp
+import queue
 import time
 
 import numpy as np
@@ -125,11 +126,21 @@ def two_processes(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20
              for s in (0, 1)]
     for q in procs:
         q.start()
+    out: dict[int, float] = {}
     try:
-        out = dict(results.get(timeout=600) for _ in procs)
+        while len(out) < len(procs):
+            try:
+                seed, fps = results.get(timeout=5)
+                out[seed] = fps
+            except queue.Empty:
+                dead = [q for q in procs if not q.is_alive() and q.exitcode != 0]
+                if dead:
+                    raise RuntimeError(f"bench worker exited with code {dead[0].exitcode}") from None
     finally:
         for q in procs:
             q.join(timeout=60)
+            if q.is_alive():
+                q.terminate()
     return [out[s] for s in (0, 1)]
 
 
