@@ -81,7 +81,7 @@ def _paper_like(tmp_path, ultra_wins=True):
                 m = [v * 0.5 for v in m]
                 rise = 80
             jobs.append(_job(key, m, seed, curve=_curve(rise) if key != "random" else None))
-        for k, spl in ((4, 8.0), (5, 9.0), (6, 10.5), (8, 11.0), (9, 10.8), (10, 10.0)):
+        for k, spl in ((4, 8.0), (5, 9.0), (6, 10.0), (8, 10.5), (9, 10.3), (10, 10.0)):
             jobs.append(_job(f"ultra_k{k}", [20 + k, spl + jitter, 15, 6], seed))
     d = tmp_path / ("win" if ultra_wins else "lose")
     _write(d, jobs)
@@ -176,6 +176,12 @@ def test_a_win_within_noise_is_not_established(tmp_path):
     # The paper-like results separate clearly: established.
     cs = claims(load_results(_paper_like(tmp_path)))
     assert all(c.established for c in cs)
+    # A K sweep whose best SPL is at K = 7 only on the means (seeds scattered by ±1): not established.
+    sweep = [_job(f"ultra_k{k}" if k != 7 else "ultra", [(1.2 if k == 7 else 1.0) + d, (0.6 if k == 7 else 0.4) + d, 0, 0], s)
+             for k in (4, 5, 6, 7, 8, 9, 10) for s, d in enumerate((-1.0, 0.0, 1.0))]
+    _write(tmp_path / "sweep", sweep)
+    c = {c.key: c for c in claims(load_results(tmp_path / "sweep"))}["k_curve"]
+    assert c.holds and not c.established and "K = 7 against K = 4" in c.text
 
 
 def test_readme_results_section_is_what_report_writes(monkeypatch):

@@ -197,12 +197,18 @@ def claim_convergence(results: Sequence[dict]) -> Claim:
                  f"median; final reward ULTRA {final_u:.3f} vs best baseline {final_b:.3f}.")
 
 
-def claim_k_curve(results: Sequence[dict]) -> Claim:
-    paper = "Success and SPL rise from K=4 to K=7; beyond 7 success is flat and SPL drops (Figure 5)"
+def k_groups(results: Sequence[dict]) -> dict[int, list[dict]]:
+    """ULTRA's test metrics per number of sub-policies K (the K sweep, K = 7 being ULTRA's row)."""
     per_k: dict[int, list[dict]] = {}
     for r in results:
         if r.get("K") is not None and r["method"].split(" (K=")[0] == ULTRA:
             per_k.setdefault(int(r["K"]), []).append(r["metrics"])
+    return per_k
+
+
+def claim_k_curve(results: Sequence[dict]) -> Claim:
+    paper = "Success and SPL rise from K=4 to K=7; beyond 7 success is flat and SPL drops (Figure 5)"
+    per_k = k_groups(results)
     if not {4, 7} <= set(per_k) or len(per_k) < 3:
         return Claim("k_curve", paper, None, "the K sweep was not run (needs K = 4, 7 and more).")
     s = {k: float(np.mean([x["success_all"] for x in v])) for k, v in sorted(per_k.items())}
@@ -216,18 +222,55 @@ def claim_k_curve(results: Sequence[dict]) -> Claim:
     return Claim("k_curve", paper, rise and best, text)
 
 
-def separated(results: Sequence[dict], a: str, b: str, key: str) -> tuple[bool, str]:
-    """Whether methods ``a`` and ``b`` differ beyond noise on ``key``: at least two seeds each
-    and 95% confidence intervals that do not overlap. Returns the answer and why not."""
-    rs = by_method(results)
-    na, nb = len(rs.get(a, [])), len(rs.get(b, []))
-    if min(na, nb) < 2:
-        return False, f"{min(na, nb)} seed(s): no confidence interval"
-    ma, ha = mean_ci([r["metrics"][key] for r in rs[a]])
-    mb, hb = mean_ci([r["metrics"][key] for r in rs[b]])
+def separated_values(xa: Sequence[float], xb: Sequence[float]) -> tuple[bool, str]:
+    """Whether two samples (one value per seed) differ beyond noise: at least two values each and
+    95% confidence intervals that do not overlap. Returns the answer and why not."""
+    if min(len(xa), len(xb)) < 2:
+        return False, f"{min(len(xa), len(xb))} seed(s): no confidence interval"
+    ma, ha = mean_ci(xa)
+    mb, hb = mean_ci(xb)
     if abs(ma - mb) <= ha + hb:
         return False, f"the 95% intervals overlap ({ma:.2f} ± {ha:.2f} vs {mb:.2f} ± {hb:.2f})"
     return True, ""
+
+
+def separated(results: Sequence[dict], a: str, b: str, key: str) -> tuple[bool, str]:
+    """Whether methods ``a`` and ``b`` differ beyond noise on ``key`` (:func:`separated_values`)."""
+    rs = by_method(results)
+    return separated_values([r["metrics"][key] for r in rs.get(a, [])], [r["metrics"][key] for r in rs.get(b, [])])
+
+
+def k_curve_noise(results: Sequence[dict]) -> str | None:
+    """Why the K curve's shape could be noise (None when it is not): K = 7 against K = 4 on
+    Success and SPL, and K = 7's SPL against the next best K's."""
+    per_k = k_groups(results)
+    vals = {k: {key: [m[key] for m in ms] for key in ("success_all", "spl_all")} for k, ms in per_k.items()}
+    runner_up = max((k for k in vals if k != 7), key=lambda k: float(np.mean(vals[k]["spl_all"])))
+    checks = [(4, "success_all"), (4, "spl_all"), (runner_up, "spl_all")]
+    for k, key in checks:
+        ok, why = separated_values(vals[7][key], vals[k][key])
+        if not ok:
+            return f"K = 7 against K = {k} on {key}: {why}"
+    return None
+
+
+def convergence_noise(results: Sequence[dict]) -> str | None:
+    """Why ULTRA's faster convergence could be noise (None when it is not): each seed's
+    iteration to 90% of its rise, ULTRA's against the baselines' (pooled)."""
+    groups = by_method(results)
+
+    def per_seed(name):
+        out = []
+        for r in groups.get(name, []):
+            c = r.get("curve") or {}
+            if c.get("iterations") and c.get("reward"):
+                t = convergence_iteration(np.asarray(c["iterations"], float), np.asarray(c["reward"], float))
+                out.append(float(c["iterations"][-1]) if t is None else t)  # never rises: the last iteration
+        return out
+
+    base = [t for b in CONVERGENCE_BASELINES for t in per_seed(b)]
+    ok, why = separated_values(per_seed(ULTRA), base)
+    return None if ok else f"iterations to 90% of the rise, ULTRA's seeds against the baselines': {why}"
 
 
 def claims(results: Sequence[dict]) -> list[Claim]:
@@ -244,9 +287,11 @@ def claims(results: Sequence[dict]) -> list[Claim]:
             if why:
                 c.established = False
                 c.text += f" Not separable from noise: {why[0]}."
-        elif c.holds and c.key in ("convergence", "k_curve") and min(len(v) for v in by_method(results).values()) < 2:
-            c.established = False
-            c.text += " Not separable from noise: one seed, no confidence interval."
+        elif c.holds and c.key in ("convergence", "k_curve"):
+            why = convergence_noise(results) if c.key == "convergence" else k_curve_noise(results)
+            if why:
+                c.established = False
+                c.text += f" Not separable from noise: {why}."
     return out
 
 
