@@ -136,6 +136,16 @@ def test_report_states_failures_and_appends_without_markers(tmp_path):
     assert "**spl_gain: does not hold.**" in text and "**ordering: does not hold.**" in text
 
 
+def test_above_random_names_only_rows_whose_intervals_clear_random(tmp_path):
+    from ultra_lite.experiments.report import above_random
+    from ultra_lite.experiments.runner import load_results
+
+    assert "ULTRA (success_all, spl_all, success_l5, spl_l5)" in above_random(load_results(_paper_like(tmp_path)))
+    jobs = [_job(k, [1.0 + d, 0.5 + d, 0, 0], s) for k in ("random", "a3c") for s, d in enumerate((-0.5, 0, 0.5))]
+    _write(tmp_path / "flat", jobs)
+    assert above_random(load_results(tmp_path / "flat")).startswith("no row's 95% interval lies above")
+
+
 def test_report_writes_a_named_section_and_leaves_the_main_one(tmp_path, capsys):
     d = _paper_like(tmp_path, ultra_wins=False)
     readme = tmp_path / "README.md"
@@ -173,6 +183,12 @@ def test_a_win_within_noise_is_not_established(tmp_path):
     _write(tmp_path / "noisy", noisy)
     c = {c.key: c for c in claims(load_results(tmp_path / "noisy"))}["spl_gain"]
     assert not c.established and "intervals overlap" in c.text
+    # A loss within noise is "does not hold", and says that the loss is not shown either.
+    worse = [_job("a3c", [1.5, 0.72 + d, 0, 0], s) for s, d in enumerate((-0.3, 0.0, 0.3))]
+    worse += [_job("ultra", [1.5, 0.69 + d, 0, 0], s) for s, d in enumerate((-0.3, 0.0, 0.3))]
+    _write(tmp_path / "worse", worse)
+    c = {c.key: c for c in claims(load_results(tmp_path / "worse"))}["spl_gain"]
+    assert c.holds is False and "itself within noise" in c.text
     # The paper-like results separate clearly: established.
     cs = claims(load_results(_paper_like(tmp_path)))
     assert all(c.established for c in cs)

@@ -273,6 +273,25 @@ def convergence_noise(results: Sequence[dict]) -> str | None:
     return None if ok else f"iterations to 90% of the rise, ULTRA's seeds against the baselines': {why}"
 
 
+def above_random(results: Sequence[dict]) -> str:
+    """Which rows beat the random policy beyond noise (95% intervals apart), on which metrics."""
+    groups = by_method(results)
+    if "Random" not in groups:
+        return "Random was not run."
+    found = []
+    for name in groups:
+        if name == "Random":
+            continue
+        keys = [k for k in METRICS if separated(results, name, "Random", k)[0]
+                and np.mean([r["metrics"][k] for r in groups[name]]) > np.mean([r["metrics"][k] for r in groups["Random"]])]
+        if keys:
+            found.append(f"{name} ({', '.join(keys)})")
+    if not found:
+        return (f"no row's 95% interval lies above the random policy's on any metric ({len(groups) - 1} rows, "
+                f"{', '.join(METRICS)}).")
+    return "these rows lie above the random policy beyond noise: " + "; ".join(found) + "."
+
+
 def claims(results: Sequence[dict]) -> list[Claim]:
     """Every claim; one that holds only on means that noise could explain is marked not established."""
     m = means(results)
@@ -281,6 +300,10 @@ def claims(results: Sequence[dict]) -> list[Claim]:
     checks = {"ordering": ("success_all", "spl_all"), "spl_gain": ("spl_all",),
               "long_horizon": ("success_l5", "spl_l5")}
     for c in out:
+        if c.holds is False and c.key in ("spl_gain", "long_horizon") and ULTRA in m and A3C in m:
+            why = [w for key in checks[c.key] for ok, w in [separated(results, ULTRA, A3C, key)] if not ok]
+            if why:  # the paper's direction fails, but the opposite is not shown either
+                c.text += f" The difference from A3C is itself within noise: {why[0]}."
         if c.holds and c.key in checks:
             rivals = [r for r in TABLE1_ORDER if r != ULTRA and r in m] if c.key == "ordering" else [A3C]
             why = [w for key in checks[c.key] for r in rivals for ok, w in [separated(results, ULTRA, r, key)] if not ok]
@@ -355,7 +378,7 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         if (out_dir / name).is_file():
             rel = os.path.relpath(out_dir / name, link_base)
             parts.append(f"{h} {title}\n\n![{title}]({rel})\n")
-    lines = [f"{h} Which of the paper's claims hold here\n"]
+    lines = [f"{h} Which of the paper's claims hold here\n", f"- **above Random:** {above_random(results)}"]
     for c in claims(results):
         lines.append(f"- **{c.key}: {c.verdict}.** Paper: {c.paper}. Here: {c.text}")
     parts.append("\n".join(lines) + "\n")
