@@ -205,9 +205,14 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     from pathlib import Path
 
     from ultra_lite.cli import main
-    from ultra_lite.experiments.runner import reference_results_dir
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
 
     root = Path(__file__).resolve().parents[1]
     monkeypatch.chdir(root)  # the section names the results directory as the README's reader sees it
     results = str(reference_results_dir().relative_to(root))
     assert main(["report", "--results", results, "--readme", "README.md", "--check"]) == 0
+    # The ten-times-longer run's section, from data/results/long.
+    long = reference_results_dir().parent / "long"
+    assert {r["profile"] for r in load_results(long)} == {"long"}
+    assert main(["report", "--results", "data/results/long", "--readme", "README.md", "--section", "long",
+                 "--check"]) == 0

@@ -407,12 +407,11 @@ def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
     return written
 
 
-def readme_section(results_dir: Path, readme: Path) -> str:
+def readme_section(results_dir: Path, readme: Path, check: bool = False) -> str:
     results = load_results(results_dir)
     if not results:
         raise ValueError(f"{results_dir}: no finished jobs (expected {results_dir}/jobs/*.json)")
-    missing = [n for n in (FIG3, FIG5) if not (results_dir / n).is_file()]
-    if missing:
+    if not check and not (results_dir / FIG3).is_file():  # a check writes nothing
         write_figures(results_dir, results)
     return results_markdown(results_dir, results, link_base=readme.parent, level=3)
 
@@ -433,7 +432,7 @@ def update_readme(results_dir: Path, readme: Path, check: bool = False, section:
         raise FileNotFoundError(f"{readme}: no such README")
     start, end = markers(section)
     text = readme.read_text()
-    body = f"{start}\n{readme_section(results_dir, readme)}{end}"
+    body = f"{start}\n{readme_section(results_dir, readme, check)}{end}"
     if start in text and end in text and text.index(start) < text.index(end):
         new = text[: text.index(start)] + body + text[text.index(end) + len(end):]
     elif start in text or end in text:
