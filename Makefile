@@ -19,7 +19,7 @@ test: $(STAMP)
 	$(BIN)/ruff check ultra_lite tests scripts
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
-## make reproduce: the quick profile of Table 1 (one seed, about 15 minutes on two cores)
+## make reproduce: the quick profile of Table 1 (one seed, about 4 minutes on two cores, at most 15)
 reproduce: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/ultra-lite reproduce table1 --profile quick --seeds 1 --workers 2 --out runs/quick
 

@@ -102,7 +102,7 @@ if table1:
 else:
     print(f"No committed results: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
           "Until they are, this notebook shows the paper's numbers and a seconds-long rerun below;\n"
-          "`make reproduce` (about 15 minutes) gives Table 1 at the quick profile.")
+          "`make reproduce` (about 4 minutes) gives Table 1 at the quick profile.")
 
 
 # %%
