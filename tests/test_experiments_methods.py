@@ -64,6 +64,12 @@ def test_profiles_budgets_are_consistent():
         assert p.val_every <= p.transfer_updates
     assert PROFILES["full"].default_seeds >= 3
     assert PROFILES["full"].test_episodes == 0  # all 1000 fixed test episodes
+    # "long" is the full profile at ten times the per-job budgets, everything else equal
+    full, long = PROFILES["full"], PROFILES["long"]
+    assert long.pretrain_frames == 10 * full.pretrain_frames and long.ultra_tasks == 10 * full.ultra_tasks
+    assert long.transfer_updates == 10 * full.transfer_updates and long.val_every == 4 * full.val_every
+    assert (long.num_envs, long.rollout_steps, long.val_episodes, long.test_episodes, long.curve_points) == (
+        full.num_envs, full.rollout_steps, full.val_episodes, full.test_episodes, full.curve_points)
 
 
 def test_every_method_gets_the_same_budgets():
