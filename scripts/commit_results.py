@@ -9,7 +9,7 @@ and logs (``*.jsonl``). Of the checkpoints only what the notebooks and README pi
 kept: ULTRA's meta-trained θ (``ultra__seed*/checkpoints/pretrain_final.*``) and seed 0's
 transferred policy (``ultra__seed0/checkpoints/transfer_best.*``). The rest (intermediate
 checkpoints, every other method's weights: ~10 MB a job) is left out, and listed in
-``DST/LEFT_OUT.txt``. A rerun of the same command recreates it, bit for bit.
+``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them.
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import GeneratorPolicy, HierarchicalPolicy
-from ultra_lite.algos.a2c import A2CConfig, Episodes, Runner, a2c_loss, collect_rollout
+from ultra_lite.algos.a2c import A2CConfig, Episodes, Runner, a2c_loss, apply_gradients, collect_rollout
 from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
@@ -156,10 +156,7 @@ def whole_policy_optimizer(policy, config: PretrainConfig) -> torch.optim.Optimi
 def a2c_update(policy, optimizer: torch.optim.Optimizer, rollout, config: A2CConfig) -> dict:
     """One A2C step on a rollout; returns the logged losses."""
     loss, stats = a2c_loss(rollout, config, getattr(policy, "num_options", 0))
-    optimizer.zero_grad(set_to_none=True)
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_([p for g in optimizer.param_groups for p in g["params"]], config.max_grad_norm)
-    optimizer.step()
+    apply_gradients(loss, optimizer, [p for g in optimizer.param_groups for p in g["params"]], config.max_grad_norm)
     return stats
 
 

@@ -90,10 +90,13 @@ def _train(env, policy, params, updates: int, rollout_steps: int, seed: int) -> 
 
 
 def end_to_end(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint",
-               seed: int = 0) -> float:
-    """End-to-end training frames/s in this process."""
+               seed: int = 0, barrier=None) -> float:
+    """End-to-end training frames/s in this process; with ``barrier``, the timed window starts
+    once every party has set up and warmed up (:func:`two_processes`)."""
     env, policy, params = _setup(num_envs, seed, mode)
     _train(env, policy, params, 2, rollout_steps, seed)  # warm-up: allocator, caches
+    if barrier is not None:
+        barrier.wait()
     return _train(env, policy, params, updates, rollout_steps, seed)
 
 
@@ -110,11 +113,8 @@ def learner_only(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20,
 
 
 def _worker(args, barrier, results) -> None:
-    num_envs, updates, rollout_steps, mode, seed = args
-    env, policy, params = _setup(num_envs, seed, mode)
-    _train(env, policy, params, 2, rollout_steps, seed)  # warm-up, as end_to_end
-    barrier.wait()  # both processes time the same window (not one's training against the other's set-up)
-    results.put((seed, _train(env, policy, params, updates, rollout_steps, seed)))
+    # Both processes time the same window (not one's training against the other's set-up).
+    results.put((args[-1], end_to_end(*args, barrier=barrier)))
 
 
 def two_processes(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint") -> list[float]:

@@ -195,6 +195,16 @@ def transfer_optimizer(policy, config: TransferConfig) -> tuple[torch.optim.Opti
     return torch.optim.Adam(groups), [p for g in groups for p in g["params"]]
 
 
+def curve_reward(policy, config: TransferConfig, episodes: list[ObjectGoalEpisode] | None = None) -> float:
+    """One point of Figure 3's curve: the mean reward on the first ``curve_tasks`` validation
+    episodes (evenly spaced; ``episodes`` = that subset, when the caller already has it)."""
+    if episodes is None:
+        episodes = fixed_subset(load_episodes("val"), config.curve_tasks)
+    res = evaluate(policy, episodes, num_envs=config.eval_envs, seed=config.seed, image_size=config.image_size,
+                   trace=False)
+    return mean_reward(res["records"])
+
+
 def curve_updates(config: TransferConfig) -> list[int]:
     """Updates before which Figure 3's curve is evaluated: 0 (before meta-testing), ...,
     ``updates`` (the end); ``curve_points + 1`` evenly spaced values (none when 0)."""
@@ -225,8 +235,8 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
     env = BatchedObjectGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=TRAIN_MAX_STEPS,
                                width=size, height=size)
     num_periods = -(-config.updates // config.eval_every)
-    val_eps = fixed_subset(load_episodes("val"), config.val_episodes)
-    curve_eps = fixed_subset(load_episodes("val"), config.curve_tasks)
+    val_all = load_episodes("val")
+    val_eps, curve_eps = fixed_subset(val_all, config.val_episodes), fixed_subset(val_all, config.curve_tasks)
     curve_at = curve_updates(config)
     run = RunDir(out) if out is not None else None
     history, best, best_state, period0 = [], None, None, 0
@@ -247,10 +257,8 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
 
     def curve_point(u: int) -> None:
         if u in curve_at and u not in curve["iterations"]:
-            res = evaluate(policy, curve_eps, num_envs=config.eval_envs, seed=config.seed, image_size=size,
-                           trace=False)
             curve["iterations"].append(u)
-            curve["reward"].append(mean_reward(res["records"]))
+            curve["reward"].append(curve_reward(policy, config, curve_eps))
             curve["frames"].append(u * config.num_envs * config.a2c.rollout_steps)
 
     end = num_periods if stop_after is None else min(num_periods, stop_after)
@@ -294,7 +302,7 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
                          "fps": f"{fps:.0f}"})
         if run is not None:
             run.log("transfer", record)
-            old = [q for q in run.checkpoints.glob("transfer_[0-9]*.pt")]
+            old = list(run.checkpoints.glob("transfer_[0-9]*.pt"))
             path = save_checkpoint(run.checkpoint(f"transfer_{p + 1:06d}"),
                                    {"policy": policy.state_dict(), "optimizer": optimizer.state_dict(),
                                     "best_policy": best_state, "periods_done": p + 1, "curve": curve},

@@ -43,7 +43,7 @@ from ultra_lite.algos.baselines import (
 )
 from ultra_lite.algos.diayn import DIAYNConfig, pretrain_diayn
 from ultra_lite.algos.icm import ICMConfig, pretrain_icm
-from ultra_lite.algos.transfer import curve_updates, evaluate, fixed_subset, mean_reward, train_master
+from ultra_lite.algos.transfer import curve_reward, curve_updates, evaluate, fixed_subset, train_master
 from ultra_lite.algos.ultra import meta_train
 from ultra_lite.envs.metrics import summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
@@ -217,9 +217,7 @@ def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path 
     cfg = transfer_config(spec, prof, seed)
     if spec.transfer == "none":  # Random: nothing learns; its curve is flat by construction
         at = curve_updates(cfg)
-        eps = fixed_subset(load_episodes("val"), cfg.curve_tasks)
-        r = mean_reward(evaluate(policy, eps, num_envs=cfg.eval_envs, seed=seed, image_size=cfg.image_size,
-                                 trace=False)["records"])
+        r = curve_reward(policy, cfg)
         return {"curve": {"iterations": at, "reward": [r] * len(at), "frames": [0] * len(at)},
                 "validation": [], "frames": 0, "best_update": 0}
     res = train_master(policy, cfg, run_dir, progress=False)
