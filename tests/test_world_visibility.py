@@ -40,6 +40,13 @@ def test_beyond_the_visibility_distance_is_not_visible():
     assert seen(scene, max_dist=1.5)
 
 
+def test_the_default_visibility_distance_is_ai2thors():
+    """1.5 m (AI2-THOR's maxVisibleDistance, which SAVN keeps): a lamp 1.25 m ahead is visible by
+    default, one 1.6 m ahead is not."""
+    assert "Lamp_0" in visible_instances(rect_scene(4.0, 4.0, objects=(lamp(2.25),)), (*CAM, 0, 0))
+    assert "Lamp_0" not in visible_instances(rect_scene(4.0, 4.0, objects=(lamp(2.6),)), (*CAM, 0, 0))
+
+
 def test_behind_a_wall_is_not_visible():
     wall = ((1.4, 1.0), (1.4, 3.0))
     assert not seen(rect_scene(4.0, 4.0, objects=(lamp(1.75),), extra_walls=(wall,)))

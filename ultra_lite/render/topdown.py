@@ -11,7 +11,7 @@ uint8 ``(size, size, 3)`` image, north (+y) up, east (+x) right:
 * ``path``: a polyline through the poses' positions, each step coloured by ``options`` (an option /
   sub-policy index per step, colour ``OPTION_COLORS[k % len(OPTION_COLORS)]``) or blue without;
 * ``pose``: the agent as a disc (radius 0.2 m) with a heading tick and a faint 90-degree view wedge
-  reaching the visibility distance (1 m).
+  reaching the visibility distance (1.5 m).
 
 Coordinates: :func:`world_to_pixel` gives the :class:`WorldToPixel` transform used for everything:
 continuous pixel coordinates ``(col, row)`` where pixel ``(r, c)`` covers ``[c, c+1) x [r, r+1)``.

@@ -14,7 +14,9 @@ category (``TARGETS``) stand on furniture or on the floor. An attempt is kept on
 * the reachable positions are within ``REACHABLE_RANGE`` and at least ``MIN_CONNECTED`` of the
   free positions are in the reachable component (furniture does not cut the room in two);
 * there are at least 3 target classes, some on furniture and some on the floor;
-* every target instance is visible (:mod:`.visibility`) from at least one reachable pose;
+* every target instance is visible (:mod:`.visibility`) from at least one reachable pose, within
+  ``ACCEPT_VISIBILITY`` = 1.0 m (stricter than the success test's 1.5 m, so a scene accepted here
+  is also fine for the env; 1.0 m is the value the committed scenes were generated with);
 
 otherwise the generator draws again from the same random stream. Apartments join one room of each
 category, in a 2x2 block, by doorways 0.9 m wide.
@@ -47,6 +49,8 @@ APARTMENT_REACHABLE_MIN_PER_ROOM = 30
 MIN_CONNECTED = 0.9
 """Share of the free positions that must be reachable."""
 MAX_ATTEMPTS = 200
+ACCEPT_VISIBILITY = 1.0
+"""Visibility distance (m) of the acceptance test: every target must be seen this close from some pose."""
 DOOR_WIDTH_CM = 90
 
 _GRID_CM = round(GRID * 100)  # 25
@@ -649,7 +653,7 @@ def scene_problems(scene: Scene, graph: PoseGraph | None = None) -> list[str]:
         problems.append(f"only {n} of {len(graph.free_cells)} free positions are connected")
     if not problems:
         objects = list(scene.objects)
-        seen = visibility_table(scene, graph.positions * GRID, objects).any(axis=(0, 1, 2))
+        seen = visibility_table(scene, graph.positions * GRID, objects, ACCEPT_VISIBILITY).any(axis=(0, 1, 2))
         problems += [f"{o.id} is visible from no reachable pose" for o, s in zip(objects, seen) if not s]
     return problems
 

@@ -125,5 +125,8 @@ CAMERA_HEIGHT = 1.5
 """Camera height above the floor in metres (AI2-THOR's agent camera is at about 1.5 m)."""
 FOV_DEG = 90.0
 """Horizontal and vertical field of view of the square egocentric camera, degrees."""
-VISIBILITY_DISTANCE = 1.0
-"""Default distance in metres within which a target instance counts as visible (AI2-THOR's 1.0 m)."""
+VISIBILITY_DISTANCE = 1.5
+"""Default distance in metres within which a target instance counts as visible: AI2-THOR's
+``maxVisibleDistance`` of 1.5 m, which SAVN (and so ULTRA) did not override. Before it was 1.0 m;
+AI2-THOR's own source notes the change from 1.0 to 1.5 "to account for objects randomly spawned
+far away on tables/countertops". environment.md, "Goals and success"."""

@@ -3,7 +3,7 @@
 An instance is visible from a pose when at least one of its *sample points* passes all of:
 
 1. **Distance**: the floor-plane distance from the camera (at the pose's x, y) to the point is at
-   most ``max_dist`` (default ``VISIBILITY_DISTANCE`` = 1.0 m, AI2-THOR's default).
+   most ``max_dist`` (default ``VISIBILITY_DISTANCE`` = 1.5 m, AI2-THOR's default).
 2. **Horizontal FOV**: the bearing to the point is within +-45 degrees of the heading.
 3. **Vertical FOV**: some part of the object's vertical extent [z base, z top] above that point
    lies within +-45 degrees of the camera's pitch (camera at ``CAMERA_HEIGHT``; positive
