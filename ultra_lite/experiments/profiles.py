@@ -17,9 +17,9 @@ Curiosity 419 s, DIAYN 388 s, ULTRA 252 s, A3C 196 s, Random 4 s; each job's ``w
 ``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
 frames = 38 Algorithm-1 tasks of (W + J) x T x B = 2,560; 300 meta-testing updates = 96,000
 frames) and adds all 1000 test episodes, 200 validation episodes, Table 2, the K sweep and three
-seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 46 min
-04 s (92 job-minutes; a one-process training run shared the machine for ten of them); its output
-is ``data/results/full``. On this machine these budgets are far below the paper's: every method
+seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 34 min
+04 s on the idle machine (68 job-minutes; session 3, commit f6fc85e); its output is
+``data/results/full``. On this machine these budgets are far below the paper's: every method
 is still within noise of Random after them (see the README's Results), so the tables measure the
 pipeline more than the methods. ``long`` multiplies both budgets by ten; scale them further on a
 bigger machine (``--backend dask``).
