@@ -172,7 +172,7 @@ ax.set_title("where MoveAhead collides");
 #   needed — this is what makes meta-training *unsupervised*.
 # * **Object goal** (meta-testing, `UltraLite/ObjectGoal-v0`): the goal is a class, given as its
 #   index and a word vector; Done while an instance is *visible* — in view, unoccluded, within
-#   1.0 m — is a success.
+#   1.5 m (AI2-THOR's default) — is a success.
 
 # %%
 env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array")
