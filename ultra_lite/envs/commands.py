@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -12,6 +13,8 @@ def register(sub) -> None:
     p.add_argument("--scene", default=None, help="scene id (default: the largest training scene)")
     p.add_argument("--quick", action="store_true", help="shorter timings")
     p.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
+    p.add_argument("--num-envs", type=_positive_int, default=16,
+                   help="train: envs per update, B (default 16, what every training profile uses)")
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("demo", help="walk one object-goal episode along its shortest path; print L and SPL; write PNGs")
@@ -19,6 +22,16 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/demo"))
     p.set_defaults(func=_demo)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--num-envs={text!r}: expected a whole number >= 1")
+    return value
 
 
 def _bench(args) -> int:
@@ -35,7 +48,7 @@ def _bench(args) -> int:
         from ultra_lite.algos.bench import bench_train
         from ultra_lite.algos.bench import format_report as fmt_train
 
-        results["train"] = bench_train(quick=args.quick)
+        results["train"] = bench_train(quick=args.quick, num_envs=args.num_envs)
         print(fmt_train(results["train"]))
     if args.json:
         atomic_write_json(args.json, {"results": results, "provenance": provenance()})
