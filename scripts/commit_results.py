@@ -8,7 +8,8 @@ and per job its ``config.json``, ``provenance.json``, ``test.json`` (every test 
 and logs (``*.jsonl``). Of the checkpoints only what the notebooks and README pictures read is
 kept: ULTRA's meta-trained θ (``ultra__seed*/checkpoints/pretrain_final.*``) and seed 0's
 transferred policy (``ultra__seed0/checkpoints/transfer_best.*``). The rest (intermediate
-checkpoints, every other method's weights: ~10 MB a job) is left out, and listed in
+checkpoints, every other method's weights: ~10 MB a job) and ``stale/`` (results of older code
+that the runner kept aside) are left out, and listed in
 ``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them.
 """
 
@@ -28,6 +29,8 @@ KEEP_CHECKPOINTS = {
 def keep(rel: Path) -> bool:
     """Whether ``rel`` (a path inside the reproduce directory) is copied."""
     parts = rel.parts
+    if parts[0] == "stale":
+        return False  # results of other code, kept aside by the runner
     if "checkpoints" not in parts:
         return True
     if len(parts) != 4 or parts[0] != "runs" or parts[2] != "checkpoints":

@@ -20,6 +20,8 @@ def test_keep_rules():
     assert not keep(Path("runs/ultra_k4__seed0/checkpoints/pretrain_final.pt"))
     assert not keep(Path("runs/ultra__seed0/checkpoints/transfer_000004.pt"))
     assert not keep(Path("runs/ultra__seed0/pretrain/checkpoints/meta_train_000038.pt"))
+    assert keep(Path("runs/ultra__seed0/fingerprint.txt"))
+    assert not keep(Path("stale/0123456789abcdef/jobs/ultra__seed0.json"))
 
 
 def test_copy_lists_what_it_left_out(tmp_path):

@@ -94,3 +94,63 @@ def test_the_committed_reference_results_are_the_full_profile():
         seeds.setdefault(r["method_key"], set()).add(r["seed"])
     assert set(seeds) == set(TABLES["all"])  # both tables and both figures
     assert all(len(s) >= 3 for s in seeds.values())  # three seeds or more, every method
+
+
+def test_finished_jobs_of_other_code_are_run_again_and_kept_aside(tmp_path, capsys):
+    jobs = [Job("dd", s, "smoke") for s in range(2)]
+    run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False, fingerprint="aaaa")
+    old = result_path(tmp_path, jobs[0]).read_text()
+    assert json.loads(old)["fingerprint"] == "aaaa"
+    assert (tmp_path / "runs" / jobs[0].key / "fingerprint.txt").read_text() == "aaaa\n"
+    # the same code: nothing reruns
+    run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False, fingerprint="aaaa")
+    assert all((tmp_path / "runs" / j.key / "calls").read_text() == "1" for j in jobs)
+    # other code: every job reruns from scratch; the old results and run dirs are moved, not lost
+    res = run_sweep(jobs, counting_job, tmp_path, workers=1, progress=True, fingerprint="bbbb")
+    assert [r["fingerprint"] for r in res] == ["bbbb", "bbbb"]
+    assert all((tmp_path / "runs" / j.key / "calls").read_text() == "1" for j in jobs)  # a fresh run dir
+    stale = tmp_path / "stale" / "aaaa"
+    assert (stale / "jobs" / f"{jobs[0].key}.json").read_text() == old
+    assert (stale / "runs" / jobs[0].key / "calls").read_text() == "1"
+    captured = capsys.readouterr()
+    assert "2 finished jobs were made by other code or data (dd__seed0, dd__seed1)" in captured.out + captured.err
+
+
+def test_a_half_finished_job_of_other_code_starts_afresh(tmp_path):
+    job = Job("ee", 0, "smoke")
+    run_dir = tmp_path / "runs" / job.key
+    run_dir.mkdir(parents=True)
+    (run_dir / "checkpoint.pt").write_text("made by older code")  # no fingerprint.txt: unknown code
+    (run_dir / "calls").write_text("5")
+    run_sweep([job], counting_job, tmp_path, workers=1, progress=False, fingerprint="cccc")
+    assert (run_dir / "calls").read_text() == "1" and not (run_dir / "checkpoint.pt").exists()
+    assert (tmp_path / "stale" / "unknown" / "runs" / job.key / "checkpoint.pt").read_text() == "made by older code"
+
+
+def test_a_result_without_a_fingerprint_is_stale(tmp_path):
+    job = Job("ff", 0, "smoke")
+    (tmp_path / "jobs").mkdir()
+    result_path(tmp_path, job).write_text(json.dumps({"method": "FF", "seed": 0, "metrics": {}}))
+    res = run_sweep([job], counting_job, tmp_path, workers=1, progress=False, fingerprint="dddd")
+    assert res[0]["fingerprint"] == "dddd" and res[0]["metrics"]["success_all"] == 2.0
+    assert (tmp_path / "stale" / "unknown" / "jobs" / f"{job.key}.json").is_file()
+
+
+def test_the_code_fingerprint_follows_the_source_and_the_data(tmp_path):
+    from ultra_lite.provenance import code_fingerprint
+
+    (tmp_path / "ultra_lite").mkdir()
+    (tmp_path / "ultra_lite" / "a.py").write_text("x = 1\n")
+    (tmp_path / "ultra_lite" / "notes.txt").write_text("not code")
+    (tmp_path / "data" / "episodes").mkdir(parents=True)
+    (tmp_path / "data" / "episodes" / "val.json").write_text("[]")
+    fp = code_fingerprint(tmp_path)
+    assert len(fp) == 16 and code_fingerprint(tmp_path) == fp
+    (tmp_path / "ultra_lite" / "notes.txt").write_text("still not code")
+    assert code_fingerprint(tmp_path) == fp
+    (tmp_path / "data" / "episodes" / "val.json").write_text("[1]")
+    fp2 = code_fingerprint(tmp_path)
+    assert fp2 != fp
+    (tmp_path / "ultra_lite" / "a.py").write_text("x = 2\n")
+    assert code_fingerprint(tmp_path) not in (fp, fp2)
+    assert code_fingerprint() == code_fingerprint()  # the real tree

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform
@@ -22,6 +23,25 @@ def git_commit(root: Path = ROOT) -> str:
         return sha + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+
+
+FINGERPRINTED = ("ultra_lite", "data/episodes", "data/scenes", "data/embeddings", "data/splits.json")
+"""What a job's result depends on, besides its seed and settings: the package's Python source and
+the data it reads (fixed episodes, scenes, word vectors, splits)."""
+
+
+def code_fingerprint(root: Path = ROOT) -> str:
+    """A short hash (16 hex digits) of every file in :data:`FINGERPRINTED` (``.py`` files only
+    under ``ultra_lite``): it changes whenever the code or the data a result depends on changes,
+    committed or not. The sweep runner reuses a finished job only under the same fingerprint."""
+    h = hashlib.sha256()
+    for rel in FINGERPRINTED:
+        base = root / rel
+        files = sorted(base.rglob("*.py" if rel == "ultra_lite" else "*")) if base.is_dir() else [base]
+        for f in files:
+            if f.is_file() and "__pycache__" not in f.parts:
+                h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 def versions() -> dict[str, str]:

@@ -2,7 +2,8 @@
 
 ``reproduce TABLE --profile P --seeds N --workers W --backend local|dask [--scheduler ADDR] --out DIR``
 runs one job per (method, seed) (``experiments.runner``; resumable: rerun the same command after an
-interruption), then writes into DIR: ``jobs/*.json`` (per-job results), ``table1.md``/``.csv`` and
+interruption; a job finished by other code or data is run again, its old files kept in
+``DIR/stale/``), then writes into DIR: ``jobs/*.json`` (per-job results), ``table1.md``/``.csv`` and
 ``table2.md``/``.csv`` (for the tables whose rows were run), ``fig3_learning_curves.png``,
 ``fig5_k_sweep.png`` (when those jobs are there) and ``summary.md``.
 

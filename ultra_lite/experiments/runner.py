@@ -3,6 +3,10 @@
 * **Resumable.** A finished job's result is written atomically to ``OUT/jobs/<key>__seed<k>.json``
   and never recomputed; an unfinished job keeps its checkpoints in ``OUT/runs/<key>__seed<k>/``
   and resumes from them. Stop the sweep at any moment and rerun the same command.
+* **Never stale.** Every result and run directory records the code fingerprint it was made with
+  (:func:`~ultra_lite.provenance.code_fingerprint`: the package's source and the data it reads).
+  A finished or half-finished job made by other code or data is run again, and its old files are
+  moved, not deleted, to ``OUT/stale/<old fingerprint>/``.
 * **Backends.** ``local``: a process pool, one torch thread per process. ``dask``: the same jobs
   on a Dask distributed cluster (``--scheduler ADDRESS``, or a LocalCluster on 127.0.0.1).
 * **Progress.** One overall bar, and a line per finished job with its figures.
@@ -12,6 +16,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import shutil
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -20,7 +25,7 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from ultra_lite.provenance import atomic_write_json, provenance
+from ultra_lite.provenance import atomic_write_json, code_fingerprint, provenance
 
 
 @dataclass(frozen=True)
@@ -49,25 +54,45 @@ def result_path(out_dir: Path, job: Job) -> Path:
 
 def load_results(out_dir: Path) -> list[dict]:
     """Every finished job's result in ``out_dir`` (unreadable files are reported, not skipped silently)."""
-    out = []
-    for p in sorted((Path(out_dir) / "jobs").glob("*.json")):
-        try:
-            out.append(json.loads(p.read_text()))
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{p}: corrupt result file ({e.msg}); delete it to rerun that job") from None
-    return out
+    return [_read_result(p) for p in sorted((Path(out_dir) / "jobs").glob("*.json"))]
 
 
-def _run_one(job_fn: Callable, job: Job, out_dir: str) -> dict:
+def _read_result(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: corrupt result file ({e.msg}); delete it to rerun that job") from None
+
+
+FINGERPRINT_FILE = "fingerprint.txt"
+"""In each run directory: the code fingerprint its checkpoints were made with."""
+
+
+def _move_to_stale(out_dir: Path, path: Path, fingerprint: str | None) -> None:
+    """Move ``path`` (inside ``out_dir``) to ``out_dir/stale/<fingerprint>/`` at the same relative place."""
+    dest = out_dir / "stale" / (fingerprint or "unknown") / path.relative_to(out_dir)
+    if dest.exists():
+        shutil.rmtree(dest) if dest.is_dir() else dest.unlink()
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(path), str(dest))
+
+
+def _run_one(job_fn: Callable, job: Job, out_dir: str, fingerprint: str) -> dict:
     from ultra_lite.provenance import setup_torch
 
     setup_torch(1)
     t0 = time.time()
     run_dir = Path(out_dir) / "runs" / job.key
+    stamp = run_dir / FINGERPRINT_FILE
+    if run_dir.is_dir() and any(run_dir.iterdir()):
+        old = stamp.read_text().strip() if stamp.is_file() else None
+        if old != fingerprint:  # checkpoints of other code: start this job afresh
+            _move_to_stale(Path(out_dir), run_dir, old)
     run_dir.mkdir(parents=True, exist_ok=True)
+    stamp.write_text(fingerprint + "\n")
     res = job_fn(job.method, job.seed, job.profile, run_dir)
     res = {"method_key": job.method, "seed": job.seed, "profile": job.profile, **res,
-           "wall_time_s": round(time.time() - t0, 2), "provenance": provenance()}
+           "wall_time_s": round(time.time() - t0, 2), "fingerprint": fingerprint, "provenance": provenance()}
     atomic_write_json(result_path(Path(out_dir), job), res)
     return res
 
@@ -79,11 +104,12 @@ def _line(res: dict) -> str:
 
 
 def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int = 2, backend: str = "local",
-              scheduler: str | None = None, progress: bool = True) -> list[dict]:
-    """Run every job not yet finished in ``out_dir``; return all results of ``jobs``.
+              scheduler: str | None = None, progress: bool = True, fingerprint: str | None = None) -> list[dict]:
+    """Run every job not yet finished in ``out_dir`` under this code; return all results of ``jobs``.
 
     ``job_fn(method, seed, profile, run_dir) -> dict`` must be importable (picklable) and return
-    at least ``method`` and ``metrics``.
+    at least ``method`` and ``metrics``. ``fingerprint`` defaults to
+    :func:`~ultra_lite.provenance.code_fingerprint` (module docstring: "Never stale").
     """
     out_dir = Path(out_dir)
     (out_dir / "jobs").mkdir(parents=True, exist_ok=True)
@@ -91,33 +117,46 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
         raise ValueError(f"backend={backend!r}: expected 'local' or 'dask'")
     if workers < 1:
         raise ValueError(f"workers={workers}: need at least 1")
-    todo = [j for j in jobs if not result_path(out_dir, j).is_file()]
+    fingerprint = fingerprint or code_fingerprint()
+    todo, stale = [], []
+    for j in jobs:
+        path = result_path(out_dir, j)
+        if path.is_file():
+            old = _read_result(path).get("fingerprint")
+            if old == fingerprint:
+                continue
+            _move_to_stale(out_dir, path, old)
+            stale.append(j.key)
+        todo.append(j)
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="sweep", unit="job", disable=not progress)
+    if stale:
+        bar.write(f"{len(stale)} finished jobs were made by other code or data ({', '.join(stale)}): running them "
+                  f"again; their old files are in {out_dir / 'stale'}")
     if todo:
         if len(todo) < len(jobs):
             bar.write(f"resuming: {len(jobs) - len(todo)} of {len(jobs)} jobs already finished in {out_dir}")
         if backend == "local":
-            _run_local(todo, job_fn, out_dir, workers, bar)
+            _run_local(todo, job_fn, out_dir, workers, bar, fingerprint)
         else:
-            _run_dask(todo, job_fn, out_dir, workers, scheduler, bar)
+            _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint)
     bar.close()
     return [json.loads(result_path(out_dir, j).read_text()) for j in jobs]
 
 
-def _run_local(todo, job_fn, out_dir, workers, bar) -> None:
+def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:
     if workers == 1:
         for job in todo:
-            bar.write(_line(_run_one(job_fn, job, str(out_dir))))
+            bar.write(_line(_run_one(job_fn, job, str(out_dir), fingerprint)))
             bar.update()
         return
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = {pool.submit(_run_one, job_fn, job, str(out_dir)): job for job in todo}
+        futures = {pool.submit(_run_one, job_fn, job, str(out_dir), fingerprint): job for job in todo}
         for fut in as_completed(futures):
             bar.write(_line(fut.result()))
             bar.update()
 
 
-def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar) -> None:
+def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint) -> None:
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as dask_completed
@@ -131,7 +170,7 @@ def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar) -> None:
     else:
         client = Client(scheduler)
     try:
-        futures = [client.submit(_run_one, job_fn, job, str(out_dir), key=f"ultra-{job.key}", pure=False) for job in todo]
+        futures = [client.submit(_run_one, job_fn, job, str(out_dir), fingerprint, key=f"ultra-{job.key}", pure=False) for job in todo]
         for fut in dask_completed(futures):
             bar.write(_line(fut.result()))
             bar.update()
