@@ -154,3 +154,28 @@ def test_the_code_fingerprint_follows_the_source_and_the_data(tmp_path):
     (tmp_path / "ultra_lite" / "a.py").write_text("x = 2\n")
     assert code_fingerprint(tmp_path) not in (fp, fp2)
     assert code_fingerprint() == code_fingerprint()  # the real tree
+
+
+def test_a_run_directory_of_other_code_is_not_resumed(tmp_path, monkeypatch):
+    from ultra_lite import provenance
+    from ultra_lite.runs import RunDir
+
+    run = RunDir(tmp_path / "run")
+    run.init("stage", {"a": 1})
+    run.init("stage", {"a": 1})  # the same code and settings: resumable
+    body = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert body["fingerprint"] == provenance.code_fingerprint()
+    monkeypatch.setattr(provenance, "code_fingerprint", lambda root=None: "0000000000000000")
+    with pytest.raises(ValueError, match="made by other code or data .*resuming it would mix the two"):
+        run.init("stage", {"a": 1})
+    assert json.loads((tmp_path / "run" / "config.json").read_text()) == body  # nothing lost
+
+
+def test_the_exercises_students_edit_do_not_change_the_fingerprint(tmp_path):
+    from ultra_lite.provenance import code_fingerprint
+
+    (tmp_path / "ultra_lite" / "exercises").mkdir(parents=True)
+    (tmp_path / "ultra_lite" / "core.py").write_text("x = 1\n")
+    fp = code_fingerprint(tmp_path)
+    (tmp_path / "ultra_lite" / "exercises" / "nb01.py").write_text("answer = 42\n")
+    assert code_fingerprint(tmp_path) == fp

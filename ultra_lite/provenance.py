@@ -32,14 +32,16 @@ the data it reads (fixed episodes, scenes, word vectors, splits)."""
 
 def code_fingerprint(root: Path = ROOT) -> str:
     """A short hash (16 hex digits) of every file in :data:`FINGERPRINTED` (``.py`` files only
-    under ``ultra_lite``): it changes whenever the code or the data a result depends on changes,
-    committed or not. The sweep runner reuses a finished job only under the same fingerprint."""
+    under ``ultra_lite``, and not the notebooks' exercises, which students edit and no result
+    reads): it changes whenever the code or the data a result depends on changes, committed or
+    not. The sweep runner reuses a finished job, and a run directory resumes, only under the same
+    fingerprint."""
     h = hashlib.sha256()
     for rel in FINGERPRINTED:
         base = root / rel
         files = sorted(base.rglob("*.py" if rel == "ultra_lite" else "*")) if base.is_dir() else [base]
         for f in files:
-            if f.is_file() and "__pycache__" not in f.parts:
+            if f.is_file() and "__pycache__" not in f.parts and "exercises" not in f.parts:
                 h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 

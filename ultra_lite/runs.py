@@ -245,12 +245,22 @@ class RunDir:
     def init(self, stage: str, config, extra: dict | None = None) -> None:
         """Create the directory, record ``config`` under ``config.json[stage]`` (``extra`` at the
         top level, e.g. profile and seed) and refresh provenance. A stage that is already recorded
-        must have the same config (that is what lets it be resumed); otherwise this is an error."""
+        must have the same config (that is what lets it be resumed); otherwise this is an error.
+        So is a directory made by other code or data (its recorded ``fingerprint``, see
+        :func:`~ultra_lite.provenance.code_fingerprint`, differs): resuming it would mix two versions."""
+        from ultra_lite.provenance import code_fingerprint
+
         self.path.mkdir(parents=True, exist_ok=True)
         self.checkpoints.mkdir(exist_ok=True)
         cfg = asdict(config) if is_dataclass(config) else dict(config)
         cfile = self.path / "config.json"
         body = json.loads(cfile.read_text()) if cfile.exists() else {}
+        fingerprint = code_fingerprint()
+        if body and body.get("fingerprint") != fingerprint:
+            raise ValueError(f"{cfile}: the run directory was made by other code or data (fingerprint "
+                             f"{body.get('fingerprint')!r}, now {fingerprint!r}); resuming it would mix the two. "
+                             "Use a new --out, or move this directory away to start again")
+        body["fingerprint"] = fingerprint
         old = body.get(stage)
         if old is not None and old != cfg:
             diff = sorted(k for k in set(old) | set(cfg) if old.get(k) != cfg.get(k))
