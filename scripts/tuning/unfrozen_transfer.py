@@ -15,15 +15,13 @@ import json
 import shutil
 from pathlib import Path
 
-from ultra_lite.algos.transfer import evaluate, fixed_subset
 from ultra_lite.envs.metrics import summarize
-from ultra_lite.envs.tasks import load_episodes
 from ultra_lite.experiments.methods import (
-    STREAM_EVAL,
     STREAM_TRANSFER,
     make_policy,
     meta_test,
     pretrain_phase,
+    score_on_test,
 )
 from ultra_lite.experiments.profiles import get_profile
 from ultra_lite.experiments.registry import get_method
@@ -52,9 +50,7 @@ def main() -> int:
     policy = make_policy(spec, prof, gen)
     policy.theta.load_state_dict(theta)
     res = meta_test(policy, trained, prof, args.seed, args.out)
-    test_seed = int(seeded(args.seed, STREAM_EVAL, 1)[0].integers(2**31))
-    records = evaluate(policy, fixed_subset(load_episodes("test"), prof.test_episodes), num_envs=prof.eval_envs,
-                       seed=test_seed, image_size=prof.image_size, trace=False)["records"]
+    records = score_on_test(policy, prof, args.seed)
     out = {"metrics": summarize(records), "best_update": res["best_update"],
            "train_success_rate": res["train_success_rate"], "profile": args.profile, "seed": args.seed,
            "source": str(args.job_dir), "provenance": provenance()}

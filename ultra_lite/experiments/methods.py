@@ -227,6 +227,14 @@ def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path 
             "best_update": res["best"]["updates"], "train_success_rate": float(np.mean(train)) if train else None}
 
 
+def score_on_test(policy, prof: Profile, seed: int) -> list[dict]:
+    """Phase 3: the profile's fixed test episodes, actions drawn from the job's test stream."""
+    test_eps = fixed_subset(load_episodes("test"), prof.test_episodes)
+    test_seed = int(seeded(seed, STREAM_EVAL, 1)[0].integers(2**31))
+    return evaluate(policy, test_eps, num_envs=prof.eval_envs, seed=test_seed, image_size=prof.image_size,
+                    trace=False)["records"]
+
+
 # --------------------------------------------------------------------------- the job
 
 
@@ -251,10 +259,7 @@ def run_method(method_key: str, seed: int, profile: str, run_dir) -> dict:
         policy.theta.load_state_dict(theta)
     transfer = meta_test(policy, spec, prof, seed, run_dir)
     t_tr = time.perf_counter() - t0 - t_pre
-    test_eps = fixed_subset(load_episodes("test"), prof.test_episodes)
-    test_seed = int(seeded(seed, STREAM_EVAL, 1)[0].integers(2**31))
-    records = evaluate(policy, test_eps, num_envs=prof.eval_envs, seed=test_seed, image_size=prof.image_size,
-                       trace=False)["records"]
+    records = score_on_test(policy, prof, seed)
     metrics = summarize(records)
     result = {
         "method": spec.name, "K": spec.K, "metrics": metrics, "per_category": summarize_by(records, "category"),
