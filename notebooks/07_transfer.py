@@ -106,7 +106,7 @@ else:
 # %%
 transfer_config = TransferConfig(
     updates=BUDGET.pick(default=80, ci=4), eval_every=BUDGET.pick(default=40, ci=2),
-    val_episodes=BUDGET.pick(default=40, ci=8), num_envs=BUDGET.pick(default=16, ci=4), eval_envs=16)
+    val_episodes=BUDGET.pick(default=40, ci=8), num_envs=BUDGET.pick(default=32, ci=4), eval_envs=16)
 print(transfer_config)
 result = train_master(policy, transfer_config, progress=False)
 policy = result["policy"]  # holds the best validation weights

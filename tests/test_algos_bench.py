@@ -29,13 +29,33 @@ def test_bench_cli_rejects_a_bad_number_of_envs(capsys):
 def test_bench_cli_passes_the_number_of_envs(monkeypatch, capsys):
     from ultra_lite.cli import main
 
-    seen = {}
+    seen = []
 
-    def fake(quick=False, num_envs=16, **kw):
-        seen.update(quick=quick, num_envs=num_envs)
-        return {"settings": {"num_envs": num_envs, "rollout_steps": 20, "image": "64x64", "policy": "p"},
+    def fake(quick=False, num_envs=bench.NUM_ENVS, rollout_steps=bench.T_STEPS, **kw):
+        seen.append((quick, num_envs, rollout_steps))
+        return {"settings": {"num_envs": num_envs, "rollout_steps": rollout_steps, "image": "64x64", "policy": "p"},
                 "targets": bench.TARGETS}
 
     monkeypatch.setattr(bench, "bench_train", fake)
-    assert main(["bench", "train", "--quick", "--num-envs", "32"]) == 0
-    assert seen == {"quick": True, "num_envs": 32} and "B=32" in capsys.readouterr().out
+    assert main(["bench", "train", "--quick", "--num-envs", "8"]) == 0
+    assert main(["bench", "train", "--quick"]) == 0
+    assert seen == [(True, 8, bench.T_STEPS), (True, 32, 10)]
+    out = capsys.readouterr().out
+    assert "B=8, T=10" in out and "B=32, T=10" in out
+
+
+def test_the_bench_times_what_every_training_profile_runs():
+    """B and T of the bench's default are those of every training profile (reproduce's and
+    ``ultra-lite train``'s), so its figures are the speed training gets."""
+    from ultra_lite.algos.baselines import PretrainConfig
+    from ultra_lite.experiments.profiles import PROFILES as REPRO
+    from ultra_lite.runs import make_config
+
+    trained = {(p.num_envs, p.rollout_steps) for name, p in REPRO.items() if name != "smoke"}
+    for name in ("quick", "full"):
+        cfg = make_config(name)
+        trained |= {(cfg.meta_train.num_envs, cfg.meta_train.a2c.rollout_steps),
+                    (cfg.transfer.num_envs, cfg.transfer.a2c.rollout_steps)}
+    pre = PretrainConfig()
+    trained.add((pre.num_envs, pre.a2c.rollout_steps))
+    assert trained == {(bench.NUM_ENVS, bench.T_STEPS)}

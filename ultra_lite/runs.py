@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ultra_lite.algos.a2c import A2CConfig
+from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
 from ultra_lite.provenance import atomic_write_json, provenance
 
 CHECKPOINT_SCHEMA = "ultra_lite.checkpoint/1"
@@ -51,8 +51,8 @@ class MetaTrainConfig:
     """Tasks the generator proposes (iterations of Algorithm 1's while loop)."""
     scenes: str | list = "meta_train"
     """Split the tasks come from (60 scenes; no object labels are used), or a list of scene ids."""
-    num_envs: int = 16
-    """B envs, all running the current task: a rollout is (T, B) = 320 frames."""
+    num_envs: int = NUM_ENVS
+    """B envs, all running the current task: a rollout is (T, B) = (10, 32) = 320 frames."""
     image_size: int = 64
     """Camera resolution (square)."""
     max_episode_steps: int = 50
@@ -117,7 +117,7 @@ class TransferConfig:
     """Seeds the new master, the envs and the sampling."""
     scenes: str | list = "train"
     """Training split (20 scenes, object goal), or a list of scene ids."""
-    num_envs: int = 16
+    num_envs: int = NUM_ENVS
     """B envs."""
     updates: int = 300
     """A2C updates of the master (each (T, B) frames)."""

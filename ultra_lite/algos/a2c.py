@@ -9,7 +9,7 @@ asynchrony is gone. Wherever a result is labelled "A3C" in this kit, it is this 
 
 One update is three public steps a notebook can call one cell at a time::
 
-    rollout = collect_rollout(runner, policy, num_steps=20, generator=g)  # (T, B) tensors
+    rollout = collect_rollout(runner, policy, num_steps=10, generator=g)  # (T, B) tensors
     loss, stats = a2c_loss(rollout, config)                               # Eq.: see below
     apply_gradients(loss, optimizer, params, config.max_grad_norm)
 
@@ -54,6 +54,10 @@ import torch
 
 from ultra_lite.agents.hierarchical import PolicyOutput
 
+NUM_ENVS = 32
+"""B: envs stepped together in every training loop of the kit (pre-training, Algorithm 1,
+meta-testing, the baselines); with :attr:`A2CConfig.rollout_steps` T = 10 an update is 320 frames."""
+
 
 @dataclass
 class A2CConfig:
@@ -75,9 +79,14 @@ class A2CConfig:
     exploring, so the Done probability runs away to ~1/3 within ~100 updates, before any
     target detector is learned (docs/tuning.md); this keeps Done near its prior unless the
     advantage of stopping in a state is large (a success)."""
-    rollout_steps: int = 20
-    """T: steps per env per update. SAVN uses 50 with one env per worker; with B=16 envs a
-    batch of 320 frames per update is already larger, and shorter rollouts update more often."""
+    rollout_steps: int = 10
+    """T: steps per env per update. SAVN uses 50 with one env per worker; with B = 32 envs
+    (:data:`NUM_ENVS`) a batch of 320 frames per update is already larger, and shorter rollouts
+    update more often. Until session 4 the kit used B = 16, T = 20 (the same 320 frames); B = 32
+    halves each frame's share of the per-step cost (Python, op dispatch, the master's LSTM step),
+    which is what brings joint training to the 3k frames/s target on one core (docs/tuning.md,
+    "Throughput"). The cost: 10, not 20, steps of lookahead before a rollout bootstraps from V,
+    and the master's LSTM is back-propagated through 10 steps."""
 
 
 # --------------------------------------------------------------------------- collecting

@@ -36,7 +36,15 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import GeneratorPolicy, HierarchicalPolicy
-from ultra_lite.algos.a2c import A2CConfig, Episodes, Runner, a2c_loss, apply_gradients, collect_rollout
+from ultra_lite.algos.a2c import (
+    NUM_ENVS,
+    A2CConfig,
+    Episodes,
+    Runner,
+    a2c_loss,
+    apply_gradients,
+    collect_rollout,
+)
 from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
@@ -66,7 +74,7 @@ class PretrainConfig:
     """A2C updates of T × B frames (the pre-training budget)."""
     scenes: str = "meta_train"
     """The 60 meta-training scenes; no object labels are used."""
-    num_envs: int = 16
+    num_envs: int = NUM_ENVS
     image_size: int = 64
     max_episode_steps: int = TRAIN_MAX_STEPS
     num_options: int = 7

@@ -2,7 +2,8 @@
 
 Measured on the object-goal env at 64x64 (four training scenes, one per room category, their
 pose-image caches filled first: the steady state of a run, whose cache fills once per pose) with
-the hierarchical policy, B envs, T-step rollouts, one torch thread per process:
+the hierarchical policy, B envs, T-step rollouts (by default the training profiles' B = 32,
+T = 10), one torch thread per process:
 
 * **end-to-end** frames/s: env steps + forward + loss + backward + optimizer step — what a
   training run gets;
@@ -27,10 +28,12 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import HierarchicalPolicy
-from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, collect_rollout
+from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig, Runner, a2c_loss, collect_rollout
 from ultra_lite.provenance import setup_torch
 
 TARGETS = {"e2e_fps_per_process": 3000.0, "e2e_over_learner": 0.70, "two_process_speedup": 1.7}
+T_STEPS = A2CConfig().rollout_steps
+"""T of every training profile (the bench times what training runs: B = ``NUM_ENVS``, this T)."""
 
 
 class _ReplayEnv:
@@ -89,7 +92,7 @@ def _train(env, policy, params, updates: int, rollout_steps: int, seed: int) -> 
     return frames / (time.perf_counter() - t0)
 
 
-def end_to_end(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint",
+def end_to_end(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int = T_STEPS, mode: str = "joint",
                seed: int = 0, barrier=None) -> float:
     """End-to-end training frames/s in this process; with ``barrier``, the timed window starts
     once every party has set up and warmed up (:func:`two_processes`)."""
@@ -100,7 +103,7 @@ def end_to_end(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, m
     return _train(env, policy, params, updates, rollout_steps, seed)
 
 
-def learner_only(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint",
+def learner_only(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int = T_STEPS, mode: str = "joint",
                  seed: int = 0) -> float:
     """The same updates on pre-collected observations (no env stepping in the loop)."""
     env, policy, params = _setup(num_envs, seed, mode)
@@ -117,7 +120,7 @@ def _worker(args, barrier, results) -> None:
     results.put((args[-1], end_to_end(*args, barrier=barrier)))
 
 
-def two_processes(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20, mode: str = "joint") -> list[float]:
+def two_processes(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int = T_STEPS, mode: str = "joint") -> list[float]:
     """End-to-end frames/s of two worker processes training at the same time (one each). Each
     sets up and warms up on its own; a barrier then starts both timed windows together."""
     ctx = mp.get_context("spawn")
@@ -144,7 +147,7 @@ def two_processes(num_envs: int = 16, updates: int = 30, rollout_steps: int = 20
     return [out[s] for s in (0, 1)]
 
 
-def bench_train(quick: bool = False, num_envs: int = 16, rollout_steps: int = 20, modes=("joint", "master")) -> dict:
+def bench_train(quick: bool = False, num_envs: int = NUM_ENVS, rollout_steps: int = T_STEPS, modes=("joint", "master")) -> dict:
     """All the figures (module docstring) as a dict: per mode ``e2e_fps``, ``learner_fps``,
     ``e2e_over_learner``, ``two_process_fps`` (each worker), ``two_process_speedup``, plus
     ``targets`` and ``settings``."""

@@ -29,6 +29,10 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
+
+_T = A2CConfig().rollout_steps
+
 
 @dataclass(frozen=True)
 class Profile:
@@ -95,14 +99,14 @@ PROFILES: dict[str, Profile] = {
                      val_episodes=4, test_episodes=8, curve_points=2, curve_tasks=4, warmup_updates=1,
                      joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every=2),
     # Table 1 at one seed in about 15 minutes on two cores (make reproduce)
-    "quick": Profile("quick", num_envs=16, rollout_steps=20, pretrain_frames=97_280, transfer_updates=300,
+    "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
                      val_every=75, val_episodes=100, test_episodes=400, curve_points=15),
     # every table and figure at three seeds in about 150 minutes on two cores
-    "full": Profile("full", num_envs=16, rollout_steps=20, pretrain_frames=97_280, transfer_updates=300,
+    "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
                     val_every=75, val_episodes=200, test_episodes=0, curve_points=15, default_seeds=3),
     # ten times the per-job budgets (~1 M pre-training + ~1 M meta-testing frames): does more data
     # change the picture? About 20 minutes an ULTRA job, 11 an A3C job, on one core.
-    "long": Profile("long", num_envs=16, rollout_steps=20, pretrain_frames=972_800, transfer_updates=3000,
+    "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=972_800, transfer_updates=3000,
                     val_every=300, val_episodes=200, test_episodes=0, curve_points=15),
 }
 
