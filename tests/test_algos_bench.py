@@ -12,6 +12,30 @@ def test_bench_train_reports_every_figure():
     assert r["two_process_speedup"] == sum(r["two_process_fps"]) / r["e2e_fps"]
     text = bench.format_report(res)
     assert "[master] end-to-end" in text and "two processes" in text and "[joint]" not in text
+    assert res["settings"]["windows"] == 3 and "median of 3 windows" in text.splitlines()[0]
+
+
+def test_train_reports_the_median_window(monkeypatch):
+    """``_train`` times its updates in equal windows and returns the median window's frames/s,
+    so one slow window (a stall of the shared machine) does not move the figure."""
+    clock = iter([0.0, 1.0, 1.0, 11.0, 11.0, 12.0, 12.0, 12.5])  # windows of 1, 10, 1 and 0.5 s
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: next(clock))
+    env = bench._ReplayEnv([], {}, 1)
+    calls = []
+    monkeypatch.setattr(bench, "collect_rollout", lambda *a: calls.append(1) or _FakeRollout())
+    monkeypatch.setattr(bench, "a2c_loss", lambda *a: (_FAKE_PARAM.sum() * 0.0, {}))
+    monkeypatch.setattr(bench.Runner, "start", classmethod(lambda cls, env, policy: None))
+    policy = type("P", (), {"num_options": 7})()
+    fps = bench._train(env, policy, [_FAKE_PARAM], updates=8, rollout_steps=1, seed=0, windows=4)
+    assert len(calls) == 8  # 8 updates, 2 a window
+    assert fps == 640.0  # windows: 640, 64, 640, 1280 frames/s -> median 640
+
+
+_FAKE_PARAM = __import__("torch").zeros(1, requires_grad=True)
+
+
+class _FakeRollout:
+    num_frames = 320
 
 
 def test_bench_cli_rejects_a_bad_number_of_envs(capsys):

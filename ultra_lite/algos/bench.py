@@ -16,6 +16,9 @@ Two update modes: ``joint`` trains every parameter (meta-training's joint period
 baselines: the expensive case); ``master`` freezes θ (warm-up, meta-testing: no encoder backward).
 Targets on the two-core laptop: end-to-end >= 3k frames/s per process, >= 70% of learner-only,
 two processes >= 1.7x one.
+
+Each figure is the median frames/s of five timed windows of ten updates (``--quick``: three of
+four), taken one after another in one training run after two warm-up updates.
 """
 
 from __future__ import annotations
@@ -74,37 +77,45 @@ def _setup(num_envs: int, seed: int, mode: str):
     return env, policy, params
 
 
-def _train(env, policy, params, updates: int, rollout_steps: int, seed: int) -> float:
-    """Run ``updates`` A2C updates; returns frames/s."""
+def _train(env, policy, params, updates: int, rollout_steps: int, seed: int, windows: int = 1) -> float:
+    """Run ``updates`` A2C updates in ``windows`` equal timed windows (one training run: the
+    optimizer and the envs carry on from window to window); returns the median window's frames/s.
+    A median of several short windows is what a shared machine's brief stalls cannot move (one
+    window of 30 updates spread by ±15 % between runs, session 3)."""
     cfg = A2CConfig(rollout_steps=rollout_steps)
     gen = torch.Generator().manual_seed(seed)
     opt = torch.optim.Adam(params, lr=1e-4)
     runner = Runner.start(env, policy)
-    frames, t0 = 0, time.perf_counter()
-    for _ in range(updates):
-        rollout = collect_rollout(runner, policy, cfg.rollout_steps, gen)
-        loss, _ = a2c_loss(rollout, cfg, policy.num_options)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
-        opt.step()
-        frames += rollout.num_frames
-    return frames / (time.perf_counter() - t0)
+    windows = max(1, min(windows, updates))
+    fps = []
+    for w in range(windows):
+        n = updates // windows + (1 if w < updates % windows else 0)
+        frames, t0 = 0, time.perf_counter()
+        for _ in range(n):
+            rollout = collect_rollout(runner, policy, cfg.rollout_steps, gen)
+            loss, _ = a2c_loss(rollout, cfg, policy.num_options)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
+            opt.step()
+            frames += rollout.num_frames
+        fps.append(frames / (time.perf_counter() - t0))
+    return float(np.median(fps))
 
 
-def end_to_end(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int = T_STEPS, mode: str = "joint",
-               seed: int = 0, barrier=None) -> float:
+def end_to_end(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
+               seed: int = 0, barrier=None, windows: int = 5) -> float:
     """End-to-end training frames/s in this process; with ``barrier``, the timed window starts
     once every party has set up and warmed up (:func:`two_processes`)."""
     env, policy, params = _setup(num_envs, seed, mode)
     _train(env, policy, params, 2, rollout_steps, seed)  # warm-up: allocator, caches
     if barrier is not None:
         barrier.wait()
-    return _train(env, policy, params, updates, rollout_steps, seed)
+    return _train(env, policy, params, updates, rollout_steps, seed, windows)
 
 
-def learner_only(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int = T_STEPS, mode: str = "joint",
-                 seed: int = 0) -> float:
+def learner_only(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
+                 seed: int = 0, windows: int = 5) -> float:
     """The same updates on pre-collected observations (no env stepping in the loop)."""
     env, policy, params = _setup(num_envs, seed, mode)
     obs = env.reset()
@@ -112,20 +123,22 @@ def learner_only(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int
     steps = [env.step(rng.integers(0, 6, num_envs)) for _ in range(rollout_steps * 4)]
     replay = _ReplayEnv(steps, obs, num_envs)
     _train(replay, policy, params, 2, rollout_steps, seed)
-    return _train(replay, policy, params, updates, rollout_steps, seed)
+    return _train(replay, policy, params, updates, rollout_steps, seed, windows)
 
 
 def _worker(args, barrier, results) -> None:
-    # Both processes time the same window (not one's training against the other's set-up).
-    results.put((args[-1], end_to_end(*args, barrier=barrier)))
+    # Both processes time the same windows (not one's training against the other's set-up).
+    *head, windows = args
+    results.put((head[-1], end_to_end(*head, barrier=barrier, windows=windows)))
 
 
-def two_processes(num_envs: int = NUM_ENVS, updates: int = 30, rollout_steps: int = T_STEPS, mode: str = "joint") -> list[float]:
+def two_processes(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
+                  windows: int = 5) -> list[float]:
     """End-to-end frames/s of two worker processes training at the same time (one each). Each
     sets up and warms up on its own; a barrier then starts both timed windows together."""
     ctx = mp.get_context("spawn")
     barrier, results = ctx.Barrier(2), ctx.Queue()
-    procs = [ctx.Process(target=_worker, args=((num_envs, updates, rollout_steps, mode, s), barrier, results))
+    procs = [ctx.Process(target=_worker, args=((num_envs, updates, rollout_steps, mode, s, windows), barrier, results))
              for s in (0, 1)]
     for q in procs:
         q.start()
@@ -151,14 +164,14 @@ def bench_train(quick: bool = False, num_envs: int = NUM_ENVS, rollout_steps: in
     """All the figures (module docstring) as a dict: per mode ``e2e_fps``, ``learner_fps``,
     ``e2e_over_learner``, ``two_process_fps`` (each worker), ``two_process_speedup``, plus
     ``targets`` and ``settings``."""
-    updates = 10 if quick else 30
-    out = {"settings": {"num_envs": num_envs, "rollout_steps": rollout_steps, "updates": updates,
+    updates, windows = (12, 3) if quick else (50, 5)
+    out = {"settings": {"num_envs": num_envs, "rollout_steps": rollout_steps, "updates": updates, "windows": windows,
                         "image": "64x64", "env": f"BatchedObjectGoalEnv({bench_scenes()})", "policy": "HierarchicalPolicy K=7"},
            "targets": TARGETS}
     for mode in modes:
-        e2e = end_to_end(num_envs, updates, rollout_steps, mode)
-        learner = learner_only(num_envs, updates, rollout_steps, mode)
-        two = two_processes(num_envs, updates, rollout_steps, mode)
+        e2e = end_to_end(num_envs, updates, rollout_steps, mode, windows=windows)
+        learner = learner_only(num_envs, updates, rollout_steps, mode, windows=windows)
+        two = two_processes(num_envs, updates, rollout_steps, mode, windows=windows)
         out[mode] = {
             "e2e_fps": e2e, "learner_fps": learner, "e2e_over_learner": e2e / learner,
             "two_process_fps": two, "two_process_speedup": sum(two) / e2e,
@@ -169,8 +182,10 @@ def bench_train(quick: bool = False, num_envs: int = NUM_ENVS, rollout_steps: in
 def format_report(res: dict) -> str:
     """The figures as a few lines of text, with the targets."""
     t = res["targets"]
-    lines = [f"train bench ({res['settings']['policy']}, B={res['settings']['num_envs']}, "
-             f"T={res['settings']['rollout_steps']}, {res['settings']['image']}, one thread per process)"]
+    st = res["settings"]
+    windows = f", median of {st['windows']} windows" if st.get("windows", 1) > 1 else ""
+    lines = [f"train bench ({st['policy']}, B={st['num_envs']}, T={st['rollout_steps']}, {st['image']}, "
+             f"one thread per process{windows})"]
     for mode in ("joint", "master"):
         if mode not in res:
             continue
