@@ -179,3 +179,44 @@ def test_the_exercises_students_edit_do_not_change_the_fingerprint(tmp_path):
     fp = code_fingerprint(tmp_path)
     (tmp_path / "ultra_lite" / "exercises" / "nb01.py").write_text("answer = 42\n")
     assert code_fingerprint(tmp_path) == fp
+
+
+def test_the_package_fingerprint_is_the_code_this_process_loaded(tmp_path, monkeypatch):
+    """Editing a file while a run goes on changes neither what it records nor whether its next
+    stage resumes: ``code_fingerprint()`` hashes the package tree once per process."""
+    from ultra_lite import provenance
+    from ultra_lite.runs import RunDir
+
+    (tmp_path / "ultra_lite").mkdir()
+    (tmp_path / "ultra_lite" / "a.py").write_text("x = 1\n")
+    monkeypatch.setattr(provenance, "ROOT", tmp_path)
+    monkeypatch.setattr(provenance, "_LOADED", {})
+    fp = provenance.code_fingerprint()
+    run = RunDir(tmp_path / "run")
+    run.init("meta_train", {"a": 1})
+    (tmp_path / "ultra_lite" / "a.py").write_text("x = 2\n")  # an edit during the run
+    assert provenance.code_fingerprint() == fp != provenance.code_fingerprint(tmp_path)
+    run.init("transfer", {"b": 2})  # the next stage of the same run still resumes
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["fingerprint"] == fp
+    monkeypatch.setattr(provenance, "_LOADED", {})  # a new process sees the edit
+    with pytest.raises(ValueError, match="made by other code or data"):
+        run.init("transfer", {"b": 2})
+
+
+def fingerprint_job(method, seed, profile, run_dir):
+    from ultra_lite.provenance import code_fingerprint
+    from ultra_lite.runs import RunDir
+
+    RunDir(run_dir).init("stage", {"seed": seed})
+    return {"method": method, "metrics": {"success_all": 1.0}, "seen": code_fingerprint()}
+
+
+def test_a_sweeps_jobs_record_the_sweeps_fingerprint(tmp_path):
+    from ultra_lite.provenance import code_fingerprint
+
+    before = code_fingerprint()
+    jobs = [Job("m", 0, "smoke")]
+    res = run_sweep(jobs, fingerprint_job, tmp_path, workers=1, progress=False, fingerprint="eeee")
+    assert res[0]["seen"] == res[0]["fingerprint"] == "eeee"
+    assert json.loads((tmp_path / "runs" / jobs[0].key / "config.json").read_text())["fingerprint"] == "eeee"
+    assert code_fingerprint() == before  # restored after the job

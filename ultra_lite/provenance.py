@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -30,12 +31,46 @@ FINGERPRINTED = ("ultra_lite", "data/episodes", "data/scenes", "data/embeddings"
 the data it reads (fixed episodes, scenes, word vectors, splits)."""
 
 
-def code_fingerprint(root: Path = ROOT) -> str:
+_LOADED: dict[str, str] = {}
+"""This process's fingerprint of the package tree (:func:`code_fingerprint` with no ``root``)."""
+
+
+def code_fingerprint(root: Path | None = None) -> str:
     """A short hash (16 hex digits) of every file in :data:`FINGERPRINTED` (``.py`` files only
     under ``ultra_lite``, and not the notebooks' exercises, which students edit and no result
     reads): it changes whenever the code or the data a result depends on changes, committed or
     not. The sweep runner reuses a finished job, and a run directory resumes, only under the same
-    fingerprint."""
+    fingerprint.
+
+    With no ``root`` it fingerprints this package's tree **once per process** and keeps the value:
+    it names the code this process loaded, so a file edited while a run is going changes neither
+    what the run records nor whether its next stage may resume (session 4: an edit during a
+    sweep made the jobs' later stages refuse their own directories). The next process sees the
+    edit. A sweep's workers take the sweep's value (:func:`fingerprint_as`). With ``root``, the
+    tree under ``root`` is hashed afresh."""
+    if root is not None:
+        return _hash_tree(Path(root))
+    if "tree" not in _LOADED:
+        _LOADED["tree"] = _hash_tree(ROOT)
+    return _LOADED["tree"]
+
+
+@contextlib.contextmanager
+def fingerprint_as(fingerprint: str):
+    """Within the block, :func:`code_fingerprint` returns ``fingerprint`` (a sweep's jobs record
+    the fingerprint the sweep started with, in every stage's run directory)."""
+    had, old = "tree" in _LOADED, _LOADED.get("tree")
+    _LOADED["tree"] = fingerprint
+    try:
+        yield
+    finally:
+        if had:
+            _LOADED["tree"] = old
+        else:
+            _LOADED.pop("tree", None)
+
+
+def _hash_tree(root: Path) -> str:
     h = hashlib.sha256()
     for rel in FINGERPRINTED:
         base = root / rel

@@ -17,9 +17,9 @@ Curiosity 419 s, DIAYN 388 s, ULTRA 252 s, A3C 196 s, Random 4 s; each job's ``w
 ``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
 frames = 38 Algorithm-1 tasks of (W + J) x T x B = 2,560; 300 meta-testing updates = 96,000
 frames) and adds all 1000 test episodes, 200 validation episodes, Table 2, the K sweep and three
-seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 34 min
-04 s on the idle machine (68 job-minutes; session 3, commit f6fc85e); its output is
-``data/results/full``. On this machine these budgets are far below the paper's: every method
+seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 27 min
+24 s on the idle machine (55 job-minutes; session 4, commit 2e36add; 34 min at session 3's B = 16,
+T = 20); its output is ``data/results/full``. On this machine these budgets are far below the paper's: every method
 is still within noise of Random after them (see the README's Results), so the tables measure the
 pipeline more than the methods. ``long`` multiplies both budgets by ten; scale them further on a
 bigger machine (``--backend dask``).
@@ -105,7 +105,8 @@ PROFILES: dict[str, Profile] = {
     "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
                     val_every=75, val_episodes=200, test_episodes=0, curve_points=15, default_seeds=3),
     # ten times the per-job budgets (~1 M pre-training + ~1 M meta-testing frames): does more data
-    # change the picture? About 20 minutes an ULTRA job, 11 an A3C job, on one core.
+    # change the picture? About 8 minutes an ULTRA job, 5 an A3C job, on one core (session 4: 13 min
+    # for 6 jobs on two).
     "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=972_800, transfer_updates=3000,
                     val_every=300, val_episodes=200, test_episodes=0, curve_points=15),
 }

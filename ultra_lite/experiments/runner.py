@@ -25,7 +25,7 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from ultra_lite.provenance import atomic_write_json, code_fingerprint, provenance
+from ultra_lite.provenance import atomic_write_json, code_fingerprint, fingerprint_as, provenance
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,8 @@ def _run_one(job_fn: Callable, job: Job, out_dir: str, fingerprint: str) -> dict
             _move_to_stale(Path(out_dir), run_dir, old)
     run_dir.mkdir(parents=True, exist_ok=True)
     stamp.write_text(fingerprint + "\n")
-    res = job_fn(job.method, job.seed, job.profile, run_dir)
+    with fingerprint_as(fingerprint):  # every stage's RunDir records the sweep's fingerprint
+        res = job_fn(job.method, job.seed, job.profile, run_dir)
     res = {"method_key": job.method, "seed": job.seed, "profile": job.profile, **res,
            "wall_time_s": round(time.time() - t0, 2), "fingerprint": fingerprint, "provenance": provenance()}
     atomic_write_json(result_path(Path(out_dir), job), res)
