@@ -11,17 +11,17 @@ Every budget is per (method, seed) job and the same for every method (fairness):
   kept), the same fixed test episodes, and the learning curve of Figure 3 (reward averaged over
   the same ``curve_tasks`` fixed evaluation tasks, ``curve_points`` times).
 
-Measured (two shared cores, one torch thread per process, other jobs running beside it, load
-average ~3.5): ``reproduce table1 --profile quick --seeds 1 --workers 2`` took 10 min 53 s (jobs:
-Curiosity 419 s, DIAYN 388 s, ULTRA 252 s, A3C 196 s, Random 4 s; each job's ``wall_time_s`` and
-``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
+Measured (two idle cores, one torch thread per process; session 4, B = 32, T = 10):
+``make reproduce`` (``reproduce table1 --profile quick --seeds 1 --workers 2``) took 3 min 49 s
+(jobs: Curiosity 159 s, DIAYN 152 s, ULTRA 71 s, A3C 54 s, Random 1 s; each job's ``wall_time_s``
+and ``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
 frames = 38 Algorithm-1 tasks of (W + J) x T x B = 2,560; 300 meta-testing updates = 96,000
 frames) and adds all 1000 test episodes, 200 validation episodes, Table 2, the K sweep and three
 seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 27 min
-24 s on the idle machine (55 job-minutes; session 4, commit 2e36add; 34 min at session 3's B = 16,
-T = 20); its output is ``data/results/full``. On this machine these budgets are far below the paper's: every method
-is still within noise of Random after them (see the README's Results), so the tables measure the
-pipeline more than the methods. ``long`` multiplies both budgets by ten; scale them further on a
+24 s on the idle machine (55 job-minutes; session 4, commit 2e36add; 34 min at session 3's
+B = 16, T = 20); its output is ``data/results/full``. On this machine these budgets are far below
+the paper's: every method is still within noise of Random after them (see the README's Results),
+so the tables measure the pipeline more than the methods. ``long`` multiplies both budgets by ten; scale them further on a
 bigger machine (``--backend dask``).
 """
 
