@@ -190,7 +190,7 @@ def test_the_package_fingerprint_is_the_code_this_process_loaded(tmp_path, monke
     (tmp_path / "ultra_lite").mkdir()
     (tmp_path / "ultra_lite" / "a.py").write_text("x = 1\n")
     monkeypatch.setattr(provenance, "ROOT", tmp_path)
-    monkeypatch.setattr(provenance, "_LOADED", {})
+    monkeypatch.setattr(provenance, "_loaded", None)
     fp = provenance.code_fingerprint()
     run = RunDir(tmp_path / "run")
     run.init("meta_train", {"a": 1})
@@ -198,7 +198,7 @@ def test_the_package_fingerprint_is_the_code_this_process_loaded(tmp_path, monke
     assert provenance.code_fingerprint() == fp != provenance.code_fingerprint(tmp_path)
     run.init("transfer", {"b": 2})  # the next stage of the same run still resumes
     assert json.loads((tmp_path / "run" / "config.json").read_text())["fingerprint"] == fp
-    monkeypatch.setattr(provenance, "_LOADED", {})  # a new process sees the edit
+    monkeypatch.setattr(provenance, "_loaded", None)  # a new process sees the edit
     with pytest.raises(ValueError, match="made by other code or data"):
         run.init("transfer", {"b": 2})
 

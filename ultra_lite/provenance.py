@@ -31,7 +31,7 @@ FINGERPRINTED = ("ultra_lite", "data/episodes", "data/scenes", "data/embeddings"
 the data it reads (fixed episodes, scenes, word vectors, splits)."""
 
 
-_LOADED: dict[str, str] = {}
+_loaded: str | None = None
 """This process's fingerprint of the package tree (:func:`code_fingerprint` with no ``root``)."""
 
 
@@ -48,26 +48,24 @@ def code_fingerprint(root: Path | None = None) -> str:
     sweep made the jobs' later stages refuse their own directories). The next process sees the
     edit. A sweep's workers take the sweep's value (:func:`fingerprint_as`). With ``root``, the
     tree under ``root`` is hashed afresh."""
+    global _loaded
     if root is not None:
         return _hash_tree(Path(root))
-    if "tree" not in _LOADED:
-        _LOADED["tree"] = _hash_tree(ROOT)
-    return _LOADED["tree"]
+    if _loaded is None:
+        _loaded = _hash_tree(ROOT)
+    return _loaded
 
 
 @contextlib.contextmanager
 def fingerprint_as(fingerprint: str):
     """Within the block, :func:`code_fingerprint` returns ``fingerprint`` (a sweep's jobs record
     the fingerprint the sweep started with, in every stage's run directory)."""
-    had, old = "tree" in _LOADED, _LOADED.get("tree")
-    _LOADED["tree"] = fingerprint
+    global _loaded
+    old, _loaded = _loaded, fingerprint
     try:
         yield
     finally:
-        if had:
-            _LOADED["tree"] = old
-        else:
-            _LOADED.pop("tree", None)
+        _loaded = old
 
 
 def _hash_tree(root: Path) -> str:

@@ -126,10 +126,9 @@ def learner_only(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int
     return _train(replay, policy, params, updates, rollout_steps, seed, windows)
 
 
-def _worker(args, barrier, results) -> None:
+def _worker(kwargs, barrier, results) -> None:
     # Both processes time the same windows (not one's training against the other's set-up).
-    *head, windows = args
-    results.put((head[-1], end_to_end(*head, barrier=barrier, windows=windows)))
+    results.put((kwargs["seed"], end_to_end(**kwargs, barrier=barrier)))
 
 
 def two_processes(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
@@ -138,8 +137,8 @@ def two_processes(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: in
     sets up and warms up on its own; a barrier then starts both timed windows together."""
     ctx = mp.get_context("spawn")
     barrier, results = ctx.Barrier(2), ctx.Queue()
-    procs = [ctx.Process(target=_worker, args=((num_envs, updates, rollout_steps, mode, s, windows), barrier, results))
-             for s in (0, 1)]
+    kw = dict(num_envs=num_envs, updates=updates, rollout_steps=rollout_steps, mode=mode, windows=windows)
+    procs = [ctx.Process(target=_worker, args=({**kw, "seed": s}, barrier, results)) for s in (0, 1)]
     for q in procs:
         q.start()
     out: dict[int, float] = {}

@@ -141,7 +141,7 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
         else:
             _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint)
     bar.close()
-    return [json.loads(result_path(out_dir, j).read_text()) for j in jobs]
+    return [_read_result(result_path(out_dir, j)) for j in jobs]
 
 
 def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:
