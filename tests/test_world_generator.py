@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ultra_lite.render import camera as camera_module
+from ultra_lite.render.camera import PALETTES
 from ultra_lite.world import generator as gen
 from ultra_lite.world.graph import pose_graph
 from ultra_lite.world.lattice import GRID
@@ -49,6 +51,43 @@ def test_object_tables_match_savn_targets_and_colours_are_distinct():
     assert set(gen.CLASS_COLORS) == set(ALL_TARGETS)
     assert len(set(gen.CLASS_COLORS.values())) == len(gen.CLASS_COLORS)
     assert len(set(gen.FURNITURE_COLORS.values())) == len(gen.FURNITURE_COLORS)
+
+
+def _lit(c):
+    return np.minimum(np.asarray(c, float) * camera_module._TOP, 255.0)
+
+
+def _to_segment(p, a, b) -> float:
+    p, a, b = (np.asarray(v, float) for v in (p, a, b))
+    t = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * (b - a))))
+
+
+def test_target_colours_keep_the_minimum_distance_in_every_category():
+    """Every target class is at least MIN_COLOR_DISTANCE RGB levels from each furniture kind,
+    wall, floor (the segment between its checker tones), baseboard and ceiling colour of every
+    category it appears in, and from the category's other targets; also when lit as a box top."""
+    too_close = []
+    for category in CATEGORIES:
+        pal = PALETTES[category]
+        classes = [s.cls for s in gen.OBJECTS[category]]
+        for cls in classes:
+            c = np.asarray(gen.CLASS_COLORS[cls], float)
+            others = {f"furniture {s.kind}": gen.FURNITURE_COLORS[s.kind] for s in gen.FURNITURE[category]}
+            others |= {f"target {o}": gen.CLASS_COLORS[o] for o in classes if o != cls}
+            dist = {
+                name: min(np.linalg.norm(c - np.asarray(o, float)), np.linalg.norm(_lit(c) - _lit(o)))
+                for name, o in others.items()
+            }
+            for name in ("wall", "trim", "ceiling"):
+                bg = np.asarray(getattr(pal, name), float)
+                dist[name] = min(np.linalg.norm(c - bg), np.linalg.norm(_lit(c) - bg))
+            dist["floor"] = min(_to_segment(c, *pal.floor), _to_segment(_lit(c), *pal.floor))
+            too_close += [
+                (category, cls, name, round(d, 1)) for name, d in dist.items() if d < gen.MIN_COLOR_DISTANCE
+            ]
+    assert too_close == []
+    assert gen.MIN_COLOR_DISTANCE >= 60
 
 
 @pytest.mark.parametrize("sid", ROOM_IDS)

@@ -61,23 +61,33 @@ CLASS_COLORS: dict[str, tuple[int, int, int]] = {
     "AlarmClock": (255, 64, 64),
     "Book": (64, 96, 255),
     "Bowl": (255, 160, 32),
-    "Box": (176, 120, 56),
+    "Box": (168, 144, 8),
     "CoffeeMaker": (40, 40, 40),
-    "Fridge": (220, 236, 255),
+    "Fridge": (152, 232, 248),
     "GarbageCan": (60, 140, 60),
     "HousePlant": (32, 200, 64),
     "Lamp": (255, 240, 96),
-    "Laptop": (150, 150, 170),
-    "LightSwitch": (255, 255, 255),
-    "Microwave": (96, 96, 112),
+    "Laptop": (144, 128, 184),
+    "LightSwitch": (248, 248, 152),
+    "Microwave": (72, 96, 128),
     "Pillow": (240, 128, 200),
-    "Sink": (120, 200, 230),
+    "Sink": (88, 216, 248),
     "SoapBottle": (160, 64, 220),
-    "Television": (16, 16, 48),
+    "Television": (8, 16, 48),
     "Toaster": (200, 60, 20),
-    "ToiletPaper": (245, 245, 230),
+    "ToiletPaper": (248, 144, 232),
 }
-"""A fixed colour per target class (every class of ``ALL_TARGETS``)."""
+"""A fixed colour per target class (every class of ``ALL_TARGETS``), chosen (2026-12-16) so that
+each class keeps :data:`MIN_COLOR_DISTANCE` from everything else its room categories show."""
+
+MIN_COLOR_DISTANCE = 70.0
+"""Least Euclidean RGB distance (0-255 levels) between a target class's colour and every furniture
+colour, wall, floor tone, baseboard and ceiling colour of each category it appears in, and every
+other target class of that category (``tests/test_world_generator.py`` checks it over
+:data:`FURNITURE`, :data:`OBJECTS` and the camera's palettes). Floors count as the segment between
+their two checker tones (the camera blends them with distance); a class is also compared lit as a
+box top (x1.15, clipped at 255) against the backgrounds and lit furniture tops, which is what made
+the earlier white ToiletPaper and LightSwitch one colour with the toilet."""
 
 FURNITURE_COLORS: dict[str, tuple[int, int, int]] = {
     "counter": (150, 110, 80),
