@@ -317,3 +317,47 @@ def test_palettes_per_category_and_per_room():
     imgs = [Camera(square_room(cat=c)).render(pose(2.0, 2.0)) for c in PALETTES]
     means = np.array([im.reshape(-1, 3).mean(axis=0) for im in imgs])
     assert len({tuple(np.round(m)) for m in means}) == len(PALETTES)
+
+
+# ---------------------------------------------------------------- per-pixel labels
+def _recoloured(scene, k, color=(1, 2, 3)):
+    import dataclasses
+
+    objects = list(scene.objects)
+    objects[k] = dataclasses.replace(objects[k], color=color)
+    return dataclasses.replace(scene, objects=type(scene.objects)(objects))
+
+
+@pytest.mark.parametrize("scene_id", ["kitchen_05", "bathroom_00", "bedroom_02"])
+def test_recolouring_an_instance_changes_exactly_its_labelled_pixels(scene_id):
+    from ultra_lite.world.graph import pose_graph
+    from ultra_lite.world.scene import load_scene
+
+    scene = load_scene(scene_id)
+    poses = pose_graph(scene).poses[::7]
+    cam = Camera(scene)
+    rgb, instance, depth = cam.render_batch(poses, labels=True)
+    assert instance.shape == rgb.shape[:3] and depth.shape == rgb.shape[:3]
+    assert np.array_equal(rgb, cam.render_batch(poses)), "labels must not change the image"
+    nf = len(scene.furniture)
+    for k in range(len(scene.objects)):
+        mine = instance == nf + k
+        changed = (Camera(_recoloured(scene, k)).render_batch(poses) != rgb).any(axis=-1)
+        assert np.array_equal(changed, mine), f"object {scene.objects[k].id}"
+        assert mine.any(), f"object {scene.objects[k].id} never shows in {len(poses)} poses"
+
+
+def test_box_class_and_render_labels_agree_with_the_scene():
+    from ultra_lite.world.graph import pose_graph
+    from ultra_lite.world.scene import ALL_TARGETS, load_scene
+
+    scene = load_scene("kitchen_05")
+    cam = Camera(scene)
+    nf = len(scene.furniture)
+    assert (cam.box_class[:nf] == -1).all()
+    assert [ALL_TARGETS[c] for c in cam.box_class[nf:]] == [o.kind for o in scene.objects]
+    poses = pose_graph(scene).poses[:50]
+    lab, dep = cam.render_labels(poses)
+    _, dep2 = cam.render_batch(poses, depth=True)
+    assert np.array_equal(dep, dep2)
+    assert lab.dtype == np.int16 and lab.min() >= -1 and lab.max() < len(cam.boxes)

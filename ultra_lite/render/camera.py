@@ -92,7 +92,7 @@ from ..world.lattice import (
     LatticePose,
     to_lattice,
 )
-from ..world.scene import Scene
+from ..world.scene import ALL_TARGETS, Scene
 
 __all__ = [
     "Camera",
@@ -286,6 +286,10 @@ class Camera:
         boxes = list(scene.furniture) + list(scene.objects)
         self.boxes = boxes
         nb = len(boxes)
+        self.box_class = np.array(
+            [-1] * len(scene.furniture) + [ALL_TARGETS.index(o.kind) for o in scene.objects], dtype=np.int16
+        )
+        """(n_boxes,) int16: each box's index into ``ALL_TARGETS`` (-1 for furniture)."""
         bb = np.array([b.bounds for b in boxes], dtype=np.float64).reshape(nb, 4)
         self._bx0, self._by0, self._bx1, self._by1 = (bb[:, k].astype(f32) for k in range(4))
         self._bzb = np.array([b.z[0] for b in boxes], dtype=f32)
@@ -435,11 +439,14 @@ class Camera:
         """Depth of lattice poses ``(N, 4)``: (N, H, W) float32."""
         return self.render_batch(poses, depth=True)[1]
 
-    def render_batch(self, poses, depth: bool | None = None, out: np.ndarray | None = None):
+    def render_batch(self, poses, depth: bool | None = None, out: np.ndarray | None = None, labels: bool = False):
         """Render lattice poses ``(N, 4)`` int ``(i, j, h, v)`` -> uint8 ``(N, H, W, 3)``.
 
         ``out``: optional preallocated C-contiguous uint8 (N, H, W, 3) array to write into. With
-        depth (argument or flag) returns ``(rgb, depth)`` with depth float32 (N, H, W).
+        depth (argument or flag) returns ``(rgb, depth)`` with depth float32 (N, H, W). With
+        ``labels=True`` returns ``(rgb, instance, depth)`` from the same pass: ``instance`` (N, H, W)
+        int16 is the index into :attr:`boxes` of the box face each pixel shows (-1: wall, floor,
+        ceiling or baseboard); :attr:`box_class` maps it to a target class.
         """
         want_depth = self.depth if depth is None else bool(depth)
         poses = self._check_poses(poses)
@@ -451,12 +458,26 @@ class Camera:
             raise ValueError(
                 f"render_batch: out must be C-contiguous uint8 {(n, H, W, 3)}, got {out.dtype} {out.shape}"
             )
-        dep = np.empty((n, H, W), dtype=np.float32) if want_depth else None
+        dep = np.empty((n, H, W), dtype=np.float32) if (want_depth or labels) else None
+        lab = np.empty((n, H, W), dtype=np.int16) if labels else None
         for s in range(0, n, CHUNK):
             self._render_chunk(
-                poses[s : s + CHUNK], out[s : s + CHUNK], None if dep is None else dep[s : s + CHUNK]
+                poses[s : s + CHUNK],
+                out[s : s + CHUNK],
+                None if dep is None else dep[s : s + CHUNK],
+                None if lab is None else lab[s : s + CHUNK],
             )
+        if labels:
+            return out, lab, dep
         return (out, dep) if want_depth else out
+
+    def render_labels(self, poses) -> tuple[np.ndarray, np.ndarray]:
+        """Per-pixel labels of lattice poses ``(N, 4)``: ``(instance (N, H, W) int16, depth (N, H, W)
+        float32)``, the same pixels as :meth:`render_batch`'s RGB. ``instance`` indexes :attr:`boxes`
+        (furniture, then objects; -1 for walls, floor, ceiling and baseboard); ``depth`` is in metres
+        (perpendicular distance, as :meth:`render_depth`)."""
+        _, lab, dep = self.render_batch(poses, labels=True)
+        return lab, dep
 
     def _check_poses(self, poses) -> np.ndarray:
         if isinstance(poses, LatticePose):
@@ -487,7 +508,7 @@ class Camera:
         return arr
 
     # ------------------------------------------------------------------ the ray caster
-    def _render_chunk(self, poses: np.ndarray, out: np.ndarray, dep_out):
+    def _render_chunk(self, poses: np.ndarray, out: np.ndarray, dep_out, lab_out=None):
         f32 = np.float32
         N = len(poses)
         H, W = self.height, self.width
@@ -526,6 +547,7 @@ class Camera:
                 "span": bot - top,
                 "depth": rays["depth"],
                 "zplane": rays["zplane"],
+                "box": rays["box"],
             }
 
         # ---- colour table for this chunk: static | wall | baseboard | faces
@@ -555,6 +577,9 @@ class Camera:
         # label at each segment start: 0 = textured (ceiling / floor), else a table index
         val = np.where(b < top_w, 0, np.where(b < base_w, S0 + nw, np.where(b < bot_w, S0 + NW + nw, 0)))
         want_d = dep_out is not None
+        want_l = lab_out is not None
+        if want_l:
+            segl = np.full(b.shape, -1, dtype=np.int16)  # box index per segment, -1: background
         if want_d:
             segd = np.where((b < top_w) | (b >= bot_w), f32(np.nan), tw)
             segz = np.where(b < top_w, f32(self.wall_height), f32(0.0))
@@ -571,6 +596,8 @@ class Camera:
             anyf = score > 0
             winc = (np.int32(k) - score) % np.int32(k)
             val = np.where(anyf, (S0 + 2 * NW) + winc * NW + nw, val)
+            if want_l:
+                segl = np.where(anyf, np.take(faces["box"], winc * NW + nw, mode="clip"), segl)
             if want_d:
                 g = winc * NW + nw
                 segd = np.where(anyf, np.take(faces["depth"], g, mode="clip"), segd)
@@ -595,6 +622,9 @@ class Camera:
         colT = ws["colT"]
         np.copyto(colT[: N * H * W].reshape(N, H, W), col.transpose(1, 0, 2))
         _unpack_into(colT, out, ws["tmp"])
+        if want_l:
+            g = (ids >> 24) * NW + nw
+            lab_out[...] = np.take(segl.reshape(-1), g, mode="clip").transpose(1, 0, 2)
         if want_d:
             g = (ids >> 24) * NW + nw
             dconst = np.take(segd.reshape(-1), g, mode="clip")
@@ -772,6 +802,7 @@ class Camera:
             # depth: near faces at t; tops/bottoms by their plane (NaN marks "plane")
             "depth": np.where(far, f32(np.nan), t),
             "zplane": np.where(zt <= ch, zt, zb),
+            "box": b.astype(np.int16),
         }
 
 
