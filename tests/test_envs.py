@@ -54,7 +54,7 @@ def test_registered_cap_truncates():
 
 
 def test_info_keys_and_pinned_reset(obj_env):
-    obs, info = obj_env.reset(seed=1, options={"scene": "kitchen_00", "target": "Fridge" if "Fridge" in obj_env.goals.visible[0] else sorted(obj_env.goals.visible[0])[0]})
+    obs, info = obj_env.reset(seed=1, options={"scene": "kitchen_00", "target": "Fridge" if "Fridge" in obj_env.goals.success[0] else sorted(obj_env.goals.success[0])[0]})
     for key in ("scene", "pose", "target", "shortest_path_length", "collided"):
         assert key in info
     assert info["scene"] == "kitchen_00"

@@ -1,4 +1,4 @@
-"""Gymnasium envs (image goal, object goal), the batched env, tasks and metrics."""
+"""Gymnasium envs (image goal, object goal), the batched env, tasks, metrics and the success table."""
 
 from ultra_lite.envs.tasks import (
     EVAL_MAX_STEPS,
@@ -14,6 +14,15 @@ IMAGE_GOAL_ID = "UltraLite/ImageGoal-v0"
 OBJECT_GOAL_ID = "UltraLite/ObjectGoal-v0"
 
 
+def success_poses(scene_id: str, target: str) -> list[tuple[float, float, int, int]]:
+    """The ``(x, y, heading, horizon)`` poses of a scene where an object-goal Done for ``target``
+    succeeds (:func:`ultra_lite.envs.success.success_poses`; imported on first call, so that
+    ``import ultra_lite`` stays light)."""
+    from ultra_lite.envs.success import success_poses as poses
+
+    return poses(scene_id, target)
+
+
 def register_envs() -> None:
     """Register both envs with Gymnasium (idempotent). Caps live here, not in the envs."""
     import gymnasium as gym
@@ -25,5 +34,5 @@ def register_envs() -> None:
 
 __all__ = [
     "EVAL_MAX_STEPS", "IMAGE_GOAL_ID", "OBJECT_GOAL_ID", "REWARD_STEP", "REWARD_SUCCESS", "TRAIN_MAX_STEPS",
-    "ImageGoalTask", "ObjectGoalEpisode", "load_episodes", "register_envs",
+    "ImageGoalTask", "ObjectGoalEpisode", "load_episodes", "register_envs", "success_poses",
 ]

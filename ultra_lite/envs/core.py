@@ -17,11 +17,14 @@ import numpy as np
 
 from ultra_lite.envs.metrics import path_length_from_actions
 from ultra_lite.envs.runtime import SceneTable, word_vectors
+from ultra_lite.envs.success import distance_to_success, success_mask
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, ImageGoalTask, ObjectGoalEpisode
 from ultra_lite.world.lattice import NUM_ACTIONS, Action, LatticePose, PoseError, from_lattice, to_lattice
 from ultra_lite.world.scene import ALL_TARGETS
 
 START_HORIZON = 1  # index of 0 degrees: episodes start looking straight ahead
+START_MAY_SUCCEED = True
+"""Whether an object-goal start may be a pose where Done already succeeds (L = 1)."""
 
 
 @dataclass
@@ -113,24 +116,25 @@ def _local_index(table: SceneTable, scene_idx: int, pose, field: str) -> int:
 
 
 class ObjectGoalSpec:
-    """Object-goal navigation: goal = target class (index and word vector); success = Done while
-    an instance of the target is visible (in view, unoccluded, within the visibility distance)."""
+    """Object-goal navigation: goal = target class (index and word vector); success = Done where
+    the label render shows enough of an instance of the target within the visibility distance
+    (:mod:`ultra_lite.envs.success`, the one success table)."""
 
     def __init__(self, table: SceneTable):
         self.table = table
         self.vectors, self.classes = word_vectors()
         # Per scene, per class present: success mask and distance (actions) to it.
         self._starts: dict[tuple[int, str], np.ndarray] = {}
-        self.visible: list[dict[str, np.ndarray]] = []
+        self.success: list[dict[str, np.ndarray]] = []
         self.dist: list[dict[str, np.ndarray]] = []
         for rt in table.runtimes:
-            vis, dist = {}, {}
+            ok, dist = {}, {}
             for cls in rt.scene.target_classes:
-                m = rt.graph.visible_mask(cls)
+                m = success_mask(rt.scene.id, cls)
                 if m.any():
-                    vis[cls] = m
-                    dist[cls] = rt.graph.distance_to(m)
-            self.visible.append(vis)
+                    ok[cls] = m
+                    dist[cls] = distance_to_success(rt.scene.id, cls)
+            self.success.append(ok)
             self.dist.append(dist)
 
     def start_from(self, scene_idx: int, start, target: str) -> EpisodeStart:
@@ -139,10 +143,10 @@ class ObjectGoalSpec:
         return self._start_at(scene_idx, _local_index(self.table, scene_idx, start, "pose"), target, start)
 
     def _check_target(self, scene_idx: int, target: str) -> None:
-        if target not in self.visible[scene_idx]:
+        if target not in self.success[scene_idx]:
             sid = self.table.scene_ids[scene_idx]
-            raise ValueError(f"target: {target!r} is not a visible target class of scene {sid!r} "
-                             f"(have: {sorted(self.visible[scene_idx])})")
+            raise ValueError(f"target: {target!r} is not a target class of scene {sid!r} that a Done "
+                             f"can succeed on (have: {sorted(self.success[scene_idx])})")
 
     def _start_at(self, scene_idx: int, local: int, target: str, shown=None) -> EpisodeStart:
         d = int(self.dist[scene_idx][target][local])
@@ -156,21 +160,27 @@ class ObjectGoalSpec:
         if scene_idx is None:
             scene_idx = int(rng.integers(len(self.table.scene_ids)))
         if target is None:
-            classes = sorted(self.visible[scene_idx])
+            classes = sorted(self.success[scene_idx])
             target = classes[int(rng.integers(len(classes)))]
         if start is not None:
             return self.start_from(scene_idx, start, target)
+        ok = self.start_poses(scene_idx, target)
+        return self._start_at(scene_idx, int(ok[rng.integers(len(ok))]), target)
+
+    def start_poses(self, scene_idx: int, target: str) -> np.ndarray:
+        """Local pose indices a start is drawn from, uniformly (the env and the fixed episodes):
+        every reachable pose at horizon 0 from which a success pose can be reached."""
         self._check_target(scene_idx, target)
         key = (scene_idx, target)
         if key not in self._starts:
             poses = self.table.runtimes[scene_idx].graph.poses
-            self._starts[key] = np.flatnonzero((self.dist[scene_idx][target] > 0) & (poses[:, 3] == START_HORIZON))
-        ok = self._starts[key]
-        return self._start_at(scene_idx, int(ok[rng.integers(len(ok))]), target)
+            d = self.dist[scene_idx][target]
+            self._starts[key] = np.flatnonzero(((d >= 0) if START_MAY_SUCCEED else (d > 0)) & (poses[:, 3] == START_HORIZON))
+        return self._starts[key]
 
     def is_success(self, ep: EpisodeStart, g: int) -> bool:
         s = self.table.scene_of[g]
-        return bool(self.visible[s][ep.target_label][self.table.local_of[g]])
+        return bool(self.success[s][ep.target_label][self.table.local_of[g]])
 
 
 class ImageGoalSpec:

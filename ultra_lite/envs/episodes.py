@@ -1,9 +1,11 @@
 """The fixed object-goal evaluation episodes (``data/episodes/val.json``, ``test.json``).
 
-Every method is scored on the same episodes. For each scene of the split, start poses (horizon 0,
-target not yet in view) and target classes are drawn from a seeded generator, spread evenly
-over the scene's target classes, until each category has its quota (SAVN: about 250 per
-category on test). ``python -m ultra_lite.envs.episodes`` rewrites the files; ``--check``
+Every method is scored on the same episodes. For each scene of the split, target classes (spread
+evenly over the scene's) and start poses are drawn from a seeded generator, the starts from the
+env's own start distribution (``ObjectGoalSpec.start_poses``: uniform over the reachable poses at
+horizon 0, as SAVN's ``randomize_state``; a start may already see its target, L = 1), until each
+category has its quota (SAVN: about 250 per category on test). L comes from the success table
+(:mod:`ultra_lite.envs.success`). ``python -m ultra_lite.envs.episodes`` rewrites the files; ``--check``
 verifies that they regenerate byte for byte.
 """
 
@@ -39,11 +41,11 @@ def generate_episodes(split: str, per_category: int | None = None, seed: int | N
         cat_scenes = [k for k, s in enumerate(scenes) if s.startswith(cat)]
         for n in range(per_category):
             k = cat_scenes[n % len(cat_scenes)]
-            classes = sorted(goals.visible[k])
+            classes = sorted(goals.success[k])
             target = classes[(n // len(cat_scenes)) % len(classes)]
             graph = goals.table.runtimes[k].graph
             d = goals.dist[k][target]
-            ok = np.flatnonzero((d > 0) & (graph.poses[:, 3] == 1))
+            ok = goals.start_poses(k, target)
             local = int(ok[rng.integers(len(ok))])
             start = from_lattice(LatticePose(*map(int, graph.poses[local])))
             out.append(ObjectGoalEpisode(scenes[k], cat, start, target, int(d[local]) + 1))
@@ -54,7 +56,7 @@ def write_episodes(split: str, out_dir: Path = EPISODES_DIR) -> Path:
     eps = generate_episodes(split)
     long = sum(e.L >= 5 for e in eps)
     meta = {"split": split, "seed": SEEDS[split], "per_category": PER_CATEGORY[split], "n": len(eps),
-            "n_l5": long, "L": "poses on the shortest path to any pose where the target is visible, start included"}
+            "n_l5": long, "L": "poses on the shortest path to any pose where a Done succeeds (ultra_lite.envs.success), start included"}
     path = Path(out_dir) / f"{split}.json"
     save_episodes(path, eps, meta)
     return path
