@@ -34,6 +34,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import ultra_lite  # registers UltraLite/ImageGoal-v0 and UltraLite/ObjectGoal-v0
+from ultra_lite.envs.success import success_mask
 from ultra_lite.exercises import budget
 from ultra_lite.render import Camera, draw_topdown
 from ultra_lite.viz.figures import draw_scene
@@ -171,8 +172,11 @@ ax.set_title("where MoveAhead collides");
 #   at a target pose `s*`; Done at `s*`'s position and heading is a success. No object labels are
 #   needed — this is what makes meta-training *unsupervised*.
 # * **Object goal** (meta-testing, `UltraLite/ObjectGoal-v0`): the goal is a class, given as its
-#   index and a word vector; Done while an instance is *visible* — in view, unoccluded, within
-#   1.5 m (AI2-THOR's default) — is a success.
+#   index and a word vector. Success is judged *in the image*: a Done succeeds when the camera's
+#   label render of the pose (at 64×64) shows at least `MIN_TARGET_PIXELS` = 4 pixels of one
+#   instance of the class within 1.5 m (AI2-THOR's visibility distance). So whenever a Done is
+#   rewarded, the target is in the frame. `ultra_lite.envs.success` holds the table of success
+#   poses that the env, the evaluation and the fixed episodes all read.
 
 # %%
 env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array")
@@ -191,14 +195,14 @@ obs, info = env_obj.reset(seed=3, options={"target": "Microwave"})
 print(info)
 print("goal_class", obs["goal_class"], "goal_vector", obs["goal_vector"].shape, obs["goal_vector"][:4], "...")
 
-# Where does the microwave count as visible? Poses (any heading/horizon) per position:
-visible = graph.visible_mask("Microwave").reshape(graph.num_positions, 24).sum(axis=1)
+# Where does a Done for the microwave succeed? Success poses (any heading/horizon) per position:
+visible = success_mask("kitchen_00", "Microwave").reshape(graph.num_positions, 24).sum(axis=1)
 fig, axes = plt.subplots(1, 2, figsize=(9, 4.2))
 axes[0].imshow(env_obj.render()); axes[0].set_title("the episode's start"); axes[0].axis("off")
 draw_scene(axes[1], scene, highlight="Microwave")  # the target's instances outlined in gold
 sc = axes[1].scatter(graph.positions[:, 0] * GRID, graph.positions[:, 1] * GRID, c=visible, cmap="viridis", s=40,
                      zorder=10)
-axes[1].set_title("poses (of 24) that see a Microwave")
+axes[1].set_title("poses (of 24) where Done finds a Microwave")
 fig.colorbar(sc, ax=axes[1]);
 
 # %% [markdown]

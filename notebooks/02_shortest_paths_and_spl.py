@@ -40,6 +40,7 @@ import numpy as np
 import ultra_lite  # noqa: F401 - registers the envs
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import LONG_HORIZON, path_length_from_actions, spl_term, summarize, summarize_by
+from ultra_lite.envs.success import success_mask
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, load_episodes
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.tables import paper_rows
@@ -56,18 +57,20 @@ BUDGET
 # breadth-first search over the transition table `next_pose[pose, action]` (notebook 1).
 # `graph.bfs_from(start)` does it from one pose; `graph.distance_to(mask)` does it *backwards* from
 # a set of goal poses (a multi-source search on the reversed graph), which is what we need for
-# object goals: the goal is "any pose that sees a Microwave".
+# object goals: the goal is "any pose where a Done succeeds", here for a Microwave — a pose whose
+# 64×64 label render shows at least 4 pixels of a microwave within 1.5 m
+# (`ultra_lite.envs.success.success_mask`, the table the env itself judges Done by).
 
 # %%
 scene = load_scene("kitchen_00")
 graph = pose_graph(scene)
 start = graph.index((3.0, 0.5, 90, 0))
 dist_from_start = graph.bfs_from(start)  # (P,) actions from the start to each pose
-to_microwave = graph.distance_to(graph.visible_mask("Microwave"))  # (P,) actions to seeing one
+to_microwave = graph.distance_to(success_mask("kitchen_00", "Microwave"))  # (P,) actions to a success pose
 
 fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
 for ax, d, title in ((axes[0], dist_from_start, "actions from the start (best heading)"),
-                     (axes[1], to_microwave, "actions until a Microwave is visible")):
+                     (axes[1], to_microwave, "actions until a Done finds a Microwave")):
     per_position = d.reshape(graph.num_positions, 24).min(axis=1)  # best over heading and horizon
     draw_scene(ax, scene, highlight="Microwave" if ax is axes[1] else None)
     sc = ax.scatter(graph.positions[:, 0] * GRID, graph.positions[:, 1] * GRID, c=per_position, s=40,
@@ -83,7 +86,7 @@ axes[0].scatter([3.0], [0.5], marker="*", s=300, c="red", zorder=11);
 # *episode record*, the plain dict every figure of the kit draws:
 
 # %%
-path = graph.shortest_path(start, graph.visible_mask("Microwave"))
+path = graph.shortest_path(start, success_mask("kitchen_00", "Microwave"))
 actions = [int(np.flatnonzero(graph.next_pose[a] == b)[0]) for a, b in zip(path, path[1:])] + [int(Action.Done)]
 record = {"scene": scene.id, "target": "Microwave", "poses": [graph.pose_tuple(k) for k in path] + [graph.pose_tuple(path[-1])],
           "actions": actions, "success": True}
@@ -104,7 +107,7 @@ plot_trajectories(scene, record, color_by="time")
 # %%
 a = int(to_microwave[start])
 L = path_length_from_actions(a)
-print(f"a = {a} actions to a view, so L = {L}; the optimal agent takes p = {len(actions)} actions (Done included)")
+print(f"a = {a} actions to a success pose, so L = {L}; the optimal agent takes p = {len(actions)} actions (Done included)")
 print("optimal:          S·l/max(p, l) =", spl_term(True, L, len(actions)))
 print("detour of 8 more: S·l/max(p, l) =", round(spl_term(True, L, len(actions) + 8), 3))
 print("failure:          S·l/max(p, l) =", spl_term(False, L, len(actions)))
@@ -132,8 +135,9 @@ print(info["target"], rec, "->", summarize([rec]))
 # Every method in the tables must be scored on *the same* episodes, or the comparison is noise.
 # They are frozen in `data/episodes/`: 400 validation episodes (100 per room category) for
 # choosing checkpoints and settings, and 1000 test episodes (250 per category, as SAVN) for the
-# reported numbers. Each has a scene, a start pose (looking straight ahead, target not yet in
-# view), a target class and its L. `python -m ultra_lite.envs.episodes --check` proves they
+# reported numbers. Each has a scene, a start pose (looking straight ahead, drawn uniformly over
+# the reachable poses as SAVN's `randomize_state` does, so about one start in thirteen already
+# sees its target: L = 1), a target class and its L. `python -m ultra_lite.envs.episodes --check` proves they
 # regenerate byte for byte from their seed.
 
 # %%
@@ -263,7 +267,8 @@ check_spl_percent(spl_percent)
 # %% [markdown]
 # **2.3 The L of an episode.** Write `episode_L(graph, start, target)`: the L of an object-goal
 # episode starting at pose `start` (a tuple `(x, y, heading, horizon)`) with target class
-# `target`, by SAVN's convention. *Judged against the L frozen in the fixed validation episodes.*
+# `target`, by SAVN's convention (`success_mask(graph.scene.id, target)` gives the success poses).
+# *Judged against the L frozen in the fixed validation episodes.*
 
 # %% tags=["exercise"]
 def episode_L(graph, start, target):

@@ -77,9 +77,26 @@ def test_shortest_path_succeeds_with_reward_and_L(obj_env):
 
 
 def test_done_elsewhere_fails_and_terminates(obj_env):
-    obj_env.reset(seed=4)
+    for seed in range(4, 40):  # a start may already see its target (L = 1): find one that does not
+        _, info = obj_env.reset(seed=seed)
+        if info["shortest_path_length"] > 1:
+            break
     _, r, term, _, info = obj_env.step(int(Action.Done))
     assert term and info["success"] is False and r == pytest.approx(-0.01)
+
+
+def test_starts_are_uniform_over_horizon_0_poses_and_may_already_succeed(obj_env):
+    """SAVN's randomize_state: any reachable (position, heading) at horizon 0, seen target or not."""
+    goals = obj_env.goals
+    for s, sid in enumerate(obj_env.table.scene_ids):
+        graph = obj_env.table.runtimes[s].graph
+        for cls, mask in goals.success[s].items():
+            starts = goals.start_poses(s, cls)
+            level = graph.poses[:, 3] == 1
+            assert np.array_equal(starts, np.flatnonzero(level & (goals.dist[s][cls] >= 0)))
+            assert mask[starts].any() and not mask[starts].all(), (sid, cls)
+    L = [obj_env.reset(seed=k)[1]["shortest_path_length"] for k in range(300)]
+    assert min(L) == 1 and max(L) >= 5
 
 
 def test_image_goal_success_is_target_position_and_heading():
@@ -176,7 +193,7 @@ def test_unknown_scene_pose_and_target_are_clear_errors(obj_env):
         obj_env.reset(options={"scene": "living_room_99"})
     with pytest.raises(PoseError, match="x=0.3"):
         obj_env.reset(options={"scene": "kitchen_00", "pose": (0.3, 1.0, 0, 0)})
-    with pytest.raises(ValueError, match="'Television' is not a visible target class"):
+    with pytest.raises(ValueError, match="'Television' is not a target class of scene 'bathroom_00'"):
         obj_env.reset(options={"scene": "bathroom_00", "target": "Television"})
     with pytest.raises(ValueError, match="unknown split"):
         BatchedObjectGoalEnv("nonsense", num_envs=1)

@@ -166,18 +166,18 @@ def test_pose_graph_is_cached_by_scene_id():
 
 
 def test_bad_targets_are_named(graph):
-    with pytest.raises(ValueError, match=r"target class 'Toaster' has no instance in scene 'hand_made'"):
-        graph.visible_mask("Toaster")
     with pytest.raises(ValueError, match="target pose indices"):
         graph.distance_to([graph.num_poses])
 
 
-def test_real_scene_distance_to_visible():
+def test_real_scene_distance_to_the_success_poses():
+    from ultra_lite.envs.success import success_mask
+
     graph = pose_graph("kitchen_00")
     scene = graph.scene
     cls = scene.target_classes[0]
-    mask = graph.visible_mask(cls)
-    dist = graph.distance_to_visible(cls)
+    mask = success_mask("kitchen_00", cls)
+    dist = graph.distance_to(mask)
     assert mask.any() and np.array_equal(dist == 0, mask)
     assert (dist >= 0).all()
     start = int(np.argmax(dist))

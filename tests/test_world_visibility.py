@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_world_helpers import box, rect_scene
 
-from ultra_lite.world.graph import PoseGraph, pose_graph
+from ultra_lite.world.graph import pose_graph
 from ultra_lite.world.lattice import GRID
 from ultra_lite.world.visibility import visibility_table, visible_instances
 
@@ -76,30 +76,18 @@ def test_object_on_furniture_is_seen_over_it():
     assert visible_instances(scene, (*CAM, 0, -30)) == []  # looking up: bottom at 1.26 m
 
 
-def test_visible_mask_agrees_with_visible_instances_on_a_real_scene():
+def test_visibility_table_agrees_with_visible_instances_on_a_real_scene():
     graph = pose_graph("living_room_03")
     scene = graph.scene
     cls = scene.target_classes[0]
     ids = {o.id for o in scene.instances(cls)}
-    mask = graph.visible_mask(cls)
+    table = visibility_table(scene, graph.positions * GRID, scene.instances(cls))
+    assert table.shape == (graph.num_positions, 8, 3, len(ids))
+    mask = table.any(axis=-1).reshape(-1)  # pose-graph order: position, heading, horizon
     rng = np.random.default_rng(0)
     picks = np.concatenate([rng.choice(np.nonzero(mask)[0], 20), rng.choice(graph.num_poses, 40)])
     for idx in picks:
         assert mask[idx] == bool(ids & set(visible_instances(scene, graph.pose(idx))))
-
-
-def test_visibility_table_shape_and_speed_of_visible_mask():
-    import time
-
-    sid = max((f"apartment_{k:02d}" for k in range(10)), key=lambda s: pose_graph(s).num_poses)
-    graph = PoseGraph(pose_graph(sid).scene)  # fresh, so nothing is cached
-    t = time.perf_counter()
-    for cls in graph.scene.target_classes:
-        graph.visible_mask(cls)
-    per_class = (time.perf_counter() - t) / len(graph.scene.target_classes)
-    assert per_class < 1.0  # the design's budget; measured ~5 ms
-    table = visibility_table(graph.scene, graph.positions * GRID, list(graph.scene.objects))
-    assert table.shape == (graph.num_positions, 8, 3, len(graph.scene.objects))
 
 
 def test_pose_off_the_lattice_is_refused():

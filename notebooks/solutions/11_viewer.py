@@ -39,6 +39,7 @@ import ultra_lite  # noqa: F401
 from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.algos.generator import generator_rollout
 from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.envs.success import success_mask
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.viz import show
@@ -66,7 +67,7 @@ start = graph.index((3.0, 0.5, 90, 0))
 
 
 def shortest_path_record(graph, start, target):
-    path = graph.shortest_path(start, graph.visible_mask(target))
+    path = graph.shortest_path(start, success_mask(graph.scene.id, target))
     actions = [int(np.flatnonzero(graph.next_pose[a] == b)[0]) for a, b in zip(path, path[1:])] + [int(Action.Done)]
     poses = [graph.pose_tuple(k) for k in path] + [graph.pose_tuple(path[-1])]
     return {"scene": graph.scene.id, "target": target, "poses": poses, "actions": actions,

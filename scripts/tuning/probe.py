@@ -1,7 +1,7 @@
 """Can the master's architecture *recognise* a visible target? A supervised probe.
 
 Random walks (moves only) on the object-goal env give frames labelled with the env's own success
-test (the target visible: in view, unoccluded, within the visibility distance). A classifier of frame + word vector ->
+test (ultra_lite.envs.success: enough target pixels within the visibility distance). A classifier of frame + word vector ->
 "Done would succeed here" is trained on the training scenes' frames (balanced minibatches) and
 scored (ROC AUC) on frames from the unseen validation scenes, for two ways of joining the goal to
 the image:

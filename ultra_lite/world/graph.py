@@ -27,7 +27,6 @@ from .lattice import (
     HORIZONS_DEG,
     NUM_ACTIONS,
     NUM_HEADINGS,
-    VISIBILITY_DISTANCE,
     Action,
     LatticePose,
     PoseError,
@@ -36,7 +35,6 @@ from .lattice import (
 )
 from .physics import AGENT_RADIUS, World, points_on_floor
 from .scene import Scene, load_scene
-from .visibility import visibility_table
 
 NUM_HORIZONS = len(HORIZONS_DEG)
 POSES_PER_POSITION = NUM_HEADINGS * NUM_HORIZONS
@@ -123,7 +121,6 @@ class PoseGraph:
         moves = renumber[moves_all[keep]]  # -1 stays -1 via the extra slot
         self._cell_index = {(int(i), int(j)): k for k, (i, j) in enumerate(self.positions)}
         self.poses, self.next_pose, self.collided = _transitions(self.positions, moves)
-        self._visible: dict[tuple[str, float], np.ndarray] = {}
         self._reverse: tuple[np.ndarray, np.ndarray] | None = None
 
     # ----------------------------------------------------------------------- lookup
@@ -247,30 +244,6 @@ class PoseGraph:
             indptr = np.searchsorted(dst[order], np.arange(self.num_poses + 1))
             self._reverse = (indptr, src[order])
         return self._reverse
-
-    # ----------------------------------------------------------------------- visibility
-    def visible_mask(self, cls: str, max_dist: float = VISIBILITY_DISTANCE) -> np.ndarray:
-        """(P,) bool: poses from which some instance of class ``cls`` is visible (cached).
-
-        Raises ValueError naming the class when the scene holds no instance of it.
-        """
-        key = (cls, float(max_dist))
-        if key not in self._visible:
-            instances = self.scene.instances(cls)
-            if not instances:
-                raise ValueError(
-                    f"target class {cls!r} has no instance in scene {self.scene.id!r} "
-                    f"(present: {', '.join(self.scene.target_classes)})"
-                )
-            table = visibility_table(self.scene, self.positions * GRID, instances, max_dist)
-            mask = table.any(axis=-1).reshape(-1)  # (N, H, V) -> pose index order
-            mask.setflags(write=False)
-            self._visible[key] = mask
-        return self._visible[key]
-
-    def distance_to_visible(self, cls: str, max_dist: float = VISIBILITY_DISTANCE) -> np.ndarray:
-        """(P,) int32 fewest actions from each pose to a pose where ``cls`` is visible."""
-        return self.distance_to(self.visible_mask(cls, max_dist))
 
 
 def _transitions(positions: np.ndarray, moves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -29,5 +29,7 @@ def spl_percent(records):
 
 def episode_L(graph, start, target):
     """graph: a PoseGraph; start: (x, y, heading, horizon); target: a class name. Returns L (an int)."""
-    actions = graph.distance_to(graph.visible_mask(target))[graph.index(start)]
+    from ultra_lite.envs.success import success_mask
+
+    actions = graph.distance_to(success_mask(graph.scene.id, target))[graph.index(start)]
     return int(actions) + 1
