@@ -147,3 +147,93 @@ def test_scene_only_without_records_or_camera():
         assert len(h.nodes["walls"]) == 4
         h.set_time(3)  # harmless without episodes
     assert not port_open("127.0.0.1", h.port)
+
+
+# --------------------------------------------------------------------------- bad host and port
+# viser, given a port out of range or a host that does not resolve, never reports ready and the
+# command hung (issue 13, defect 3): both are checked before any server starts.
+
+
+@pytest.fixture
+def busy_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        yield s.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    "host, port, message",
+    [
+        ("127.0.0.1", 70000, r"port=70000: not in 0\.\.65535"),
+        ("127.0.0.1", -1, r"port=-1: not in 0\.\.65535"),
+        ("127.0.0.1", True, r"port=True: expected an integer"),
+        ("127.0.0.1", "8080", r"port='8080': expected an integer"),
+        ("127.0.0.1", 8.5, r"port=8\.5: expected an integer"),
+        ("bogus.invalid", 0, r"host='bogus\.invalid': does not resolve"),
+        ("", 0, r"host='': expected an interface name or address"),
+        (None, 0, r"host=None: expected an interface name or address"),
+        ("192.0.2.1", 0, r"host='192\.0\.2\.1': cannot bind"),  # TEST-NET-1: no interface has it
+    ],
+)
+def test_check_address_names_the_bad_value(host, port, message):
+    from ultra_lite.viz.viewer import ViewerError, check_address
+
+    with pytest.raises(ViewerError, match=message):
+        check_address(host, port)
+
+
+def test_check_address_accepts_a_free_or_any_port(busy_port):
+    from ultra_lite.viz.viewer import ViewerError, check_address
+
+    assert check_address("127.0.0.1", None) == ("127.0.0.1", 0)
+    assert check_address("localhost", 0) == ("localhost", 0)
+    with pytest.raises(ViewerError, match=rf"port={busy_port} on host='127\.0\.0\.1': cannot bind"):
+        check_address("127.0.0.1", busy_port)
+
+
+def test_show_refuses_before_starting_a_server(monkeypatch, busy_port):
+    from ultra_lite.viz import viewer as V
+
+    def no_server(*a, **k):
+        raise AssertionError("a server was started")
+
+    monkeypatch.setattr(V.viser, "ViserServer", no_server)
+    for kw in ({"port": 70000}, {"port": busy_port}, {"host": "bogus.invalid"}):
+        with pytest.raises(V.ViewerError):
+            show(make_scene(), **kw)
+
+
+def _view_parser():
+    import argparse
+
+    from ultra_lite.viz.commands import register
+
+    p = argparse.ArgumentParser(prog="ultra-lite")
+    register(p.add_subparsers(dest="command"))
+    return p
+
+
+@pytest.mark.parametrize(
+    "port, message", [("70000", "70000 is not in 0..65535"), ("-1", "-1 is not in 0..65535"),
+                      ("eighty", "'eighty' is not an integer port")]
+)
+def test_view_port_checked_by_argparse(capsys, port, message):
+    with pytest.raises(SystemExit) as e:
+        _view_parser().parse_args(["view", "--scene", "kitchen_00", "--port", port])
+    assert e.value.code == 2
+    assert f"argument --port: {message}" in capsys.readouterr().err
+
+
+def test_view_bad_host_or_busy_port_is_one_line(monkeypatch, capsys, busy_port):
+    from ultra_lite.viz import viewer as V
+
+    monkeypatch.setattr(V, "show", lambda *a, **k: pytest.fail("show was called"))
+    for argv, message in (
+        (["--host", "bogus.invalid"], "view: host='bogus.invalid': does not resolve"),
+        (["--port", str(busy_port)], f"view: port={busy_port} on host='127.0.0.1': cannot bind"),
+    ):
+        args = _view_parser().parse_args(["view", "--scene", "kitchen_00", *argv])
+        assert args.func(args) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(message) and err.count("\n") == 1

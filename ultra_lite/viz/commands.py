@@ -71,12 +71,31 @@ def collect(run_dir: Path | None, episodes: Path | None = None) -> dict:
 # --------------------------------------------------------------------------- view
 
 
+MAX_PORT = 65535
+
+
+def port_number(text: str) -> int:
+    """argparse type of ``--port``: an integer in 0..65535 (0: any free port)."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer port (0..{MAX_PORT}; 0: any free port)") from None
+    if not 0 <= port <= MAX_PORT:
+        raise argparse.ArgumentTypeError(f"{port} is not in 0..{MAX_PORT} (0: any free port)")
+    return port
+
+
 def cmd_view(args) -> int:
     from ultra_lite.world.scene import SceneError
 
     from .figures import as_scene
-    from .viewer import show
+    from .viewer import ViewerError, check_address, show
 
+    try:  # before anything is loaded: a bad --host or --port fails at once, not after a hang
+        check_address(args.host, args.port)
+    except ViewerError as e:
+        print(f"view: {e}", file=sys.stderr)
+        return 2
     run = Path(args.run) if args.run else None
     if run is not None and not run.is_dir():
         print(f"view: --run {run}: not a directory", file=sys.stderr)
@@ -100,7 +119,11 @@ def cmd_view(args) -> int:
         print(f"view: {e}", file=sys.stderr)
         return 2
     records = [r for r in data["records"] + data["subpolicy_records"] if r.get("scene") in (None, scene_id)]
-    handle = show(scene, records=records, tasks=data["tasks"], port=args.port, host=args.host)
+    try:
+        handle = show(scene, records=records, tasks=data["tasks"], port=args.port, host=args.host)
+    except ViewerError as e:  # the port was taken between the check and the start
+        print(f"view: {e}", file=sys.stderr)
+        return 2
     print(f"ultra-lite view: {scene_id} — {len(records)} episodes, "
           f"{sum(1 for t in data['tasks'] if t.get('scene') in (None, scene_id))} generator tasks")
     print(f"open {handle.url}   (Ctrl-C to stop)", flush=True)
@@ -193,8 +216,10 @@ def register(subparsers) -> None:
     p.add_argument("--scene", default=None, help="scene id, e.g. kitchen_00 (default: the first episode's scene)")
     p.add_argument("--run", default=None, help="run directory with tasks.jsonl and/or episode records")
     p.add_argument("--episodes", default=None, help="JSON/JSONL file of episode records")
-    p.add_argument("--port", type=int, default=None, help="port (default: a free one)")
-    p.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=port_number, default=None,
+                   help="port, 1..65535, must be free (default, or 0: a free one)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="interface to bind, a name or address that resolves here (default 127.0.0.1: this machine only)")
     p.set_defaults(func=cmd_view)
 
     f = subparsers.add_parser("figures", help="PNG of every figure a run directory's data allows",

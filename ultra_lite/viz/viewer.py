@@ -38,6 +38,7 @@ binds 127.0.0.1 unless told otherwise; on a remote machine forward the port
 from __future__ import annotations
 
 import math
+import socket
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -53,7 +54,48 @@ from ultra_lite.world.scene import Box, Scene
 
 from .figures import ACTION_NAMES, _is_pose, _options, _pose, as_scene, subpolicy_color
 
-__all__ = ["ViewerHandle", "show", "box_node_count"]
+__all__ = ["ViewerHandle", "ViewerError", "check_address", "show", "box_node_count"]
+
+MAX_PORT = 65535
+
+
+class ViewerError(ValueError):
+    """A host or port the viewer cannot serve on."""
+
+
+def check_address(host: str, port: int | None) -> tuple[str, int]:
+    """Check that the viewer can serve on ``host:port`` before starting viser; return them.
+
+    ``port`` is an integer in 0..65535 (0 or None: a free port chosen by the OS); ``host`` must
+    resolve (``socket.getaddrinfo``) and a socket must bind to it and the port. Raises
+    :class:`ViewerError` naming the value. Checked here because viser's server thread, given a
+    port out of range or a host that does not resolve, retries in the background and never
+    reports ready, so the command hung.
+    """
+    if port is None:
+        port = 0
+    if isinstance(port, bool) or not isinstance(port, (int, np.integer)):
+        raise ViewerError(f"port={port!r}: expected an integer in 0..{MAX_PORT} (0: any free port)")
+    port = int(port)
+    if not 0 <= port <= MAX_PORT:
+        raise ViewerError(f"port={port}: not in 0..{MAX_PORT} (0: any free port)")
+    if not isinstance(host, str) or not host.strip():
+        raise ViewerError(f"host={host!r}: expected an interface name or address, e.g. 127.0.0.1 "
+                          f"(0.0.0.0 for every interface)")
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except (socket.gaierror, UnicodeError) as e:
+        raise ViewerError(f"host={host!r}: does not resolve ({e})") from None
+    family, kind, proto, _, addr = infos[0]
+    try:
+        with socket.socket(family, kind, proto) as s:
+            # as asyncio's server does (SO_REUSEADDR), so that a port in TIME_WAIT is not refused
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind(addr)
+    except OSError as e:
+        what = f"port={port} on host={host!r}" if port else f"host={host!r}"
+        raise ViewerError(f"{what}: cannot bind ({e.strerror or e})") from None
+    return host, port
 
 WALL_THICKNESS = 0.06
 WALL_COLOR = (205, 205, 210)
@@ -499,20 +541,25 @@ def show(scene: Scene | str, records: Sequence[Mapping] | Mapping | None = None,
          image_size: int = 96, camera=None, max_tasks: int = 300, verbose: bool = False) -> ViewerHandle:
     """Serve ``scene`` (a Scene or an id) with episode ``records`` and generator ``tasks`` in 3D.
 
-    ``port=None`` lets the OS choose a free port (``handle.port``/``handle.url`` tell which).
-    ``host`` defaults to ``127.0.0.1`` (local only). ``camera``: an object with
-    ``render(pose) -> (H, W, 3) uint8``; by default ``render.camera.Camera(scene, image_size,
-    image_size)`` when that module is importable. Tasks of other scenes are left out (tasks
+    ``port=None`` (or 0) lets the OS choose a free port (``handle.port``/``handle.url`` tell
+    which); a given port must be free. ``host`` defaults to ``127.0.0.1`` (local only); a bad
+    host or port raises :class:`ViewerError` before any server starts (:func:`check_address`).
+    ``camera``: an object with ``render(pose) -> (H, W, 3) uint8``; by default
+    ``render.camera.Camera(scene, image_size, image_size)`` when that module is importable. Tasks of other scenes are left out (tasks
     without a ``"scene"`` are kept); at most ``max_tasks`` are drawn, evenly thinned.
     Returns a :class:`ViewerHandle`; call ``.stop()`` (or use it as a context manager).
     """
+    host, port = check_address(host, port)
     scene = as_scene(scene)
     if isinstance(records, Mapping):
         records = [records]
     records = [dict(r) for r in (records or []) if r.get("poses")]
     tasks = [dict(t) for t in (tasks or []) if t.get("scene") in (None, scene.id)]
-    server = viser.ViserServer(host=host, port=0 if port is None else int(port), verbose=verbose)
+    server = viser.ViserServer(host=host, port=port, verbose=verbose)
     try:
+        if port and server.get_port() != port:
+            # viser moves on to the next port when one is taken (taken since check_address)
+            raise ViewerError(f"port={port} on host={host!r}: taken (viser fell back to {server.get_port()})")
         server.scene.set_up_direction("+z")
         x0, y0, x1, y1 = scene.bounds()
         cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
