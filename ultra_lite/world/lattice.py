@@ -18,6 +18,9 @@ and ``v = horizon/30 + 1`` (so ``v`` is 0, 1, 2).
 from __future__ import annotations
 
 import math
+import numbers
+import reprlib
+from collections.abc import Mapping
 from enum import IntEnum
 from typing import NamedTuple
 
@@ -59,31 +62,72 @@ class PoseError(ValueError):
     """A pose that is not on the lattice (or not reachable in a scene)."""
 
 
+POSE_FIELDS = ("x", "y", "heading", "horizon")
+_REPR = reprlib.Repr()
+_REPR.maxlist = _REPR.maxtuple = 8
+_REPR.maxstring, _REPR.maxlong, _REPR.maxother = 40, 40, 120
+
+
+def _brief(obj) -> str:
+    """A short one-line repr for error messages (a huge integer or array is cut, not printed)."""
+    if isinstance(obj, numbers.Real) and not isinstance(obj, (bool, numbers.Integral)):
+        try:
+            return repr(float(obj))  # np.float64(nan) -> nan
+        except (OverflowError, ValueError):
+            pass
+    try:
+        text = _REPR.repr(obj)
+    except ValueError:  # an int past Python's digit limit for str()
+        text = f"<{type(obj).__name__} too large to print>"
+    return " ".join(text.split())
+
+
+def _number(value, field: str, pose) -> float:
+    """One pose field as a finite float; bools, strings, NaN and infinities are refused by name."""
+    if isinstance(value, bool) or type(value).__name__ == "bool_" or not isinstance(value, numbers.Real):
+        raise PoseError(f"pose {_brief(pose)}: {field}={_brief(value)} is not a number")
+    try:
+        v = float(value)
+    except OverflowError:
+        v = math.inf
+    if not math.isfinite(v):
+        raise PoseError(f"pose {_brief(pose)}: {field}={_brief(value)} is not a finite number")
+    return v
+
+
 def _on_grid(value: float, step: float, field: str, pose) -> int:
     k = round(value / step)
-    if not math.isfinite(value) or abs(k * step - value) > 1e-6:
-        raise PoseError(f"pose {pose!r}: {field}={value!r} is not a multiple of {step}")
+    if abs(k * step - value) > 1e-6:
+        raise PoseError(f"pose {_brief(pose)}: {field}={value!r} is not a multiple of {step}")
     return int(k)
 
 
 def to_lattice(pose) -> LatticePose:
     """Convert ``(x, y, heading, horizon)`` in metres/degrees to a :class:`LatticePose`.
 
-    Raises :class:`PoseError` naming the field when the pose is off the lattice.
+    ``pose`` is a tuple, list or 1-D array of four real numbers. Raises :class:`PoseError`
+    naming the field and its value when one is not a finite number (checked first, for every
+    field) or is off the lattice, and naming the pose when it is not four numbers.
     """
     if isinstance(pose, LatticePose):
         return pose
+    expected = "expected a tuple (x, y, heading, horizon) of four numbers"
+    shape = getattr(pose, "shape", None)
+    if isinstance(pose, (str, bytes, Mapping)) or (shape is not None and len(shape) != 1):
+        what = f"an array of shape {tuple(shape)}" if shape else type(pose).__name__
+        raise PoseError(f"pose {_brief(pose)}: {expected}, got {what}")
     try:
-        x, y, heading, horizon = (float(c) for c in pose)
-    except (TypeError, ValueError):
-        raise PoseError(
-            f"pose {pose!r}: expected a tuple (x, y, heading, horizon) of four numbers"
-        ) from None
+        fields = tuple(pose)
+    except TypeError:
+        raise PoseError(f"pose {_brief(pose)}: {expected}, got {type(pose).__name__}") from None
+    if len(fields) != len(POSE_FIELDS):
+        raise PoseError(f"pose {_brief(pose)}: {expected}, got {len(fields)}")
+    x, y, heading, horizon = (_number(v, f, pose) for v, f in zip(fields, POSE_FIELDS))
     i = _on_grid(x, GRID, "x", pose)
     j = _on_grid(y, GRID, "y", pose)
     h = _on_grid(heading, HEADING_STEP_DEG, "heading", pose) % NUM_HEADINGS
     if horizon not in HORIZONS_DEG:
-        raise PoseError(f"pose {pose!r}: horizon={horizon!r} is not one of {HORIZONS_DEG}")
+        raise PoseError(f"pose {_brief(pose)}: horizon={horizon!r} is not one of {HORIZONS_DEG}")
     v = HORIZONS_DEG.index(int(horizon))
     return LatticePose(i, j, h, v)
 
