@@ -22,7 +22,13 @@ Objects with ``"on": null`` stand on the floor and block motion; objects on furn
 to the furniture's footprint. Colours are 0-255 integers.
 
 :func:`load_scene` validates all of it and raises :class:`SceneError` naming the file, the field
-and what is wrong.
+and what is wrong: besides every field's type and range, each outline is a simple polygon (no
+edge meets another but its neighbours at their shared vertex), the scene is within the size
+limit (``MAX_SIDE`` a side, ``MAX_LATTICE_POSITIONS`` lattice points), walls lie within the
+rooms' extent, every footprint lies inside the room outlines and every top below the wall
+height, there is at least one target object, every room has a lattice position where the
+agent's body fits, and the id is a plain name (``ID_CHARACTERS``): ``load_scene`` only ever
+reads ``<scenes_dir>/<id>.json``.
 """
 
 from __future__ import annotations
@@ -48,12 +54,38 @@ ALL_TARGETS = tuple(sorted({c for cs in TARGETS.values() for c in cs}))
 OUTLINE_GRID = 0.25
 """Room outline vertices lie on this grid (the pose lattice's GRID), so walls fall between poses."""
 
+MAX_SIDE = 30.0
+"""Largest extent in metres of a scene's outlines along x or along y (the committed scenes reach
+8.5 m). A size limit, so that a typo (a 1 km room) is refused instead of building a pose graph of
+hundreds of millions of poses."""
+MAX_LATTICE_POSITIONS = 10_000
+"""Most lattice points (at ``OUTLINE_GRID`` spacing) in the outlines' bounding box, e.g. a 25 m
+square: the pose graph tests each for a free body and has 24 poses per position (the committed
+scenes have at most 1,225)."""
+MAX_OUTLINE_VERTICES = 64
+"""Most vertices of one room outline (the committed rooms have 4 or 6)."""
+MAX_BOXES = 1000
+"""Most furniture pieces and objects of a scene together (the committed scenes have at most 36)."""
+ID_CHARACTERS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-")
+"""The characters of a scene id: it names a file in the scenes directory and nothing else."""
+
 DATA_DIR = Path(__file__).resolve().parents[2] / "data"
 SCENES_DIR = DATA_DIR / "scenes"
 
 
 class SceneError(ValueError):
     """A malformed scene file or an unknown scene id."""
+
+
+def check_scene_id(scene_id) -> str:
+    """``scene_id`` if it is a safe scene id (letters, digits, ``_`` and ``-`` only, so that it
+    names a file inside the scenes directory: no ``../``, no absolute path); else SceneError."""
+    if not isinstance(scene_id, str) or not scene_id or not set(scene_id) <= ID_CHARACTERS:
+        raise SceneError(
+            f"scene id {scene_id!r}: expected a non-empty name of letters, digits, '_' and '-' "
+            f"(a file <id>.json of the scenes directory), e.g. 'kitchen_00'"
+        )
+    return scene_id
 
 
 @dataclass(frozen=True)
@@ -246,6 +278,8 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
     if schema != SCHEMA:
         ck.fail("schema", f"expected {SCHEMA!r}, got {schema!r}")
     sid = ck.string(ck.get(d, "id", ""), "id")
+    if not set(sid) <= ID_CHARACTERS:
+        ck.fail("id", f"{sid!r} has characters other than letters, digits, '_' and '-'")
     category = ck.get(d, "category", "")
     if category not in CATEGORIES + (APARTMENT,):
         ck.fail("category", f"{category!r} is not one of {CATEGORIES + (APARTMENT,)}")
@@ -265,6 +299,8 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
         outline = ck.get(r, "outline", f"rooms[{k}]")
         if not isinstance(outline, list) or len(outline) < 4:
             ck.fail(f"rooms[{k}].outline", "expected a list of at least 4 [x, y] points")
+        if len(outline) > MAX_OUTLINE_VERTICES:
+            ck.fail(f"rooms[{k}].outline", f"{len(outline)} vertices, more than MAX_OUTLINE_VERTICES = {MAX_OUTLINE_VERTICES}")
         pts = tuple(ck.point(p, f"rooms[{k}].outline[{m}]") for m, p in enumerate(outline))
         for m in range(len(pts)):
             a, b = pts[m], pts[(m + 1) % len(pts)]
@@ -274,9 +310,13 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
                 ck.fail(f"rooms[{k}].outline[{m}]", f"repeated vertex {list(a)}")
             if any(abs(c / OUTLINE_GRID - round(c / OUTLINE_GRID)) > 1e-6 for c in a):
                 ck.fail(f"rooms[{k}].outline[{m}]", f"vertex {list(a)} is not on the {OUTLINE_GRID} m lattice")
+        _check_size(ck, f"rooms[{k}].outline", pts)
+        _check_simple(ck, f"rooms[{k}].outline", pts)
         rooms.append(Room(rc, pts))
     if category != APARTMENT and (len(rooms) != 1 or rooms[0].category != category):
         ck.fail("rooms", f"a {category} scene needs exactly one room of category {category!r}")
+    _check_size(ck, "rooms", [p for r in rooms for p in r.outline])
+    x0, y0, x1, y1 = _bbox([p for r in rooms for p in r.outline])
 
     walls_raw = ck.get(d, "walls", "")
     if not isinstance(walls_raw, list) or not walls_raw:
@@ -288,19 +328,29 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
         a, b = ck.point(w[0], f"walls[{k}][0]"), ck.point(w[1], f"walls[{k}][1]")
         if a == b:
             ck.fail(f"walls[{k}]", "segment has zero length")
+        for e, q in enumerate((a, b)):
+            if not (x0 - 1e-6 <= q[0] <= x1 + 1e-6 and y0 - 1e-6 <= q[1] <= y1 + 1e-6):
+                ck.fail(f"walls[{k}][{e}]", f"end {list(q)} is outside the rooms' extent {[x0, y0, x1, y1]}")
         walls.append((a, b))
 
     ids: set[str] = set()
     furniture = []
-    for k, f in enumerate(_list(ck, d, "furniture")):
+    furniture_raw, objects_raw = _list(ck, d, "furniture"), _list(ck, d, "objects")
+    if len(furniture_raw) + len(objects_raw) > MAX_BOXES:
+        ck.fail("furniture", f"{len(furniture_raw)} pieces and {len(objects_raw)} objects, more than "
+                             f"MAX_BOXES = {MAX_BOXES} together")
+    if not objects_raw:
+        ck.fail("objects", "empty: a scene needs at least one target object")
+    for k, f in enumerate(furniture_raw):
         b = ck.box(f, f"furniture[{k}]", is_object=False)
+        _check_inside(ck, f"furniture[{k}]", b, rooms, wall_height)
         if b.id in ids:
             ck.fail(f"furniture[{k}].id", f"duplicate id {b.id!r}")
         ids.add(b.id)
         furniture.append(b)
     furn_ids = {b.id for b in furniture}
     objects = []
-    for k, o in enumerate(_list(ck, d, "objects")):
+    for k, o in enumerate(objects_raw):
         b = ck.box(o, f"objects[{k}]", is_object=True)
         if b.id in ids:
             ck.fail(f"objects[{k}].id", f"duplicate id {b.id!r}")
@@ -310,9 +360,100 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
             _check_on_host(ck, f"objects[{k}]", b, next(f for f in furniture if f.id == b.on))
         if b.kind not in ALL_TARGETS:
             ck.fail(f"objects[{k}].class", f"{b.kind!r} is not a target class ({', '.join(ALL_TARGETS)})")
+        _check_inside(ck, f"objects[{k}]", b, rooms, wall_height)
         ids.add(b.id)
         objects.append(b)
-    return Scene(sid, category, seed, wall_height, tuple(rooms), tuple(walls), tuple(furniture), tuple(objects))
+    scene = Scene(sid, category, seed, wall_height, tuple(rooms), tuple(walls), tuple(furniture), tuple(objects))
+    _check_free_cells(ck, scene)
+    return scene
+
+
+def _bbox(pts) -> tuple[float, float, float, float]:
+    xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+    return (min(xs), min(ys), max(xs), max(ys))
+
+
+def _check_size(ck: _Checker, path: str, pts) -> None:
+    """The size limit: MAX_SIDE a side and MAX_LATTICE_POSITIONS lattice points in the bounding box."""
+    x0, y0, x1, y1 = _bbox(pts)
+    w, h = x1 - x0, y1 - y0
+    if max(w, h) > MAX_SIDE:
+        ck.fail(path, f"extends {w:g} m x {h:g} m, more than MAX_SIDE = {MAX_SIDE:g} m a side")
+    n = (round(w / OUTLINE_GRID) + 1) * (round(h / OUTLINE_GRID) + 1)
+    if n > MAX_LATTICE_POSITIONS:
+        ck.fail(path, f"{w:g} m x {h:g} m holds {n} lattice positions, more than "
+                      f"MAX_LATTICE_POSITIONS = {MAX_LATTICE_POSITIONS}")
+
+
+def _check_simple(ck: _Checker, path: str, pts) -> None:
+    """A simple polygon: no two edges meet except consecutive ones at their shared vertex.
+
+    Edges are axis-aligned (checked before), so two edges meet exactly when their bounding
+    boxes do, and two consecutive ones overlap when the second doubles back along the first.
+    """
+    n = len(pts)
+    edges = [(pts[m], pts[(m + 1) % n]) for m in range(n)]
+    boxes = [(min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1])) for a, b in edges]
+    for m in range(n):
+        (a, b), (_, c) = edges[m], edges[(m + 1) % n]
+        if (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]) < 0:
+            ck.fail(f"{path}[{(m + 1) % n}]", f"the outline doubles back at vertex {list(b)}: not a simple polygon")
+    for m in range(n):
+        for q in range(m + 2, n):
+            if m == 0 and q == n - 1:
+                continue  # the last edge and the first share vertex 0
+            p0, p1 = boxes[m], boxes[q]
+            if p0[0] <= p1[2] and p1[0] <= p0[2] and p0[1] <= p1[3] and p1[1] <= p0[3]:
+                ck.fail(path, f"edges {m} {[list(v) for v in edges[m]]} and {q} {[list(v) for v in edges[q]]} "
+                              f"cross or touch: the outline is not a simple polygon")
+
+
+def _check_inside(ck: _Checker, path: str, b: Box, rooms: list[Room], wall_height: float, tol: float = 1e-6) -> None:
+    """A box stands inside the rooms: its footprint within the union of the outlines, its top
+    below the ceiling.
+
+    The footprint (shrunk by ``tol``, so a piece flush with a wall passes) is cut along every
+    outline coordinate that crosses it; outline edges lie on those cuts, so each piece is wholly
+    inside or wholly outside each outline, as its centre is.
+    """
+    if b.z[1] > wall_height + tol:
+        ck.fail(f"{path}.z", f"top {b.z[1]!r} is above the wall height {wall_height!r}")
+    x0, y0, x1, y1 = b.bounds
+    ex, ey = min(tol, (x1 - x0) / 4), min(tol, (y1 - y0) / 4)
+    x0, y0, x1, y1 = x0 + ex, y0 + ey, x1 - ex, y1 - ey
+    xs = sorted({x0, x1} | {p[0] for r in rooms for p in r.outline if x0 < p[0] < x1})
+    ys = sorted({y0, y1} | {p[1] for r in rooms for p in r.outline if y0 < p[1] < y1})
+    for xa, xb in zip(xs, xs[1:]):
+        for ya, yb in zip(ys, ys[1:]):
+            cx, cy = (xa + xb) / 2, (ya + yb) / 2
+            if not any(point_in_polygon(cx, cy, r.outline) for r in rooms):
+                ck.fail(f"{path}.center", f"{b.id!r}: footprint {[round(v, 6) for v in b.bounds]} is not inside "
+                                          f"the room outlines (at ({cx:g}, {cy:g}))")
+
+
+def _check_free_cells(ck: _Checker, scene: Scene) -> None:
+    """Every room has a lattice position inside it where the agent's body fits (else its pose
+    graph, or the scene's, is empty and numpy fails far from the cause)."""
+    from .lattice import GRID
+    from .physics import World  # physics imports this module: imported here, not at the top
+
+    world = World(scene)
+    solid = [b.bounds for b in scene.furniture + tuple(o for o in scene.objects if o.on is None)]
+
+    def free(x: float, y: float) -> bool:
+        # pymunk reports no penetration for a circle centred exactly on a box's centre: a box
+        # containing the point is tested here as well
+        if any(bx0 < x < bx1 and by0 < y < by1 for bx0, by0, bx1, by1 in solid):
+            return False
+        return point_in_polygon(x, y, room.outline) and world.is_free(x, y)
+
+    for k, room in enumerate(scene.rooms):
+        x0, y0, x1, y1 = _bbox(room.outline)
+        i0, i1 = math.ceil(x0 / GRID - 1e-9), math.floor(x1 / GRID + 1e-9)
+        j0, j1 = math.ceil(y0 / GRID - 1e-9), math.floor(y1 / GRID + 1e-9)
+        if not any(free(i * GRID, j * GRID) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)):
+            ck.fail(f"rooms[{k}]", f"no lattice position in the {room.category} where the agent's body "
+                                   f"(radius {world.agent_radius} m) fits clear of walls and furniture")
 
 
 def _check_on_host(ck: _Checker, path: str, obj: Box, host: Box, tol: float = 1e-6) -> None:
@@ -351,7 +492,8 @@ def scene_ids(scenes_dir: Path = SCENES_DIR) -> list[str]:
 
 
 def load_scene(scene_id: str, scenes_dir: Path = SCENES_DIR) -> Scene:
-    """Load a committed scene by id (cached). Unknown ids are a clear error."""
+    """Load a committed scene by id (cached). Unknown or unsafe ids are a clear error."""
+    check_scene_id(scene_id)
     key = f"{scenes_dir}/{scene_id}"
     if key not in _CACHE:
         path = Path(scenes_dir) / f"{scene_id}.json"
