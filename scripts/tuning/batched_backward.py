@@ -1,7 +1,7 @@
-"""Would batching the learner's backward pass make joint-mode training faster? (session 3)
+"""Would batching the learner's backward pass make joint-mode training faster? (commit 474dd6d)
 
 ``ultra-lite bench train``'s joint mode (everything trained) missed its 3k frames/s target at
-session 3's B = 16, T = 20 (since session 4 training uses B = 32, T = 10; this script keeps the
+B = 16, T = 20 (since commit 2e36add training uses B = 32, T = 10; this script keeps the
 set-up it was measured on). The learner keeps the graph of every step of a rollout (T = 20 steps of
 B = 16 envs) and runs one backward pass through twenty small graphs. This script times two alternatives on the bench's
 set-up (four training scenes, caches filled, one thread), learner only (replayed observations):

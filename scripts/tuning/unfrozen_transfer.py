@@ -1,4 +1,4 @@
-"""Is the frozen θ why ULTRA does not learn object goals? (session 3, a diagnostic, not a method)
+"""Is the frozen θ why ULTRA does not learn object goals? (commit da8641e; a diagnostic, not a method)
 
 Takes ULTRA's meta-trained θ from a finished reproduce job and runs the same meta-testing as the
 job did, except that θ is trained too (at ``shared_lr``, as A3C's is), then scores the 1000 test
