@@ -545,8 +545,9 @@ def show(scene: Scene | str, records: Sequence[Mapping] | Mapping | None = None,
     which); a given port must be free. ``host`` defaults to ``127.0.0.1`` (local only); a bad
     host or port raises :class:`ViewerError` before any server starts (:func:`check_address`).
     ``camera``: an object with ``render(pose) -> (H, W, 3) uint8``; by default
-    ``render.camera.Camera(scene, image_size, image_size)`` when that module is importable. Tasks of other scenes are left out (tasks
-    without a ``"scene"`` are kept); at most ``max_tasks`` are drawn, evenly thinned.
+    ``render.camera.Camera(scene, image_size, image_size)`` when that module is importable.
+    Tasks of other scenes are left out (tasks without a ``"scene"`` are kept); at most
+    ``max_tasks`` are drawn, evenly thinned.
     Returns a :class:`ViewerHandle`; call ``.stop()`` (or use it as a context manager).
     """
     host, port = check_address(host, port)

@@ -1,6 +1,6 @@
 """ultra_lite.world: scenes, the pymunk world, the pose lattice and graph, visibility, splits.
 
-The bottom layer of the kit (DESIGN.md, "The world"); it imports nothing else from ultra_lite.
+The bottom layer of the kit (docs/design.md, "The world"); it imports nothing else from ultra_lite.
 """
 
 from .graph import PoseGraph, pose_graph

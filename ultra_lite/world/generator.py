@@ -1,4 +1,4 @@
-"""The seeded procedural room generator that made ``data/scenes/`` (DESIGN.md, "The world").
+"""The seeded procedural room generator that made ``data/scenes/`` (docs/design.md, "The world").
 
 ``generate_scene(category, index)`` builds one room from the seed :func:`scene_seed` gives; the
 same call always returns the same scene, so the committed JSON files are reproducible::
@@ -208,7 +208,7 @@ ROOM_SIDES_CM = {
     "bedroom": (300, 550),
     "bathroom": (250, 400),
 }
-"""Side length range (cm) of a single room of each category; within DESIGN.md's 2.5-7 m."""
+"""Side length range (cm) of a single room of each category; within the 2.5-7 m of docs/design.md, "The world"."""
 L_SHARE = 0.45
 """Share of single rooms that are L-shaped."""
 SWITCH_Z_CM = (120, 132)

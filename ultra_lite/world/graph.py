@@ -1,4 +1,4 @@
-"""The reachable pose graph of a scene and exact shortest paths on it (DESIGN.md, "The world").
+"""The reachable pose graph of a scene and exact shortest paths on it (docs/design.md, "The world").
 
 Built once per scene from the pymunk world:
 

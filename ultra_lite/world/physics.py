@@ -1,4 +1,4 @@
-"""The pymunk world of a scene: what blocks the agent's body (DESIGN.md, "The world").
+"""The pymunk world of a scene: what blocks the agent's body (docs/design.md, "The world").
 
 Walls are static segments, furniture and floor-standing objects static boxes; the agent is a
 kinematic circle of radius ``agent_radius`` (0.2 m). A position is free when the circle placed
@@ -22,7 +22,7 @@ from .lattice import GRID
 from .scene import Scene
 
 AGENT_RADIUS = 0.2
-"""Radius of the agent's body in metres (DESIGN.md: "about 0.2 m")."""
+"""Radius of the agent's body in metres (docs/design.md, "The world")."""
 TOUCH_EPS = 1e-6
 """Penetration in metres below which a contact is a touch, not a collision."""
 

@@ -1,4 +1,4 @@
-"""The scene splits of the paper (Section 4.1; DESIGN.md, "The world"), frozen in data/splits.json.
+"""The scene splits of the paper (Section 4.1; docs/design.md, "The world"), frozen in data/splits.json.
 
 Per category the 30 rooms are shuffled with a fixed seed, then dealt out: 15 to ``meta_train``
 (no object labels are used there), 5 each to ``train``, ``val`` and ``test``. The 10 apartments

@@ -1,4 +1,4 @@
-"""When a target instance counts as visible (DESIGN.md, "The tasks": object-goal success).
+"""When a target instance counts as visible (docs/design.md, "The tasks": object-goal success).
 
 An instance is visible from a pose when at least one of its *sample points* passes all of:
 
