@@ -428,7 +428,7 @@ def _check_inside(ck: _Checker, path: str, b: Box, rooms: list[Room], wall_heigh
             cx, cy = (xa + xb) / 2, (ya + yb) / 2
             if not any(point_in_polygon(cx, cy, r.outline) for r in rooms):
                 ck.fail(f"{path}.center", f"{b.id!r}: footprint {[round(v, 6) for v in b.bounds]} is not inside "
-                                          f"the room outlines (at ({cx:g}, {cy:g}))")
+                                          f"the room outlines (at ({cx:.2f}, {cy:.2f}))")
 
 
 def _check_free_cells(ck: _Checker, scene: Scene) -> None:
