@@ -44,7 +44,7 @@ def code_fingerprint(root: Path | None = None) -> str:
 
     With no ``root`` it fingerprints this package's tree **once per process** and keeps the value:
     it names the code this process loaded, so a file edited while a run is going changes neither
-    what the run records nor whether its next stage may resume (before commit 203fc66, 2026-12-14, an edit during a
+    what the run records nor whether its next stage may resume (before commit 203fc66, 2026-12-13, an edit during a
     sweep made the jobs' later stages refuse their own directories). The next process sees the
     edit. A sweep's workers take the sweep's value (:func:`fingerprint_as`). With ``root``, the
     tree under ``root`` is hashed afresh."""
