@@ -69,6 +69,8 @@ def test_bad_arguments_are_clear_errors(tmp_path):
         run_sweep([Job("aa", 0, "smoke")], counting_job, tmp_path, backend="slurm", progress=False)
     with pytest.raises(ValueError, match="workers=0"):
         run_sweep([Job("aa", 0, "smoke")], counting_job, tmp_path, workers=0, progress=False)
+    assert not list(tmp_path.iterdir())  # refused before anything was written
+    (tmp_path / "jobs").mkdir()
     (tmp_path / "jobs" / "zz__seed0.json").write_text("{not json")
     with pytest.raises(ValueError, match="corrupt result file"):
         load_results(tmp_path)

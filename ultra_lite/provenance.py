@@ -127,3 +127,41 @@ def setup_torch(threads: int = 1) -> None:
 
     torch.set_num_threads(threads)
     torch.set_flush_denormal(True)
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_output_path(text: str | os.PathLike, kind: str = "dir", what: str = "--out") -> Path:
+    """``text`` as a path a command may write its output into, refused (``ValueError`` naming
+    ``what`` and the value) before anything is written: empty (it would mean the current
+    directory), the filesystem root or the home directory, an existing path of the other kind
+    (``kind`` "dir": a directory the output goes into; "file": one file), or a place this user
+    cannot write (the nearest existing parent is not a writable directory)."""
+    if kind not in ("dir", "file"):
+        raise ValueError(f"kind={kind!r}: expected 'dir' or 'file'")
+    raw = os.fspath(text)
+    if not raw.strip():
+        raise ValueError(f"{what} {raw!r}: an empty path (it would write into the current directory); name a "
+                         f"{'directory' if kind == 'dir' else 'file'}")
+    if "\0" in raw:
+        raise ValueError(f"{what} {raw!r}: a path cannot hold a NUL character")
+    path = Path(raw).expanduser()
+    full = path.resolve()
+    if full == Path(full.anchor) or full == Path.home().resolve():
+        raise ValueError(f"{what} {raw!r}: refusing to write into {full} (the filesystem root or the home "
+                         "directory); name a directory of its own")
+    if kind == "dir" and path.exists() and not path.is_dir():
+        raise ValueError(f"{what} {raw!r}: exists and is not a directory")
+    if kind == "file" and path.is_dir():
+        raise ValueError(f"{what} {raw!r}: is a directory; name a file")
+    base = _nearest_existing(full if kind == "dir" else full.parent)
+    if not base.is_dir():
+        raise ValueError(f"{what} {raw!r}: cannot be created ({base} is not a directory)")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {raw!r}: cannot be written ({base}: permission denied)")
+    return path

@@ -8,6 +8,7 @@ A run directory holds::
     DIR/transfer.jsonl       one line per transfer validation
     DIR/checkpoints/NAME.pt  state dicts (``torch.save``; loaded with ``weights_only=True``)
     DIR/checkpoints/NAME.json   sidecar: what the .pt holds, its sha256, the config it was made with
+    DIR/.lock                while a process writes the run: its PID (:func:`locked`; removed when it ends)
 
 Determinism: every random draw of task ``i`` comes from generators seeded by ``(seed, stream, i)``
 (:func:`seeded`), never from global state, so a resumed run only needs the networks, the
@@ -16,11 +17,13 @@ optimizers and Π from its last checkpoint to continue exactly where the uninter
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
 import os
 import tempfile
+import warnings
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
 
@@ -33,8 +36,18 @@ from ultra_lite.provenance import atomic_write_json, provenance
 CHECKPOINT_SCHEMA = "ultra_lite.checkpoint/1"
 
 
+try:
+    import fcntl
+except ImportError:  # not POSIX: run directories are not locked
+    fcntl = None
+
+
 class CheckpointError(RuntimeError):
     """A checkpoint that is missing, corrupt, or does not match the config it is loaded into."""
+
+
+class RunDirLocked(RuntimeError):
+    """Another live process is writing the run directory (:func:`locked`)."""
 
 
 # --------------------------------------------------------------------------- configs
@@ -232,43 +245,184 @@ def seeded(seed: int, *key: int) -> tuple[np.random.Generator, torch.Generator]:
 STREAM_INIT, STREAM_TASK, STREAM_TRANSFER, STREAM_EVAL = 0, 1, 2, 3
 
 
+# --------------------------------------------------------------------------- the run directory's lock
+
+LOCK_FILE = ".lock"
+"""In a run directory while a process writes it: that process's PID."""
+
+_held: dict[Path, int] = {}
+"""Run directories this process holds the lock of -> the open lock file."""
+_scopes: list[list[Path]] = []
+"""The open :func:`locked` blocks, innermost last, each with the locks taken within it."""
+
+
+def _holder(lock: Path, fd: int) -> str:
+    """Who holds ``lock``: its PID and, where /proc says, its command line."""
+    try:
+        pid = os.pread(fd, 64, 0).decode(errors="replace").strip()
+    except OSError:
+        pid = ""
+    if not pid.isdigit():
+        return "PID unknown"
+    try:
+        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
+    except OSError:
+        cmd = ""
+    return f"PID {pid}" + (f": {cmd[:120]}" if cmd else "")
+
+
+def acquire_lock(path: str | Path) -> bool:
+    """Take the exclusive lock of run directory ``path`` (made if missing) for this process:
+    ``fcntl.flock`` on ``path/.lock``, which then holds this process's PID. Re-entrant within a
+    process (True only when newly taken). Raises :class:`RunDirLocked`, naming the holder's PID,
+    when a live process holds it. The kernel drops the lock of a process that dies, however it
+    dies, so a dead process's ``.lock`` is simply taken over. The lock is held until
+    :func:`release_lock`, the end of the enclosing :func:`locked` block, or the process's exit."""
+    d = Path(path).resolve()
+    if d in _held:
+        return False
+    if fcntl is None:
+        return False
+    d.mkdir(parents=True, exist_ok=True)
+    lock = d / LOCK_FILE
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            who = _holder(lock, fd)
+            os.close(fd)
+            raise RunDirLocked(f"{d}: another process is writing this run directory ({who}; it holds {lock}). "
+                               "Wait for it to end or stop it, or use another --out: two writers would "
+                               "interleave their logs and checkpoints") from None
+        except OSError as e:  # a filesystem without flock (some network mounts): go on unlocked
+            os.close(fd)
+            warnings.warn(f"{lock}: cannot lock ({e.strerror}); two writers of {d} would not be detected",
+                          stacklevel=2)
+            return False
+        try:  # the file we locked must still be the one at the path (its last holder removes it)
+            st, fst = os.stat(lock), os.fstat(fd)
+            same = (st.st_dev, st.st_ino) == (fst.st_dev, fst.st_ino)
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    _held[d] = fd
+    if _scopes:
+        _scopes[-1].append(d)
+    return True
+
+
+def release_lock(path: str | Path) -> None:
+    """Give up this process's lock of run directory ``path`` (and remove its ``.lock``); no-op if not held."""
+    d = Path(path).resolve()
+    fd = _held.pop(d, None)
+    if fd is None:
+        return
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(d / LOCK_FILE)  # while still locked: a waiter that opened it sees the inode change
+    os.close(fd)
+
+
+@contextlib.contextmanager
+def locked(*paths: str | Path):
+    """Hold the locks of the run directories ``paths`` (:func:`acquire_lock`) for the block, and
+    also every lock a :meth:`RunDir.init` takes within it; all are released when the block ends.
+    (Outside such a block, the lock :meth:`RunDir.init` takes lasts until the process exits.)"""
+    scope: list[Path] = []
+    _scopes.append(scope)
+    try:
+        for p in paths:
+            acquire_lock(p)
+        yield
+    finally:
+        _scopes.remove(scope)
+        for d in reversed(scope):
+            release_lock(d)
+
+
+def check_run_dir(path: str | Path, marker: str = "config.json", what: str = "--out") -> Path:
+    """Refuse (``ValueError``) a directory that exists, holds files and is not a run directory (it
+    has no ``marker``): writing a run into it would mix the run with unrelated files. A new or
+    empty directory, or a run directory to resume, passes."""
+    p = Path(path)
+    if p.is_dir() and not (p / marker).exists():
+        other = sorted(x.name for x in p.iterdir() if x.name != LOCK_FILE)
+        if other:
+            shown = ", ".join(other[:4]) + (", ..." if len(other) > 4 else "")
+            raise ValueError(f"{what} {str(path)!r}: holds other files ({shown}) and is not a run directory (no "
+                             f"{marker}); name a new or empty directory, or a run directory to resume")
+    return p
+
+
 # --------------------------------------------------------------------------- run directory
 
 
 class RunDir:
-    """A run's directory (module docstring: its layout)."""
+    """A run's directory (module docstring: its layout). One process at a time writes it:
+    :meth:`init` takes the directory's lock (:func:`acquire_lock`)."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.checkpoints = self.path / "checkpoints"
 
-    def init(self, stage: str, config, extra: dict | None = None) -> None:
-        """Create the directory, record ``config`` under ``config.json[stage]`` (``extra`` at the
-        top level, e.g. profile and seed) and refresh provenance. A stage that is already recorded
-        must have the same config (that is what lets it be resumed); otherwise this is an error.
-        So is a directory made by other code or data (its recorded ``fingerprint``, see
-        :func:`~ultra_lite.provenance.code_fingerprint`, differs): resuming it would mix two versions."""
+    def read_config(self) -> dict:
+        """``config.json``'s body ({} when there is none; a clear error when it is not JSON)."""
+        cfile = self.path / "config.json"
+        if not cfile.exists():
+            return {}
+        try:
+            return json.loads(cfile.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{cfile}: not valid JSON ({e}); it is not a run directory this code can resume. "
+                             "Use a new --out, or move this directory away to start again") from None
+
+    def check(self, stage: str, config, extra: dict | None = None) -> dict:
+        """Raise ``ValueError`` where :meth:`init` would refuse (another ``stage`` config, another
+        value of a key of ``extra``, or other code); write nothing. Returns ``config.json``'s body.
+        A command that runs several stages checks them all before its first :meth:`init`, so that
+        a refused resume changes nothing."""
         from ultra_lite.provenance import code_fingerprint
 
-        self.path.mkdir(parents=True, exist_ok=True)
-        self.checkpoints.mkdir(exist_ok=True)
-        cfg = asdict(config) if is_dataclass(config) else dict(config)
         cfile = self.path / "config.json"
-        body = json.loads(cfile.read_text()) if cfile.exists() else {}
+        cfg = asdict(config) if is_dataclass(config) else dict(config)
+        body = self.read_config()
         fingerprint = code_fingerprint()
         if body and body.get("fingerprint") != fingerprint:
             raise ValueError(f"{cfile}: the run directory was made by other code or data (fingerprint "
                              f"{body.get('fingerprint')!r}, now {fingerprint!r}); resuming it would mix the two. "
                              "Use a new --out, or move this directory away to start again")
-        body["fingerprint"] = fingerprint
         old = body.get(stage)
         if old is not None and old != cfg:
             diff = sorted(k for k in set(old) | set(cfg) if old.get(k) != cfg.get(k))
             raise ValueError(f"{cfile}: the run directory holds another {stage} config (differs in {diff}); "
                              "use a new --out, or the same settings to resume")
+        clash = sorted(k for k, v in (extra or {}).items() if k in body and body[k] != v)
+        if clash:
+            raise ValueError(f"{cfile}: the run directory was made with other settings ("
+                             + ", ".join(f"{k} {body[k]!r}, now {extra[k]!r}" for k in clash)
+                             + "); use a new --out, or the same settings to resume")
+        return body
+
+    def init(self, stage: str, config, extra: dict | None = None) -> None:
+        """Take the directory's lock, create it, record ``config`` under ``config.json[stage]``
+        (``extra`` at the top level, e.g. profile and seed) and refresh provenance. A stage that is
+        already recorded must have the same config (that is what lets it be resumed); otherwise
+        this is an error. So is a directory made by other code or data (its recorded
+        ``fingerprint``, see :func:`~ultra_lite.provenance.code_fingerprint`, differs): resuming it
+        would mix two versions. Nothing is written unless :meth:`check` passes."""
+        from ultra_lite.provenance import code_fingerprint
+
+        acquire_lock(self.path)
+        body = self.check(stage, config, extra)
+        body["fingerprint"] = code_fingerprint()
         body.update(extra or {})
-        body[stage] = cfg
-        atomic_write_json(cfile, body)
+        body[stage] = asdict(config) if is_dataclass(config) else dict(config)
+        atomic_write_json(self.path / "config.json", body)
+        self.checkpoints.mkdir(exist_ok=True)
         atomic_write_json(self.path / "provenance.json", provenance())
 
     def log_path(self, stream: str) -> Path:
@@ -279,13 +433,27 @@ class RunDir:
             f.write(json.dumps(record) + "\n")
 
     def read_log(self, stream: str) -> list[dict]:
+        """The records of ``stream.jsonl``. A torn last line (the process was killed while
+        appending it) is dropped: that record's work is redone on resume. A bad line before the
+        last is corruption, an error naming the file and the line."""
         p = self.log_path(stream)
         if not p.exists():
             return []
-        return [json.loads(line) for line in p.read_text().splitlines() if line.strip()]
+        lines = [(n, line) for n, line in enumerate(p.read_text().splitlines(), 1) if line.strip()]
+        out = []
+        for i, (n, line) in enumerate(lines):
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError as e:
+                if i == len(lines) - 1:
+                    break  # torn by a kill mid-write
+                raise ValueError(f"{p}, line {n}: not valid JSON ({e.msg}); the log is corrupt (only a torn "
+                                 "last line is dropped on resume). Use a new --out to start again") from None
+        return out
 
     def truncate_log(self, stream: str, keep: int) -> None:
-        """Keep the first ``keep`` records (after a resume: drop what the lost work had logged)."""
+        """Keep the first ``keep`` records (after a resume: drop what the lost work had logged,
+        and a torn last line)."""
         recs = self.read_log(stream)[:keep]
         from ultra_lite.provenance import atomic_write_text
 

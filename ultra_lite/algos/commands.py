@@ -6,25 +6,49 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 from dataclasses import asdict
 from pathlib import Path
 
+from ultra_lite.cli import out_dir_arg, out_file_arg, seed_arg
 from ultra_lite.runs import PROFILES
+
+
+def _run_dir_arg(text: str) -> Path:
+    """argparse type of ``transfer --from``: a run directory of ``ultra-lite train ultra``."""
+    path = out_dir_arg(text)
+    if not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: no such run directory")
+    if not (path / "config.json").is_file():
+        raise argparse.ArgumentTypeError(f"{text!r}: not a run directory (no config.json; make one with "
+                                         "`ultra-lite train ultra --out DIR`)")
+    return path
+
+
+def _count_arg(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{n}: must be at least 0")
+    return n
 
 
 def register(sub) -> None:
     p = sub.add_parser("train", help="meta-train ULTRA (Algorithm 1), then transfer to object-goal navigation")
     p.add_argument("method", choices=["ultra"], help="what to train")
     p.add_argument("--profile", choices=sorted(PROFILES), default="quick", help="smoke: seconds; quick: minutes; full: tens of minutes")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=None, help="run directory (default runs/ultra_PROFILE_sSEED); an existing one is resumed")
+    p.add_argument("--seed", type=seed_arg, default=0, help="the run's seed (0 to 2**32 - 1; default 0)")
+    p.add_argument("--out", type=out_dir_arg, default=None,
+                   help="run directory (default runs/ultra_PROFILE_sSEED); an existing one is resumed")
     p.add_argument("--no-transfer", action="store_true", help="stop after meta-training")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_train)
 
     p = sub.add_parser("transfer", help="freeze θ of a meta-trained run, train a new master on object goals, evaluate")
-    p.add_argument("--from", dest="source", type=Path, required=True, help="run directory of `ultra-lite train ultra`")
+    p.add_argument("--from", dest="source", type=_run_dir_arg, required=True, help="run directory of `ultra-lite train ultra`")
     p.add_argument("--profile", choices=sorted(PROFILES), default=None, help="transfer settings (default: the run's)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_transfer)
@@ -32,9 +56,9 @@ def register(sub) -> None:
     p = sub.add_parser("evaluate", help="score a policy checkpoint on the fixed episodes of a split")
     p.add_argument("--checkpoint", type=Path, required=True, help="a policy checkpoint (e.g. DIR/checkpoints/transfer_best.pt)")
     p.add_argument("--split", choices=["val", "test"], default="val")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--limit", type=int, default=0, help="evaluate an evenly spaced subset of this many episodes")
-    p.add_argument("--json", type=Path, default=None, help="write summary, per-category figures and records here")
+    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the action sampling (0 to 2**32 - 1; default 0)")
+    p.add_argument("--limit", type=_count_arg, default=0, help="evaluate an evenly spaced subset of this many episodes")
+    p.add_argument("--json", type=out_file_arg, default=None, help="write summary, per-category figures and records here")
     p.set_defaults(func=_evaluate)
 
 
@@ -55,7 +79,7 @@ def _run_transfer(out: Path, transfer_cfg, progress: bool) -> dict:
     mcfg = config_from_dict(MetaTrainConfig, body["meta_train"])
     ckpt = meta_checkpoint_path(out)
     if ckpt is None:
-        raise SystemExit(f"{out}: no meta-training checkpoint (run `ultra-lite train ultra --out {out}` first)")
+        raise FileNotFoundError(f"{out}: no meta-training checkpoint (run `ultra-lite train ultra --out {out}` first)")
     policy = make_learner(mcfg, seeded(mcfg.seed, 0)[1])
     load_meta_theta(ckpt, policy)
     train_master(policy, transfer_cfg, out, progress=progress)
@@ -71,17 +95,24 @@ def _run_transfer(out: Path, transfer_cfg, progress: bool) -> dict:
 
 def _train(args) -> int:
     from ultra_lite.algos.ultra import meta_train
-    from ultra_lite.runs import RunDir, make_config
+    from ultra_lite.provenance import check_output_path
+    from ultra_lite.runs import RunDir, check_run_dir, locked, make_config
 
     cfg = make_config(args.profile, args.seed)
-    out = args.out or Path("runs") / f"ultra_{args.profile}_s{args.seed}"
-    RunDir(out).init("transfer_settings", cfg.transfer, extra={"profile": cfg.profile, "seed": cfg.seed})
-    print(json.dumps(asdict(cfg.meta_train), indent=1))
-    meta_train(cfg.meta_train, out, progress=not args.quiet)
-    log = RunDir(out).read_log("meta_train")
-    _print_curriculum(log)
-    if not args.no_transfer:
-        _run_transfer(out, cfg.transfer, progress=not args.quiet)
+    out = check_run_dir(check_output_path(args.out or Path("runs") / f"ultra_{args.profile}_s{args.seed}"))
+    run, extra = RunDir(out), {"profile": cfg.profile, "seed": cfg.seed}
+    with locked(out):  # one writer at a time (runs.acquire_lock)
+        # Every stage this command runs is checked before the first write: a refused resume changes nothing.
+        run.check("transfer_settings", cfg.transfer, extra)
+        run.check("meta_train", cfg.meta_train)
+        if not args.no_transfer:
+            run.check("transfer", cfg.transfer)
+        run.init("transfer_settings", cfg.transfer, extra=extra)
+        print(json.dumps(asdict(cfg.meta_train), indent=1))
+        meta_train(cfg.meta_train, out, progress=not args.quiet)
+        _print_curriculum(run.read_log("meta_train"))
+        if not args.no_transfer:
+            _run_transfer(out, cfg.transfer, progress=not args.quiet)
     print(f"run directory: {out}")
     return 0
 
@@ -101,16 +132,22 @@ def _print_curriculum(log: list[dict], chunks: int = 5) -> None:
 
 
 def _transfer(args) -> int:
-    from ultra_lite.runs import TransferConfig, config_from_dict, make_config
+    from ultra_lite.runs import RunDir, TransferConfig, config_from_dict, locked, make_config
 
-    body = json.loads((args.source / "config.json").read_text())
-    if args.profile:
-        cfg = make_config(args.profile, body.get("seed", 0)).transfer
-    elif "transfer_settings" in body:
-        cfg = config_from_dict(TransferConfig, body["transfer_settings"])
-    else:
-        cfg = make_config(body.get("profile", "quick"), body.get("seed", 0)).transfer
-    _run_transfer(args.source, cfg, progress=not args.quiet)
+    run = RunDir(args.source)
+    with locked(args.source):  # one writer at a time (runs.acquire_lock)
+        body = run.read_config()
+        if "meta_train" not in body:
+            raise ValueError(f"{args.source}: not a run of `ultra-lite train ultra` (its config.json has no meta_train "
+                             "settings)")
+        if args.profile:
+            cfg = make_config(args.profile, body.get("seed", 0)).transfer
+        elif "transfer_settings" in body:
+            cfg = config_from_dict(TransferConfig, body["transfer_settings"])
+        else:
+            cfg = make_config(body.get("profile", "quick"), body.get("seed", 0)).transfer
+        run.check("transfer", cfg)  # before any work: a refused resume changes nothing
+        _run_transfer(args.source, cfg, progress=not args.quiet)
     return 0
 
 

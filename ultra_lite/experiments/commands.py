@@ -5,7 +5,8 @@ runs one job per (method, seed) (``experiments.runner``; resumable: rerun the sa
 interruption; a job finished by other code or data is run again, its old files kept in
 ``DIR/stale/``), then writes into DIR: ``jobs/*.json`` (per-job results), ``table1.md``/``.csv`` and
 ``table2.md``/``.csv`` (for the tables whose rows were run), ``fig3_learning_curves.png``,
-``fig5_k_sweep.png`` (when those jobs are there) and ``summary.md``.
+``fig5_k_sweep.png`` (when those jobs are there) and ``summary.md``. It ends by printing the
+tables beside the paper's numbers, the verdict on each of the paper's claims, and the files it wrote.
 
 ``report --results DIR --readme README.md`` rewrites the README's section between
 ``<!-- results:start -->`` and ``<!-- results:end -->`` from DIR (``experiments.report``).
@@ -17,6 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ultra_lite.cli import out_dir_arg
 from ultra_lite.experiments.profiles import PROFILES, get_profile
 from ultra_lite.experiments.registry import METHODS, TABLES, get_method, methods_for
 
@@ -31,18 +33,26 @@ def _positive(text: str) -> int:
     return n
 
 
+def _seed_count(text: str) -> int:
+    """``--seeds N``: how many seeds (0..N-1), a whole number >= 1."""
+    try:
+        return _positive(text)
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"{e}; --seeds N runs the seeds 0..N-1 (N >= 1)") from None
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("reproduce", help="run a table's or figure's sweep and write its tables and figures",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("table", help=f"what to reproduce: {', '.join(TABLES)}")
     p.add_argument("--profile", default="quick", help=f"budget: {', '.join(PROFILES)} (default quick)")
-    p.add_argument("--seeds", type=_positive, default=None, help="seeds 0..N-1 (default: the profile's)")
+    p.add_argument("--seeds", type=_seed_count, default=None, help="seeds 0..N-1 (default: the profile's)")
     p.add_argument("--methods", default=None,
                    help="comma-separated method keys instead of the table's (valid: " + ", ".join(METHODS) + ")")
     p.add_argument("--workers", type=_positive, default=2, help="parallel jobs (default 2)")
     p.add_argument("--backend", default="local", help="local (process pool) or dask")
     p.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
-    p.add_argument("--out", default=None, help="output directory (default runs/<table>_<profile>)")
+    p.add_argument("--out", type=out_dir_arg, default=None, help="output directory (default runs/<table>_<profile>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_reproduce)
 
@@ -63,8 +73,10 @@ def _fail(msg: str) -> int:
 
 def cmd_reproduce(args) -> int:
     from ultra_lite.experiments.methods import run_method
-    from ultra_lite.experiments.report import write_outputs
-    from ultra_lite.experiments.runner import Job, run_sweep
+    from ultra_lite.experiments.report import console_report, write_outputs
+    from ultra_lite.experiments.runner import Job, load_results, run_sweep
+    from ultra_lite.provenance import check_output_path
+    from ultra_lite.runs import check_run_dir, locked
 
     try:
         keys = methods_for(args.table)
@@ -73,19 +85,25 @@ def cmd_reproduce(args) -> int:
             keys = [get_method(k.strip()).key for k in args.methods.split(",") if k.strip()]
         if args.backend not in ("local", "dask"):
             raise ValueError(f"backend {args.backend!r} is not known; valid backends: local, dask")
+        out = check_run_dir(check_output_path(args.out or f"runs/{args.table}_{prof.name}"), marker="jobs")
     except ValueError as e:
         return _fail(str(e))
     seeds = args.seeds or prof.default_seeds
-    out = Path(args.out or f"runs/{args.table}_{prof.name}")
     # Longest first (pre-training, then meta-testing only, then Random), so that workers finish together.
     keys = sorted(keys, key=lambda k: (get_method(k).pretrain == "none", get_method(k).transfer == "none"))
     jobs = [Job(k, s, prof.name) for s in range(seeds) for k in keys]
     print(f"reproduce {args.table}: {len(keys)} methods x {seeds} seeds = {len(jobs)} jobs, profile {prof.name}, "
           f"{args.workers} workers ({args.backend}), into {out}")
-    run_sweep(jobs, run_method, out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
-                        progress=not args.no_progress)
-    for path in write_outputs(out, args.table):
-        print(f"wrote {path}")
+    with locked(out):  # one sweep at a time into `out` (experiments.runner, "One writer")
+        run_sweep(jobs, run_method, out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
+                  progress=not args.no_progress)
+        written = write_outputs(out, args.table)
+    print()
+    print(console_report(load_results(out)))
+    print(f"files in {out}:")
+    for path in written:
+        print(f"  {path}")
+    print(f"  {out / 'jobs'}/ (one result per job), {out / 'runs'}/ (their run directories)")
     return 0
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import os
 import statistics
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,8 +35,8 @@ import numpy as np
 
 from ultra_lite.experiments.registry import METHODS, TABLES
 from ultra_lite.experiments.runner import load_results
-from ultra_lite.experiments.stats import mean_ci
-from ultra_lite.experiments.tables import METRICS, paper_rows, render_table
+from ultra_lite.experiments.stats import fmt_ci, mean_ci
+from ultra_lite.experiments.tables import HEADERS, METRICS, aggregate, paper_rows, render_table
 from ultra_lite.provenance import atomic_write_text
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
@@ -405,6 +406,47 @@ def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
     atomic_write_text(out_dir / "summary.md", summary)
     written.append(out_dir / "summary.md")
     return written
+
+
+def text_table(table: str, results: Sequence[dict]) -> str:
+    """``table`` (``table1`` or ``table2``) as aligned plain text for a terminal: every paper row,
+    ours (mean ± 95% CI across seeds) beside the paper's number, metric by metric."""
+    agg, rows = aggregate(results), paper_rows(table)
+    head = ["Method", "seeds"] + [HEADERS[k] for k in METRICS]
+    sub = ["", ""] + ["ours / paper"] * len(METRICS)
+    body = []
+    for method, paper in rows.items():
+        ours = agg.get(method)
+        cells = [method, str(ours[METRICS[0]][2]) if ours else "0"]
+        for k, p in zip(METRICS, paper):
+            cells.append(f"{fmt_ci(*ours[k][:2]) if ours else 'not run'} / {p:.2f}")
+        body.append(cells)
+    widths = [max(len(r[i]) for r in [head, sub] + body) for i in range(len(head))]
+
+    def line(cells):
+        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
+
+    return "\n".join([line(head), line(sub), "  ".join("-" * w for w in widths)] + [line(r) for r in body])
+
+
+def console_report(results: Sequence[dict], width: int = 110) -> str:
+    """What ``ultra-lite reproduce`` prints when it ends: each table run beside the paper's
+    numbers (:func:`text_table`) and the verdict on each of the paper's claims (:func:`claims`)."""
+    if not results:
+        return "no finished jobs: nothing to report"
+    profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
+    seeds = len({r.get("seed") for r in results})
+    parts = []
+    for t in tables_present(results):
+        name = "Table 1" if t == "table1" else "Table 2"
+        parts.append(f"{name}: ours (profile {profiles}, {seeds} seed{'s' if seeds != 1 else ''}; mean ± 95% CI "
+                     f"in percent on the fixed test episodes) / the paper's (AI2-THOR)\n\n{text_table(t, results)}\n")
+    wrap = textwrap.TextWrapper(width=width, initial_indent="  ", subsequent_indent="      ")
+    lines = ["The paper's claims here:", wrap.fill(f"above Random: {above_random(results)}")]
+    for c in claims(results):
+        lines.append(wrap.fill(f"{c.key}: {c.verdict}. Paper: {c.paper}. Here: {c.text}"))
+    parts.append("\n".join(lines))
+    return "\n".join(parts)
 
 
 def readme_section(results_dir: Path, readme: Path, check: bool = False) -> str:

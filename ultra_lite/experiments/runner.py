@@ -9,14 +9,25 @@
   moved, not deleted, to ``OUT/stale/<old fingerprint>/``.
 * **Backends.** ``local``: a process pool, one torch thread per process. ``dask``: the same jobs
   on a Dask distributed cluster (``--scheduler ADDRESS``, or a LocalCluster on 127.0.0.1).
+* **One writer.** The sweep holds the lock of ``OUT`` and each job the lock of its run directory
+  (:func:`~ultra_lite.runs.locked`): a second sweep into the same ``OUT`` is refused, naming the
+  first one's PID.
+* **No orphans.** A local pool's workers die with the sweep, however it ends (``kill -9``
+  included): on Linux the kernel kills them when the sweep dies (``PR_SET_PDEATHSIG``), and
+  everywhere a thread in each worker ends it once its parent is gone (:func:`_worker_init`).
 * **Progress.** One overall bar, and a line per finished job with its figures.
 """
 
 from __future__ import annotations
 
+import ctypes
 import json
 import multiprocessing as mp
+import os
 import shutil
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -77,21 +88,49 @@ def _move_to_stale(out_dir: Path, path: Path, fingerprint: str | None) -> None:
     shutil.move(str(path), str(dest))
 
 
+PR_SET_PDEATHSIG = 1
+"""prctl(2): the signal a process gets when its parent dies (Linux)."""
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Pool initializer: this worker dies with the sweep ``parent_pid`` (module docstring, "No
+    orphans"). A killed sweep otherwise leaves its workers running, writing ``jobs/*.json``
+    beside the sweep that is started next."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # the watchdog below still ends it
+    if os.getppid() != parent_pid:  # the sweep died before prctl took effect
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), name="ultra-lite-parent-watch", daemon=True).start()
+
+
+def _watch_parent(parent_pid: int, every: float = 0.5) -> None:
+    while os.getppid() == parent_pid:
+        time.sleep(every)
+    os._exit(1)
+
+
 def _run_one(job_fn: Callable, job: Job, out_dir: str, fingerprint: str) -> dict:
     from ultra_lite.provenance import setup_torch
+    from ultra_lite.runs import acquire_lock, locked, release_lock
 
     setup_torch(1)
     t0 = time.time()
     run_dir = Path(out_dir) / "runs" / job.key
     stamp = run_dir / FINGERPRINT_FILE
-    if run_dir.is_dir() and any(run_dir.iterdir()):
-        old = stamp.read_text().strip() if stamp.is_file() else None
-        if old != fingerprint:  # checkpoints of other code: start this job afresh
-            _move_to_stale(Path(out_dir), run_dir, old)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    stamp.write_text(fingerprint + "\n")
-    with fingerprint_as(fingerprint):  # every stage's RunDir records the sweep's fingerprint
-        res = job_fn(job.method, job.seed, job.profile, run_dir)
+    with locked():  # releases the job's locks (its run directory's and its stages') when it ends
+        if run_dir.is_dir() and any(p.name != ".lock" for p in run_dir.iterdir()):
+            acquire_lock(run_dir)  # a live writer of this job's directory: refused before anything moves
+            old = stamp.read_text().strip() if stamp.is_file() else None
+            if old != fingerprint:  # checkpoints of other code: start this job afresh
+                release_lock(run_dir)
+                _move_to_stale(Path(out_dir), run_dir, old)
+        acquire_lock(run_dir)
+        stamp.write_text(fingerprint + "\n")
+        with fingerprint_as(fingerprint):  # every stage's RunDir records the sweep's fingerprint
+            res = job_fn(job.method, job.seed, job.profile, run_dir)
     res = {"method_key": job.method, "seed": job.seed, "profile": job.profile, **res,
            "wall_time_s": round(time.time() - t0, 2), "fingerprint": fingerprint, "provenance": provenance()}
     atomic_write_json(result_path(Path(out_dir), job), res)
@@ -112,12 +151,19 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
     at least ``method`` and ``metrics``. ``fingerprint`` defaults to
     :func:`~ultra_lite.provenance.code_fingerprint` (module docstring: "Never stale").
     """
+    from ultra_lite.runs import locked
+
     out_dir = Path(out_dir)
-    (out_dir / "jobs").mkdir(parents=True, exist_ok=True)
     if backend not in ("local", "dask"):
         raise ValueError(f"backend={backend!r}: expected 'local' or 'dask'")
     if workers < 1:
         raise ValueError(f"workers={workers}: need at least 1")
+    with locked(out_dir):  # one sweep at a time in out_dir (module docstring, "One writer")
+        return _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
+
+
+def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint) -> list[dict]:
+    (out_dir / "jobs").mkdir(parents=True, exist_ok=True)
     fingerprint = fingerprint or code_fingerprint()
     todo, stale = [], []
     for j in jobs:
@@ -150,7 +196,8 @@ def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:
             bar.write(_line(_run_one(job_fn, job, str(out_dir), fingerprint)))
             bar.update()
         return
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init,
+                             initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(_run_one, job_fn, job, str(out_dir), fingerprint): job for job in todo}
         for fut in as_completed(futures):
             bar.write(_line(fut.result()))
