@@ -8,6 +8,7 @@ import pytest
 from ultra_lite.cli import main
 from ultra_lite.experiments.registry import METHODS
 from ultra_lite.experiments.report import END, START, claims, update_readme
+from ultra_lite.experiments.runner import load_results
 from ultra_lite.experiments.tables import paper_rows
 
 
@@ -15,6 +16,19 @@ def test_reproduce_smoke_table_end_to_end(tmp_path, capsys):
     out = tmp_path / "out"
     rc = main(["reproduce", "table1", "--profile", "smoke", "--workers", "1", "--out", str(out), "--no-progress"])
     assert rc == 0
+    # It ends with Table 1 beside the paper's numbers, the claims' verdicts, then the files.
+    printed = capsys.readouterr().out
+    table = printed.index("Table 1: ours")
+    verdicts = printed.index("The paper's claims here:")
+    files = printed.index(f"files in {out}:")
+    assert table < verdicts < files
+    rows = {line.split("  ")[0]: line for line in printed[table:verdicts].splitlines()}
+    for name, paper in paper_rows("table1").items():
+        assert all(f"/ {p:.2f}" in rows[name] for p in paper), rows.get(name)  # ours / paper, per metric
+    for c in claims(load_results(out)):
+        assert f"  {c.key}: {c.verdict}." in printed[verdicts:files]
+    for name in ("table1.md", "table1.csv", "summary.md", "fig3_learning_curves.png"):
+        assert f"  {out / name}\n" in printed[files:]
     for name in ("table1.md", "table1.csv", "summary.md", "fig3_learning_curves.png"):
         assert (out / name).is_file(), name
     assert not (out / "table2.md").exists()

@@ -265,10 +265,18 @@ def _holder(lock: Path, fd: int) -> str:
     if not pid.isdigit():
         return "PID unknown"
     try:
-        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
+        cmd = " ".join(Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").replace("\0", " ").split())
     except OSError:
         cmd = ""
     return f"PID {pid}" + (f": {cmd[:120]}" if cmd else "")
+
+
+def _same_file(path: Path, fd: int) -> bool:
+    try:
+        st, fst = os.stat(path), os.fstat(fd)
+    except FileNotFoundError:
+        return False
+    return (st.st_dev, st.st_ino) == (fst.st_dev, fst.st_ino)
 
 
 def acquire_lock(path: str | Path) -> bool:
@@ -280,7 +288,9 @@ def acquire_lock(path: str | Path) -> bool:
     :func:`release_lock`, the end of the enclosing :func:`locked` block, or the process's exit."""
     d = Path(path).resolve()
     if d in _held:
-        return False
+        if _same_file(d / LOCK_FILE, _held[d]):
+            return False
+        os.close(_held.pop(d))  # the directory was removed (or moved) under this process: lock the new one
     if fcntl is None:
         return False
     d.mkdir(parents=True, exist_ok=True)
@@ -300,12 +310,7 @@ def acquire_lock(path: str | Path) -> bool:
             warnings.warn(f"{lock}: cannot lock ({e.strerror}); two writers of {d} would not be detected",
                           stacklevel=2)
             return False
-        try:  # the file we locked must still be the one at the path (its last holder removes it)
-            st, fst = os.stat(lock), os.fstat(fd)
-            same = (st.st_dev, st.st_ino) == (fst.st_dev, fst.st_ino)
-        except FileNotFoundError:
-            same = False
-        if same:
+        if _same_file(lock, fd):  # the file we locked must still be the one at the path (its last holder removes it)
             break
         os.close(fd)
     os.ftruncate(fd, 0)
