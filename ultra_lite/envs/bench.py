@@ -49,11 +49,15 @@ def bench_env(scene_id: str | None = None, quick: bool = False) -> dict:
     out["scene"] = scene_id
     scene = load_scene(scene_id)
 
-    # First reset of a scene: pose graph, visibility, distances, camera — nothing cached yet.
+    # First reset of a scene: pose graph, success table, distances, camera — nothing cached in the
+    # process yet (the success table's disk cache, envs/success.py, may still be warm).
+    from ultra_lite.envs import success as success_module
     from ultra_lite.world import graph as graph_module
 
     graph_module._GRAPHS.pop(scene_id, None)
     get_runtime.cache_clear()
+    success_module.success_table.cache_clear()
+    success_module.distance_to_success.cache_clear()
     t0 = time.perf_counter()
     BatchedObjectGoalEnv([scene_id], num_envs=1, seed=0).reset()
     out["reset_first_ms"] = 1e3 * (time.perf_counter() - t0)

@@ -156,7 +156,7 @@ class ObjectGoalSpec:
         return EpisodeStart(scene_idx, g, path_length_from_actions(d), target, ALL_TARGETS.index(target))
 
     def sample(self, rng: np.random.Generator, scene_idx: int | None = None, start=None, target=None) -> EpisodeStart:
-        """Draw what is not pinned: scene, target class, start (horizon 0, target not yet in view)."""
+        """Draw what is not pinned: scene, target class, start (:meth:`start_poses`)."""
         if scene_idx is None:
             scene_idx = int(rng.integers(len(self.table.scene_ids)))
         if target is None:
