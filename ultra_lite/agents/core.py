@@ -1,5 +1,20 @@
-"""Building blocks shared by every network: the convolutional encoder, seeded initialisation,
-observation conversion and a few distribution helpers.
+"""Building blocks shared by every network: the two perceptions (frozen pretrained features, or
+the convolutional encoder learned from pixels), seeded initialisation, observation conversion
+and a few distribution helpers.
+
+Perception (``perception=`` of every network)
+---------------------------------------------
+* ``"features"`` (the default): the network reads ``obs["features"]`` (and ``obs["goal_features"]``
+  for image goals), the frozen pretrained encoder's ``FEATURE_DIM``-d vector of each lattice pose
+  (``ultra_lite.perception.encoder``), precomputed by the envs. :class:`FrozenFeatures` stands where
+  the conv encoder stood: it has no parameters, nothing it returns carries a gradient, and every
+  head's own first layer is its projection of the features (module docstring of
+  ``agents.hierarchical``: why no shared trainable projection).
+* ``"pixels"``: :class:`ConvEncoder` on ``obs["rgb"]`` / ``obs["goal_rgb"]``, learned with the
+  policy (the kit's original learner; the "learned from pixels" ablation).
+
+Both expose ``obs_key`` / ``goal_key`` (the observation keys they read), ``encode(array)``
+(observation array -> ``(B, feature_dim)`` float32 tensor) and ``feature_dim``.
 
 All randomness is explicit: every ``reset_parameters(generator)`` draws from the
 ``torch.Generator`` it is given (never from torch's global RNG), so a run's seed fixes every
@@ -11,6 +26,7 @@ tensor                   shape, dtype                 meaning
 ``rgb``                  (B, H, W, 3) uint8           camera images as the envs return them
 ``images_to_tensor(x)``  (B, 3, H, W) float32 [0, 1]  what :class:`ConvEncoder` reads
 ``ConvEncoder(x)``       (B, feature_dim) float32     observation features (ReLU outputs)
+``features``             (B, FEATURE_DIM) float32     frozen features, what :class:`FrozenFeatures` reads
 =======================  ===========================  ========================================
 """
 
@@ -29,6 +45,34 @@ MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.
 """The five movement actions (everything but Done), in ``Action`` order: index i is ``Action(i)``."""
 NUM_MOVES = len(MOVE_ACTIONS)
 DONE = int(Action.Done)
+
+FEATURE_DIM = 256
+"""Width of the frozen pretrained features (``ultra_lite.perception.encoder.FEATURE_DIM``)."""
+PERCEPTIONS = ("features", "pixels")
+"""What a network sees: the frozen pretrained features, or pixels through a conv encoder it learns."""
+
+
+def check_perception(perception: str) -> str:
+    """``perception`` if it is one of :data:`PERCEPTIONS`, else a ``ValueError`` naming it."""
+    if perception not in PERCEPTIONS:
+        raise ValueError(f"perception={perception!r}: expected 'features' (the frozen pretrained encoder's "
+                         "per-pose features) or 'pixels' (a conv encoder learned from the RGB image)")
+    return perception
+
+
+def observation_mode(perception: str) -> str:
+    """The env ``observation=`` a network of ``perception`` needs ("features" or "rgb")."""
+    return "features" if check_perception(perception) == "features" else "rgb"
+
+
+def obs_array(obs: dict, key: str):
+    """``obs[key]``, or a ``KeyError`` that says which perception needs it and how to get it."""
+    try:
+        return obs[key]
+    except KeyError:
+        mode = "features" if "features" in key else "rgb"
+        raise KeyError(f"the network reads obs[{key!r}] but the observation has only {sorted(obs)}: "
+                       f"create the env with observation={mode!r} (or 'both')") from None
 
 
 def images_to_tensor(rgb) -> torch.Tensor:
@@ -85,8 +129,62 @@ class ConvEncoder(nn.Module):
     def reset_parameters(self, generator: torch.Generator) -> None:
         default_init_(self, generator)
 
+    obs_key, goal_key = "rgb", "goal_rgb"
+    perception = "pixels"
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return F.relu(self.fc(self.convs(x)))
+
+    def encode(self, rgb) -> torch.Tensor:
+        """``(B, H, W, 3) uint8`` camera images -> ``(B, feature_dim)``."""
+        return self(images_to_tensor(rgb))
+
+
+class FrozenFeatures(nn.Module):
+    """The ``"features"`` perception: the frozen pretrained encoder's per-pose features as they
+    come from the env, as a float32 tensor (zero-copy from a float32 numpy array; the envs return
+    fresh arrays every step). No parameters, and the result is detached: no gradient can reach
+    the encoder, which was trained once on the pretraining scenes and is shared by every run.
+
+    ``(B, FEATURE_DIM) -> (B, FEATURE_DIM)``; ``forward`` is the identity on a tensor.
+    ``image_size`` only records the camera resolution the features were made at (checkpoint specs).
+    """
+
+    obs_key, goal_key = "features", "goal_features"
+    perception = "features"
+
+    def __init__(self, feature_dim: int = FEATURE_DIM, image_size: int = 64):
+        super().__init__()
+        self.feature_dim, self.image_size = int(feature_dim), image_size
+
+    def reset_parameters(self, generator: torch.Generator) -> None:
+        pass
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x
+
+    def encode(self, features) -> torch.Tensor:
+        """``(B, FEATURE_DIM)`` float32 (numpy or torch) -> a detached float32 tensor."""
+        if isinstance(features, torch.Tensor):
+            x = features.detach()
+        else:
+            a = np.asarray(features)
+            x = torch.from_numpy(a) if a.flags.writeable else torch.tensor(a)  # read-only (a memory map): copy
+        if x.dtype != torch.float32:
+            x = x.float()
+        if x.shape[-1] != self.feature_dim:
+            raise ValueError(f"features of width {x.shape[-1]}, expected {self.feature_dim} (FEATURE_DIM of the "
+                             "frozen encoder; were the features made by another encoder?)")
+        return x
+
+
+def make_perception(perception: str, height: int = 64, width: int = 64, feature_dim: int = 256) -> nn.Module:
+    """The observation encoder of a network: :class:`FrozenFeatures` (``"features"``; reads
+    :data:`FEATURE_DIM`-d features, ``feature_dim`` is unused) or :class:`ConvEncoder`
+    (``"pixels"``, ``height x width`` images -> ``feature_dim``)."""
+    if check_perception(perception) == "features":
+        return FrozenFeatures(FEATURE_DIM, height if height == width else (height, width))
+    return ConvEncoder(height, width, feature_dim)
 
 
 def categorical_sample(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:

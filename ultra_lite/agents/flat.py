@@ -2,8 +2,10 @@
 A3C-from-scratch baseline and the "ULTRA − hierarchical policy" ablation.
 
 Parameter groups, so that the same algorithms apply: ``theta`` = encoder + LSTM + heads (all
-that can carry over between goal types), ``phi`` = the goal embedding (it must be replaced when the
-goal changes from an image to a word vector). In the ablation, Reptile moves ``theta``.
+that can carry over between goal types; with ``perception="features"`` the encoder is the frozen
+features, without parameters, as in ``agents.hierarchical``), ``phi`` = the goal embedding (it
+must be replaced when the goal changes from an image to a word vector). In the ablation, Reptile
+moves ``theta``.
 
 ``act`` has the same interface and :class:`~ultra_lite.agents.hierarchical.PolicyOutput` as the
 hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted = False``.
@@ -21,15 +23,15 @@ from torch.nn import functional as F
 
 from ultra_lite.agents.core import (
     DONE,
-    ConvEncoder,
     bernoulli_kl,
     categorical_logp_entropy,
     categorical_sample,
     default_init_,
     head_init_,
-    images_to_tensor,
+    make_perception,
+    obs_array,
 )
-from ultra_lite.agents.hierarchical import GoalCache, PolicyOutput, encode_goal_images
+from ultra_lite.agents.hierarchical import GoalCache, PolicyOutput, encode_goal
 from ultra_lite.world.lattice import NUM_ACTIONS
 
 
@@ -43,6 +45,16 @@ class FlatState:
 
     def detach(self) -> FlatState:
         return FlatState(self.h.detach(), self.c.detach())
+
+
+@dataclass
+class FlatStep:
+    """What :meth:`FlatLSTMPolicy.act_step` keeps of one step: the action, the value and the
+    logits ``(B, 6)`` (with graph)."""
+
+    action: torch.Tensor
+    value: torch.Tensor
+    logits: torch.Tensor
 
 
 class GoalEmbedding(nn.Module):
@@ -63,16 +75,22 @@ class GoalEmbedding(nn.Module):
 
 
 class FlatLSTMPolicy(nn.Module):
-    """Encoder -> [features, goal embedding] -> LSTM -> six-action logits and a value."""
+    """Encoder -> [features, goal embedding] -> LSTM -> six-action logits and a value.
+
+    ``perception``: ``"features"`` (frozen features, ``obs["features"]``) or ``"pixels"`` (a conv
+    encoder learned from ``obs["rgb"]``), as :class:`~ultra_lite.agents.hierarchical.HierarchicalPolicy`."""
 
     def __init__(self, goal: str = "image", goal_dim: int | None = None, height: int = 64, width: int = 64,
                  feature_dim: int = 256, hidden: int = 192, goal_embed: int = 64,
-                 done_prior: float = 1 / NUM_ACTIONS, generator: torch.Generator | None = None):
+                 done_prior: float = 1 / NUM_ACTIONS, generator: torch.Generator | None = None,
+                 perception: str = "features"):
         super().__init__()
         if not 0.0 < done_prior < 1.0:
             raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
         self.goal_embed_dim, self.hidden, self.done_prior = goal_embed, hidden, done_prior
-        encoder = ConvEncoder(height, width, feature_dim)
+        encoder = make_perception(perception, height, width, feature_dim)
+        self.perception = encoder.perception
+        feature_dim = encoder.feature_dim
         self.theta = nn.ModuleDict({
             "encoder": encoder,
             "lstm": nn.LSTMCell(feature_dim + goal_embed, hidden),
@@ -124,9 +142,9 @@ class FlatLSTMPolicy(nn.Module):
     def _step(self, obs, state: FlatState, first):
         enc = self.theta["encoder"]
         with self._shared_ctx():
-            x = enc(images_to_tensor(obs["rgb"]))
+            x = enc.encode(obs_array(obs, enc.obs_key))
             if self.phi.goal == "image":
-                g = encode_goal_images(enc, obs["goal_rgb"], state.goal_cache)
+                g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
             else:
                 g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
         keep = (~first).float().unsqueeze(-1)
@@ -134,18 +152,32 @@ class FlatLSTMPolicy(nn.Module):
         h, c = self._theta("lstm", z, (state.h * keep, state.c * keep))
         return self._theta("policy_head", h), self._theta("value_head", h).squeeze(-1), h, c
 
-    def act(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
+    def act_step(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
+        """One step -> (:class:`FlatStep`, new state); the rollout's log-probabilities come from
+        :meth:`step_terms` (as :meth:`HierarchicalPolicy.act_step
+        <ultra_lite.agents.hierarchical.HierarchicalPolicy.act_step>`)."""
         logits, value, h, c = self._step(obs, state, first)
         action = categorical_sample(logits, generator)
+        return FlatStep(action=action, value=value, logits=logits), FlatState(h, c, state.goal_cache)
+
+    def step_terms(self, steps: list) -> dict:
+        """The ``PolicyOutput`` fields of a rollout's steps, stacked ``(T, B)``: the action's
+        log-probability and entropy are the per-step terms; no options."""
+        logits = torch.stack([s.logits for s in steps])
+        action = torch.stack([s.action for s in steps])
+        value = torch.stack([s.value for s in steps])
         logp, ent = categorical_logp_entropy(logits, action)
-        zero, false = torch.zeros_like(value), torch.zeros_like(first)
-        out = PolicyOutput(
-            action=action, value=value, logp_step=logp, entropy_step=ent,
-            logp_option=zero, entropy_option=zero, option=torch.full_like(action, -1),
-            decision=false, sub_acted=false, logp_sub=zero,
-            done_kl=bernoulli_kl(torch.softmax(logits, dim=-1)[:, DONE], self.done_prior),
-        )
-        return out, FlatState(h, c, state.goal_cache)
+        zero, false = torch.zeros_like(value), torch.zeros(value.shape, dtype=torch.bool)
+        return {
+            "value": value, "logp_step": logp, "entropy_step": ent, "logp_option": zero, "entropy_option": zero,
+            "option": torch.full_like(action, -1), "decision": false, "sub_acted": false, "logp_sub": zero,
+            "done_kl": bernoulli_kl(torch.softmax(logits, dim=-1)[..., DONE], self.done_prior),
+        }
+
+    def act(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
+        step, state = self.act_step(obs, state, first, generator)
+        terms = self.step_terms([step])
+        return PolicyOutput(action=step.action, **{k: v[0] for k, v in terms.items()}), state
 
     @torch.no_grad()
     def value(self, obs: dict, state: FlatState, first: torch.Tensor) -> torch.Tensor:

@@ -2,15 +2,25 @@
 
 Who owns which parameters
 -------------------------
-* **θ (shared, meta-learned, frozen at meta-test)** = the convolutional observation encoder and
-  the K sub-policy heads: ``policy.theta`` (an ``nn.ModuleDict`` with ``encoder`` and
-  ``subpolicies``). The encoder belongs to θ because the paper re-initialises φ for every task:
-  a master that had to learn its own conv encoder from scratch in a warm-up of a few rollouts
-  could not see anything. So the sub-policies are "task-agnostic skills on top of a shared
-  visual trunk", and Reptile (``algos.reptile``) moves the trunk and the heads together.
+* **θ (shared, meta-learned, frozen at meta-test)** = ``policy.theta`` (an ``nn.ModuleDict``
+  with ``encoder`` and ``subpolicies``).
+
+  - ``perception="features"`` (the default): θ is the K sub-policy heads alone. ``encoder`` is
+    :class:`~ultra_lite.agents.core.FrozenFeatures`, the frozen pretrained encoder's per-pose
+    features as the env gives them, with no parameters. There is no shared trainable projection
+    of the features: each head's own first layer is its projection (the sub-policies' ``w1``,
+    the master's goal embedding and LSTM input weights). A projection in θ would be a second,
+    learned trunk that Reptile moves and every fresh master has to read through (the frozen
+    encoder is there to replace such a trunk); a projection in φ would have to be re-learned by
+    every fresh master in its few warm-up updates. So Reptile moves the skills only, and the
+    master reads the features directly.
+  - ``perception="pixels"``: ``encoder`` is the convolutional encoder, learned from the 64x64
+    image, and belongs to θ: the paper re-initialises φ for every task, and a master that had to
+    learn its own conv encoder in a warm-up of a few rollouts could not see anything. Reptile
+    moves the trunk and the heads together (the "learned from pixels" ablation).
 * **φ (task-specific, re-initialised per task, new at meta-test)** = ``policy.phi``, a
-  :class:`MasterPolicy`: the goal embedding (goal image in meta-training, word vector in
-  meta-testing), an LSTM over [observation features, goal embedding], and three heads: the
+  :class:`MasterPolicy`: the goal embedding (goal image's features in meta-training, word vector
+  in meta-testing), an LSTM over [observation features, goal embedding], and three heads: the
   option head (which sub-policy, every N steps), the Done head, and the critic V(s_t, g).
 
 Who issues Done (the paper is silent)
@@ -31,8 +41,10 @@ new option only at episode starts and every N steps.
 Shapes (B envs)
 ---------------
 =========================  =====================  ==============================================
-``obs["rgb"]``             (B, H, W, 3) uint8      egocentric view
-``obs["goal_rgb"]``        (B, H, W, 3) uint8      image goal (``goal="image"``)
+``obs["features"]``        (B, FEATURE_DIM) float  the view's frozen features (``perception="features"``)
+``obs["goal_features"]``   (B, FEATURE_DIM) float  image goal's features (``goal="image"``)
+``obs["rgb"]``             (B, H, W, 3) uint8      egocentric view (``perception="pixels"``)
+``obs["goal_rgb"]``        (B, H, W, 3) uint8      image goal (``goal="image"``, pixels)
 ``obs["goal_vector"]``     (B, D) float32          word-vector goal (``goal="vector"``)
 ``first``                  (B,) bool               this obs starts an episode (resets φ's LSTM)
 ``SubPolicies(x)``         (B, K, 5) logits        every sub-policy's move logits (θ_1..θ_K)
@@ -54,14 +66,13 @@ from torch.nn import functional as F
 from ultra_lite.agents.core import (
     DONE,
     NUM_MOVES,
-    ConvEncoder,
     bernoulli_kl,
     bernoulli_logp_entropy,
     categorical_logp_entropy,
-    categorical_sample,
     default_init_,
     head_init_,
-    images_to_tensor,
+    make_perception,
+    obs_array,
 )
 from ultra_lite.world.lattice import NUM_ACTIONS
 
@@ -98,6 +109,30 @@ class PolicyOutput:
 
 
 @dataclass
+class HierStep:
+    """What :meth:`HierarchicalPolicy.act_step` keeps of one step (every field ``(B,)`` unless noted):
+    the choices, and the logits they were drawn from, with graph."""
+
+    action: torch.Tensor
+    value: torch.Tensor
+    option: torch.Tensor
+    decision: torch.Tensor
+    sub_acted: torch.Tensor
+    """bool: no Done, so the sub-policy's ``move`` was sent."""
+    move: torch.Tensor
+    """int64: the move the sub-policy in control drew (0..4), sent where ``sub_acted``."""
+    option_logits: torch.Tensor
+    """(B, K) the master's option logits."""
+    done_logit: torch.Tensor
+    move_logits: torch.Tensor
+    """(B, 5) the sub-policy in control's move logits."""
+
+    def output(self, terms: dict) -> PolicyOutput:
+        """The :class:`PolicyOutput` of this one step from :meth:`HierarchicalPolicy.step_terms` ``([self])``."""
+        return PolicyOutput(action=self.action, **{k: v[0] for k, v in terms.items()})
+
+
+@dataclass
 class GoalCache:
     """Goal features of the last goal seen, reused while the goal does not change (all B envs of
     a meta-training task share one goal image: it is encoded once per rollout, not B·T times)."""
@@ -106,15 +141,19 @@ class GoalCache:
     features: torch.Tensor | None = None
 
 
-def encode_goal_images(encoder: nn.Module, goal_rgb: np.ndarray, cache: GoalCache) -> torch.Tensor:
-    """``(B, H, W, 3) uint8 -> (B, F)`` features, from ``cache`` when the goal is unchanged."""
-    if cache.key is not None and cache.key.shape == goal_rgb.shape and np.array_equal(cache.key, goal_rgb):
+def encode_goal(encoder: nn.Module, goal: np.ndarray, cache: GoalCache) -> torch.Tensor:
+    """The goal observation (``encoder.goal_key``: ``(B, H, W, 3) uint8`` goal images, or their
+    ``(B, FEATURE_DIM)`` frozen features) -> ``(B, F)`` features, from ``cache`` when unchanged.
+    Frozen features need no encoding and are returned as they are."""
+    if encoder.perception == "features":
+        return encoder.encode(goal)
+    if cache.key is not None and cache.key.shape == goal.shape and np.array_equal(cache.key, goal):
         return cache.features
-    if (goal_rgb == goal_rgb[:1]).all():
-        feats = encoder(images_to_tensor(goal_rgb[:1])).expand(len(goal_rgb), -1)
+    if (goal == goal[:1]).all():
+        feats = encoder.encode(goal[:1]).expand(len(goal), -1)
     else:
-        feats = encoder(images_to_tensor(goal_rgb))
-    cache.key, cache.features = goal_rgb.copy(), feats
+        feats = encoder.encode(goal)
+    cache.key, cache.features = goal.copy(), feats
     return feats
 
 
@@ -146,8 +185,8 @@ class SubPolicies(nn.Module):
     first masters something to choose between.
 
     The K first layers are stored side by side as one ``(F, K·H)`` matrix (one matmul for all
-    heads), the second layers as ``(K, H, 5)``. ``forward(x) (B, F) -> (B, K, 5)`` gives every
-    head's move logits; ``selected(x, option)`` only the heads in control ``(B, 5)`` (cheaper).
+    heads), the second layers as ``(K, H, 5)`` (one batched matmul). ``forward(x) (B, F) -> (B, K, 5)``
+    gives every head's move logits; ``selected(x, option)`` the heads in control ``(B, 5)``.
     """
 
     def __init__(self, num_options: int, feature_dim: int, hidden: int = 64, num_actions: int = NUM_MOVES,
@@ -172,19 +211,23 @@ class SubPolicies(nn.Module):
         return F.relu(torch.addmm(self.b1, x, self.w1)).view(x.shape[0], self.num_options, self.hidden)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (self._hidden(x).unsqueeze(-2) @ self.w2).squeeze(-2) + self.b2
+        # The K second layers as one batched matmul over the heads: (K, B, H) @ (K, H, 5).
+        return torch.bmm(self._hidden(x).transpose(0, 1), self.w2).transpose(0, 1) + self.b2
 
     def selected(self, x: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
-        """Logits of sub-policy ``option[b]`` for each row: ``(B, F), (B,) -> (B, 5)``."""
-        h = self._hidden(x)[torch.arange(x.shape[0]), option]  # (B, H)
-        return torch.baddbmm(self.b2[option].unsqueeze(1), h.unsqueeze(1), self.w2[option]).squeeze(1)
+        """Logits of sub-policy ``option[b]`` for each row: ``(B, F), (B,) -> (B, 5)``. All K
+        heads are evaluated (two matmuls) and the rows' heads gathered: on one CPU thread that is
+        cheaper, forward and backward, than gathering each row's weights."""
+        index = option.view(-1, 1, 1).expand(-1, 1, self.num_actions)
+        return self.forward(x).gather(1, index).squeeze(1)
 
 
 class MasterPolicy(nn.Module):
     """φ: goal embedding, an LSTM over [features, goal embedding], option/Done/value heads.
 
-    ``goal="image"``: the goal is the encoder's features g of the goal image, embedded together
-    with x ⊙ g (a cheap "does what I see match the goal" signal); ``goal="vector"``: a word vector.
+    ``goal="image"``: the goal is the features g of the goal image (the frozen features of the goal
+    pose, or the conv encoder's), embedded together with x ⊙ g (a cheap "does what I see match the
+    goal" signal); ``goal="vector"``: a word vector.
     """
 
     def __init__(self, num_options: int, feature_dim: int, goal: str = "image", goal_dim: int | None = None,
@@ -231,24 +274,28 @@ class MasterPolicy(nn.Module):
 class HierarchicalPolicy(nn.Module):
     """Master φ + K sub-policies θ (module docstring: parameter ownership and Done).
 
+    ``perception``: ``"features"`` (the frozen pretrained features, ``obs["features"]``) or
+    ``"pixels"`` (a conv encoder of ``height x width`` images to ``feature_dim``, part of θ).
     ``train_shared=False`` runs θ under ``torch.no_grad()`` (warm-up period, meta-testing): no
-    gradient reaches θ and the encoder's backward pass is skipped (about 3x cheaper).
+    gradient reaches θ (with pixels the encoder's backward pass is skipped, about 3x cheaper).
     """
 
     def __init__(self, num_options: int = 7, option_len: int = 4, goal: str = "image", goal_dim: int | None = None,
                  height: int = 64, width: int = 64, feature_dim: int = 256, master_hidden: int = 128,
                  sub_hidden: int = 64, done_prior: float = 1 / NUM_ACTIONS, sub_init_gain: float = 1.0,
-                 generator: torch.Generator | None = None):
+                 generator: torch.Generator | None = None, perception: str = "features"):
         super().__init__()
         if option_len < 1:
             raise ValueError(f"option_len={option_len}: an option runs at least one step")
         self.num_options, self.option_len = num_options, option_len
         self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior)
+        encoder = make_perception(perception, height, width, feature_dim)
+        self.perception = encoder.perception
         self.theta = nn.ModuleDict({
-            "encoder": ConvEncoder(height, width, feature_dim),
-            "subpolicies": SubPolicies(num_options, feature_dim, sub_hidden, init_gain=sub_init_gain),
+            "encoder": encoder,
+            "subpolicies": SubPolicies(num_options, encoder.feature_dim, sub_hidden, init_gain=sub_init_gain),
         })
-        self.phi = MasterPolicy(num_options, feature_dim, goal, goal_dim, **self.master_kwargs)
+        self.phi = MasterPolicy(num_options, encoder.feature_dim, goal, goal_dim, **self.master_kwargs)
         self.train_shared = True
         generator = generator if generator is not None else torch.Generator().manual_seed(0)
         self.theta["encoder"].reset_parameters(generator)
@@ -257,7 +304,7 @@ class HierarchicalPolicy(nn.Module):
 
     # ---------------------------------------------------------------- parameter groups
     def shared_parameters(self) -> list[nn.Parameter]:
-        """θ: encoder + sub-policies."""
+        """θ: the sub-policies (and, with ``perception="pixels"``, the conv encoder)."""
         return list(self.theta.parameters())
 
     def master_parameters(self) -> list[nn.Parameter]:
@@ -286,10 +333,11 @@ class HierarchicalPolicy(nn.Module):
         return contextlib.nullcontext() if self.train_shared else torch.no_grad()
 
     def _features(self, obs: dict, state: HierState):
+        enc = self.theta["encoder"]
         with self._shared_ctx():
-            x = self.theta["encoder"](images_to_tensor(obs["rgb"]))
+            x = enc.encode(obs_array(obs, enc.obs_key))
             if self.phi.goal == "image":
-                g = encode_goal_images(self.theta["encoder"], obs["goal_rgb"], state.goal_cache)
+                g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
             else:
                 g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
         return x, g
@@ -298,40 +346,62 @@ class HierarchicalPolicy(nn.Module):
         keep = (~first).float().unsqueeze(-1)
         return self.phi(x, g, (state.h * keep, state.c * keep))
 
-    def act(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
-        """One primitive step for B envs -> (:class:`PolicyOutput`, new :class:`HierState`)."""
+    def act_step(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
+        """One primitive step for B envs -> (:class:`HierStep`, new :class:`HierState`): the
+        sampled choices and the logits they were drawn from (with graph); the log-probabilities
+        and entropies are left to :meth:`step_terms`, which evaluates a whole rollout's at once
+        (``algos.a2c.collect_rollout``: one batched pass instead of T small ones)."""
         x, g = self._features(obs, state)
         opt_logits, done_logit, value, (h, c) = self._master(x, g, state, first)
-
-        # The master picks an option at episode starts and every N steps (MLSH's fixed-length options).
-        decision = first | (state.steps_in_option >= self.option_len)
-        option = torch.where(decision, categorical_sample(opt_logits, generator), state.option)
-        logp_opt, ent_opt = categorical_logp_entropy(opt_logits, option)
-        zero = torch.zeros_like(value)
-        logp_option, entropy_option = torch.where(decision, logp_opt, zero), torch.where(decision, ent_opt, zero)
-
-        # The master's Done head, every step (module docstring: who issues Done).
-        done = torch.rand(done_logit.shape, generator=generator) < torch.sigmoid(done_logit.detach())
-        logp_done, ent_done = bernoulli_logp_entropy(done_logit, done)
-
+        K = self.num_options
+        with torch.no_grad():
+            # One uniform draw per choice: Gumbel-max for the option (K) and the move (5), and
+            # u < P(Done) for the master's Done head.
+            u = torch.rand(x.shape[0], K + NUM_MOVES + 1, generator=generator)
+            gumbel = u[:, :-1].clamp(1e-10, 1.0).log_().neg_().log_().neg_()
+            # The master picks an option at episode starts and every N steps (MLSH's fixed-length options).
+            decision = first | (state.steps_in_option >= self.option_len)
+            option = torch.where(decision, (opt_logits + gumbel[:, :K]).argmax(-1), state.option)
+            # The master's Done head, every step (module docstring: who issues Done).
+            done = u[:, -1] < torch.sigmoid(done_logit)
         # The sub-policy in control picks a move; it is sent unless the master said Done.
         with self._shared_ctx():
             logits = self.theta["subpolicies"].selected(x, option)  # (B, 5)
-        move = categorical_sample(logits, generator)
-        logp_move, ent_move = categorical_logp_entropy(logits, move)
-        sub_acted = ~done
-        logp_sub = torch.where(sub_acted, logp_move, zero)
-        action = torch.where(done, torch.full_like(move, DONE), move)
+        with torch.no_grad():
+            move = (logits + gumbel[:, K:]).argmax(-1)
+            action = torch.where(done, DONE, move)
+            steps = torch.where(decision, 1, state.steps_in_option + 1)
+        step = HierStep(action=action, value=value, option=option, decision=decision, sub_acted=~done,
+                        move=move, option_logits=opt_logits, done_logit=done_logit, move_logits=logits)
+        return step, HierState(h, c, option, steps, state.goal_cache)
 
-        out = PolicyOutput(
-            action=action, value=value,
-            logp_step=logp_done + logp_sub, entropy_step=ent_done + torch.where(sub_acted, ent_move, zero),
-            logp_option=logp_option, entropy_option=entropy_option,
-            option=option, decision=decision, sub_acted=sub_acted, logp_sub=logp_sub,
-            done_kl=bernoulli_kl(torch.sigmoid(done_logit), self.phi.done_prior),
-        )
-        steps = torch.where(decision, torch.ones_like(state.steps_in_option), state.steps_in_option + 1)
-        return out, HierState(h, c, option, steps, state.goal_cache)
+    def step_terms(self, steps: list) -> dict:
+        """The :class:`PolicyOutput` fields of a rollout's :class:`HierStep` s, stacked ``(T, B)``
+        (with graph): log-probabilities and entropies of the option (at decisions), the Done head
+        and the move (where a sub-policy acted), the value, and Done's KL to its prior."""
+        option = torch.stack([s.option for s in steps])
+        decision = torch.stack([s.decision for s in steps])
+        sub_acted = torch.stack([s.sub_acted for s in steps])
+        done_logit = torch.stack([s.done_logit for s in steps])
+        value = torch.stack([s.value for s in steps])
+        logp_opt, ent_opt = categorical_logp_entropy(torch.stack([s.option_logits for s in steps]), option)
+        logp_done, ent_done = bernoulli_logp_entropy(done_logit, ~sub_acted)
+        logp_move, ent_move = categorical_logp_entropy(torch.stack([s.move_logits for s in steps]),
+                                                       torch.stack([s.move for s in steps]))
+        zero = torch.zeros_like(value)
+        logp_sub = torch.where(sub_acted, logp_move, zero)
+        return {
+            "value": value, "logp_step": logp_done + logp_sub,
+            "entropy_step": ent_done + torch.where(sub_acted, ent_move, zero),
+            "logp_option": torch.where(decision, logp_opt, zero), "entropy_option": torch.where(decision, ent_opt, zero),
+            "option": option, "decision": decision, "sub_acted": sub_acted, "logp_sub": logp_sub,
+            "done_kl": bernoulli_kl(torch.sigmoid(done_logit), self.phi.done_prior),
+        }
+
+    def act(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
+        """One primitive step for B envs -> (:class:`PolicyOutput`, new :class:`HierState`)."""
+        step, state = self.act_step(obs, state, first, generator)
+        return step.output(self.step_terms([step])), state
 
     @torch.no_grad()
     def value(self, obs: dict, state: HierState, first: torch.Tensor) -> torch.Tensor:

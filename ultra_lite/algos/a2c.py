@@ -52,7 +52,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from ultra_lite.agents.hierarchical import PolicyOutput
 
 NUM_ENVS = 32
 """B: envs stepped together in every training loop of the kit (pre-training, Algorithm 1,
@@ -167,14 +166,23 @@ _STACKED = ("value", "logp_step", "entropy_step", "logp_option", "entropy_option
 
 def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Generator) -> Rollout:
     """Step ``runner.env`` for ``num_steps`` with ``policy``; keeps the autograd graph of every
-    log-probability and value so that :func:`a2c_loss` needs no second forward pass."""
+    log-probability and value so that :func:`a2c_loss` needs no second forward pass.
+
+    A policy with ``act_step`` / ``step_terms`` (the kit's two) keeps only each step's logits with
+    graph; the log-probabilities, entropies and KLs of all T steps are then evaluated in one
+    batched pass (the same numbers, far fewer small ops on the learner's critical path). Any other
+    policy's ``act`` returns an ``agents.hierarchical.PolicyOutput`` per step, and those are stacked."""
     runner.state = runner.state.detach()  # truncated BPTT: gradients stop at the rollout start
     env = runner.env
-    outs: list[PolicyOutput] = []
+    batched = hasattr(policy, "act_step")
+    outs: list = []
     rewards, dones, successes = [], [], []
     episodes = Episodes()
     for _ in range(num_steps):
-        out, runner.state = policy.act(runner.obs, runner.state, runner.first, generator)
+        if batched:
+            out, runner.state = policy.act_step(runner.obs, runner.state, runner.first, generator)
+        else:
+            out, runner.state = policy.act(runner.obs, runner.state, runner.first, generator)
         runner.obs, reward, terminated, truncated, info = env.step(out.action.numpy())
         done = terminated | truncated
         runner.ep_return += reward
@@ -192,9 +200,12 @@ def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Gen
         dones.append(runner.first)
         successes.append(torch.from_numpy(np.asarray(info["success"], dtype=bool)))
     bootstrap = policy.value(runner.obs, runner.state, runner.first)
-    stacked = {k: torch.stack([getattr(o, k) for o in outs]) for k in _STACKED}
-    if all(getattr(o, "done_kl", None) is not None for o in outs):
-        stacked["done_kl"] = torch.stack([o.done_kl for o in outs])
+    if batched:
+        stacked = policy.step_terms(outs)
+    else:
+        stacked = {k: torch.stack([getattr(o, k) for o in outs]) for k in _STACKED}
+        if all(getattr(o, "done_kl", None) is not None for o in outs):
+            stacked["done_kl"] = torch.stack([o.done_kl for o in outs])
     return Rollout(reward=torch.stack(rewards), done=torch.stack(dones), success=torch.stack(successes),
                    bootstrap_value=bootstrap.detach(), episodes=episodes, **stacked)
 

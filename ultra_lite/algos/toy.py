@@ -6,6 +6,11 @@ right, ``RotateLeft`` one cell left (the other moves do nothing); each costs -0.
 +5, the cap truncates — the rewards and ``info`` of ``envs.batched``. The image of cell c is a
 bright vertical band at c's place; the goal is that image (``goal_rgb``) and a one-hot "word
 vector" of the target (``goal_vector``). Same-step autoreset, like the real batched envs.
+
+``observation`` as the real envs': ``"features"`` (the default) gives ``features`` /
+``goal_features``, a fixed ``FEATURE_DIM``-d vector per cell (non-negative, like the frozen
+encoder's ReLU features, and the same for every seed: a stand-in for the pretrained encoder);
+``"rgb"`` gives ``rgb`` / ``goal_rgb``; ``"both"`` all four.
 """
 
 from __future__ import annotations
@@ -14,7 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ultra_lite.agents.core import FEATURE_DIM
 from ultra_lite.world.lattice import Action
+
+OBSERVATIONS = ("features", "rgb", "both")
 
 
 @dataclass(frozen=True)
@@ -29,7 +37,11 @@ class ToyCorridorEnv:
     """``num_envs`` corridors stepped together (see the module docstring)."""
 
     def __init__(self, num_envs: int = 8, length: int = 6, seed: int = 0, max_steps: int = 20,
-                 width: int = 64, height: int = 64, task: ToyTask | None = ToyTask(0, 3)):
+                 width: int = 64, height: int = 64, task: ToyTask | None = ToyTask(0, 3),
+                 observation: str = "features"):
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation={observation!r}: expected one of {OBSERVATIONS}")
+        self.observation = observation
         self.num_envs, self.length, self.max_steps = num_envs, length, max_steps
         self.rng = np.random.default_rng(seed)
         self.task = task
@@ -38,6 +50,8 @@ class ToyCorridorEnv:
         for c in range(length):
             self.images[c, :, c * band:(c + 1) * band, :] = 255
             self.images[c, : height // 4, :, 1] = 40 * c  # a second cue: a tinted ceiling
+        # A fixed code per cell (seed-independent, as a pretrained encoder's features are).
+        self.features = np.abs(np.random.default_rng(12345).standard_normal((length, FEATURE_DIM))).astype(np.float32)
         self.pos = np.zeros(num_envs, dtype=np.int64)
         self.target = np.zeros(num_envs, dtype=np.int64)
         self.steps = np.zeros(num_envs, dtype=np.int64)
@@ -56,8 +70,12 @@ class ToyCorridorEnv:
         self.L[k] = abs(int(self.target[k]) - int(self.pos[k])) + 1  # poses on the path, start included
 
     def _obs(self) -> dict:
-        onehot = np.eye(self.length, dtype=np.float32)[self.target]
-        return {"rgb": self.images[self.pos], "goal_rgb": self.images[self.target], "goal_vector": onehot}
+        obs = {"goal_vector": np.eye(self.length, dtype=np.float32)[self.target]}
+        if self.observation != "rgb":
+            obs.update(features=self.features[self.pos], goal_features=self.features[self.target])
+        if self.observation != "features":
+            obs.update(rgb=self.images[self.pos], goal_rgb=self.images[self.target])
+        return obs
 
     def reset(self, seed: int | None = None) -> dict:
         if seed is not None:
