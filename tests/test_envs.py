@@ -9,6 +9,7 @@ import ultra_lite  # noqa: F401  (registers the envs)
 from ultra_lite.envs import IMAGE_GOAL_ID, OBJECT_GOAL_ID, ImageGoalTask
 from ultra_lite.envs.batched import BatchedImageGoalEnv, BatchedObjectGoalEnv
 from ultra_lite.envs.demo import shortest_path_actions
+from ultra_lite.perception.encoder import FEATURE_DIM
 from ultra_lite.world.lattice import Action, PoseError
 
 SCENES = ["kitchen_00", "bathroom_00"]
@@ -61,7 +62,7 @@ def test_info_keys_and_pinned_reset(obj_env):
     start = info["pose"]
     obs2, info2 = obj_env.reset(seed=99, options={"scene": "kitchen_00", "pose": start, "target": info["target"]})
     assert info2["pose"] == start and info2["shortest_path_length"] == info["shortest_path_length"]
-    assert np.array_equal(obs["rgb"], obs2["rgb"])
+    assert np.array_equal(obs["features"], obs2["features"])
 
 
 def test_shortest_path_succeeds_with_reward_and_L(obj_env):
@@ -99,18 +100,24 @@ def test_image_goal_success_is_target_position_and_heading():
     assert not info["success"]
 
 
-def test_goal_image_is_the_view_at_the_target():
-    env = gym.make(IMAGE_GOAL_ID, scenes=SCENES).unwrapped
+@pytest.mark.parametrize("mode", ["features", "rgb", "both"])
+def test_goal_is_the_view_at_the_target(mode):
+    env = gym.make(IMAGE_GOAL_ID, scenes=SCENES, observation=mode).unwrapped
     obs, info = env.reset(seed=5)
     target = info["target"]
     obs2, _ = env.set_task(ImageGoalTask(info["scene"], target, target))
-    assert np.array_equal(obs["goal_rgb"], obs2["rgb"])
+    keys = {"features": ["features"], "rgb": ["rgb"], "both": ["features", "rgb"]}[mode]
+    assert sorted(obs) == sorted(keys + ["goal_" + k for k in keys])
+    for k in keys:
+        assert np.array_equal(obs["goal_" + k], obs2[k])
+        assert env.observation_space[k].contains(obs[k])
 
 
 def test_batched_matches_single_env_semantics():
     b = BatchedObjectGoalEnv(SCENES, num_envs=4, seed=0, max_steps=10)
     obs = b.reset()
-    assert obs["rgb"].shape == (4, 64, 64, 3) and obs["goal_vector"].dtype == np.float32
+    assert obs["features"].shape == (4, FEATURE_DIM) and obs["features"].dtype == np.float32
+    assert obs["goal_vector"].dtype == np.float32 and "rgb" not in obs
     finished = 0
     for _ in range(25):
         obs, r, term, trunc, info = b.step(np.full(4, int(Action.RotateRight)))
@@ -126,7 +133,7 @@ def test_batched_autoreset_returns_new_first_obs():
     obs, r, term, trunc, info = b.step(np.array([int(Action.Done), int(Action.RotateLeft)]))
     assert term[0] and not term[1]
     assert b.core.steps[0] == 0 and b.core.steps[1] == 1
-    assert np.array_equal(obs["rgb"][0], b.table.images(b.core.pose[:1])[0])
+    assert np.array_equal(obs["features"][0], b.table.features(b.core.pose[:1])[0])
 
 
 def test_batched_image_goal_task_runs_for_all_envs():
@@ -134,7 +141,7 @@ def test_batched_image_goal_task_runs_for_all_envs():
     task = b.goals.sample_task(np.random.default_rng(0))
     b.set_task(task)
     obs = b.reset()
-    assert (obs["goal_rgb"] == obs["goal_rgb"][0]).all()
+    assert (obs["goal_features"] == obs["goal_features"][0]).all()
     assert [p for p in b.poses] == [task.start] * 3
 
 

@@ -15,12 +15,16 @@ OBJECT_GOAL_ID = "UltraLite/ObjectGoal-v0"
 
 
 def register_envs() -> None:
-    """Register both envs with Gymnasium (idempotent). Caps live here, not in the envs."""
+    """Register both envs with Gymnasium (idempotent). Caps live here, not in the envs; above the
+    time limit, ``EpisodeEndGuard`` refuses a step after the episode's end until ``reset()``."""
     import gymnasium as gym
+    from gymnasium.envs.registration import WrapperSpec
 
+    guard = WrapperSpec("EpisodeEndGuard", "ultra_lite.envs.nav_env:EpisodeEndGuard", {})
     for env_id, entry in ((IMAGE_GOAL_ID, "ImageGoalEnv"), (OBJECT_GOAL_ID, "ObjectGoalEnv")):
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=f"ultra_lite.envs.nav_env:{entry}", max_episode_steps=TRAIN_MAX_STEPS)
+            gym.register(id=env_id, entry_point=f"ultra_lite.envs.nav_env:{entry}", max_episode_steps=TRAIN_MAX_STEPS,
+                         additional_wrappers=(guard,))
 
 
 __all__ = [

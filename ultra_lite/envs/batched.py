@@ -4,7 +4,9 @@ Gymnasium envs (rewards, success, caps), with same-step autoreset.
 ========================  ==========================  ===========================================
 key                       shape, dtype                meaning
 ========================  ==========================  ===========================================
-``obs["rgb"]``            (B, H, W, 3) uint8          egocentric camera
+``obs["features"]``       (B, D) float32              frozen features of the view ("features", "both")
+``obs["goal_features"]``  (B, D) float32              image goal: features of the view at s*
+``obs["rgb"]``            (B, H, W, 3) uint8          egocentric camera ("rgb", "both")
 ``obs["goal_rgb"]``       (B, H, W, 3) uint8          image goal: the view at s*
 ``obs["goal_class"]``     (B,) int64                  object goal: index into ``ALL_TARGETS``
 ``obs["goal_vector"]``    (B, D) float32              object goal: the class's word vector
@@ -17,6 +19,10 @@ key                       shape, dtype                meaning
 ``info["episode_steps"]`` (B,) int64                  actions taken in the episode that just ran
 ``info["pose_index"]``    (B,) int64                  global pose index after the step
 ========================  ==========================  ===========================================
+
+``observation=`` picks the keys: ``"features"`` (the default; D = ``FEATURE_DIM``, see
+:mod:`ultra_lite.perception.features`), ``"rgb"`` or ``"both"``; ``encoder=`` the frozen encoder
+(``None``: ``$ULTRA_LITE_ENCODER``, else the committed weights; a path; a ``FrozenEncoder``).
 
 When an episode ends at step ``t``, the env starts the next one inside the same call: the
 returned ``obs`` is the new episode's first observation, while ``reward``, ``terminated``,
@@ -49,8 +55,11 @@ def _resolve_scenes(scenes) -> list[str]:
 
 
 class _BatchedNav:
-    def __init__(self, scenes, num_envs: int, seed: int, max_steps: int, width: int, height: int):
-        self.table = SceneTable(_resolve_scenes(scenes), width, height)
+    def __init__(self, scenes, num_envs: int, seed: int, max_steps: int, width: int, height: int,
+                 observation: str = "features", encoder=None):
+        self.table = SceneTable(_resolve_scenes(scenes), width, height, observation=observation, encoder=encoder)
+        self.observation = self.table.observation
+        self.feature_dim = self.table.feature_dim  # resolves the encoder now: missing weights fail here
         self.core = NavCore(self.table, num_envs, max_steps)
         self.num_envs = num_envs
         self.rng = np.random.default_rng(seed)
@@ -66,7 +75,7 @@ class _BatchedNav:
         return self.goals.is_success(self.core.starts[k], g)
 
     def _obs(self) -> dict:
-        return {"rgb": self.table.images(self.core.pose), **self._goal_obs()}
+        return {**self.core.observe(), **self._goal_obs()}
 
     def reset(self, seed: int | None = None) -> dict:
         if seed is not None:
@@ -103,12 +112,17 @@ class BatchedImageGoalEnv(_BatchedNav):
     random task per episode."""
 
     def __init__(self, scenes="meta_train", num_envs: int = 16, seed: int = 0,
-                 max_steps: int = TRAIN_MAX_STEPS, width: int = 64, height: int = 64):
-        super().__init__(scenes, num_envs, seed, max_steps, width, height)
+                 max_steps: int = TRAIN_MAX_STEPS, width: int = 64, height: int = 64,
+                 observation: str = "features", encoder=None):
+        super().__init__(scenes, num_envs, seed, max_steps, width, height, observation, encoder)
         self.goals = ImageGoalSpec(self.table)
         self.task: ImageGoalTask | None = None
         self._task_start: EpisodeStart | None = None
-        self._goal = np.zeros((num_envs, height, width, 3), dtype=np.uint8)
+        self._goal: dict[str, np.ndarray] = {}
+        if self.table.use_features:
+            self._goal["goal_features"] = np.zeros((num_envs, self.feature_dim), dtype=np.float32)
+        if self.table.use_rgb:
+            self._goal["goal_rgb"] = np.zeros((num_envs, height, width, 3), dtype=np.uint8)
 
     def set_task(self, task: ImageGoalTask | None) -> None:
         self.task = task
@@ -116,12 +130,12 @@ class BatchedImageGoalEnv(_BatchedNav):
 
     def _next_start(self, k: int) -> EpisodeStart:
         ep = self._task_start or self.goals.start_from_task(self.goals.sample_task(self.rng))
-        g = self.table.images(np.array([ep.target_pose]))
-        self._goal[k] = g[0]
+        for key, view in self.table.observe(int(ep.target_pose), "goal_").items():
+            self._goal[key][k] = view
         return ep
 
     def _goal_obs(self) -> dict:
-        return {"goal_rgb": self._goal.copy()}
+        return {k: v.copy() for k, v in self._goal.items()}
 
 
 class BatchedObjectGoalEnv(_BatchedNav):
@@ -130,10 +144,11 @@ class BatchedObjectGoalEnv(_BatchedNav):
     left without an episode idle on a finished one and report ``-1``)."""
 
     def __init__(self, scenes="train", num_envs: int = 16, seed: int = 0, max_steps: int = TRAIN_MAX_STEPS,
-                 episodes: list[ObjectGoalEpisode] | None = None, width: int = 64, height: int = 64):
+                 episodes: list[ObjectGoalEpisode] | None = None, width: int = 64, height: int = 64,
+                 observation: str = "features", encoder=None):
         if episodes is not None and isinstance(scenes, str):
             scenes = sorted({e.scene for e in episodes})
-        super().__init__(scenes, num_envs, seed, max_steps, width, height)
+        super().__init__(scenes, num_envs, seed, max_steps, width, height, observation, encoder)
         self.goals = ObjectGoalSpec(self.table)
         self.episodes = episodes
         self._next_episode = 0

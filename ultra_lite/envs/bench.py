@@ -76,7 +76,7 @@ def bench_env(scene_id: str | None = None, quick: bool = False) -> dict:
 
     single = ObjectGoalEnv(scenes=[scene_id])
     single.reset(seed=0)
-    single.table.images(np.arange(single.table.num_poses))  # warm the cache: steps are look-ups
+    single.table.prepare(0)  # the scene's features in memory: steps are look-ups
     moves = np.random.default_rng(0).integers(0, 5, size=4096).tolist()  # no Done: one long episode
     i = [0]
 
@@ -90,7 +90,7 @@ def bench_env(scene_id: str | None = None, quick: bool = False) -> dict:
     for b in (16, 64):
         env = BatchedObjectGoalEnv([scene_id], num_envs=b, seed=0)
         env.reset()
-        env.table.images(np.arange(env.table.num_poses))
+        env.table.prepare(0)
         acts = np.random.default_rng(0).integers(0, 5, size=(256, b))  # no Done: episodes run to the cap
         i = [0]
 

@@ -52,6 +52,15 @@ class NavCore:
         self.L = np.zeros(num_envs, dtype=np.int64)
         self.starts: list[EpisodeStart | None] = [None] * num_envs
 
+    @property
+    def observation(self) -> str:
+        """What the episodes observe: "features", "rgb" or "both" (the table's mode)."""
+        return self.table.observation
+
+    def observe(self, prefix: str = "") -> dict:
+        """The batch's observation keys at the current poses (:meth:`SceneTable.observe`)."""
+        return self.table.observe(self.pose, prefix)
+
     def begin(self, k: int, ep: EpisodeStart) -> None:
         self.starts[k] = ep
         self.pose[k] = ep.start

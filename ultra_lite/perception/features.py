@@ -1,0 +1,283 @@
+"""The per-pose feature cache: a scene's frozen features for every reachable lattice pose.
+
+SAVN precomputes its frozen ResNet-18 features for every pose of AI2-THOR's offline grid; the kit
+does the same with its own frozen encoder (docs/design.md, "The raster camera and perception").
+On a scene's first use, all its poses (pose-graph order, :func:`ultra_lite.world.graph.pose_graph`)
+are rendered and encoded in one batch, chunk by chunk; the result is kept in the process and on
+disk, so an env step becomes a table look-up.
+
+Where: ``$ULTRA_LITE_CACHE`` if set, else ``$XDG_CACHE_HOME/ultra_lite``, else
+``~/.cache/ultra_lite``; files ``features/<scene id>-<key[:16]>.ulf``.
+
+Key: the SHA-256 of the scene's content (its JSON), the poses, the encoder's fingerprint (the
+SHA-256 of its weights file), the image size and field of view, and the source of the camera and
+encoder code (an edit to the renderer makes every cached feature stale). The full key is stored
+*inside* the file and checked on every read: a file made by another encoder, image size, scene or
+renderer is recomputed, never reused, and so is a truncated or corrupt one (size and CRC-32 are
+checked). Writes are atomic (a temp file in the same directory, then ``os.replace``); writing a
+scene's file removes that scene's older files, so the cache holds one version per scene.
+
+File layout (little-endian): ``MAGIC`` (8 bytes), the header's length (8 bytes), the JSON header
+(``key``, ``scene``, ``shape``, ``dtype``, ``crc32``, ...), zero padding to a multiple of 64, then
+the ``(P, D)`` array. Features are stored as float16 (half the size; the relative rounding error
+is below 1e-3), clipped to :data:`FEATURE_MAX`, float16's largest value.
+
+Encoder: ``$ULTRA_LITE_ENCODER`` if set (a path to an encoder file), else the committed
+``data/perception/encoder.pt`` (:func:`ultra_lite.perception.encoder.load_encoder`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import tempfile
+import time
+import zlib
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from . import encoder as _encoder_module
+from .encoder import FrozenEncoder, load_encoder
+
+__all__ = [
+    "OBSERVATION_MODES",
+    "FEATURE_MAX",
+    "CACHE_ENV",
+    "ENCODER_ENV",
+    "check_observation",
+    "cache_dir",
+    "default_encoder",
+    "resolve_encoder",
+    "feature_key",
+    "cache_path",
+    "scene_features",
+    "clear_memory_cache",
+]
+
+OBSERVATION_MODES = ("features", "rgb", "both")
+"""What the envs observe: the frozen features (default), the RGB images, or both."""
+CACHE_ENV = "ULTRA_LITE_CACHE"
+ENCODER_ENV = "ULTRA_LITE_ENCODER"
+FORMAT = "ultra_lite.features/1"
+MAGIC = b"ULFEAT1\n"
+CHUNK = 1024
+"""Poses rendered and encoded together (bounds the transient image memory at 64x64 to 12 MB)."""
+
+FEATURE_MAX = float(np.finfo(np.float16).max)
+"""Largest feature value served (65504, float16's largest; the encoder's features are ReLU >= 0)."""
+
+_MEMORY: dict[str, np.ndarray] = {}
+_CODE_HASH: str | None = None
+
+
+def check_observation(mode) -> str:
+    """``mode`` if it is one of :data:`OBSERVATION_MODES`, else a ValueError naming it."""
+    if not isinstance(mode, str) or mode not in OBSERVATION_MODES:
+        raise ValueError(f"observation={mode!r}: expected one of {', '.join(map(repr, OBSERVATION_MODES))}")
+    return mode
+
+
+def cache_dir() -> Path:
+    """The user cache directory of the kit (see the module docstring)."""
+    env = os.environ.get(CACHE_ENV, "").strip()
+    if env:
+        return Path(env).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME", "").strip()
+    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
+    return base / "ultra_lite"
+
+
+def default_encoder() -> FrozenEncoder:
+    """The encoder at ``$ULTRA_LITE_ENCODER``, else the committed one (loaded once per process)."""
+    env = os.environ.get(ENCODER_ENV, "").strip()
+    return load_encoder(Path(env).expanduser() if env else None)
+
+
+def resolve_encoder(encoder=None) -> FrozenEncoder:
+    """A :class:`FrozenEncoder` from ``None`` (the default), a path, or an encoder."""
+    if encoder is None:
+        return default_encoder()
+    if isinstance(encoder, FrozenEncoder):
+        return encoder
+    if isinstance(encoder, (str, os.PathLike)):
+        return load_encoder(Path(encoder))
+    raise ValueError(f"encoder={encoder!r}: expected None, a path to an encoder file, or a FrozenEncoder")
+
+
+def _code_hash() -> str:
+    """SHA-256 of the camera's and the encoder's source: what turns a pose into a feature."""
+    global _CODE_HASH
+    if _CODE_HASH is None:
+        from ..render import camera as _camera_module
+
+        h = hashlib.sha256()
+        for mod in (_camera_module, _encoder_module):
+            h.update(Path(mod.__file__).read_bytes())
+        _CODE_HASH = h.hexdigest()
+    return _CODE_HASH
+
+
+def feature_key(scene, poses: np.ndarray, encoder: FrozenEncoder, width: int, height: int, fov_deg: float) -> str:
+    """The hex key of a scene's features (see the module docstring)."""
+    material = {
+        "format": FORMAT,
+        "scene": hashlib.sha256(scene.to_json().encode()).hexdigest(),
+        "poses": hashlib.sha256(np.ascontiguousarray(poses, dtype=np.int64).tobytes()).hexdigest(),
+        "encoder": encoder.fingerprint,
+        "image_size": [int(height), int(width)],
+        "fov_deg": float(fov_deg),
+        "code": _code_hash(),
+    }
+    return hashlib.sha256(json.dumps(material, sort_keys=True).encode()).hexdigest()
+
+
+def _safe_id(scene_id: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", scene_id).lstrip(".") or "scene"
+
+
+def cache_path(scene_id: str, key: str, root: Path | None = None) -> Path:
+    return (cache_dir() if root is None else Path(root)) / "features" / f"{_safe_id(scene_id)}-{key[:16]}.ulf"
+
+
+def _read(path: Path, key: str, shape: tuple[int, int]) -> tuple[np.ndarray | None, str]:
+    """The array stored at ``path`` if it is intact and made under ``key``; else ``(None, why)``."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        return None, "not on disk"
+    except OSError as e:
+        return None, f"unreadable ({e.strerror})"
+    if len(raw) < 16 or raw[:8] != MAGIC:
+        return None, "not a feature file"
+    n = int.from_bytes(raw[8:16], "little")
+    try:
+        head = json.loads(raw[16 : 16 + n].decode())
+        dtype = np.dtype({"float16": "<f2"}[head["dtype"]])
+        stored_key, stored_shape, crc = head["key"], tuple(head["shape"]), int(head["crc32"])
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+        return None, "corrupt header"
+    if stored_key != key:
+        return None, "stale (made by another scene, encoder, image size or renderer)"
+    if stored_shape != tuple(shape):
+        return None, f"stale (shape {stored_shape}, expected {tuple(shape)})"
+    start = -(-(16 + n) // 64) * 64
+    data = raw[start:]
+    if len(data) != shape[0] * shape[1] * dtype.itemsize:
+        return None, "truncated"
+    if zlib.crc32(data) != crc:
+        return None, "corrupt data (CRC mismatch)"
+    arr = np.frombuffer(data, dtype=dtype).reshape(shape)
+    return arr, "disk"
+
+
+def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
+    data = np.ascontiguousarray(arr, dtype=arr.dtype.newbyteorder("<")).tobytes()
+    head = {
+        "format": FORMAT, "key": key, "shape": list(arr.shape), "crc32": zlib.crc32(data),
+        "dtype": "float16", **meta,
+    }
+    hb = json.dumps(head, sort_keys=True).encode()
+    pad = -(16 + len(hb)) % 64
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(MAGIC + len(hb).to_bytes(8, "little") + hb + b"\0" * pad)
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    # One version per scene: drop this scene's files made under other keys.
+    pattern = re.compile(re.escape(path.name.rsplit("-", 1)[0]) + r"-[0-9a-f]{16}\.ulf")
+    for old in path.parent.iterdir():
+        if old != path and pattern.fullmatch(old.name):
+            old.unlink(missing_ok=True)
+
+
+def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict) -> np.ndarray:
+    P = len(poses)
+    out = np.empty((P, encoder.feature_dim), dtype=np.float32)
+    t_render = t_encode = 0.0
+    for s in range(0, P, CHUNK):
+        e = min(P, s + CHUNK)
+        t0 = time.perf_counter()
+        rgb = render(s, e)
+        t1 = time.perf_counter()
+        out[s:e] = encoder.features(rgb)
+        t_render += t1 - t0
+        t_encode += time.perf_counter() - t1
+    info.update(render_s=t_render, encode_s=t_encode)
+    return out
+
+
+def scene_features(
+    scene,
+    poses: np.ndarray | None = None,
+    encoder=None,
+    camera=None,
+    render: Callable[[int, int], np.ndarray] | None = None,
+    info: dict | None = None,
+    use_disk: bool = True,
+) -> np.ndarray:
+    """Features of every pose of ``scene``: a read-only ``(P, D)`` float16 array.
+
+    ``poses`` default to the scene's reachable poses in pose-graph order; ``encoder`` is ``None``
+    (:func:`default_encoder`), a path or a :class:`FrozenEncoder`; ``camera`` defaults to a 64x64
+    one at the encoder's image size. ``render(a, b)`` may supply the images of ``poses[a:b]``
+    (e.g. from an image cache already filled) instead of the camera. Looked up in the process,
+    then on disk, else computed in one batch and written to disk. ``info`` (a dict) receives
+    ``source`` ("memory", "disk" or "computed"), ``key``, ``path``, and for a computation ``why``
+    (why the disk copy was not used), ``render_s`` and ``encode_s``.
+    """
+    enc = resolve_encoder(encoder)
+    if camera is None:
+        from ..render.camera import Camera
+
+        camera = Camera(scene, width=enc.image_size[1], height=enc.image_size[0])
+    if (camera.height, camera.width) != tuple(enc.image_size):
+        raise ValueError(
+            f"image size {camera.width}x{camera.height}: the encoder {enc.path or '(in memory)'} was trained on "
+            f"{enc.image_size[1]}x{enc.image_size[0]} images; use that size, or observation='rgb'"
+        )
+    if poses is None:
+        from ..world.graph import pose_graph
+
+        poses = pose_graph(scene).poses
+    poses = np.asarray(poses)
+    info = {} if info is None else info
+    key = feature_key(scene, poses, enc, camera.width, camera.height, camera.fov_deg)
+    path = cache_path(scene.id, key)
+    info.update(key=key, path=str(path))
+    hit = _MEMORY.get(key)
+    if hit is not None:
+        info["source"] = "memory"
+        return hit
+    shape = (len(poses), enc.feature_dim)
+    arr, why = _read(path, key, shape) if use_disk else (None, "disk cache not used")
+    if arr is not None:
+        info["source"] = "disk"
+    else:
+        if render is None:
+            render = lambda a, b: camera.render_batch(poses[a:b])  # noqa: E731
+        feats = _compute(poses, enc, render, info)
+        arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
+        info.update(source="computed", why=why)
+        if use_disk:
+            try:
+                _write(path, key, arr, {"scene": scene.id, "encoder": enc.fingerprint,
+                                        "image_size": [camera.height, camera.width]})
+            except OSError as e:  # an unwritable cache costs time, never correctness
+                info["write_error"] = f"{path}: {e.strerror or e}"
+    arr.setflags(write=False)
+    _MEMORY[key] = arr
+    return arr
+
+
+def clear_memory_cache() -> None:
+    """Forget the in-process copies (the disk cache stays)."""
+    _MEMORY.clear()
