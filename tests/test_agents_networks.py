@@ -1,11 +1,12 @@
-"""The learner's networks: shapes, parameter ownership (θ vs φ), options and Done."""
+"""The learner's networks: shapes, parameter ownership (θ vs φ), options and Done, and the two
+perceptions (frozen features by default, a conv encoder on pixels)."""
 
 import numpy as np
 import pytest
 import torch
 
 from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy, SubPolicies
-from ultra_lite.agents.core import DONE, ConvEncoder, images_to_tensor
+from ultra_lite.agents.core import DONE, FEATURE_DIM, ConvEncoder, FrozenFeatures, images_to_tensor
 from ultra_lite.algos.a2c import Runner, collect_rollout
 from ultra_lite.algos.toy import ToyCorridorEnv
 from ultra_lite.provenance import setup_torch
@@ -22,6 +23,78 @@ def test_encoder_shape():
     x = images_to_tensor(np.zeros((5, 64, 64, 3), dtype=np.uint8))
     assert x.shape == (5, 3, 64, 64)
     assert enc(x).shape == (5, 256)
+    frozen = FrozenFeatures()
+    f = np.random.default_rng(0).random((5, FEATURE_DIM), dtype=np.float32)
+    out = frozen.encode(f)
+    assert out.dtype == torch.float32 and out.shape == (5, FEATURE_DIM) and np.array_equal(out.numpy(), f)
+    assert not list(frozen.parameters())
+    with pytest.raises(ValueError, match="width 7"):
+        frozen.encode(np.zeros((2, 7), dtype=np.float32))
+
+
+@pytest.mark.parametrize("make", [
+    lambda p: HierarchicalPolicy(goal="vector", goal_dim=8, perception=p),
+    lambda p: FlatLSTMPolicy(goal="vector", goal_dim=8, perception=p),
+    lambda p: GeneratorPolicy(perception=p),
+])
+def test_unknown_perception_is_refused_by_name(make):
+    with pytest.raises(ValueError, match="perception='resnet'"):
+        make("resnet")
+
+
+def _features_obs(B=4, seed=0, requires_grad=False):
+    f = torch.rand(B, FEATURE_DIM, generator=torch.Generator().manual_seed(seed), requires_grad=requires_grad)
+    return {"features": f, "goal_vector": torch.zeros(B, 8)}
+
+
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_features_path_reads_the_features_and_keeps_the_encoder_frozen(cls):
+    """The default perception reads ``obs["features"]`` (no image needed), every parameter is a
+    head's (none is an encoder's), and no gradient flows back into the features."""
+    pol = cls(goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
+    assert pol.perception == "features" and not list(pol.theta["encoder"].parameters())
+    obs = _features_obs(requires_grad=True)
+    first = torch.ones(4, dtype=torch.bool)
+    out, _ = pol.act(obs, pol.initial_state(4), first, torch.Generator().manual_seed(0))
+    (out.logp_step.sum() + out.value.sum() + out.entropy_step.sum()).backward()
+    assert obs["features"].grad is None  # the frozen encoder's output gets no gradient
+    assert any(p.grad is not None for p in pol.shared_parameters())  # θ's heads train on it
+    v0 = pol.value(_features_obs(seed=0), pol.initial_state(4), first)
+    v1 = pol.value(_features_obs(seed=1), pol.initial_state(4), first)
+    assert not torch.allclose(v0, v1)  # what the policy computes depends on the features
+    with pytest.raises(KeyError, match="observation='features'"):
+        pol.act({"rgb": np.zeros((4, 64, 64, 3), np.uint8), "goal_vector": torch.zeros(4, 8)}, pol.initial_state(4),
+                first, torch.Generator().manual_seed(0))
+
+
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_pixels_path_trains_its_conv_encoder(cls):
+    env = ToyCorridorEnv(num_envs=4, length=6, observation="rgb")
+    pol = cls(goal="image", perception="pixels", generator=torch.Generator().manual_seed(0))
+    assert isinstance(pol.theta["encoder"], ConvEncoder)
+    r = collect_rollout(Runner.start(env, pol), pol, 4, torch.Generator().manual_seed(0))
+    (r.logp_step.sum() + r.value.sum()).backward()
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in pol.theta["encoder"].parameters())
+
+
+@pytest.mark.parametrize("perception", ["features", "pixels"])
+def test_batched_rollout_terms_equal_the_per_step_ones(perception):
+    """``collect_rollout`` evaluates a rollout's log-probabilities in one batched pass
+    (``step_terms``); they equal what ``act`` gives step by step."""
+    env = ToyCorridorEnv(num_envs=5, length=6, task=None, observation="rgb" if perception == "pixels" else "features")
+    for pol in (HierarchicalPolicy(num_options=3, option_len=2, goal="image", perception=perception),
+                FlatLSTMPolicy(goal="image", perception=perception)):
+        obs, state, first = env.reset(seed=0), pol.initial_state(5), torch.ones(5, dtype=torch.bool)
+        steps, g = [], torch.Generator().manual_seed(3)
+        for _ in range(6):
+            step, state = pol.act_step(obs, state, first, g)
+            obs, _, term, trunc, _ = env.step(step.action.numpy())
+            first = torch.from_numpy(term | trunc)
+            steps.append(step)
+        batched = pol.step_terms(steps)
+        for t, step in enumerate(steps):
+            for k, v in pol.step_terms([step]).items():
+                assert torch.allclose(batched[k][t], v[0], atol=1e-6), k
 
 
 def test_theta_phi_partition_and_sizes():
@@ -30,9 +103,13 @@ def test_theta_phi_partition_and_sizes():
     phi = {id(p) for p in hier.master_parameters()}
     assert not theta & phi
     assert theta | phi == {id(p) for p in hier.parameters()}
-    assert {id(p) for p in hier.theta["encoder"].parameters()} <= theta  # the encoder is part of θ
-    flat = FlatLSTMPolicy(goal="vector", goal_dim=384)
-    assert 0.7 < n_params(flat) / n_params(hier) < 1.4  # "of similar size"
+    assert theta == {id(p) for p in hier.theta["subpolicies"].parameters()}  # features: θ is the heads
+    pixels = HierarchicalPolicy(goal="vector", goal_dim=384, perception="pixels")
+    assert {id(p) for p in pixels.theta["encoder"].parameters()} <= {id(p) for p in pixels.shared_parameters()}
+    for perception in ("features", "pixels"):
+        flat = FlatLSTMPolicy(goal="vector", goal_dim=384, perception=perception)
+        h = HierarchicalPolicy(goal="vector", goal_dim=384, perception=perception)
+        assert 0.7 < n_params(flat) / n_params(h) < 1.4  # "of similar size"
 
 
 def test_reset_master_is_seeded_and_leaves_theta():
@@ -100,11 +177,14 @@ def test_train_shared_false_gives_theta_no_gradient(cls):
     assert any(p.grad is not None for p in pol.master_parameters())
 
 
-def test_generator_policy_shapes():
-    mu = GeneratorPolicy(max_steps=10)
-    logits, value = mu(torch.zeros(4, 3, 64, 64), torch.zeros(4))
+@pytest.mark.parametrize("perception, views", [("features", torch.rand(4, FEATURE_DIM)),
+                                               ("pixels", torch.zeros(4, 3, 64, 64))])
+def test_generator_policy_shapes(perception, views):
+    mu = GeneratorPolicy(max_steps=10, perception=perception)
+    logits, value = mu(views, torch.zeros(4))
     assert logits.shape == (4, 6) and value.shape == (4,)
     assert torch.allclose(logits.softmax(-1), torch.full((4, 6), 1 / 6), atol=0.02)  # starts near uniform
+    assert bool(list(mu.encoder.parameters())) == (perception == "pixels")
 
 
 def test_actions_are_valid():
@@ -130,7 +210,7 @@ def test_done_prior_and_done_kl():
     assert float(bernoulli_kl(torch.tensor([0.05]), 0.05)) < 1e-6
     assert float(bernoulli_kl(torch.tensor([0.5]), 0.05)) > 0.5
     hier = HierarchicalPolicy(3, 2, goal="vector", goal_dim=8, height=64, width=64, done_prior=0.05)
-    obs = {"rgb": torch.zeros(2, 64, 64, 3, dtype=torch.uint8), "goal_vector": torch.zeros(2, 8)}
+    obs = {"features": torch.zeros(2, FEATURE_DIM), "goal_vector": torch.zeros(2, 8)}
     first = torch.ones(2, dtype=torch.bool)
     for pol in (flat, hier):
         out, _ = pol.act(obs, pol.initial_state(2), first, torch.Generator().manual_seed(0))

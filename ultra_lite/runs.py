@@ -55,6 +55,10 @@ class MetaTrainConfig:
     """B envs, all running the current task: a rollout is (T, B) = (10, 32) = 320 frames."""
     image_size: int = 64
     """Camera resolution (square)."""
+    perception: str = "features"
+    """What the networks see: "features" (the frozen pretrained encoder's per-pose features; the
+    envs run with ``observation="features"``) or "pixels" (a conv encoder learned from the RGB
+    image, ``observation="rgb"``: the "learned from pixels" ablation)."""
     max_episode_steps: int = 50
     """Episode cap in meta-training (SAVN's training cap)."""
     policy: str = "hierarchical"
@@ -138,6 +142,8 @@ class TransferConfig:
     """Envs stepping the fixed evaluation episodes."""
     image_size: int = 64
     """Camera resolution (the policy's encoder must match it)."""
+    perception: str = "features"
+    """"features" or "pixels" (``MetaTrainConfig.perception``); the policy trained must have it."""
     curve_points: int = 0
     """Figure 3: evaluations of the curve over meta-testing, plus one before the first update (0 = no curve)."""
     curve_tasks: int = 10
@@ -304,6 +310,34 @@ class RunDir:
 # --------------------------------------------------------------------------- checkpoints
 
 
+def perception_record(perception: str) -> dict:
+    """What a checkpoint's sidecar records of its networks' input: ``{"perception",
+    "encoder_fingerprint"}``, the fingerprint of the frozen encoder whose features they read
+    (``$ULTRA_LITE_ENCODER`` or the committed ``data/perception/encoder.pt``), None for pixels.
+    :func:`load_checkpoint` refuses a checkpoint whose record differs from the run's."""
+    from ultra_lite.agents.core import check_perception
+
+    if check_perception(perception) == "pixels":
+        return {"perception": "pixels", "encoder_fingerprint": None}
+    from ultra_lite.perception.features import resolve_encoder
+
+    return {"perception": "features", "encoder_fingerprint": resolve_encoder().fingerprint}
+
+
+def _check_perception(path: Path, meta: dict, expect: dict) -> None:
+    if "perception" in expect and meta.get("perception") != expect["perception"]:
+        raise CheckpointError(
+            f"{path}: its networks were trained with perception={meta.get('perception')!r}, this run uses "
+            f"perception={expect['perception']!r} (frozen features and a conv encoder on pixels are different "
+            "networks); use a run directory made with the same perception, or a new --out")
+    if "encoder_fingerprint" in expect and meta.get("encoder_fingerprint") != expect["encoder_fingerprint"]:
+        raise CheckpointError(
+            f"{path}: its networks read the features of another frozen encoder (fingerprint "
+            f"{meta.get('encoder_fingerprint')!r}, the encoder now is {expect['encoder_fingerprint']!r}: "
+            "data/perception/encoder.pt or $ULTRA_LITE_ENCODER changed since); they cannot read these features. "
+            "Restore that encoder, or start again in a new --out")
+
+
 def save_checkpoint(path: str | Path, state: dict, meta: dict) -> Path:
     """Write ``state`` (tensors, state dicts, numbers, strings) to ``path`` (.pt) and ``meta`` plus
     the file's sha256 to the JSON sidecar; both atomically, the sidecar last."""
@@ -343,6 +377,7 @@ def load_checkpoint(path: str | Path, expect: dict | None = None) -> tuple[dict,
     data = path.read_bytes()
     if hashlib.sha256(data).hexdigest() != meta.get("sha256"):
         raise CheckpointError(f"{path}: contents do not match the sha256 in {side.name} (corrupt or truncated)")
+    _check_perception(path, meta, expect or {})
     for k, v in (expect or {}).items():
         if meta.get(k) != v:
             raise CheckpointError(f"{path}: {k} is {meta.get(k)!r}, expected {v!r} (a checkpoint of another run?)")

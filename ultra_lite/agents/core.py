@@ -39,6 +39,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from ultra_lite.perception.encoder import FEATURE_DIM
 from ultra_lite.world.lattice import Action
 
 MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.LookUp, Action.LookDown)
@@ -46,8 +47,6 @@ MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.
 NUM_MOVES = len(MOVE_ACTIONS)
 DONE = int(Action.Done)
 
-FEATURE_DIM = 256
-"""Width of the frozen pretrained features (``ultra_lite.perception.encoder.FEATURE_DIM``)."""
 PERCEPTIONS = ("features", "pixels")
 """What a network sees: the frozen pretrained features, or pixels through a conv encoder it learns."""
 

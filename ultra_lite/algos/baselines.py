@@ -20,6 +20,10 @@ paper says the baseline differs:
 :class:`RandomPolicy`        "Random": a uniformly random action (Done included) at each step.
 =========================  ===================================================================
 
+Perception: ``config.perception`` ("features", the default, or "pixels") picks what every network
+of a loop reads and the envs' ``observation`` (as ``MetaTrainConfig.perception``); checkpoints
+record it and the frozen encoder's fingerprint, and a resumed loop refuses another's.
+
 Resuming: each loop checkpoints every ``checkpoint_every`` updates (tasks for
 :func:`pretrain_no_meta`) into ``run_dir/checkpoints/<prefix>_NNNNNN.pt`` and continues from the
 last one. Networks, optimizers and the update count are restored; every update's random draws
@@ -36,6 +40,7 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import GeneratorPolicy, HierarchicalPolicy
+from ultra_lite.agents.core import observation_mode
 from ultra_lite.algos.a2c import (
     NUM_ENVS,
     A2CConfig,
@@ -44,8 +49,15 @@ from ultra_lite.algos.a2c import (
     a2c_loss,
     apply_gradients,
     collect_rollout,
+    make_adam,
 )
-from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
+from ultra_lite.algos.generator import (
+    PolicyHistory,
+    diversity_kl,
+    generator_rollout,
+    generator_update,
+    scene_views,
+)
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
 from ultra_lite.envs.tasks import TRAIN_MAX_STEPS, ImageGoalTask
@@ -54,6 +66,7 @@ from ultra_lite.runs import (
     RunDir,
     config_hash,
     load_checkpoint,
+    perception_record,
     save_checkpoint,
     seeded,
 )
@@ -76,6 +89,8 @@ class PretrainConfig:
     """The 60 meta-training scenes; no object labels are used."""
     num_envs: int = NUM_ENVS
     image_size: int = 64
+    perception: str = _ULTRA.perception
+    """"features" (frozen pretrained features) or "pixels" (conv encoders learned from RGB)."""
     max_episode_steps: int = TRAIN_MAX_STEPS
     num_options: int = 7
     """K sub-policies."""
@@ -84,7 +99,7 @@ class PretrainConfig:
     master_lr: float = _ULTRA.master_lr
     """Adam step of the master φ (and of other small heads)."""
     shared_lr: float = _ULTRA.shared_lr
-    """Adam step of θ (encoder + sub-policies)."""
+    """Adam step of θ (the sub-policies, and with pixels the encoder)."""
     checkpoint_every: int = 50
     a2c: A2CConfig = field(default_factory=A2CConfig)
 
@@ -122,6 +137,7 @@ class LoopCheckpoints:
     def __init__(self, run_dir, prefix: str, config):
         self.run = RunDir(run_dir) if run_dir is not None else None
         self.prefix, self.hash = prefix, config_hash(config)
+        self.perception = getattr(config, "perception", "features")
 
     def restore(self, objects: dict) -> tuple[int, dict]:
         """Load the latest checkpoint into ``objects`` (modules, optimizers); returns
@@ -129,7 +145,8 @@ class LoopCheckpoints:
         latest = self.run.latest(self.prefix) if self.run is not None else None
         if latest is None:
             return 0, {}
-        state, _ = load_checkpoint(latest, {"kind": self.prefix, "config_hash": self.hash})
+        state, _ = load_checkpoint(latest, {"kind": self.prefix, **perception_record(self.perception),
+                                            "config_hash": self.hash})
         for k, obj in objects.items():
             obj.load_state_dict(state[k])
         return int(state["updates_done"]), state.get("extra", {})
@@ -141,7 +158,8 @@ class LoopCheckpoints:
         state = {k: obj.state_dict() for k, obj in objects.items()}
         state.update(updates_done=updates_done, extra=extra or {})
         path = save_checkpoint(self.run.checkpoint(f"{self.prefix}_{updates_done:06d}"), state,
-                               {"kind": self.prefix, "config_hash": self.hash, "updates_done": updates_done})
+                               {"kind": self.prefix, "config_hash": self.hash, "updates_done": updates_done,
+                                **perception_record(self.perception)})
         for p in old:
             if p != path:
                 p.unlink(missing_ok=True)
@@ -152,12 +170,18 @@ def make_hierarchical(config: PretrainConfig, goal: str, goal_dim: int | None, g
     s = config.image_size
     return HierarchicalPolicy(config.num_options, config.option_len, goal=goal, goal_dim=goal_dim, height=s,
                               width=s, done_prior=_ULTRA.done_prior, sub_init_gain=_ULTRA.sub_init_gain,
-                              generator=generator)
+                              generator=generator, perception=config.perception)
+
+
+def env_kwargs(config: PretrainConfig) -> dict:
+    """The batched envs' settings of a loop: its B, seed, cap, image size and observation mode."""
+    return dict(num_envs=config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
+                width=config.image_size, height=config.image_size, observation=observation_mode(config.perception))
 
 
 def whole_policy_optimizer(policy, config: PretrainConfig) -> torch.optim.Optimizer:
     """Adam over φ (``master_lr``) and θ (``shared_lr``): a policy trained whole."""
-    return torch.optim.Adam([{"params": policy.master_parameters(), "lr": config.master_lr},
+    return make_adam([{"params": policy.master_parameters(), "lr": config.master_lr},
                              {"params": policy.shared_parameters(), "lr": config.shared_lr}])
 
 
@@ -215,7 +239,8 @@ class CurriculumImageGoalEnv(BatchedImageGoalEnv):
         start = int(ok[self.rng.integers(len(ok))])
         task = ImageGoalTask(rt.scene.id, rt.graph.pose_tuple(start), rt.graph.pose_tuple(target))
         ep = self.goals.start_from_task(task)
-        self._goal[k] = self.table.images(np.array([ep.target_pose]))[0]
+        for key, view in self.table.observe(int(ep.target_pose), "goal_").items():
+            self._goal[key][k] = view
         return ep
 
 
@@ -229,8 +254,7 @@ def pretrain_image_goal(config: PretrainConfig, curriculum: bool = False, run_di
     """"A3C + random generator" / "A3C + hand-crafted generator" pre-training (module docstring).
     Returns ``(θ state dict, summary)``."""
     _, gen = seeded(config.seed, STREAM_PRETRAIN)
-    kw = dict(num_envs=config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
-              width=config.image_size, height=config.image_size)
+    kw = env_kwargs(config)
     env = CurriculumImageGoalEnv(config.scenes, **kw) if curriculum else BatchedImageGoalEnv(config.scenes, **kw)
     env.set_task(None)  # a new random target every episode: all targets are episodes of one task
     policy = make_hierarchical(config, "image", None, gen)
@@ -261,12 +285,12 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None) -> tuple[dict, dict]:
     """"ULTRA − meta-RL update" pre-training (module docstring). ``config.updates`` is rounded
     down to whole tasks of ``updates_per_task``. Returns ``(θ state dict, summary)``."""
     rng, gen = seeded(config.seed, STREAM_PRETRAIN)
-    env = BatchedImageGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
-                              width=config.image_size, height=config.image_size)
+    env = BatchedImageGoalEnv(config.scenes, **env_kwargs(config))
     policy = make_hierarchical(config, "image", None, gen)
     opt = whole_policy_optimizer(policy, config)
-    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen)
-    mu_opt = torch.optim.Adam(mu.parameters(), lr=config.generator_lr)
+    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen,
+                         perception=config.perception)
+    mu_opt = make_adam(mu.parameters(), lr=config.generator_lr)
     history = PolicyHistory(config.history)
     # One fixed start per scene, as Algorithm 1's default (e_i.start_state).
     starts = []
@@ -283,7 +307,8 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None) -> tuple[dict, dict]:
     for i in range(done, num_tasks):
         trng, g = seeded(config.seed, STREAM_PRETRAIN, i)
         s = int(trng.integers(len(env.table.scene_ids)))
-        walk = generator_rollout(mu, env.table.runtimes[s], starts[s], g)
+        walk = generator_rollout(mu, env.table.runtimes[s], starts[s], g,
+                                 views=scene_views(env.table, s, config.perception))
         env.set_task(walk.task)
         runner = Runner.start(env, policy)  # every env starts the new task; φ is *not* re-initialised
         task_eps = Episodes()

@@ -1,9 +1,11 @@
 """``ultra-lite bench train``: how fast the learner trains on this machine.
 
 Measured on the object-goal env at 64x64 (four training scenes, one per room category, their
-pose-image caches filled first: the steady state of a run, whose cache fills once per pose) with
-the hierarchical policy, B envs, T-step rollouts (by default the training profiles' B = 32,
-T = 10), one torch thread per process:
+per-pose feature (or image) tables filled first: the steady state of a run, which fills them once
+per scene) with the hierarchical policy, B envs, T-step rollouts (by default the training
+profiles' B = 32, T = 10), one torch thread per process. ``perception="features"`` (the default)
+times the learner on the frozen pretrained features (``observation="features"``);
+``perception="pixels"`` the conv encoder learned from RGB (the kit's learner before 2026-12-16):
 
 * **end-to-end** frames/s: env steps + forward + loss + backward + optimizer step — what a
   training run gets;
@@ -14,8 +16,8 @@ T = 10), one torch thread per process:
 
 Two update modes: ``joint`` trains every parameter (meta-training's joint period, the A3C
 baselines: the expensive case); ``master`` freezes θ (warm-up, meta-testing: no encoder backward).
-Targets on the two-core laptop: end-to-end >= 3k frames/s per process, >= 70% of learner-only,
-two processes >= 1.7x one.
+Targets on the two-core laptop: end-to-end >= 25k frames/s per process on features (3k on
+pixels), >= 70% of learner-only, two processes >= 1.7x one.
 
 Each figure is the median frames/s of five timed windows of ten updates (``--quick``: three of
 four), taken one after another in one training run after two warm-up updates.
@@ -31,10 +33,15 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import HierarchicalPolicy
-from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig, Runner, a2c_loss, collect_rollout
+from ultra_lite.agents.core import check_perception, observation_mode
+from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig, Runner, a2c_loss, collect_rollout, make_adam
 from ultra_lite.provenance import setup_torch
 
-TARGETS = {"e2e_fps_per_process": 3000.0, "e2e_over_learner": 0.70, "two_process_speedup": 1.7}
+TARGETS_BY_PERCEPTION = {
+    "features": {"e2e_fps_per_process": 25000.0, "e2e_over_learner": 0.70, "two_process_speedup": 1.7},
+    "pixels": {"e2e_fps_per_process": 3000.0, "e2e_over_learner": 0.70, "two_process_speedup": 1.7},
+}
+TARGETS = TARGETS_BY_PERCEPTION["features"]
 T_STEPS = A2CConfig().rollout_steps
 """T of every training profile (the bench times what training runs: B = ``NUM_ENVS``, this T)."""
 
@@ -63,15 +70,16 @@ def bench_scenes() -> list[str]:
     return [next(s for s in scenes if s.startswith(c)) for c in ("kitchen", "living_room", "bedroom", "bathroom")]
 
 
-def _setup(num_envs: int, seed: int, mode: str):
+def _setup(num_envs: int, seed: int, mode: str, perception: str = "features"):
     from ultra_lite.envs.batched import BatchedObjectGoalEnv
     from ultra_lite.envs.runtime import word_vectors
 
     setup_torch(1)
-    env = BatchedObjectGoalEnv(bench_scenes(), num_envs, seed=seed)
-    env.table.images(np.arange(env.table.num_poses))  # render every pose once: time the steady state
+    env = BatchedObjectGoalEnv(bench_scenes(), num_envs, seed=seed, observation=observation_mode(perception))
+    for s in range(len(env.table.scene_ids)):  # every scene's features (or images) once: time the steady state
+        env.table.prepare(s)
     policy = HierarchicalPolicy(goal="vector", goal_dim=int(word_vectors()[0].shape[1]),
-                                generator=torch.Generator().manual_seed(seed))
+                                generator=torch.Generator().manual_seed(seed), perception=perception)
     policy.train_shared = mode == "joint"
     params = list(policy.parameters()) if mode == "joint" else policy.master_parameters()
     return env, policy, params
@@ -81,10 +89,10 @@ def _train(env, policy, params, updates: int, rollout_steps: int, seed: int, win
     """Run ``updates`` A2C updates in ``windows`` equal timed windows (one training run: the
     optimizer and the envs carry on from window to window); returns the median window's frames/s.
     A median of several short windows is what a shared machine's brief stalls cannot move (one
-    window of 30 updates spread by ±15 % between runs, session 3)."""
+    window of 30 updates spread by ±15 % between runs; docs/tuning.md)."""
     cfg = A2CConfig(rollout_steps=rollout_steps)
     gen = torch.Generator().manual_seed(seed)
-    opt = torch.optim.Adam(params, lr=1e-4)
+    opt = make_adam(params, lr=1e-4)
     runner = Runner.start(env, policy)
     windows = max(1, min(windows, updates))
     fps = []
@@ -104,10 +112,10 @@ def _train(env, policy, params, updates: int, rollout_steps: int, seed: int, win
 
 
 def end_to_end(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
-               seed: int = 0, barrier=None, windows: int = 5) -> float:
+               seed: int = 0, barrier=None, windows: int = 5, perception: str = "features") -> float:
     """End-to-end training frames/s in this process; with ``barrier``, the timed window starts
     once every party has set up and warmed up (:func:`two_processes`)."""
-    env, policy, params = _setup(num_envs, seed, mode)
+    env, policy, params = _setup(num_envs, seed, mode, perception)
     _train(env, policy, params, 2, rollout_steps, seed)  # warm-up: allocator, caches
     if barrier is not None:
         barrier.wait()
@@ -115,9 +123,9 @@ def end_to_end(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int =
 
 
 def learner_only(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
-                 seed: int = 0, windows: int = 5) -> float:
+                 seed: int = 0, windows: int = 5, perception: str = "features") -> float:
     """The same updates on pre-collected observations (no env stepping in the loop)."""
-    env, policy, params = _setup(num_envs, seed, mode)
+    env, policy, params = _setup(num_envs, seed, mode, perception)
     obs = env.reset()
     rng = np.random.default_rng(seed)
     steps = [env.step(rng.integers(0, 6, num_envs)) for _ in range(rollout_steps * 4)]
@@ -132,12 +140,13 @@ def _worker(kwargs, barrier, results) -> None:
 
 
 def two_processes(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: int = T_STEPS, mode: str = "joint",
-                  windows: int = 5) -> list[float]:
+                  windows: int = 5, perception: str = "features") -> list[float]:
     """End-to-end frames/s of two worker processes training at the same time (one each). Each
     sets up and warms up on its own; a barrier then starts both timed windows together."""
     ctx = mp.get_context("spawn")
     barrier, results = ctx.Barrier(2), ctx.Queue()
-    kw = dict(num_envs=num_envs, updates=updates, rollout_steps=rollout_steps, mode=mode, windows=windows)
+    kw = dict(num_envs=num_envs, updates=updates, rollout_steps=rollout_steps, mode=mode, windows=windows,
+              perception=perception)
     procs = [ctx.Process(target=_worker, args=({**kw, "seed": s}, barrier, results)) for s in (0, 1)]
     for q in procs:
         q.start()
@@ -159,18 +168,22 @@ def two_processes(num_envs: int = NUM_ENVS, updates: int = 50, rollout_steps: in
     return [out[s] for s in (0, 1)]
 
 
-def bench_train(quick: bool = False, num_envs: int = NUM_ENVS, rollout_steps: int = T_STEPS, modes=("joint", "master")) -> dict:
+def bench_train(quick: bool = False, num_envs: int = NUM_ENVS, rollout_steps: int = T_STEPS, modes=("joint", "master"),
+                perception: str = "features") -> dict:
     """All the figures (module docstring) as a dict: per mode ``e2e_fps``, ``learner_fps``,
     ``e2e_over_learner``, ``two_process_fps`` (each worker), ``two_process_speedup``, plus
-    ``targets`` and ``settings``."""
+    ``targets`` (``perception``'s) and ``settings`` (with ``perception``)."""
+    check_perception(perception)
     updates, windows = (12, 3) if quick else (50, 5)
     out = {"settings": {"num_envs": num_envs, "rollout_steps": rollout_steps, "updates": updates, "windows": windows,
-                        "image": "64x64", "env": f"BatchedObjectGoalEnv({bench_scenes()})", "policy": "HierarchicalPolicy K=7"},
-           "targets": TARGETS}
+                        "image": "64x64", "perception": perception,
+                        "env": f"BatchedObjectGoalEnv({bench_scenes()}, observation={observation_mode(perception)!r})",
+                        "policy": "HierarchicalPolicy K=7"},
+           "targets": TARGETS_BY_PERCEPTION[perception]}
     for mode in modes:
-        e2e = end_to_end(num_envs, updates, rollout_steps, mode, windows=windows)
-        learner = learner_only(num_envs, updates, rollout_steps, mode, windows=windows)
-        two = two_processes(num_envs, updates, rollout_steps, mode, windows=windows)
+        e2e = end_to_end(num_envs, updates, rollout_steps, mode, windows=windows, perception=perception)
+        learner = learner_only(num_envs, updates, rollout_steps, mode, windows=windows, perception=perception)
+        two = two_processes(num_envs, updates, rollout_steps, mode, windows=windows, perception=perception)
         out[mode] = {
             "e2e_fps": e2e, "learner_fps": learner, "e2e_over_learner": e2e / learner,
             "two_process_fps": two, "two_process_speedup": sum(two) / e2e,
@@ -183,7 +196,8 @@ def format_report(res: dict) -> str:
     t = res["targets"]
     st = res["settings"]
     windows = f", median of {st['windows']} windows" if st.get("windows", 1) > 1 else ""
-    lines = [f"train bench ({st['policy']}, B={st['num_envs']}, T={st['rollout_steps']}, {st['image']}, "
+    perception = f", perception={st['perception']}" if "perception" in st else ""
+    lines = [f"train bench ({st['policy']}, B={st['num_envs']}, T={st['rollout_steps']}, {st['image']}{perception}, "
              f"one thread per process{windows})"]
     for mode in ("joint", "master"):
         if mode not in res:

@@ -4,13 +4,15 @@ scenes, then frozen under a new master in meta-testing (as ULTRA's transfer).
 
 Per episode a skill z ~ p(z) = Uniform(K) is drawn and sub-policy θ_z acts for the whole
 episode (the five movement actions; skills never issue Done, so an episode is the 50-step
-training cap). A discriminator q_ψ(z | s) — its own conv encoder and a linear layer — learns to
-tell the skill from the state it reaches, and the skill is rewarded by how well it can::
+training cap). A discriminator q_ψ(z | s) learns to tell the skill from the state it reaches, and
+the skill is rewarded by how well it can::
 
     r_t = log q_ψ(z | s_{t+1}) − log p(z)                         (DIAYN's pseudo-reward)
 
 (at an episode's last step, whose successor is gone with the autoreset, s_t stands in for
-s_{t+1}). The skills are trained by A2C with a skill-conditioned critic V(s, z) on the policy's
+s_{t+1}). q_ψ reads the state as the policy does (``config.perception``): with "features" the
+frozen pretrained features through a projection of its own (Linear + ReLU, then K logits); with
+"pixels" the image through a conv encoder of its own (so the skills' encoder is shaped by RL alone). The skills are trained by A2C with a skill-conditioned critic V(s, z) on the policy's
 encoder features (discarded after pre-training), q_ψ by cross-entropy on the rollout's states.
 DIAYN's maximum-entropy term is the A2C entropy bonus. Log fields: ``diayn/reward`` (mean r_t),
 ``diayn/disc_accuracy`` (how often argmax q_ψ(·|s) = z; chance is 1/K).
@@ -35,9 +37,23 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ultra_lite.agents.core import ConvEncoder, categorical_logp_entropy, categorical_sample, images_to_tensor
-from ultra_lite.algos.a2c import gae
-from ultra_lite.algos.baselines import STREAM_PRETRAIN, LoopCheckpoints, PretrainConfig, make_hierarchical
+from ultra_lite.agents.core import (
+    FEATURE_DIM,
+    ConvEncoder,
+    categorical_logp_entropy,
+    categorical_sample,
+    check_perception,
+    images_to_tensor,
+    obs_array,
+)
+from ultra_lite.algos.a2c import gae, make_adam
+from ultra_lite.algos.baselines import (
+    STREAM_PRETRAIN,
+    LoopCheckpoints,
+    PretrainConfig,
+    env_kwargs,
+    make_hierarchical,
+)
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.runs import seeded
 
@@ -47,7 +63,7 @@ class DIAYNConfig(PretrainConfig):
     disc_lr: float = 3e-4
     """Adam step of the discriminator q_ψ."""
     disc_feature_dim: int = 128
-    """Width of q_ψ's own encoder."""
+    """Width of q_ψ's own encoder (its projection of the frozen features, or its conv encoder)."""
 
 
 def diayn_reward(disc_logits: torch.Tensor, skill: torch.Tensor, num_skills: int) -> torch.Tensor:
@@ -58,15 +74,32 @@ def diayn_reward(disc_logits: torch.Tensor, skill: torch.Tensor, num_skills: int
 
 
 class Discriminator(nn.Module):
-    """q_ψ(z | s): its own conv encoder (so the skills' encoder is shaped by RL alone), then K logits."""
+    """q_ψ(z | s): an encoder of its own, then K logits. ``perception="features"``: a projection
+    Linear(FEATURE_DIM, feature_dim) + ReLU of the frozen features ``(N, FEATURE_DIM)``;
+    ``"pixels"``: a conv encoder of ``(N, 3, H, W)`` images (so the skills' encoder is shaped by
+    RL alone). :meth:`encode_obs` turns an observation array into what ``forward`` reads."""
 
-    def __init__(self, num_skills: int, image_size: int = 64, feature_dim: int = 128):
+    def __init__(self, num_skills: int, image_size: int = 64, feature_dim: int = 128, perception: str = "features"):
         super().__init__()
-        self.encoder = ConvEncoder(image_size, image_size, feature_dim)
+        self.perception = check_perception(perception)
+        if perception == "features":
+            self.encoder = nn.Sequential(nn.Linear(FEATURE_DIM, feature_dim), nn.ReLU())
+        else:
+            self.encoder = ConvEncoder(image_size, image_size, feature_dim)
         self.head = nn.Linear(feature_dim, num_skills)
 
-    def forward(self, rgb_tensor: torch.Tensor) -> torch.Tensor:
-        return self.head(self.encoder(rgb_tensor))
+    @property
+    def obs_key(self) -> str:
+        return "features" if self.perception == "features" else "rgb"
+
+    def encode_obs(self, views) -> torch.Tensor:
+        """``(N, FEATURE_DIM)`` float32 features, or ``(N, H, W, 3)`` uint8 images -> ``forward``'s input."""
+        if self.perception == "features":
+            return torch.as_tensor(views, dtype=torch.float32)
+        return images_to_tensor(views)
+
+    def forward(self, views: torch.Tensor) -> torch.Tensor:
+        return self.head(self.encoder(views))
 
 
 class SkillCritic(nn.Module):
@@ -85,16 +118,16 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     """Learn the K sub-policies as DIAYN skills (module docstring). Returns ``(θ state dict, summary)``."""
     _, gen = seeded(config.seed, STREAM_PRETRAIN)
     K, B, T = config.num_options, config.num_envs, config.a2c.rollout_steps
-    env = BatchedImageGoalEnv(config.scenes, B, seed=config.seed, max_steps=config.max_episode_steps,
-                              width=config.image_size, height=config.image_size)
-    env.set_task(None)  # random poses; the goal image is ignored
     policy = make_hierarchical(config, "image", None, gen)
+    env = BatchedImageGoalEnv(config.scenes, **env_kwargs(config))
+    env.set_task(None)  # random poses; the goal image is ignored
     encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
     critic = SkillCritic(encoder.feature_dim, K)
-    disc = Discriminator(K, config.image_size, config.disc_feature_dim)
-    opt = torch.optim.Adam([{"params": policy.shared_parameters(), "lr": config.shared_lr},
+    disc = Discriminator(K, config.image_size, config.disc_feature_dim, perception=config.perception)
+    key = encoder.obs_key  # "features" or "rgb": what the policy and q_ψ read
+    opt = make_adam([{"params": policy.shared_parameters(), "lr": config.shared_lr},
                             {"params": critic.parameters(), "lr": config.master_lr}])
-    disc_opt = torch.optim.Adam(disc.parameters(), lr=config.disc_lr)
+    disc_opt = make_adam(disc.parameters(), lr=config.disc_lr)
     ckpt = LoopCheckpoints(run_dir, "diayn", config)
     objects = {"theta": policy.theta, "critic": critic, "disc": disc, "optimizer": opt, "disc_optimizer": disc_opt}
     done, _ = ckpt.restore(objects)
@@ -104,14 +137,14 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     rewards, accs, frames, t0 = [], [], 0, time.perf_counter()
     for u in range(done, config.updates):
         _, g = seeded(config.seed, STREAM_PRETRAIN, u)
-        rgb, skills, logps, ents, values, dones = [], [], [], [], [], []
+        views, skills, logps, ents, values, dones = [], [], [], [], [], []
         # ALGO LOGIC: roll out skill z_b in env b for T steps
         for _ in range(T):
-            x = encoder(images_to_tensor(obs["rgb"]))
+            x = encoder.encode(obs_array(obs, key))
             logits = subs.selected(x, skill)  # (B, 5): θ_z's moves
             move = categorical_sample(logits, g)
             lp, ent = categorical_logp_entropy(logits, move)
-            rgb.append(obs["rgb"])
+            views.append(obs[key])
             skills.append(skill)
             logps.append(lp)
             ents.append(ent)
@@ -120,17 +153,17 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
             done_t = torch.from_numpy(terminated | truncated)
             dones.append(done_t)
             skill = torch.where(done_t, torch.randint(0, K, (B,), generator=g), skill)  # z ~ p(z) per episode
-        rgb.append(obs["rgb"])
+        views.append(obs[key])
         done_tb = torch.stack(dones)  # (T, B)
         skill_tb = torch.stack(skills)
         # s_{t+1} where it belongs to the same episode, else s_t
-        imgs = np.stack(rgb)  # (T+1, B, H, W, 3)
-        nxt = np.where(done_tb.numpy()[..., None, None, None], imgs[:-1], imgs[1:])
-        nxt_t = images_to_tensor(nxt.reshape(-1, *nxt.shape[2:]))
-        disc_logits = disc(nxt_t).view(T, B, K)
+        seen = np.stack(views)  # (T+1, B, ...): features (D,) or images (H, W, 3)
+        cut = done_tb.numpy().reshape(T, B, *([1] * (seen.ndim - 2)))
+        nxt = np.where(cut, seen[:-1], seen[1:])
+        disc_logits = disc(disc.encode_obs(nxt.reshape(-1, *nxt.shape[2:]))).view(T, B, K)
         reward = diayn_reward(disc_logits.detach(), skill_tb, K)  # r_t = log q(z|s_{t+1}) − log p(z)
         with torch.no_grad():
-            bootstrap = critic(encoder(images_to_tensor(obs["rgb"])), skill)
+            bootstrap = critic(encoder.encode(obs[key]), skill)
         value = torch.stack(values)
         adv = gae(reward, value, done_tb, bootstrap, config.a2c.gamma, config.a2c.gae_lambda)
         returns = adv + value.detach()

@@ -9,6 +9,10 @@ and :func:`generator_update` applies REINFORCE with a learned baseline. The KL s
 by :func:`diversity_kl` with Π = the last four policies (:class:`PolicyHistory`, parameter
 snapshots evaluated on the *current* trajectory's states).
 
+The walk sees what the generator's perception reads (``GeneratorPolicy.perception``): the frozen
+features of each pose ("features") or its image ("pixels"); :func:`scene_views` serves either from
+an env's ``SceneTable``.
+
 Note on Π, read literally from Algorithm 1: μ is appended to Π right after it is updated, so the
 newest snapshot equals the policy that walks the next task and contributes KL = 0; the other
 three carry the diversity signal.
@@ -20,7 +24,9 @@ How R_G is spread over the walk for REINFORCE (it sums to R_G): −λ for each a
 from __future__ import annotations
 
 import copy
+import functools
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +36,7 @@ from ultra_lite.agents.core import (
     categorical_kl,
     categorical_logp_entropy,
     categorical_sample,
+    check_perception,
     images_to_tensor,
 )
 from ultra_lite.agents.generator import STOP, GeneratorPolicy
@@ -47,7 +54,8 @@ class GeneratorRollout:
     actions: np.ndarray
     """(m,) actions chosen (0..4 moves, 5 = Stop); m = n, or n + 1 when it chose Stop."""
     images: torch.Tensor
-    """(n+1, 3, H, W) the generator's views."""
+    """The generator's views at s_0..s_n: ``(n+1, FEATURE_DIM)`` frozen features, or
+    ``(n+1, 3, H, W)`` images with pixels (the name is from when they were always images)."""
     step_frac: torch.Tensor
     """(n+1,) steps taken / cap at each state."""
     logp: torch.Tensor
@@ -64,14 +72,41 @@ class GeneratorRollout:
         return len(self.pose_indices) - 1
 
 
-def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator) -> GeneratorRollout:
+def scene_views(table, scene_idx: int, perception: str) -> Callable[[list], torch.Tensor]:
+    """What a generator of ``perception`` sees at scene-local pose indices of scene ``scene_idx``
+    of ``table`` (an ``envs.runtime.SceneTable`` with that observation): ``idx -> (N, FEATURE_DIM)``
+    frozen features, or ``(N, 3, H, W)`` images in [0, 1] with pixels."""
+    if check_perception(perception) == "features":
+        return lambda idx: torch.from_numpy(table.features(table.to_global(scene_idx, idx)))
+    return lambda idx: images_to_tensor(table.images(table.to_global(scene_idx, idx)))
+
+
+@functools.lru_cache(maxsize=8)
+def _feature_table(scene_id: str, width: int, height: int):
+    from ultra_lite.envs.runtime import SceneTable
+
+    return SceneTable([scene_id], width, height, observation="features")
+
+
+def _default_views(policy: GeneratorPolicy, runtime) -> Callable[[list], torch.Tensor]:
+    if policy.perception == "pixels":
+        return lambda idx: images_to_tensor(runtime.images(idx))
+    cam = runtime.camera
+    return scene_views(_feature_table(runtime.scene.id, cam.width, cam.height), 0, "features")
+
+
+def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator,
+                      views: Callable[[list], torch.Tensor] | None = None) -> GeneratorRollout:
     """Walk π_μ^G in ``runtime`` (an ``envs.runtime.SceneRuntime``) from pose ``start_index``
-    until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8)."""
+    until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8). ``views``: what the walker
+    sees at scene-local pose indices (:func:`scene_views` of the env's table); by default the
+    scene's frozen features, or its images for a pixels generator."""
     graph, cap = runtime.graph, policy.max_steps
+    views = views if views is not None else _default_views(policy, runtime)
     poses, actions, logps, ents, values, imgs, fracs = [int(start_index)], [], [], [], [], [], []
     while True:
         n = len(poses) - 1
-        img = images_to_tensor(runtime.images([poses[-1]]))
+        img = views([poses[-1]])
         frac = torch.tensor([n / cap])
         logits, value = policy(img, frac)
         imgs.append(img)
@@ -132,8 +167,9 @@ class PolicyHistory:
 def diversity_kl(policy: GeneratorPolicy, history, images: torch.Tensor, step_frac: torch.Tensor) -> torch.Tensor:
     """Σ_{π' ∈ Π} KL(π'(·|s_t) ‖ π(·|s_t)) at each state of the walk: ``(T,)``.
 
-    ``history``: a :class:`PolicyHistory` or a list of policies; ``images (T, 3, H, W)``,
-    ``step_frac (T,)`` the current trajectory's states. Zero for an empty Π.
+    ``history``: a :class:`PolicyHistory` or a list of policies; ``images`` the walk's views
+    (``(T, FEATURE_DIM)`` features or ``(T, 3, H, W)`` images), ``step_frac (T,)`` the current
+    trajectory's states. Zero for an empty Π.
     """
     policies = history.policies if isinstance(history, PolicyHistory) else history
     out = torch.zeros(images.shape[0])

@@ -2,9 +2,12 @@
 is trained on the meta-training scenes with curiosity as its only reward, then θ is frozen under
 a new master in meta-testing (as ULTRA's transfer).
 
-The intrinsic curiosity module has its own feature space φ(s) (a conv encoder), learned by an
-inverse model that predicts a_t from (φ(s_t), φ(s_{t+1})); a forward model predicts φ(s_{t+1})
-from (φ(s_t), a_t), and its error is the reward::
+The intrinsic curiosity module has its own feature space φ(s), learned by an inverse model that
+predicts a_t from (φ(s_t), φ(s_{t+1})); a forward model predicts φ(s_{t+1}) from (φ(s_t), a_t),
+and its error is the reward. φ reads the state as the policy does (``config.perception``): with
+"features" it is a projection Linear(FEATURE_DIM, feature_dim) + ReLU of the frozen pretrained
+features (still learned by the inverse model, so curiosity keeps its own action-relevant space);
+with "pixels" a conv encoder of the image::
 
     r^i_t = η · ½ ‖ f(φ(s_t), a_t) − φ(s_{t+1}) ‖²             (ICM's intrinsic reward)
     L_ICM = (1 − β) · CE(g(φ(s_t), φ(s_{t+1})), a_t) + β · ½ ‖ f(φ(s_t), a_t) − sg[φ(s_{t+1})] ‖²
@@ -30,12 +33,13 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ultra_lite.agents.core import ConvEncoder, images_to_tensor
-from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout
+from ultra_lite.agents.core import FEATURE_DIM, ConvEncoder, check_perception, images_to_tensor
+from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
     LoopCheckpoints,
     PretrainConfig,
+    env_kwargs,
     make_hierarchical,
     whole_policy_optimizer,
 )
@@ -62,16 +66,28 @@ def intrinsic_reward(predicted_next: torch.Tensor, next_features: torch.Tensor, 
 
 
 class ICM(nn.Module):
-    """φ (conv encoder), the inverse model g and the forward model f."""
+    """φ (a projection of the frozen features, or a conv encoder with pixels), the inverse model g
+    and the forward model f. :meth:`encode_obs` turns a batch of views (``(N, FEATURE_DIM)``
+    features or ``(N, H, W, 3)`` images) into φ(s)."""
 
     def __init__(self, image_size: int = 64, feature_dim: int = 128, hidden: int = 256,
-                 num_actions: int = NUM_ACTIONS):
+                 num_actions: int = NUM_ACTIONS, perception: str = "features"):
         super().__init__()
         self.num_actions = num_actions
-        self.encoder = ConvEncoder(image_size, image_size, feature_dim)
+        self.perception = check_perception(perception)
+        if perception == "features":
+            self.encoder = nn.Sequential(nn.Linear(FEATURE_DIM, feature_dim), nn.ReLU())
+        else:
+            self.encoder = ConvEncoder(image_size, image_size, feature_dim)
         self.inverse = nn.Sequential(nn.Linear(2 * feature_dim, hidden), nn.ReLU(), nn.Linear(hidden, num_actions))
         self.forward_model = nn.Sequential(nn.Linear(feature_dim + num_actions, hidden), nn.ReLU(),
                                            nn.Linear(hidden, feature_dim))
+
+    def encode_obs(self, views) -> torch.Tensor:
+        """φ(s) of ``views``: ``(N, FEATURE_DIM)`` float32 features or ``(N, H, W, 3)`` uint8 images -> ``(N, F)``."""
+        if self.perception == "features":
+            return self.encoder(torch.as_tensor(views, dtype=torch.float32))
+        return self.encoder(images_to_tensor(views))
 
     def predict_next(self, features: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """f(φ(s_t), a_t): ``(N, F), (N,) -> (N, F)``."""
@@ -88,31 +104,33 @@ class ICM(nn.Module):
 
 class GoalFreeRecorder:
     """Wraps an image-goal env for goal-free exploration: the goal is replaced by a constant zero
-    vector, and every step's view and action are recorded for the ICM."""
+    vector, and every step's view (``key``: "features" or "rgb") and action are recorded for the ICM."""
 
-    def __init__(self, env):
-        self.env, self.num_envs = env, env.num_envs
+    def __init__(self, env, key: str = "features"):
+        self.env, self.num_envs, self.key = env, env.num_envs, key
         self.views: list[np.ndarray] = []
         self.actions: list[np.ndarray] = []
         self.dones: list[np.ndarray] = []
+        self._zero_goal = np.zeros((self.num_envs, 1), dtype=np.float32)
 
     def _obs(self, obs: dict) -> dict:
-        return {"rgb": obs["rgb"], "goal_vector": np.zeros((self.num_envs, 1), dtype=np.float32)}
+        return {self.key: obs[self.key], "goal_vector": self._zero_goal}
 
     def reset(self, seed=None) -> dict:
         obs = self.env.reset(seed)
-        self.views = [obs["rgb"]]
+        self.views = [obs[self.key]]
         return self._obs(obs)
 
     def step(self, actions):
         obs, reward, terminated, truncated, info = self.env.step(actions)
         self.actions.append(np.asarray(actions))
         self.dones.append(terminated | truncated)
-        self.views.append(obs["rgb"])
+        self.views.append(obs[self.key])
         return self._obs(obs), reward, terminated, truncated, info
 
     def take(self):
-        """The last rollout's ``views (T+1, B, H, W, 3)``, ``actions, dones (T, B)``; keeps the last view."""
+        """The last rollout's ``views (T+1, B, ...)`` (features ``(D,)`` or images ``(H, W, 3)``),
+        ``actions, dones (T, B)``; keeps the last view."""
         out = np.stack(self.views), np.stack(self.actions), np.stack(self.dones)
         self.views, self.actions, self.dones = [self.views[-1]], [], []
         return out
@@ -121,14 +139,13 @@ class GoalFreeRecorder:
 def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]:
     """Train the hierarchical policy on curiosity alone (module docstring). Returns ``(θ state dict, summary)``."""
     _, gen = seeded(config.seed, STREAM_PRETRAIN)
-    base = BatchedImageGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=config.max_episode_steps,
-                               width=config.image_size, height=config.image_size)
-    base.set_task(None)
-    env = GoalFreeRecorder(base)
     policy = make_hierarchical(config, "vector", 1, gen)
+    base = BatchedImageGoalEnv(config.scenes, **env_kwargs(config))
+    base.set_task(None)
+    env = GoalFreeRecorder(base, policy.theta["encoder"].obs_key)
     opt = whole_policy_optimizer(policy, config)
-    icm = ICM(config.image_size, config.feature_dim)
-    icm_opt = torch.optim.Adam(icm.parameters(), lr=config.icm_lr)
+    icm = ICM(config.image_size, config.feature_dim, perception=config.perception)
+    icm_opt = make_adam(icm.parameters(), lr=config.icm_lr)
     ckpt = LoopCheckpoints(run_dir, "icm", config)
     objects = {"policy": policy, "optimizer": opt, "icm": icm, "icm_optimizer": icm_opt}
     done, _ = ckpt.restore(objects)
@@ -140,7 +157,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
         rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, g)
         views, actions, dones = env.take()
         T, B = actions.shape
-        feats = icm.encoder(images_to_tensor(views.reshape(-1, *views.shape[2:]))).view(T + 1, B, -1)
+        feats = icm.encode_obs(views.reshape(-1, *views.shape[2:])).view(T + 1, B, -1)
         live = torch.from_numpy(~dones).reshape(-1)  # transitions within one episode
         a = torch.from_numpy(actions.astype(np.int64)).reshape(-1)
         f0, f1 = feats[:-1].reshape(T * B, -1), feats[1:].reshape(T * B, -1)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ultra_lite.agents.core import FEATURE_DIM
+from ultra_lite.perception.encoder import FEATURE_DIM
 from ultra_lite.world.lattice import Action
 
 OBSERVATIONS = ("features", "rgb", "both")

@@ -1,11 +1,15 @@
 """Meta-testing (Section 3.6): freeze θ, train a new master on object-goal navigation, evaluate.
 
-* :func:`train_master` — θ (encoder + sub-policies) frozen; a fresh master φ whose goal is the
+* :func:`train_master` — θ (the sub-policies; with pixels also the conv encoder) frozen; a fresh master φ whose goal is the
   target's word vector, trained with A2C on the 20 training scenes; every ``eval_every``
   updates it is validated on the fixed validation episodes and the best checkpoint is kept.
 * :func:`evaluate` — runs a policy on the fixed episodes of a split, once each, and returns
   per-episode records plus the paper's summary (Success and SPL in percent, all and L >= 5)
   and the same per room category.
+
+The envs observe what the policy's perception reads (``policy.perception``: the frozen features,
+or RGB for a pixels policy). Policy checkpoints record the perception and the frozen encoder's
+fingerprint, and :func:`load_policy` refuses one made on other features.
 
 Evaluation samples actions from the policy (seeded by the run's seed), as training does and as
 SAVN's evaluation does.
@@ -34,7 +38,8 @@ import torch
 from tqdm.auto import tqdm
 
 from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
-from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout
+from ultra_lite.agents.core import observation_mode
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
@@ -49,6 +54,7 @@ from ultra_lite.runs import (
     config_hash,
     load_checkpoint,
     load_state,
+    perception_record,
     save_checkpoint,
     seeded,
 )
@@ -60,7 +66,7 @@ def policy_spec(policy) -> dict:
     """What is needed to rebuild ``policy`` before loading its state dict (checkpoint sidecars)."""
     enc = policy.theta["encoder"]
     spec = {"policy": "hierarchical" if isinstance(policy, HierarchicalPolicy) else "flat",
-            "goal": policy.goal, "goal_dim": int(policy.phi.goal_dim),
+            "goal": policy.goal, "goal_dim": int(policy.phi.goal_dim), "perception": policy.perception,
             "image_size": int(enc.image_size), "feature_dim": int(enc.feature_dim)}
     if isinstance(policy, HierarchicalPolicy):
         spec.update(num_options=policy.num_options, option_len=policy.option_len)
@@ -71,24 +77,30 @@ def build_policy(spec: dict, generator: torch.Generator | None = None):
     """A policy of the architecture ``spec`` describes (weights to be loaded)."""
     s = spec["image_size"]
     goal_dim = spec.get("goal_dim") if spec["goal"] == "vector" else None
+    perception = spec.get("perception", "pixels")  # specs before 2026-12-16 were all conv encoders
     if spec["policy"] == "hierarchical":
         return HierarchicalPolicy(spec["num_options"], spec["option_len"], goal=spec["goal"], goal_dim=goal_dim,
-                                  height=s, width=s, feature_dim=spec["feature_dim"], generator=generator)
+                                  height=s, width=s, feature_dim=spec["feature_dim"], generator=generator,
+                                  perception=perception)
     if spec["policy"] == "flat":
         return FlatLSTMPolicy(goal=spec["goal"], goal_dim=goal_dim, height=s, width=s,
-                              feature_dim=spec["feature_dim"], generator=generator)
+                              feature_dim=spec["feature_dim"], generator=generator, perception=perception)
     raise CheckpointError(f"policy spec {spec}: unknown policy kind {spec['policy']!r}")
 
 
 def save_policy(path, policy, meta: dict | None = None) -> Path:
     """A policy checkpoint: its whole state dict + ``policy_spec`` in the sidecar."""
     return save_checkpoint(path, {"policy": policy.state_dict()},
-                           {"kind": "policy", "policy_spec": policy_spec(policy), **(meta or {})})
+                           {"kind": "policy", "policy_spec": policy_spec(policy), **(meta or {}),
+                            **perception_record(policy.perception)})
 
 
 def load_policy(path):
-    """Rebuild and load a policy saved by :func:`save_policy` -> ``(policy, sidecar)``."""
-    state, meta = load_checkpoint(path, {"kind": "policy"})
+    """Rebuild and load a policy saved by :func:`save_policy` -> ``(policy, sidecar)``. A features
+    policy made on another frozen encoder's features is refused (``CheckpointError``)."""
+    _, side = load_checkpoint(path, {"kind": "policy"})
+    perception = side.get("perception", side.get("policy_spec", {}).get("perception", "pixels"))
+    state, meta = load_checkpoint(path, {"kind": "policy", **perception_record(perception)})
     policy = build_policy(meta["policy_spec"])
     load_state(policy, state["policy"], "the policy", path)
     return policy, meta
@@ -131,7 +143,8 @@ def evaluate(policy, split: str | list[ObjectGoalEpisode] = "val", *, num_envs: 
     was_training = getattr(policy, "train_shared", False)
     policy.train_shared = False
     env = BatchedObjectGoalEnv(num_envs=min(num_envs, len(episodes)), seed=seed, max_steps=max_steps,
-                               episodes=episodes, width=image_size, height=image_size)
+                               episodes=episodes, width=image_size, height=image_size,
+                               observation=observation_mode(getattr(policy, "perception", "features")))
     obs = env.reset()
     state = policy.initial_state(env.num_envs)
     first = torch.ones(env.num_envs, dtype=torch.bool)
@@ -192,7 +205,7 @@ def transfer_optimizer(policy, config: TransferConfig) -> tuple[torch.optim.Opti
     groups = [{"params": policy.master_parameters(), "lr": config.master_lr}]
     if not config.freeze_shared:
         groups.append({"params": policy.shared_parameters(), "lr": config.shared_lr})
-    return torch.optim.Adam(groups), [p for g in groups for p in g["params"]]
+    return make_adam(groups), [p for g in groups for p in g["params"]]
 
 
 def curve_reward(policy, config: TransferConfig, episodes: list[ObjectGoalEpisode] | None = None) -> float:
@@ -228,12 +241,15 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
     Returns ``{"best", "history", "curve", "policy"}`` with ``policy`` holding the best
     validation weights."""
     setup_torch()
+    if policy.perception != config.perception:
+        raise ValueError(f"train_master: the policy has perception={policy.perception!r} but the transfer config "
+                         f"says perception={config.perception!r}; build the policy with the config's perception")
     _, gen = seeded(config.seed, STREAM_TRANSFER)
     prepare_transfer_policy(policy, config, gen)
     optimizer, params = transfer_optimizer(policy, config)
     size = config.image_size
     env = BatchedObjectGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=TRAIN_MAX_STEPS,
-                               width=size, height=size)
+                               width=size, height=size, observation=observation_mode(config.perception))
     num_periods = -(-config.updates // config.eval_every)
     val_all = load_episodes("val")
     val_eps, curve_eps = fixed_subset(val_all, config.val_episodes), fixed_subset(val_all, config.curve_tasks)
@@ -241,7 +257,7 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
     run = RunDir(out) if out is not None else None
     history, best, best_state, period0 = [], None, None, 0
     curve = {"iterations": [], "reward": [], "frames": []}
-    expect = {"kind": "transfer", "config_hash": config_hash(config)}
+    expect = {"kind": "transfer", **perception_record(config.perception), "config_hash": config_hash(config)}
     if run is not None:
         run.init("transfer", config)
         latest = run.latest("transfer")

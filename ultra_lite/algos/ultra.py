@@ -18,6 +18,12 @@
 ``collect rollout`` / update pair), so W and J count updates. r is the success rate over every
 episode that finished during the task's W + J rollouts.
 
+Perception (``config.perception``): "features" (the default) runs the envs with
+``observation="features"`` and every network (π_{φ,θ}, π_μ^G) on the frozen pretrained features,
+so θ is the sub-policy heads; "pixels" runs them on RGB with conv encoders learned from scratch
+(θ then holds the learner's encoder too). Checkpoints record the perception and the frozen
+encoder's fingerprint (``runs.perception_record``) and a run refuses another's.
+
 Which tensors are which: ``meta_theta`` is θ; ``policy.theta`` is the working copy (θ during
 the warm-up, θ̃ during the joint period, reset to θ after Reptile); ``policy.phi`` is φ.
 
@@ -50,12 +56,14 @@ import torch
 from tqdm.auto import tqdm
 
 from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy
-from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout
+from ultra_lite.agents.core import observation_mode
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam
 from ultra_lite.algos.generator import (
     PolicyHistory,
     diversity_kl,
     generator_rollout,
     generator_update,
+    scene_views,
 )
 from ultra_lite.algos.reptile import reptile_step
 from ultra_lite.envs.batched import BatchedImageGoalEnv
@@ -69,6 +77,7 @@ from ultra_lite.runs import (
     config_hash,
     load_checkpoint,
     load_state,
+    perception_record,
     save_checkpoint,
     seeded,
 )
@@ -83,9 +92,9 @@ def make_learner(config: MetaTrainConfig, generator: torch.Generator):
     if config.policy == "hierarchical":
         return HierarchicalPolicy(config.num_options, config.option_len, goal="image", height=s, width=s,
                                   done_prior=config.done_prior, sub_init_gain=config.sub_init_gain,
-                                  generator=generator)
+                                  generator=generator, perception=config.perception)
     if config.policy == "flat":
-        return FlatLSTMPolicy(goal="image", height=s, width=s, generator=generator)
+        return FlatLSTMPolicy(goal="image", height=s, width=s, generator=generator, perception=config.perception)
     raise ValueError(f"policy={config.policy!r}: expected 'hierarchical' or 'flat'")
 
 
@@ -114,11 +123,13 @@ class MetaLearnerState:
 def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
     """Algorithm 1, lines 1-2: randomly initialise θ, φ, μ; Π ← [ ]."""
     rng, gen = seeded(config.seed, STREAM_INIT)
+    policy = make_learner(config, gen)  # validates config.perception before any env is built
     env = BatchedImageGoalEnv(config.scenes, config.num_envs, seed=config.seed,
-                              max_steps=config.max_episode_steps, width=config.image_size, height=config.image_size)
-    policy = make_learner(config, gen)
+                              max_steps=config.max_episode_steps, width=config.image_size, height=config.image_size,
+                              observation=observation_mode(config.perception))
     meta_theta = copy.deepcopy(policy.theta)
-    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen)
+    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen,
+                         perception=config.perception)
     starts = {}
     for sid, rt in zip(env.table.scene_ids, env.table.runtimes):
         level = np.flatnonzero(rt.graph.poses[:, 3] == 1)  # horizon 0: episodes start looking ahead
@@ -126,7 +137,7 @@ def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
     return MetaLearnerState(
         config=config, env=env, policy=policy, meta_theta=meta_theta,
         meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta),
-        mu=mu, mu_optimizer=torch.optim.Adam(mu.parameters(), lr=config.generator_lr),
+        mu=mu, mu_optimizer=make_adam(mu.parameters(), lr=config.generator_lr),
         history=PolicyHistory(config.history), starts=starts,
     )
 
@@ -166,7 +177,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         s0 = int(level[rng.integers(len(level))])
     # Lines 5-8: walk π_μ^G from s_0; s* <- s_T, o* <- o_T; SetTask(s_0, s*, o*)
     if cfg.generator == "adversarial":
-        walk = generator_rollout(ms.mu, runtime, s0, gen)
+        walk = generator_rollout(ms.mu, runtime, s0, gen, views=scene_views(env.table, scene_idx, cfg.perception))
         task = walk.task
         gen_steps, distance = walk.num_steps, walk.distance
     elif cfg.generator == "random":
@@ -188,7 +199,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
 
     # Lines 9-12: warm-up period, W rollouts; φ <- φ + α∇_φ J (θ fixed: run under no_grad)
     policy.train_shared = False
-    phi_opt = torch.optim.Adam(policy.master_parameters(), lr=cfg.master_lr)
+    phi_opt = make_adam(policy.master_parameters(), lr=cfg.master_lr)
     warm_stats = []
     for _w in range(cfg.warmup_updates):
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 10
@@ -200,7 +211,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
 
     # Line 13: θ̃ = θ (policy.theta already holds θ: the warm-up did not touch it)
     policy.train_shared = True
-    theta_opt = torch.optim.Adam(policy.shared_parameters(), lr=cfg.shared_lr)
+    theta_opt = make_adam(policy.shared_parameters(), lr=cfg.shared_lr)
     # Lines 14-18: joint period, J rollouts; φ and θ̃ both take a step on each
     joint_stats = []
     for _j in range(cfg.joint_updates):
@@ -259,14 +270,15 @@ def checkpoint_state(ms: MetaLearnerState) -> dict:
 
 def save_meta_checkpoint(ms: MetaLearnerState, path) -> Path:
     meta = {"kind": "meta_train", "config_hash": config_hash(ms.config), "config": asdict(ms.config),
-            "tasks_done": ms.tasks_done}
+            "tasks_done": ms.tasks_done, **perception_record(ms.config.perception)}
     return save_checkpoint(path, checkpoint_state(ms), meta)
 
 
 def restore_meta_learner(ms: MetaLearnerState, path) -> None:
     """Load a meta-training checkpoint into ``ms`` (same config required)."""
-    state, _ = load_checkpoint(path, {"kind": "meta_train", "config_hash": config_hash(ms.config)})
-    load_state(ms.meta_theta, state["meta_theta"], "θ (encoder + sub-policies)", path)
+    state, _ = load_checkpoint(path, {"kind": "meta_train", **perception_record(ms.config.perception),
+                                      "config_hash": config_hash(ms.config)})
+    load_state(ms.meta_theta, state["meta_theta"], "θ (the sub-policies, and with pixels the encoder)", path)
     ms.policy.theta.load_state_dict(ms.meta_theta.state_dict())
     load_state(ms.mu, state["mu"], "the generator μ", path)
     ms.meta_optimizer.load_state_dict(state["meta_optimizer"])
@@ -277,9 +289,10 @@ def restore_meta_learner(ms: MetaLearnerState, path) -> None:
 
 
 def load_meta_theta(path, policy) -> dict:
-    """Load θ of a meta-training checkpoint into ``policy.theta``; returns the sidecar."""
-    state, meta = load_checkpoint(path, {"kind": "meta_train"})
-    load_state(policy.theta, state["meta_theta"], "θ (encoder + sub-policies)", path)
+    """Load θ of a meta-training checkpoint into ``policy.theta``; returns the sidecar. The
+    checkpoint must have been made with ``policy``'s perception (and the same frozen encoder)."""
+    state, meta = load_checkpoint(path, {"kind": "meta_train", **perception_record(policy.perception)})
+    load_state(policy.theta, state["meta_theta"], "θ (the sub-policies, and with pixels the encoder)", path)
     return meta
 
 

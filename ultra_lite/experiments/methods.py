@@ -17,7 +17,8 @@ the test table.
 3. **test** (``algos.transfer.evaluate``): the selected policy on the fixed test episodes
    (``test.json``: every episode's record and the summary).
 
-Every method gets the same encoder and network sizes, frame budgets, episodes and
+Every method gets the same perception (``Profile.perception``: the frozen pretrained encoder's
+features by default) and network sizes, frame budgets, episodes and
 hyperparameters; ``job_config`` writes all of it into the result (and ``run_dir/config.json``).
 """
 
@@ -59,12 +60,14 @@ from ultra_lite.runs import (
     TransferConfig,
     config_hash,
     load_checkpoint,
+    perception_record,
     save_checkpoint,
     seeded,
 )
 
 FAIRNESS = (
-    "Every method: the same conv encoder and network sizes (hierarchical K = 7 unless the K sweep; the flat "
+    "Every method: the same perception (the frozen pretrained encoder's features, or for a pixels profile the "
+    "same conv encoder learned from RGB) and network sizes (hierarchical K = 7 unless the K sweep; the flat "
     "LSTM ablation about the same size), the same pre-training budget in learner frames on the meta-training "
     "scenes (methods that pre-train), the same meta-testing budget (updates x T x B frames) on the training "
     "scenes with the same A2C settings and learning rates, the same validation episodes and schedule for "
@@ -82,7 +85,7 @@ TUNING = (
 
 def _pretrain_common(prof: Profile, seed: int, K: int) -> dict:
     return dict(seed=seed, updates=prof.pretrain_updates, num_envs=prof.num_envs, image_size=prof.image_size,
-                num_options=K, checkpoint_every=prof.checkpoint_every, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
+                perception=prof.perception, num_options=K, checkpoint_every=prof.checkpoint_every, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
 
 
 def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
@@ -90,7 +93,7 @@ def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
     per_task = prof.warmup_updates + prof.joint_updates
     return MetaTrainConfig(
         seed=seed, num_tasks=prof.ultra_tasks, num_envs=prof.num_envs, image_size=prof.image_size,
-        policy=spec.ultra_policy, num_options=spec.K or 7, warmup_updates=prof.warmup_updates,
+        perception=prof.perception, policy=spec.ultra_policy, num_options=spec.K or 7, warmup_updates=prof.warmup_updates,
         joint_updates=prof.joint_updates, generator=spec.ultra_generator,
         generator_max_steps=prof.generator_max_steps, checkpoint_every=max(1, prof.checkpoint_every // per_task),
         a2c=A2CConfig(rollout_steps=prof.rollout_steps))
@@ -118,7 +121,7 @@ def transfer_config(spec: MethodSpec, prof: Profile, seed: int) -> TransferConfi
     return TransferConfig(
         seed=seed, scenes="train", num_envs=prof.num_envs, updates=prof.transfer_updates,
         freeze_shared=spec.transfer == "frozen", eval_every=prof.val_every, val_episodes=prof.val_episodes,
-        select_metric="spl_all", eval_envs=prof.eval_envs, image_size=prof.image_size,
+        select_metric="spl_all", eval_envs=prof.eval_envs, image_size=prof.image_size, perception=prof.perception,
         curve_points=prof.curve_points, curve_tasks=prof.curve_tasks, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
 
 
@@ -138,7 +141,7 @@ def architecture(spec: MethodSpec, prof: Profile) -> dict:
     def count(ps):
         return int(sum(p.numel() for p in ps))
 
-    return {"policy": type(pol).__name__, "image_size": prof.image_size, "K": spec.K,
+    return {"policy": type(pol).__name__, "image_size": prof.image_size, "K": spec.K, "perception": pol.perception,
             "theta_parameters": count(pol.shared_parameters()), "phi_parameters": count(pol.master_parameters()),
             "encoder_parameters": count(pol.theta["encoder"].parameters())}
 
@@ -147,7 +150,7 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int) -> dict:
     """Everything that defines a job (written to ``run_dir/config.json`` and the result)."""
     pre = pretrain_config(spec, prof, seed)
     return {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
-            "architecture": architecture(spec, prof),
+            "perception": perception_record(prof.perception), "architecture": architecture(spec, prof),
             "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
             "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed)},
             "fairness": FAIRNESS, "tuning": TUNING}
@@ -160,10 +163,12 @@ def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator):
     if spec.policy == "random":
         return RandomPolicy()
     if spec.policy == "flat":
-        return FlatLSTMPolicy(goal="vector", goal_dim=dim, height=s, width=s, generator=generator)
+        return FlatLSTMPolicy(goal="vector", goal_dim=dim, height=s, width=s, generator=generator,
+                              perception=prof.perception)
     ultra = MetaTrainConfig()
     return HierarchicalPolicy(spec.K or 7, ultra.option_len, goal="vector", goal_dim=dim, height=s, width=s,
-                              done_prior=ultra.done_prior, sub_init_gain=ultra.sub_init_gain, generator=generator)
+                              done_prior=ultra.done_prior, sub_init_gain=ultra.sub_init_gain, generator=generator,
+                              perception=prof.perception)
 
 
 # --------------------------------------------------------------------------- phases
@@ -176,7 +181,7 @@ def pretrain_phase(spec: MethodSpec, prof: Profile, seed: int, run_dir: Path) ->
         return None, {}
     run = RunDir(run_dir)
     final = run.checkpoint("pretrain_final")
-    expect = {"kind": "pretrain", "config_hash": config_hash(cfg)}
+    expect = {"kind": "pretrain", **perception_record(cfg.perception), "config_hash": config_hash(cfg)}
     if final.with_suffix(".json").is_file():
         state, meta = load_checkpoint(final, expect)
         return state["theta"], meta["summary"]

@@ -62,6 +62,9 @@ class Profile:
     generator_max_steps: int = 30
     """Step cap of the task generator's walk."""
     image_size: int = 64
+    perception: str = "features"
+    """What every network reads: "features" (the frozen pretrained encoder's per-pose features) or
+    "pixels" (conv encoders learned from RGB: the "learned from pixels" ablation)."""
     eval_envs: int = 32
     """Envs stepping the fixed evaluation episodes."""
     checkpoint_every: int = 50

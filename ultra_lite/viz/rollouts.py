@@ -3,7 +3,8 @@
 ``subpolicy_records`` runs each sub-policy θ_k *alone* (no master) for a fixed number of steps from
 the same start pose in several scenes: the paper's Figure 4 ("each sub-policy behaves
 consistently across scenes"). Actions are the sub-policy's most probable move at each step
-(deterministic, so a record shows the skill rather than sampling noise).
+(deterministic, so a record shows the skill rather than sampling noise). The sub-policies see
+what their perception reads (the frozen features of each pose, or its image for a pixels policy).
 """
 
 from __future__ import annotations
@@ -11,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ultra_lite.agents.core import MOVE_ACTIONS, images_to_tensor
-from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.agents.core import MOVE_ACTIONS, observation_mode
+from ultra_lite.envs.runtime import SceneTable, get_runtime
 from ultra_lite.world.lattice import LatticePose, from_lattice
 
 
@@ -28,15 +29,17 @@ def subpolicy_records(policy, scenes, steps: int = 16, width: int = 64, height: 
     """``{(k, scene): record}`` for every sub-policy k of ``policy`` (a HierarchicalPolicy)."""
     encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
     out = {}
+    mode = observation_mode(getattr(policy, "perception", "pixels"))
     for sid in scenes:
         rt = get_runtime(sid, width, height)
+        table = SceneTable([sid], width, height, observation=mode)
         start = central_start(rt.graph)
         K = subs.num_options
         idx = np.full(K, start, dtype=np.int64)
         poses = [[from_lattice(LatticePose(*map(int, rt.graph.poses[start])))] for _ in range(K)]
         actions = [[] for _ in range(K)]
         for _ in range(steps):
-            x = encoder(images_to_tensor(rt.images(idx)))
+            x = encoder.encode(table.observe(idx)[encoder.obs_key])
             logits = subs(x)[torch.arange(K), torch.arange(K)]  # (K, moves): head k on its own trajectory
             moves = logits.argmax(-1).numpy()
             for k in range(K):
