@@ -2,8 +2,11 @@
 
 import math
 
+import numpy as np
+import pytest
 import torch
 
+from ultra_lite.agents.core import FEATURE_DIM
 from ultra_lite.algos.diayn import Discriminator, SkillCritic, diayn_reward
 
 
@@ -33,7 +36,11 @@ def test_reward_keeps_leading_shape():
 
 
 def test_networks_shapes():
-    disc = Discriminator(num_skills=5, image_size=64, feature_dim=32)
-    assert disc(torch.rand(2, 3, 64, 64)).shape == (2, 5)
+    disc = Discriminator(num_skills=5, image_size=64, feature_dim=32)  # frozen features by default
+    assert disc(disc.encode_obs(np.random.rand(2, FEATURE_DIM).astype(np.float32))).shape == (2, 5)
+    pix = Discriminator(num_skills=5, image_size=64, feature_dim=32, perception="pixels")
+    assert pix(pix.encode_obs(np.zeros((2, 64, 64, 3), np.uint8))).shape == (2, 5)
+    with pytest.raises(ValueError, match="perception='rgb'"):
+        Discriminator(num_skills=5, perception="rgb")
     critic = SkillCritic(feature_dim=16, num_skills=5)
     assert critic(torch.rand(3, 16), torch.tensor([0, 4, 2])).shape == (3,)

@@ -7,14 +7,16 @@ import pytest
 import torch
 
 from ultra_lite.agents import STOP, GeneratorPolicy
+from ultra_lite.agents.core import FEATURE_DIM, images_to_tensor
 from ultra_lite.algos.generator import (
     PolicyHistory,
     diversity_kl,
     generator_reward,
     generator_rollout,
     generator_update,
+    scene_views,
 )
-from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.envs.runtime import SceneTable, get_runtime
 from ultra_lite.provenance import setup_torch
 
 setup_torch()  # one thread, flushed denormals: the speeds the tests' budgets assume
@@ -33,7 +35,7 @@ def test_eq3_by_hand():
 
 def test_kl_zero_for_identical_positive_otherwise():
     mu = GeneratorPolicy(max_steps=5, generator=torch.Generator().manual_seed(0))
-    x = torch.rand(6, 3, 64, 64, generator=torch.Generator().manual_seed(1))
+    x = torch.rand(6, FEATURE_DIM, generator=torch.Generator().manual_seed(1))
     frac = torch.linspace(0, 1, 6)
     assert diversity_kl(mu, [], x, frac).abs().max() == 0
     same = [copy.deepcopy(mu), copy.deepcopy(mu)]
@@ -82,3 +84,20 @@ def test_walk_respects_the_cap():
         mu.policy_head.bias[STOP] = -1e4
     walk = generator_rollout(mu, rt, 0, torch.Generator().manual_seed(0))
     assert walk.num_steps == 4 and len(walk.actions) == 4 and walk.logp.shape == (4,)
+
+
+@pytest.mark.parametrize("perception", ["features", "pixels"])
+def test_walk_sees_its_perception_of_each_pose(perception):
+    """A features generator walks on the frozen features of its poses (the table's), a pixels one
+    on their images; the views the env's table serves (``scene_views``) are the default ones."""
+    rt = get_runtime("kitchen_00")
+    mu = GeneratorPolicy(max_steps=5, perception=perception, generator=torch.Generator().manual_seed(0))
+    walk = generator_rollout(mu, rt, 0, torch.Generator().manual_seed(1))
+    table = SceneTable(["kitchen_00"], observation="features" if perception == "features" else "rgb")
+    if perception == "features":
+        expected = torch.from_numpy(table.features(walk.pose_indices))
+    else:
+        expected = images_to_tensor(rt.images(walk.pose_indices))
+    assert torch.equal(walk.images, expected)
+    again = generator_rollout(mu, rt, 0, torch.Generator().manual_seed(1), views=scene_views(table, 0, perception))
+    assert torch.equal(again.images, walk.images) and np.array_equal(again.pose_indices, walk.pose_indices)

@@ -2,8 +2,10 @@
 goal-free recorder hands the ICM the views and actions of a rollout."""
 
 import numpy as np
+import pytest
 import torch
 
+from ultra_lite.agents.core import FEATURE_DIM
 from ultra_lite.algos.icm import ICM, GoalFreeRecorder, intrinsic_reward
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.world.splits import split_scenes
@@ -38,13 +40,32 @@ def test_forward_loss_does_not_move_the_target_features():
     assert f1.grad is None  # sg[φ(s_{t+1})]
 
 
-def test_goal_free_recorder_shapes():
-    env = GoalFreeRecorder(BatchedImageGoalEnv(split_scenes("meta_train")[:1], num_envs=3, seed=0))
+@pytest.mark.parametrize("key", ["features", "rgb"])
+def test_goal_free_recorder_shapes(key):
+    base = BatchedImageGoalEnv(split_scenes("meta_train")[:1], num_envs=3, seed=0,
+                               observation="features" if key == "features" else "rgb")
+    env = GoalFreeRecorder(base, key)
     obs = env.reset()
+    assert sorted(obs) == sorted([key, "goal_vector"])
     assert obs["goal_vector"].shape == (3, 1) and not obs["goal_vector"].any()
     for _ in range(4):
         obs = env.step(np.zeros(3, dtype=np.int64))[0]
     views, actions, dones = env.take()
     assert views.shape[:2] == (5, 3) and actions.shape == (4, 3) and dones.shape == (4, 3)
-    assert np.array_equal(views[-1], obs["rgb"])
+    assert np.array_equal(views[-1], obs[key])
     assert len(env.views) == 1 and not env.actions  # the next rollout starts from the last view
+
+
+def test_icm_features_reads_the_frozen_features_through_its_own_projection():
+    icm = ICM(feature_dim=16, hidden=32)
+    assert icm.perception == "features"
+    views = np.random.default_rng(0).random((6, FEATURE_DIM), dtype=np.float32)
+    f = icm.encode_obs(views)
+    assert f.shape == (6, 16) and (f >= 0).all()
+    loss = icm(f[:3], f[3:], torch.tensor([0, 1, 2]), eta=1.0, beta=0.2)[1]
+    loss.backward()  # the inverse model trains φ's projection
+    assert icm.encoder[0].weight.grad is not None and icm.encoder[0].weight.grad.abs().sum() > 0
+    pixels = ICM(feature_dim=16, hidden=32, perception="pixels")
+    assert pixels.encode_obs(np.zeros((2, 64, 64, 3), np.uint8)).shape == (2, 16)
+    with pytest.raises(ValueError, match="perception='conv'"):
+        ICM(perception="conv")

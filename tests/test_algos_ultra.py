@@ -78,6 +78,9 @@ def test_smoke_run_logs_and_checkpoints(tmp_path):
                 "losses/generator_policy", "charts/fps"):
         assert key in log[0], key
     assert json.loads((tmp_path / "config.json").read_text())["meta_train"]["num_tasks"] == 3
+    assert json.loads((tmp_path / "config.json").read_text())["meta_train"]["perception"] == "features"
+    side = json.loads(run.latest("meta_train").with_suffix(".json").read_text())
+    assert side["perception"] == "features" and len(side["encoder_fingerprint"]) >= 16
     assert "git_commit" in json.loads((tmp_path / "provenance.json").read_text())
     assert run.latest("meta_train").name == "meta_train_000003.pt"
 
@@ -135,6 +138,53 @@ def test_bad_checkpoints_are_clear_errors(tmp_path):
         ultra.load_meta_theta(RunDir(tmp_path / "k4").latest("meta_train"), HierarchicalPolicy(num_options=7))
     with pytest.raises(ValueError, match="another meta_train config"):
         meta_train(other, tmp_path, progress=False)
+    # made on frozen features: a pixels learner refuses it, naming both perceptions
+    ok = RunDir(tmp_path / "k4").latest("meta_train")
+    with pytest.raises(CheckpointError, match="perception='features', this run uses perception='pixels'"):
+        ultra.load_meta_theta(ok, HierarchicalPolicy(num_options=4, perception="pixels"))
+
+
+def test_checkpoint_made_on_another_encoders_features_is_refused(tmp_path, monkeypatch):
+    import torch
+
+    from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.perception.encoder import PerceptionNet, save_encoder
+    from ultra_lite.perception.features import ENCODER_ENV
+
+    cfg = smoke(num_tasks=1)
+    meta_train(cfg, tmp_path / "run", progress=False)
+    ckpt = RunDir(tmp_path / "run").latest("meta_train")
+    ultra.load_meta_theta(ckpt, HierarchicalPolicy())  # the same encoder: fine
+    from ultra_lite.algos.transfer import save_policy
+
+    pol_ckpt = save_policy(tmp_path / "policy.pt", HierarchicalPolicy(goal="vector", goal_dim=8))
+    assert load_policy(pol_ckpt)[0].perception == "features"
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(1)
+        other = save_encoder(PerceptionNet(), tmp_path / "other_encoder.pt", {"note": "another encoder"})
+    monkeypatch.setenv(ENCODER_ENV, str(other))
+    with pytest.raises(CheckpointError, match="features of another frozen encoder"):
+        ultra.load_meta_theta(ckpt, HierarchicalPolicy())
+    with pytest.raises(CheckpointError, match="features of another frozen encoder"):
+        ultra.restore_meta_learner(init_meta_learner(cfg), ckpt)
+    with pytest.raises(CheckpointError, match="features of another frozen encoder"):
+        load_policy(pol_ckpt)
+
+
+def test_pixels_run_learns_its_conv_encoder():
+    """``perception="pixels"`` (the "learned from pixels" ablation): the envs give RGB, θ holds
+    the conv encoder and Reptile moves it."""
+    ms = init_meta_learner(smoke(num_tasks=1, perception="pixels"))
+    assert ms.env.observation == "rgb" and ms.mu.perception == "pixels"
+    enc0 = copy.deepcopy(ms.meta_theta["encoder"].state_dict())
+    assert enc0
+    run_task(ms, 0)
+    assert not equal_states(enc0, ms.meta_theta["encoder"].state_dict())
+
+
+def test_unknown_perception_is_refused():
+    with pytest.raises(ValueError, match="perception='rgb'"):
+        init_meta_learner(smoke(perception="rgb"))
 
 
 def test_transfer_and_evaluate_end_to_end(tmp_path):
