@@ -1,11 +1,16 @@
 """``ultra-lite bench train`` runs and reports every figure (timings are not checked: that is
 the benchmark's job, not the tests')."""
 
+import pytest
+
 from ultra_lite.algos import bench
 
 
-def test_bench_train_reports_every_figure():
-    res = bench.bench_train(quick=True, num_envs=2, rollout_steps=2, modes=("master",))
+@pytest.mark.parametrize("perception", ["features", "pixels"])
+def test_bench_train_reports_every_figure(perception):
+    res = bench.bench_train(quick=True, num_envs=2, rollout_steps=2, modes=("master",), perception=perception)
+    assert res["settings"]["perception"] == perception
+    assert res["targets"] == bench.TARGETS_BY_PERCEPTION[perception]
     r = res["master"]
     assert r["e2e_fps"] > 0 and r["learner_fps"] > 0
     assert len(r["two_process_fps"]) == 2 and all(v > 0 for v in r["two_process_fps"])
@@ -13,6 +18,16 @@ def test_bench_train_reports_every_figure():
     text = bench.format_report(res)
     assert "[master] end-to-end" in text and "two processes" in text and "[joint]" not in text
     assert res["settings"]["windows"] == 3 and "median of 3 windows" in text.splitlines()[0]
+    assert f"perception={perception}" in text.splitlines()[0]
+
+
+def test_bench_refuses_an_unknown_perception():
+    with pytest.raises(ValueError, match="perception='rgb'"):
+        bench.bench_train(quick=True, perception="rgb")
+    from ultra_lite.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["bench", "train", "--perception", "rgb"])
 
 
 def test_train_reports_the_median_window(monkeypatch):
@@ -55,15 +70,16 @@ def test_bench_cli_passes_the_number_of_envs(monkeypatch, capsys):
 
     seen = []
 
-    def fake(quick=False, num_envs=bench.NUM_ENVS, rollout_steps=bench.T_STEPS, **kw):
-        seen.append((quick, num_envs, rollout_steps))
+    def fake(quick=False, num_envs=bench.NUM_ENVS, rollout_steps=bench.T_STEPS, perception="features", **kw):
+        seen.append((quick, num_envs, rollout_steps, perception))
         return {"settings": {"num_envs": num_envs, "rollout_steps": rollout_steps, "image": "64x64", "policy": "p"},
                 "targets": bench.TARGETS}
 
     monkeypatch.setattr(bench, "bench_train", fake)
     assert main(["bench", "train", "--quick", "--num-envs", "8"]) == 0
     assert main(["bench", "train", "--quick"]) == 0
-    assert seen == [(True, 8, bench.T_STEPS), (True, 32, 10)]
+    assert main(["bench", "train", "--quick", "--perception", "pixels"]) == 0
+    assert seen == [(True, 8, bench.T_STEPS, "features"), (True, 32, 10, "features"), (True, 32, 10, "pixels")]
     out = capsys.readouterr().out
     assert "B=8, T=10" in out and "B=32, T=10" in out
 

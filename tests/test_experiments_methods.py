@@ -97,6 +97,25 @@ def test_every_method_gets_the_same_budgets():
     assert frames == {prof.pretrain_frames}
 
 
+@pytest.mark.parametrize("perception", ["features", "pixels"])
+def test_every_method_gets_the_profiles_perception(perception):
+    """Every stage of every job reads what the profile's ``perception`` says, and the job's config
+    records it (with the frozen encoder's fingerprint for features)."""
+    import dataclasses
+
+    prof = dataclasses.replace(get_profile("smoke"), perception=perception)
+    for key in TABLES["all"]:
+        c = job_config(get_method(key), prof, 0)
+        assert c["perception"]["perception"] == perception
+        assert (c["perception"]["encoder_fingerprint"] is None) == (perception == "pixels")
+        assert c["transfer"]["perception"] == perception
+        if c["pretrain"] is not None:
+            assert c["pretrain"]["settings"]["perception"] == perception
+        if c["architecture"]["policy"] != "random":
+            assert c["architecture"]["perception"] == perception
+            assert (c["architecture"]["encoder_parameters"] > 0) == (perception == "pixels")
+
+
 def test_fixed_subset_is_evenly_spaced_and_stable():
     xs = list(range(100))
     assert fixed_subset(xs, 5) == [0, 25, 50, 74, 99]

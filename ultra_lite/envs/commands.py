@@ -15,6 +15,8 @@ def register(sub) -> None:
     p.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
     p.add_argument("--num-envs", type=_positive_int, default=None,
                    help="train: envs per update, B (default 32, what every training profile uses)")
+    p.add_argument("--perception", choices=["features", "pixels"], default="features",
+                   help="train: the learner on the frozen features (default) or on pixels through a conv encoder")
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("demo", help="walk one object-goal episode along its shortest path; print L and SPL; write PNGs")
@@ -48,7 +50,9 @@ def _bench(args) -> int:
         from ultra_lite.algos.bench import bench_train
         from ultra_lite.algos.bench import format_report as fmt_train
 
-        kw = {} if args.num_envs is None else {"num_envs": args.num_envs}
+        kw = {"perception": args.perception}
+        if args.num_envs is not None:
+            kw["num_envs"] = args.num_envs
         results["train"] = bench_train(quick=args.quick, **kw)
         print(fmt_train(results["train"]))
     if args.json:
