@@ -57,9 +57,11 @@ BUDGET
 #
 # `HierarchicalPolicy(num_options=K, option_len=N, goal="image")` holds both parts:
 #
-# * `policy.theta` — θ: the convolutional encoder of the 64×64 view *and* the K sub-policy heads.
-#   The encoder belongs to θ because φ is re-initialised for every task: a master that had to learn
-#   to see from scratch in a few updates could not.
+# * `policy.theta` — θ: the K sub-policy heads, on the frozen pretrained features of the 64×64 view
+#   (`theta["encoder"]` has no parameters: the features come with the observation). With
+#   `perception="pixels"` θ also holds a convolutional encoder learned from the image: it belongs to
+#   θ because φ is re-initialised for every task, and a master that had to learn to see from scratch
+#   in a few updates could not.
 # * `policy.phi` — φ: the goal embedding, an LSTM over [features, goal], and three heads: the
 #   option head (which sub-policy), the **Done head**, and the critic $V(s_t, g)$.
 #
@@ -89,9 +91,7 @@ env = BatchedImageGoalEnv(["kitchen_00"], num_envs=8, seed=0, max_steps=50)
 env.set_task(env.goals.sample_task(np.random.default_rng(0), 0))  # every env runs one task
 obs = env.reset()
 with torch.no_grad():
-    from ultra_lite.agents.core import images_to_tensor
-
-    x = policy.theta["encoder"](images_to_tensor(obs["rgb"]))
+    x = policy.theta["encoder"].encode(obs["features"])  # the frozen features of each env's view
     probs = torch.softmax(policy.theta["subpolicies"](x), dim=-1)
 print("features", tuple(x.shape), "-> sub-policy move probabilities", tuple(probs.shape))
 print(probs[0].numpy().round(3))

@@ -1,4 +1,5 @@
-"""A flat LSTM actor-critic of about the hierarchical policy's size (~0.6M parameters): the
+"""A flat LSTM actor-critic of about the hierarchical policy's size (~0.29M parameters on frozen
+features, ~0.57M with the pixel encoder): the
 A3C-from-scratch baseline and the "ULTRA − hierarchical policy" ablation.
 
 Parameter groups, so that the same algorithms apply: ``theta`` = encoder + LSTM + heads (all
@@ -31,7 +32,7 @@ from ultra_lite.agents.core import (
     make_perception,
     obs_array,
 )
-from ultra_lite.agents.hierarchical import GoalCache, PolicyOutput, encode_goal
+from ultra_lite.agents.hierarchical import MASTER_OBS_EMBED, GoalCache, PolicyOutput, encode_goal
 from ultra_lite.world.lattice import NUM_ACTIONS
 
 
@@ -91,12 +92,17 @@ class FlatLSTMPolicy(nn.Module):
         encoder = make_perception(perception, height, width, feature_dim)
         self.perception = encoder.perception
         feature_dim = encoder.feature_dim
+        # On the frozen features the LSTM reads a projection of them (Linear + ReLU, in θ), as the
+        # hierarchical master does (``MASTER_OBS_EMBED``): the two agents stay of a size.
+        obs_in = MASTER_OBS_EMBED if self.perception == "features" else feature_dim
         self.theta = nn.ModuleDict({
             "encoder": encoder,
-            "lstm": nn.LSTMCell(feature_dim + goal_embed, hidden),
+            "lstm": nn.LSTMCell(obs_in + goal_embed, hidden),
             "policy_head": nn.Linear(hidden, NUM_ACTIONS),
             "value_head": nn.Linear(hidden, 1),
         })
+        if self.perception == "features":
+            self.theta["obs_net"] = nn.Linear(feature_dim, obs_in)
         self.phi = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed)
         self.train_shared = True
         generator = generator if generator is not None else torch.Generator().manual_seed(0)
@@ -147,8 +153,9 @@ class FlatLSTMPolicy(nn.Module):
                 g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
             else:
                 g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
+            seen = F.relu(self.theta["obs_net"](x)) if "obs_net" in self.theta else x
         keep = (~first).float().unsqueeze(-1)
-        z = torch.cat([x, self.phi(x, g)], dim=-1)
+        z = torch.cat([seen, self.phi(x, g)], dim=-1)
         h, c = self._theta("lstm", z, (state.h * keep, state.c * keep))
         return self._theta("policy_head", h), self._theta("value_head", h).squeeze(-1), h, c
 

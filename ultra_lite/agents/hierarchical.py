@@ -9,7 +9,7 @@ Who owns which parameters
     :class:`~ultra_lite.agents.core.FrozenFeatures`, the frozen pretrained encoder's per-pose
     features as the env gives them, with no parameters. There is no shared trainable projection
     of the features: each head's own first layer is its projection (the sub-policies' ``w1``,
-    the master's goal embedding and LSTM input weights). A projection in θ would be a second,
+    the master's ``obs_net``, a Linear + ReLU to 64 in φ, and its goal embedding). A projection in θ would be a second,
     learned trunk that Reptile moves and every fresh master has to read through (the frozen
     encoder is there to replace such a trunk); a projection in φ would have to be re-learned by
     every fresh master in its few warm-up updates. So Reptile moves the skills only, and the
@@ -106,6 +106,10 @@ class PolicyOutput:
     done_kl: torch.Tensor | None = None
     """KL(π(Done | s_t) ‖ Bernoulli(done_prior)) of this step's Done probability against the
     policy's prior (``algos.a2c``'s ``done_kl_coef`` penalises it); None: not available."""
+
+
+MASTER_OBS_EMBED = 64
+"""Width of the master's projection of the frozen features (``MasterPolicy(obs_embed=...)``)."""
 
 
 @dataclass
@@ -228,10 +232,18 @@ class MasterPolicy(nn.Module):
     ``goal="image"``: the goal is the features g of the goal image (the frozen features of the goal
     pose, or the conv encoder's), embedded together with x ⊙ g (a cheap "does what I see match the
     goal" signal); ``goal="vector"``: a word vector.
+
+    ``obs_embed``: the width of φ's own projection Linear(F, obs_embed) + ReLU of the observation
+    features before the LSTM (None: the LSTM reads the features as they are). The hierarchical
+    policy uses 64 on the frozen features: φ's first layer is then its projection of them
+    (module docstring), and the LSTM, whose input weights are most of an update's arithmetic,
+    reads 64 + ``goal_embed`` inputs instead of 256 + ``goal_embed``. The goal match (x ⊙ g and
+    cos(x, g)) is always taken on the features themselves, where it is exact.
     """
 
     def __init__(self, num_options: int, feature_dim: int, goal: str = "image", goal_dim: int | None = None,
-                 hidden: int = 128, goal_embed: int = 64, done_prior: float = 1 / NUM_ACTIONS):
+                 hidden: int = 128, goal_embed: int = 64, done_prior: float = 1 / NUM_ACTIONS,
+                 obs_embed: int | None = None):
         super().__init__()
         if goal not in ("image", "vector"):
             raise ValueError(f"goal={goal!r}: expected 'image' or 'vector'")
@@ -243,7 +255,8 @@ class MasterPolicy(nn.Module):
         goal_in = 2 * feature_dim if goal == "image" else int(goal_dim)
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.goal_net = nn.Linear(goal_in, goal_embed)
-        self.lstm = nn.LSTMCell(feature_dim + goal_embed, hidden)
+        self.obs_net = nn.Linear(feature_dim, obs_embed) if obs_embed else None
+        self.lstm = nn.LSTMCell((obs_embed or feature_dim) + goal_embed, hidden)
         # Image goals: the Done and value heads also read cos(x, g), which is exactly 1 when the
         # view is the goal image; a fresh master can learn "stop on a match" in a few updates.
         extra = 1 if goal == "image" else 0
@@ -266,7 +279,8 @@ class MasterPolicy(nn.Module):
     def forward(self, x, goal, hc):
         """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each ->
         option logits ``(B, K)``, Done logit ``(B,)``, value ``(B,)``, new (h, c)."""
-        h, c = self.lstm(torch.cat([x, self.embed_goal(x, goal)], dim=-1), hc)
+        seen = F.relu(self.obs_net(x)) if self.obs_net is not None else x
+        h, c = self.lstm(torch.cat([seen, self.embed_goal(x, goal)], dim=-1), hc)
         z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
         return self.option_head(h), self.done_head(z).squeeze(-1), self.value_head(z).squeeze(-1), (h, c)
 
@@ -288,8 +302,11 @@ class HierarchicalPolicy(nn.Module):
         if option_len < 1:
             raise ValueError(f"option_len={option_len}: an option runs at least one step")
         self.num_options, self.option_len = num_options, option_len
-        self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior)
         encoder = make_perception(perception, height, width, feature_dim)
+        # φ's own projection of the frozen features (MasterPolicy: obs_embed); none on pixels,
+        # whose conv encoder (in θ) already is a learned projection.
+        obs_embed = MASTER_OBS_EMBED if encoder.perception == "features" else None
+        self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior, obs_embed=obs_embed)
         self.perception = encoder.perception
         self.theta = nn.ModuleDict({
             "encoder": encoder,
