@@ -1,13 +1,23 @@
 """The learner's networks: shapes, parameter ownership (θ vs φ), options and Done, and the two
 perceptions (frozen features by default, a conv encoder on pixels)."""
 
+import copy
+
 import numpy as np
 import pytest
 import torch
 
 from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy, SubPolicies
-from ultra_lite.agents.core import DONE, FEATURE_DIM, ConvEncoder, FrozenFeatures, images_to_tensor
-from ultra_lite.algos.a2c import Runner, collect_rollout
+from ultra_lite.agents.core import (
+    DONE,
+    FEATURE_DIM,
+    ConvEncoder,
+    FrozenFeatures,
+    images_to_tensor,
+    move_entropy,
+    prev_action_onehot,
+)
+from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, collect_rollout
 from ultra_lite.algos.toy import ToyCorridorEnv
 from ultra_lite.provenance import setup_torch
 
@@ -206,7 +216,8 @@ def test_done_prior_and_done_kl():
     from ultra_lite.agents.core import bernoulli_kl
 
     flat = FlatLSTMPolicy(goal="vector", goal_dim=8, height=64, width=64, done_prior=0.05)
-    assert math.isclose(float(torch.softmax(flat.theta["policy_head"].bias, 0)[-1]), 0.05, rel_tol=1e-5)
+    logits = flat._logits(flat.theta["policy_head"].bias.detach().unsqueeze(0))
+    assert math.isclose(float(torch.softmax(logits, -1)[0, DONE]), 0.05, rel_tol=1e-5)
     assert float(bernoulli_kl(torch.tensor([0.05]), 0.05)) < 1e-6
     assert float(bernoulli_kl(torch.tensor([0.5]), 0.05)) > 0.5
     hier = HierarchicalPolicy(3, 2, goal="vector", goal_dim=8, height=64, width=64, done_prior=0.05)
@@ -215,3 +226,110 @@ def test_done_prior_and_done_kl():
     for pol in (flat, hier):
         out, _ = pol.act(obs, pol.initial_state(2), first, torch.Generator().manual_seed(0))
         assert out.done_kl.shape == (2,) and float(out.done_kl.max()) < 1e-3
+
+
+# ------------------------------------------------------------------ Done, previous action, goal (2026-12-16)
+
+
+def _rollout_terms(pol, B=6, T=8, seed=0):
+    env = ToyCorridorEnv(num_envs=B, length=6, task=None, seed=seed)
+    return collect_rollout(Runner.start(env, pol), pol, T, torch.Generator().manual_seed(seed))
+
+
+def test_move_entropy_ignores_the_done_logit():
+    """The flat policy's per-step entropy is the moves' given no Done: its gradient with respect to
+    Done's logit is exactly zero (the six-way entropy's is not: it pulls P(Done) towards 1/6)."""
+    logits = torch.randn(7, 6, generator=torch.Generator().manual_seed(0)).requires_grad_()
+    move_entropy(logits).sum().backward()
+    assert torch.equal(logits.grad[:, DONE], torch.zeros(7))
+    assert logits.grad[:, :DONE].abs().sum() > 0  # it still explores the moves
+    full = logits.detach().clone().requires_grad_()
+    p = torch.softmax(full, -1)
+    (-(p * p.log()).sum(-1)).sum().backward()
+    assert full.grad[:, DONE].abs().sum() > 1e-3  # what the old term did
+
+
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_entropy_bonus_gives_the_done_decision_no_gradient(cls):
+    """On a real rollout, the entropy terms that ``a2c_loss`` rewards (per step and per option)
+    give no gradient to whatever sets P(Done): the hierarchical master's Done head, or the flat
+    head's Done row; and P(Done) does not depend on the move logits' normaliser."""
+    pol = cls(goal="image", generator=torch.Generator().manual_seed(0))
+    r = _rollout_terms(pol)
+    (r.entropy_step.sum() + r.entropy_option.sum()).backward()
+    if cls is HierarchicalPolicy:
+        assert all(p.grad is None or not p.grad.any() for p in pol.phi.done_head.parameters())
+        assert any(p.grad is not None and p.grad.any() for p in pol.theta["subpolicies"].parameters())
+    else:
+        head = pol.theta["policy_head"]
+        assert not head.weight.grad[DONE].any() and not head.bias.grad[DONE].any()
+        assert head.weight.grad[:DONE].any()
+        raw = torch.randn(4, 6, generator=torch.Generator().manual_seed(1))
+        shifted = raw.clone()
+        shifted[:, :DONE] += torch.randn(4, DONE, generator=torch.Generator().manual_seed(2))
+        p_done = torch.softmax(pol._logits(raw), -1)[:, DONE]
+        assert torch.allclose(p_done, torch.sigmoid(raw[:, DONE]), atol=1e-6)  # P(Done) = sigmoid(Done's output)
+        assert torch.allclose(torch.softmax(pol._logits(shifted), -1)[:, DONE], p_done, atol=1e-6)
+
+
+def test_a2c_loss_with_zero_advantage_leaves_p_done_alone():
+    """With every advantage zero (a perfect critic on a zero reward), the whole loss gives the
+    hierarchical Done head no gradient: nothing but the advantage moves P(Done). (Before
+    2026-12-16 the Bernoulli entropy pushed it towards 0.5 here.)"""
+    pol = HierarchicalPolicy(num_options=3, goal="image", generator=torch.Generator().manual_seed(0))
+    r = _rollout_terms(pol)
+    r.reward = torch.zeros_like(r.reward)
+    r.value = r.value * 0.0  # keeps the graph; V = 0 = every return
+    r.bootstrap_value = torch.zeros_like(r.bootstrap_value)
+    loss, _ = a2c_loss(r, A2CConfig(), num_options=3)
+    loss.backward()
+    assert all(p.grad is None or not p.grad.any() for p in pol.phi.done_head.parameters())
+
+
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_previous_action_is_an_input_and_zero_at_episode_starts(cls):
+    pol = cls(goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
+    B = 6
+    obs = _features_obs(B)
+    gen = torch.Generator().manual_seed(0)
+    first, cont = torch.ones(B, dtype=torch.bool), torch.zeros(B, dtype=torch.bool)
+    step, state = pol.act_step(obs, pol.initial_state(B), first, gen)
+    assert torch.equal(state.prev_action, step.action)  # the state carries the action just taken
+    assert torch.equal(state.detach().prev_action, step.action)  # and keeps it across a rollout boundary
+    a, b = copy.copy(state.detach()), copy.copy(state.detach())
+    a.prev_action = torch.zeros(B, dtype=torch.int64)
+    b.prev_action = torch.full((B,), DONE, dtype=torch.int64)
+    # Mid-episode the previous action changes what the policy computes ...
+    va, vb = pol.value(obs, a, cont), pol.value(obs, b, cont)
+    assert (va - vb).abs().min() > 1e-6
+    # ... at an episode's first step it is not seen (the one-hot is all zeros).
+    assert torch.equal(pol.value(obs, a, first), pol.value(obs, b, first))
+    assert torch.equal(prev_action_onehot(torch.tensor([2, 5]), torch.tensor([False, True])),
+                       torch.tensor([[0.0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 0, 0]]))
+
+
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_initial_policy_depends_on_the_goal_as_much_as_on_the_view(cls):
+    """With the word vectors (unit norm, 384-d) as goals, the fresh policy's LSTM state varies
+    across the 18 goals (one view) about as much as across 18 views (one goal): the goal path
+    is normalised to the observation stream's scale and gates it. Before 2026-12-16 the ratio
+    was about 0.13."""
+    from ultra_lite.envs.runtime import word_vectors
+
+    vectors = torch.as_tensor(word_vectors()[0])
+    n, g = len(vectors), torch.Generator().manual_seed(0)
+    x = torch.rand(n, FEATURE_DIM, generator=g) * (torch.rand(n, FEATURE_DIM, generator=g) < 0.5)
+    first = torch.ones(n, dtype=torch.bool)
+    ratios = []
+    for seed in range(3):
+        pol = cls(goal="vector", goal_dim=vectors.shape[1], generator=torch.Generator().manual_seed(seed))
+
+        def hidden(view, goal, pol=pol):
+            return pol.act_step({"features": view, "goal_vector": goal}, pol.initial_state(n), first,
+                                torch.Generator().manual_seed(0))[1].h
+
+        with torch.no_grad():
+            across_goals = hidden(x[:1].expand(n, -1), vectors).std(0).mean()
+            across_views = hidden(x, vectors[:1].expand(n, -1)).std(0).mean()
+        ratios.append(float(across_goals / across_views))
+    assert min(ratios) > 0.5, ratios

@@ -40,12 +40,13 @@ from torch import nn
 from torch.nn import functional as F
 
 from ultra_lite.perception.encoder import FEATURE_DIM
-from ultra_lite.world.lattice import Action
+from ultra_lite.world.lattice import NUM_ACTIONS, Action
 
 MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.LookUp, Action.LookDown)
 """The five movement actions (everything but Done), in ``Action`` order: index i is ``Action(i)``."""
 NUM_MOVES = len(MOVE_ACTIONS)
 DONE = int(Action.Done)
+assert DONE == NUM_ACTIONS - 1  # six-action logits are (moves..., Done): move_entropy slices them so
 
 PERCEPTIONS = ("features", "pixels")
 """What a network sees: the frozen pretrained features, or pixels through a conv encoder it learns."""
@@ -83,9 +84,12 @@ def images_to_tensor(rgb) -> torch.Tensor:
 def default_init_(module: nn.Module, generator: torch.Generator) -> None:
     """Re-draw every Linear/Conv/LSTM parameter of ``module`` from ``generator``: orthogonal
     weights with the ReLU gain sqrt(2) and zero biases (CleanRL's ``layer_init``: activations keep
-    their scale through the layers); LSTMs uniform ±1/sqrt(H) as torch's default."""
+    their scale through the layers); LSTMs uniform ±1/sqrt(H) as torch's default; LayerNorms back
+    to gain 1 and bias 0 (so that a re-initialised master forgets its normalisation too)."""
     for m in module.modules():
-        if isinstance(m, (nn.Linear, nn.Conv2d)):
+        if isinstance(m, nn.LayerNorm):
+            m.reset_parameters()
+        elif isinstance(m, (nn.Linear, nn.Conv2d)):
             nn.init.orthogonal_(m.weight, gain=math.sqrt(2), generator=generator)
             if m.bias is not None:
                 nn.init.zeros_(m.bias)
@@ -186,6 +190,68 @@ def make_perception(perception: str, height: int = 64, width: int = 64, feature_
     return ConvEncoder(height, width, feature_dim)
 
 
+class GoalEmbedding(nn.Module):
+    """The goal path of a recurrent policy (the master φ and the flat LSTM's φ): an embedding of the
+    goal and a gate on the observation stream, from one layer-normalised projection.
+
+    * ``goal="image"``: the goal is features g of the goal view, embedded together with x ⊙ g (a
+      cheap "does what I see match the goal" signal); ``goal="vector"``: a word vector.
+    * **Scale.** The embedding is ``ReLU(LayerNorm(W z))``: whatever the goal's own scale (the word
+      vectors have unit norm over 384 dimensions, about 0.05 a component, against the features'
+      projection), each of its units starts at about the scale of the observation stream's
+      (normalised the same way, :class:`ObsProjection`). Before 2026-12-16 the plain
+      ``ReLU(W z)`` of a word vector was about 6x weaker a unit than the image features and joined
+      only additively.
+    * **Gate** (gated attention, Chaplot et al. 2018): ``gate = 2·sigmoid(W_gate e)`` ``(B, gate_dim)``,
+      multiplied into the observation stream before the LSTM, so the goal chooses which of the
+      projected features matter (a class-specific detector of the frozen features can be read as
+      "the *goal's* class is in view"); at initialisation it spans about 0.5–1.5 and already
+      differs between goals.
+
+    ``forward(x (B, F), goal (B, goal_dim)) -> (embedding (B, embed), gate (B, gate_dim))``.
+    """
+
+    def __init__(self, feature_dim: int, goal: str, goal_dim: int | None, embed: int = 64, gate_dim: int = 64):
+        super().__init__()
+        if goal not in ("image", "vector"):
+            raise ValueError(f"goal={goal!r}: expected 'image' or 'vector'")
+        if goal == "vector" and not goal_dim:
+            raise ValueError("goal='vector' needs goal_dim (the word vectors' dimension)")
+        self.goal = goal
+        self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
+        self.net = nn.Linear(2 * feature_dim if goal == "image" else self.goal_dim, embed)
+        self.norm = nn.LayerNorm(embed)
+        self.gate = nn.Linear(embed, gate_dim)
+
+    def forward(self, x: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        z = torch.cat([goal, x * goal], dim=-1) if self.goal == "image" else goal
+        e = F.relu(self.norm(self.net(z)))
+        return e, 2.0 * torch.sigmoid(self.gate(e))
+
+
+class ObsProjection(nn.Module):
+    """A recurrent policy's projection of the frozen features before its LSTM:
+    ``ReLU(LayerNorm(W x))``, ``(B, F) -> (B, out)``. The normalisation puts the observation
+    stream at the goal embedding's scale (:class:`GoalEmbedding`) whatever the encoder's output
+    scale."""
+
+    def __init__(self, feature_dim: int, out: int):
+        super().__init__()
+        self.net = nn.Linear(feature_dim, out)
+        self.norm = nn.LayerNorm(out)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.relu(self.norm(self.net(x)))
+
+
+def prev_action_onehot(prev_action: torch.Tensor, first: torch.Tensor) -> torch.Tensor:
+    """The previous action as an input (SAVN feeds the last action's probabilities; here its
+    one-hot): ``prev_action (B,) int64`` (anything where ``first``), ``first (B,) bool`` ->
+    ``(B, NUM_ACTIONS) float32``, all zeros at an episode's first step."""
+    out = torch.zeros(prev_action.shape[0], NUM_ACTIONS)
+    return out.scatter_(1, prev_action.clamp(0, NUM_ACTIONS - 1).unsqueeze(1), (~first).float().unsqueeze(1))
+
+
 def categorical_sample(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
     """One draw per row of ``logits (B, n)`` -> ``(B,) int64``, from ``generator`` (Gumbel-max)."""
     u = torch.rand(logits.shape, generator=generator).clamp_(1e-10, 1.0)
@@ -196,6 +262,15 @@ def categorical_logp_entropy(logits: torch.Tensor, index: torch.Tensor) -> tuple
     """Log-probability of ``index (B,)`` and entropy under ``logits (B, n)``; both ``(B,)``."""
     logp = F.log_softmax(logits, dim=-1)
     return logp.gather(-1, index.unsqueeze(-1)).squeeze(-1), -(logp.exp() * logp).sum(-1)
+
+
+def move_entropy(logits: torch.Tensor) -> torch.Tensor:
+    """Entropy of the five moves *given* that the agent does not stop, under six-action
+    ``logits (..., 6)`` (Done last): the softmax over the move logits alone -> ``(...)``. It does not
+    depend on Done's logit, so an entropy bonus on it explores the moves without pulling P(Done)
+    anywhere (the whole six-way entropy pulls P(Done) towards 1/6: ``algos.a2c``, "Entropy")."""
+    logp = F.log_softmax(logits[..., :DONE], dim=-1)
+    return -(logp.exp() * logp).sum(-1)
 
 
 def bernoulli_logp_entropy(logit: torch.Tensor, value: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

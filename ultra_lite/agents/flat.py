@@ -1,12 +1,18 @@
-"""A flat LSTM actor-critic of about the hierarchical policy's size (~0.29M parameters on frozen
-features, ~0.57M with the pixel encoder): the
+"""A flat LSTM actor-critic of about the hierarchical policy's size (~0.3M parameters on frozen
+features, ~0.6M with the pixel encoder): the
 A3C-from-scratch baseline and the "ULTRA − hierarchical policy" ablation.
 
-Parameter groups, so that the same algorithms apply: ``theta`` = encoder + LSTM + heads (all
-that can carry over between goal types; with ``perception="features"`` the encoder is the frozen
-features, without parameters, as in ``agents.hierarchical``), ``phi`` = the goal embedding (it
-must be replaced when the goal changes from an image to a word vector). In the ablation, Reptile
-moves ``theta``.
+Parameter groups, so that the same algorithms apply: ``theta`` = encoder + observation projection
++ LSTM + heads (all that can carry over between goal types; with ``perception="features"`` the
+encoder is the frozen features, without parameters, as in ``agents.hierarchical``), ``phi`` = the
+goal embedding and its gate (:class:`~ultra_lite.agents.core.GoalEmbedding`; it must be replaced
+when the goal changes from an image to a word vector). In the ablation, Reptile moves ``theta``.
+
+The LSTM reads [projected features ⊙ goal gate, goal embedding, one-hot of the previous action]
+(the previous action: zeros at an episode's first step; SAVN feeds the last action's
+probabilities). The policy is one softmax over the six actions, Done included; its per-step
+entropy term is the entropy of the five moves given no Done (``agents.core.move_entropy``), so
+that the entropy bonus does not pull P(Done) towards 1/6 (``algos.a2c``, "Entropy").
 
 ``act`` has the same interface and :class:`~ultra_lite.agents.hierarchical.PolicyOutput` as the
 hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted = False``.
@@ -20,20 +26,25 @@ from dataclasses import dataclass, field
 
 import torch
 from torch import nn
-from torch.nn import functional as F
 
 from ultra_lite.agents.core import (
     DONE,
+    GoalEmbedding,
+    ObsProjection,
     bernoulli_kl,
     categorical_logp_entropy,
     categorical_sample,
     default_init_,
     head_init_,
     make_perception,
+    move_entropy,
     obs_array,
+    prev_action_onehot,
 )
 from ultra_lite.agents.hierarchical import MASTER_OBS_EMBED, GoalCache, PolicyOutput, encode_goal
 from ultra_lite.world.lattice import NUM_ACTIONS
+
+__all__ = ["FlatLSTMPolicy", "FlatState", "FlatStep", "GoalEmbedding"]
 
 
 @dataclass
@@ -42,10 +53,13 @@ class FlatState:
     """(B, H) LSTM hidden."""
     c: torch.Tensor
     """(B, H) LSTM cell."""
+    prev_action: torch.Tensor
+    """(B,) int64 the action taken at the previous step (read only where the step is not an
+    episode's first)."""
     goal_cache: GoalCache = field(default_factory=GoalCache)
 
     def detach(self) -> FlatState:
-        return FlatState(self.h.detach(), self.c.detach())
+        return FlatState(self.h.detach(), self.c.detach(), self.prev_action)
 
 
 @dataclass
@@ -58,25 +72,9 @@ class FlatStep:
     logits: torch.Tensor
 
 
-class GoalEmbedding(nn.Module):
-    """``goal="image"``: [g, x ⊙ g] of encoder features; ``goal="vector"``: a word vector -> (B, E)."""
-
-    def __init__(self, feature_dim: int, goal: str, goal_dim: int | None, embed: int = 64):
-        super().__init__()
-        if goal not in ("image", "vector"):
-            raise ValueError(f"goal={goal!r}: expected 'image' or 'vector'")
-        if goal == "vector" and not goal_dim:
-            raise ValueError("goal='vector' needs goal_dim (the word vectors' dimension)")
-        self.goal = goal
-        self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
-        self.net = nn.Linear(2 * feature_dim if goal == "image" else int(goal_dim), embed)
-
-    def forward(self, x, goal):
-        return F.relu(self.net(torch.cat([goal, x * goal], dim=-1) if self.goal == "image" else goal))
-
-
 class FlatLSTMPolicy(nn.Module):
-    """Encoder -> [features, goal embedding] -> LSTM -> six-action logits and a value.
+    """Encoder -> [projected features ⊙ goal gate, goal embedding, previous action] -> LSTM ->
+    six-action logits and a value (module docstring).
 
     ``perception``: ``"features"`` (frozen features, ``obs["features"]``) or ``"pixels"`` (a conv
     encoder learned from ``obs["rgb"]``), as :class:`~ultra_lite.agents.hierarchical.HierarchicalPolicy`."""
@@ -92,26 +90,28 @@ class FlatLSTMPolicy(nn.Module):
         encoder = make_perception(perception, height, width, feature_dim)
         self.perception = encoder.perception
         feature_dim = encoder.feature_dim
-        # On the frozen features the LSTM reads a projection of them (Linear + ReLU, in θ), as the
-        # hierarchical master does (``MASTER_OBS_EMBED``): the two agents stay of a size.
+        # On the frozen features the LSTM reads a projection of them (``ObsProjection``, in θ), as
+        # the hierarchical master does (``MASTER_OBS_EMBED``): the two agents stay of a size.
         obs_in = MASTER_OBS_EMBED if self.perception == "features" else feature_dim
+        self.obs_in = obs_in
         self.theta = nn.ModuleDict({
             "encoder": encoder,
-            "lstm": nn.LSTMCell(obs_in + goal_embed, hidden),
+            "lstm": nn.LSTMCell(obs_in + goal_embed + NUM_ACTIONS, hidden),
             "policy_head": nn.Linear(hidden, NUM_ACTIONS),
             "value_head": nn.Linear(hidden, 1),
         })
         if self.perception == "features":
-            self.theta["obs_net"] = nn.Linear(feature_dim, obs_in)
-        self.phi = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed)
+            self.theta["obs_net"] = ObsProjection(feature_dim, obs_in)
+        self.phi = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed, gate_dim=obs_in)
         self.train_shared = True
         generator = generator if generator is not None else torch.Generator().manual_seed(0)
         default_init_(self, generator)
-        head_init_(self.theta["policy_head"], generator, gain=0.01)
         # Done's initial probability is ``done_prior`` (the moves share the rest evenly), as the
-        # hierarchical master's Done head: both agents start equally eager to stop.
+        # hierarchical master's Done head: both agents start equally eager to stop. The move
+        # logits are centred (:meth:`_logits`), so Done's logit alone sets P(Done).
+        head_init_(self.theta["policy_head"], generator, gain=0.01)
         with torch.no_grad():
-            self.theta["policy_head"].bias[DONE] = math.log(done_prior * (NUM_ACTIONS - 1) / (1 - done_prior))
+            self.theta["policy_head"].bias[DONE] = math.log(done_prior / (1 - done_prior))
         head_init_(self.theta["value_head"], generator, gain=1.0)
 
     def shared_parameters(self) -> list[nn.Parameter]:
@@ -123,7 +123,8 @@ class FlatLSTMPolicy(nn.Module):
     def reset_master(self, generator: torch.Generator, goal: str | None = None, goal_dim: int | None = None) -> None:
         """A fresh goal embedding (for a new goal type when ``goal`` is given)."""
         if goal is not None:
-            self.phi = GoalEmbedding(self.theta["encoder"].feature_dim, goal, goal_dim, self.goal_embed_dim)
+            self.phi = GoalEmbedding(self.theta["encoder"].feature_dim, goal, goal_dim, self.goal_embed_dim,
+                                     gate_dim=self.obs_in)
         default_init_(self.phi, generator)
 
     @property
@@ -135,7 +136,7 @@ class FlatLSTMPolicy(nn.Module):
 
     def initial_state(self, batch_size: int) -> FlatState:
         z = torch.zeros(batch_size, self.hidden)
-        return FlatState(z, z.clone())
+        return FlatState(z, z.clone(), torch.zeros(batch_size, dtype=torch.int64))
 
     def _theta(self, name: str, *args):
         """Run θ's module ``name``; with ``train_shared=False`` on detached weights, so that
@@ -153,11 +154,23 @@ class FlatLSTMPolicy(nn.Module):
                 g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
             else:
                 g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
-            seen = F.relu(self.theta["obs_net"](x)) if "obs_net" in self.theta else x
+            # θ's projection needs no graph when θ is frozen: its input is the frozen features.
+            seen = self.theta["obs_net"](x) if "obs_net" in self.theta else x
         keep = (~first).float().unsqueeze(-1)
-        z = torch.cat([seen, self.phi(x, g)], dim=-1)
+        embedding, gate = self.phi(x, g)
+        z = torch.cat([seen * gate, embedding, prev_action_onehot(state.prev_action, first)], dim=-1)
         h, c = self._theta("lstm", z, (state.h * keep, state.c * keep))
-        return self._theta("policy_head", h), self._theta("value_head", h).squeeze(-1), h, c
+        return self._logits(self._theta("policy_head", h)), self._theta("value_head", h).squeeze(-1), h, c
+
+    @staticmethod
+    def _logits(raw: torch.Tensor) -> torch.Tensor:
+        """The head's ``(B, 6)`` outputs -> the six logits: the five move logits minus their
+        logsumexp, and Done's as it is. Then P(Done) = sigmoid(Done's output) exactly and the moves'
+        own distribution does not touch it, as the hierarchical policy's Bernoulli Done head and
+        its sub-policies' moves: an entropy bonus on the moves (module docstring) cannot change
+        P(Done) through their normaliser. Any six-way softmax can be written so."""
+        moves = raw[:, :DONE]
+        return torch.cat([moves - moves.logsumexp(-1, keepdim=True), raw[:, DONE:]], dim=-1)
 
     def act_step(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
         """One step -> (:class:`FlatStep`, new state); the rollout's log-probabilities come from
@@ -165,15 +178,17 @@ class FlatLSTMPolicy(nn.Module):
         <ultra_lite.agents.hierarchical.HierarchicalPolicy.act_step>`)."""
         logits, value, h, c = self._step(obs, state, first)
         action = categorical_sample(logits, generator)
-        return FlatStep(action=action, value=value, logits=logits), FlatState(h, c, state.goal_cache)
+        return FlatStep(action=action, value=value, logits=logits), FlatState(h, c, action, state.goal_cache)
 
     def step_terms(self, steps: list) -> dict:
         """The ``PolicyOutput`` fields of a rollout's steps, stacked ``(T, B)``: the action's
-        log-probability and entropy are the per-step terms; no options."""
+        log-probability and the moves' entropy given no Done (module docstring) are the per-step
+        terms; no options."""
         logits = torch.stack([s.logits for s in steps])
         action = torch.stack([s.action for s in steps])
         value = torch.stack([s.value for s in steps])
-        logp, ent = categorical_logp_entropy(logits, action)
+        logp, _ = categorical_logp_entropy(logits, action)
+        ent = move_entropy(logits)
         zero, false = torch.zeros_like(value), torch.zeros(value.shape, dtype=torch.bool)
         return {
             "value": value, "logp_step": logp, "entropy_step": ent, "logp_option": zero, "entropy_option": zero,

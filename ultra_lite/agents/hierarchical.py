@@ -19,9 +19,11 @@ Who owns which parameters
     learn its own conv encoder in a warm-up of a few rollouts could not see anything. Reptile
     moves the trunk and the heads together (the "learned from pixels" ablation).
 * **φ (task-specific, re-initialised per task, new at meta-test)** = ``policy.phi``, a
-  :class:`MasterPolicy`: the goal embedding (goal image's features in meta-training, word vector
-  in meta-testing), an LSTM over [observation features, goal embedding], and three heads: the
-  option head (which sub-policy, every N steps), the Done head, and the critic V(s_t, g).
+  :class:`MasterPolicy`: the goal embedding and gate (goal image's features in meta-training,
+  word vector in meta-testing; :class:`~ultra_lite.agents.core.GoalEmbedding`), an LSTM over
+  [projected observation features ⊙ goal gate, goal embedding, one-hot of the previous action],
+  and three heads: the option head (which sub-policy, every N steps), the Done head, and the
+  critic V(s_t, g).
 
 Who issues Done (the paper is silent)
 -------------------------------------
@@ -34,6 +36,15 @@ unreachable whenever the path length is not a multiple of N. The head's initial 
 ``done_prior`` (default 1/6, what a uniform flat policy over the six actions gives Done), so the
 hierarchical and the flat agents start equally eager to stop. Options still run exactly N
 primitive steps unless the episode ends (by Done or the cap).
+
+**No entropy bonus on the Done head** (since 2026-12-16). A Bernoulli's entropy peaks at
+P(Done) = 0.5, and its gradient acts like adding ``c_ent · ln((1 − p)/p)`` to Done's advantage at
+every step (+0.016 at p = 1/6, +0.039 at p = 0.02 with c_ent = 0.01: 1.6–4x the step cost), a
+standing push to stop that collapsed training episodes to 2–5 steps. The joint entropy of the
+six actions (P(Done) = p, P(move k) = (1 − p)·π_o(k)) would not remove it: its gradient in p is
+``ln((1 − p)/p) − H(π_o)``, zero at p = 1/(1 + e^{H(π_o)}), which *rises* as the sub-policies
+grow sure of their moves (p* = 0.38 at H(π_o) = 0.5 nats). So the per-step entropy term is the
+sub-policy's move entropy alone, and P(Done) moves only with the advantage.
 
 The master's LSTM reads every frame (so its Done head and critic are per step), but it picks a
 new option only at episode starts and every N steps.
@@ -66,6 +77,8 @@ from torch.nn import functional as F
 from ultra_lite.agents.core import (
     DONE,
     NUM_MOVES,
+    GoalEmbedding,
+    ObsProjection,
     bernoulli_kl,
     bernoulli_logp_entropy,
     categorical_logp_entropy,
@@ -73,6 +86,7 @@ from ultra_lite.agents.core import (
     head_init_,
     make_perception,
     obs_array,
+    prev_action_onehot,
 )
 from ultra_lite.world.lattice import NUM_ACTIONS
 
@@ -173,11 +187,14 @@ class HierState:
     """(B,) int64 the option in control."""
     steps_in_option: torch.Tensor
     """(B,) int64 primitive steps the current option has run."""
+    prev_action: torch.Tensor
+    """(B,) int64 the primitive action sent at the previous step (read only where the step is not
+    an episode's first)."""
     goal_cache: GoalCache = field(default_factory=GoalCache)
 
     def detach(self) -> HierState:
         """Cut the graph at a rollout boundary (truncated BPTT); the goal cache is dropped."""
-        return HierState(self.h.detach(), self.c.detach(), self.option, self.steps_in_option)
+        return HierState(self.h.detach(), self.c.detach(), self.option, self.steps_in_option, self.prev_action)
 
 
 class SubPolicies(nn.Module):
@@ -227,18 +244,21 @@ class SubPolicies(nn.Module):
 
 
 class MasterPolicy(nn.Module):
-    """φ: goal embedding, an LSTM over [features, goal embedding], option/Done/value heads.
+    """φ: goal embedding and gate, an LSTM over [features ⊙ gate, goal embedding, previous
+    action], option/Done/value heads.
 
     ``goal="image"``: the goal is the features g of the goal image (the frozen features of the goal
     pose, or the conv encoder's), embedded together with x ⊙ g (a cheap "does what I see match the
-    goal" signal); ``goal="vector"``: a word vector.
+    goal" signal); ``goal="vector"``: a word vector. :class:`~ultra_lite.agents.core.GoalEmbedding`
+    normalises the embedding to the observation stream's scale and gates that stream by the goal.
 
-    ``obs_embed``: the width of φ's own projection Linear(F, obs_embed) + ReLU of the observation
-    features before the LSTM (None: the LSTM reads the features as they are). The hierarchical
-    policy uses 64 on the frozen features: φ's first layer is then its projection of them
-    (module docstring), and the LSTM, whose input weights are most of an update's arithmetic,
-    reads 64 + ``goal_embed`` inputs instead of 256 + ``goal_embed``. The goal match (x ⊙ g and
-    cos(x, g)) is always taken on the features themselves, where it is exact.
+    ``obs_embed``: the width of φ's own projection ``ReLU(LayerNorm(W x))`` of the observation
+    features before the LSTM (:class:`~ultra_lite.agents.core.ObsProjection`; None: the LSTM reads
+    the features as they are). The hierarchical policy uses 64 on the frozen features: φ's first
+    layer is then its projection of them (module docstring), and the LSTM, whose input weights
+    are most of an update's arithmetic, reads 64 + ``goal_embed`` + 6 inputs instead of 256 +
+    ``goal_embed`` + 6. The goal match (x ⊙ g and cos(x, g)) is always taken on the features
+    themselves, where it is exact.
     """
 
     def __init__(self, num_options: int, feature_dim: int, goal: str = "image", goal_dim: int | None = None,
@@ -252,11 +272,10 @@ class MasterPolicy(nn.Module):
         if not 0.0 < done_prior < 1.0:
             raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
         self.goal, self.done_prior = goal, done_prior
-        goal_in = 2 * feature_dim if goal == "image" else int(goal_dim)
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
-        self.goal_net = nn.Linear(goal_in, goal_embed)
-        self.obs_net = nn.Linear(feature_dim, obs_embed) if obs_embed else None
-        self.lstm = nn.LSTMCell((obs_embed or feature_dim) + goal_embed, hidden)
+        self.goal_net = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed, gate_dim=obs_embed or feature_dim)
+        self.obs_net = ObsProjection(feature_dim, obs_embed) if obs_embed else None
+        self.lstm = nn.LSTMCell((obs_embed or feature_dim) + goal_embed + NUM_ACTIONS, hidden)
         # Image goals: the Done and value heads also read cos(x, g), which is exactly 1 when the
         # view is the goal image; a fresh master can learn "stop on a match" in a few updates.
         extra = 1 if goal == "image" else 0
@@ -272,15 +291,19 @@ class MasterPolicy(nn.Module):
         head_init_(self.value_head, generator, gain=1.0)
 
     def embed_goal(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """``x (B, F)`` features, ``goal (B, goal_dim)`` -> ``(B, goal_embed)``."""
-        z = torch.cat([goal, x * goal], dim=-1) if self.goal == "image" else goal
-        return F.relu(self.goal_net(z))
+        """``x (B, F)`` features, ``goal (B, goal_dim)`` -> the goal embedding ``(B, goal_embed)``."""
+        return self.goal_net(x, goal)[0]
 
-    def forward(self, x, goal, hc):
-        """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each ->
-        option logits ``(B, K)``, Done logit ``(B,)``, value ``(B,)``, new (h, c)."""
-        seen = F.relu(self.obs_net(x)) if self.obs_net is not None else x
-        h, c = self.lstm(torch.cat([seen, self.embed_goal(x, goal)], dim=-1), hc)
+    def forward(self, x, goal, hc, prev_action: torch.Tensor | None = None):
+        """One step: ``x (B, F)``, ``goal (B, goal_dim)``, ``hc`` = (h, c) ``(B, H)`` each,
+        ``prev_action (B, 6)`` the previous action's one-hot (``agents.core.prev_action_onehot``;
+        None: zeros, an episode's first step) -> option logits ``(B, K)``, Done logit ``(B,)``,
+        value ``(B,)``, new (h, c)."""
+        seen = self.obs_net(x) if self.obs_net is not None else x
+        embedding, gate = self.goal_net(x, goal)
+        if prev_action is None:
+            prev_action = torch.zeros(x.shape[0], NUM_ACTIONS)
+        h, c = self.lstm(torch.cat([seen * gate, embedding, prev_action], dim=-1), hc)
         z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
         return self.option_head(h), self.done_head(z).squeeze(-1), self.value_head(z).squeeze(-1), (h, c)
 
@@ -344,7 +367,7 @@ class HierarchicalPolicy(nn.Module):
     def initial_state(self, batch_size: int) -> HierState:
         z = torch.zeros(batch_size, self.phi.hidden)
         zi = torch.zeros(batch_size, dtype=torch.int64)
-        return HierState(z, z.clone(), zi, zi.clone())
+        return HierState(z, z.clone(), zi, zi.clone(), zi.clone())
 
     def _shared_ctx(self):
         return contextlib.nullcontext() if self.train_shared else torch.no_grad()
@@ -361,7 +384,7 @@ class HierarchicalPolicy(nn.Module):
 
     def _master(self, x, g, state: HierState, first: torch.Tensor):
         keep = (~first).float().unsqueeze(-1)
-        return self.phi(x, g, (state.h * keep, state.c * keep))
+        return self.phi(x, g, (state.h * keep, state.c * keep), prev_action_onehot(state.prev_action, first))
 
     def act_step(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
         """One primitive step for B envs -> (:class:`HierStep`, new :class:`HierState`): the
@@ -390,26 +413,28 @@ class HierarchicalPolicy(nn.Module):
             steps = torch.where(decision, 1, state.steps_in_option + 1)
         step = HierStep(action=action, value=value, option=option, decision=decision, sub_acted=~done,
                         move=move, option_logits=opt_logits, done_logit=done_logit, move_logits=logits)
-        return step, HierState(h, c, option, steps, state.goal_cache)
+        return step, HierState(h, c, option, steps, action, state.goal_cache)
 
     def step_terms(self, steps: list) -> dict:
         """The :class:`PolicyOutput` fields of a rollout's :class:`HierStep` s, stacked ``(T, B)``
-        (with graph): log-probabilities and entropies of the option (at decisions), the Done head
-        and the move (where a sub-policy acted), the value, and Done's KL to its prior."""
+        (with graph): log-probabilities of the option (at decisions), the Done head and the move
+        (where a sub-policy acted); entropies of the option (at decisions) and of the sub-policy's
+        moves (every step; none of the Done head: module docstring); the value, and Done's KL to
+        its prior."""
         option = torch.stack([s.option for s in steps])
         decision = torch.stack([s.decision for s in steps])
         sub_acted = torch.stack([s.sub_acted for s in steps])
         done_logit = torch.stack([s.done_logit for s in steps])
         value = torch.stack([s.value for s in steps])
         logp_opt, ent_opt = categorical_logp_entropy(torch.stack([s.option_logits for s in steps]), option)
-        logp_done, ent_done = bernoulli_logp_entropy(done_logit, ~sub_acted)
+        logp_done, _ = bernoulli_logp_entropy(done_logit, ~sub_acted)
         logp_move, ent_move = categorical_logp_entropy(torch.stack([s.move_logits for s in steps]),
                                                        torch.stack([s.move for s in steps]))
         zero = torch.zeros_like(value)
         logp_sub = torch.where(sub_acted, logp_move, zero)
         return {
             "value": value, "logp_step": logp_done + logp_sub,
-            "entropy_step": ent_done + torch.where(sub_acted, ent_move, zero),
+            "entropy_step": ent_move,
             "logp_option": torch.where(decision, logp_opt, zero), "entropy_option": torch.where(decision, ent_opt, zero),
             "option": option, "decision": decision, "sub_acted": sub_acted, "logp_sub": logp_sub,
             "done_kl": bernoulli_kl(torch.sigmoid(done_logit), self.phi.done_prior),

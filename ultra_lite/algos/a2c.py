@@ -21,6 +21,15 @@ Loss (means over the T·B steps)::
     loss     = -(logp_step · A + logp_option · A^opt) - c_ent · (H_step + H_option)
                + c_v · ½ (V - (A + V))²
 
+Entropy (since 2026-12-16): ``H_step`` is the entropy of the *moves* only: the five moves of the
+sub-policy in control (hierarchical policy), or the five moves given no Done (flat policy,
+``agents.core.move_entropy``); ``H_option`` is the master's option choice. No entropy is taken of
+Done. A Bernoulli Done head's entropy pushes P(Done) towards 0.5 (its gradient acts like adding
+``c_ent · ln((1 − p)/p)`` to Done's advantage at every step, 1.6–4x the step cost at p = 1/6 to
+0.02) and the six-way softmax's entropy towards 1/6 (an episode of about six steps); either is a
+standing bias to stop, and training episodes collapsed to 2–5 steps. Without it P(Done) moves
+only with the advantage (``agents.hierarchical``, "No entropy bonus on the Done head").
+
 Storage (``Rollout`` fields, all ``(T, B)`` unless noted):
 
 =====================  =======  ====================================================
