@@ -216,7 +216,7 @@ def test_done_prior_and_done_kl():
     from ultra_lite.agents.core import bernoulli_kl
 
     flat = FlatLSTMPolicy(goal="vector", goal_dim=8, height=64, width=64, done_prior=0.05)
-    logits = flat._logits(flat.theta["policy_head"].bias.detach().unsqueeze(0))
+    logits = flat._logits(flat.theta["heads"].bias.detach()[:DONE + 1].unsqueeze(0))
     assert math.isclose(float(torch.softmax(logits, -1)[0, DONE]), 0.05, rel_tol=1e-5)
     assert float(bernoulli_kl(torch.tensor([0.05]), 0.05)) < 1e-6
     assert float(bernoulli_kl(torch.tensor([0.5]), 0.05)) > 0.5
@@ -258,10 +258,11 @@ def test_entropy_bonus_gives_the_done_decision_no_gradient(cls):
     r = _rollout_terms(pol)
     (r.entropy_step.sum() + r.entropy_option.sum()).backward()
     if cls is HierarchicalPolicy:
-        assert all(p.grad is None or not p.grad.any() for p in pol.phi.done_head.parameters())
+        K = pol.num_options  # the master's heads: rows 0..K-1 options, K Done, K+1 value
+        assert pol.phi.heads.weight.grad is None or not pol.phi.heads.weight.grad[K:].any()
         assert any(p.grad is not None and p.grad.any() for p in pol.theta["subpolicies"].parameters())
     else:
-        head = pol.theta["policy_head"]
+        head = pol.theta["heads"]  # rows 0..4 moves, 5 Done, 6 value
         assert not head.weight.grad[DONE].any() and not head.bias.grad[DONE].any()
         assert head.weight.grad[:DONE].any()
         raw = torch.randn(4, 6, generator=torch.Generator().manual_seed(1))
@@ -283,7 +284,9 @@ def test_a2c_loss_with_zero_advantage_leaves_p_done_alone():
     r.bootstrap_value = torch.zeros_like(r.bootstrap_value)
     loss, _ = a2c_loss(r, A2CConfig(), num_options=3)
     loss.backward()
-    assert all(p.grad is None or not p.grad.any() for p in pol.phi.done_head.parameters())
+    heads = pol.phi.heads  # rows 0..K-1 options, K Done, K+1 value
+    assert not heads.weight.grad[3].any() and not heads.bias.grad[3].any()
+    assert heads.weight.grad[:3].any()  # the option entropy still trains the option logits
 
 
 @pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
@@ -333,3 +336,20 @@ def test_initial_policy_depends_on_the_goal_as_much_as_on_the_view(cls):
             across_views = hidden(x, vectors[:1].expand(n, -1)).std(0).mean()
         ratios.append(float(across_goals / across_views))
     assert min(ratios) > 0.5, ratios
+
+
+def test_flat_sampler_draws_the_softmax_of_its_logits():
+    """The flat policy draws Done with probability sigmoid(Done's output), else a Gumbel-max move:
+    the same distribution as the six-way softmax of its centred logits (what ``step_terms`` scores)."""
+    pol = FlatLSTMPolicy(goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
+    raw = torch.tensor([0.3, -1.0, 1.2, 0.0, -0.4, -1.5])
+    with torch.no_grad():
+        pol.theta["heads"].weight.zero_()
+        pol.theta["heads"].bias[:DONE + 1] = raw
+    B = 40000
+    obs = {"features": torch.zeros(B, FEATURE_DIM), "goal_vector": torch.zeros(B, 8)}
+    step, _ = pol.act_step(obs, pol.initial_state(B), torch.ones(B, dtype=torch.bool), torch.Generator().manual_seed(1))
+    freq = torch.bincount(step.action, minlength=DONE + 1).float() / B
+    expected = torch.softmax(pol._logits(raw), -1)
+    assert torch.allclose(freq, expected, atol=0.01), (freq, expected)
+    assert abs(float(expected[DONE]) - float(torch.sigmoid(raw[DONE]))) < 1e-6

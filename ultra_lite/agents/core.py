@@ -196,17 +196,19 @@ class GoalEmbedding(nn.Module):
 
     * ``goal="image"``: the goal is features g of the goal view, embedded together with x ⊙ g (a
       cheap "does what I see match the goal" signal); ``goal="vector"``: a word vector.
-    * **Scale.** The embedding is ``ReLU(LayerNorm(W z))``: whatever the goal's own scale (the word
-      vectors have unit norm over 384 dimensions, about 0.05 a component, against the features'
-      projection), each of its units starts at about the scale of the observation stream's
-      (normalised the same way, :class:`ObsProjection`). Before 2026-12-16 the plain
-      ``ReLU(W z)`` of a word vector was about 6x weaker a unit than the image features and joined
-      only additively.
-    * **Gate** (gated attention, Chaplot et al. 2018): ``gate = 2·sigmoid(W_gate e)`` ``(B, gate_dim)``,
-      multiplied into the observation stream before the LSTM, so the goal chooses which of the
-      projected features matter (a class-specific detector of the frozen features can be read as
-      "the *goal's* class is in view"); at initialisation it spans about 0.5–1.5 and already
-      differs between goals.
+    * The **embedding** ``e = ReLU(LayerNorm(W z))`` and the **gate** ``2·sigmoid(W_gate e)``
+      (the gate reads the 64-d embedding, not the 384-d word vector: the goal's projection is
+      the largest matmul of the master's step, and it is not widened).
+    * **Scale.** Whatever the goal's own scale (the word vectors have unit norm over 384
+      dimensions, about 0.05 a component; the trained encoder's features about 2.3 a unit), each
+      unit of the embedding starts at about the scale of the observation stream's (normalised the
+      same way, :class:`ObsProjection`). Before 2026-12-16 the plain ``ReLU(W z)`` of a word vector
+      was 6x (random encoder) to 50x (trained encoder) weaker a unit than the image features and
+      joined only additively.
+    * **Gate** (gated attention, Chaplot et al. 2018): ``(B, gate_dim)``, multiplied into the
+      observation stream before the LSTM, so the goal chooses which of the projected features
+      matter (a class-specific detector of the frozen features can be read as "the *goal's* class
+      is in view"); at initialisation it spans about 0.5–1.5 and already differs between goals.
 
     ``forward(x (B, F), goal (B, goal_dim)) -> (embedding (B, embed), gate (B, gate_dim))``.
     """
@@ -244,12 +246,15 @@ class ObsProjection(nn.Module):
         return F.relu(self.norm(self.net(x)))
 
 
+_ONE_HOT = torch.cat([torch.eye(NUM_ACTIONS), torch.zeros(1, NUM_ACTIONS)])
+"""Row a: the one-hot of action a; the last row (index NUM_ACTIONS): no previous action."""
+
+
 def prev_action_onehot(prev_action: torch.Tensor, first: torch.Tensor) -> torch.Tensor:
     """The previous action as an input (SAVN feeds the last action's probabilities; here its
-    one-hot): ``prev_action (B,) int64`` (anything where ``first``), ``first (B,) bool`` ->
+    one-hot): ``prev_action (B,) int64`` in 0..5 (anything where ``first``), ``first (B,) bool`` ->
     ``(B, NUM_ACTIONS) float32``, all zeros at an episode's first step."""
-    out = torch.zeros(prev_action.shape[0], NUM_ACTIONS)
-    return out.scatter_(1, prev_action.clamp(0, NUM_ACTIONS - 1).unsqueeze(1), (~first).float().unsqueeze(1))
+    return _ONE_HOT[torch.where(first, NUM_ACTIONS, prev_action)]
 
 
 def categorical_sample(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:

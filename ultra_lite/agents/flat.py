@@ -33,9 +33,7 @@ from ultra_lite.agents.core import (
     ObsProjection,
     bernoulli_kl,
     categorical_logp_entropy,
-    categorical_sample,
     default_init_,
-    head_init_,
     make_perception,
     move_entropy,
     obs_array,
@@ -65,7 +63,8 @@ class FlatState:
 @dataclass
 class FlatStep:
     """What :meth:`FlatLSTMPolicy.act_step` keeps of one step: the action, the value and the
-    logits ``(B, 6)`` (with graph)."""
+    head's six action outputs ``(B, 6)`` (with graph; :meth:`FlatLSTMPolicy._logits` makes them
+    the logits)."""
 
     action: torch.Tensor
     value: torch.Tensor
@@ -97,8 +96,9 @@ class FlatLSTMPolicy(nn.Module):
         self.theta = nn.ModuleDict({
             "encoder": encoder,
             "lstm": nn.LSTMCell(obs_in + goal_embed + NUM_ACTIONS, hidden),
-            "policy_head": nn.Linear(hidden, NUM_ACTIONS),
-            "value_head": nn.Linear(hidden, 1),
+            # The policy and value heads as one layer (one matmul a step): rows 0..5 the six
+            # action outputs (moves, then Done), row 6 the value.
+            "heads": nn.Linear(hidden, NUM_ACTIONS + 1),
         })
         if self.perception == "features":
             self.theta["obs_net"] = ObsProjection(feature_dim, obs_in)
@@ -108,11 +108,12 @@ class FlatLSTMPolicy(nn.Module):
         default_init_(self, generator)
         # Done's initial probability is ``done_prior`` (the moves share the rest evenly), as the
         # hierarchical master's Done head: both agents start equally eager to stop. The move
-        # logits are centred (:meth:`_logits`), so Done's logit alone sets P(Done).
-        head_init_(self.theta["policy_head"], generator, gain=0.01)
-        with torch.no_grad():
-            self.theta["policy_head"].bias[DONE] = math.log(done_prior / (1 - done_prior))
-        head_init_(self.theta["value_head"], generator, gain=1.0)
+        # logits are centred (:meth:`_logits`), so Done's output alone sets P(Done).
+        w = self.theta["heads"].weight.data
+        nn.init.orthogonal_(w[:NUM_ACTIONS], gain=0.01, generator=generator)  # near-uniform moves
+        nn.init.orthogonal_(w[NUM_ACTIONS:], gain=1.0, generator=generator)  # value
+        nn.init.zeros_(self.theta["heads"].bias)
+        self.theta["heads"].bias.data[DONE] = math.log(done_prior / (1 - done_prior))
 
     def shared_parameters(self) -> list[nn.Parameter]:
         return list(self.theta.parameters())
@@ -160,31 +161,39 @@ class FlatLSTMPolicy(nn.Module):
         embedding, gate = self.phi(x, g)
         z = torch.cat([seen * gate, embedding, prev_action_onehot(state.prev_action, first)], dim=-1)
         h, c = self._theta("lstm", z, (state.h * keep, state.c * keep))
-        return self._logits(self._theta("policy_head", h)), self._theta("value_head", h).squeeze(-1), h, c
+        out = self._theta("heads", h)
+        return out[:, :NUM_ACTIONS], out[:, NUM_ACTIONS], h, c
 
     @staticmethod
     def _logits(raw: torch.Tensor) -> torch.Tensor:
-        """The head's ``(B, 6)`` outputs -> the six logits: the five move logits minus their
-        logsumexp, and Done's as it is. Then P(Done) = sigmoid(Done's output) exactly and the moves'
-        own distribution does not touch it, as the hierarchical policy's Bernoulli Done head and
-        its sub-policies' moves: an entropy bonus on the moves (module docstring) cannot change
+        """The head's ``(..., 6)`` action outputs -> the six logits: the five move logits minus
+        their logsumexp, and Done's as it is. Then P(Done) = sigmoid(Done's output) exactly and the
+        moves' own distribution does not touch it, as the hierarchical policy's Bernoulli Done head
+        and its sub-policies' moves: an entropy bonus on the moves (module docstring) cannot change
         P(Done) through their normaliser. Any six-way softmax can be written so."""
-        moves = raw[:, :DONE]
-        return torch.cat([moves - moves.logsumexp(-1, keepdim=True), raw[:, DONE:]], dim=-1)
+        moves = raw[..., :DONE]
+        return torch.cat([moves - moves.logsumexp(-1, keepdim=True), raw[..., DONE:]], dim=-1)
 
     def act_step(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
         """One step -> (:class:`FlatStep`, new state); the rollout's log-probabilities come from
         :meth:`step_terms` (as :meth:`HierarchicalPolicy.act_step
         <ultra_lite.agents.hierarchical.HierarchicalPolicy.act_step>`)."""
-        logits, value, h, c = self._step(obs, state, first)
-        action = categorical_sample(logits, generator)
-        return FlatStep(action=action, value=value, logits=logits), FlatState(h, c, action, state.goal_cache)
+        raw, value, h, c = self._step(obs, state, first)
+        with torch.no_grad():
+            # The six-way policy of :meth:`_logits` drawn as the hierarchical policy draws its own:
+            # Done with probability sigmoid(Done's output), else a move by Gumbel-max over the
+            # move outputs (no per-step normalisation; one uniform draw per choice).
+            u = torch.rand(raw.shape[0], NUM_ACTIONS, generator=generator)
+            gumbel = u[:, :DONE].clamp(1e-10, 1.0).log_().neg_().log_().neg_()
+            move = (raw[:, :DONE] + gumbel).argmax(-1)
+            action = torch.where(u[:, DONE] < torch.sigmoid(raw[:, DONE]), DONE, move)
+        return FlatStep(action=action, value=value, logits=raw), FlatState(h, c, action, state.goal_cache)
 
     def step_terms(self, steps: list) -> dict:
         """The ``PolicyOutput`` fields of a rollout's steps, stacked ``(T, B)``: the action's
         log-probability and the moves' entropy given no Done (module docstring) are the per-step
         terms; no options."""
-        logits = torch.stack([s.logits for s in steps])
+        logits = self._logits(torch.stack([s.logits for s in steps]))
         action = torch.stack([s.action for s in steps])
         value = torch.stack([s.value for s in steps])
         logp, _ = categorical_logp_entropy(logits, action)

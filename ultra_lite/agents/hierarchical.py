@@ -83,7 +83,6 @@ from ultra_lite.agents.core import (
     bernoulli_logp_entropy,
     categorical_logp_entropy,
     default_init_,
-    head_init_,
     make_perception,
     obs_array,
     prev_action_onehot,
@@ -271,24 +270,27 @@ class MasterPolicy(nn.Module):
             raise ValueError("goal='vector' needs goal_dim (the word vectors' dimension)")
         if not 0.0 < done_prior < 1.0:
             raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
-        self.goal, self.done_prior = goal, done_prior
+        self.goal, self.done_prior, self.num_options = goal, done_prior, num_options
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.goal_net = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed, gate_dim=obs_embed or feature_dim)
         self.obs_net = ObsProjection(feature_dim, obs_embed) if obs_embed else None
         self.lstm = nn.LSTMCell((obs_embed or feature_dim) + goal_embed + NUM_ACTIONS, hidden)
-        # Image goals: the Done and value heads also read cos(x, g), which is exactly 1 when the
-        # view is the goal image; a fresh master can learn "stop on a match" in a few updates.
+        # The three heads as one layer (one matmul a step): rows 0..K-1 the option logits, row K
+        # the Done logit, row K+1 the value. Image goals: they also read cos(x, g), which is
+        # exactly 1 when the view is the goal image; a fresh master can learn "stop on a match"
+        # in a few updates.
         extra = 1 if goal == "image" else 0
-        self.option_head = nn.Linear(hidden, num_options)
-        self.done_head = nn.Linear(hidden + extra, 1)
-        self.value_head = nn.Linear(hidden + extra, 1)
+        self.heads = nn.Linear(hidden + extra, num_options + 2)
         self.hidden = hidden
 
     def reset_parameters(self, generator: torch.Generator) -> None:
         default_init_(self, generator)
-        head_init_(self.option_head, generator, gain=0.01)
-        head_init_(self.done_head, generator, gain=0.01, bias=math.log(self.done_prior / (1 - self.done_prior)))
-        head_init_(self.value_head, generator, gain=1.0)
+        K, w = self.num_options, self.heads.weight.data
+        nn.init.orthogonal_(w[:K], gain=0.01, generator=generator)  # options: near uniform
+        nn.init.orthogonal_(w[K:K + 1], gain=0.01, generator=generator)  # Done: P(Done) = done_prior
+        nn.init.orthogonal_(w[K + 1:], gain=1.0, generator=generator)  # value
+        nn.init.zeros_(self.heads.bias)
+        self.heads.bias.data[K] = math.log(self.done_prior / (1 - self.done_prior))
 
     def embed_goal(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """``x (B, F)`` features, ``goal (B, goal_dim)`` -> the goal embedding ``(B, goal_embed)``."""
@@ -305,7 +307,8 @@ class MasterPolicy(nn.Module):
             prev_action = torch.zeros(x.shape[0], NUM_ACTIONS)
         h, c = self.lstm(torch.cat([seen * gate, embedding, prev_action], dim=-1), hc)
         z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
-        return self.option_head(h), self.done_head(z).squeeze(-1), self.value_head(z).squeeze(-1), (h, c)
+        out, K = self.heads(z), self.num_options
+        return out[:, :K], out[:, K], out[:, K + 1], (h, c)
 
 
 class HierarchicalPolicy(nn.Module):

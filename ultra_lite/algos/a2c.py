@@ -221,22 +221,30 @@ def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Gen
 # --------------------------------------------------------------------------- advantages
 
 
+def _np(x: torch.Tensor) -> np.ndarray:
+    """A detached CPU tensor's numpy view (no copy). The advantage recursions below run in numpy:
+    they are T sequential steps of a few elementwise ops on (B,) vectors, where each torch op's
+    dispatch (a few µs) costs more than the arithmetic; the same float32 arithmetic in numpy
+    takes a fifth of the time."""
+    return x.detach().numpy()
+
+
 def gae(reward: torch.Tensor, value: torch.Tensor, done: torch.Tensor, bootstrap_value: torch.Tensor,
         gamma: float, lam: float) -> torch.Tensor:
     """Generalised advantage estimates ``(T, B)`` from ``reward, value, done (T, B)`` and
     ``bootstrap_value (B,)``; ``done[t]`` cuts the return after step t."""
-    T = reward.shape[0]
-    value = value.detach()
-    adv = torch.zeros_like(reward)
-    last = torch.zeros_like(bootstrap_value)
-    next_value = bootstrap_value
-    for t in reversed(range(T)):
-        live = (~done[t]).float()
-        delta = reward[t] + gamma * next_value * live - value[t]
-        last = delta + gamma * lam * live * last
+    r, v, boot = _np(reward), _np(value), _np(bootstrap_value)
+    gamma, lam = np.float32(gamma), np.float32(lam)
+    live = ~_np(done)
+    adv = np.zeros_like(r)
+    last = np.zeros_like(boot)
+    next_value = boot
+    for t in reversed(range(r.shape[0])):
+        delta = r[t] + gamma * next_value * live[t] - v[t]
+        last = delta + gamma * lam * live[t] * last
         adv[t] = last
-        next_value = value[t]
-    return adv
+        next_value = v[t]
+    return torch.from_numpy(adv)
 
 
 def option_rewards(reward: torch.Tensor, decision: torch.Tensor, done: torch.Tensor, gamma: float):
@@ -247,17 +255,21 @@ def option_rewards(reward: torch.Tensor, decision: torch.Tensor, done: torch.Ten
     ``discount = γ^L`` (0 when the option's last step ended the episode). An option still running
     at the rollout's end is cut there. With ``gamma=1`` R is the plain sum.
     """
-    T = reward.shape[0]
-    R, disc = torch.zeros_like(reward), torch.zeros_like(reward)
-    acc_r = torch.zeros_like(reward[0])
-    acc_d = torch.ones_like(reward[0])
+    R, disc = _option_rewards(_np(reward), _np(decision), _np(done), np.float32(gamma))
+    return torch.from_numpy(R), torch.from_numpy(disc)
+
+
+def _option_rewards(r: np.ndarray, dec: np.ndarray, done: np.ndarray, gamma: np.float32):
+    T = r.shape[0]
+    R, disc = np.zeros_like(r), np.zeros_like(r)
+    acc_r = np.zeros_like(r[0])
+    acc_d = np.ones_like(r[0])
     for t in reversed(range(T)):
-        ends_here = done[t] | (decision[t + 1] if t + 1 < T else torch.ones_like(done[t]))
-        acc_r = torch.where(ends_here, reward[t], reward[t] + gamma * acc_r)
-        acc_d = torch.where(done[t], torch.zeros_like(acc_d), torch.where(ends_here, torch.full_like(acc_d, gamma),
-                                                                           gamma * acc_d))
-        R[t] = torch.where(decision[t], acc_r, torch.zeros_like(acc_r))
-        disc[t] = torch.where(decision[t], acc_d, torch.zeros_like(acc_d))
+        ends_here = done[t] | dec[t + 1] if t + 1 < T else np.ones_like(done[t])  # the option's last step
+        acc_r = np.where(ends_here, r[t], r[t] + gamma * acc_r)
+        acc_d = np.where(done[t], np.float32(0), np.where(ends_here, gamma, gamma * acc_d))
+        R[t] = np.where(dec[t], acc_r, np.float32(0))
+        disc[t] = np.where(dec[t], acc_d, np.float32(0))
     return R, disc
 
 
@@ -265,19 +277,19 @@ def option_advantages(reward, value, done, decision, bootstrap_value, gamma: flo
     """GAE at the master's time scale ``(T, B)``, non-zero at decision steps only:
     ``A_k = R_k + γ^{L_k} V(s_{t_{k+1}}) - V(s_{t_k}) + λ γ^{L_k} A_{k+1}`` (semi-MDP TD errors of
     :func:`option_rewards`). The option cut at the rollout's end bootstraps from ``bootstrap_value``."""
-    T = reward.shape[0]
-    value = value.detach()
-    R, disc = option_rewards(reward, decision, done, gamma)
-    adv = torch.zeros_like(reward)
-    next_v, next_a = bootstrap_value.clone(), torch.zeros_like(bootstrap_value)
+    r, v, done, dec = _np(reward), _np(value), _np(done), _np(decision)
+    T, lam = r.shape[0], np.float32(lam)
+    R, disc = _option_rewards(r, dec, done, np.float32(gamma))
+    adv = np.zeros_like(r)
+    next_v, next_a = _np(bootstrap_value).copy(), np.zeros_like(r[0])
     for t in reversed(range(T)):
         if t + 1 < T:
-            boundary = decision[t + 1] & ~done[t]
-            next_v = torch.where(boundary, value[t + 1], next_v)
-            next_a = torch.where(boundary, adv[t + 1], next_a)
-        a = R[t] + disc[t] * next_v - value[t] + lam * disc[t] * next_a
-        adv[t] = torch.where(decision[t], a, torch.zeros_like(a))
-    return adv
+            boundary = dec[t + 1] & ~done[t]
+            next_v = np.where(boundary, v[t + 1], next_v)
+            next_a = np.where(boundary, adv[t + 1], next_a)
+        a = R[t] + disc[t] * next_v - v[t] + lam * disc[t] * next_a
+        adv[t] = np.where(dec[t], a, np.float32(0))
+    return torch.from_numpy(adv)
 
 
 def route_to_subpolicies(option: torch.Tensor, sub_acted: torch.Tensor, num_options: int) -> torch.Tensor:
@@ -297,8 +309,11 @@ def a2c_loss(rollout: Rollout, config: A2CConfig, num_options: int = 0) -> tuple
     """
     r = rollout
     adv = gae(r.reward, r.value, r.done, r.bootstrap_value, config.gamma, config.gae_lambda)
-    adv_opt = option_advantages(r.reward, r.value, r.done, r.decision, r.bootstrap_value, config.gamma,
-                                config.gae_lambda)
+    if r.decision.any():
+        adv_opt = option_advantages(r.reward, r.value, r.done, r.decision, r.bootstrap_value, config.gamma,
+                                    config.gae_lambda)
+    else:  # a flat policy: no options, no option advantages
+        adv_opt = torch.zeros_like(r.reward)
     n = r.reward.numel()
     returns = adv + r.value.detach()
     # Per-step choices: the Done head (φ; a flat policy's whole action) and the move of the
