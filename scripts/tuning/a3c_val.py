@@ -1,9 +1,11 @@
-"""A method's meta-testing (by default A3C: the flat LSTM from scratch) on the object-goal task,
+"""A method's meta-testing (by default A3C: the hierarchical policy trained whole from scratch;
+``--policy flat``: the flat LSTM instead) on the object-goal task,
 through ``algos.transfer.train_master`` as a reproduce job runs it (the quick profile's settings,
 ``experiments.methods.transfer_config``), at a budget given on the command line, validated on an
 evenly spaced subset of the fixed validation episodes (docs/tuning.md, 2026-12-16).
 
     python scripts/tuning/a3c_val.py --updates 3000 --eval_every 375 --val 200 --seed 0
+    python scripts/tuning/a3c_val.py --policy flat --updates 3000 --eval_every 375 --val 200 --seed 0
     python scripts/tuning/a3c_val.py --random 1 --val 200 --seed 0     # the random policy
 
 Prints, per period of ``--eval_every`` updates: frames so far, the mean training-episode length
@@ -36,12 +38,17 @@ ap.add_argument("--val", type=int, default=200)
 ap.add_argument("--seed", type=int, default=0)
 ap.add_argument("--a2c", default="{}", help="JSON overrides of A2CConfig")
 ap.add_argument("--tc", default="{}", help="JSON overrides of TransferConfig")
+ap.add_argument("--policy", default=None, choices=["flat", "hierarchical"],
+                help="override the method's policy (the registry's A3C is the hierarchical policy trained whole; "
+                     "'flat' trains the flat LSTM instead)")
 ap.add_argument("--random", type=int, default=0)
 ap.add_argument("--out", default=None)
 a = ap.parse_args()
 setup_torch()
 prof = get_profile("quick")
 spec = get_method(a.method)
+if a.policy is not None:
+    spec = replace(spec, policy=a.policy, K=None if a.policy == "flat" else spec.K)
 if a.random:
     eps = fixed_subset(load_episodes("val"), a.val)
     s = evaluate(RandomPolicy(), eps, num_envs=32, seed=a.seed, trace=False)["summary"]
