@@ -121,3 +121,99 @@ def test_budget_switch(monkeypatch):
     monkeypatch.setenv(ex.BUDGET_ENV, "huge")
     with pytest.raises(ValueError, match="ULTRA_LITE_BUDGET='huge'"):
         ex.budget()
+
+
+# --------------------------------------------------------------------------- delegation is refused
+
+
+def _notebook_namespace(stem_prefix: str, *names: str) -> dict:
+    """A namespace holding the named functions as the student notebook defines them (the function
+    definitions of its own cells, with the first cell's imports)."""
+    import ast
+
+    src = next(s for s in nbtools.student_sources() if s.stem.startswith(stem_prefix))
+    namespace: dict = {}
+    exec("import copy, math\nimport numpy as np\nimport torch\nfrom torch import nn\n", namespace)
+    for cell in nbtools.read_source(src).cells:
+        if cell.cell_type != "code":
+            continue
+        code = "\n".join(line for line in cell.source.splitlines() if not line.startswith("%"))
+        for node in ast.parse(code).body:
+            if isinstance(node, ast.FunctionDef) and node.name in names:
+                exec(compile(ast.get_source_segment(code, node), f"<{src.stem}>", "exec"), namespace)
+    missing = [n for n in names if n not in namespace]
+    assert not missing, f"{src.stem} defines no {missing}"
+    return namespace
+
+
+def _delegating(source: str, namespace: dict | None = None):
+    namespace = dict(namespace or {})
+    exec(compile(source, "<delegating answer>", "exec"), namespace)
+    return namespace[source.split("def ", 1)[1].split("(", 1)[0]]
+
+
+# The exercises found passable by calling what the notebook had already imported (issue 15), each
+# answered by delegation the way a student would write it.
+DELEGATIONS = {
+    "spl_percent": ("from ultra_lite.envs.metrics import summarize\n"
+                    "def spl_percent(records):\n    return summarize(records)['spl_all']\n", "summarize"),
+    "eq3_reward": ("from ultra_lite.algos.generator import generator_reward\n"
+                   "def eq3_reward(r, n, kl, k, lam, eta):\n    return generator_reward(r, n, kl, k, lam, eta).total\n",
+                   "generator_reward"),
+    "route": ("from ultra_lite.algos.a2c import route_to_subpolicies as rts\n"
+              "def route(option, sub_acted, num_options):\n    return rts(option, sub_acted, num_options)\n",
+              "route_to_subpolicies"),
+    "option_return": ("import ultra_lite.algos.a2c as a2c\n"
+                      "def option_return(reward, decision, done):\n"
+                      "    return a2c.option_rewards(reward, decision, done, 1.0)[0]\n", "option_rewards"),
+    "transfer_parameters": ("def transfer_parameters(policy):\n    return policy.master_parameters()\n",
+                            "master_parameters"),
+    "relative_gain_percent": ("from ultra_lite.experiments.report import relative_gain\n"
+                              "def relative_gain_percent(ours, base):\n    return relative_gain(ours, base)\n",
+                              "relative_gain"),
+    "mean_ci95": ("from ultra_lite.experiments import stats\n"
+                  "def mean_ci95(values):\n    return getattr(stats, 'mean_ci')(values)\n", "mean_ci"),
+    "consistency": ("from ultra_lite.viz.figures import subpolicy_consistency\n"
+                    "def consistency(distributions):\n"
+                    "    counts = {s: (p * 1000).round() for s, p in distributions.items()}\n"
+                    "    records = {(0, s): {'actions': [a for a, c in enumerate(v) for _ in range(int(c))]}\n"
+                    "               for s, v in counts.items()}\n"
+                    "    return subpolicy_consistency(records, num_actions=len(next(iter(counts.values()))))"
+                    "['subpolicies'][0]['consistency']\n", "subpolicy_consistency"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(DELEGATIONS))
+def test_an_answer_that_delegates_to_the_reference_is_refused(name, monkeypatch):
+    monkeypatch.delenv(grading.STRICT_ENV, raising=False)
+    source, called = DELEGATIONS[name]
+    result = _check(name)(_delegating(source))
+    assert result.status == grading.FAILED, str(result)
+    assert f"calls {called}" in result.message and "write the computation yourself" in result.message, str(result)
+
+
+def test_an_alias_of_the_library_function_is_refused(monkeypatch):
+    from ultra_lite.algos.a2c import route_to_subpolicies
+
+    monkeypatch.delenv(grading.STRICT_ENV, raising=False)
+    result = ex.check_route(route_to_subpolicies)
+    assert result.status == grading.FAILED and "calls route_to_subpolicies" in result.message, str(result)
+
+
+def test_the_inner_learner_may_not_call_the_notebooks_adapt(monkeypatch):
+    monkeypatch.delenv(grading.STRICT_ENV, raising=False)
+    namespace = _notebook_namespace("05", "adapt")
+    answer = _delegating("def adapt_copy(model, x, y, steps, lr):\n    return adapt(model, x, y, steps, lr)\n", namespace)
+    result = ex.check_adapt_copy(answer)
+    assert result.status == grading.FAILED and "calls adapt" in result.message, str(result)
+
+
+@pytest.mark.parametrize("stem,name,source", EXERCISES)
+def test_an_answer_that_calls_the_reference_solution_is_refused(stem, name, source, monkeypatch):
+    monkeypatch.delenv(grading.STRICT_ENV, raising=False)
+    module = nbtools.solutions_module(stem)
+    answer = _delegating(f"import {module} as _sol\ndef {name}(*args, **kwargs):\n"
+                         f"    return _sol.{name}(*args, **kwargs)\n")
+    result = _check(name)(answer)
+    assert result.status == grading.FAILED, str(result)
+    assert f"calls {name} ({module}.{name})" in result.message, str(result)

@@ -7,6 +7,15 @@ truthy only when the exercise is solved, and it shows as one line in a notebook:
     ✓ check_spl: passed (4 cases)
     … check_spl: not yet solved — spl() raised NotImplementedError (replace the `# YOUR CODE HERE` line)
     ✗ check_spl: spl(records=[3 records]) — expected 41.67, got 58.33
+    ✗ check_spl: spl() calls summarize (ultra_lite.envs.metrics.summarize), the function it is
+      checked against — write the computation yourself
+
+A check can name the functions an answer must not call (``forbid=``: the library function it is
+compared with, and always the reference solution itself): while the student's function runs, a
+profile hook (``sys.setprofile``) watches every Python call it makes, however it reached the
+function (an import, an alias, a closure, ``getattr``), and an answer that calls one fails with the
+message above. A name in ``forbid_globals`` forbids what that name holds in the student's own
+globals (a helper the notebook defined earlier, such as notebook 5's ``adapt``).
 
 An unanswered stub never raises out of a check, so a student notebook runs top to bottom. With
 ``ULTRA_LITE_STRICT_CHECKS=1`` in the environment a check that does not pass raises
@@ -16,7 +25,9 @@ An unanswered stub never raises out of a check, so a student notebook runs top t
 from __future__ import annotations
 
 import copy
+import inspect
 import os
+import sys
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -104,6 +115,58 @@ def _as_array(x) -> np.ndarray:
     return np.asarray(x)
 
 
+def _qualname(fn) -> str:
+    name = getattr(fn, "__qualname__", getattr(fn, "__name__", repr(fn)))
+    module = getattr(fn, "__module__", None)
+    short = getattr(fn, "__name__", name)
+    return f"{short} ({module}.{name})" if module and module != "__main__" else short
+
+
+def _forbidden_codes(student, forbid, forbid_globals) -> dict:
+    """``{code object: description}`` of the functions an answer must not call. The reference
+    solution handed in as the answer itself (as the tests do) is not watched; the library function
+    handed in under the exercise's name (``route = route_to_subpolicies``) is."""
+    fns = list(forbid)
+    user_globals = getattr(student, "__globals__", {}) or {}
+    for name in forbid_globals:
+        held = user_globals.get(name)
+        if callable(held) and held is not student:
+            fns.append(held)
+    out = {}
+    for fn in fns:
+        if fn is student and getattr(fn, "__module__", "").startswith("ultra_lite.exercises.solutions"):
+            continue
+        fn = inspect.unwrap(getattr(fn, "__func__", fn))  # methods, and torch.no_grad()-style wrappers
+        code = getattr(fn, "__code__", None)
+        if code is not None:
+            out[code] = _qualname(fn)
+    return out
+
+
+class _CallWatch:
+    """A profile hook (``sys.setprofile``) that records the first call of one of the forbidden
+    code objects while the student's function runs; the previous hook is restored on exit."""
+
+    def __init__(self, codes: dict):
+        self.codes = codes
+        self.called: str | None = None
+
+    def _hook(self, frame, event, arg):
+        if event == "call" and self.called is None and frame.f_code in self.codes:
+            self.called = self.codes[frame.f_code]
+        if self._previous is not None:
+            self._previous(frame, event, arg)
+
+    def __enter__(self):
+        self._previous = sys.getprofile()
+        sys.setprofile(self._hook)
+        return self
+
+    def __exit__(self, *exc):
+        sys.setprofile(self._previous)
+        return False
+
+
 class Grader:
     """Collects one check's verdict. Use as a context manager around the checking code::
 
@@ -114,12 +177,14 @@ class Grader:
         return g.result()
     """
 
-    def __init__(self, name: str, student: Callable | None, what: str | None = None):
+    def __init__(self, name: str, student: Callable | None, what: str | None = None, forbid=(),
+                 forbid_globals: tuple[str, ...] = ()):
         self.name = name
         self.student = student
         self.what = what or getattr(student, "__name__", "your function")
         self.cases = 0
         self._verdict: CheckResult | None = None
+        self._forbidden = _forbidden_codes(student, forbid, forbid_globals)
 
     # ------------------------------------------------------------------ verdicts
     def _end(self, status: str, message: str):
@@ -144,18 +209,30 @@ class Grader:
             self.fail(f"expected a function, got {describe(self.student)}")
         if copy_inputs:
             args, kwargs = copy.deepcopy(args), copy.deepcopy(kwargs)
+        watch = _CallWatch(self._forbidden) if self._forbidden else None
         try:
-            out = self.student(*args, **kwargs)
+            if watch is None:
+                out = self.student(*args, **kwargs)
+            else:
+                with watch:
+                    out = self.student(*args, **kwargs)
         except NotImplementedError:
             self.unsolved(f"{self.what}() raised NotImplementedError (replace the `# YOUR CODE HERE` line)")
         except _Stop:
             raise
         except Exception as e:  # noqa: BLE001 - any error in student code is a verdict, not a crash
+            self._refuse_delegation(watch)
             where = traceback.extract_tb(e.__traceback__)[-1]
             self.fail(f"{self.what}() raised {type(e).__name__}: {e} (line {where.lineno}: {where.line})")
+        self._refuse_delegation(watch)
         if out is None:
             self.unsolved(f"{self.what}() returned None (fill in the `# YOUR CODE HERE` part and return the answer)")
         return out
+
+    def _refuse_delegation(self, watch) -> None:
+        if watch is not None and watch.called:
+            self.fail(f"{self.what}() calls {watch.called}, the function it is checked against — write the "
+                      "computation yourself (a check refuses an answer that delegates to the reference)")
 
     # ------------------------------------------------------------------ comparisons
     def equal(self, got, expected, case: str) -> None:

@@ -11,7 +11,7 @@ from ultra_lite.world.lattice import Action, LatticePose
 
 def check_apply_action(apply_action) -> CheckResult:
     """Every action from poses that exercise the heading wrap (h = 0, 7) and both horizon limits."""
-    g = Grader("check_apply_action", apply_action)
+    g = Grader("check_apply_action", apply_action, forbid=(solution.apply_action,))
     poses = [LatticePose(4, 5, 0, 1), LatticePose(4, 5, 7, 0), LatticePose(-2, 3, 3, 2), LatticePose(0, 0, 5, 1),
              LatticePose(7, 1, 1, 0), LatticePose(7, 1, 6, 2)]
     with g:
@@ -29,9 +29,10 @@ def check_apply_action(apply_action) -> CheckResult:
 
 def check_pose_from_index(pose_from_index) -> CheckResult:
     """Pose indices spread over two scenes' graphs, compared with ``graph.pose_tuple``."""
-    from ultra_lite.world.graph import pose_graph
+    from ultra_lite.world.graph import PoseGraph, pose_graph
 
-    g = Grader("check_pose_from_index", pose_from_index)
+    g = Grader("check_pose_from_index", pose_from_index,
+               forbid=(PoseGraph.pose_tuple, PoseGraph.index, solution.pose_from_index))
     with g:
         for sid in ("kitchen_00", "bedroom_03"):
             graph = pose_graph(sid)
@@ -55,7 +56,7 @@ def check_run_random_episodes(run_random_episodes) -> CheckResult:
     def make():
         return gym.make("UltraLite/ObjectGoal-v0", scenes=["kitchen_00", "kitchen_01"])
 
-    g = Grader("check_run_random_episodes", run_random_episodes)
+    g = Grader("check_run_random_episodes", run_random_episodes, forbid=(solution.run_random_episodes,))
     with g:
         want = solution.run_random_episodes(make(), 5, 7)
         got = g.call(make(), 5, 7)

@@ -7,13 +7,15 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb02 as solution
 
 
 def check_bfs_distances(bfs_distances) -> CheckResult:
     """Three starts in each of two scenes, against ``PoseGraph.bfs_from``."""
-    from ultra_lite.world.graph import pose_graph
+    from ultra_lite.world.graph import PoseGraph, pose_graph
 
-    g = Grader("check_bfs_distances", bfs_distances)
+    g = Grader("check_bfs_distances", bfs_distances,
+               forbid=(PoseGraph.bfs_from, PoseGraph.distance_to, PoseGraph.shortest_path, solution.bfs_distances))
     with g:
         for sid in ("kitchen_00", "bathroom_02"):
             graph = pose_graph(sid)
@@ -26,7 +28,7 @@ def check_bfs_distances(bfs_distances) -> CheckResult:
 
 def check_spl_percent(spl_percent) -> CheckResult:
     """Hand-made records (optimal, detour, failure, a path shorter than L) and 200 random ones."""
-    from ultra_lite.envs.metrics import summarize
+    from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
 
     rng = np.random.default_rng(0)
     random_records = [{"success": bool(rng.random() < 0.4), "L": int(rng.integers(1, 20)),
@@ -39,7 +41,7 @@ def check_spl_percent(spl_percent) -> CheckResult:
         ("a lucky path shorter than L (SPL stays at most 1)", [{"success": True, "L": 5, "steps": 3}]),
         ("200 random records", random_records),
     ]
-    g = Grader("check_spl_percent", spl_percent)
+    g = Grader("check_spl_percent", spl_percent, forbid=(summarize, summarize_by, spl_term, solution.spl_percent))
     with g:
         for name, recs in cases:
             got = g.call(recs)
@@ -52,7 +54,7 @@ def check_episode_L(episode_L) -> CheckResult:
     from ultra_lite.envs.tasks import load_episodes
     from ultra_lite.world.graph import pose_graph
 
-    g = Grader("check_episode_L", episode_L)
+    g = Grader("check_episode_L", episode_L, forbid=(load_episodes, solution.episode_L))
     with g:
         for ep in load_episodes("val")[::10][:40]:
             got = g.call(pose_graph(ep.scene), ep.start, ep.target)

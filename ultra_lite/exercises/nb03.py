@@ -15,7 +15,7 @@ def check_eq3_reward(eq3_reward) -> CheckResult:
     """A grid of (r, n, kl, k, λ, η), against ``algos.generator.generator_reward``."""
     from ultra_lite.algos.generator import generator_reward
 
-    g = Grader("check_eq3_reward", eq3_reward)
+    g = Grader("check_eq3_reward", eq3_reward, forbid=(generator_reward, solution.eq3_reward))
     with g:
         for r, n, kl, (k, lam, eta) in itertools.product((0.0, 0.25, 1.0), (0, 7), (0.0, 1.3),
                                                          ((1.0, 0.02, 0.05), (2.5, 0.1, 1.0))):
@@ -28,6 +28,7 @@ def check_eq3_reward(eq3_reward) -> CheckResult:
 def check_diversity_term(diversity_term) -> CheckResult:
     """Random logits, identical policies, an empty Π, and an asymmetric pair (KL's direction)."""
     from ultra_lite.agents.core import categorical_kl
+    from ultra_lite.algos.generator import diversity_kl
 
     gen = torch.Generator().manual_seed(0)
     cur = torch.randn(7, 6, generator=gen)
@@ -41,7 +42,7 @@ def check_diversity_term(diversity_term) -> CheckResult:
         ("current peaked, old uniform (the two directions differ)", peaked, [flat]),
         ("current uniform, old peaked", flat, [peaked]),
     ]
-    g = Grader("check_diversity_term", diversity_term)
+    g = Grader("check_diversity_term", diversity_term, forbid=(categorical_kl, diversity_kl, solution.diversity_term))
     with g:
         for name, c, ps in cases:
             want = sum(float(categorical_kl(p, c).sum()) for p in ps)
@@ -58,7 +59,7 @@ def check_preferred_distance(preferred_distance) -> CheckResult:
     curves["solves everything"] = np.ones(31)
     curves["solves nothing"] = np.zeros(31)
     curves["a tie between d=2 and d=4"] = np.array([1.0, 1.0, 0.5, 0.5, 0.0] + [0.0] * 5)
-    g = Grader("check_preferred_distance", preferred_distance)
+    g = Grader("check_preferred_distance", preferred_distance, forbid=(solution.preferred_distance,))
     with g:
         for name, r in curves.items():
             for k, lam in ((1.0, 0.02), (1.0, 0.25), (3.0, 0.05)):

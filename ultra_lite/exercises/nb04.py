@@ -30,7 +30,7 @@ def _real_rollout():
 
 
 def check_decision_mask(decision_mask) -> CheckResult:
-    g = Grader("check_decision_mask", decision_mask)
+    g = Grader("check_decision_mask", decision_mask, forbid=(solution.decision_mask,))
     with g:
         for T, B, p, n, seed in ((12, 3, 0.0, 4, 0), (20, 5, 0.15, 4, 1), (16, 4, 0.3, 3, 2), (9, 2, 0.2, 1, 3)):
             first = _random_first(T, B, p, seed)
@@ -46,7 +46,7 @@ def check_decision_mask(decision_mask) -> CheckResult:
 def check_route(route) -> CheckResult:
     from ultra_lite.algos.a2c import route_to_subpolicies
 
-    g = Grader("check_route", route)
+    g = Grader("check_route", route, forbid=(route_to_subpolicies, solution.route))
     with g:
         for T, B, K, seed in ((5, 3, 4, 0), (10, 6, 7, 1), (3, 1, 2, 2)):
             gen = torch.Generator().manual_seed(seed)
@@ -59,9 +59,9 @@ def check_route(route) -> CheckResult:
 
 
 def check_option_return(option_return) -> CheckResult:
-    from ultra_lite.algos.a2c import option_rewards
+    from ultra_lite.algos.a2c import option_advantages, option_rewards
 
-    g = Grader("check_option_return", option_return)
+    g = Grader("check_option_return", option_return, forbid=(option_rewards, option_advantages, solution.option_return))
     with g:
         cases = []
         for T, B, seed in ((12, 3, 0), (20, 4, 1)):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from ultra_lite.algos.reptile import reptile_step
 from ultra_lite.exercises.grading import CheckResult, Grader
 from ultra_lite.exercises.solutions import nb05 as solution
 
@@ -16,8 +17,6 @@ def _params(seed: int, shapes=((3, 4), (4,), (2, 2, 2))) -> list[torch.Tensor]:
 
 def _via_reptile_step(theta, theta_tilde, beta):
     """The library's update: θ − θ̃ as a gradient, one SGD step of size β."""
-    from ultra_lite.algos.reptile import reptile_step
-
     meta = [nn.Parameter(p.clone()) for p in theta]
     reptile_step(meta, [q.clone() for q in theta_tilde], torch.optim.SGD(meta, lr=beta))
     return [p.detach() for p in meta]
@@ -31,7 +30,7 @@ def _as_list(got, n, case, g):
 
 
 def check_reptile_update(reptile_update) -> CheckResult:
-    g = Grader("check_reptile_update", reptile_update)
+    g = Grader("check_reptile_update", reptile_update, forbid=(reptile_step, solution.reptile_update))
     with g:
         for seed, beta in ((0, 0.5), (1, 0.1), (2, 1.0), (3, 0.0)):
             theta, tilde = _params(seed), _params(seed + 100)
@@ -45,7 +44,8 @@ def check_reptile_update(reptile_update) -> CheckResult:
 
 
 def check_reptile_batched(reptile_batched) -> CheckResult:
-    g = Grader("check_reptile_batched", reptile_batched)
+    g = Grader("check_reptile_batched", reptile_batched,
+               forbid=(reptile_step, solution.reptile_update, solution.reptile_batched))
     with g:
         for n, beta in ((1, 0.5), (2, 0.3), (5, 1.0)):
             theta = _params(10 + n)
@@ -67,7 +67,7 @@ def check_adapt_copy(adapt_copy) -> CheckResult:
 
     x = torch.linspace(-2, 2, 10).unsqueeze(1)
     y = torch.sin(x)
-    g = Grader("check_adapt_copy", adapt_copy)
+    g = Grader("check_adapt_copy", adapt_copy, forbid=(solution.adapt_copy,), forbid_globals=("adapt",))
     with g:
         for steps, lr in ((1, 0.1), (5, 0.05), (0, 0.1)):
             original = model()

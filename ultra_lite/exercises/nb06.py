@@ -15,7 +15,7 @@ def check_frames_per_task(frames_per_task) -> CheckResult:
     from ultra_lite.algos.ultra import init_meta_learner, run_task
     from ultra_lite.runs import make_config
 
-    g = Grader("check_frames_per_task", frames_per_task)
+    g = Grader("check_frames_per_task", frames_per_task, forbid=(run_task, solution.frames_per_task))
     with g:
         configs = {p: make_config(p).meta_train for p in ("smoke", "quick", "full")}
         odd = dataclasses.replace(configs["quick"], warmup_updates=3, joint_updates=7, num_envs=5)
@@ -40,10 +40,11 @@ def _reference_returns(kl, r, k, lam, eta):
 
 
 def check_generator_returns(generator_returns) -> CheckResult:
-    from ultra_lite.algos.generator import generator_reward
+    from ultra_lite.algos.generator import generator_reward, generator_update
 
     rng = np.random.default_rng(0)
-    g = Grader("check_generator_returns", generator_returns)
+    g = Grader("check_generator_returns", generator_returns,
+               forbid=(generator_reward, generator_update, solution.generator_returns))
     with g:
         for n, r, (k, lam, eta) in ((0, 0.5, (1.0, 0.02, 0.05)), (5, 0.0, (1.0, 0.02, 0.05)),
                                     (12, 0.3, (2.0, 0.1, 1.0)), (30, 1.0, (1.0, 0.02, 0.05))):
@@ -62,7 +63,7 @@ def check_curriculum_slope(curriculum_slope) -> CheckResult:
     flat = [{"task": t, "generator/steps": 5.0} for t in range(10)]
     shuffled = [rising[i] for i in rng.permutation(len(rising))]
     resumed = [{"task": t, "generator/distance": float(t % 7)} for t in range(100, 130)]
-    g = Grader("check_curriculum_slope", curriculum_slope)
+    g = Grader("check_curriculum_slope", curriculum_slope, forbid=(solution.curriculum_slope,))
     with g:
         for name, recs, key in (("a rising log", rising, "generator/steps"), ("a flat log", flat, "generator/steps"),
                                 ("the rising log, shuffled", shuffled, "generator/steps"),

@@ -14,7 +14,7 @@ def check_nearest_targets(nearest_targets) -> CheckResult:
     vectors, classes = word_vectors()
     made_up = np.array([[1.0, 0.0], [2.0, 0.1], [0.0, 3.0], [-1.0, 0.0], [1.0, 1.0]])
     names = ["east", "east-ish", "north", "west", "north-east"]
-    g = Grader("check_nearest_targets", nearest_targets)
+    g = Grader("check_nearest_targets", nearest_targets, forbid=(solution.nearest_targets,))
     with g:
         for vecs, cls, query, k in ((vectors, classes, "Microwave", 3), (vectors, classes, "Pillow", 5),
                                     (vectors, classes, "Sink", 1), (made_up, names, "east", 4)):
@@ -29,11 +29,13 @@ def check_transfer_parameters(transfer_parameters) -> CheckResult:
     import torch
 
     from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.algos.transfer import train_master
 
     policy = HierarchicalPolicy(num_options=3, goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
     master = {id(p) for p in policy.master_parameters()}
     shared = {id(p) for p in policy.shared_parameters()}
-    g = Grader("check_transfer_parameters", transfer_parameters)
+    g = Grader("check_transfer_parameters", transfer_parameters,
+               forbid=(HierarchicalPolicy.master_parameters, train_master, solution.transfer_parameters))
     with g:
         got = g.call(policy, copy_inputs=False)
         try:
@@ -57,7 +59,7 @@ def check_select_best(select_best) -> CheckResult:
                                       for i, s in enumerate((0.5, 3.0, 3.0, 1.0))],
         "one record": [{"updates": 10, "val/spl_all": 0.0, "val/success_all": 0.0}],
     }
-    g = Grader("check_select_best", select_best)
+    g = Grader("check_select_best", select_best, forbid=(solution.select_best,))
     with g:
         for name, history in histories.items():
             for metric in ("spl_all", "success_all"):

@@ -11,7 +11,8 @@ from ultra_lite.exercises.solutions import nb08 as solution
 def check_relative_gain_percent(relative_gain_percent) -> CheckResult:
     from ultra_lite.experiments.report import relative_gain
 
-    g = Grader("check_relative_gain_percent", relative_gain_percent)
+    g = Grader("check_relative_gain_percent", relative_gain_percent,
+               forbid=(relative_gain, solution.relative_gain_percent))
     with g:
         for ours, base in ((11.47, 7.48), (27.74, 19.20), (20.57, 9.43), (5.0, 10.0), (3.0, 3.0)):
             g.close(g.call(ours, base), relative_gain(ours, base), f"relative_gain_percent(ours={ours}, base={base})")
@@ -21,7 +22,7 @@ def check_relative_gain_percent(relative_gain_percent) -> CheckResult:
 def check_mean_ci95(mean_ci95) -> CheckResult:
     from ultra_lite.experiments.stats import mean_ci
 
-    g = Grader("check_mean_ci95", mean_ci95)
+    g = Grader("check_mean_ci95", mean_ci95, forbid=(mean_ci, solution.mean_ci95))
     with g:
         for values in ([27.7], [10.0, 12.0], [11.47, 10.2, 12.9], [float(v) for v in range(10)]):
             got = g.call(list(values))
@@ -41,7 +42,7 @@ def check_ranking(ranking) -> CheckResult:
     from ultra_lite.experiments.tables import METRICS, paper_rows
 
     made_up = {"a": [1.0, 9.0, 3.0, 0.0], "b": [2.0, 8.0, 1.0, 5.0], "c": [3.0, 7.0, 2.0, 4.0]}
-    g = Grader("check_ranking", ranking)
+    g = Grader("check_ranking", ranking, forbid=(solution.ranking,))
     with g:
         for name, table in (("paper_rows('table1')", paper_rows("table1")), ("paper_rows('table2')", paper_rows("table2")),
                             ("a made-up table", made_up)):

@@ -12,7 +12,7 @@ def check_removal_costs(removal_costs) -> CheckResult:
     from ultra_lite.experiments.tables import METRICS, paper_rows
 
     made_up = {"ULTRA": [10.0, 5.0, 8.0, 4.0], "ULTRA - x": [7.0, 5.5, 2.0, 1.0], "A3C": [1.0, 1.0, 1.0, 1.0]}
-    g = Grader("check_removal_costs", removal_costs)
+    g = Grader("check_removal_costs", removal_costs, forbid=(solution.removal_costs,))
     with g:
         for name, table in (("paper_rows('table2')", paper_rows("table2")), ("a made-up table", made_up)):
             for metric in METRICS:
@@ -32,7 +32,7 @@ def check_paired_difference(paired_difference) -> CheckResult:
         ("a seed missing from b", {0: 12.0, 1: 10.5, 2: 11.0, 3: 30.0}, {0: 9.0, 1: 9.5, 2: 8.0}),
         ("one common seed", {0: 5.0, 4: 1.0}, {4: 0.5, 7: 2.0}),
     ]
-    g = Grader("check_paired_difference", paired_difference)
+    g = Grader("check_paired_difference", paired_difference, forbid=(solution.paired_difference,))
     with g:
         for name, a, b in cases:
             got = g.call(a, b)

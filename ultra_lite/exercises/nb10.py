@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb10 as solution
 
 
 def check_action_distribution(action_distribution) -> CheckResult:
@@ -15,7 +16,8 @@ def check_action_distribution(action_distribution) -> CheckResult:
     rng = np.random.default_rng(0)
     cases = [("[0, 0, 1, 4]", [0, 0, 1, 4], 5), ("one action only", [2] * 9, 5), ("six actions, Done included",
              [0, 1, 2, 3, 4, 5, 5], 6), ("200 random moves", rng.integers(0, 5, 200).tolist(), 5)]
-    g = Grader("check_action_distribution", action_distribution)
+    g = Grader("check_action_distribution", action_distribution,
+               forbid=(_action_counts, solution.action_distribution))
     with g:
         for name, actions, n in cases:
             want = _action_counts(actions, n)
@@ -33,7 +35,7 @@ def check_jensen_shannon(jensen_shannon) -> CheckResult:
     for n in range(3):
         p, q = rng.dirichlet(np.ones(5)), rng.dirichlet(np.ones(5))
         cases.append((f"random pair {n}", p, q))
-    g = Grader("check_jensen_shannon", jensen_shannon)
+    g = Grader("check_jensen_shannon", jensen_shannon, forbid=(_jsd, solution.jensen_shannon))
     with g:
         for name, p, q in cases:
             g.close(g.call(p, q), _jsd(p, q), f"jensen_shannon({name}: p={np.round(p, 3).tolist()}, "
@@ -52,7 +54,7 @@ def check_consistency(consistency) -> CheckResult:
         records[(1, s)] = {"actions": [2] * 20}
     records[(2, "kitchen")] = {"actions": [0, 1]}
     result = subpolicy_consistency(records, num_actions=5)["subpolicies"]
-    g = Grader("check_consistency", consistency)
+    g = Grader("check_consistency", consistency, forbid=(subpolicy_consistency, solution.consistency))
     with g:
         for k, name in ((0, "a sub-policy that drifts between scenes"), (1, "a sub-policy that always turns right"),
                         (2, "a sub-policy seen in one scene")):

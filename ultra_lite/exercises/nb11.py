@@ -23,7 +23,7 @@ def _walks():
 
 
 def check_record_from_actions(record_from_actions) -> CheckResult:
-    g = Grader("check_record_from_actions", record_from_actions)
+    g = Grader("check_record_from_actions", record_from_actions, forbid=(solution.record_from_actions,))
     with g:
         for sid, graph, start, actions in _walks():
             case = f"record_from_actions(graph of {sid}, start={start}, {len(actions)} actions)"
@@ -49,7 +49,7 @@ def check_path_length_m(path_length_m) -> CheckResult:
                ("a start alone", {"poses": [(2.0, 2.0, 0, 0)]})]
     records += [(f"a random walk in {sid}", solution.record_from_actions(graph, start, actions))
                 for sid, graph, start, actions in _walks()[2::3]]
-    g = Grader("check_path_length_m", path_length_m)
+    g = Grader("check_path_length_m", path_length_m, forbid=(solution.path_length_m,))
     with g:
         for name, rec in records:
             g.close(g.call(rec), solution.path_length_m(rec), f"path_length_m({name})")
