@@ -176,9 +176,14 @@ ax.set_title("where MoveAhead collides");
 # * **Object goal** (meta-testing, `UltraLite/ObjectGoal-v0`): the goal is a class, given as its
 #   index and a word vector; Done while an instance is *visible* — in view, unoccluded, within
 #   1.5 m (AI2-THOR's default) — is a success.
+#
+# What the agent observes is set by `observation=`: by default (`"features"`) the frozen encoder's
+# features of its view, `obs["features"]` (256 numbers; image goals add `obs["goal_features"]`),
+# computed for every pose of a scene once and cached on disk; `"rgb"` gives the images themselves,
+# `obs["rgb"]` and `obs["goal_rgb"]` (what we want to look at here); `"both"` gives all.
 
 # %%
-env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array")
+env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array", observation="rgb")
 obs, info = env_img.reset(seed=3)
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
 axes[0].imshow(env_img.render()); axes[0].set_title("map (the env's render)")
@@ -244,7 +249,7 @@ rng = np.random.default_rng(0)
 t0 = time.perf_counter()
 for a in rng.integers(0, 5, size=steps):  # moves only, so that episodes run on
     env.step(int(a))
-print(f"{steps / (time.perf_counter() - t0):,.0f} single-env steps/s (images rendered once, then looked up)")
+print(f"{steps / (time.perf_counter() - t0):,.0f} single-env steps/s (features computed once per scene, then looked up)")
 
 # %% [markdown]
 # ## Summary

@@ -28,7 +28,7 @@ from ultra_lite.provenance import setup_torch
 
 
 def collect(split: str, frames: int, seed: int):
-    env = BatchedObjectGoalEnv(split, num_envs=32, seed=seed, max_steps=50)
+    env = BatchedObjectGoalEnv(split, num_envs=32, seed=seed, max_steps=50, observation="rgb")
     obs = env.reset()
     rng = np.random.default_rng(seed)
     rgb, goal, label = [], [], []
