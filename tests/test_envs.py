@@ -209,3 +209,65 @@ def test_bench_env_reports_every_figure():
     for key in TARGETS:
         assert res[key] > 0
     assert "bathroom_00" in format_report(res)
+
+
+# --------------------------------------------------------------------------- reset options, end of episode
+
+
+@pytest.mark.parametrize("env_id", [IMAGE_GOAL_ID, OBJECT_GOAL_ID])
+def test_reset_options_are_validated(env_id):
+    env = gym.make(env_id, scenes=SCENES).unwrapped
+    _, info = env.reset(seed=0, options={"scene": "kitchen_00"})
+    with pytest.raises(ValueError, match=r"unknown key 'poses'; valid keys: 'scene', 'pose', 'target'"):
+        env.reset(options={"scene": "kitchen_00", "poses": info["pose"]})
+    with pytest.raises(ValueError, match="options=.*expected a dict"):
+        env.reset(options=[("scene", "kitchen_00")])
+    with pytest.raises(PoseError, match=r"options\['pose'\].*four numbers"):
+        env.reset(options={"scene": "kitchen_00", "pose": ()})  # no longer replaced by a random pose
+    with pytest.raises(ValueError, match="'pose' needs 'scene'"):
+        env.reset(options={"pose": info["pose"]})
+    # A numpy pose is a pose (no "truth value is ambiguous"), and it is the start.
+    _, info2 = env.reset(seed=1, options={"scene": "kitchen_00", "pose": np.array(info["pose"], dtype=float)})
+    assert info2["pose"] == info["pose"] and all(type(c) in (int, float) for c in info2["pose"])
+
+
+def test_image_goal_pins_a_numpy_target():
+    env = gym.make(IMAGE_GOAL_ID, scenes=SCENES).unwrapped
+    _, info = env.reset(seed=0, options={"scene": "bathroom_00"})
+    target = np.array(info["target"])
+    _, info2 = env.reset(seed=5, options={"scene": "bathroom_00", "target": target})
+    assert info2["target"] == info["target"]
+    with pytest.raises(ValueError, match="'target' needs 'scene'"):
+        env.reset(options={"target": target})
+
+
+def test_object_goal_target_must_be_a_class_name(obj_env):
+    with pytest.raises(ValueError, match=r"options\['target'\]=3: expected a class name"):
+        obj_env.reset(options={"scene": "kitchen_00", "target": 3})
+
+
+@pytest.mark.parametrize("env_id", [IMAGE_GOAL_ID, OBJECT_GOAL_ID])
+def test_step_after_the_end_is_refused_until_reset(env_id):
+    from gymnasium.error import ResetNeeded
+
+    env = gym.make(env_id, scenes=SCENES)
+    env.reset(seed=0)
+    _, _, term, _, _ = env.step(int(Action.Done))
+    assert term
+    with pytest.raises(ResetNeeded, match="call reset"):
+        env.step(int(Action.RotateLeft))
+    env.reset(seed=0)
+    for _ in range(50):
+        _, _, term, trunc, _ = env.step(int(Action.RotateLeft))
+    assert trunc and not term
+    with pytest.raises(ResetNeeded, match="terminated or truncated"):
+        env.step(int(Action.RotateLeft))
+    env.reset(seed=1)
+    env.step(int(Action.RotateLeft))  # a new episode steps again
+    raw = type(env.unwrapped)(scenes=SCENES)  # the env itself, without gym.make's wrappers
+    with pytest.raises(ResetNeeded):
+        raw.step(0)  # before the first reset
+    raw.reset(seed=0)
+    raw.step(int(Action.Done))
+    with pytest.raises(ResetNeeded):
+        raw.step(0)
