@@ -20,7 +20,6 @@ from __future__ import annotations
 import functools
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,14 +33,20 @@ from ultra_lite.world.scene import ALL_TARGETS, DATA_DIR, Scene, load_scene
 EMBEDDINGS_FILE = DATA_DIR / "embeddings" / "targets.json"
 
 
-@dataclass
 class SceneRuntime:
-    """One scene, ready to step: geometry, graph and a lazily filled image cache."""
+    """One scene, ready to step: geometry, graph, and (built on first need: a feature-mode env
+    never renders once the scene's features are cached) its camera and image cache."""
 
-    scene: Scene
-    graph: PoseGraph
-    camera: Camera
-    cache: PoseImageCache
+    def __init__(self, scene: Scene, graph: PoseGraph, width: int = 64, height: int = 64):
+        self.scene, self.graph, self.width, self.height = scene, graph, width, height
+
+    @functools.cached_property
+    def camera(self) -> Camera:
+        return Camera(self.scene, width=self.width, height=self.height)
+
+    @functools.cached_property
+    def cache(self) -> PoseImageCache:
+        return PoseImageCache(self.camera, self.graph.poses)
 
     def images(self, indices) -> np.ndarray:
         """Egocentric images at pose indices: ``(N,) -> (N, H, W, 3) uint8``."""
@@ -50,12 +55,10 @@ class SceneRuntime:
 
 @functools.cache
 def get_runtime(scene_id: str, width: int = 64, height: int = 64) -> SceneRuntime:
-    """The shared runtime of a scene (cached per process: its image cache fills as poses are visited,
-    at most ``P x H x W x 3`` bytes, e.g. 119 MB for the largest room at 64x64)."""
+    """The shared runtime of a scene (cached per process: its image cache fills on the scene's
+    first image look-up, at most ``P x H x W x 3`` bytes, e.g. 160 MB for the largest room at 64x64)."""
     scene = load_scene(scene_id)
-    graph = pose_graph(scene)
-    camera = Camera(scene, width=width, height=height)
-    return SceneRuntime(scene, graph, camera, PoseImageCache(camera, graph.poses))
+    return SceneRuntime(scene, pose_graph(scene), width, height)
 
 
 @functools.lru_cache(maxsize=1)
@@ -158,11 +161,13 @@ class SceneTable:
             rt.cache.fill_all()
             info["render_all_s"] = time.perf_counter() - t0
         if self.use_features:
-            render = None
-            if self.use_rgb and not rt.cache.bounded:
+            poses = rt.graph.poses
+            if self.use_rgb and not rt.cache.bounded:  # "both": encode the images just rendered
                 render = lambda a, b: rt.cache.get(np.arange(a, b))  # noqa: E731
+            else:  # the camera is built only if the features are not cached
+                render = lambda a, b: rt.camera.render_batch(poses[a:b])  # noqa: E731
             self._features[s] = scene_features(
-                rt.scene, rt.graph.poses, self.encoder, rt.camera, render=render, info=info
+                rt.scene, poses, self.encoder, render=render, image_size=(rt.height, rt.width), info=info
             )
         info["total_s"] = time.perf_counter() - t0
         self.first_use[rt.scene.id] = info

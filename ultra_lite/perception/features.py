@@ -36,10 +36,12 @@ import tempfile
 import time
 import zlib
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from ..world.lattice import FOV_DEG
 from . import encoder as _encoder_module
 from .encoder import FrozenEncoder, load_encoder
 
@@ -199,19 +201,39 @@ def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
             old.unlink(missing_ok=True)
 
 
-def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict) -> np.ndarray:
+def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict, overlap: bool) -> np.ndarray:
+    """Render and encode ``poses`` chunk by chunk. With ``overlap``, the encoder runs chunk ``k`` on
+    a second thread while this one renders chunk ``k + 1`` (numpy and torch release the GIL in
+    their kernels), so a first use costs about the render time alone on two cores."""
     P = len(poses)
     out = np.empty((P, encoder.feature_dim), dtype=np.float32)
-    t_render = t_encode = 0.0
-    for s in range(0, P, CHUNK):
-        e = min(P, s + CHUNK)
+    spent = {"render": 0.0, "encode": 0.0}
+
+    def encode(s: int, e: int, rgb: np.ndarray) -> None:
         t0 = time.perf_counter()
-        rgb = render(s, e)
-        t1 = time.perf_counter()
         out[s:e] = encoder.features(rgb)
-        t_render += t1 - t0
-        t_encode += time.perf_counter() - t1
-    info.update(render_s=t_render, encode_s=t_encode)
+        spent["encode"] += time.perf_counter() - t0
+
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ultra_lite-encode") if overlap and P > CHUNK else None
+    pending = None
+    try:
+        for s in range(0, P, CHUNK):
+            e = min(P, s + CHUNK)
+            t0 = time.perf_counter()
+            rgb = render(s, e)
+            spent["render"] += time.perf_counter() - t0
+            if pool is None:
+                encode(s, e, rgb)
+                continue
+            if pending is not None:
+                pending.result()
+            pending = pool.submit(encode, s, e, rgb)
+        if pending is not None:
+            pending.result()
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+    info.update(render_s=spent["render"], encode_s=spent["encode"], overlapped=pool is not None)
     return out
 
 
@@ -221,27 +243,33 @@ def scene_features(
     encoder=None,
     camera=None,
     render: Callable[[int, int], np.ndarray] | None = None,
+    image_size: tuple[int, int] | None = None,
     info: dict | None = None,
     use_disk: bool = True,
+    overlap: bool | None = None,
 ) -> np.ndarray:
     """Features of every pose of ``scene``: a read-only ``(P, D)`` float16 array.
 
     ``poses`` default to the scene's reachable poses in pose-graph order; ``encoder`` is ``None``
-    (:func:`default_encoder`), a path or a :class:`FrozenEncoder`; ``camera`` defaults to a 64x64
-    one at the encoder's image size. ``render(a, b)`` may supply the images of ``poses[a:b]``
-    (e.g. from an image cache already filled) instead of the camera. Looked up in the process,
+    (:func:`default_encoder`), a path or a :class:`FrozenEncoder`. ``camera``: the ``Camera`` to
+    render with; without one, a camera of ``image_size`` ``(H, W)`` (default: the encoder's) at
+    the lattice's field of view is built only if the features must be computed. ``render(a, b)``
+    may supply the images of ``poses[a:b]`` instead (e.g. from an image cache). Looked up in the process,
     then on disk, else computed in one batch and written to disk. ``info`` (a dict) receives
     ``source`` ("memory", "disk" or "computed"), ``key``, ``path``, and for a computation ``why``
-    (why the disk copy was not used), ``render_s`` and ``encode_s``.
+    (why the disk copy was not used), ``render_s`` and ``encode_s`` (seconds spent in each;
+    overlapped, they add up to more than the wall time). ``overlap``: encode on a second thread
+    while rendering (default: when the machine has at least two cores).
     """
     enc = resolve_encoder(encoder)
-    if camera is None:
-        from ..render.camera import Camera
-
-        camera = Camera(scene, width=enc.image_size[1], height=enc.image_size[0])
-    if (camera.height, camera.width) != tuple(enc.image_size):
+    if camera is not None:
+        height, width, fov = camera.height, camera.width, camera.fov_deg
+    else:
+        height, width = tuple(image_size) if image_size is not None else tuple(enc.image_size)
+        fov = FOV_DEG
+    if (height, width) != tuple(enc.image_size):
         raise ValueError(
-            f"image size {camera.width}x{camera.height}: the encoder {enc.path or '(in memory)'} was trained on "
+            f"image size {width}x{height}: the encoder {enc.path or '(in memory)'} was trained on "
             f"{enc.image_size[1]}x{enc.image_size[0]} images; use that size, or observation='rgb'"
         )
     if poses is None:
@@ -250,7 +278,7 @@ def scene_features(
         poses = pose_graph(scene).poses
     poses = np.asarray(poses)
     info = {} if info is None else info
-    key = feature_key(scene, poses, enc, camera.width, camera.height, camera.fov_deg)
+    key = feature_key(scene, poses, enc, width, height, fov)
     path = cache_path(scene.id, key)
     info.update(key=key, path=str(path))
     hit = _MEMORY.get(key)
@@ -263,14 +291,22 @@ def scene_features(
         info["source"] = "disk"
     else:
         if render is None:
+            if camera is None:
+                from ..render.camera import Camera
+
+                camera = Camera(scene, width=width, height=height)
             render = lambda a, b: camera.render_batch(poses[a:b])  # noqa: E731
-        feats = _compute(poses, enc, render, info)
+        if overlap is None:
+            overlap = (os.cpu_count() or 1) >= 2
+        t0 = time.perf_counter()
+        feats = _compute(poses, enc, render, info, overlap)
+        info["compute_s"] = time.perf_counter() - t0
         arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
         info.update(source="computed", why=why)
         if use_disk:
             try:
                 _write(path, key, arr, {"scene": scene.id, "encoder": enc.fingerprint,
-                                        "image_size": [camera.height, camera.width]})
+                                        "image_size": [height, width]})
             except OSError as e:  # an unwritable cache costs time, never correctness
                 info["write_error"] = f"{path}: {e.strerror or e}"
     arr.setflags(write=False)
