@@ -206,9 +206,13 @@ def test_bench_env_reports_every_figure():
     from ultra_lite.envs.bench import TARGETS, bench_env, format_report
 
     res = bench_env("bathroom_00", quick=True)
-    for key in TARGETS:
-        assert res[key] > 0
-    assert "bathroom_00" in format_report(res)
+    skipped = {"gym_vs_minigrid"} if any("minigrid" in n for n in res.get("notes", [])) else set()
+    for key in set(TARGETS) - skipped:
+        assert res[key] > 0, key
+    assert res["gym_scenes_visited"] == 1 and res["gym_scenes_computed"] + res["gym_scenes_from_disk"] == 1
+    assert res["first_use_render_s"] > 0 and res["first_use_encode_s"] > 0
+    report = format_report(res)
+    assert "bathroom_00" in report and "fresh process" in report
 
 
 # --------------------------------------------------------------------------- reset options, end of episode

@@ -36,13 +36,14 @@ def test_features_match_the_encoder_and_come_back_from_disk(cache):
     feats = F.scene_features(scene, info=info)
     assert info["source"] == "computed" and info["why"] == "not on disk"
     assert info["render_s"] > 0 and info["encode_s"] > 0
-    assert feats.shape == (len(poses), F.default_encoder().feature_dim) and feats.dtype == np.float16
+    assert feats.shape == (len(poses), F.default_encoder().feature_dim) and feats.dtype == np.float32
     assert not feats.flags.writeable
     ref = F.default_encoder().features(Camera(scene).render_batch(poses[::97]))
-    np.testing.assert_allclose(feats[::97].astype(np.float32), ref, rtol=2e-3, atol=1e-4)
+    np.testing.assert_allclose(feats[::97], ref, rtol=2e-3, atol=1e-4)
+    np.testing.assert_array_equal(feats, feats.astype(np.float16))  # float16 values, as on disk
     files = list((cache / "features").iterdir())
     assert [p.name for p in files] == [f"{SCENE}-{info['key'][:16]}.ulf"]
-    assert files[0].stat().st_size < 1.01 * feats.nbytes + 4096  # float16: 2 bytes a number
+    assert files[0].stat().st_size < 0.51 * feats.nbytes + 4096  # float16 on disk: 2 bytes a number
     again = {}
     assert F.scene_features(scene, info=again) is feats and again["source"] == "memory"
     F.clear_memory_cache()

@@ -195,7 +195,7 @@ class SceneTable:
         self._prepare_for(scenes)
         first = scenes[0] if len(g) else 0
         if (scenes == first).all():
-            return self._features[first][self.local_of[g]].astype(np.float32)
+            return np.take(self._features[first], self.local_of[g], axis=0)
         out = np.empty((len(g), self.feature_dim), dtype=np.float32)
         for s in np.unique(scenes):
             sel = scenes == s
@@ -209,7 +209,7 @@ class SceneTable:
             if not self.use_features:
                 self._need("features")
             self.prepare(s)
-        return self._features[s][self.local_of[g]].astype(np.float32)
+        return self._features[s][self.local_of[g]].copy()
 
     def images(self, g: np.ndarray) -> np.ndarray:
         """Images at global pose indices ``g`` (N,) → a new ``(N, H, W, 3)`` uint8 array."""

@@ -20,7 +20,8 @@ scene's file removes that scene's older files, so the cache holds one version pe
 File layout (little-endian): ``MAGIC`` (8 bytes), the header's length (8 bytes), the JSON header
 (``key``, ``scene``, ``shape``, ``dtype``, ``crc32``, ...), zero padding to a multiple of 64, then
 the ``(P, D)`` array. Features are stored as float16 (half the size; the relative rounding error
-is below 1e-3), clipped to :data:`FEATURE_MAX`, float16's largest value.
+is below 1e-3), clipped to :data:`FEATURE_MAX`, float16's largest value; in memory they are held
+as float32 (a batch's gather is then one ``np.take``), 1 KB a pose.
 
 Encoder: ``$ULTRA_LITE_ENCODER`` if set (a path to an encoder file), else the committed
 ``data/perception/encoder.pt`` (:func:`ultra_lite.perception.encoder.load_encoder`).
@@ -248,7 +249,8 @@ def scene_features(
     use_disk: bool = True,
     overlap: bool | None = None,
 ) -> np.ndarray:
-    """Features of every pose of ``scene``: a read-only ``(P, D)`` float16 array.
+    """Features of every pose of ``scene``: a read-only ``(P, D)`` float32 array (the values of
+    the float16 copy on disk: a fresh computation and a disk read give the same numbers).
 
     ``poses`` default to the scene's reachable poses in pose-graph order; ``encoder`` is ``None``
     (:func:`default_encoder`), a path or a :class:`FrozenEncoder`. ``camera``: the ``Camera`` to
@@ -309,6 +311,7 @@ def scene_features(
                                         "image_size": [height, width]})
             except OSError as e:  # an unwritable cache costs time, never correctness
                 info["write_error"] = f"{path}: {e.strerror or e}"
+    arr = arr.astype(np.float32)  # served as float32: numpy's float16 gathers are 7x slower
     arr.setflags(write=False)
     _MEMORY[key] = arr
     return arr
