@@ -34,7 +34,8 @@ limit), ``step()`` raises ``gymnasium.error.ResetNeeded`` until ``reset()``.
 **info**: ``scene``, ``pose``, ``target``, ``shortest_path_length`` (L: poses on the shortest
 path, start included), ``collided``, and on Done ``success``.
 
-Version history: v0 — first release.
+Version history: v0 — first release; 2026-12-16: ``observation=`` (features by default), reset
+options validated, ``step()`` after the end refused (same dynamics, rewards and caps).
 """
 
 from __future__ import annotations

@@ -14,18 +14,14 @@ from .encoder import (
     read_encoder,
     save_encoder,
 )
-from .features import OBSERVATION_MODES, check_observation, scene_features
 
 __all__ = [
     "ENCODER_PATH",
     "FEATURE_DIM",
     "EncoderError",
     "FrozenEncoder",
-    "OBSERVATION_MODES",
     "PerceptionNet",
-    "check_observation",
     "load_encoder",
     "read_encoder",
     "save_encoder",
-    "scene_features",
 ]

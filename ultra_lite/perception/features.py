@@ -320,3 +320,61 @@ def scene_features(
 def clear_memory_cache() -> None:
     """Forget the in-process copies (the disk cache stays)."""
     _MEMORY.clear()
+
+
+def build_caches(scene_ids, encoder=None, progress=None) -> dict:
+    """Compute (or check) the cached features of ``scene_ids``; returns per-scene figures and the
+    disk cache's total size. ``progress(line)`` is called once a scene."""
+    from ..world.graph import pose_graph
+    from ..world.scene import load_scene
+
+    enc = resolve_encoder(encoder)
+    rows = []
+    for sid in scene_ids:
+        scene = load_scene(sid)
+        poses = pose_graph(scene).poses
+        info: dict = {}
+        t0, c0 = time.perf_counter(), time.process_time()
+        scene_features(scene, poses, enc, info=info)
+        row = {"scene": sid, "poses": len(poses), "source": info["source"], "wall_s": time.perf_counter() - t0,
+               "cpu_s": time.process_time() - c0, "render_s": info.get("render_s", 0.0),
+               "encode_s": info.get("encode_s", 0.0)}
+        rows.append(row)
+        _MEMORY.pop(info["key"], None)  # one scene at a time: memory stays flat
+        if progress is not None:
+            progress(f"{sid:18s} {row['poses']:6d} poses  {row['source']:8s} {row['wall_s']:6.2f} s "
+                     f"(cpu {row['cpu_s']:.2f} s, render {row['render_s']:.2f} s, encode {row['encode_s']:.2f} s)")
+    files = list((cache_dir() / "features").glob("*.ulf"))
+    return {"scenes": rows, "cache_dir": str(cache_dir()), "files": len(files),
+            "disk_bytes": sum(f.stat().st_size for f in files), "encoder": enc.fingerprint}
+
+
+def main(argv=None) -> int:
+    """``python -m ultra_lite.perception.features [--split NAME ...]``: fill the disk cache."""
+    import argparse
+
+    from ..world.scene import scene_ids as all_scene_ids
+    from ..world.splits import split_scenes
+
+    p = argparse.ArgumentParser(prog="python -m ultra_lite.perception.features", description=main.__doc__)
+    p.add_argument("--split", action="append", default=None, help="only this split's scenes (repeatable)")
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = p.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    torch.set_flush_denormal(True)
+    ids = [s for name in args.split for s in split_scenes(name)] if args.split else all_scene_ids()
+    res = build_caches(ids, progress=print)
+    worst = max(res["scenes"], key=lambda r: r["wall_s"])
+    print(f"{len(ids)} scenes, {sum(r['poses'] for r in res['scenes'])} poses; cache {res['cache_dir']}: "
+          f"{res['files']} files, {res['disk_bytes'] / 2**20:.1f} MB; slowest {worst['scene']} {worst['wall_s']:.2f} s")
+    if args.json:
+        from ..provenance import atomic_write_json
+
+        atomic_write_json(args.json, res)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
