@@ -1,23 +1,26 @@
-"""Shared fixtures: every test runs against a random-initialised frozen encoder and a private
-feature cache in a temporary directory, so no test depends on the committed encoder weights or
-writes into the user's cache (``$ULTRA_LITE_ENCODER``, ``$ULTRA_LITE_CACHE``)."""
+"""Shared fixtures: every test runs against a random-initialised frozen encoder (seeded, so the
+same weights every session) and a feature cache of the test runs' own, so no test depends on the
+committed encoder weights or writes into the user's cache (``$ULTRA_LITE_ENCODER``,
+``$ULTRA_LITE_CACHE``). The cache lives in pytest's cache directory, so later sessions find the
+scenes' features already computed (the cache checks its keys: it is never stale)."""
 
 import pytest
 
 
 @pytest.fixture(scope="session", autouse=True)
-def perception_sandbox(tmp_path_factory):
+def perception_sandbox(pytestconfig, tmp_path_factory):
     """``{"encoder": path, "cache": dir}``: the session's random encoder and feature cache."""
     import torch
 
     from ultra_lite.perception.encoder import PerceptionNet, save_encoder
     from ultra_lite.perception.features import CACHE_ENV, ENCODER_ENV
 
-    root = tmp_path_factory.mktemp("perception")
+    cache = getattr(pytestconfig, "cache", None)
+    root = cache.mkdir("ultra_lite_perception") if cache is not None else tmp_path_factory.mktemp("perception")
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(0)
         net = PerceptionNet()
-    path = save_encoder(net, root / "encoder.pt", {"note": "random weights, for tests"})
+    path = save_encoder(net, root / "random_encoder.pt", {"note": "random weights, for tests"})
     mp = pytest.MonkeyPatch()
     mp.setenv(ENCODER_ENV, str(path))
     mp.setenv(CACHE_ENV, str(root / "cache"))

@@ -155,18 +155,12 @@ def test_default_encoder_is_the_committed_one_without_the_variable(monkeypatch):
     assert F.default_encoder().path == ENCODER_PATH
 
 
-def test_table_features_agree_in_every_mode_and_rgb_renders_a_scene_at_once():
-    from ultra_lite.envs.runtime import SceneTable, get_runtime
+def test_table_features_agree_in_every_mode():
+    from ultra_lite.envs.runtime import SceneTable
 
     g = np.array([0, 5, 77, 5])
     feats = SceneTable([SCENE], observation="features").features(g)
     both = SceneTable([SCENE], observation="both")
     np.testing.assert_array_equal(both.features(g), feats)
     assert feats.dtype == np.float32 and feats.shape == (4, F.default_encoder().feature_dim)
-    get_runtime.cache_clear()
-    rgb = SceneTable([SCENE], observation="rgb")
-    cache = rgb.runtimes[0].cache
-    assert cache.num_filled == 0  # nothing rendered before the scene's first use
-    one = rgb.image(3)
-    assert cache.num_filled == len(cache.poses)  # the first look-up rendered every pose in one go
-    np.testing.assert_array_equal(one, Camera(load_scene(SCENE)).render_batch(cache.poses[3:4])[0])
+    np.testing.assert_array_equal(both.feature(77), feats[2])

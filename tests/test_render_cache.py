@@ -103,3 +103,25 @@ def test_get_one_matches_get():
     assert np.array_equal(first, again) and np.array_equal(again, cache.get([5])[0])
     again[:] = 0
     assert cache.get_one(5).any()  # a copy, not a view into the store
+
+
+def test_rgb_table_renders_a_scene_in_one_batch_on_first_use(monkeypatch):
+    """In "rgb" mode a scene's first look-up renders all its poses in batches, never a pose alone."""
+    from ultra_lite.envs.runtime import SceneTable, get_runtime
+
+    get_runtime.cache_clear()
+    table = SceneTable(["bathroom_00"], observation="rgb")
+    cam = table.runtimes[0].camera
+    sizes = []
+    real = cam.render_batch
+    monkeypatch.setattr(cam, "render_batch", lambda poses, **kw: sizes.append(len(poses)) or real(poses, **kw))
+    cache = table.runtimes[0].cache
+    assert cache.num_filled == 0  # nothing before the scene's first use
+    one = table.image(3)
+    assert cache.num_filled == len(cache.poses) and sum(sizes) == len(cache.poses)
+    assert min(sizes) > 1 or len(sizes) == 1
+    np.testing.assert_array_equal(one, real(cache.poses[3:4])[0])
+    table.images(np.array([7, 9, 3]))
+    table.image(11)
+    assert sum(sizes) == len(cache.poses)  # later look-ups render nothing
+    get_runtime.cache_clear()
