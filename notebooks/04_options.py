@@ -82,7 +82,7 @@ print(policy.phi)
 # masters have distinct skills to choose between. One env's view, all seven heads:
 
 # %%
-env = BatchedImageGoalEnv(["kitchen_00"], num_envs=8, seed=0, max_steps=50, observation="both")
+env = BatchedImageGoalEnv(["kitchen_00"], num_envs=8, seed=0, max_steps=50)
 env.set_task(env.goals.sample_task(np.random.default_rng(0), 0))  # every env runs one task
 obs = env.reset()
 with torch.no_grad():
@@ -132,7 +132,7 @@ ax.legend(loc="upper right", fontsize=8, framealpha=0.9);
 
 # %%
 walker = HierarchicalPolicy(num_options=K, option_len=N, done_prior=0.02, generator=torch.Generator().manual_seed(0))
-one = BatchedImageGoalEnv(["kitchen_00"], num_envs=1, seed=0, max_steps=50, observation="both")
+one = BatchedImageGoalEnv(["kitchen_00"], num_envs=1, seed=0, max_steps=50)
 one.set_task(env.task)
 obs, state, first = one.reset(), walker.initial_state(1), torch.ones(1, dtype=torch.bool)
 gen = torch.Generator().manual_seed(3)
