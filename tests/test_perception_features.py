@@ -164,3 +164,13 @@ def test_table_features_agree_in_every_mode():
     np.testing.assert_array_equal(both.features(g), feats)
     assert feats.dtype == np.float32 and feats.shape == (4, F.default_encoder().feature_dim)
     np.testing.assert_array_equal(both.feature(77), feats[2])
+
+
+def test_overlapped_encoding_gives_the_same_features(cache):
+    scene = load_scene(SCENE)
+    serial = np.array(F.scene_features(scene, use_disk=False))
+    F.clear_memory_cache()
+    info = {}
+    overlapped = F.scene_features(scene, use_disk=False, overlap=True, info=info)
+    assert info["overlapped"] and len(serial) > F.CHUNK
+    np.testing.assert_array_equal(overlapped, serial)

@@ -7,7 +7,7 @@ cache in MB, and:
 
 * **first use of a scene, fully cold** (``first_use_s``, split into ``first_use_render_s`` and
   ``first_use_encode_s``): the scene's features computed from nothing (no process copy, no disk
-  copy; the encoder overlaps the renderer on two cores);
+  copy; rendered, then encoded, on one thread);
 * **a user's gym.make** (``gym_steps_per_s``): ``UltraLite/ObjectGoal-v0`` (default: features,
   the train split, random scenes) stepped with uniform random actions, resets included, in a
   *fresh process*: no in-process cache, and the on-disk feature cache *as it is* (how many of the

@@ -205,7 +205,7 @@ def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
 def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict, overlap: bool) -> np.ndarray:
     """Render and encode ``poses`` chunk by chunk. With ``overlap``, the encoder runs chunk ``k`` on
     a second thread while this one renders chunk ``k + 1`` (numpy and torch release the GIL in
-    their kernels), so a first use costs about the render time alone on two cores."""
+    their kernels): on an idle second core a first use then costs about the render time alone."""
     P = len(poses)
     out = np.empty((P, encoder.feature_dim), dtype=np.float32)
     spent = {"render": 0.0, "encode": 0.0}
@@ -247,7 +247,7 @@ def scene_features(
     image_size: tuple[int, int] | None = None,
     info: dict | None = None,
     use_disk: bool = True,
-    overlap: bool | None = None,
+    overlap: bool = False,
 ) -> np.ndarray:
     """Features of every pose of ``scene``: a read-only ``(P, D)`` float32 array (the values of
     the float16 copy on disk: a fresh computation and a disk read give the same numbers).
@@ -261,7 +261,9 @@ def scene_features(
     ``source`` ("memory", "disk" or "computed"), ``key``, ``path``, and for a computation ``why``
     (why the disk copy was not used), ``render_s`` and ``encode_s`` (seconds spent in each;
     overlapped, they add up to more than the wall time). ``overlap``: encode on a second thread
-    while rendering (default: when the machine has at least two cores).
+    while rendering. Off by default: on this 2-core machine, with other processes busy, it was
+    measured slower than one thread (living_room_02, 13,920 poses: 1.78 s against 1.65 s on
+    2026-12-16); it can pay on a machine with an idle core.
     """
     enc = resolve_encoder(encoder)
     if camera is not None:
@@ -298,8 +300,6 @@ def scene_features(
 
                 camera = Camera(scene, width=width, height=height)
             render = lambda a, b: camera.render_batch(poses[a:b])  # noqa: E731
-        if overlap is None:
-            overlap = (os.cpu_count() or 1) >= 2
         t0 = time.perf_counter()
         feats = _compute(poses, enc, render, info, overlap)
         info["compute_s"] = time.perf_counter() - t0
