@@ -14,10 +14,32 @@ from ultra_lite.exercises.budget import BUDGET_ENV, Budget, budget
 from ultra_lite.exercises.grading import STRICT_ENV, CheckResult, Grader
 from ultra_lite.exercises.nb01 import check_apply_action, check_pose_from_index, check_run_random_episodes
 from ultra_lite.exercises.nb02 import check_bfs_distances, check_episode_L, check_spl_percent
-from ultra_lite.exercises.nb03 import check_diversity_term, check_eq3_reward, check_preferred_distance
-from ultra_lite.exercises.nb04 import check_decision_mask, check_option_return, check_route
-from ultra_lite.exercises.nb05 import check_adapt_copy, check_reptile_batched, check_reptile_update
-from ultra_lite.exercises.nb06 import check_curriculum_slope, check_frames_per_task, check_generator_returns
+from ultra_lite.exercises.nb03 import (
+    check_diversity_term,
+    check_eq3_reward,
+    check_generator_loss,
+    check_interpretation,
+    check_learner_reach,
+    check_preferred_distance,
+)
+from ultra_lite.exercises.nb04 import (
+    check_decision_mask,
+    check_option_advantage,
+    check_option_return,
+    check_route,
+)
+from ultra_lite.exercises.nb05 import (
+    check_adapt_copy,
+    check_fomaml_gradient,
+    check_reptile_batched,
+    check_reptile_update,
+)
+from ultra_lite.exercises.nb06 import (
+    check_curriculum_slope,
+    check_frames_per_task,
+    check_generator_returns,
+    check_toy_run_task,
+)
 from ultra_lite.exercises.nb07 import check_nearest_targets, check_select_best, check_transfer_parameters
 from ultra_lite.exercises.nb08 import check_mean_ci95, check_ranking, check_relative_gain_percent
 from ultra_lite.exercises.nb09 import check_paired_difference, check_removal_costs
@@ -26,10 +48,10 @@ from ultra_lite.exercises.nb11 import check_path_length_m, check_record_from_act
 
 __all__ = [
     "BUDGET_ENV",
-    "STRICT_ENV",
     "Budget",
     "CheckResult",
     "Grader",
+    "STRICT_ENV",
     "budget",
     "check_action_distribution",
     "check_adapt_copy",
@@ -39,15 +61,22 @@ __all__ = [
     "check_curriculum_slope",
     "check_decision_mask",
     "check_diversity_term",
+    "check_episode_L",
     "check_eq3_reward",
+    "check_fomaml_gradient",
     "check_frames_per_task",
+    "check_generator_loss",
     "check_generator_returns",
+    "check_interpretation",
     "check_jensen_shannon",
+    "check_learner_reach",
     "check_mean_ci95",
     "check_nearest_targets",
+    "check_option_advantage",
     "check_option_return",
     "check_paired_difference",
     "check_path_length_m",
+    "check_pose_from_index",
     "check_preferred_distance",
     "check_ranking",
     "check_record_from_actions",
@@ -56,10 +85,9 @@ __all__ = [
     "check_reptile_batched",
     "check_reptile_update",
     "check_route",
-    "check_select_best",
-    "check_episode_L",
-    "check_spl_percent",
-    "check_transfer_parameters",
-    "check_pose_from_index",
     "check_run_random_episodes",
+    "check_select_best",
+    "check_spl_percent",
+    "check_toy_run_task",
+    "check_transfer_parameters",
 ]

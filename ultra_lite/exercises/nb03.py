@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import torch
 
-from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.grading import CheckResult, Grader, describe
 from ultra_lite.exercises.solutions import nb03 as solution
 
 
@@ -68,4 +68,181 @@ def check_preferred_distance(preferred_distance) -> CheckResult:
                 got = g.call(r, k, lam)
                 g.equal(got, solution.preferred_distance(r, k, lam),
                         f"preferred_distance(r: {name}, k={k}, lam={lam})")
+    return g.result()
+
+
+# --------------------------------------------------------------------------- 3.4 the REINFORCE loss
+
+
+def _loss_inputs(m: int, T: int, seed: int):
+    gen = torch.Generator().manual_seed(seed)
+    logp = (-torch.rand(m, generator=gen) * 2).requires_grad_()
+    value = torch.randn(T, generator=gen).requires_grad_()
+    entropy = torch.rand(m, generator=gen).requires_grad_()
+    returns = torch.randn(T, generator=gen)
+    return logp, value, entropy, returns
+
+
+def _grads(loss, leaves):
+    return torch.autograd.grad(loss, leaves, allow_unused=True)
+
+
+def check_generator_loss(generator_loss) -> CheckResult:
+    """Made-up walks (with and without a capped last state), then a real walk against the gradients
+    ``generator_update`` sends to π_μ^G."""
+    from ultra_lite.algos.generator import generator_update
+
+    g = Grader("check_generator_loss", generator_loss, forbid=(generator_update, solution.generator_loss))
+    with g:
+        for m, T, seed, (ec, vc) in ((4, 5, 0, (0.01, 0.5)), (6, 6, 1, (0.01, 0.5)), (1, 2, 2, (0.1, 1.0)),
+                                     (9, 10, 3, (0.0, 0.0))):
+            case = f"generator_loss(walk of {T} states, {m} actions chosen, entropy_coef={ec}, value_coef={vc})"
+            leaves = _loss_inputs(m, T, seed)
+            want = solution.generator_loss(*leaves, ec, vc)
+            got = g.call(*leaves, ec, vc, copy_inputs=False)
+            g.true(isinstance(got, torch.Tensor) and got.dim() == 0, case,
+                   f"expected a scalar tensor (so that it can be backpropagated), got {describe(got)}")
+            g.true(got.requires_grad, case, "the loss carries no gradient: build it from the tensors, not floats")
+            if abs(float(got.detach()) - float(want.detach())) > 1e-5 and abs(float(got.detach()) - T * float(want.detach())) < 1e-4:
+                g.fail(f"{case} — expected {float(want.detach()):.6g}, got {float(got.detach()):.6g} = T × the expected: divide the "
+                       "sum by T, the walk's number of states")
+            g.close(float(got.detach()), float(want.detach()), case + ": the loss")
+            got_g, want_g = _grads(got, leaves[:3]), _grads(want, leaves[:3])
+            for name, a, b, why in zip(("log π(a_t|s_t)", "the baseline V(s_t)", "the entropy"), got_g, want_g, (
+                    "the policy term is −Σ_t log π(a_t|s_t)·(G_t − V(s_t)), with G_t the return-to-go",
+                    "the policy term must not train the baseline: use value.detach() in the advantage, and "
+                    "train V by value_coef · ½ Σ_t (G_t − V(s_t))²",
+                    "the entropy bonus is −entropy_coef · Σ_t H_t")):
+                a = torch.zeros_like(b) if a is None else a
+                if not torch.allclose(a, b, atol=1e-6, rtol=1e-4):
+                    g.fail(f"{case} — the loss's value is right but its gradient with respect to {name} is not "
+                           f"(expected {describe(b)}, got {describe(a)}): {why}")
+            g.cases += 1
+        _real_walk_case(g, generator_loss)
+    return g.result()
+
+
+def _real_walk_case(g: Grader, generator_loss) -> None:
+    """The gradients of the student's loss on a real walk, against generator_update's."""
+    from ultra_lite.agents import GeneratorPolicy
+    from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
+    from ultra_lite.envs.runtime import get_runtime
+
+    runtime = get_runtime("living_room_00")
+    k, lam, eta, r = 1.0, 0.02, 0.05, 0.25
+
+    def walk():
+        mu = GeneratorPolicy(30, generator=torch.Generator().manual_seed(4))
+        w = generator_rollout(mu, runtime, 0, torch.Generator().manual_seed(5))
+        history = PolicyHistory(4)
+        history.append(GeneratorPolicy(30, generator=torch.Generator().manual_seed(6)))
+        return mu, w, diversity_kl(mu, history, w.images, w.step_frac).detach()
+
+    mu, w, kl = walk()
+    generator_update(mu, torch.optim.SGD(mu.parameters(), lr=0.0), w, kl, r, k, lam, eta, max_grad_norm=1e9)
+    want = [p.grad.clone() for p in mu.parameters()]
+    mu2, w2, kl2 = walk()
+    reward = eta * kl2.clone()
+    reward[:w2.num_steps] -= lam
+    reward[-1] += k * (1.0 - r)
+    returns = torch.flip(torch.cumsum(torch.flip(reward, [0]), 0), [0])
+    case = f"generator_loss on a real walk of {w2.num_steps} steps (gradients against generator_update's)"
+    got = g.call(w2.logp, w2.value, w2.entropy, returns, 0.01, 0.5, copy_inputs=False)
+    grads = torch.autograd.grad(got, list(mu2.parameters()), allow_unused=True)
+    same = all(torch.allclose(torch.zeros_like(b) if a is None else a, b, atol=1e-6, rtol=1e-4)
+               for a, b in zip(grads, want))
+    g.true(same, case, "the gradients your loss sends to π_μ^G's parameters differ from generator_update's")
+
+
+# --------------------------------------------------------------------------- 3.5-3.6 the open experiment
+
+EXPERIMENT_TASKS = 150
+"""Tasks of the open experiment (3.5): the reach schedule is judged over this many."""
+
+
+def simulate_curriculum(reach_at, updates: int = EXPERIMENT_TASKS, seed: int = 0, k: float = 1.0,
+                        lam: float = 0.02, eta: float = 0.0, scene: str = "living_room_00") -> dict:
+    """Notebook 3's experiment with a learner whose reach changes: a fresh π_μ^G trained by
+    REINFORCE on Eq. 3 against the soft-edged success curve ``r(d) = 1 / (1 + e^{(d − c)/1.5})`` with
+    ``c = reach_at(task)``. Returns ``{"distance", "steps", "reach"}`` lists, one entry per task."""
+    import numpy as np
+
+    from ultra_lite.agents import GeneratorPolicy
+    from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
+    from ultra_lite.envs.runtime import get_runtime
+    from ultra_lite.world import GRID
+
+    runtime = get_runtime(scene)
+    graph = runtime.graph
+    i, j = graph.positions[len(graph.positions) // 2]
+    s0 = graph.index((i * GRID, j * GRID, 0, 0))  # notebook 3's start
+    gen = torch.Generator().manual_seed(seed)
+    mu = GeneratorPolicy(30, generator=torch.Generator().manual_seed(seed))
+    opt = torch.optim.Adam(mu.parameters(), lr=1e-3)
+    history = PolicyHistory(4)
+    log = {"distance": [], "steps": [], "reach": []}
+    for t in range(updates):
+        walk = generator_rollout(mu, runtime, s0, gen)
+        reach = float(reach_at(t))
+        r = float(1 / (1 + np.exp((walk.distance - reach) / 1.5)))
+        generator_update(mu, opt, walk, diversity_kl(mu, history, walk.images, walk.step_frac), r, k, lam, eta)
+        history.append(mu)
+        log["distance"].append(walk.distance)
+        log["steps"].append(walk.num_steps)
+        log["reach"].append(reach)
+    return log
+
+
+def check_learner_reach(learner_reach) -> CheckResult:
+    """The schedule over the experiment's tasks: numbers, never falling, a weak start, real growth."""
+    import math
+
+    g = Grader("check_learner_reach", learner_reach, forbid=(solution.learner_reach,))
+    with g:
+        reach = []
+        for t in range(EXPERIMENT_TASKS):
+            got = g.call(t)
+            g.true(isinstance(got, (int, float)) and not isinstance(got, bool) and math.isfinite(got),
+                   f"learner_reach({t})", f"expected a finite number of actions, got {describe(got)}")
+            reach.append(float(got))
+        g.true(all(b >= a - 1e-9 for a, b in zip(reach, reach[1:])), "learner_reach(0 .. 149)",
+               "the reach falls somewhere; a learner that trains should not get worse in this experiment")
+        g.true(1.0 <= reach[0] <= 6.0, "learner_reach(0)",
+               f"a fresh learner should be weak: expected a reach of 1 to 6 actions, got {reach[0]:.3g}")
+        g.true(reach[-1] - reach[0] >= 5.0, f"learner_reach({EXPERIMENT_TASKS - 1}) − learner_reach(0)",
+               f"the reach grows by {reach[-1] - reach[0]:.3g} actions over the run; make it grow by at least 5, "
+               "or no curriculum has room to appear")
+        g.true(reach[-1] <= 30.0, f"learner_reach({EXPERIMENT_TASKS - 1})",
+               f"a reach of {reach[-1]:.3g} is beyond the generator's 30-step cap")
+    return g.result()
+
+
+RUBRIC = (
+    ("the trend: what the task distance did with the growing reach, against the fixed one",
+     ("rise", "rose", "grow", "grew", "increase", "longer", "farther", "further", "upward", "slope")),
+    ("the mechanism: why the generator's tasks follow the learner's reach",
+     ("reach", "edge", "fail", "success rate", "k(1")),
+    ("the step cost: what λ (or k/λ, or the cap) does to the tasks",
+     ("λ", "lambda", "step cost", "cap", "k/")),
+    ("how sure: noise, seeds, or how one run could mislead",
+     ("seed", "noise", "noisy", "variance", "one run", "stochastic", "collapse", "uncertain")),
+)
+"""The interpretation's rubric: each item and words that show it is addressed (any one will do)."""
+
+
+def check_interpretation(interpretation) -> CheckResult:
+    """The rubric: at least 60 words, a number, and every item of :data:`RUBRIC` addressed."""
+    import re
+
+    g = Grader("check_interpretation", interpretation, forbid=(solution.interpretation,))
+    with g:
+        text = g.call()
+        g.true(isinstance(text, str), "interpretation()", f"expected your text as a string, got {describe(text)}")
+        words = len(text.split())
+        g.true(words >= 60, "interpretation()", f"{words} words; write at least 60 (what you saw, why, how sure)")
+        g.true(bool(re.search(r"\d", text)), "interpretation()",
+               "quote at least one number from your run (a slope, a distance, a reach)")
+        low = text.lower()
+        missing = [item for item, cues in RUBRIC if not any(c.lower() in low for c in cues)]
+        g.true(not missing, "interpretation()", "not yet addressed: " + "; ".join(missing))
     return g.result()

@@ -79,3 +79,66 @@ def check_option_return(option_return) -> CheckResult:
             got = g.call(reward, decision, done)
             g.close(got, option_rewards(reward, decision, done, 1.0)[0], f"option_return({name})")
     return g.result()
+
+
+def _undiscounted_bootstrap(reward, value, done, decision, bootstrap_value, gamma):
+    """A wrong answer on purpose: discounted within the option, but bootstrapped with one γ."""
+    from ultra_lite.algos.a2c import option_rewards
+
+    R, disc = option_rewards(reward, decision, done, gamma)
+    one = torch.where(disc > 0, torch.full_like(disc, gamma), disc)
+    return _with_discount(R, one, value, done, decision, bootstrap_value)
+
+
+def _with_discount(R, disc, value, done, decision, bootstrap_value):
+    T = R.shape[0]
+    adv = torch.zeros_like(R)
+    next_v = bootstrap_value.clone()
+    for t in reversed(range(T)):
+        if t + 1 < T:
+            next_v = torch.where(decision[t + 1] & ~done[t], value[t + 1], next_v)
+        adv[t] = torch.where(decision[t], R[t] + disc[t] * next_v - value[t], torch.zeros_like(R[t]))
+    return adv
+
+
+def check_option_advantage(option_advantage) -> CheckResult:
+    """Random rollouts at γ = 0.99, 0.9 and 1, and a real rollout, against ``option_advantages`` at
+    λ = 0 (the one-step semi-MDP TD error); two common slips are recognised by name."""
+    from ultra_lite.algos.a2c import gae, option_advantages, option_rewards
+
+    g = Grader("check_option_advantage", option_advantage,
+               forbid=(option_advantages, option_rewards, gae, solution.option_advantage))
+    with g:
+        cases = []
+        for T, B, seed, gamma in ((12, 3, 0, 0.99), (20, 4, 1, 0.9), (16, 2, 2, 1.0), (9, 5, 3, 0.5)):
+            gen = torch.Generator().manual_seed(seed)
+            reward = torch.where(torch.rand(T, B, generator=gen) < 0.15, 5.0, -0.01)
+            done = torch.rand(T, B, generator=gen) < 0.12
+            first = torch.ones(T, B, dtype=torch.bool)
+            first[1:] = done[:-1]
+            value = torch.randn(T, B, generator=gen)
+            boot = torch.randn(B, generator=gen)
+            cases.append((f"random rollout {(T, B)}, γ={gamma}", reward, value, done, solution.decision_mask(first, 3),
+                          boot, gamma))
+        rollout, _ = _real_rollout()
+        cases.append(("a real rollout, γ=0.99", rollout.reward, rollout.value.detach(), rollout.done, rollout.decision,
+                      rollout.bootstrap_value.detach(), 0.99))
+        for name, reward, value, done, decision, boot, gamma in cases:
+            case = f"option_advantage({name})"
+            got = g.call(reward, value, done, decision, boot, gamma)
+            want = option_advantages(reward, value, done, decision, boot, gamma, 0.0)
+            got_a = got.detach() if isinstance(got, torch.Tensor) else torch.as_tensor(got)
+            if got_a.shape == want.shape and not torch.allclose(got_a.float(), want, atol=1e-5):
+                if (got_a[~decision] != 0).any():
+                    g.fail(f"{case} — non-zero at {int((got_a[~decision] != 0).sum())} steps where the master does "
+                           "not decide; the option-level advantage lives at decision steps only")
+                if gamma < 1 and torch.allclose(got_a.float(), option_advantages(reward, value, done, decision, boot,
+                                                                                  1.0, 0.0), atol=1e-5):
+                    g.fail(f"{case} — this is the answer for γ = 1: discount within the option, "
+                           "R_k = Σ_i γ^i r_(t_k+i)")
+                if gamma < 1 and torch.allclose(got_a.float(), _undiscounted_bootstrap(reward, value, done, decision,
+                                                                                       boot, gamma), atol=1e-5):
+                    g.fail(f"{case} — the option's value is bootstrapped with γ; an option that ran L_k steps "
+                           "bootstraps with γ^(L_k) V(s_(t_k+L_k)) (a semi-MDP step)")
+            g.close(got_a, want, case, atol=1e-5)
+    return g.result()

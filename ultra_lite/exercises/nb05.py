@@ -84,3 +84,90 @@ def check_adapt_copy(adapt_copy) -> CheckResult:
             for k, (a, b) in enumerate(zip(got_params, want_params)):
                 g.close(a.detach(), b.detach(), f"{case}: parameter {k}", rtol=1e-4, atol=1e-6)
     return g.result()
+
+
+def _sine_data(seed: int):
+    import math
+
+    gen = torch.Generator().manual_seed(seed)
+    A = float(torch.rand(1, generator=gen)) * 4.9 + 0.1
+    phase = float(torch.rand(1, generator=gen)) * math.pi
+    x_train = torch.rand(10, 1, generator=gen) * 10 - 5
+    x_test = torch.rand(10, 1, generator=gen) * 10 - 5
+    return x_train, A * torch.sin(x_train + phase), x_test, A * torch.sin(x_test + phase)
+
+
+def _mlp(seed: int = 0) -> nn.Module:
+    gen = torch.Generator().manual_seed(seed)
+    net = nn.Sequential(nn.Linear(1, 32), nn.Tanh(), nn.Linear(32, 32), nn.Tanh(), nn.Linear(32, 1))
+    for p in net.parameters():
+        nn.init.normal_(p, std=0.5, generator=gen)
+    return net
+
+
+def _grad_at(model, x, y):
+    loss = ((model(x) - y) ** 2).mean()
+    return [g.detach() for g in torch.autograd.grad(loss, list(model.parameters()))]
+
+
+def check_fomaml_gradient(fomaml_gradient) -> CheckResult:
+    """Three sine tasks and step counts 1, 3, 0, against the reference; two slips named."""
+    g = Grader("check_fomaml_gradient", fomaml_gradient, forbid=(solution.fomaml_gradient, solution.adapt_copy),
+               forbid_globals=("adapt",))
+    with g:
+        for seed, steps, lr in ((0, 1, 0.01), (1, 3, 0.02), (2, 0, 0.02), (3, 5, 0.005)):
+            model = _mlp(seed)
+            before = [p.detach().clone() for p in model.parameters()]
+            data = _sine_data(seed)
+            case = f"fomaml_gradient(model, sine task {seed}, steps={steps}, lr={lr})"
+            got = g.call(model, *data, steps, lr, copy_inputs=False)
+            g.true(all(torch.equal(p, b) for p, b in zip(model.parameters(), before)), case,
+                   "the model's own parameters changed; adapt a deep copy")
+            want = solution.fomaml_gradient(model, *data, steps, lr)
+            got = _as_list(got, len(want), case, g)
+            if steps and all(torch.allclose(torch.as_tensor(a), b, atol=1e-6) for a, b in zip(got, _grad_at(model, data[2], data[3]))):
+                g.fail(f"{case} — this is the test-loss gradient at θ, before adapting; FOMAML takes it at the "
+                       "adapted parameters θ̃ (after the inner steps on the training points)")
+            if steps and all(torch.allclose(torch.as_tensor(a), b, atol=1e-6) for a, b in zip(
+                    got, _grad_at(solution.adapt_copy(model, data[0], data[1], steps, lr), data[0], data[1]))):
+                g.fail(f"{case} — this is the gradient at θ̃ of the *training* loss; FOMAML uses the test points "
+                       "(x_test, y_test) for the outer gradient")
+            for k, (a, b) in enumerate(zip(got, want)):
+                g.close(torch.as_tensor(a).detach(), b, f"{case}[{k}]", rtol=1e-4, atol=1e-6)
+    return g.result()
+
+
+def fomaml_vs_reptile(fomaml_gradient, iterations: int = 300, inner_steps: int = 5, inner_lr: float = 0.02,
+                      beta: float = 0.1, outer_lr: float = 0.001, seed: int = 0, test_tasks: int = 20) -> dict:
+    """Meta-train the sine-wave MLP with FOMAML (``fomaml_gradient``, Adam on the meta-gradient)
+    and with Reptile (``θ ← θ + β(θ̃ − θ)``) from the same initialisation on the same tasks, then
+    adapt each on new waves. Returns ``{"FOMAML": mse_by_steps, "Reptile": ..., "steps": [...]}``."""
+    from ultra_lite.algos.reptile import reptile_step
+
+    models = {"FOMAML": _mlp(seed), "Reptile": _mlp(seed)}
+    fo_opt = torch.optim.Adam(models["FOMAML"].parameters(), lr=outer_lr)
+    re_opt = torch.optim.SGD(models["Reptile"].parameters(), lr=beta)
+    for it in range(iterations):
+        x_tr, y_tr, x_te, y_te = _sine_data(1000 + seed * 100000 + it)
+        grads = fomaml_gradient(models["FOMAML"], x_tr, y_tr, x_te, y_te, inner_steps, inner_lr)
+        fo_opt.zero_grad()
+        for p, gr in zip(models["FOMAML"].parameters(), grads):
+            p.grad = gr.clone()
+        fo_opt.step()
+        both_x, both_y = torch.cat([x_tr, x_te]), torch.cat([y_tr, y_te])  # Reptile sees the same 20 points
+        adapted = solution.adapt_copy(models["Reptile"], both_x, both_y, inner_steps, inner_lr)
+        reptile_step(models["Reptile"].parameters(), adapted.parameters(), re_opt)
+    steps = [0, 1, 4, 16]
+    out = {"steps": steps}
+    for name, model in models.items():
+        errs = []
+        for s in steps:
+            e = []
+            for t in range(test_tasks):
+                x_tr, y_tr, x_te, y_te = _sine_data(10**7 + t)
+                adapted = solution.adapt_copy(model, x_tr, y_tr, s, inner_lr)
+                with torch.no_grad():
+                    e.append(float(((adapted(x_te) - y_te) ** 2).mean()))
+            errs.append(sum(e) / len(e))
+        out[name] = errs
+    return out

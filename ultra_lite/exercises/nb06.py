@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.grading import CheckResult, Grader, describe
 from ultra_lite.exercises.solutions import nb06 as solution
 
 
@@ -70,4 +70,91 @@ def check_curriculum_slope(curriculum_slope) -> CheckResult:
                                 ("a log starting at task 100", resumed, "generator/distance")):
             g.close(g.call(recs, key), solution.curriculum_slope(recs, key), f"curriculum_slope({name}, {key!r})",
                     atol=1e-8)
+    return g.result()
+
+
+# --------------------------------------------------------------------------- 6.4 one task on the toy corridor
+
+
+@dataclasses.dataclass
+class ToyConfig:
+    """The settings of :func:`toy_state`'s meta-learner (the names of ``MetaTrainConfig``'s fields)."""
+
+    warmup_updates: int = 3
+    joint_updates: int = 3
+    master_lr: float = 1e-3
+    shared_lr: float = 3e-4
+    reptile_beta: float = 0.5
+    a2c: object = None
+
+
+def toy_state(seed: int = 0):
+    """Everything Algorithm 1 carries from task to task, for a K = 3 hierarchical policy on the toy
+    corridor (``algos.toy``: 8 corridors of 6 cells, cap 12 steps): ``config`` (a :class:`ToyConfig`),
+    ``env``, ``policy`` (π_{φ,θ}; ``policy.theta`` is the working copy), ``meta_theta`` (θ) with
+    ``meta_optimizer`` (SGD, lr = β), and ``gen``, the one torch.Generator every draw comes from."""
+    import copy
+    from types import SimpleNamespace
+
+    import torch
+
+    from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.algos.a2c import A2CConfig
+    from ultra_lite.algos.toy import ToyCorridorEnv
+
+    config = ToyConfig(a2c=A2CConfig(rollout_steps=8))
+    gen = torch.Generator().manual_seed(seed)
+    policy = HierarchicalPolicy(num_options=3, option_len=2, generator=gen)
+    meta_theta = copy.deepcopy(policy.theta)
+    return SimpleNamespace(config=config, env=ToyCorridorEnv(num_envs=8, length=6, seed=seed, max_steps=12),
+                           policy=policy, meta_theta=meta_theta, gen=gen,
+                           meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta))
+
+
+def _flat(params):
+    import torch
+
+    return torch.cat([p.detach().reshape(-1) for p in params])
+
+
+def check_toy_run_task(toy_run_task) -> CheckResult:
+    """Two tasks in a row from the same seed, the student's against the reference: θ after each
+    task (the meta parameters, exactly), φ, and the success rate; the usual slips named."""
+    import torch
+
+    from ultra_lite.algos.toy import ToyTask
+    from ultra_lite.algos.ultra import run_task
+
+    g = Grader("check_toy_run_task", toy_run_task, forbid=(run_task, solution.toy_run_task))
+    with g:
+        ref, mine = toy_state(0), toy_state(0)
+        for n, task in enumerate((ToyTask(start=0, target=3), ToyTask(start=5, target=1))):
+            case = f"toy_run_task(state, {task}) as task {n + 1} of 2"
+            theta_before = _flat(mine.meta_theta.parameters())
+            want = solution.toy_run_task(ref, task)
+            got = g.call(mine, task, copy_inputs=False)
+            g.true(isinstance(got, dict) and "success_rate" in got, case,
+                   f"expected a dict with 'success_rate' (and 'step_norm'), got {describe(got)}")
+            theta, theta_ref = _flat(mine.meta_theta.parameters()), _flat(ref.meta_theta.parameters())
+            tilde = _flat(mine.policy.theta.parameters())
+            if torch.equal(theta, theta_before):
+                g.fail(f"{case} — state.meta_theta did not move: line 19's Reptile step is missing "
+                       "(reptile_step(meta θ, θ̃, state.meta_optimizer))")
+            phi_ok = torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
+                                    atol=1e-6)
+            if not torch.allclose(theta, theta_ref, atol=1e-6):
+                if torch.allclose(theta, tilde) and not torch.allclose(theta_before, tilde):
+                    g.fail(f"{case} — θ now equals θ̃: that is β = 1 (θ ← θ̃); Reptile moves θ by β of the way, "
+                           "with state.meta_optimizer")
+                where = ("φ matches the reference, so look at the joint period's θ̃ updates and the Reptile step"
+                         if phi_ok else
+                         "φ differs too: re-initialise φ with policy.reset_master(state.gen) and load θ into "
+                         "policy.theta before anything else, then check the warm-up (φ only, policy.train_shared = "
+                         "False) and the joint period (φ and θ̃), their learning rates and gradient clipping")
+                g.fail(f"{case} — θ after the task differs from the reference "
+                       f"(|Δ| = {float((theta - theta_ref).abs().max()):.3g}); {where}")
+            g.true(phi_ok, case, "θ matches but φ does not: φ's optimizer is Adam (make_adam) at config.master_lr, "
+                   "kept from the warm-up through the joint period")
+            g.close(float(got["success_rate"]), want["success_rate"], case + ": success_rate (over every episode "
+                    "that ended in the W + J rollouts)")
     return g.result()

@@ -33,3 +33,25 @@ def option_return(reward, decision, done):
         running = torch.where(ends_after_t, reward[t], reward[t] + running)
         out[t] = torch.where(decision[t], running, torch.zeros_like(running))
     return out
+
+
+def option_advantage(reward, value, done, decision, bootstrap_value, gamma):
+    """reward, value: (T, B) float; done, decision: (T, B) bool; bootstrap_value: (B,).
+    Returns (T, B): A_k = R_k + γ^{L_k} V(s_{t_k + L_k}) − V(s_{t_k}) at decision steps, 0 elsewhere."""
+    T = reward.shape[0]
+    value = value.detach()
+    adv = torch.zeros_like(reward)
+    ret = torch.zeros_like(bootstrap_value)  # Σ_i γ^i r_{t+i} from t to the option's last step
+    disc = torch.ones_like(bootstrap_value)  # γ^(steps from t to just after the option's last step)
+    ended = torch.zeros_like(done[0])  # the option's last step ended the episode: nothing to bootstrap
+    next_v = bootstrap_value.clone()  # V of the state just after the option's last step
+    for t in reversed(range(T)):
+        last = done[t] | (decision[t + 1] if t + 1 < T else torch.ones_like(done[t]))
+        if t + 1 < T:
+            next_v = torch.where(last, value[t + 1], next_v)
+        ret = torch.where(last, reward[t], reward[t] + gamma * ret)
+        disc = torch.where(last, torch.full_like(disc, gamma), gamma * disc)
+        ended = torch.where(last, done[t], ended)
+        a = ret + torch.where(ended, torch.zeros_like(disc), disc) * next_v - value[t]
+        adv[t] = torch.where(decision[t], a, torch.zeros_like(a))
+    return adv

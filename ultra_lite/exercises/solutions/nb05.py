@@ -27,3 +27,15 @@ def adapt_copy(model, x, y, steps, lr):
         ((model(x) - y) ** 2).mean().backward()
         opt.step()
     return model
+
+
+def fomaml_gradient(model, x_train, y_train, x_test, y_test, steps, lr):
+    """Returns a list of tensors, one per parameter of model: the first-order MAML meta-gradient."""
+    adapted = copy.deepcopy(model)
+    opt = torch.optim.SGD(adapted.parameters(), lr=lr)
+    for _ in range(steps):
+        opt.zero_grad()
+        ((adapted(x_train) - y_train) ** 2).mean().backward()
+        opt.step()
+    loss = ((adapted(x_test) - y_test) ** 2).mean()  # the test loss, at the adapted parameters θ̃
+    return [g.detach() for g in torch.autograd.grad(loss, list(adapted.parameters()))]
