@@ -40,10 +40,25 @@ from ultra_lite.exercises.nb06 import (
     check_generator_returns,
     check_toy_run_task,
 )
-from ultra_lite.exercises.nb07 import check_nearest_targets, check_select_best, check_transfer_parameters
-from ultra_lite.exercises.nb08 import check_mean_ci95, check_ranking, check_relative_gain_percent
-from ultra_lite.exercises.nb09 import check_paired_difference, check_removal_costs
-from ultra_lite.exercises.nb10 import check_action_distribution, check_consistency, check_jensen_shannon
+from ultra_lite.exercises.nb07 import (
+    check_nearest_targets,
+    check_select_best,
+    check_toy_transfer,
+    check_transfer_parameters,
+)
+from ultra_lite.exercises.nb08 import (
+    check_mean_ci95,
+    check_ranking,
+    check_relative_gain_percent,
+    check_welch_t,
+)
+from ultra_lite.exercises.nb09 import check_paired_difference, check_removal_costs, check_sign_flip_p
+from ultra_lite.exercises.nb10 import (
+    check_action_distribution,
+    check_consistency,
+    check_jensen_shannon,
+    check_run_subpolicy,
+)
 from ultra_lite.exercises.nb11 import check_path_length_m, check_record_from_actions
 
 __all__ = [
@@ -86,8 +101,12 @@ __all__ = [
     "check_reptile_update",
     "check_route",
     "check_run_random_episodes",
+    "check_run_subpolicy",
     "check_select_best",
+    "check_sign_flip_p",
     "check_spl_percent",
     "check_toy_run_task",
+    "check_toy_transfer",
     "check_transfer_parameters",
+    "check_welch_t",
 ]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.grading import CheckResult, Grader, describe
 from ultra_lite.exercises.solutions import nb07 as solution
 
 
@@ -66,4 +66,41 @@ def check_select_best(select_best) -> CheckResult:
                 got = g.call(history, metric)
                 want = solution.select_best(history, metric)
                 g.equal(got, want, f"select_best({name} history, {metric!r})")
+    return g.result()
+
+
+def check_toy_transfer(toy_transfer) -> CheckResult:
+    """Meta-testing in miniature on the toy corridor, against the reference from the same seed: θ
+    untouched, the master's goal a word vector, φ after training and the success rate."""
+    import torch
+
+    from ultra_lite.algos.toy import ToyTask
+    from ultra_lite.algos.transfer import train_master
+    from ultra_lite.exercises.nb06 import _flat, toy_state
+
+    g = Grader("check_toy_transfer", toy_transfer, forbid=(train_master, solution.toy_transfer))
+    with g:
+        for seed, task, updates in ((0, ToyTask(start=0, target=4), 6), (1, ToyTask(start=5, target=2), 4)):
+            case = f"toy_transfer(toy_state({seed}), {task}, updates={updates})"
+            ref, mine = toy_state(seed), toy_state(seed)
+            for st in (ref, mine):  # a meta-trained θ: the meta parameters differ from the working copy's
+                with torch.no_grad():
+                    for p in st.meta_theta.parameters():
+                        p.mul_(1.1)
+            meta_before = _flat(mine.meta_theta.parameters())
+            want = solution.toy_transfer(ref, task, updates)
+            got = g.call(mine, task, updates, copy_inputs=False)
+            g.true(isinstance(got, (int, float)) and not isinstance(got, bool), case,
+                   f"expected the success rate (a float), got {describe(got)}")
+            g.true(torch.equal(_flat(mine.policy.theta.parameters()), meta_before), case,
+                   "policy.theta is not the meta-trained θ, unchanged: load state.meta_theta into it, then keep it "
+                   "frozen (policy.train_shared = False, and only the master's parameters in the optimizer)")
+            g.true(getattr(mine.policy, "goal", None) == "vector", case,
+                   "the master's goal is not a word vector: policy.reset_master(state.gen, goal='vector', "
+                   "goal_dim=state.env.length)")
+            g.true(torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
+                                  atol=1e-6), case,
+                   "φ after training differs from the reference: reset the master first (from state.gen), then "
+                   "Adam (make_adam) at config.master_lr, gradients clipped over the master's parameters")
+            g.close(float(got), want, case + ": the success rate")
     return g.result()

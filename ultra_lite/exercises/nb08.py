@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.grading import CheckResult, Grader, describe
 from ultra_lite.exercises.solutions import nb08 as solution
 
 
@@ -50,4 +50,28 @@ def check_ranking(ranking) -> CheckResult:
                 got = g.call(dict(table), metric)
                 g.equal(list(got) if isinstance(got, (list, tuple)) else got, solution.ranking(table, metric),
                         f"ranking({name}, {metric!r})")
+    return g.result()
+
+
+def check_welch_t(welch_t) -> CheckResult:
+    """Made-up seeds of equal and unequal sizes and spreads; the pooled-variance slip is named."""
+    g = Grader("check_welch_t", welch_t, forbid=(solution.welch_t,))
+    with g:
+        for name, a, b in (("three seeds each", [11.47, 10.2, 12.9], [7.48, 8.1, 6.9]),
+                           ("unequal spreads", [20.0, 20.5, 19.5, 21.0], [15.0, 25.0, 10.0]),
+                           ("b above a", [1.0, 2.0], [3.0, 5.0, 4.0, 6.0]),
+                           ("ten and three", [float(v) for v in range(10)], [2.0, 9.0, 4.0])):
+            case = f"welch_t({name})"
+            got = g.call(list(a), list(b))
+            g.true(isinstance(got, (tuple, list)) and len(got) == 2, case, f"expected (t, dof), got {describe(got)}")
+            t, dof = solution.welch_t(a, b)
+            na, nb = len(a), len(b)
+            ma, mb = sum(a) / na, sum(b) / nb
+            pooled = (sum((x - ma) ** 2 for x in a) + sum((x - mb) ** 2 for x in b)) / (na + nb - 2)
+            t_pooled = (ma - mb) / math.sqrt(pooled * (1 / na + 1 / nb))
+            if na != nb and abs(float(got[0]) - t_pooled) < 1e-6 and abs(t_pooled - t) > 1e-6:
+                g.fail(f"{case} — {float(got[0]):.6g} is Student's t with a pooled variance; Welch's divides each "
+                       "sample's variance by its own size: (m_a − m_b) / sqrt(s_a²/n_a + s_b²/n_b)")
+            g.close(got[0], t, case + ": t", rtol=1e-6)
+            g.close(got[1], dof, case + ": the degrees of freedom (Welch–Satterthwaite)", rtol=1e-6)
     return g.result()

@@ -45,3 +45,21 @@ def check_paired_difference(paired_difference) -> CheckResult:
             else:
                 g.close(got[1], want[1], case + ": the half-width", rtol=1e-4)
     return g.result()
+
+
+def check_sign_flip_p(sign_flip_p) -> CheckResult:
+    """Differences of 1 to 8 seeds, all positive, mixed, zero, against the exact enumeration."""
+    cases = [("three positive seeds", [1.2, 0.8, 2.0]), ("one seed", [3.0]), ("mixed signs", [1.0, -0.5, 2.0, -0.1]),
+             ("all zero", [0.0, 0.0, 0.0]), ("five seeds", [0.3, 0.9, 1.1, 0.4, 0.7]),
+             ("eight seeds, one negative", [2.0, 1.5, 1.8, 2.2, -0.4, 1.9, 2.1, 1.7])]
+    g = Grader("check_sign_flip_p", sign_flip_p, forbid=(solution.sign_flip_p,))
+    with g:
+        for name, diffs in cases:
+            case = f"sign_flip_p({name}: {diffs})"
+            got = g.call(list(diffs))
+            want = solution.sign_flip_p(diffs)
+            if isinstance(got, (int, float)) and abs(float(got) - want / 2) < 1e-9 and want < 1:
+                g.fail(f"{case} — {float(got):.6g} is the one-sided p-value; count the sign patterns whose mean is at "
+                       "least as far from 0 as the observed one, on either side")
+            g.close(got, want, case)
+    return g.result()

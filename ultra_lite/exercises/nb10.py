@@ -67,3 +67,24 @@ def check_consistency(consistency) -> CheckResult:
             else:
                 g.close(got, want, f"consistency({name})", atol=1e-7)
     return g.result()
+
+
+def check_run_subpolicy(run_subpolicy) -> CheckResult:
+    """Every sub-policy of a random θ in two scenes, against ``subpolicy_records``' actions."""
+    import torch
+
+    from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.viz.rollouts import subpolicy_records
+
+    policy = HierarchicalPolicy(num_options=4, generator=torch.Generator().manual_seed(0))
+    scenes = ["kitchen_00", "bathroom_02"]
+    g = Grader("check_run_subpolicy", run_subpolicy, forbid=(subpolicy_records, solution.run_subpolicy))
+    with g:
+        want = subpolicy_records(policy, scenes, steps=8)
+        for scene in scenes:
+            for k in range(4):
+                case = f"run_subpolicy(policy, k={k}, scene={scene!r}, steps=8)"
+                got = g.call(policy, k, scene, 8, copy_inputs=False)
+                got = [int(a) for a in got] if isinstance(got, (list, tuple)) else got
+                g.equal(got, want[(k, scene)]["actions"], case)
+    return g.result()

@@ -27,3 +27,27 @@ def select_best(history, metric):
         if best is None or record[f"val/{metric}"] > best[f"val/{metric}"]:
             best = record
     return best
+
+
+def toy_transfer(state, task, updates):
+    """state: toy_state(seed) (notebook 6); task: a ToyTask; updates: int. Returns the success rate."""
+    import torch
+
+    from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam
+
+    cfg, policy, env = state.config, state.policy, state.env
+    env.set_task(task)
+    policy.theta.load_state_dict(state.meta_theta.state_dict())  # the meta-trained θ ...
+    policy.reset_master(state.gen, goal="vector", goal_dim=env.length)  # ... and a new master, word-vector goal
+    policy.train_shared = False  # θ frozen: no gradient, not in the optimizer
+    opt = make_adam(policy.master_parameters(), lr=cfg.master_lr)
+    runner, episodes = Runner.start(env, policy), Episodes()
+    for _ in range(updates):
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, state.gen)
+        loss, _ = a2c_loss(rollout, cfg.a2c, policy.num_options)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.master_parameters(), cfg.a2c.max_grad_norm)
+        opt.step()
+        episodes.extend(rollout.episodes)
+    return episodes.success_rate()

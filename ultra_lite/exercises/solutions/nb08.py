@@ -28,3 +28,16 @@ def ranking(table, metric):
     """table: dict name -> [success_all, spl_all, success_l5, spl_l5]. Returns a list of names."""
     k = METRICS.index(metric)
     return sorted(table, key=lambda name: -table[name][k])
+
+
+def welch_t(a, b):
+    """a, b: lists of floats (at least two each). Returns (t, dof): Welch's t statistic and its
+    Welch–Satterthwaite degrees of freedom."""
+    na, nb = len(a), len(b)
+    ma, mb = sum(a) / na, sum(b) / nb
+    va = sum((x - ma) ** 2 for x in a) / (na - 1)
+    vb = sum((x - mb) ** 2 for x in b) / (nb - 1)
+    se2 = va / na + vb / nb
+    t = (ma - mb) / math.sqrt(se2)
+    dof = se2 ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
+    return t, dof

@@ -16,3 +16,16 @@ def paired_difference(a, b):
     """a, b: dict seed -> float. Returns (mean, half_width) of the paired differences."""
     seeds = sorted(set(a) & set(b))
     return mean_ci([a[s] - b[s] for s in seeds])
+
+
+def sign_flip_p(differences):
+    """differences: paired differences (a list of floats). Returns the exact two-sided p-value."""
+    import itertools
+
+    n = len(differences)
+    observed = abs(sum(differences)) / n
+    hits = 0
+    for signs in itertools.product((1, -1), repeat=n):
+        if abs(sum(s * d for s, d in zip(signs, differences))) / n >= observed - 1e-12:
+            hits += 1
+    return hits / 2 ** n

@@ -30,3 +30,25 @@ def consistency(distributions):
     if not pairs:
         return float("nan")
     return 1.0 - float(np.mean([jensen_shannon(distributions[a], distributions[b]) for a, b in pairs]))
+
+
+def run_subpolicy(policy, k, scene, steps):
+    """policy: a HierarchicalPolicy; k: a sub-policy; scene: a scene id. Returns the list of actions."""
+    import torch
+
+    from ultra_lite.agents.core import MOVE_ACTIONS
+    from ultra_lite.envs.runtime import SceneTable, get_runtime
+    from ultra_lite.viz.rollouts import central_start
+
+    graph = get_runtime(scene).graph
+    table = SceneTable([scene], observation="features")
+    encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
+    idx, actions = central_start(graph), []
+    with torch.no_grad():
+        for _ in range(steps):
+            x = encoder.encode(table.observe(np.array([idx]))[encoder.obs_key])  # the frozen features of the view
+            move = int(subs(x)[0, k].argmax())  # sub-policy k's most probable move
+            a = int(MOVE_ACTIONS[move])
+            actions.append(a)
+            idx = int(graph.next_pose[idx, a])
+    return actions
