@@ -233,6 +233,14 @@ for cat, s in summarize_by(random_records, "category").items():
 # `(P,)` integer array with −1 for unreachable poses. Use a queue (`collections.deque`) or
 # frontier arrays; do not call the graph's methods. *Judged against `graph.bfs_from` from
 # several starts in two scenes.*
+#
+# <details><summary>Hint</summary>
+#
+# Start with `dist = np.full(len(next_pose), -1)`, `dist[start] = 0` and a queue holding `start`.
+# Pop a pose `u`; every `w` in `next_pose[u]` with `dist[w] < 0` gets `dist[u] + 1` and joins the
+# queue. (A collision leaves the pose where it is: `w == u`, already visited.)
+#
+# </details>
 
 # %% tags=["exercise"]
 def bfs_distances(next_pose, start):
@@ -249,8 +257,16 @@ check_bfs_distances(bfs_distances)
 # %% [markdown]
 # **2.2 SPL.** Write `spl_percent(records)`: the SPL in percent of a list of episode records, each a
 # dict with `success` (bool), `L` (the shortest path, in poses) and `steps` (the actions taken,
-# Done included). *Judged against `summarize(records)["spl_all"]` on hand-made and random
-# records, including detours and failures.*
+# Done included), computed from the formula (a check refuses an answer that calls `summarize` or
+# `spl_term`). *Judged against `summarize(records)["spl_all"]` on hand-made and random records,
+# including detours and failures.*
+#
+# <details><summary>Hint</summary>
+#
+# Each record contributes `S · L / max(steps, L)` (0 for a failure); SPL is their mean, times 100.
+# `max(steps, L)` keeps a lucky path shorter than L at 1.
+#
+# </details>
 
 # %% tags=["exercise"]
 def spl_percent(records):
@@ -269,6 +285,13 @@ check_spl_percent(spl_percent)
 # episode starting at pose `start` (a tuple `(x, y, heading, horizon)`) with target class
 # `target`, by SAVN's convention (`success_mask(graph.scene.id, target)` gives the success poses).
 # *Judged against the L frozen in the fixed validation episodes.*
+#
+# <details><summary>Hint</summary>
+#
+# `graph.distance_to(success_mask(graph.scene.id, target))` gives every pose's number of actions to
+# the nearest success pose; index it with `graph.index(start)`. L counts poses, so add one.
+#
+# </details>
 
 # %% tags=["exercise"]
 def episode_L(graph, start, target):

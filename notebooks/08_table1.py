@@ -31,10 +31,6 @@
 # %matplotlib inline
 import math  # noqa: F401 - for the exercises
 import tempfile
-import warnings
-
-warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
-
 import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
@@ -80,6 +76,23 @@ for key in methods_for("table1"):
     spec = get_method(key)
     print(f"{key:<10} {spec.name:<26} pre-train: {spec.pretrain:<6} meta-test: {spec.transfer:<8} {spec.description}")
 print("\nFairness:", FAIRNESS)
+
+# %% [markdown]
+# **How each baseline is meta-tested** is a choice the paper leaves open for DIAYN and Curiosity:
+# it says that ULTRA's sub-policies are fixed and a new master is trained, and that the pre-training
+# baselines of Table 2 are fine-tuned, but not what was done with DIAYN's and Curiosity's
+# pre-trained parameters. The kit has to pick one, and the pick changes what the comparison means:
+# with θ frozen, a method is judged by the features it pre-trained; fine-tuned, by how good a
+# starting point they are. The registry's `meta-test` column above is the kit's answer, spelled out
+# here:
+
+# %%
+TREATMENT = {"frozen": "θ frozen under a new master (as ULTRA's transfer)",
+             "finetune": "fine-tuned: a new master, and θ trained with it",
+             "scratch": "everything trained from a random initialisation", "none": "no training"}
+display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get_method(k).pretrain}`; at meta-test, "
+                            f"{TREATMENT.get(get_method(k).transfer, get_method(k).transfer)}."
+                            for k in methods_for("table1"))))
 
 # %% [markdown]
 # ## The committed reference results
@@ -183,6 +196,13 @@ plot_learning_curves(curves)
 # **8.1 Relative gain.** Write `relative_gain_percent(ours, base)`: $100\,(\text{ours} -
 # \text{base}) / \text{base}$ (base is never 0 here). *Judged on the paper's SPL numbers (the
 # "53.34%") and others.*
+#
+# <details><summary>Hint</summary>
+#
+# The formula, nothing more: `100 * (ours - base) / base`. The paper's "53.34%" is
+# ULTRA's SPL 11.47 against A3C's 7.48.
+#
+# </details>
 
 # %% tags=["exercise"]
 def relative_gain_percent(ours, base):
@@ -202,6 +222,13 @@ check_relative_gain_percent(relative_gain_percent)
 # standard deviation (ddof = 1); for a single value the half-width is `nan`. Use
 # `ultra_lite.experiments.stats.t975(dof)` for the t quantile. Return `(mean, half_width)`.
 # *Judged against `experiments.stats.mean_ci` on 1, 2, 3 and 10 values.*
+#
+# <details><summary>Hint</summary>
+#
+# `mean = sum(values) / n`; the sample standard deviation divides by `n - 1`; the half-width is
+# `t975(n - 1) * sd / math.sqrt(n)`. Return `(mean, float("nan"))` when `n < 2`.
+#
+# </details>
 
 # %% tags=["exercise"]
 def mean_ci95(values):
@@ -221,6 +248,13 @@ check_mean_ci95(mean_ci95)
 # **8.3 The ordering.** Write `ranking(table, metric)`: the method names of `table` (a dict name →
 # list of the four metrics in `METRICS` order, like `paper_rows("table1")`) sorted by `metric`
 # (one of `METRICS`), best first. *Judged on the paper's tables and on made-up ones.*
+#
+# <details><summary>Hint</summary>
+#
+# `k = METRICS.index(metric)`, then `sorted(table, key=lambda name: -table[name][k])` (Python's sort
+# is stable: ties keep the table's order).
+#
+# </details>
 
 # %% tags=["exercise"]
 def ranking(table, metric):
@@ -233,3 +267,49 @@ def ranking(table, metric):
 from ultra_lite.exercises import check_ranking
 
 check_ranking(ranking)
+
+# %% [markdown]
+# **8.4 Is a gap more than seed noise?** Beside the confidence interval, the usual test between two
+# methods' seeds is **Welch's t-test**, which does not assume the two have the same spread. Write
+# `welch_t(a, b)` for two lists of per-seed values (at least two each): the statistic
+# $t = (\bar a - \bar b) / \sqrt{s_a^2/n_a + s_b^2/n_b}$ ($s^2$ the sample variances, ddof = 1) and its
+# Welch–Satterthwaite degrees of freedom
+# $\nu = (s_a^2/n_a + s_b^2/n_b)^2 / \big[(s_a^2/n_a)^2/(n_a - 1) + (s_b^2/n_b)^2/(n_b - 1)\big]$. Return
+# `(t, dof)`. *Judged on made-up seeds of equal and unequal sizes and spreads; Student's pooled
+# variance is told apart.* Then apply it to ULTRA against A3C in the committed results (below): with
+# three seeds a side, how large must |t| be for p < 0.05 (`t975(dof)` is the two-sided 5% threshold)?
+#
+# <details><summary>Hint</summary>
+#
+# Compute each sample's mean and variance (`sum((x - m) ** 2) / (n - 1)`), then `se2 = va / na + vb / nb`;
+# `t = (ma - mb) / math.sqrt(se2)` and `dof = se2 ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))`.
+#
+# </details>
+
+# %% tags=["exercise"]
+def welch_t(a, b):
+    """a, b: lists of floats (at least two each). Returns (t, dof): Welch's t statistic and its
+    Welch–Satterthwaite degrees of freedom."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_welch_t
+
+check_welch_t(welch_t)
+
+# %%
+from ultra_lite.experiments.runner import load_results, reference_results_dir  # noqa: E402
+from ultra_lite.experiments.stats import t975  # noqa: E402
+
+done = (reference_results_dir() / "jobs").is_dir()
+per_seed = {}
+for r in load_results(reference_results_dir()) if done else []:
+    per_seed.setdefault(r["method"], []).append(r["metrics"]["spl_all"])
+if check_welch_t(welch_t) and len(per_seed.get("ULTRA", [])) > 1 and len(per_seed.get("A3C (learn from scratch)", [])) > 1:
+    t, dof = welch_t(per_seed["ULTRA"], per_seed["A3C (learn from scratch)"])
+    print(f"SPL (all), ULTRA against A3C in the committed results: t = {t:+.2f} on {dof:.1f} dof; "
+          f"|t| must exceed {t975(dof):.2f} for p < 0.05")
+else:
+    print("Needs 8.4 solved and committed results with two or more seeds of ULTRA and A3C.")

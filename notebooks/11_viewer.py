@@ -130,6 +130,13 @@ print("stopped:", handle.url)
 # is) and return `{"poses": [...], "actions": [...]}` with the public poses
 # (`graph.pose_tuple(idx)`), the start included, one more pose than actions. *Judged on walks in two
 # scenes, collisions included.*
+#
+# <details><summary>Hint</summary>
+#
+# Keep a pose index `idx = start`; the poses list starts with `graph.pose_tuple(idx)`; for each
+# action, `idx = graph.next_pose[idx, a]` and append its pose tuple. Return the actions as ints.
+#
+# </details>
 
 # %% tags=["exercise"]
 def record_from_actions(graph, start, actions):
@@ -147,6 +154,13 @@ check_record_from_actions(record_from_actions)
 # **11.2 Metres travelled.** Write `path_length_m(record)`: the distance the agent's position moved
 # over an episode record, the sum of the straight-line distances between consecutive poses'
 # `(x, y)` (rotations and looks add nothing). *Judged on the records above and on made-up ones.*
+#
+# <details><summary>Hint</summary>
+#
+# Sum `math.hypot(x1 - x0, y1 - y0)` over consecutive poses (`zip(poses, poses[1:])`); a record
+# with one pose travelled 0 m.
+#
+# </details>
 
 # %% tags=["exercise"]
 def path_length_m(record):

@@ -41,6 +41,8 @@ COURSE = (
 SOURCES = nbtools.student_sources()
 CI_SECONDS_PER_NOTEBOOK = 90
 """A notebook slower than this under the CI budget breaks the suite's time budget."""
+MAX_CELL_LINES = 25
+"""A code cell longer than this is split (a reader follows a cell at a glance)."""
 
 
 def _ids(paths):
@@ -86,6 +88,20 @@ def test_notebook_shape(src):
         later = [c for c in nb.cells[i + 1:] if c.cell_type == "code"]
         assert later and f"check_{name}({name})" in later[0].source, \
             f"the cell after the exercise {name} must call check_{name}({name})"
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=_ids(SOURCES))
+def test_every_exercise_has_a_collapsible_hint_and_short_cells(src):
+    nb = nbtools.read_source(src)
+    previous = 0
+    for i, name, _ in nbtools.exercise_cells(nb):
+        between = [c for c in nb.cells[previous:i] if c.cell_type == "markdown"]
+        assert any("<details><summary>Hint</summary>" in c.source and "</details>" in c.source for c in between), \
+            f"exercise {name} has no <details><summary>Hint</summary> block in a markdown cell before it"
+        previous = i + 1
+    long = [(i, len(c.source.splitlines())) for i, c in enumerate(nb.cells)
+            if c.cell_type == "code" and len(c.source.splitlines()) > MAX_CELL_LINES]
+    assert not long, f"code cells longer than {MAX_CELL_LINES} lines (cell, lines): {long}; split them"
 
 
 def _execute(path: Path, tmp_path: Path, only_exercises: bool = False) -> float:

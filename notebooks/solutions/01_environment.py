@@ -270,13 +270,23 @@ print(f"{steps / (time.perf_counter() - t0):,.0f} single-env steps/s (features c
 # ## Exercises
 #
 # Each exercise is a function to fill in, followed by a check that compares your answer with the
-# reference solution and tells you what it expected and what came back.
+# reference solution and tells you what it expected and what came back. Write the computation
+# yourself: a check refuses an answer that calls the function it is compared with (it says which).
+# Each exercise has a hint: click **Hint** to open it.
 #
 # **1.1 The lattice kinematics.** Write `apply_action(pose, action)`: the `LatticePose` an action
 # leads to *ignoring collisions*. MoveAhead adds `HEADING_STEPS[h]` to `(i, j)`; RotateLeft adds 1
 # to `h` (mod 8), RotateRight subtracts 1; LookUp subtracts 1 from `v`, LookDown adds 1, both
 # saturating at 0 and 2; Done changes nothing. *Judged on every action from a set of poses,
 # including the wrap-around and saturation cases.*
+#
+# <details><summary>Hint</summary>
+#
+# Unpack `i, j, h, v = pose` and branch on `Action(action)`. For MoveAhead, `di, dj = HEADING_STEPS[h]`.
+# Rotations wrap with `% 8`; the looks clamp with `max(v - 1, 0)` and `min(v + 1, 2)`. Return
+# `LatticePose(i, j, h, v)` with the new values.
+#
+# </details>
 
 # %%
 from ultra_lite.world.lattice import HEADING_STEPS, LatticePose
@@ -312,6 +322,13 @@ check_apply_action(apply_action)
 # grid cell `(i, j)` of position `k`. Write `pose_from_index(positions, index)` returning the
 # public pose `(x, y, heading, horizon)` in metres and degrees, without calling the graph.
 # *Judged against `graph.pose_tuple` on poses of two scenes.*
+#
+# <details><summary>Hint</summary>
+#
+# `k, rest = divmod(index, 24)` gives the position and the rest; `h, v = divmod(rest, 3)` the heading
+# and horizon indices. Then `x = i * 0.25`, `heading = 45 * h`, `horizon = (-30, 0, 30)[v]`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def pose_from_index(positions, index):
@@ -335,6 +352,14 @@ check_pose_from_index(pose_from_index)
 # `{"return": float, "steps": int, "success": bool, "truncated": bool}` (`success` is
 # `info.get("success", False)` at the last step). *Judged on an object-goal env against the
 # reference loop with the same seed.*
+#
+# <details><summary>Hint</summary>
+#
+# Two loops: one over episodes, one over steps until `terminated or truncated`. Seed the action space
+# once, before the first episode; pass `seed=seed` to the first `reset` only. Accumulate the reward
+# as a float.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def run_random_episodes(env, num_episodes, seed):

@@ -58,7 +58,7 @@ from ultra_lite.runs import MetaTrainConfig
 from ultra_lite.viz.figures import draw_scene
 from ultra_lite.world import GRID
 
-setup_torch()  # one torch thread, flushed denormals (DESIGN.md: both matter on this CPU)
+setup_torch()  # one torch thread, flushed denormals (docs/design.md: both matter on this CPU)
 BUDGET = budget()
 BUDGET
 
@@ -196,7 +196,7 @@ print(f"after 3 updates:    KL per state {kl.numpy().round(4)}  (|Π| = {len(his
 # In ULTRA, $r$ comes from the meta-learner actually training on each task (notebook 6). To see the
 # generator's side alone, we replace the meta-learner by the soft-edged success curve above with a
 # fixed reach of 6 actions, and train $\pi^G_\mu$ with `generator_update` (REINFORCE with a learned
-# baseline on Eq. 3, exactly as Algorithm 1 does, line 22) under different weights.
+# baseline on Eq. 3, exactly as Algorithm 1 does, line 20) under different weights.
 
 # %%
 UPDATES = BUDGET.pick(default=150, ci=6)
@@ -213,8 +213,8 @@ def train_generator(k=1.0, lam=0.02, eta=0.05, reach=6.0, updates=UPDATES, seed=
         walk = generator_rollout(mu, runtime, s0, gen)  # Algorithm 1, line 5
         r = float(success_curve(walk.distance, reach))  # stand-in for the meta-learner's success rate
         kl = diversity_kl(mu, history, walk.images, walk.step_frac)  # Eq. 2 over τ and Π
-        generator_update(mu, opt, walk, kl, r, k, lam, eta)  # Eq. 3 + REINFORCE (line 22)
-        history.append(mu)  # lines 23-26
+        generator_update(mu, opt, walk, kl, r, k, lam, eta)  # Eq. 3 + REINFORCE (line 20)
+        history.append(mu)  # lines 21-24
         log["steps"].append(walk.num_steps)
         log["distance"].append(walk.distance)
         log["target"].append(tuple(graph.poses[walk.pose_indices[-1], :2]))
@@ -222,6 +222,7 @@ def train_generator(k=1.0, lam=0.02, eta=0.05, reach=6.0, updates=UPDATES, seed=
     return log
 
 
+# %%
 def smooth(x, w=15):
     x = np.asarray(x, dtype=float)
     return np.array([x[max(0, t - w + 1):t + 1].mean() for t in range(len(x))])
@@ -298,7 +299,15 @@ fig.tight_layout()
 # ## Exercises
 #
 # **3.1 Eq. 3.** Write `eq3_reward(success_rate, num_steps, kl, k, lam, eta)` returning $R_G$ as a
-# float. *Judged against `generator_reward(...).total` on a grid of values.*
+# float, computing it yourself (a check refuses an answer that calls the function it is compared
+# with, here `generator_reward`). *Judged against `generator_reward(...).total` on a grid of values.*
+#
+# <details><summary>Hint</summary>
+#
+# One line: `k * (1 - success_rate) - lam * num_steps + eta * kl`, returned as a `float`. The three
+# terms are those of the table printed in "Eq. 3, term by term".
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def eq3_reward(success_rate, num_steps, kl, k, lam, eta):
@@ -319,6 +328,15 @@ check_eq3_reward(eq3_reward)
 # the expectation is under the *old* policy π'. (`torch.log_softmax` helps; do not call
 # `categorical_kl`.) *Judged on random logits, identical policies (0) and a case where the two
 # directions of the KL differ.*
+#
+# <details><summary>Hint</summary>
+#
+# With `log_pi = torch.log_softmax(current_logits, -1)` and, for each old policy,
+# `log_old = torch.log_softmax(old, -1)`: KL(π'‖π) at a state is `Σ_a π'(a) (log π'(a) − log π(a))`,
+# that is `(log_old.exp() * (log_old - log_pi)).sum(-1)`. Sum it over the T states and over Π (an
+# empty Π gives 0), and return a `float`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def diversity_term(current_logits, previous_logits):
@@ -342,6 +360,13 @@ check_diversity_term(diversity_term)
 # `preferred_distance(r, k, lam)`: the d that maximises $k(1 - r[d]) - \lambda d$ (the smallest
 # such d on ties). *Judged on success curves of several shapes, including a learner that solves
 # everything and one that solves nothing.*
+#
+# <details><summary>Hint</summary>
+#
+# Build the array `k * (1 - r) - lam * d` with `d = np.arange(len(r))`. `np.argmax` returns the
+# *first* maximum, which is the tie rule asked for. Return an `int`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def preferred_distance(r, k, lam):
@@ -355,3 +380,129 @@ def preferred_distance(r, k, lam):
 from ultra_lite.exercises import check_preferred_distance
 
 check_preferred_distance(preferred_distance)
+
+# %% [markdown]
+# **3.4 The generator's REINFORCE loss.** `generator_update` turns a walk into one scalar loss and
+# takes one Adam step on it. Write that loss, `generator_loss(logp, value, entropy, returns,
+# entropy_coef, value_coef)`: `returns` are the walk's T returns-to-go $G_t$ (exercise 6.2 computes
+# them), `value` the baseline $V(s_t)$ at its T states, `logp` and `entropy` the log-probability and
+# entropy of the m ≤ T actions chosen (a walk stopped by the cap chose nothing at its last state):
+#
+# $$\mathcal{L} = \frac{1}{T}\Big[-\sum_{t<m} \log\pi(a_t|s_t)\,\big(G_t - V(s_t)\big)
+# + c_V\,\tfrac12\sum_{t<T}\big(G_t - V(s_t)\big)^2 - c_H \sum_{t<m} H_t\Big]$$
+#
+# The advantage $G_t - V(s_t)$ in the first term must *not* send gradient into the baseline. Return
+# a scalar tensor. *Judged on the loss's value and on its gradients with respect to `logp`, `value`
+# and `entropy` on made-up walks, then on a real walk: the gradients your loss sends to π_μ^G's
+# parameters must be `generator_update`'s.*
+#
+# <details><summary>Hint</summary>
+#
+# `T, m = value.shape[0], logp.shape[0]` and `adv = (returns - value.detach())[:m]`. The policy term
+# is `-(logp * adv).sum()`, the value term `0.5 * ((returns - value) ** 2).sum()` (there `value` keeps
+# its gradient: that is what trains the baseline). The right loss value with a wrong gradient for the
+# baseline means a missing `.detach()`.
+#
+# </details>
+
+# %% tags=["exercise", "solution"]
+def generator_loss(logp, value, entropy, returns, entropy_coef, value_coef):
+    """logp, entropy: (m,) tensors; value, returns: (T,) tensors (m <= T). Returns a scalar tensor."""
+    T, m = value.shape[0], logp.shape[0]
+    advantage = (returns - value.detach())[:m]  # the baseline is not trained by the policy term
+    loss_policy = -(logp * advantage).sum()
+    loss_value = 0.5 * ((returns - value) ** 2).sum()
+    return (loss_policy + value_coef * loss_value - entropy_coef * entropy.sum()) / T
+
+
+# %%
+from ultra_lite.exercises import check_generator_loss
+
+check_generator_loss(generator_loss)
+
+# %% [markdown]
+# **3.5 An open experiment: a learner that improves.** The sweeps above faced a learner of fixed
+# reach 6, so the best task never moved and no curriculum could appear. Give the simulated learner
+# a reach that *grows* as it trains: write `learner_reach(task)`, its reach (in actions) after
+# `task` tasks. The schedule is yours to choose; the check asks only that it be a number at every
+# task of the 150-task run, never fall, start weak (1 to 6 actions), grow by at least 5 actions,
+# and stay within the generator's 30-step cap. The cell after the check trains a generator against
+# your learner and against one frozen at its starting reach, at two seeds, and plots the task
+# distance (about a minute).
+#
+# <details><summary>Hint</summary>
+#
+# A straight line that saturates is enough, e.g. `min(2 + 0.1 * task, 20)`. Try a faster and a
+# slower one too, and watch what the generator does when the learner outruns it.
+#
+# </details>
+
+# %% tags=["exercise", "solution"]
+def learner_reach(task):
+    """task: how many tasks the learner has trained on. Returns its reach in actions (a float)."""
+    return min(2.0 + 0.1 * task, 20.0)  # starts weak, gains an action every ten tasks, saturates
+
+
+# %%
+from ultra_lite.exercises import check_learner_reach
+
+check_learner_reach(learner_reach)
+
+# %%
+import matplotlib.pyplot as plt  # noqa: E402 - the Exercises section stands alone
+import numpy as np  # noqa: E402
+
+from ultra_lite.exercises.nb03 import EXPERIMENT_TASKS, simulate_curriculum  # noqa: E402
+
+EXP_TASKS = BUDGET.pick(default=EXPERIMENT_TASKS, ci=4)
+if check_learner_reach(learner_reach):
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.4), sharey=True)
+    for ax, seed in zip(axes, (0, 1)):
+        for name, reach in (("growing", learner_reach), ("frozen at the start", lambda t: learner_reach(0))):
+            log = simulate_curriculum(reach, updates=EXP_TASKS, seed=seed)
+            slope = np.polyfit(np.arange(EXP_TASKS), log["distance"], 1)[0]
+            smooth10 = np.convolve(log["distance"], np.ones(10) / 10, mode="valid") if EXP_TASKS >= 10 else log["distance"]
+            ax.plot(smooth10, label=f"{name}: slope {slope:+.3f} per task")
+        ax.plot([learner_reach(t) for t in range(EXP_TASKS)], "k:", label="the growing reach")
+        ax.set_title(f"seed {seed}", fontsize=10)
+        ax.set_xlabel("task")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("task distance (10-task mean)")
+else:
+    print("Solve 3.5 first: the experiment runs on your learner_reach.")
+
+# %% [markdown]
+# **3.6 Your interpretation.** Say what the experiment shows, in your own words, as the string
+# `interpretation()` returns (60 words or more, quoting at least one number from your plot). The
+# check is a rubric: it looks for **the trend** (what the task distance did with the growing reach,
+# against the frozen one), **the mechanism** (why the generator's tasks follow the learner's
+# reach), **the step cost** (what λ, the bound k/λ or the cap does) and **how sure** you are (seeds,
+# noise, a run that collapses), and names what is missing. A teacher reads the rest.
+#
+# <details><summary>Hint</summary>
+#
+# Compare the two slopes in each legend, and the two seeds with each other. "Eq. 3, term by term"
+# says where the best task sits for a learner of reach c: what happens to it when c moves? Did a run
+# end proposing distance-0 tasks, and why could that happen?
+#
+# </details>
+
+# %% tags=["exercise", "solution"]
+def interpretation():
+    """Returns your interpretation of the experiment (a string)."""
+    return """
+    With a fixed reach the generator settles on tasks near the learner's edge and the task distance
+    stays flat (its slope is about zero). With the growing reach the task distance rises over the
+    run: every time the learner's reach moves out, the easiest task it still fails moves out too,
+    so the generator is paid k(1 - r) only for longer tasks, and the step cost lambda keeps it from
+    overshooting. That is a curriculum, and it comes from the learner improving, not from the
+    generator alone. The trend is noisy: one seed can collapse to distance 0 (the generator learns
+    to stop at once before the learner's reach grows), so compare two or more seeds before trusting
+    a slope; and since no task beyond k/lambda = 50 steps can pay, the 30-step cap binds first.
+    """
+
+
+# %%
+from ultra_lite.exercises import check_interpretation
+
+check_interpretation(interpretation)

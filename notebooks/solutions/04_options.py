@@ -45,6 +45,7 @@ from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, collect_rollout, o
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
+from ultra_lite.viz.diagrams import pipeline_figure
 from ultra_lite.viz.figures import SUBPOLICY_COLORS, plot_trajectories
 from ultra_lite.world import Action
 
@@ -65,6 +66,15 @@ BUDGET
 # * `policy.phi` — φ: the goal embedding, an LSTM over [features, goal], and three heads: the
 #   option head (which sub-policy), the **Done head**, and the critic $V(s_t, g)$.
 #
+# The whole pipeline, in the style of the paper's Figure 1: what each stage trains, re-initialises
+# or freezes. The perception encoder is pretrained once and frozen everywhere (an inference: the
+# paper does not say what features its agents read; SAVN, whose protocol it follows, feeds frozen
+# ImageNet ResNet features, and docs/design.md explains the kit's stand-in).
+
+# %%
+pipeline_figure()
+
+# %% [markdown]
 # The paper does not say who issues Done when the sub-policies cannot see the goal. Here the
 # **master** does: its Done head fires (a Bernoulli) at *every* primitive step, and the sub-policies
 # act over the five movement actions only. Done only at option boundaries would make "stop at
@@ -225,6 +235,14 @@ print("|gradient| per head:", [round(float(v), 4) for v in policy.theta["subpoli
 # True). The master decides at t when `first[t]`, or when the option in control has already run
 # `option_len` steps. Return the `(T, B)` bool mask. *Judged on random episode boundaries, and
 # against the `decision` of a real rollout.*
+#
+# <details><summary>Hint</summary>
+#
+# Walk forward in t, keeping for each env a counter of the steps the current option has run:
+# `decision[t] = first[t] | (count >= option_len)`, then `count = 1` where the master decided and
+# `count + 1` elsewhere (`torch.where`). Look at the figure above: every coloured run is N long.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def decision_mask(first, option_len):
@@ -247,7 +265,15 @@ check_decision_mask(decision_mask)
 # **4.2 Routing.** Write `route(option, sub_acted, num_options)`: from `option` (`(T, B)` int64,
 # the sub-policy in control) and `sub_acted` (`(T, B)` bool, a sub-policy chose the action),
 # return the `(T, B, K)` bool mask that is True at `[t, b, k]` iff sub-policy k chose the action
-# at step t of env b. *Judged against `route_to_subpolicies` on random inputs.*
+# at step t of env b, without calling `route_to_subpolicies` (the check refuses an answer that
+# does). *Judged against `route_to_subpolicies` on random inputs.*
+#
+# <details><summary>Hint</summary>
+#
+# Compare `option.unsqueeze(-1)` (shape `(T, B, 1)`) with `torch.arange(num_options)` (shape `(K,)`):
+# broadcasting gives `(T, B, K)`. Then `&` with `sub_acted.unsqueeze(-1)` removes the Done steps.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def route(option, sub_acted, num_options):
@@ -265,8 +291,17 @@ check_route(route)
 # **4.3 The option's return.** Write `option_return(reward, decision, done)` for γ = 1: at each
 # decision step t, the sum of the rewards from t until the option ends — before the next decision,
 # after a step that ends the episode (`done[t]`), or at the end of the rollout — and 0 at every
-# other step. All inputs are `(T, B)`; return a `(T, B)` float tensor. *Judged against
-# `option_rewards(..., gamma=1.0)`.*
+# other step. All inputs are `(T, B)`; return a `(T, B)` float tensor, computed yourself (not with
+# `option_rewards`). *Judged against `option_rewards(..., gamma=1.0)`.*
+#
+# <details><summary>Hint</summary>
+#
+# Go backwards in t with a running sum per env. The option running at t ends after t when
+# `done[t]`, or when the master decides at t + 1 (or t is the rollout's last step): there the running
+# sum restarts at `reward[t]`; elsewhere it is `reward[t] + running`. Write it out at decision steps
+# only (`torch.where(decision[t], running, 0)`).
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def option_return(reward, decision, done):
@@ -286,3 +321,57 @@ def option_return(reward, decision, done):
 from ultra_lite.exercises import check_option_return
 
 check_option_return(option_return)
+
+# %% [markdown]
+# **4.4 The option-level advantage, with γ < 1.** The option head is trained on the master's own
+# advantage, at its own clock. An option chosen at $t_k$ that runs $L_k$ steps earns
+# $R_k = \sum_{i<L_k} \gamma^i r_{t_k+i}$ and hands over to the state $s_{t_k+L_k}$, which is
+# $L_k$ steps later, so its one-step semi-MDP advantage is
+#
+# $$A_k = R_k + \gamma^{L_k}\, V(s_{t_k+L_k}) - V(s_{t_k})$$
+#
+# with nothing to bootstrap when the option's last step ended the episode, and
+# $V(s_{t_k+L_k})$ = `bootstrap_value` when the option is cut by the rollout's end. Write
+# `option_advantage(reward, value, done, decision, bootstrap_value, gamma)`: `(T, B)` inputs but
+# `bootstrap_value` `(B,)`; return the `(T, B)` advantages, 0 at steps where the master does not
+# decide. Do not call `option_rewards` or `option_advantages`. *Judged against `option_advantages`
+# at λ = 0 on random rollouts at γ = 0.99, 0.9, 0.5 and 1, and on a real rollout; an answer that
+# forgets to discount inside the option, or bootstraps with γ instead of γ^{L_k}, is told so.*
+#
+# <details><summary>Hint</summary>
+#
+# Extend your 4.3 backwards loop with two more running quantities per env: the discount to the
+# option's end (`gamma` at the option's last step, `gamma * disc` before it) and whether that last
+# step ended the episode. Also carry `next_v`: at the option's last step t it is `value[t + 1]` (or
+# `bootstrap_value` at t = T − 1). At a decision step the advantage is
+# `ret + (0 if ended else disc) * next_v - value[t]`.
+#
+# </details>
+
+# %% tags=["exercise", "solution"]
+def option_advantage(reward, value, done, decision, bootstrap_value, gamma):
+    """reward, value: (T, B) float; done, decision: (T, B) bool; bootstrap_value: (B,).
+    Returns (T, B): A_k = R_k + γ^{L_k} V(s_{t_k + L_k}) − V(s_{t_k}) at decision steps, 0 elsewhere."""
+    T = reward.shape[0]
+    value = value.detach()
+    adv = torch.zeros_like(reward)
+    ret = torch.zeros_like(bootstrap_value)  # Σ_i γ^i r_{t+i} from t to the option's last step
+    disc = torch.ones_like(bootstrap_value)  # γ^(steps from t to just after the option's last step)
+    ended = torch.zeros_like(done[0])  # the option's last step ended the episode: nothing to bootstrap
+    next_v = bootstrap_value.clone()  # V of the state just after the option's last step
+    for t in reversed(range(T)):
+        last = done[t] | (decision[t + 1] if t + 1 < T else torch.ones_like(done[t]))
+        if t + 1 < T:
+            next_v = torch.where(last, value[t + 1], next_v)
+        ret = torch.where(last, reward[t], reward[t] + gamma * ret)
+        disc = torch.where(last, torch.full_like(disc, gamma), gamma * disc)
+        ended = torch.where(last, done[t], ended)
+        a = ret + torch.where(ended, torch.zeros_like(disc), disc) * next_v - value[t]
+        adv[t] = torch.where(decision[t], a, torch.zeros_like(a))
+    return adv
+
+
+# %%
+from ultra_lite.exercises import check_option_advantage
+
+check_option_advantage(option_advantage)

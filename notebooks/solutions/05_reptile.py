@@ -47,6 +47,7 @@ import ultra_lite  # noqa: F401
 from ultra_lite.algos.reptile import reptile_step
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
+from ultra_lite.viz.diagrams import reptile_parameter_space
 
 setup_torch()
 BUDGET = budget()
@@ -82,6 +83,11 @@ def adapt(model, x, y, steps, lr=0.02):
     return model
 
 
+# %% [markdown]
+# Meta-training: for every task, adapt a copy for 8 steps and move θ toward it (Reptile); beside
+# it, the baseline *joint training* takes the same 8 SGD steps on each task directly.
+
+# %%
 ITERATIONS = BUDGET.pick(default=1500, ci=30)
 INNER_STEPS, BETA = 8, 0.1
 rng = np.random.default_rng(0)
@@ -143,6 +149,57 @@ for name, model in (("random init", mlp(1)), ("joint training", joint_model), ("
 # before adapting (its error at 0 steps is that of a random network) and fits a new one after a
 # few steps. That is the point: it is not a solution of any task, it is a good place to start one.
 #
+# ## Reptile in parameter space
+#
+# The same story with two parameters and three tasks whose good solutions are long valleys (the
+# rings). One Reptile iteration adapts a copy to one task, then moves θ a fraction β of the way.
+# Repeated, θ settles where a few adapting steps reach every valley — not where the average loss
+# is lowest, which is where joint training goes (the legend measures both losses at both points).
+
+# %%
+reptile_parameter_space()
+
+# %% [markdown]
+# ## Critical reading: does Reptile use second derivatives?
+#
+# The paper writes that $(\theta - \tilde\theta)$ "includes important terms from second-and-higher
+# derivatives", and later that "the original Reptile algorithm ... computes second-and-higher
+# derivatives". The second claim is wrong: Reptile computes **only first derivatives** — the inner
+# SGD steps — and that is why it is cheap (Nichol et al. call it first-order). What is true is the
+# first claim, read as Nichol et al. mean it: with two or more inner steps, the *difference*
+# $\theta - \tilde\theta$ happens to contain a Hessian term, because the second gradient is taken at
+# a point the first step moved. For two steps of size α, with $g = \nabla L(\theta)$ and $H$ the Hessian,
+#
+# $$\theta - \tilde\theta = \alpha g + \alpha \nabla L(\theta - \alpha g) = 2\alpha g - \alpha^2 H g + O(\alpha^3).$$
+#
+# One inner step gives $\alpha g$: exactly joint training's gradient step, with no second-order
+# information at all. We can check the expansion on the sine MLP: compute $Hg$ *once* by double
+# backpropagation (which Reptile never does) and compare it with what two first-order steps left behind.
+
+# %%
+def flat_grad(model, x, y, create_graph=False):
+    loss = ((model(x) - y) ** 2).mean()
+    return torch.cat([g.reshape(-1) for g in torch.autograd.grad(loss, list(model.parameters()), create_graph=create_graph)])
+
+
+f = sine_task(np.random.default_rng(5))
+x = torch.linspace(-5, 5, 10).unsqueeze(1)
+model = mlp(3)
+theta = torch.cat([p.detach().reshape(-1) for p in model.parameters()])
+for alpha in (0.01, 0.003):
+    tilde = torch.cat([p.detach().reshape(-1) for p in adapt(model, x, f(x), steps=2, lr=alpha).parameters()])
+    g = flat_grad(model, x, f(x), create_graph=True)
+    Hg = torch.cat([h.reshape(-1) for h in torch.autograd.grad(g, list(model.parameters()), grad_outputs=g.detach())])
+    residual = (theta - tilde) - 2 * alpha * g.detach()  # what is not "twice the first gradient"
+    print(f"α = {alpha}: |θ − θ̃ − 2αg| = {float(residual.norm()):.3g}, |−α²Hg| = {float((alpha**2 * Hg).norm()):.3g}, "
+          f"cosine between them {float(torch.nn.functional.cosine_similarity(residual, -alpha**2 * Hg, dim=0)):.4f}")
+
+# %% [markdown]
+# The residual *is* the Hessian term, to within $O(\alpha^3)$ (the cosine is close to 1 and the
+# match tightens as α shrinks), yet the only derivatives computed were two first-order gradients.
+# So: Reptile's update contains second-order information implicitly; it never computes a second
+# derivative. Exercise 5.4 puts it beside FOMAML, the other first-order method.
+#
 # ## Why ULTRA re-initialises the master
 #
 # ULTRA's policy has two parts: the shared θ, which Reptile moves, and the task-specific master φ,
@@ -178,6 +235,11 @@ def sgd_steps(params, loss_fn, steps, lr=0.02):
         opt.step()
 
 
+# %% [markdown]
+# Per task: a fresh (or carried-over) head, a warm-up of the head alone on a copy of the body, a
+# joint period on both, and Reptile on the body.
+
+# %%
 def meta_train_body(iterations, reinit_head, warmup=8, joint=8, seed=0):
     rng, gen = np.random.default_rng(seed), torch.Generator().manual_seed(seed)
     body, head = body_net(seed), fresh_head(gen)
@@ -194,6 +256,10 @@ def meta_train_body(iterations, reinit_head, warmup=8, joint=8, seed=0):
     return body
 
 
+# %% [markdown]
+# Meta-testing: the body frozen, a fresh head, a few steps on the head alone.
+
+# %%
 def meta_test(body, head_steps=16, n=BUDGET.pick(default=40, ci=4)):
     """Frozen body, fresh head, `head_steps` SGD steps on the head only: mean test MSE."""
     r, gen = np.random.default_rng(123), torch.Generator().manual_seed(99)
@@ -210,6 +276,7 @@ def meta_test(body, head_steps=16, n=BUDGET.pick(default=40, ci=4)):
     return float(np.mean(errs))
 
 
+# %%
 ITER_BODY = BUDGET.pick(default=800, ci=20)
 results = {"untrained body": meta_test(body_net()),
            "head carried over": meta_test(meta_train_body(ITER_BODY, reinit_head=False)),
@@ -248,6 +315,11 @@ config = A2CConfig(rollout_steps=8)
 W = J = BUDGET.pick(default=6, ci=2)
 
 
+# %% [markdown]
+# One task: a fresh master, the working copy at θ, W warm-up updates of φ, J joint updates of φ
+# and θ̃, then Reptile (Algorithm 1, lines 9-19):
+
+# %%
 def run_one_task(task):
     env.set_task(task)
     policy.reset_master(gen)  # a fresh φ for this task
@@ -268,12 +340,13 @@ def run_one_task(task):
         apply_gradients(loss, joint_opt, list(policy.parameters()), config.max_grad_norm)
     log["theta_before"] = [p.detach().clone() for p in meta_theta.parameters()]
     log["theta_tilde"] = [p.detach().clone() for p in policy.theta.parameters()]
-    log["norm"] = reptile_step(meta_theta.parameters(), policy.theta.parameters(), meta_optimizer)  # line 20
+    log["norm"] = reptile_step(meta_theta.parameters(), policy.theta.parameters(), meta_optimizer)  # line 19
     log["theta_after"] = [p.detach().clone() for p in meta_theta.parameters()]
     log["phi_end"] = [p.detach().clone() for p in policy.master_parameters()]
     return log
 
 
+# %%
 task1 = run_one_task(ToyTask(start=0, target=3))
 step = torch.cat([(a - b).ravel() for a, b in zip(task1["theta_after"], task1["theta_before"])]).norm()
 exact = all(torch.allclose(new, old + 0.5 * (tilde - old), atol=1e-6)
@@ -311,7 +384,15 @@ print("task 2's θ̃ started from θ after task 1's Reptile step:",
 #
 # **5.1 The Reptile update.** Write `reptile_update(theta, theta_tilde, beta)`: both arguments are
 # lists of tensors of the same shapes; return the list of new tensors $\theta + \beta(\tilde\theta -
-# \theta)$ without changing the inputs. *Judged against `reptile_step` with `SGD(lr=β)`.*
+# \theta)$ without changing the inputs (and without calling `reptile_step`: the check refuses an
+# answer that does). *Judged against `reptile_step` with `SGD(lr=β)`.*
+#
+# <details><summary>Hint</summary>
+#
+# A list comprehension over `zip(theta, theta_tilde)`: `p + beta * (q - p)` makes a new tensor, so
+# the inputs stay as they were (`p.add_(...)` would change them).
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def reptile_update(theta, theta_tilde, beta):
@@ -329,6 +410,13 @@ check_reptile_update(reptile_update)
 # same θ and step toward their average, $\theta \leftarrow \theta + \beta \frac{1}{n}\sum_i
 # (\tilde\theta_i - \theta)$. Write `reptile_batched(theta, adapted, beta)` where `adapted` is a list
 # of n parameter lists. *Judged on random tensors for n = 1, 2, 5; n = 1 must agree with 5.1.*
+#
+# <details><summary>Hint</summary>
+#
+# For parameter k, average the n differences `a[k] - theta[k]` over the adapted lists, then take
+# the 5.1 step with that average. Your own `reptile_update` from 5.1 may help.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def reptile_batched(theta, adapted, beta):
@@ -345,8 +433,17 @@ check_reptile_batched(reptile_batched)
 # %% [markdown]
 # **5.3 The inner learner.** Write `adapt_copy(model, x, y, steps, lr)`: a *deep copy* of the torch
 # module `model` after `steps` full-batch SGD steps (`torch.optim.SGD`, no momentum) on the mean
-# squared error of `model(x)` against `y`; `model` itself must not change. *Judged on the copy's
-# parameters and on the original's being untouched.*
+# squared error of `model(x)` against `y`; `model` itself must not change. Write the loop yourself:
+# the check refuses an answer that calls the notebook's `adapt`. *Judged on the copy's parameters
+# and on the original's being untouched.*
+#
+# <details><summary>Hint</summary>
+#
+# `copy.deepcopy(model)` first; then an `SGD` optimizer over the *copy's* parameters, and `steps`
+# times: `zero_grad()`, the loss `((copy(x) - y) ** 2).mean()`, `backward()`, `step()`. With
+# `steps=0` the copy equals the model.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def adapt_copy(model, x, y, steps, lr):
@@ -364,3 +461,63 @@ def adapt_copy(model, x, y, steps, lr):
 from ultra_lite.exercises import check_adapt_copy
 
 check_adapt_copy(adapt_copy)
+
+# %% [markdown]
+# **5.4 FOMAML against Reptile.** MAML (Finn et al., 2017) asks for the gradient of the *test* loss
+# after adapting, with respect to the initialisation: $\nabla_\theta L_{test}(\tilde\theta(\theta))$,
+# which differentiates through the inner steps (second derivatives). Its first-order approximation,
+# **FOMAML**, drops that: it uses the gradient of the test loss *at* the adapted parameters,
+# $\nabla L_{test}(\tilde\theta)$, as the meta-gradient of θ. Write
+# `fomaml_gradient(model, x_train, y_train, x_test, y_test, steps, lr)`: adapt a deep copy of
+# `model` for `steps` SGD steps on the MSE of the training points (as in 5.3), then return the
+# gradient of the MSE on the test points at the adapted copy, as a list of tensors (one per
+# parameter, in `model.parameters()` order). `model` must not change. *Judged on sine tasks for
+# 0 to 5 steps; the gradient taken at θ instead of θ̃, or on the training points, is told so.*
+#
+# <details><summary>Hint</summary>
+#
+# Reuse your 5.3 loop on a deep copy. Then `loss = ((adapted(x_test) - y_test) ** 2).mean()` and
+# `torch.autograd.grad(loss, list(adapted.parameters()))`: the gradient is taken *at θ̃*, and it is
+# used as if it were θ's. Detach the results.
+#
+# </details>
+
+# %% tags=["exercise", "solution"]
+def fomaml_gradient(model, x_train, y_train, x_test, y_test, steps, lr):
+    """Returns a list of tensors, one per parameter of model: the first-order MAML meta-gradient."""
+    adapted = copy.deepcopy(model)
+    opt = torch.optim.SGD(adapted.parameters(), lr=lr)
+    for _ in range(steps):
+        opt.zero_grad()
+        ((adapted(x_train) - y_train) ** 2).mean().backward()
+        opt.step()
+    loss = ((adapted(x_test) - y_test) ** 2).mean()  # the test loss, at the adapted parameters θ̃
+    return [g.detach() for g in torch.autograd.grad(loss, list(adapted.parameters()))]
+
+
+# %%
+from ultra_lite.exercises import check_fomaml_gradient
+
+check_fomaml_gradient(fomaml_gradient)
+
+# %% [markdown]
+# With your `fomaml_gradient`, meta-train the same small MLP twice from one initialisation, on the
+# same sine tasks: FOMAML (Adam on your meta-gradient, 5 inner steps on 10 points, test loss on 10
+# others) and Reptile (5 inner steps on the same 20 points, then θ ← θ + β(θ̃ − θ)). Then adapt each
+# to new waves for 0, 1, 4 and 16 steps. Both are first-order; FOMAML needs a train/test split of
+# each task's data, Reptile does not. Which adapts faster here, and does the order hold at every
+# step count? (Try other `iterations`, `beta` or `outer_lr`.)
+
+# %%
+import matplotlib.pyplot as plt  # noqa: E402 - the Exercises section stands alone
+
+from ultra_lite.exercises.nb05 import fomaml_vs_reptile  # noqa: E402
+
+if check_fomaml_gradient(fomaml_gradient):
+    compare = fomaml_vs_reptile(fomaml_gradient, iterations=BUDGET.pick(default=300, ci=5))
+    for name in ("FOMAML", "Reptile"):
+        plt.plot(compare["steps"], compare[name], "o-", label=name)
+        print(f"{name:<8} test MSE after {compare['steps']} steps: {[round(v, 3) for v in compare[name]]}")
+    plt.xscale("symlog"); plt.xlabel("adaptation steps on a new wave"); plt.ylabel("test MSE"); plt.legend()
+else:
+    print("Solve 5.4 first: the comparison runs on your fomaml_gradient.")

@@ -19,33 +19,48 @@
 # %% [markdown]
 # # 6. Algorithm 1: ULTRA meta-training
 #
-# Notebooks 3–5 built the parts; Algorithm 1 of the paper puts them in one loop:
+# Notebooks 3–5 built the parts; Algorithm 1 of the paper puts them in one loop. Numbered as
+# LaTeX's `algpseudocode` numbers the paper's listing (every statement, `end for`, `end if` and
+# `end while` included, one line each):
 #
 # ```text
 #  1  randomly initialise θ, φ, μ
 #  2  Π ← [ ]
-#  3  while not converged:
-#  4-8    s_0 ← e_i.start_state; walk π_μ^G from s_0 to s_T; s* ← s_T, o* ← o_T; SetTask(s_0, s*, o*)
-#  9-12   warm-up: W rollouts of π_{φ,θ}, each followed by an update of φ only
-# 13      θ̃ ← θ
-# 14-18   joint period: J rollouts of π_{φ,θ̃}, each followed by an update of φ and θ̃
-# 20      θ ← θ + β(θ̃ − θ)                         (Reptile, sub-policies only)
-# 22      R_G by Eq. 3 from the success rate r; update π_μ^G
-# 23-26   Π.append(μ), keeping the last four
+#  3  while not converged do
+#  4      s_0 ← e_i.start_state
+#  5      collect rollout τ_i^G(s_0, ..., s_T) using π_μ^G
+#  6      s* ← s_T
+#  7      o* ← o_T
+#  8      set task τ_i = SetTask(s_0, s*, o*)
+#  9      for w = 0, 1, ..., W (warm-up period) do
+# 10          collect rollout τ_i^w using π_{φ_i,θ}
+# 11          φ_i ← φ_i + α ∇_φ J(τ_i^w, π_{φ_i,θ})
+# 12      end for
+# 13      θ̃ = θ
+# 14      for j = 0, 1, ..., J (joint update period) do
+# 15          collect rollout τ_i^j using π_{φ_i,θ̃}
+# 16          φ_i ← φ_i + α ∇_φ J(τ_i^j, π_{φ_i,θ̃})
+# 17          θ̃ ← θ̃ + α ∇_θ J(τ_i^j, π_{φ_i,θ̃})
+# 18      end for
+# 19      θ ← θ + β(θ̃ − θ)                              (Reptile, sub-policies only)
+# 20      evaluate R_G as Eq. 3 and update π_μ^G
+# 21      if len(Π) == 4 then
+# 22          Π.pop(0)
+# 23      end if
+# 24      Π.append(μ)
+# 25  end while
 # ```
 #
-# `ultra_lite.algos.ultra` follows it line by line: `init_meta_learner(config)` is lines 1–2,
-# `run_task(state, i)` is one pass of the loop (lines 4–26), and `meta_train(config, out)` is the
+# (The loops as printed run W + 1 and J + 1 times; the kit reads them as W and J updates.)
+# `ultra_lite.algos.ultra` follows the listing: `init_meta_learner(config)` is lines 1–2,
+# `run_task(state, i)` is one pass of the loop (lines 4–24), and `meta_train(config, out)` is the
 # loop with logging, checkpoints and resume. Here we run a short meta-training and watch the
 # generator's curriculum as it happens.
 
 # %%
 # %matplotlib inline
 import tempfile
-import warnings
 from pathlib import Path
-
-warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
 
 import numpy as np
 from IPython.display import display
@@ -55,6 +70,7 @@ from ultra_lite.algos.ultra import init_meta_learner, meta_train, run_task
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import RunDir, make_config
+from ultra_lite.viz.diagrams import algorithm1_timeline
 from ultra_lite.viz.figures import NotebookFigure, plot_curriculum
 from ultra_lite.world import split_scenes
 from ultra_lite.experiments.runner import reference_results_dir
@@ -86,6 +102,15 @@ print(f"a rollout is T × B = {config.a2c.rollout_steps} × {config.num_envs} fr
       f"generator cap {config.generator_max_steps} steps")
 
 # %% [markdown]
+# One pass of the loop against time, at these settings: who is updated when. The warm-up trains
+# only the fresh master; the joint period trains it and the working copy θ̃; θ itself moves once,
+# at line 19; the generator learns once, at line 20, from the learner's success rate over the
+# task's W + J rollouts.
+
+# %%
+algorithm1_timeline(config.warmup_updates, config.joint_updates, config.a2c.rollout_steps, config.num_envs)
+
+# %% [markdown]
 # ## One task, step by step
 #
 # `init_meta_learner` builds everything Algorithm 1 carries from task to task: the batched
@@ -95,7 +120,7 @@ print(f"a rollout is T × B = {config.a2c.rollout_steps} × {config.num_envs} fr
 
 # %%
 state = init_meta_learner(config)  # Algorithm 1, lines 1-2
-record = run_task(state, 0)  # lines 4-26, once
+record = run_task(state, 0)  # lines 4-24, once
 for key in ("scene", "start", "target", "generator/steps", "generator/distance", "learner/success_rate",
             "learner/episodes", "reward/success_term", "reward/step_term", "reward/diversity_term", "reward/total",
             "reptile/step_norm", "charts/frames", "charts/fps"):
@@ -136,6 +161,7 @@ def draw(fig, records):
         ax.grid(alpha=0.3)
 
 
+# %%
 records = [record]
 fig = NotebookFigure(figsize=(14, 3.6), layout="constrained")
 handle = display(fig, display_id=True)
@@ -222,6 +248,13 @@ else:
 # meta-learner consumes on one task of Algorithm 1 (the warm-up and joint rollouts; the
 # generator's walk is not counted), from a `MetaTrainConfig`. *Judged against the formula on
 # several configs and against the `charts/frames` of a real `run_task`.*
+#
+# <details><summary>Hint</summary>
+#
+# Count rollouts, then frames per rollout. There are `warmup_updates + joint_updates` rollouts per
+# task (the kit's reading of lines 9-18), each `a2c.rollout_steps` steps of `num_envs` envs.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def frames_per_task(config):
@@ -242,6 +275,14 @@ check_frames_per_task(frames_per_task)
 # `generator_returns(kl_per_state, success_rate, k, lam, eta)` returning the undiscounted
 # returns-to-go, a length-(n + 1) array (`kl_per_state` has n + 1 entries). *Judged against the
 # reference on random walks; the first return must equal Eq. 3's R_G.*
+#
+# <details><summary>Hint</summary>
+#
+# Build the per-state rewards first: `eta * kl`, minus `lam` on all but the last entry, plus
+# `k * (1 - r)` on the last. The returns-to-go are a reversed cumulative sum:
+# `np.cumsum(reward[::-1])[::-1]`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def generator_returns(kl_per_state, success_rate, k, lam, eta):
@@ -261,6 +302,13 @@ check_generator_returns(generator_returns)
 # **6.3 Is the curriculum growing?** Write `curriculum_slope(records, key)`: the least-squares
 # slope of `record[key]` against `record["task"]` over a list of `run_task` records (in units per
 # task). *Judged against a straight-line fit on made-up and real logs.*
+#
+# <details><summary>Hint</summary>
+#
+# `np.polyfit(tasks, values, 1)[0]` is the slope of the least-squares line; the records may come in
+# any order and need not start at task 0.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def curriculum_slope(records, key):
@@ -274,3 +322,105 @@ def curriculum_slope(records, key):
 from ultra_lite.exercises import check_curriculum_slope
 
 check_curriculum_slope(curriculum_slope)
+
+# %% [markdown]
+# **6.4 One task of Algorithm 1, end to end.** Write lines 9-19 for one task yourself, on the toy
+# corridor so that it runs in a second: `toy_run_task(state, task)`, where `state =
+# toy_state(seed)` (below) holds what Algorithm 1 carries from task to task — `state.policy`
+# (π_{φ,θ}; `policy.theta` is the working copy), `state.meta_theta` (θ) with
+# `state.meta_optimizer` (SGD, lr = β), `state.env`, `state.config` and `state.gen`, the one
+# `torch.Generator` every draw must come from. Following `run_task` (`ultra_lite/algos/ultra.py`):
+#
+# 1. `state.env.set_task(task)`; a fresh master, `policy.reset_master(state.gen)`; the working copy
+#    at θ, `policy.theta.load_state_dict(state.meta_theta.state_dict())`; a `Runner.start(env, policy)`;
+# 2. warm-up (lines 9-12): `policy.train_shared = False`, φ's optimizer
+#    `make_adam(policy.master_parameters(), lr=config.master_lr)`, and `config.warmup_updates` times:
+#    `collect_rollout(runner, policy, config.a2c.rollout_steps, state.gen)`, `a2c_loss(rollout,
+#    config.a2c, policy.num_options)`, backward, gradients clipped to `config.a2c.max_grad_norm`
+#    over the parameters being trained, a step;
+# 3. joint period (lines 13-18): `policy.train_shared = True`, θ̃'s optimizer
+#    `make_adam(policy.shared_parameters(), lr=config.shared_lr)` beside φ's (which carries on),
+#    `config.joint_updates` updates of both, clipped over all of `policy.parameters()`;
+# 4. Reptile (line 19): `reptile_step(state.meta_theta.parameters(), policy.theta.parameters(),
+#    state.meta_optimizer)`.
+#
+# Return `{"success_rate": ..., "step_norm": ...}`, the success rate over every episode that ended
+# in the W + J rollouts (an `Episodes()` that each `rollout.episodes` extends) and what
+# `reptile_step` returned. *Judged on two tasks in a row against the reference from the same seed:
+# θ after each task (exactly), φ, and the success rate; a missing Reptile step, β = 1 (θ ← θ̃), a
+# master not re-initialised and a wrong optimizer are told apart.*
+#
+# <details><summary>Hint</summary>
+#
+# Notebook 5's `run_one_task` is most of it: what differs is the exact optimizers (two `make_adam`,
+# the second created at the start of the joint period), the clipping, the episodes and the return
+# value. Draw every random number from `state.gen`, in the order above, or the rollouts will differ
+# from the reference's. `from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss,
+# collect_rollout, make_adam` and `from ultra_lite.algos.reptile import reptile_step` are all you need.
+#
+# </details>
+
+# %%
+import torch  # noqa: E402 - the Exercises section stands alone
+
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam  # noqa: E402, F401
+from ultra_lite.algos.reptile import reptile_step  # noqa: E402, F401
+from ultra_lite.algos.toy import ToyTask  # noqa: E402
+from ultra_lite.exercises.nb06 import toy_state  # noqa: E402
+
+toy = toy_state(seed=0)
+print(toy.config)
+
+
+# %% tags=["exercise", "solution"]
+def toy_run_task(state, task):
+    """state: the toy meta-learner (see toy_state); task: a ToyTask. Returns a dict."""
+    import torch
+
+    from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam
+    from ultra_lite.algos.reptile import reptile_step
+
+    cfg, policy, env, gen = state.config, state.policy, state.env, state.gen
+    env.set_task(task)
+    policy.reset_master(gen)  # a fresh φ for every task (Section 3.4)
+    policy.theta.load_state_dict(state.meta_theta.state_dict())  # the working copy starts at θ
+    runner, episodes, K = Runner.start(env, policy), Episodes(), policy.num_options
+
+    def update(optimizers, params):
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)
+        loss, _ = a2c_loss(rollout, cfg.a2c, K)
+        for opt in optimizers:
+            opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, cfg.a2c.max_grad_norm)
+        for opt in optimizers:
+            opt.step()
+        episodes.extend(rollout.episodes)
+
+    policy.train_shared = False  # lines 9-12: warm-up, φ only
+    phi_opt = make_adam(policy.master_parameters(), lr=cfg.master_lr)
+    for _ in range(cfg.warmup_updates):
+        update([phi_opt], policy.master_parameters())
+    policy.train_shared = True  # line 13: θ̃ = θ; lines 14-18: joint period, φ and θ̃
+    theta_opt = make_adam(policy.shared_parameters(), lr=cfg.shared_lr)
+    for _ in range(cfg.joint_updates):
+        update([phi_opt, theta_opt], list(policy.parameters()))
+    step_norm = reptile_step(state.meta_theta.parameters(), policy.theta.parameters(), state.meta_optimizer)  # line 19
+    return {"success_rate": episodes.success_rate(), "step_norm": step_norm}
+
+
+# %%
+from ultra_lite.exercises import check_toy_run_task
+
+check_toy_run_task(toy_run_task)
+
+# %% [markdown]
+# Once it passes, run a few dozen tasks with it and watch the success rate: the same learner on a
+# problem small enough to learn in seconds.
+
+# %%
+if check_toy_run_task(toy_run_task):
+    toy = toy_state(seed=1)
+    rates = [toy_run_task(toy, ToyTask(start=int(s), target=int(t)))["success_rate"]
+             for s, t in np.random.default_rng(0).integers(0, 6, size=(BUDGET.pick(default=40, ci=3), 2))]
+    print("success rate per task:", np.round(rates, 2).tolist())

@@ -25,16 +25,13 @@
 # observation of current state and the word embedding of the target object."* Then the agent is
 # evaluated on unseen scenes.
 #
-# So: θ (encoder + sub-policies) frozen; a **new** master φ whose goal is a **word vector**;
+# So: θ (the sub-policies; the perception encoder is frozen everywhere) frozen; a **new** master φ
+# whose goal is a **word vector** (notebook 4's pipeline figure, right panel);
 # A2C on the 20 training scenes with SAVN's rewards; the checkpoint chosen on the validation
 # episodes; the numbers reported on the test episodes.
 
 # %%
 # %matplotlib inline
-import warnings
-
-warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
-
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
@@ -60,7 +57,9 @@ BUDGET
 #
 # The target is named to the master by a fixed embedding of its class name: 384-dimensional unit
 # vectors from all-MiniLM-L6-v2, computed once by `scripts/make_embeddings.py` and frozen in
-# `data/embeddings/targets.json`. (The paper used GloVe; any fixed embedding plays the same role.)
+# `data/embeddings/targets.json`. The paper says only that the master reads "the word embedding
+# of the target object"; that it was GloVe is an **inference** — GloVe is what SAVN, whose protocol
+# ULTRA follows, uses — not something the paper states. Any fixed embedding plays the same role.
 # Similar names get similar vectors, which is all the master can exploit:
 
 # %%
@@ -169,6 +168,14 @@ plot_episode_strip(episode["scene"], episode, n_frames=8)
 # word vectors are most similar (cosine) to the vector of class `query`, most similar first,
 # `query` itself excluded. `vectors` is `(C, D)` (not necessarily unit norm), `classes` the names in
 # row order. *Judged on the kit's word vectors and on made-up ones.*
+#
+# <details><summary>Hint</summary>
+#
+# Normalise the rows (`v / np.linalg.norm(v, axis=1, keepdims=True)`); the cosine similarities to the
+# query are then one matrix-vector product. Sort by decreasing similarity (`np.argsort(-sim,
+# kind="stable")`), drop the query's own row, keep k names.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def nearest_targets(vectors, classes, query, k):
@@ -188,8 +195,16 @@ check_nearest_targets(nearest_targets)
 
 # %% [markdown]
 # **7.2 What meta-testing trains.** Write `transfer_parameters(policy)`: the list of parameters a
-# meta-testing optimizer must be given for a hierarchical policy — the master's, none of θ's.
-# *Judged on a fresh policy: every master parameter in, no encoder or sub-policy parameter.*
+# meta-testing optimizer must be given for a hierarchical policy — the master's, none of θ's — by
+# finding them in the policy's modules (not with `policy.master_parameters()`, which the check
+# refuses). *Judged on a fresh policy: every master parameter in, no encoder or sub-policy parameter.*
+#
+# <details><summary>Hint</summary>
+#
+# Notebook 4 printed who owns what: `policy.phi` is the master, `policy.theta` holds the encoder
+# and the sub-policies. A module's parameters are `list(module.parameters())`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def transfer_parameters(policy):
@@ -207,6 +222,13 @@ check_transfer_parameters(transfer_parameters)
 # records (dicts as in `result["history"]`, each with `"updates"` and `"val/<metric>"`), return the
 # record with the highest `val/<metric>`, the earliest on ties. *Judged on made-up histories
 # including ties.*
+#
+# <details><summary>Hint</summary>
+#
+# One pass over the history, keeping the best record so far; replace it only on a *strictly* higher
+# `record[f"val/{metric}"]`, so that the earliest wins a tie.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def select_best(history, metric):
@@ -222,3 +244,63 @@ def select_best(history, metric):
 from ultra_lite.exercises import check_select_best
 
 check_select_best(select_best)
+
+# %% [markdown]
+# **7.4 Meta-testing in miniature.** Write the transfer stage yourself, on notebook 6's toy
+# corridor (whose goal comes as a one-hot "word vector" of the target cell): `toy_transfer(state,
+# task, updates)` with `state = toy_state(seed)` from `ultra_lite.exercises.nb06`, its
+# `meta_theta` standing for the meta-trained θ. Set the task; load θ into the working copy
+# (`policy.theta.load_state_dict(state.meta_theta.state_dict())`); give the policy a **new master
+# for word-vector goals**, `policy.reset_master(state.gen, goal="vector", goal_dim=state.env.length)`;
+# freeze θ (`policy.train_shared = False`); then `updates` A2C updates of the master alone — Adam
+# (`make_adam`) at `config.master_lr` over `policy.master_parameters()`, each on a
+# `collect_rollout(runner, policy, config.a2c.rollout_steps, state.gen)`, gradients clipped to
+# `config.a2c.max_grad_norm` — and return the success rate over the episodes that ended.
+# *Judged against the reference from the same seed: θ bit for bit unchanged, the master's goal a
+# word vector, φ after training, and the success rate.*
+#
+# <details><summary>Hint</summary>
+#
+# It is notebook 6's warm-up period with a master of another goal type, run for `updates`
+# updates, and nothing after it. Everything random comes from `state.gen`, in the order above.
+# `from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam`.
+#
+# </details>
+
+# %%
+import torch  # noqa: E402 - the Exercises section stands alone
+
+from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam  # noqa: E402, F401
+from ultra_lite.algos.toy import ToyTask  # noqa: E402, F401
+from ultra_lite.exercises.nb06 import toy_state  # noqa: E402, F401
+
+
+# %% tags=["exercise", "solution"]
+def toy_transfer(state, task, updates):
+    """state: toy_state(seed) (notebook 6); task: a ToyTask; updates: int. Returns the success rate."""
+    import torch
+
+    from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam
+
+    cfg, policy, env = state.config, state.policy, state.env
+    env.set_task(task)
+    policy.theta.load_state_dict(state.meta_theta.state_dict())  # the meta-trained θ ...
+    policy.reset_master(state.gen, goal="vector", goal_dim=env.length)  # ... and a new master, word-vector goal
+    policy.train_shared = False  # θ frozen: no gradient, not in the optimizer
+    opt = make_adam(policy.master_parameters(), lr=cfg.master_lr)
+    runner, episodes = Runner.start(env, policy), Episodes()
+    for _ in range(updates):
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, state.gen)
+        loss, _ = a2c_loss(rollout, cfg.a2c, policy.num_options)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.master_parameters(), cfg.a2c.max_grad_norm)
+        opt.step()
+        episodes.extend(rollout.episodes)
+    return episodes.success_rate()
+
+
+# %%
+from ultra_lite.exercises import check_toy_transfer
+
+check_toy_transfer(toy_transfer)

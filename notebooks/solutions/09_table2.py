@@ -36,10 +36,6 @@
 # %%
 # %matplotlib inline
 import tempfile
-import warnings
-
-warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
-
 import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
@@ -52,6 +48,7 @@ from ultra_lite.experiments.runner import Job, load_results, reference_results_d
 from ultra_lite.experiments.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
+from ultra_lite.viz.diagrams import plot_table2_costs
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -93,6 +90,28 @@ fig.suptitle("Table 2 (paper): how many points each row is below ULTRA", y=1.03)
 # helps little or not at all: the hand-crafted curriculum gains a point or so, the random
 # generator's SPL is even below plain A3C's.
 #
+# ## Critical reading: a row that repeats another
+#
+# Read the table's numbers against each other before reading anything into them. The row "A3C +
+# hand-crafted generator" gives Success 20.57 and SPL 8.04 on *all* episodes — exactly ULTRA's
+# Success and SPL on *L ≥ 5*:
+
+# %%
+hand = paper["A3C + hand-crafted generator"]
+print("A3C + hand-crafted generator, all episodes (Success, SPL):", hand[:2])
+print("ULTRA, L ≥ 5 (Success, SPL):                              ", paper["ULTRA"][2:])
+print("identical:", hand[:2] == paper["ULTRA"][2:])
+a3c = paper["A3C (learn from scratch)"]
+print("the row's gain over A3C, all episodes:", [round(h - a, 2) for h, a in zip(hand[:2], a3c[:2])],
+      "| on L ≥ 5 (not repeated):", [round(h - a, 2) for h, a in zip(hand[2:], a3c[2:])])
+
+# %% [markdown]
+# Two numbers copied into the wrong cell (or two runs that happened to agree to four digits, twice)
+# — the first is far likelier. Either way the row's "all episodes" figures cannot be trusted, and
+# the larger of its gains over A3C, printed above, rest on a probable typo; only its L ≥ 5 columns
+# are evidence. The kit reproduces the row from its own runs and keeps the paper's numbers as
+# printed (`data/reference/paper_tables.json`): a reader should flag such a row, not fit to it.
+#
 # ## The committed reference results
 
 # %%
@@ -116,6 +135,14 @@ if table2:
 else:
     print(f"No committed results: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
           "`ultra-lite reproduce table2 --profile quick` reruns Table 2 at one seed (about 20 minutes).")
+
+# %% [markdown]
+# The same costs drawn beside the paper's: `plot_table2_costs` reads whatever
+# `data/results/full/` holds when it runs (mean and 95% interval of the paired differences; the
+# paper's bars only, if nothing is committed), so the figure follows the results.
+
+# %%
+plot_table2_costs()
 
 # %% [markdown]
 # ## A smoke rerun
@@ -153,6 +180,13 @@ for r in smoke:
 # `paper_rows("table2")` (name → the four metrics in `METRICS` order), a dict from each row whose
 # name starts with `"ULTRA - "` to ULTRA's `metric` minus that row's. *Judged on the paper's Table 2
 # and a made-up table.*
+#
+# <details><summary>Hint</summary>
+#
+# `k = METRICS.index(metric)`; a dict comprehension over the rows whose name starts with
+# `"ULTRA - "`: `table["ULTRA"][k] - row[k]`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def removal_costs(table, metric):
@@ -171,6 +205,13 @@ check_removal_costs(removal_costs)
 # seeds may not all be present in both). Return the mean and 95% half-width of `a[s] − b[s]` over
 # the seeds present in both, as `(mean, half_width)` — `experiments.stats.mean_ci` may help.
 # *Judged on made-up results, including a seed missing from one side.*
+#
+# <details><summary>Hint</summary>
+#
+# The common seeds are `sorted(set(a) & set(b))`; the differences `a[s] - b[s]` over them are one
+# list, and `mean_ci` (or your 8.2) gives its mean and half-width.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def paired_difference(a, b):
@@ -183,3 +224,45 @@ def paired_difference(a, b):
 from ultra_lite.exercises import check_paired_difference
 
 check_paired_difference(paired_difference)
+
+# %% [markdown]
+# **9.3 An exact test on paired seeds.** If removing a component changed nothing, each paired
+# difference would be as likely positive as negative: flipping the signs of any of them gives an
+# equally likely outcome. The **sign-flip (permutation) test** counts, over all $2^n$ ways of
+# flipping the signs of the n differences, the fraction whose mean is at least as far from 0 as
+# the observed mean: that fraction is the exact two-sided p-value. Write `sign_flip_p(differences)`.
+# *Judged against the exact enumeration on 1 to 8 differences; the one-sided p-value is told
+# apart.* Then look at what it says about three seeds (below): what is the smallest p-value three
+# paired seeds can ever give?
+#
+# <details><summary>Hint</summary>
+#
+# `itertools.product((1, -1), repeat=n)` enumerates the sign patterns. Compare
+# `abs(sum(s * d for s, d in zip(signs, differences)))` with the observed `abs(sum(differences))`
+# (allow for rounding: `>= observed - 1e-12`), and divide the count by `2 ** n`.
+#
+# </details>
+
+# %% tags=["exercise", "solution"]
+def sign_flip_p(differences):
+    """differences: paired differences (a list of floats). Returns the exact two-sided p-value."""
+    import itertools
+
+    n = len(differences)
+    observed = abs(sum(differences)) / n
+    hits = 0
+    for signs in itertools.product((1, -1), repeat=n):
+        if abs(sum(s * d for s, d in zip(signs, differences))) / n >= observed - 1e-12:
+            hits += 1
+    return hits / 2 ** n
+
+
+# %%
+from ultra_lite.exercises import check_sign_flip_p
+
+check_sign_flip_p(sign_flip_p)
+
+# %%
+if check_sign_flip_p(sign_flip_p):
+    for n in (3, 5, 8):
+        print(f"{n} paired seeds, every difference positive: p = {sign_flip_p([1.0] * n):.4f}")

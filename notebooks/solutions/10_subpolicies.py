@@ -34,10 +34,6 @@
 # %%
 # %matplotlib inline
 import tempfile
-import warnings
-
-warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
-
 import numpy as np
 from IPython.display import display
 
@@ -155,6 +151,13 @@ plot_action_distributions(result)
 # **10.1 An action distribution.** Write `action_distribution(actions, num_actions)`: the fraction
 # of `actions` (a list of ints) equal to each of `0 .. num_actions − 1`, as a numpy array summing to
 # 1. *Judged on made-up action lists, Done included.*
+#
+# <details><summary>Hint</summary>
+#
+# `np.bincount(np.asarray(actions), minlength=num_actions)` counts each action; divide by the total
+# (as floats).
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def action_distribution(actions, num_actions):
@@ -173,6 +176,13 @@ check_action_distribution(action_distribution)
 # $m = (p + q)/2$, $\mathrm{JSD} = \tfrac12 D_{KL}(p\|m) + \tfrac12 D_{KL}(q\|m)$, where terms with
 # zero probability contribute 0. It is 0 for identical distributions and 1 for disjoint ones.
 # *Judged against the kit's implementation on identical, disjoint and random distributions.*
+#
+# <details><summary>Hint</summary>
+#
+# `m = (p + q) / 2`; a KL in bits is `sum(a * log2(a / b))` over the entries where `a > 0` (those
+# terms where a = 0 are 0; m > 0 wherever p or q is). Average the two KLs.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def jensen_shannon(p, q):
@@ -196,6 +206,13 @@ check_jensen_shannon(jensen_shannon)
 # **10.3 Consistency.** Write `consistency(distributions)`: `distributions` maps a scene to one
 # sub-policy's action distribution in that scene; return 1 − the mean JSD (bits) over all pairs of
 # scenes (`nan` with fewer than two scenes). *Judged against `subpolicy_consistency`.*
+#
+# <details><summary>Hint</summary>
+#
+# List the scenes, form every unordered pair (`i < j`), take your `jensen_shannon` of each pair's
+# distributions, and return `1 - mean`. No pair (one scene): `float("nan")`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def consistency(distributions):
@@ -211,3 +228,58 @@ def consistency(distributions):
 from ultra_lite.exercises import check_consistency
 
 check_consistency(consistency)
+
+# %% [markdown]
+# **10.4 Run a sub-policy alone.** Write Figure 4's rollout yourself: `run_subpolicy(policy, k,
+# scene, steps)` runs sub-policy k of `policy` (a `HierarchicalPolicy`) with no master, from the
+# scene's `central_start(graph)` pose, for `steps` steps, and returns the actions it took. At each
+# step: the frozen features of the current pose (`SceneTable([scene]).observe(np.array([idx]))`,
+# then `policy.theta["encoder"].encode(obs[encoder.obs_key])`), sub-policy k's logits over the five
+# moves (`policy.theta["subpolicies"](x)[0, k]`), its most probable move mapped to an action with
+# `MOVE_ACTIONS`, and the pose graph's `next_pose` for the new pose. *Judged against
+# `subpolicy_records` for every sub-policy of a random θ in two scenes (the check refuses an answer
+# that calls it).*
+#
+# <details><summary>Hint</summary>
+#
+# `graph = get_runtime(scene).graph`, `idx = central_start(graph)`. Inside `torch.no_grad()`, loop
+# `steps` times: observe, encode, `move = int(logits.argmax())`, `a = int(MOVE_ACTIONS[move])`,
+# append `a`, `idx = int(graph.next_pose[idx, a])`. The imports are in the cell below.
+#
+# </details>
+
+# %%
+import torch  # noqa: E402, F401 - the Exercises section stands alone
+
+from ultra_lite.agents.core import MOVE_ACTIONS  # noqa: E402, F401
+from ultra_lite.envs.runtime import SceneTable  # noqa: E402, F401
+from ultra_lite.viz.rollouts import central_start  # noqa: E402, F401
+
+
+# %% tags=["exercise", "solution"]
+def run_subpolicy(policy, k, scene, steps):
+    """policy: a HierarchicalPolicy; k: a sub-policy; scene: a scene id. Returns the list of actions."""
+    import torch
+
+    from ultra_lite.agents.core import MOVE_ACTIONS
+    from ultra_lite.envs.runtime import SceneTable, get_runtime
+    from ultra_lite.viz.rollouts import central_start
+
+    graph = get_runtime(scene).graph
+    table = SceneTable([scene], observation="features")
+    encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
+    idx, actions = central_start(graph), []
+    with torch.no_grad():
+        for _ in range(steps):
+            x = encoder.encode(table.observe(np.array([idx]))[encoder.obs_key])  # the frozen features of the view
+            move = int(subs(x)[0, k].argmax())  # sub-policy k's most probable move
+            a = int(MOVE_ACTIONS[move])
+            actions.append(a)
+            idx = int(graph.next_pose[idx, a])
+    return actions
+
+
+# %%
+from ultra_lite.exercises import check_run_subpolicy
+
+check_run_subpolicy(run_subpolicy)
