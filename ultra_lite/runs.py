@@ -99,7 +99,7 @@ class MetaTrainConfig:
     shared_lr: float = 3e-4
     """α for θ̃ (Adam, fresh per task). Smaller than φ's: θ̃ − θ is a few steps of this size."""
     reptile_beta: float = 0.5
-    """β of θ ← θ + β(θ̃ − θ) (line 20). β = 1 would be plain sequential fine-tuning (the
+    """β of θ ← θ + β(θ̃ − θ) (Algorithm 1, line 19). β = 1 would be plain sequential fine-tuning (the
     "− meta-RL update" ablation); 0.5 averages over consecutive tasks."""
     generator: str = "adversarial"
     """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
