@@ -310,6 +310,6 @@ for r in load_results(reference_results_dir()) if done else []:
 if check_welch_t(welch_t) and len(per_seed.get("ULTRA", [])) > 1 and len(per_seed.get("A3C (learn from scratch)", [])) > 1:
     t, dof = welch_t(per_seed["ULTRA"], per_seed["A3C (learn from scratch)"])
     print(f"SPL (all), ULTRA against A3C in the committed results: t = {t:+.2f} on {dof:.1f} dof; "
-          f"|t| must exceed {t975(dof):.2f} for p < 0.05")
+          f"|t| must exceed {t975(max(1, int(dof))):.2f} for p < 0.05 (t975 at the dof rounded down)")
 else:
     print("Needs 8.4 solved and committed results with two or more seeds of ULTRA and A3C.")

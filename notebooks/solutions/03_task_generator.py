@@ -490,15 +490,19 @@ else:
 # %% tags=["exercise", "solution"]
 def interpretation():
     """Returns your interpretation of the experiment (a string)."""
+    # A model answer, read off the plot of this notebook's default run (seeds 0 and 1, 150 tasks,
+    # the committed encoder, the schedule above); another schedule tells another story.
     return """
-    With a fixed reach the generator settles on tasks near the learner's edge and the task distance
-    stays flat (its slope is about zero). With the growing reach the task distance rises over the
-    run: every time the learner's reach moves out, the easiest task it still fails moves out too,
-    so the generator is paid k(1 - r) only for longer tasks, and the step cost lambda keeps it from
-    overshooting. That is a curriculum, and it comes from the learner improving, not from the
-    generator alone. The trend is noisy: one seed can collapse to distance 0 (the generator learns
-    to stop at once before the learner's reach grows), so compare two or more seeds before trusting
-    a slope; and since no task beyond k/lambda = 50 steps can pay, the 30-step cap binds first.
+    Seed 0 says nothing: within about 30 tasks both generators learned to stop at once (task
+    distance 0, slope -0.005 per task for both), before the growing reach could matter - a
+    collapse that one run alone would have hidden. Seed 1 shows the effect for a while: with the
+    growing reach the tasks rose from about 4 to about 10 actions by task 50 and stayed above the
+    frozen learner's (about 4 to 5) until task 120, because as the learner's reach moves out, the
+    easiest task it still fails moves out too, and only tasks beyond its edge pay k(1 - r). Then
+    they fell back, so the straight-line slope (+0.001) hides a rise and fall. The step cost
+    lambda = 0.02 asks each extra step to lower r by 2%, and one room from one start may hold few
+    tasks longer than about 10 actions, so the generator stops following. Two seeds are not
+    enough to say more; more seeds and a longer run would.
     """
 
 

@@ -415,12 +415,15 @@ from ultra_lite.exercises import check_toy_run_task
 check_toy_run_task(toy_run_task)
 
 # %% [markdown]
-# Once it passes, run a few dozen tasks with it and watch the success rate: the same learner on a
-# problem small enough to learn in seconds.
+# Once it passes, run a few dozen random tasks with it and look at the learner's success rate by
+# how far the target is from the start (distance 0: an immediate Done succeeds). Is a far task
+# solved more often late in the run than early? What would you need to run to tell?
 
 # %%
 if check_toy_run_task(toy_run_task):
     toy = toy_state(seed=1)
-    rates = [toy_run_task(toy, ToyTask(start=int(s), target=int(t)))["success_rate"]
-             for s, t in np.random.default_rng(0).integers(0, 6, size=(BUDGET.pick(default=40, ci=3), 2))]
-    print("success rate per task:", np.round(rates, 2).tolist())
+    tasks = np.random.default_rng(0).integers(0, 6, size=(BUDGET.pick(default=40, ci=3), 2))
+    rates = [toy_run_task(toy, ToyTask(start=int(s), target=int(t)))["success_rate"] for s, t in tasks]
+    for d in sorted(set(np.abs(tasks[:, 0] - tasks[:, 1]).tolist())):
+        at = [(n, round(r, 2)) for n, ((s, t), r) in enumerate(zip(tasks, rates)) if abs(s - t) == d]
+        print(f"distance {d}: (task, success rate) {at}")

@@ -81,19 +81,33 @@ plt.title("the 18 target classes' word vectors");
 # learn much — this notebook is about the mechanics; notebook 8 has the numbers).
 
 # %%
+def load_committed_theta(policy, results_dir):
+    """Load the committed ULTRA θ (seed 0) into ``policy.theta`` if there is one that fits this
+    policy; returns its path, or None (saying why when one is there but does not fit)."""
+    for path in sorted(results_dir.glob("**/ultra__seed0/**/pretrain_final.pt")):
+        state, _ = load_checkpoint(path, {"kind": "pretrain"})
+        try:
+            policy.theta.load_state_dict(state["theta"])
+        except RuntimeError:  # another perception (a θ with its own pixel encoder, from before 2026-12-16)
+            print(f"{path.relative_to(DATA_DIR)} holds a θ of another perception than this policy's "
+                  f"({policy.perception!r}): the committed results predate the frozen encoder")
+            return None
+        return path
+    return None
+
+
+# %%
 meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
-reference = sorted(reference_results_dir().glob("**/ultra__seed0/**/pretrain_final.pt"))
 policy = make_learner(meta_config, seeded(0, 0)[1])
+reference = load_committed_theta(policy, reference_results_dir())
 if reference:
-    state, _ = load_checkpoint(reference[0], {"kind": "pretrain"})
-    policy.theta.load_state_dict(state["theta"])
-    print("θ from the committed reference run:", reference[0].relative_to(DATA_DIR))
+    print("θ from the committed reference run:", reference.relative_to(DATA_DIR))
 else:
     meta_config.num_tasks = BUDGET.pick(default=12, ci=2)
     meta_config.scenes = split_scenes("meta_train")[::6]  # ten meta-training scenes
     ms = meta_train(meta_config, progress=False)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
-    print(f"no committed reference θ (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+    print(f"no committed reference θ that fits (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
           f"{meta_config.num_tasks} tasks here instead")
 
 # %% [markdown]
