@@ -1,4 +1,4 @@
-"""ULTRA meta-training: Algorithm 1 of the paper, line by line.
+"""ULTRA meta-training: Algorithm 1 of the paper, line by line (algpseudocode numbering).
 
 ::
 
@@ -9,14 +9,24 @@
      9-12   warm-up: W rollouts of π_{φ,θ}, each followed by an update of φ only
     13      θ̃ ← θ
     14-18   joint period: J rollouts of π_{φ,θ̃}, each followed by an update of φ and θ̃
-    20      θ ← θ + β(θ̃ − θ)                                  (Reptile, sub-policies only)
-    22      R_G by Eq. 3 from the success rate r; update π_μ^G
-    23-26   Π.append(μ), keeping the last four
+    19      θ ← θ + β(θ̃ − θ)                                  (Reptile, sub-policies only)
+    20      R_G by Eq. 3 from the success rate r; update π_μ^G
+    21-24   Π keeps the last four policies (see below: the *previous* ones)
 
 φ is re-initialised for every task (Section 3.4: "φ is randomly initialized at first"). One
 "rollout" is T steps of B envs that all run the task (an A2C batch; the pseudocode's
 ``collect rollout`` / update pair), so W and J count updates. r is the success rate over every
 episode that finished during the task's W + J rollouts.
+
+The inner loop (lines 14-18) follows Reptile (Nichol et al. 2018; ``algos.reptile``): θ̃ steps
+with one Adam (β1 = 0) created once per run, whose state carries over from task to task
+(``MetaLearnerState.theta_optimizer``, checkpointed), at ``config.shared_lr``; the outer step
+(line 19) is SGD at ``config.reptile_beta`` on the pseudo-gradient θ − θ̃.
+
+Π (lines 21-24) holds the four policies that walked the four previous tasks: μ is snapshotted
+into Π *before* its update on line 20, so the policy that walks the next task is never in Π.
+(Read literally, appending μ after its update makes Π's newest entry the current μ, whose KL
+to itself is 0: one of Eq. 3's four diversity terms would always vanish.)
 
 Perception (``config.perception``): "features" (the default) runs the envs with
 ``observation="features"`` and every network (π_{φ,θ}, π_μ^G) on the frozen pretrained features,
@@ -30,18 +40,30 @@ the warm-up, θ̃ during the joint period, reset to θ after Reptile); ``policy.
 :func:`meta_train` is the loop with logging, checkpoints and resume; :func:`run_task` is one
 iteration, callable from a notebook cell. Per-task log fields (``meta_train.jsonl``):
 
-========================  ================================================================
-``task``                  index i; ``scene``, ``start``, ``target`` the task's poses
-``generator/steps``       n, actions the generator executed (the curriculum)
-``generator/distance``    fewest actions from s_0 to s* (position and heading)
-``learner/success_rate``  r; ``learner/episodes`` how many episodes it is over
-``reward/*``              Eq. 3's three terms and R_G
-``losses/warmup_*``,      the A2C losses (means over the period)
+===========================  =============================================================
+``task``                     index i; ``scene``, ``start``, ``target`` the task's poses
+``generator/steps``          n, actions the generator executed (the curriculum)
+``generator/distance``       fewest actions from s_0 to s* (position and heading)
+``learner/success_rate``     r; ``learner/episodes`` how many episodes it is over
+``reward/*``                 Eq. 3's three terms and R_G
+``losses/warmup_*``,         the A2C losses (means over the period)
 ``losses/joint_*``
-``losses/generator_*``    μ's REINFORCE losses
-``reptile/step_norm``     ‖θ̃ − θ‖ before the Reptile step
-``charts/fps``            frames per second of the task (walk + W + J rollouts + updates)
-========================  ================================================================
+``losses/generator_*``       μ's REINFORCE losses
+``reptile/step_norm``        ‖θ̃ − θ‖ before the Reptile step
+``reptile/relative_change``  ‖θ̃ − θ‖ / ‖θ‖ (θ before the step)
+``theta/entropy``            (K,) each sub-policy's mean action entropy (nats; ln 5 = 1.609 is
+                             uniform) on the fixed probe frames, after the Reptile step
+``theta/mean_entropy``       its mean over the K sub-policies
+``theta/pairwise_jsd``       mean over sub-policy pairs of their per-frame Jensen–Shannon
+                             divergence (bits) on the probe frames
+``master/option_share``      (K,) share of the master's decisions that chose each option
+                             (warm-up and joint period together)
+``charts/fps``               frames per second of the task (walk + W + J rollouts + updates)
+===========================  =============================================================
+
+The probe frames (:func:`probe_observations`) are ``PROBE_POSES`` poses drawn once, from a
+random stream of their own fixed by the seed, from up to ``PROBE_SCENES`` evenly spaced scenes
+of the run's meta-training scenes; they are never trained on (they are read only here).
 """
 
 from __future__ import annotations
@@ -65,13 +87,14 @@ from ultra_lite.algos.generator import (
     generator_update,
     scene_views,
 )
-from ultra_lite.algos.reptile import reptile_step
+from ultra_lite.algos.reptile import inner_optimizer, relative_change, reptile_step, subpolicy_diagnostics
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.tasks import ImageGoalTask
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import (
     STREAM_INIT,
     STREAM_TASK,
+    CheckpointError,
     MetaTrainConfig,
     RunDir,
     config_hash,
@@ -84,6 +107,13 @@ from ultra_lite.runs import (
 
 TIMING_KEYS = ("charts/fps", "time/task_s", "time/elapsed_s")
 """Log fields that depend on the machine's speed (everything else is fixed by seed and profile)."""
+
+STREAM_PROBE = 11
+"""The probe frames' random stream (``runs.seeded``; runs.py's streams are 0-3, the baselines' 10)."""
+PROBE_SCENES = 8
+"""Scenes the probe frames come from (evenly spaced over the run's scenes; all if fewer)."""
+PROBE_POSES = 256
+"""Probe frames in all (split evenly over the probe scenes)."""
 
 
 def make_learner(config: MetaTrainConfig, generator: torch.Generator):
@@ -109,15 +139,45 @@ class MetaLearnerState:
     meta_theta: torch.nn.Module
     """θ, the meta parameters Reptile moves."""
     meta_optimizer: torch.optim.Optimizer
-    """SGD(θ, lr=β): applies the Reptile pseudo-gradient."""
+    """SGD(θ, lr=β): applies the Reptile pseudo-gradient (line 19)."""
+    theta_optimizer: torch.optim.Optimizer
+    """θ̃'s inner-loop Adam (β1 = 0) over ``policy.theta``, its state kept across tasks (lines 14-18)."""
     mu: GeneratorPolicy
     """π_μ^G."""
     mu_optimizer: torch.optim.Optimizer
     history: PolicyHistory
-    """Π."""
+    """Π: the generator policies that walked the previous four tasks."""
+    probe: dict | None = None
+    """The fixed probe observations (:func:`probe_observations`) the θ diagnostics are taken on."""
     starts: dict = field(default_factory=dict)
     """scene id -> fixed start pose index (``config.start == "scene"``)."""
     tasks_done: int = 0
+
+
+def probe_observations(table, seed: int, num_poses: int = PROBE_POSES, num_scenes: int = PROBE_SCENES) -> dict:
+    """A fixed set of observations from the meta-training scenes of ``table`` (an env's
+    ``SceneTable``) for the θ diagnostics: ``num_poses`` reachable poses (any heading and
+    horizon) spread evenly over up to ``num_scenes`` evenly spaced scenes, drawn from the
+    ``(seed, STREAM_PROBE)`` stream. Returns the table's observation dict of those poses."""
+    rng, _ = seeded(seed, STREAM_PROBE)
+    n = len(table.scene_ids)
+    scenes = np.unique(np.linspace(0, n - 1, min(n, num_scenes)).round().astype(int))
+    per = np.diff(np.linspace(0, num_poses, len(scenes) + 1).round().astype(int))
+    g = [table.to_global(int(s), rng.choice(len(table.runtimes[s].graph.poses), size=int(k), replace=False))
+         for s, k in zip(scenes, per) if k > 0]
+    return table.observe(np.concatenate(g))
+
+
+def theta_diagnostics(policy, probe: dict) -> dict:
+    """The sub-policies' entropies and pairwise divergence on the probe frames (log fields
+    ``theta/*``); empty for a policy without sub-policies (the flat ablation)."""
+    if probe is None or "subpolicies" not in getattr(policy, "theta", {}):
+        return {}
+    enc = policy.theta["encoder"]
+    with torch.no_grad():
+        d = subpolicy_diagnostics(policy.theta["subpolicies"], enc.encode(probe[enc.obs_key]))
+    return {"theta/entropy": d["entropy"], "theta/mean_entropy": d["mean_entropy"],
+            "theta/pairwise_jsd": d["pairwise_jsd"]}
 
 
 def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
@@ -137,8 +197,10 @@ def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
     return MetaLearnerState(
         config=config, env=env, policy=policy, meta_theta=meta_theta,
         meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta),
+        theta_optimizer=inner_optimizer(policy.shared_parameters(), lr=config.shared_lr),
         mu=mu, mu_optimizer=make_adam(mu.parameters(), lr=config.generator_lr),
         history=PolicyHistory(config.history), starts=starts,
+        probe=probe_observations(env.table, config.seed),
     )
 
 
@@ -161,7 +223,7 @@ def _mean_stats(all_stats: list[dict], prefix: str) -> dict:
 
 
 def run_task(ms: MetaLearnerState, task_index: int) -> dict:
-    """One iteration of Algorithm 1's while loop (lines 4-26) for task ``task_index``; returns
+    """One iteration of Algorithm 1's while loop (lines 4-24) for task ``task_index``; returns
     its log record. All draws come from generators seeded by (seed, task_index)."""
     cfg, env, policy = ms.config, ms.env, ms.policy
     rng, gen = seeded(cfg.seed, STREAM_TASK, task_index)
@@ -196,6 +258,11 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     episodes = Episodes()
     frames = 0
     K = getattr(policy, "num_options", 0)
+    decisions = torch.zeros(max(K, 1), dtype=torch.int64)
+
+    def count_decisions(rollout):
+        if K:
+            decisions.add_(torch.bincount(rollout.option[rollout.decision], minlength=K))
 
     # Lines 9-12: warm-up period, W rollouts; φ <- φ + α∇_φ J (θ fixed: run under no_grad)
     policy.train_shared = False
@@ -207,26 +274,29 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         _update(loss, [phi_opt], policy.master_parameters(), cfg.a2c.max_grad_norm)  # line 11
         episodes.extend(rollout.episodes)
         frames += rollout.num_frames
+        count_decisions(rollout)
         warm_stats.append(stats)
 
     # Line 13: θ̃ = θ (policy.theta already holds θ: the warm-up did not touch it)
     policy.train_shared = True
-    theta_opt = make_adam(policy.shared_parameters(), lr=cfg.shared_lr)
-    # Lines 14-18: joint period, J rollouts; φ and θ̃ both take a step on each
+    # Lines 14-18: joint period, J rollouts; φ and θ̃ both take a step on each. θ̃'s Adam is the
+    # run's one inner-loop optimizer (its state carries over from earlier tasks: Nichol et al. 2018).
     joint_stats = []
     for _j in range(cfg.joint_updates):
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 15
         loss, stats = a2c_loss(rollout, cfg.a2c, K)
-        _update(loss, [phi_opt, theta_opt], list(policy.parameters()), cfg.a2c.max_grad_norm)  # lines 16-17
+        _update(loss, [phi_opt, ms.theta_optimizer], list(policy.parameters()), cfg.a2c.max_grad_norm)  # 16-17
         episodes.extend(rollout.episodes)
         frames += rollout.num_frames
+        count_decisions(rollout)
         joint_stats.append(stats)
 
-    # Line 20: θ <- θ + β(θ̃ − θ), an SGD step on the pseudo-gradient θ − θ̃ (sub-policies only)
+    # Line 19: θ <- θ + β(θ̃ − θ), an SGD step on the pseudo-gradient θ − θ̃ (sub-policies only)
+    rel_change = relative_change(ms.meta_theta.parameters(), policy.theta.parameters())
     step_norm = reptile_step(ms.meta_theta.parameters(), policy.theta.parameters(), ms.meta_optimizer)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
 
-    # Line 22: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G
+    # Line 20: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G
     r = episodes.success_rate()
     record = {
         "task": task_index, "scene": scene_id, "start": list(task.start), "target": list(task.target),
@@ -235,17 +305,24 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         "learner/mean_length": float(np.mean(episodes.length)) if episodes.length else 0.0,
     }
     if walk is not None:
-        kl = diversity_kl(ms.mu, ms.history, walk.images, walk.step_frac)  # Eq. 2 over τ and Π
-        record.update(generator_update(ms.mu, ms.mu_optimizer, walk, kl, r, cfg.k, cfg.lam, cfg.eta))
-        # Lines 23-26: if len(Π) == 4: Π.pop(0); Π.append(μ)
+        # Eq. 2 over τ and Π: Π holds the policies of the four previous tasks, ms.mu walked this one
+        kl = diversity_kl(ms.mu, ms.history, walk.images, walk.step_frac)
+        # Lines 21-24: if len(Π) == 4: Π.pop(0); Π.append(μ), with μ snapshotted *before* its
+        # update, so that the policy walking the next task is not in Π (module docstring).
         ms.history.append(ms.mu)
+        record.update(generator_update(ms.mu, ms.mu_optimizer, walk, kl, r, cfg.k, cfg.lam, cfg.eta))
     record.update(_mean_stats(warm_stats, "warmup"))
     record.update(_mean_stats(joint_stats, "joint"))
     if K:
         record["charts/subpolicy_steps"] = np.sum([s["charts/subpolicy_steps"] for s in joint_stats + warm_stats],
                                                   axis=0).tolist()
+    if K:
+        total = int(decisions.sum())
+        record["master/option_share"] = (decisions.double() / max(total, 1)).tolist()
+    record.update(theta_diagnostics(policy, ms.probe))
     dt = time.perf_counter() - t0
     record["reptile/step_norm"] = step_norm
+    record["reptile/relative_change"] = rel_change
     record["charts/frames"] = frames
     record["charts/fps"] = frames / dt
     record["time/task_s"] = dt
@@ -260,6 +337,7 @@ def checkpoint_state(ms: MetaLearnerState) -> dict:
     return {
         "meta_theta": ms.meta_theta.state_dict(),
         "meta_optimizer": ms.meta_optimizer.state_dict(),
+        "theta_optimizer": ms.theta_optimizer.state_dict(),
         "mu": ms.mu.state_dict(),
         "mu_optimizer": ms.mu_optimizer.state_dict(),
         "history": ms.history.state_dicts(),
@@ -282,6 +360,10 @@ def restore_meta_learner(ms: MetaLearnerState, path) -> None:
     ms.policy.theta.load_state_dict(ms.meta_theta.state_dict())
     load_state(ms.mu, state["mu"], "the generator μ", path)
     ms.meta_optimizer.load_state_dict(state["meta_optimizer"])
+    if "theta_optimizer" not in state:
+        raise CheckpointError(f"{path}: no inner-loop optimizer state (a checkpoint from before 2026-12-16's "
+                              "persistent θ̃ optimizer); start the run again in a new directory")
+    ms.theta_optimizer.load_state_dict(state["theta_optimizer"])
     ms.mu_optimizer.load_state_dict(state["mu_optimizer"])
     ms.history.load_state_dicts(ms.mu, state["history"])
     ms.starts = dict(state["starts"])

@@ -1,0 +1,106 @@
+"""Does ULTRA's θ learn? Run Algorithm 1 (or read a run's log) and print the θ diagnostics that
+``algos.ultra`` logs per task, by fifths of the run, plus Eq. 3's terms and the learner's r.
+
+    python scripts/tuning/theta_trend.py --out /tmp/run --tasks 120 --warmup 4 --joint 12
+    python scripts/tuning/theta_trend.py --log runs/x/meta_train.jsonl      # an existing run
+
+Printed per fifth: ‖θ̃ − θ‖/‖θ‖ (``reptile/relative_change``), the sub-policies' mean action
+entropy on the probe frames (nats; ln 5 = 1.609 is uniform, the target of issue 14 is at most
+0.8 ln 5 = 1.288), their mean pairwise Jensen–Shannon divergence (bits; target >= 0.1), the
+largest option share of the master's decisions, the generator's steps, the learner's r, and the
+magnitudes of Eq. 3's step term |−λn| and diversity term η·ΣKL (with the raw KL sum). At the end:
+the last task's entropies and option shares, and ‖θ_end − θ_0‖/‖θ_0‖ when the run was made here.
+Settings not given come from ``runs.make_config(--profile)``'s meta-training config.
+"""
+
+import argparse
+import copy
+import json
+import sys
+
+import numpy as np
+
+
+def load(path):
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def summarise(recs, out=sys.stdout):
+    blocks = np.array_split(np.arange(len(recs)), min(5, len(recs)))
+
+    def col(key, f=lambda v: v):
+        return np.array([f(r[key]) if key in r else np.nan for r in recs], dtype=float)
+
+    cols = {
+        "rel_change": col("reptile/relative_change"),
+        "entropy": col("theta/mean_entropy"),
+        "jsd_bits": col("theta/pairwise_jsd"),
+        "max_share": col("master/option_share", max),
+        "gen_steps": col("generator/steps"),
+        "r": col("learner/success_rate"),
+        "|step_term|": np.abs(col("reward/step_term")),
+        "div_term": col("reward/diversity_term"),
+        "kl_sum": col("generator/kl"),
+    }
+    print(f"{len(recs)} tasks; by fifths:", file=out)
+    print("  " + " ".join(f"{k:>11s}" for k in ["tasks"] + list(cols)), file=out)
+    for b in blocks:
+        vals = [f"{b[0]:>5d}-{b[-1]:<5d}"] + [f"{np.nanmean(v[b]):11.4f}" for v in cols.values()]
+        print("  " + " ".join(vals), file=out)
+    last = recs[-1]
+    if "theta/entropy" in last:
+        print("  last task: entropies " + " ".join(f"{e:.3f}" for e in last["theta/entropy"])
+              + f" (mean {last['theta/mean_entropy']:.3f}, 0.8 ln 5 = {0.8 * np.log(5):.3f}); "
+              f"pairwise JSD {last['theta/pairwise_jsd']:.3f} bits", file=out)
+    if "master/option_share" in last:
+        share = np.mean([r["master/option_share"] for r in recs[-max(1, len(recs) // 5):]], axis=0)
+        print("  option share, last fifth: " + " ".join(f"{s:.2f}" for s in share), file=out)
+    nz = [r for r in recs if r.get("generator/kl", 0) > 0]
+    if nz:
+        ratio = np.median([abs(r["reward/step_term"]) / r["generator/kl"] for r in nz if r["reward/step_term"]])
+        print(f"  median |step term| / KL sum over tasks with KL > 0: {ratio:.3g} "
+              "(the η that makes the diversity term the step term's size)", file=out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--log", help="summarise this meta_train.jsonl instead of running")
+    ap.add_argument("--out", help="run directory (resumed if it exists)")
+    ap.add_argument("--profile", default="quick")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tasks", type=int)
+    ap.add_argument("--warmup", type=int)
+    ap.add_argument("--joint", type=int)
+    ap.add_argument("--shared-lr", type=float)
+    ap.add_argument("--beta", type=float)
+    ap.add_argument("--eta", type=float)
+    ap.add_argument("--lam", type=float)
+    ap.add_argument("--scenes", type=int, help="use every n-th meta-training scene only")
+    args = ap.parse_args(argv)
+    if args.log:
+        summarise(load(args.log))
+        return 0
+    if not args.out:
+        ap.error("--out or --log is required")
+    from ultra_lite.algos.reptile import relative_change
+    from ultra_lite.algos.ultra import init_meta_learner, meta_train
+    from ultra_lite.runs import RunDir, make_config
+    from ultra_lite.world.splits import split_scenes
+
+    cfg = make_config(args.profile, seed=args.seed).meta_train
+    for name, attr in (("tasks", "num_tasks"), ("warmup", "warmup_updates"), ("joint", "joint_updates"),
+                       ("shared_lr", "shared_lr"), ("beta", "reptile_beta"), ("eta", "eta"), ("lam", "lam")):
+        if getattr(args, name) is not None:
+            setattr(cfg, attr, getattr(args, name))
+    if args.scenes:
+        cfg.scenes = split_scenes("meta_train")[::args.scenes]
+    theta0 = copy.deepcopy(init_meta_learner(cfg).meta_theta)
+    ms = meta_train(cfg, args.out, progress=False)
+    summarise(RunDir(args.out).read_log("meta_train"))
+    print(f"  ‖θ_end − θ_0‖/‖θ_0‖ = {relative_change(theta0.parameters(), ms.meta_theta.parameters()):.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
