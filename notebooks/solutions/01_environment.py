@@ -180,9 +180,14 @@ ax.set_title("where MoveAhead collides");
 #   instance of the class within 1.5 m (AI2-THOR's visibility distance). So whenever a Done is
 #   rewarded, the target is in the frame. `ultra_lite.envs.success` holds the table of success
 #   poses that the env, the evaluation and the fixed episodes all read.
+#
+# What the agent observes is set by `observation=`: by default (`"features"`) the frozen encoder's
+# features of its view, `obs["features"]` (256 numbers; image goals add `obs["goal_features"]`),
+# computed for every pose of a scene once and cached on disk; `"rgb"` gives the images themselves,
+# `obs["rgb"]` and `obs["goal_rgb"]` (what we want to look at here); `"both"` gives all.
 
 # %%
-env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array")
+env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array", observation="rgb")
 obs, info = env_img.reset(seed=3)
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
 axes[0].imshow(env_img.render()); axes[0].set_title("map (the env's render)")
@@ -248,7 +253,7 @@ rng = np.random.default_rng(0)
 t0 = time.perf_counter()
 for a in rng.integers(0, 5, size=steps):  # moves only, so that episodes run on
     env.step(int(a))
-print(f"{steps / (time.perf_counter() - t0):,.0f} single-env steps/s (images rendered once, then looked up)")
+print(f"{steps / (time.perf_counter() - t0):,.0f} single-env steps/s (features computed once per scene, then looked up)")
 
 # %% [markdown]
 # ## Summary

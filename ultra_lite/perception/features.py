@@ -20,7 +20,8 @@ scene's file removes that scene's older files, so the cache holds one version pe
 File layout (little-endian): ``MAGIC`` (8 bytes), the header's length (8 bytes), the JSON header
 (``key``, ``scene``, ``shape``, ``dtype``, ``crc32``, ...), zero padding to a multiple of 64, then
 the ``(P, D)`` array. Features are stored as float16 (half the size; the relative rounding error
-is below 1e-3), clipped to :data:`FEATURE_MAX`, float16's largest value.
+is below 1e-3), clipped to :data:`FEATURE_MAX`, float16's largest value; in memory they are held
+as float32 (a batch's gather is then one ``np.take``), 1 KB a pose.
 
 Encoder: ``$ULTRA_LITE_ENCODER`` if set (a path to an encoder file), else the committed
 ``data/perception/encoder.pt`` (:func:`ultra_lite.perception.encoder.load_encoder`).
@@ -36,10 +37,12 @@ import tempfile
 import time
 import zlib
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from ..world.lattice import FOV_DEG
 from . import encoder as _encoder_module
 from .encoder import FrozenEncoder, load_encoder
 
@@ -199,19 +202,39 @@ def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
             old.unlink(missing_ok=True)
 
 
-def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict) -> np.ndarray:
+def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict, overlap: bool) -> np.ndarray:
+    """Render and encode ``poses`` chunk by chunk. With ``overlap``, the encoder runs chunk ``k`` on
+    a second thread while this one renders chunk ``k + 1`` (numpy and torch release the GIL in
+    their kernels): on an idle second core a first use then costs about the render time alone."""
     P = len(poses)
     out = np.empty((P, encoder.feature_dim), dtype=np.float32)
-    t_render = t_encode = 0.0
-    for s in range(0, P, CHUNK):
-        e = min(P, s + CHUNK)
+    spent = {"render": 0.0, "encode": 0.0}
+
+    def encode(s: int, e: int, rgb: np.ndarray) -> None:
         t0 = time.perf_counter()
-        rgb = render(s, e)
-        t1 = time.perf_counter()
         out[s:e] = encoder.features(rgb)
-        t_render += t1 - t0
-        t_encode += time.perf_counter() - t1
-    info.update(render_s=t_render, encode_s=t_encode)
+        spent["encode"] += time.perf_counter() - t0
+
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ultra_lite-encode") if overlap and P > CHUNK else None
+    pending = None
+    try:
+        for s in range(0, P, CHUNK):
+            e = min(P, s + CHUNK)
+            t0 = time.perf_counter()
+            rgb = render(s, e)
+            spent["render"] += time.perf_counter() - t0
+            if pool is None:
+                encode(s, e, rgb)
+                continue
+            if pending is not None:
+                pending.result()
+            pending = pool.submit(encode, s, e, rgb)
+        if pending is not None:
+            pending.result()
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+    info.update(render_s=spent["render"], encode_s=spent["encode"], overlapped=pool is not None)
     return out
 
 
@@ -221,27 +244,36 @@ def scene_features(
     encoder=None,
     camera=None,
     render: Callable[[int, int], np.ndarray] | None = None,
+    image_size: tuple[int, int] | None = None,
     info: dict | None = None,
     use_disk: bool = True,
+    overlap: bool = False,
 ) -> np.ndarray:
-    """Features of every pose of ``scene``: a read-only ``(P, D)`` float16 array.
+    """Features of every pose of ``scene``: a read-only ``(P, D)`` float32 array (the values of
+    the float16 copy on disk: a fresh computation and a disk read give the same numbers).
 
     ``poses`` default to the scene's reachable poses in pose-graph order; ``encoder`` is ``None``
-    (:func:`default_encoder`), a path or a :class:`FrozenEncoder`; ``camera`` defaults to a 64x64
-    one at the encoder's image size. ``render(a, b)`` may supply the images of ``poses[a:b]``
-    (e.g. from an image cache already filled) instead of the camera. Looked up in the process,
+    (:func:`default_encoder`), a path or a :class:`FrozenEncoder`. ``camera``: the ``Camera`` to
+    render with; without one, a camera of ``image_size`` ``(H, W)`` (default: the encoder's) at
+    the lattice's field of view is built only if the features must be computed. ``render(a, b)``
+    may supply the images of ``poses[a:b]`` instead (e.g. from an image cache). Looked up in the process,
     then on disk, else computed in one batch and written to disk. ``info`` (a dict) receives
     ``source`` ("memory", "disk" or "computed"), ``key``, ``path``, and for a computation ``why``
-    (why the disk copy was not used), ``render_s`` and ``encode_s``.
+    (why the disk copy was not used), ``render_s`` and ``encode_s`` (seconds spent in each;
+    overlapped, they add up to more than the wall time). ``overlap``: encode on a second thread
+    while rendering. Off by default: on this 2-core machine, with other processes busy, it was
+    measured slower than one thread (living_room_02, 13,920 poses: 1.78 s against 1.65 s on
+    2026-12-16); it can pay on a machine with an idle core.
     """
     enc = resolve_encoder(encoder)
-    if camera is None:
-        from ..render.camera import Camera
-
-        camera = Camera(scene, width=enc.image_size[1], height=enc.image_size[0])
-    if (camera.height, camera.width) != tuple(enc.image_size):
+    if camera is not None:
+        height, width, fov = camera.height, camera.width, camera.fov_deg
+    else:
+        height, width = tuple(image_size) if image_size is not None else tuple(enc.image_size)
+        fov = FOV_DEG
+    if (height, width) != tuple(enc.image_size):
         raise ValueError(
-            f"image size {camera.width}x{camera.height}: the encoder {enc.path or '(in memory)'} was trained on "
+            f"image size {width}x{height}: the encoder {enc.path or '(in memory)'} was trained on "
             f"{enc.image_size[1]}x{enc.image_size[0]} images; use that size, or observation='rgb'"
         )
     if poses is None:
@@ -250,7 +282,7 @@ def scene_features(
         poses = pose_graph(scene).poses
     poses = np.asarray(poses)
     info = {} if info is None else info
-    key = feature_key(scene, poses, enc, camera.width, camera.height, camera.fov_deg)
+    key = feature_key(scene, poses, enc, width, height, fov)
     path = cache_path(scene.id, key)
     info.update(key=key, path=str(path))
     hit = _MEMORY.get(key)
@@ -263,16 +295,23 @@ def scene_features(
         info["source"] = "disk"
     else:
         if render is None:
+            if camera is None:
+                from ..render.camera import Camera
+
+                camera = Camera(scene, width=width, height=height)
             render = lambda a, b: camera.render_batch(poses[a:b])  # noqa: E731
-        feats = _compute(poses, enc, render, info)
+        t0 = time.perf_counter()
+        feats = _compute(poses, enc, render, info, overlap)
+        info["compute_s"] = time.perf_counter() - t0
         arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
         info.update(source="computed", why=why)
         if use_disk:
             try:
                 _write(path, key, arr, {"scene": scene.id, "encoder": enc.fingerprint,
-                                        "image_size": [camera.height, camera.width]})
+                                        "image_size": [height, width]})
             except OSError as e:  # an unwritable cache costs time, never correctness
                 info["write_error"] = f"{path}: {e.strerror or e}"
+    arr = arr.astype(np.float32)  # served as float32: numpy's float16 gathers are 7x slower
     arr.setflags(write=False)
     _MEMORY[key] = arr
     return arr
@@ -281,3 +320,61 @@ def scene_features(
 def clear_memory_cache() -> None:
     """Forget the in-process copies (the disk cache stays)."""
     _MEMORY.clear()
+
+
+def build_caches(scene_ids, encoder=None, progress=None) -> dict:
+    """Compute (or check) the cached features of ``scene_ids``; returns per-scene figures and the
+    disk cache's total size. ``progress(line)`` is called once a scene."""
+    from ..world.graph import pose_graph
+    from ..world.scene import load_scene
+
+    enc = resolve_encoder(encoder)
+    rows = []
+    for sid in scene_ids:
+        scene = load_scene(sid)
+        poses = pose_graph(scene).poses
+        info: dict = {}
+        t0, c0 = time.perf_counter(), time.process_time()
+        scene_features(scene, poses, enc, info=info)
+        row = {"scene": sid, "poses": len(poses), "source": info["source"], "wall_s": time.perf_counter() - t0,
+               "cpu_s": time.process_time() - c0, "render_s": info.get("render_s", 0.0),
+               "encode_s": info.get("encode_s", 0.0)}
+        rows.append(row)
+        _MEMORY.pop(info["key"], None)  # one scene at a time: memory stays flat
+        if progress is not None:
+            progress(f"{sid:18s} {row['poses']:6d} poses  {row['source']:8s} {row['wall_s']:6.2f} s "
+                     f"(cpu {row['cpu_s']:.2f} s, render {row['render_s']:.2f} s, encode {row['encode_s']:.2f} s)")
+    files = list((cache_dir() / "features").glob("*.ulf"))
+    return {"scenes": rows, "cache_dir": str(cache_dir()), "files": len(files),
+            "disk_bytes": sum(f.stat().st_size for f in files), "encoder": enc.fingerprint}
+
+
+def main(argv=None) -> int:
+    """``python -m ultra_lite.perception.features [--split NAME ...]``: fill the disk cache."""
+    import argparse
+
+    from ..world.scene import scene_ids as all_scene_ids
+    from ..world.splits import split_scenes
+
+    p = argparse.ArgumentParser(prog="python -m ultra_lite.perception.features", description=main.__doc__)
+    p.add_argument("--split", action="append", default=None, help="only this split's scenes (repeatable)")
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = p.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    torch.set_flush_denormal(True)
+    ids = [s for name in args.split for s in split_scenes(name)] if args.split else all_scene_ids()
+    res = build_caches(ids, progress=print)
+    worst = max(res["scenes"], key=lambda r: r["wall_s"])
+    print(f"{len(ids)} scenes, {sum(r['poses'] for r in res['scenes'])} poses; cache {res['cache_dir']}: "
+          f"{res['files']} files, {res['disk_bytes'] / 2**20:.1f} MB; slowest {worst['scene']} {worst['wall_s']:.2f} s")
+    if args.json:
+        from ..provenance import atomic_write_json
+
+        atomic_write_json(args.json, res)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
