@@ -120,14 +120,20 @@ plot_subpolicy_grid(records)
 # %% [markdown]
 # "Consistent behaviour" as a number (`subpolicy_consistency`): for each sub-policy, the
 # distribution of the moves it chose in each scene, compared across scenes with the Jensen–Shannon
-# divergence (in bits); consistency is 1 − the mean divergence over scene pairs — 1 when the
-# sub-policy does the same thing everywhere.
+# divergence (in bits); the *action consistency* is 1 − the mean divergence over scene pairs — 1
+# when the sub-policy does the same thing everywhere. A sub-policy that does nothing would score 1
+# too (a LookUp at its limit changes nothing, so the same view brings the same move; spinning on
+# the spot is the same move in every room), so the score the figures print, `consistency`, is the
+# action consistency times a *displacement* factor: how far the run got from its start, as a
+# fraction of one metre (`DISPLACEMENT_REF_M`, capped at 1), averaged over the scenes. A skill
+# scores high only if it is the same in every room and goes somewhere.
 
 # %%
 result = subpolicy_consistency(records)
 for k, v in result["subpolicies"].items():
     favourite = ACTION_NAMES[int(np.argmax(sum(v["counts"].values())))]
-    print(f"sub-policy {k}: consistency {v['consistency']:.2f}, mostly {favourite}")
+    print(f"sub-policy {k}: consistency {v['consistency']:.2f} (actions {v['action_consistency']:.2f}, "
+          f"displacement {v['displacement']:.2f}), mostly {favourite}")
 print(f"mean consistency {result['mean_consistency']:.2f}")
 plot_action_distributions(result)
 
@@ -135,10 +141,10 @@ plot_action_distributions(result)
 # Read the scores with the maps beside them. With a barely trained θ each sub-policy is a random
 # but distinct function of the image (the heads start with large random output weights, so that
 # the first masters have different skills to choose between), and a sub-policy that looks down and
-# stays there (a LookDown at the limit changes nothing, so the same view brings the same move), or
-# spins on the spot, scores as perfectly "consistent". A skill worth the name is consistent
-# *and* goes somewhere; the paper's Figure 4 — and the committed θ, when it is there — is the
-# trained picture: a few clear behaviours, each the same in every room.
+# stays there, or spins on the spot, has an action consistency near 1 and a displacement near 0:
+# its consistency is near 0. A skill worth the name is consistent *and* goes somewhere; the
+# paper's Figure 4 — and the committed θ, when it is there — is the trained picture: a few clear
+# behaviours, each the same in every room.
 #
 # ## Summary
 #
@@ -186,7 +192,8 @@ check_jensen_shannon(jensen_shannon)
 # %% [markdown]
 # **10.3 Consistency.** Write `consistency(distributions)`: `distributions` maps a scene to one
 # sub-policy's action distribution in that scene; return 1 − the mean JSD (bits) over all pairs of
-# scenes (`nan` with fewer than two scenes). *Judged against `subpolicy_consistency`.*
+# scenes (`nan` with fewer than two scenes). *Judged against `subpolicy_consistency`'s
+# `action_consistency`.*
 
 # %% tags=["exercise"]
 def consistency(distributions):

@@ -135,18 +135,45 @@ def test_consistency_identical_is_one_and_different_is_lower():
     res = subpolicy_consistency(_subpolicy_records(scenes))
     assert set(res["subpolicies"]) == {0, 1, 2}
     for k in (0, 1, 2):
-        assert res["subpolicies"][k]["consistency"] == pytest.approx(1.0)
+        assert res["subpolicies"][k]["action_consistency"] == pytest.approx(1.0)
         assert res["subpolicies"][k]["n_scenes"] == 3
-    assert res["mean_consistency"] == pytest.approx(1.0)
+    # weighted by displacement: straight ahead 2 m keeps 1, turning on the spot gets 0, and
+    # turn-and-go (a tight circle) lands in between
+    r = res["subpolicies"]
+    assert r[0]["displacement"] == pytest.approx(1.0) and r[0]["consistency"] == pytest.approx(1.0)
+    assert r[1]["displacement"] == 0.0 and r[1]["consistency"] == 0.0
+    assert 0.0 < r[2]["consistency"] < 1.0
+    assert res["mean_consistency"] == pytest.approx(np.mean([r[k]["consistency"] for k in (0, 1, 2)]))
     np.testing.assert_allclose(res["subpolicies"][2]["distributions"]["kitchen_t0"], [0.5, 0.5, 0, 0, 0, 0])
 
     mixed = {(0, "a"): {"actions": [0, 0, 0, 0]}, (0, "b"): {"actions": [0, 0, 1, 1]},   # partly different
              (1, "a"): {"actions": [1, 1]}, (1, "b"): {"actions": [2, 2]}}                  # disjoint
     r = subpolicy_consistency(mixed)["subpolicies"]
-    assert 0.0 < r[0]["consistency"] < 1.0
-    assert r[1]["consistency"] == pytest.approx(0.0)
+    assert 0.0 < r[0]["action_consistency"] < 1.0
+    assert r[1]["action_consistency"] == pytest.approx(0.0)
+    assert math.isnan(r[0]["displacement"]) and math.isnan(r[0]["consistency"])  # no poses: no displacement
     # one scene only: undefined
     assert math.isnan(subpolicy_consistency({(0, "a"): {"actions": [0]}})["subpolicies"][0]["consistency"])
+
+
+@pytest.mark.parametrize("noop", ["look_up_at_the_limit", "turn_in_place"])
+def test_a_no_op_sub_policy_cannot_score_high(noop):
+    """Figure 4 as committed before 2026-12-16 had a sub-policy scoring 1.00 by pressing LookUp at its
+    limit: the same action in every scene, and nothing happens. Weighted by displacement it scores 0,
+    beside a walker that scores 1 on the same scenes."""
+    scenes = [make_scene(f"kitchen_t{i}") for i in range(3)]
+    acts = {"look_up_at_the_limit": [3] * 12, "turn_in_place": [1] * 12}[noop]
+    recs = {}
+    for s in scenes:
+        recs[(0, s.id)] = make_record(s.id, actions=acts, options=[0] * 12, target=None)
+        recs[(1, s.id)] = make_record(s.id, actions=[0] * 12, options=[1] * 12, target=None)
+    assert recs[(0, scenes[0].id)]["poses"][-1][:2] == recs[(0, scenes[0].id)]["poses"][0][:2]
+    r = subpolicy_consistency(recs)["subpolicies"]
+    assert r[0]["action_consistency"] == pytest.approx(1.0)  # what the old score said
+    assert r[0]["consistency"] == 0.0 and r[0]["displacement"] == 0.0
+    assert r[1]["consistency"] == pytest.approx(1.0)
+    fig = plot_subpolicy_grid(recs, scenes=scenes)
+    assert "consistency 0.00" in fig.axes[0].get_ylabel()
 
 
 def test_consistency_from_episode_records_uses_options():
@@ -154,7 +181,13 @@ def test_consistency_from_episode_records_uses_options():
            {"scene": "b", "actions": [0, 2, 0, 2], "options": [0, 1, 0, 1]}]
     r = subpolicy_consistency(eps)["subpolicies"]
     assert set(r) == {0, 1}  # option -1 ignored
-    assert r[0]["consistency"] == pytest.approx(1.0) and r[1]["consistency"] == pytest.approx(1.0)
+    assert r[0]["action_consistency"] == pytest.approx(1.0) and r[1]["action_consistency"] == pytest.approx(1.0)
+    # with poses: each stretch of an option is scored by its own net displacement
+    walk = make_record("a", start=(1.0, 1.0, 0, 0), actions=[0, 0, 0, 0, 1, 1, 1, 1], options=[0] * 4 + [1] * 4)
+    walk2 = make_record("b", start=(2.0, 1.0, 0, 0), actions=[0, 0, 0, 0, 2, 2, 2, 2], options=[0] * 4 + [1] * 4)
+    r = subpolicy_consistency([walk, walk2])["subpolicies"]
+    assert r[0]["displacement"] == pytest.approx(1.0) and r[0]["consistency"] == pytest.approx(1.0)
+    assert r[1]["displacement"] == 0.0 and r[1]["consistency"] == 0.0
 
 
 def test_action_distribution_bars():

@@ -58,7 +58,7 @@ def check_consistency(consistency) -> CheckResult:
                         (2, "a sub-policy seen in one scene")):
             dists = result[k]["distributions"]
             got = g.call(dict(dists))
-            want = result[k]["consistency"]
+            want = result[k]["action_consistency"]  # 1 − mean JSD (the records carry no poses)
             if math.isnan(want):
                 g.true(isinstance(got, float) and math.isnan(got), f"consistency({name})",
                        f"with one scene there is no pair to compare: expected nan, got {got!r}")

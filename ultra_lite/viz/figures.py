@@ -47,7 +47,7 @@ from matplotlib.gridspec import GridSpec
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch, Polygon, Rectangle
 
-from ultra_lite.world.lattice import NUM_ACTIONS, Action, LatticePose, from_lattice
+from ultra_lite.world.lattice import GRID, NUM_ACTIONS, Action, LatticePose, from_lattice
 from ultra_lite.world.scene import Scene, load_scene
 
 __all__ = [
@@ -85,6 +85,11 @@ SUBPOLICY_COLORS = (
     "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#393b79",
 )  # fmt: skip
 NO_OPTION_COLOR = "#7f7f7f"
+
+DISPLACEMENT_REF_M = 4 * GRID
+"""Net distance (metres) a sub-policy's run must carry the agent for its displacement factor to
+reach 1 in :func:`subpolicy_consistency`: four lattice cells, what an option of N = 4 steps
+covers walking straight ahead."""
 
 FLOOR_COLORS = {
     "kitchen": "#f3ecdc",
@@ -668,47 +673,91 @@ def _jsd(p: np.ndarray, q: np.ndarray) -> float:
     return 0.5 * kl(p, m) + 0.5 * kl(q, m)
 
 
+def _net_displacement(poses: np.ndarray) -> float:
+    """Straight-line distance (metres) between the first and the last position of ``poses``."""
+    if len(poses) < 2:
+        return 0.0
+    return float(np.hypot(*(poses[-1, :2] - poses[0, :2])))
+
+
+def _displacement_factor(poses: np.ndarray) -> float:
+    """min(1, net displacement / :data:`DISPLACEMENT_REF_M`): 0 for a run that ends where it
+    started (a LookUp at its limit, turning on the spot), 1 for one that got a metre away."""
+    return min(1.0, _net_displacement(poses) / DISPLACEMENT_REF_M)
+
+
+def _option_segments(rec: Mapping) -> list[tuple[int, int, int]]:
+    """``(option, first step, end step)`` of each maximal run of steps of one option (option -1
+    excluded) of an episode record."""
+    acts = rec.get("actions") or []
+    opts = _options(rec, len(acts))
+    out, t = [], 0
+    while t < len(opts):
+        u = t
+        while u < len(opts) and opts[u] == opts[t]:
+            u += 1
+        if opts[t] >= 0:
+            out.append((opts[t], t, u))
+        t = u
+    return out
+
+
 def subpolicy_consistency(records, num_actions: int = NUM_ACTIONS) -> dict:
-    """How consistently each sub-policy behaves across scenes, as a number in [0, 1].
+    """How consistently each sub-policy behaves across scenes *and goes somewhere*, in [0, 1].
 
     For each sub-policy ``k`` and scene ``s``, ``P_k,s`` is the distribution of the primitive
-    actions ``k`` chose in ``s`` (normalised counts over the action set). The score is::
+    actions ``k`` chose in ``s`` (normalised counts over the action set), and::
 
-        consistency_k = 1 - mean over scene pairs (s, s') of JSD(P_k,s || P_k,s')
+        action_consistency_k = 1 - mean over scene pairs (s, s') of JSD(P_k,s || P_k,s')
+        displacement_k       = mean over scenes s of min(1, d_k,s / DISPLACEMENT_REF_M)
+        consistency_k        = action_consistency_k * displacement_k
 
-    with the Jensen–Shannon divergence in bits, so it lies in [0, 1]: 1.0 when ``k`` has the same
-    action distribution in every scene, 0 when its distributions in different scenes share no
-    action. It measures *what* a sub-policy does (turn right, go straight), not where it ends
-    up; fewer than two scenes with actions give NaN.
+    with the Jensen–Shannon divergence in bits (so the first lies in [0, 1]) and ``d_k,s`` the
+    net distance in metres between where ``k``'s run in ``s`` started and ended (for episode
+    records: of each of ``k``'s stretches of control, averaged weighted by their steps).
+    ``action_consistency`` alone measures *what* a sub-policy does; it rates a no-op as
+    perfectly consistent (pressing LookUp at its limit, or turning on the spot, is the same
+    action in every scene). Weighting it by displacement gives such a sub-policy 0, and a skill
+    scores high only if it is the same in every room and carries the agent at least
+    ``DISPLACEMENT_REF_M`` away. Fewer than two scenes with actions give NaN for both; records
+    without poses give a NaN ``displacement`` and ``consistency``.
 
     ``records`` is either ``{(k, scene): record}`` (each sub-policy run alone: every action of the
     record counts for ``k``) or a list of ordinary episode records, whose steps are attributed to
     ``record["options"][t]`` (steps with option -1 are ignored).
 
     Returns ``{"subpolicies": {k: {"distributions": {scene: array}, "counts": {scene: array},
-    "consistency": float, "mean_jsd": float, "n_scenes": int}}, "mean_consistency": float,
-    "action_names": [...]}``; ``mean_consistency`` averages the non-NaN scores.
+    "consistency": float, "action_consistency": float, "displacement": float, "mean_jsd": float,
+    "n_scenes": int}}, "mean_consistency": float, "action_names": [...]}``; ``mean_consistency``
+    averages the non-NaN (displacement-weighted) scores.
     """
     counts: dict[int, dict[str, np.ndarray]] = defaultdict(dict)
+    moved: dict[int, dict[str, list]] = defaultdict(lambda: defaultdict(list))  # k -> scene -> [(factor, steps)]
+    no_poses: set[int] = set()
 
     def add(k, sid, acts):
         c = _action_counts(acts, num_actions)
         prev = counts[k].get(sid)
         counts[k][sid] = c if prev is None else prev + c
 
+    def add_moves(k, sid, poses, steps):
+        if len(poses) != steps + 1:
+            no_poses.add(k)
+        else:
+            moved[k][sid].append((_displacement_factor(poses), steps))
+
     if isinstance(records, Mapping):
         for (k, s), rec in records.items():
-            add(int(k), _scene_id(s), rec.get("actions") or [])
+            acts = rec.get("actions") or []
+            add(int(k), _scene_id(s), acts)
+            add_moves(int(k), _scene_id(s), _poses(rec), len(acts))
     else:
         for rec in records:
             acts = rec.get("actions") or []
-            opts = _options(rec, len(acts))
-            per: dict[int, list[int]] = defaultdict(list)
-            for a, o in zip(acts, opts):
-                if o >= 0:
-                    per[o].append(a)
-            for k, acts_k in per.items():
-                add(k, str(rec.get("scene")), acts_k)
+            poses = _poses(rec)
+            for o, a, b in _option_segments(rec):
+                add(o, str(rec.get("scene")), acts[a:b])
+                add_moves(o, str(rec.get("scene")), poses[a:b + 1] if len(poses) == len(acts) + 1 else poses[:0], b - a)
     out: dict[int, dict] = {}
     for k in sorted(counts):
         cs = {s: c for s, c in sorted(counts[k].items()) if c.sum() > 0}
@@ -717,10 +766,14 @@ def subpolicy_consistency(records, num_actions: int = NUM_ACTIONS) -> dict:
         pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
         if pairs:
             mean_jsd = float(np.mean([_jsd(dists[a], dists[b]) for a, b in pairs]))
-            score = 1.0 - mean_jsd
+            action_score = 1.0 - mean_jsd
         else:
-            mean_jsd, score = float("nan"), float("nan")
-        out[k] = {"distributions": dists, "counts": cs, "consistency": score, "mean_jsd": mean_jsd,
+            mean_jsd, action_score = float("nan"), float("nan")
+        per_scene = [np.average([f for f, _ in moved[k][s]], weights=[max(n, 1) for _, n in moved[k][s]])
+                     for s in names if moved[k].get(s)]
+        disp = float(np.mean(per_scene)) if per_scene and k not in no_poses else float("nan")
+        out[k] = {"distributions": dists, "counts": cs, "consistency": action_score * disp,
+                  "action_consistency": action_score, "displacement": disp, "mean_jsd": mean_jsd,
                   "n_scenes": len(dists)}
     valid = [v["consistency"] for v in out.values() if not math.isnan(v["consistency"])]
     return {
