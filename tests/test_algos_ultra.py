@@ -3,11 +3,15 @@ checkpoints and resume; then transfer and evaluation."""
 
 import copy
 import json
+import math
+
+import numpy as np
 
 import pytest
 import torch
 
 from ultra_lite.algos import ultra
+from ultra_lite.algos.reptile import relative_change, subpolicy_diagnostics
 from ultra_lite.algos.transfer import evaluate, load_policy, train_master
 from ultra_lite.algos.ultra import TIMING_KEYS, init_meta_learner, meta_train, run_task
 from ultra_lite.provenance import setup_torch
@@ -67,6 +71,63 @@ def test_warmup_leaves_theta_unchanged():
     assert not equal_states(phi_before, ms.policy.phi.state_dict())
 
 
+def test_theta_moves_and_the_inner_optimizer_persists_across_tasks():
+    """θ̃'s Adam is created once per run (Nichol et al. 2018): its state carries over from task to
+    task, and the joint period moves θ̃ by more than a threshold even in a tiny run."""
+    ms = init_meta_learner(smoke(joint_updates=3))
+    opt = ms.theta_optimizer
+    theta0 = copy.deepcopy(ms.meta_theta)
+    recs = [run_task(ms, 0)]
+    theta1 = copy.deepcopy(ms.meta_theta)
+    recs.append(run_task(ms, 1))
+    steps = {float(st["step"]) for st in opt.state.values()}
+    assert steps == {6.0}  # 2 tasks x J = 3 steps, on one optimizer
+    assert all(float(st["exp_avg_sq"].abs().sum()) > 0 for st in opt.state.values())
+    assert opt.param_groups[0]["betas"][0] == 0.0
+    for r in recs:
+        assert r["reptile/relative_change"] > 0.01, r["reptile/relative_change"]
+    assert relative_change(theta0.parameters(), ms.meta_theta.parameters()) > 0.01
+    # line 19 kept β of θ̃ − θ: ‖θ_new − θ‖ = β ‖θ̃ − θ‖
+    moved = sum(float((a - b).pow(2).sum()) for a, b in zip(theta1.parameters(), ms.meta_theta.parameters())) ** 0.5
+    assert moved == pytest.approx(ms.config.reptile_beta * recs[1]["reptile/step_norm"], rel=1e-4)
+
+
+def test_theta_diagnostics_are_logged_per_task():
+    ms = init_meta_learner(smoke())
+    rec = run_task(ms, 0)
+    K = ms.config.num_options
+    assert len(rec["theta/entropy"]) == K and all(0.0 <= e <= math.log(5) + 1e-6 for e in rec["theta/entropy"])
+    assert rec["theta/mean_entropy"] == pytest.approx(sum(rec["theta/entropy"]) / K)
+    assert 0.0 <= rec["theta/pairwise_jsd"] <= 1.0
+    share = rec["master/option_share"]
+    assert len(share) == K and sum(share) == pytest.approx(1.0) and min(share) >= 0.0
+    # the probe frames are fixed by the seed: the same in a second learner, other with another seed
+    again = init_meta_learner(smoke())
+    assert all(np.array_equal(ms.probe[k], again.probe[k]) for k in ms.probe)
+    other = init_meta_learner(smoke(seed=5))
+    assert not np.array_equal(ms.probe["features"], other.probe["features"])
+    assert ms.probe["features"].shape == (ultra.PROBE_POSES, ms.env.table.feature_dim)
+    # and they are what the diagnostics read: θ's sub-policies on those frames
+    d = subpolicy_diagnostics(ms.meta_theta["subpolicies"], torch.from_numpy(ms.probe["features"]))
+    assert d["entropy"] == pytest.approx(rec["theta/entropy"], abs=1e-6)
+
+
+def test_history_holds_the_previous_policies_not_the_current_one():
+    """Π (Algorithm 1, lines 21-24) holds the μ that walked each of the last tasks, snapshotted
+    before its update: the μ that walks the next task is never in Π, so no KL term is 0."""
+    ms = init_meta_learner(smoke(num_tasks=6))
+    walked = []
+    for i in range(6):
+        walked.append(copy.deepcopy(ms.mu.state_dict()))
+        rec = run_task(ms, i)
+        assert len(ms.history) == min(i + 1, 4)
+        for snap, want in zip(ms.history.policies, walked[-4:]):
+            assert equal_states(snap.state_dict(), want)
+        assert not any(equal_states(snap.state_dict(), ms.mu.state_dict()) for snap in ms.history.policies)
+        if i >= 1:
+            assert rec["generator/kl"] > 0.0
+
+
 def test_smoke_run_logs_and_checkpoints(tmp_path):
     cfg = smoke()
     meta_train(cfg, tmp_path, progress=False)
@@ -75,7 +136,8 @@ def test_smoke_run_logs_and_checkpoints(tmp_path):
     assert [r["task"] for r in log] == [0, 1, 2]
     for key in ("generator/steps", "generator/distance", "learner/success_rate", "reward/success_term",
                 "reward/step_term", "reward/diversity_term", "reward/total", "losses/joint_value",
-                "losses/generator_policy", "charts/fps"):
+                "losses/generator_policy", "charts/fps", "reptile/relative_change", "theta/entropy",
+                "theta/mean_entropy", "theta/pairwise_jsd", "master/option_share"):
         assert key in log[0], key
     assert json.loads((tmp_path / "config.json").read_text())["meta_train"]["num_tasks"] == 3
     assert json.loads((tmp_path / "config.json").read_text())["meta_train"]["perception"] == "features"

@@ -11,6 +11,12 @@ largest option share of the master's decisions, the generator's steps, the learn
 magnitudes of Eq. 3's step term |−λn| and diversity term η·ΣKL (with the raw KL sum). At the end:
 the last task's entropies and option shares, and ‖θ_end − θ_0‖/‖θ_0‖ when the run was made here.
 Settings not given come from ``runs.make_config(--profile)``'s meta-training config.
+
+``--eval-tasks M`` then measures the meta-objective on M of the run's own tasks (evenly spaced
+over the log): for θ at the start (θ_0) and at the end, a fresh master adapts with θ frozen for
+the run's W + J updates on each task (the same seeds for both), and r is the success rate over
+the episodes that finished; a θ that learned something transferable gives the fresh masters a
+higher r.
 """
 
 import argparse
@@ -77,6 +83,7 @@ def main(argv=None):
     ap.add_argument("--eta", type=float)
     ap.add_argument("--lam", type=float)
     ap.add_argument("--scenes", type=int, help="use every n-th meta-training scene only")
+    ap.add_argument("--eval-tasks", type=int, default=0, help="compare θ_0 and θ_end on this many of the run's tasks")
     args = ap.parse_args(argv)
     if args.log:
         summarise(load(args.log))
@@ -97,9 +104,38 @@ def main(argv=None):
         cfg.scenes = split_scenes("meta_train")[::args.scenes]
     theta0 = copy.deepcopy(init_meta_learner(cfg).meta_theta)
     ms = meta_train(cfg, args.out, progress=False)
-    summarise(RunDir(args.out).read_log("meta_train"))
+    log = RunDir(args.out).read_log("meta_train")
+    summarise(log)
     print(f"  ‖θ_end − θ_0‖/‖θ_0‖ = {relative_change(theta0.parameters(), ms.meta_theta.parameters()):.3f}")
+    if args.eval_tasks:
+        picks = [log[i] for i in np.linspace(0, len(log) - 1, args.eval_tasks).round().astype(int)]
+        for name, theta in (("θ_0", theta0), ("θ_end", ms.meta_theta)):
+            rs = [adapt_master(ms, theta, rec, i) for i, rec in enumerate(picks)]
+            print(f"  fresh master, θ frozen, {args.eval_tasks} of the run's tasks: {name} mean r {np.mean(rs):.3f} "
+                  f"(per task {' '.join(f'{r:.2f}' for r in rs)})")
     return 0
+
+
+def adapt_master(ms, theta, record, index):
+    """r of a fresh master trained W + J updates on ``record``'s task with θ = ``theta`` frozen."""
+    from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
+    from ultra_lite.algos.ultra import task_of_record
+    from ultra_lite.runs import seeded
+
+    cfg, env, policy = ms.config, ms.env, ms.policy
+    _, gen = seeded(cfg.seed, 99, index)
+    env.set_task(task_of_record(record))
+    policy.reset_master(gen)
+    policy.theta.load_state_dict(theta.state_dict())
+    policy.train_shared = False
+    opt = make_adam(policy.master_parameters(), lr=cfg.master_lr)
+    runner, episodes = Runner.start(env, policy), Episodes()
+    for _ in range(cfg.warmup_updates + cfg.joint_updates):
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)
+        loss, _ = a2c_loss(rollout, cfg.a2c, policy.num_options)
+        apply_gradients(loss, opt, policy.master_parameters(), cfg.a2c.max_grad_norm)
+        episodes.extend(rollout.episodes)
+    return episodes.success_rate()
 
 
 if __name__ == "__main__":
