@@ -15,6 +15,7 @@ COMMAND_MODULES = (
     "ultra_lite.algos.commands",  # train, transfer, evaluate, bench train
     "ultra_lite.experiments.commands",  # reproduce, report
     "ultra_lite.viz.commands",  # view, figures
+    "ultra_lite.perception.commands",  # pretrain-encoder
 )
 
 

@@ -11,10 +11,17 @@ the image:
 * ``spatial``: the word vector's embedding tiled over the encoder's last conv map and joined by a
   1x1 conv before flattening (SAVN's and Zhu et al.'s goal fusion).
 
+With ``--perception frozen`` the image goes through the frozen pretrained encoder
+(``data/perception/encoder.pt``, or ``--encoder``) instead of a conv net learned here: the probe
+trains only the ``concat`` head on the frozen features, and also scores the encoder's own success
+head for the goal class (no training at all).
+
     python scripts/tuning/probe.py --frames 30000 --steps 3000      # docs/tuning.md, "Probe"
+    python scripts/tuning/probe.py --frames 30000 --steps 3000 --perception frozen
 """
 
 import argparse
+import inspect
 import time
 
 import numpy as np
@@ -28,17 +35,32 @@ from ultra_lite.provenance import setup_torch
 
 
 def collect(split: str, frames: int, seed: int):
-    env = BatchedObjectGoalEnv(split, num_envs=32, seed=seed, max_steps=50)
+    # the probe reads pixels whatever the env's default observation is
+    kw = {"observation": "rgb"} if "observation" in inspect.signature(BatchedObjectGoalEnv).parameters else {}
+    env = BatchedObjectGoalEnv(split, num_envs=32, seed=seed, max_steps=50, **kw)
     obs = env.reset()
     rng = np.random.default_rng(seed)
-    rgb, goal, label = [], [], []
+    rgb, goal, cls, label = [], [], [], []
     while len(label) * env.num_envs < frames:
         lab = [env.goals.is_success(env.core.starts[k], int(env.core.pose[k])) for k in range(env.num_envs)]
         rgb.append(obs["rgb"].copy())
         goal.append(np.asarray(obs["goal_vector"], dtype=np.float32).copy())
+        cls.append(np.asarray(obs["goal_class"]).copy())
         label.append(np.array(lab))
         obs, *_ = env.step(rng.integers(0, 5, env.num_envs))
-    return np.concatenate(rgb), np.concatenate(goal), np.concatenate(label)
+    return np.concatenate(rgb), np.concatenate(goal), np.concatenate(label), np.concatenate(cls)
+
+
+class FrozenProbe(nn.Module):
+    """The ``concat`` head on frozen encoder features (``x`` is (B, FEATURE_DIM), not pixels)."""
+
+    def __init__(self, feature_dim: int, goal_dim: int):
+        super().__init__()
+        self.goal = nn.Linear(goal_dim, 64)
+        self.head = nn.Sequential(nn.Linear(feature_dim + 64, 128), nn.ReLU(), nn.Linear(128, 1))
+
+    def forward(self, x, g):
+        return self.head(torch.cat([torch.as_tensor(x), F.relu(self.goal(g))], -1)).squeeze(-1)
 
 
 class Probe(nn.Module):
@@ -77,6 +99,9 @@ def main():
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--fusion", default="concat,spatial")
     ap.add_argument("--lr", type=float, default=1e-3)
+    ap.add_argument("--perception", choices=["pixels", "frozen"], default="pixels",
+                    help="pixels: a conv net learned here (the original probe); frozen: the pretrained encoder's features")
+    ap.add_argument("--encoder", default=None, help="frozen: encoder file (default data/perception/encoder.pt)")
     a = ap.parse_args()
     setup_torch(1)
     t0 = time.time()
@@ -84,10 +109,25 @@ def main():
     va = collect("val", a.frames // 3, 1)
     print(f"frames: train {len(tr[2])} ({tr[2].mean():.1%} positive), val {len(va[2])} "
           f"({va[2].mean():.1%} positive), {time.time() - t0:.0f}s", flush=True)
+    fusions = a.fusion.split(",")
+    if a.perception == "frozen":
+        from ultra_lite.perception.encoder import images_to_input, load_encoder
+
+        enc = load_encoder(a.encoder)
+        t0 = time.time()
+        with torch.inference_mode():
+            head = np.concatenate([enc.net(images_to_input(va[0][i:i + 512]))["success"].numpy()
+                                   for i in range(0, len(va[0]), 512)])
+        own = head[np.arange(len(va[3])), va[3]]
+        tr = (enc.features(tr[0]), *tr[1:])
+        va = (enc.features(va[0]), *va[1:])
+        print(f"frozen encoder {enc.path} ({enc.fingerprint[:12]}): features in {time.time() - t0:.0f}s; "
+              f"its own success head for the goal class, no training: val AUC {auc(own, va[2]):.3f}", flush=True)
+        fusions = ["concat"]
     pos, neg = np.flatnonzero(tr[2]), np.flatnonzero(~tr[2])
-    for fusion in a.fusion.split(","):
+    for fusion in fusions:
         torch.manual_seed(0)
-        net = Probe(fusion, tr[1].shape[1])
+        net = FrozenProbe(tr[0].shape[1], tr[1].shape[1]) if a.perception == "frozen" else Probe(fusion, tr[1].shape[1])
         opt = torch.optim.Adam(net.parameters(), lr=a.lr)
         rng = np.random.default_rng(0)
         t0 = time.time()

@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import io
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -113,16 +114,19 @@ class PerceptionNet(nn.Module):
 
 
 def images_to_input(rgb) -> torch.Tensor:
-    """``(N, H, W, 3) uint8`` -> ``(N, 3, H, W) float32`` in [0, 1]."""
+    """``(N, H, W, 3) uint8`` -> ``(N, 3, H, W) float32`` in [0, 1], in channels_last memory
+    layout (the permuted view of the HWC bytes; no transposing copy)."""
     x = torch.as_tensor(np.ascontiguousarray(rgb))
-    return x.permute(0, 3, 1, 2).float().div_(255.0)
+    return x.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)
 
 
 class FrozenEncoder:
     """A loaded, frozen :class:`PerceptionNet`: ``features(rgb) -> (N, FEATURE_DIM) float32``."""
 
     def __init__(self, net: PerceptionNet, fingerprint: str, meta: dict, path: Path | None = None):
-        self.net = net.eval()
+        # channels_last: the uint8 (N, H, W, 3) images are already in that layout, so the input
+        # needs no transposing copy, and oneDNN's convolutions are fastest in it on one thread
+        self.net = net.eval().to(memory_format=torch.channels_last)
         for p in self.net.parameters():
             p.requires_grad_(False)
         self.fingerprint = fingerprint
@@ -131,7 +135,7 @@ class FrozenEncoder:
         self.feature_dim = net.feature_dim
         self.image_size = net.image_size
 
-    def features(self, rgb: np.ndarray, batch: int = 512) -> np.ndarray:
+    def features(self, rgb: np.ndarray, batch: int = 128) -> np.ndarray:
         rgb = np.asarray(rgb)
         if rgb.ndim != 4 or rgb.shape[1:] != (*self.image_size, 3) or rgb.dtype != np.uint8:
             raise ValueError(
@@ -146,12 +150,15 @@ class FrozenEncoder:
 
 
 def save_encoder(net: PerceptionNet, path, meta: dict | None = None) -> Path:
-    """Write ``net``'s weights and ``meta`` atomically (a temp file, then a rename)."""
+    """Write ``net``'s weights and ``meta`` (JSON-able) atomically (a temp file, then a rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
     state = {k: v.detach().clone() for k, v in net.state_dict().items()}
-    torch.save({"state": state, "meta": {**(meta or {}), "arch": net.arch()}}, buf)
+    # through JSON: plain str/int/float/list/dict only, so that ``weights_only=True`` can read it
+    # (``torch.__version__`` is a str subclass the safe unpickler refuses)
+    plain = json.loads(json.dumps({**(meta or {}), "arch": net.arch()}, default=str))
+    torch.save({"state": state, "meta": plain}, buf)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
