@@ -68,8 +68,9 @@ class PerceptionNet(nn.Module):
     training heads on top of them.
 
     Trunk: a 4x4 patchify convolution (3 -> 32, stride 4: 16x16), 2x2 (32 -> 64, stride 2: 8x8),
-    3x3 (64 -> 64, stride 2: 4x4), then a linear layer to ``FEATURE_DIM`` with a ReLU. About 1 M
-    multiply-adds a frame, so a scene's 12k poses take about a second on one core.
+    3x3 (64 -> 128, stride 2: 4x4), then a linear layer to ``FEATURE_DIM`` with a ReLU: 2.6 M
+    multiply-adds a frame, over 10k frames/s on one thread in channels_last layout at batch 128
+    (``scripts/tuning/encoder_speed.py``), so a scene's 12k poses take about a second.
 
     Heads (read only in pre-training): ``presence`` (N, C, 4, 4) logits, class c visible in that
     cell of the image; ``success`` (N, C) logits, a Done here would succeed for class c (the
@@ -77,7 +78,7 @@ class PerceptionNet(nn.Module):
     of each cell (the room's layout: where the walls and furniture are).
     """
 
-    def __init__(self, feature_dim: int = FEATURE_DIM, channels=(32, 64, 64), image_size=(64, 64)):
+    def __init__(self, feature_dim: int = FEATURE_DIM, channels=(32, 64, 128), image_size=(64, 64)):
         super().__init__()
         c1, c2, c3 = channels
         self.image_size = tuple(image_size)

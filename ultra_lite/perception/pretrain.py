@@ -98,9 +98,9 @@ class PretrainError(ValueError):
 class PretrainConfig:
     """Everything a pretraining run depends on besides the code and the generator."""
 
-    scenes: int = 200
-    frames: int = 60000
-    epochs: int = 8
+    scenes: int = 400
+    frames: int = 80000
+    epochs: int = 15
     seed: int = 0
     batch: int = 128
     lr: float = 2e-3
