@@ -101,3 +101,20 @@ def test_walk_sees_its_perception_of_each_pose(perception):
     assert torch.equal(walk.images, expected)
     again = generator_rollout(mu, rt, 0, torch.Generator().manual_seed(1), views=scene_views(table, 0, perception))
     assert torch.equal(again.images, walk.images) and np.array_equal(again.pose_indices, walk.pose_indices)
+
+
+def test_previous_policy_in_history_gives_a_positive_kl_after_an_update():
+    """Π holds the μ that walked, snapshotted before its update (Algorithm 1, lines 21-24, as
+    ``algos.ultra`` does it): the next walk's KL to it is positive, where appending after the
+    update would give exactly 0."""
+    rt = get_runtime("kitchen_00")
+    mu = GeneratorPolicy(max_steps=6, generator=torch.Generator().manual_seed(0))
+    opt = torch.optim.Adam(mu.parameters(), lr=1e-2)
+    walk = generator_rollout(mu, rt, 0, torch.Generator().manual_seed(3))
+    before, after = PolicyHistory(4), PolicyHistory(4)
+    before.append(mu)
+    generator_update(mu, opt, walk, torch.zeros(walk.num_steps + 1), 0.0, 1.0, 0.02, 1.0)
+    after.append(mu)
+    nxt = generator_rollout(mu, rt, 0, torch.Generator().manual_seed(4))
+    assert float(diversity_kl(mu, before, nxt.images, nxt.step_frac).sum()) > 1e-6
+    assert float(diversity_kl(mu, after, nxt.images, nxt.step_frac).abs().sum()) < 1e-9

@@ -90,17 +90,25 @@ class MetaTrainConfig:
     warmup_updates: int = 4
     """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). A fresh master needs a few
     updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
-    joint_updates: int = 4
-    """J: joint rollouts updating φ and θ̃ (lines 14-18); as many as the warm-up, so that r is
-    measured half on adaptation and half on joint training."""
+    joint_updates: int = 12
+    """J: joint rollouts updating φ and θ̃ (lines 14-18). Reptile's θ̃ − θ is J inner steps; with
+    J = 4 (until 2026-12-16) θ moved ~0.7 % a task and stayed a random walk about its start; at 12
+    it moves ~1 % a task and a fresh master does better with the learned θ than with θ_0 on the
+    run's tasks (``scripts/tuning/theta_trend.py --eval-tasks``). A task is then 16 updates
+    (5,120 frames), so 2 M pre-training frames are ~390 tasks."""
     master_lr: float = 3e-3
     """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates:
     30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3; 1e-2 was not tried)."""
     shared_lr: float = 3e-4
-    """α for θ̃ (Adam, fresh per task). Smaller than φ's: θ̃ − θ is a few steps of this size."""
+    """α for θ̃: the step of the run's one inner-loop Adam (β1 = 0, state kept across tasks, as
+    Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
+    step of 1e-3 drove the sub-policies' entropy from 0.87 to 0.15 nats in 30 tasks; 3e-4 to 0.35
+    with the same gain for a fresh master (``scripts/tuning/theta_trend.py``)."""
     reptile_beta: float = 0.5
-    """β of θ ← θ + β(θ̃ − θ) (line 20). β = 1 would be plain sequential fine-tuning (the
-    "− meta-RL update" ablation); 0.5 averages over consecutive tasks."""
+    """β of θ ← θ + β(θ̃ − θ) (Algorithm 1, line 19), applied as SGD at step β on θ − θ̃. With one
+    task per outer step, β < 1 is what averages over tasks (β = 1 is sequential fine-tuning,
+    which is near the "− meta-RL update" ablation); Nichol et al. 2018 anneal it from 1 to 0 with
+    5-task meta-batches. 0.5 keeps half of each task's θ̃ − θ."""
     generator: str = "adversarial"
     """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
     training" ablation; μ is then not used)."""
@@ -113,8 +121,14 @@ class MetaTrainConfig:
     lam: float = 0.02
     """λ of Eq. 3: one extra step must lower r by 2% to pay, so the generator lengthens tasks
     only while the learner still solves them (the "easiest task it cannot complete")."""
-    eta: float = 0.05
-    """η of Eq. 3: KL sums are ~0.1-1 nats over a walk; 0.05 keeps diversity a tie-breaker."""
+    eta: float = 1.0
+    """η of Eq. 3, set so that the diversity term is of the step term's order but below it. With Π
+    the four previous policies, a walk's KL sum measured ~0.01 nats per state (0.02-0.25 a walk;
+    median |λn| / KL sum 1.3-3.4 over three 30-task runs, ``scripts/tuning/theta_trend.py``).
+    Both terms grow with the walk's length n: at η = 2 the diversity term (0.16-0.50) exceeded
+    the step term (0.08-0.36), paid more than λ for each extra step, and the walks grew from 4
+    to 18 steps in 30 tasks while r fell to 0.01. η = 1 gives about half the step term, so an
+    extra step still costs ~λ/2. Until 2026-12-16 η = 0.05 left it at a few per cent of it."""
     history: int = 4
     """|Π|: the last four policies (Section 3.3)."""
     start: str = "scene"
@@ -191,7 +205,7 @@ PROFILES: dict[str, dict] = {
     },
     # tens of minutes
     "full": {
-        "meta_train": dict(num_tasks=600, warmup_updates=6, joint_updates=6),
+        "meta_train": dict(num_tasks=600),
         "transfer": dict(updates=1500, eval_every=150, val_episodes=0),
     },
 }

@@ -57,8 +57,8 @@ class Profile:
     """Fixed evaluation tasks the curve's reward is averaged over (the paper's 10)."""
     warmup_updates: int = 4
     """W of Algorithm 1 (ULTRA and its ablations; ``no_meta`` uses W + J updates per task)."""
-    joint_updates: int = 4
-    """J of Algorithm 1."""
+    joint_updates: int = 12
+    """J of Algorithm 1 (``runs.MetaTrainConfig.joint_updates``: why 12)."""
     generator_max_steps: int = 30
     """Step cap of the task generator's walk."""
     image_size: int = 64
