@@ -3,6 +3,7 @@
 
     python scripts/tuning/theta_trend.py --out /tmp/run --tasks 120 --warmup 4 --joint 12
     python scripts/tuning/theta_trend.py --log runs/x/meta_train.jsonl      # an existing run
+    python scripts/tuning/theta_trend.py --run runs/x --eval-tasks 20        # its last checkpoint
 
 Printed per fifth: ‖θ̃ − θ‖/‖θ‖ (``reptile/relative_change``), the sub-policies' mean action
 entropy on the probe frames (nats; ln 5 = 1.609 is uniform, the target of issue 14 is at most
@@ -73,6 +74,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--log", help="summarise this meta_train.jsonl instead of running")
     ap.add_argument("--out", help="run directory (resumed if it exists)")
+    ap.add_argument("--run", help="an existing run directory: summarise its log and evaluate its last checkpoint")
     ap.add_argument("--profile", default="quick")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tasks", type=int)
@@ -88,12 +90,24 @@ def main(argv=None):
     if args.log:
         summarise(load(args.log))
         return 0
-    if not args.out:
-        ap.error("--out or --log is required")
     from ultra_lite.algos.reptile import relative_change
-    from ultra_lite.algos.ultra import init_meta_learner, meta_train
-    from ultra_lite.runs import RunDir, make_config
+    from ultra_lite.algos.ultra import init_meta_learner, meta_train, restore_meta_learner
+    from ultra_lite.runs import MetaTrainConfig, RunDir, config_from_dict, make_config
     from ultra_lite.world.splits import split_scenes
+
+    if args.run:
+        from ultra_lite.provenance import setup_torch
+
+        setup_torch()
+        run = RunDir(args.run)
+        cfg = config_from_dict(MetaTrainConfig, json.loads((run.path / "config.json").read_text())["meta_train"])
+        theta0 = copy.deepcopy(init_meta_learner(cfg).meta_theta)
+        ms = init_meta_learner(cfg)
+        restore_meta_learner(ms, run.latest("meta_train"))
+        log = run.read_log("meta_train")[:ms.tasks_done]
+        return report(args, ms, theta0, log, relative_change)
+    if not args.out:
+        ap.error("--out, --run or --log is required")
 
     cfg = make_config(args.profile, seed=args.seed).meta_train
     for name, attr in (("tasks", "num_tasks"), ("warmup", "warmup_updates"), ("joint", "joint_updates"),
@@ -104,7 +118,10 @@ def main(argv=None):
         cfg.scenes = split_scenes("meta_train")[::args.scenes]
     theta0 = copy.deepcopy(init_meta_learner(cfg).meta_theta)
     ms = meta_train(cfg, args.out, progress=False)
-    log = RunDir(args.out).read_log("meta_train")
+    return report(args, ms, theta0, RunDir(args.out).read_log("meta_train"), relative_change)
+
+
+def report(args, ms, theta0, log, relative_change):
     summarise(log)
     print(f"  ‖θ_end − θ_0‖/‖θ_0‖ = {relative_change(theta0.parameters(), ms.meta_theta.parameters()):.3f}")
     if args.eval_tasks:

@@ -5,17 +5,24 @@ after the meta-learner has trained on it, :func:`generator_reward` evaluates Eq.
 
     R_G = k (1 − r) − λ n + η Σ_{s_t ∈ τ} Σ_{π' ∈ Π} KL(π'(·|s_t) ‖ π(·|s_t))
 
-and :func:`generator_update` applies REINFORCE with a learned baseline. The KL sum is computed
-by :func:`diversity_kl` with Π = the last four policies (:class:`PolicyHistory`, parameter
-snapshots evaluated on the *current* trajectory's states).
+and :func:`generator_update` applies REINFORCE with a learned baseline (Algorithm 1, line 20).
+The KL sum is computed by :func:`diversity_kl` with Π = the last four policies
+(:class:`PolicyHistory`, parameter snapshots evaluated on the *current* trajectory's states).
 
 The walk sees what the generator's perception reads (``GeneratorPolicy.perception``): the frozen
 features of each pose ("features") or its image ("pixels"); :func:`scene_views` serves either from
 an env's ``SceneTable``.
 
-Note on Π, read literally from Algorithm 1: μ is appended to Π right after it is updated, so the
-newest snapshot equals the policy that walks the next task and contributes KL = 0; the other
-three carry the diversity signal.
+Π holds the *previous* policies (Algorithm 1, lines 21-24; Section 3.3: "the previous policy
+corresponding to the last four episodes"): ``algos.ultra`` appends the μ that walked a task
+before updating it, so the policy walking the next task is never in Π. (Read literally, the
+pseudocode appends μ after its update; the newest snapshot would then be the current policy,
+whose KL to itself is 0, and one of the four terms would always vanish.)
+
+Sizes (measured 2026-12-16, ``scripts/tuning/theta_trend.py``, frozen features, B = 32): a walk's
+KL sum is ~0.01 nats per state, so η = 1 (``runs.MetaTrainConfig.eta``) makes η Σ KL about half
+of λ n with λ = 0.02: both terms grow with the walk's length, and the diversity term must stay
+below the step term or it pays the generator for walking longer.
 
 How R_G is spread over the walk for REINFORCE (it sums to R_G): −λ for each action executed,
 η Σ_{π'} KL at each state, and k(1 − r) at the last state.
@@ -136,7 +143,7 @@ def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, genera
 
 
 class PolicyHistory:
-    """Π: parameter snapshots of the last ``maxlen`` generator policies (Algorithm 1, lines 23-26)."""
+    """Π: parameter snapshots of the last ``maxlen`` generator policies (Algorithm 1, lines 21-24)."""
 
     def __init__(self, maxlen: int = 4):
         self.maxlen = maxlen
@@ -210,7 +217,7 @@ def generator_reward(success_rate: float, num_steps: int, kl: float, k: float, l
 def generator_update(policy: GeneratorPolicy, optimizer: torch.optim.Optimizer, rollout: GeneratorRollout,
                      kl_per_state: torch.Tensor, success_rate: float, k: float, lam: float, eta: float,
                      entropy_coef: float = 0.01, value_coef: float = 0.5, max_grad_norm: float = 10.0) -> dict:
-    """REINFORCE with a learned baseline on one walk, rewarded by Eq. 3 (Algorithm 1, line 22).
+    """REINFORCE with a learned baseline on one walk, rewarded by Eq. 3 (Algorithm 1, line 20).
 
     Per-state rewards (they sum to R_G): −λ per action executed, η·KL at every state, k(1 − r)
     at the last; returns-to-go are undiscounted (a walk is at most the cap long).
