@@ -328,8 +328,9 @@ check_curriculum_slope(curriculum_slope)
 # corridor so that it runs in a second: `toy_run_task(state, task)`, where `state =
 # toy_state(seed)` (below) holds what Algorithm 1 carries from task to task — `state.policy`
 # (π_{φ,θ}; `policy.theta` is the working copy), `state.meta_theta` (θ) with
-# `state.meta_optimizer` (SGD, lr = β), `state.env`, `state.config` and `state.gen`, the one
-# `torch.Generator` every draw must come from. Following `run_task` (`ultra_lite/algos/ultra.py`):
+# `state.meta_optimizer` (SGD, lr = β), `state.theta_optimizer` (θ̃'s Adam, created once per run
+# and kept from task to task, as Nichol et al. do), `state.env`, `state.config` and `state.gen`, the
+# one `torch.Generator` every draw must come from. Following `run_task` (`ultra_lite/algos/ultra.py`):
 #
 # 1. `state.env.set_task(task)`; a fresh master, `policy.reset_master(state.gen)`; the working copy
 #    at θ, `policy.theta.load_state_dict(state.meta_theta.state_dict())`; a `Runner.start(env, policy)`;
@@ -338,9 +339,9 @@ check_curriculum_slope(curriculum_slope)
 #    `collect_rollout(runner, policy, config.a2c.rollout_steps, state.gen)`, `a2c_loss(rollout,
 #    config.a2c, policy.num_options)`, backward, gradients clipped to `config.a2c.max_grad_norm`
 #    over the parameters being trained, a step;
-# 3. joint period (lines 13-18): `policy.train_shared = True`, θ̃'s optimizer
-#    `make_adam(policy.shared_parameters(), lr=config.shared_lr)` beside φ's (which carries on),
-#    `config.joint_updates` updates of both, clipped over all of `policy.parameters()`;
+# 3. joint period (lines 13-18): `policy.train_shared = True`, then `config.joint_updates` updates
+#    of φ (its optimizer carries on) and θ̃ (with `state.theta_optimizer`), clipped over all of
+#    `policy.parameters()`;
 # 4. Reptile (line 19): `reptile_step(state.meta_theta.parameters(), policy.theta.parameters(),
 #    state.meta_optimizer)`.
 #
@@ -352,8 +353,8 @@ check_curriculum_slope(curriculum_slope)
 #
 # <details><summary>Hint</summary>
 #
-# Notebook 5's `run_one_task` is most of it: what differs is the exact optimizers (two `make_adam`,
-# the second created at the start of the joint period), the clipping, the episodes and the return
+# Notebook 5's `run_one_task` is most of it: what differs is the optimizers (φ's `make_adam` per
+# task, θ̃'s `state.theta_optimizer` for the whole run), the clipping, the episodes and the return
 # value. Draw every random number from `state.gen`, in the order above, or the rollouts will differ
 # from the reference's. `from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss,
 # collect_rollout, make_adam` and `from ultra_lite.algos.reptile import reptile_step` are all you need.
@@ -402,9 +403,8 @@ def toy_run_task(state, task):
     for _ in range(cfg.warmup_updates):
         update([phi_opt], policy.master_parameters())
     policy.train_shared = True  # line 13: θ̃ = θ; lines 14-18: joint period, φ and θ̃
-    theta_opt = make_adam(policy.shared_parameters(), lr=cfg.shared_lr)
-    for _ in range(cfg.joint_updates):
-        update([phi_opt, theta_opt], list(policy.parameters()))
+    for _ in range(cfg.joint_updates):  # θ̃'s Adam is the run's one inner optimizer (state kept across tasks)
+        update([phi_opt, state.theta_optimizer], list(policy.parameters()))
     step_norm = reptile_step(state.meta_theta.parameters(), policy.theta.parameters(), state.meta_optimizer)  # line 19
     return {"success_rate": episodes.success_rate(), "step_norm": step_norm}
 

@@ -92,7 +92,9 @@ def toy_state(seed: int = 0):
     """Everything Algorithm 1 carries from task to task, for a K = 3 hierarchical policy on the toy
     corridor (``algos.toy``: 8 corridors of 6 cells, cap 12 steps): ``config`` (a :class:`ToyConfig`),
     ``env``, ``policy`` (π_{φ,θ}; ``policy.theta`` is the working copy), ``meta_theta`` (θ) with
-    ``meta_optimizer`` (SGD, lr = β), and ``gen``, the one torch.Generator every draw comes from."""
+    ``meta_optimizer`` (SGD, lr = β), ``theta_optimizer`` (θ̃'s Adam, the run's one inner-loop
+    optimizer: ``algos.reptile.inner_optimizer``, its state kept from task to task, as ``run_task``'s),
+    and ``gen``, the one torch.Generator every draw comes from."""
     import copy
     from types import SimpleNamespace
 
@@ -100,6 +102,7 @@ def toy_state(seed: int = 0):
 
     from ultra_lite.agents import HierarchicalPolicy
     from ultra_lite.algos.a2c import A2CConfig
+    from ultra_lite.algos.reptile import inner_optimizer
     from ultra_lite.algos.toy import ToyCorridorEnv
 
     config = ToyConfig(a2c=A2CConfig(rollout_steps=8))
@@ -108,7 +111,8 @@ def toy_state(seed: int = 0):
     meta_theta = copy.deepcopy(policy.theta)
     return SimpleNamespace(config=config, env=ToyCorridorEnv(num_envs=8, length=6, seed=seed, max_steps=12),
                            policy=policy, meta_theta=meta_theta, gen=gen,
-                           meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta))
+                           meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta),
+                           theta_optimizer=inner_optimizer(policy.shared_parameters(), config.shared_lr))
 
 
 def _flat(params):
@@ -150,11 +154,12 @@ def check_toy_run_task(toy_run_task) -> CheckResult:
                          if phi_ok else
                          "φ differs too: re-initialise φ with policy.reset_master(state.gen) and load θ into "
                          "policy.theta before anything else, then check the warm-up (φ only, policy.train_shared = "
-                         "False) and the joint period (φ and θ̃), their learning rates and gradient clipping")
+                         "False) and the joint period (φ and θ̃, θ̃ stepped by state.theta_optimizer), their "
+                         "learning rates and gradient clipping")
                 g.fail(f"{case} — θ after the task differs from the reference "
                        f"(|Δ| = {float((theta - theta_ref).abs().max()):.3g}); {where}")
             g.true(phi_ok, case, "θ matches but φ does not: φ's optimizer is Adam (make_adam) at config.master_lr, "
-                   "kept from the warm-up through the joint period")
+                   "new for each task and kept from the warm-up through the joint period")
             g.close(float(got["success_rate"]), want["success_rate"], case + ": success_rate (over every episode "
                     "that ended in the W + J rollouts)")
     return g.result()

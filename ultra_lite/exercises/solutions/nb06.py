@@ -55,8 +55,7 @@ def toy_run_task(state, task):
     for _ in range(cfg.warmup_updates):
         update([phi_opt], policy.master_parameters())
     policy.train_shared = True  # line 13: θ̃ = θ; lines 14-18: joint period, φ and θ̃
-    theta_opt = make_adam(policy.shared_parameters(), lr=cfg.shared_lr)
-    for _ in range(cfg.joint_updates):
-        update([phi_opt, theta_opt], list(policy.parameters()))
+    for _ in range(cfg.joint_updates):  # θ̃'s Adam is the run's one inner optimizer (state kept across tasks)
+        update([phi_opt, state.theta_optimizer], list(policy.parameters()))
     step_norm = reptile_step(state.meta_theta.parameters(), policy.theta.parameters(), state.meta_optimizer)  # line 19
     return {"success_rate": episodes.success_rate(), "step_norm": step_norm}
