@@ -14,7 +14,15 @@ from ultra_lite.algos.baselines import (
 )
 from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
 from ultra_lite.experiments.profiles import PROFILES, get_profile
-from ultra_lite.experiments.registry import METHODS, TABLES, get_method, method_by_name, methods_for
+from ultra_lite.experiments.registry import (
+    METHODS,
+    PIXEL_ROWS,
+    TABLES,
+    get_method,
+    meta_test_trains,
+    method_by_name,
+    methods_for,
+)
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.world.splits import split_scenes
 
@@ -43,8 +51,49 @@ def test_registry_methods_differ_only_where_the_paper_says():
     assert get_method("ultra_no_hier").policy == "flat" and get_method("ultra_no_hier").ultra_policy == "flat"
     assert get_method("ultra_no_adv").ultra_generator == "random"
     assert get_method("ultra_no_meta").pretrain == "no_meta"
-    for k in ("diayn", "curiosity", "ultra", "ultra_no_meta", "ultra_no_adv"):
+    for k in ("ultra", "ultra_no_meta", "ultra_no_adv"):
         assert get_method(k).transfer == "frozen"
+    # Section 4.1: DIAYN and Curiosity "are fine-tuned on training scenes for meta-testing"
+    for k in ("diayn", "curiosity", "a3c_random_gen", "a3c_handcrafted_gen"):
+        assert get_method(k).transfer == "finetune"
+
+
+def test_the_pixel_rows_are_their_feature_rows_learning_from_rgb():
+    assert [METHODS[k].name for k in TABLES["pixels"]] == list(PIXEL_ROWS)
+    for key in TABLES["pixels"]:
+        spec = METHODS[key]
+        twin = method_by_name(PIXEL_ROWS[spec.name])
+        assert spec.perception == "pixels" and twin.perception is None
+        assert (spec.pretrain, spec.transfer, spec.policy, spec.K) == (twin.pretrain, twin.transfer, twin.policy,
+                                                                      twin.K)
+        assert key not in TABLES["all"]  # a sweep of its own
+    prof = get_profile("full")
+    for key in TABLES["pixels"]:
+        spec = METHODS[key]
+        twin = method_by_name(PIXEL_ROWS[spec.name])
+        c, t = job_config(spec, prof, 0), job_config(twin, prof, 0)
+        assert c["perception"]["perception"] == "pixels" and t["perception"]["perception"] == "features"
+        assert c["transfer"]["perception"] == "pixels" and c["architecture"]["encoder_parameters"] > 0
+        # the same frame budgets as the feature row
+        for k in ("pretrain_frames", "meta_test_frames", "meta_test_trains", "meta_test_lr"):
+            assert c["fairness"][k] == t["fairness"][k]
+
+
+@pytest.mark.parametrize("key", list(METHODS))
+def test_every_job_records_what_meta_testing_trains(key):
+    """The fairness entry of every registered method's config says what meta-testing trains, at
+    the learning rates every method shares, and matches what ``train_master`` is told to do."""
+    spec = get_method(key)
+    c = job_config(spec, get_profile("smoke"), 0)
+    f = c["fairness"]
+    trains = f["meta_test_trains"]
+    assert trains == meta_test_trains(spec)
+    expected = {"none": [], "frozen": ["master"], "finetune": ["master", "theta"], "scratch": ["master", "theta"]}
+    assert trains == expected[spec.transfer]
+    assert ("theta" in trains) == (not c["transfer"]["freeze_shared"]) or spec.transfer == "none"
+    lr = {"master": c["transfer"]["master_lr"], "theta": c["transfer"]["shared_lr"]}
+    assert f["meta_test_lr"] == {k: lr[k] for k in trains}
+    assert isinstance(f["statement"], str) and f["statement"]
 
 
 @pytest.mark.parametrize("call, value", [(get_method, "ultra2"), (methods_for, "table3"), (get_profile, "huge")])

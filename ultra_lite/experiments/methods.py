@@ -18,12 +18,15 @@ the test table.
    (``test.json``: every episode's record and the summary).
 
 Every method gets the same perception (``Profile.perception``: the frozen pretrained encoder's
-features by default) and network sizes, frame budgets, episodes and
-hyperparameters; ``job_config`` writes all of it into the result (and ``run_dir/config.json``).
+features by default; the perception ablation's rows, ``MethodSpec.perception = "pixels"``, learn
+from RGB) and network sizes, frame budgets, episodes and hyperparameters; ``job_config`` writes
+all of it into the result (and ``run_dir/config.json``), with a ``fairness`` record of what each
+method trains at meta-test and at which learning rates.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import asdict
@@ -50,7 +53,7 @@ from ultra_lite.envs.metrics import summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
 from ultra_lite.experiments.profiles import Profile, get_profile
-from ultra_lite.experiments.registry import MethodSpec, get_method
+from ultra_lite.experiments.registry import MethodSpec, get_method, meta_test_trains
 from ultra_lite.provenance import atomic_write_json, setup_torch
 from ultra_lite.runs import (
     STREAM_EVAL,
@@ -83,6 +86,14 @@ TUNING = (
 # --------------------------------------------------------------------------- settings
 
 
+def job_profile(spec: MethodSpec, prof: Profile) -> Profile:
+    """``prof`` as ``spec`` runs it: the same budgets, with the row's own perception when it has
+    one (the perception ablation's pixel rows)."""
+    if spec.perception is None or spec.perception == prof.perception:
+        return prof
+    return dataclasses.replace(prof, perception=spec.perception)
+
+
 def _pretrain_common(prof: Profile, seed: int, K: int) -> dict:
     return dict(seed=seed, updates=prof.pretrain_updates, num_envs=prof.num_envs, image_size=prof.image_size,
                 perception=prof.perception, num_options=K, checkpoint_every=prof.checkpoint_every, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
@@ -90,6 +101,7 @@ def _pretrain_common(prof: Profile, seed: int, K: int) -> dict:
 
 def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
     """Algorithm 1's settings for a method that pre-trains with it (ULTRA, its ablations, the K sweep)."""
+    prof = job_profile(spec, prof)
     per_task = prof.warmup_updates + prof.joint_updates
     return MetaTrainConfig(
         seed=seed, num_tasks=prof.ultra_tasks, num_envs=prof.num_envs, image_size=prof.image_size,
@@ -101,6 +113,7 @@ def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
 
 def pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
     """The pre-training settings of ``spec`` (None for methods that do not pre-train)."""
+    prof = job_profile(spec, prof)
     K = spec.K or 7
     common = _pretrain_common(prof, seed, K)
     return {
@@ -117,7 +130,9 @@ def pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
 
 def transfer_config(spec: MethodSpec, prof: Profile, seed: int) -> TransferConfig:
     """Meta-testing's settings (``algos.transfer.train_master``), the same for every method but
-    whether θ is frozen (``spec.transfer``: ``frozen`` for ULTRA and its kin, else trained)."""
+    whether θ is frozen (``spec.transfer``: ``frozen`` for ULTRA and its kin, else trained at
+    ``shared_lr``, the same for every method that trains θ)."""
+    prof = job_profile(spec, prof)
     return TransferConfig(
         seed=seed, scenes="train", num_envs=prof.num_envs, updates=prof.transfer_updates,
         freeze_shared=spec.transfer == "frozen", eval_every=prof.val_every, val_episodes=prof.val_episodes,
@@ -136,6 +151,7 @@ def architecture(spec: MethodSpec, prof: Profile) -> dict:
     policy's trunk; φ: the master, or the flat policy's goal embedding)."""
     if spec.policy == "random":
         return {"policy": "random", "parameters": 0}
+    prof = job_profile(spec, prof)
     pol = make_policy(spec, prof, torch.Generator().manual_seed(0))
 
     def count(ps):
@@ -146,18 +162,34 @@ def architecture(spec: MethodSpec, prof: Profile) -> dict:
             "encoder_parameters": count(pol.theta["encoder"].parameters())}
 
 
+def fairness_record(spec: MethodSpec, prof: Profile, seed: int) -> dict:
+    """The job's fairness entry: the shared rules (:data:`FAIRNESS`), what meta-testing trains
+    (``registry.meta_test_trains``) at which Adam step sizes, and the job's frame budgets."""
+    prof = job_profile(spec, prof)
+    cfg = transfer_config(spec, prof, seed)
+    trains = meta_test_trains(spec)
+    lr = {"master": cfg.master_lr, "theta": cfg.shared_lr}
+    return {"statement": FAIRNESS, "meta_test_trains": trains,
+            "meta_test_lr": {k: lr[k] for k in trains},
+            "pretrain_frames": 0 if spec.pretrain == "none" else prof.pretrain_frames,
+            "meta_test_frames": 0 if spec.transfer == "none" else prof.transfer_frames,
+            "perception": prof.perception}
+
+
 def job_config(spec: MethodSpec, prof: Profile, seed: int) -> dict:
     """Everything that defines a job (written to ``run_dir/config.json`` and the result)."""
+    prof = job_profile(spec, prof)
     pre = pretrain_config(spec, prof, seed)
     return {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
             "perception": perception_record(prof.perception), "architecture": architecture(spec, prof),
             "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
             "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed)},
-            "fairness": FAIRNESS, "tuning": TUNING}
+            "fairness": fairness_record(spec, prof, seed), "tuning": TUNING}
 
 
 def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator):
     """The meta-testing policy of ``spec`` (word-vector goal), freshly initialised."""
+    prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
     s = prof.image_size
     if spec.policy == "random":
@@ -245,7 +277,8 @@ def score_on_test(policy, prof: Profile, seed: int) -> list[dict]:
 
 def run_method(method_key: str, seed: int, profile: str, run_dir) -> dict:
     """The runner's ``job_fn``: pre-train -> meta-test -> test, resumable (module docstring)."""
-    spec, prof = get_method(method_key), get_profile(profile)
+    spec = get_method(method_key)
+    prof = job_profile(spec, get_profile(profile))
     setup_torch(1)
     run_dir = Path(run_dir)
     config = job_config(spec, prof, seed)

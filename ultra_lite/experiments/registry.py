@@ -29,12 +29,21 @@ match on). A method is three choices, and nothing else differs between methods:
   budget in frames, validation selection and test episodes for every method):
 
   ==============  ============================================================================
-  ``frozen``      θ (encoder + sub-policies) frozen, a new master φ trained (Section 3.6)
-  ``finetune``    a new goal module, then every parameter trained (the pre-training baselines:
-                  "fine-tuning the parameters")
+  ``frozen``      θ (sub-policies; with pixels also the conv encoder) frozen, a new master φ
+                  trained (Section 3.6: ULTRA and its ablations)
+  ``finetune``    a new goal module, then every parameter trained, θ at the same learning rate
+                  as A3C's θ (``TransferConfig.shared_lr``): the pre-training baselines ("fine-
+                  tuning the parameters"), DIAYN and Curiosity ("fine-tuned on training scenes
+                  for meta-testing", Section 4.1)
   ``scratch``     the same as ``finetune`` from a random initialisation (A3C from scratch)
   ``none``        no training (Random)
   ==============  ============================================================================
+
+  :func:`meta_test_trains` names what each mode trains; every job's config records it
+  (``config["fairness"]["meta_test_trains"]``).
+* ``perception`` — ``None`` (the profile's: the frozen pretrained features unless a profile says
+  otherwise), or ``"pixels"`` for the perception ablation rows (``TABLES["pixels"]``: "A3C from
+  pixels", "ULTRA from pixels"; beyond the paper), which learn a conv encoder from RGB.
 """
 
 from __future__ import annotations
@@ -62,6 +71,8 @@ class MethodSpec:
     """Algorithm 1's learner (``pretrain="ultra"`` only): ``hierarchical`` or ``flat``."""
     ultra_generator: str = "adversarial"
     """Algorithm 1's tasks (``pretrain="ultra"`` only): ``adversarial`` or ``random``."""
+    perception: str | None = None
+    """None: the profile's perception; ``"pixels"``: this row learns from RGB whatever the profile."""
     description: str = ""
 
     def as_dict(self) -> dict:
@@ -78,13 +89,14 @@ _SPECS = (
                description="uniformly random action at every step (Done included)"),
     MethodSpec("a3c", "A3C (learn from scratch)", "none", "scratch",
                description="the hierarchical policy (K = 7) trained whole, from scratch, in meta-testing only"),
-    MethodSpec("diayn", "DIAYN", "diayn", "frozen",
+    MethodSpec("diayn", "DIAYN", "diayn", "finetune",
                description="the K sub-policies learned as DIAYN skills (reward log q(z|s) − log p(z)) on the "
-                           "meta-training scenes, then frozen under a new master, as ULTRA's transfer"),
-    MethodSpec("curiosity", "Curiosity", "icm", "frozen",
+                           "meta-training scenes, then the whole policy meta-learned over the skills' tasks by "
+                           "first-order MAML (Gupta et al. 2018); at meta-test a new master and θ fine-tuned"),
+    MethodSpec("curiosity", "Curiosity", "icm", "finetune",
                description="the hierarchical policy trained on ICM's curiosity reward (forward-model error in "
-                           "an inverse-model feature space) on the meta-training scenes, then θ frozen under a "
-                           "new master, as ULTRA's transfer"),
+                           "an inverse-model feature space) on the meta-training scenes; at meta-test a new "
+                           "master and θ fine-tuned"),
     MethodSpec("ultra", "ULTRA", "ultra", "frozen",
                description="Algorithm 1 (adversarial generator, fresh master per task, Reptile on θ), "
                            "then θ frozen under a new master"),
@@ -105,6 +117,14 @@ _SPECS = (
     MethodSpec("ultra_no_adv", "ULTRA - adversarial training", "ultra", "frozen", ultra_generator="random",
                description="Algorithm 1 with uniformly random targets as the meta-training tasks"),
     *(_ultra_k(k) for k in (4, 5, 6, 7, 8, 9, 10)),
+    # The perception ablation (beyond the paper): the same rows learning a conv encoder from RGB.
+    MethodSpec("a3c_pixels", "A3C from pixels", "none", "scratch", perception="pixels",
+               description="A3C (learn from scratch) with a conv encoder learned from RGB instead of the frozen "
+                           "pretrained features (perception ablation, beyond the paper)"),
+    MethodSpec("ultra_pixels", "ULTRA from pixels", "ultra", "frozen", perception="pixels",
+               description="ULTRA with a conv encoder learned from RGB (part of θ: trained by Algorithm 1, "
+                           "frozen at meta-test) instead of the frozen pretrained features (perception "
+                           "ablation, beyond the paper)"),
 )
 
 METHODS: dict[str, MethodSpec] = {s.key: s for s in _SPECS}
@@ -118,6 +138,18 @@ TABLES: dict[str, list[str]] = {
     "fig5": ["ultra_k4", "ultra_k5", "ultra_k6", "ultra", "ultra_k8", "ultra_k9", "ultra_k10"],
 }
 TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"]))
+# Its own sweep (``ultra-lite reproduce pixels``), not part of "all": the perception ablation.
+TABLES["pixels"] = ["a3c_pixels", "ultra_pixels"]
+PIXEL_ROWS: dict[str, str] = {"A3C from pixels": "A3C (learn from scratch)", "ULTRA from pixels": "ULTRA"}
+"""The perception ablation's rows -> the row on features they are compared with."""
+
+
+def meta_test_trains(spec: MethodSpec) -> list[str]:
+    """What meta-testing trains for ``spec``: ``[]`` (Random), ``["master"]`` (θ frozen: ULTRA and
+    its kin), ``["master", "theta"]`` (θ fine-tuned or learned from scratch at the same learning
+    rate as A3C's). A flat policy's "master" is its goal embedding, its θ the rest of the network."""
+    return {"none": [], "frozen": ["master"], "finetune": ["master", "theta"], "scratch": ["master", "theta"]}[
+        spec.transfer]
 
 
 def get_method(key: str) -> MethodSpec:
@@ -129,7 +161,8 @@ def get_method(key: str) -> MethodSpec:
 
 
 def methods_for(table: str) -> list[str]:
-    """The method keys a table or figure needs (``table1``, ``table2``, ``fig3``, ``fig5``, ``all``)."""
+    """The method keys a table or figure needs (``table1``, ``table2``, ``fig3``, ``fig5``, ``all``,
+    ``pixels``)."""
     try:
         return list(TABLES[table])
     except KeyError:
