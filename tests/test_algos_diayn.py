@@ -64,16 +64,14 @@ def test_the_two_phases_spend_exactly_the_budget():
 
 def _fomaml_setup(seed=0):
     from ultra_lite.algos.a2c import A2CConfig
-    from ultra_lite.algos.baselines import env_kwargs, make_hierarchical
+    from ultra_lite.algos.baselines import GoalFreeEnv, env_kwargs, make_hierarchical
     from ultra_lite.algos.diayn import DIAYNConfig
     from ultra_lite.algos.icm import GoalFreeRecorder
-    from ultra_lite.envs.batched import BatchedImageGoalEnv
     from ultra_lite.world.splits import split_scenes
 
     cfg = DIAYNConfig(seed=seed, updates=4, num_envs=4, num_options=3, inner_lr=0.5, a2c=A2CConfig(rollout_steps=4))
     policy = make_hierarchical(cfg, "vector", 1, torch.Generator().manual_seed(1))
-    base = BatchedImageGoalEnv(split_scenes("meta_train")[:1], **env_kwargs(cfg))
-    base.set_task(None)
+    base = GoalFreeEnv(split_scenes("meta_train")[:1], **env_kwargs(cfg))
     disc = Discriminator(3, feature_dim=16)
     return cfg, policy, GoalFreeRecorder(base, "features"), disc
 

@@ -69,3 +69,27 @@ def test_icm_features_reads_the_frozen_features_through_its_own_projection():
     assert pixels.encode_obs(np.zeros((2, 64, 64, 3), np.uint8)).shape == (2, 16)
     with pytest.raises(ValueError, match="perception='conv'"):
         ICM(perception="conv")
+
+
+def test_goal_free_env_starts_anywhere_without_searching_paths():
+    """The goal-free loops' env (DIAYN, Curiosity): random starts at horizon 0 across the scenes,
+    the goal view the start's own, and no shortest-path search at a reset (the image-goal env's
+    cost that these loops never read)."""
+    from ultra_lite.algos.baselines import GoalFreeEnv
+    from ultra_lite.envs.core import START_HORIZON
+    from ultra_lite.world.splits import split_scenes
+
+    env = GoalFreeEnv(split_scenes("meta_train")[:3], num_envs=8, seed=0)
+    obs = env.reset()
+    scenes, starts = set(), set()
+    for _ in range(6):
+        for st in env.core.starts:
+            rt = env.table.runtimes[st.scene_idx]
+            assert rt.graph.poses[env.table.local_of[st.start], 3] == START_HORIZON
+            assert st.target_pose == st.start and st.L == 1
+            scenes.add(st.scene_idx)
+            starts.add(st.start)
+        assert np.array_equal(obs["goal_features"], obs["features"])  # at a start the goal is the view
+        obs, *_ = env.step(np.full(8, 5))  # Done: every env starts anew
+    assert len(scenes) == 3 and len(starts) > 20
+    assert not env.goals._dist_cache  # no path was searched

@@ -244,6 +244,25 @@ class CurriculumImageGoalEnv(BatchedImageGoalEnv):
         return ep
 
 
+class GoalFreeEnv(BatchedImageGoalEnv):
+    """Episodes for the goal-free pre-training loops (DIAYN, Curiosity): a uniformly random scene
+    and start pose (horizon 0), and no target. The image-goal env's random task (``set_task(None)``)
+    searches the shortest paths to a random target at every reset to know the episode's L, which
+    these loops never read: on features, with episodes of a few steps, that search was about 70% of
+    an ICM update (cProfile of ``pretrain_icm``, 2026-12-16). Here the goal view is the start's own
+    and L is 1; the env's reward (a Done "succeeds" at once) is replaced by each loop's own."""
+
+    def _next_start(self, k: int) -> EpisodeStart:
+        s = int(self.rng.integers(len(self.table.scene_ids)))
+        rt = self.table.runtimes[s]
+        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        local = int(level[self.rng.integers(len(level))])
+        g = int(self.table.to_global(s, local))
+        for key, view in self.table.observe(g, "goal_").items():
+            self._goal[key][k] = view
+        return EpisodeStart(s, g, 1, rt.graph.pose_tuple(local), target_pose=g)
+
+
 def curriculum_distance(update: int, config: CurriculumConfig) -> int:
     """The hand-crafted schedule: linear from ``start_distance`` to ``final_distance``."""
     frac = update / max(1, config.updates - 1)

@@ -71,6 +71,7 @@ from ultra_lite.agents.core import (
 from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, gae, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
+    GoalFreeEnv,
     LoopCheckpoints,
     PretrainConfig,
     env_kwargs,
@@ -78,7 +79,6 @@ from ultra_lite.algos.baselines import (
     whole_policy_optimizer,
 )
 from ultra_lite.algos.icm import GoalFreeRecorder
-from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.runs import seeded
 
 
@@ -241,8 +241,7 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     K, B, T = config.num_options, config.num_envs, config.a2c.rollout_steps
     n_skill, n_tasks = config.skill_updates, config.fomaml_tasks
     policy = make_hierarchical(config, "vector", 1, gen)  # phase 2's master reads a constant zero goal
-    env = BatchedImageGoalEnv(config.scenes, **env_kwargs(config))
-    env.set_task(None)  # random poses; the goal image is ignored
+    env = GoalFreeEnv(config.scenes, **env_kwargs(config))  # random starts; no goal
     encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
     critic = SkillCritic(encoder.feature_dim, K)
     disc = Discriminator(K, config.image_size, config.disc_feature_dim, perception=config.perception)

@@ -1,6 +1,7 @@
 """Curiosity (ICM, Pathak et al. 2017) as the paper's Curiosity baseline: the hierarchical policy
-is trained on the meta-training scenes with curiosity as its only reward, then θ is frozen under
-a new master in meta-testing (as ULTRA's transfer).
+is trained on the meta-training scenes with curiosity as its only reward, then fine-tuned in
+meta-testing (Section 4.1: "fine-tuned on training scenes"): a new master, and θ trained at the
+same learning rate as A3C's θ (``experiments.registry``, ``transfer="finetune"``).
 
 The intrinsic curiosity module has its own feature space φ(s), learned by an inverse model that
 predicts a_t from (φ(s_t), φ(s_{t+1})); a forward model predicts φ(s_{t+1}) from (φ(s_t), a_t),
@@ -37,13 +38,13 @@ from ultra_lite.agents.core import FEATURE_DIM, ConvEncoder, check_perception, i
 from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
+    GoalFreeEnv,
     LoopCheckpoints,
     PretrainConfig,
     env_kwargs,
     make_hierarchical,
     whole_policy_optimizer,
 )
-from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.runs import seeded
 from ultra_lite.world.lattice import NUM_ACTIONS
 
@@ -140,8 +141,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
     """Train the hierarchical policy on curiosity alone (module docstring). Returns ``(θ state dict, summary)``."""
     _, gen = seeded(config.seed, STREAM_PRETRAIN)
     policy = make_hierarchical(config, "vector", 1, gen)
-    base = BatchedImageGoalEnv(config.scenes, **env_kwargs(config))
-    base.set_task(None)
+    base = GoalFreeEnv(config.scenes, **env_kwargs(config))  # random starts, no target
     env = GoalFreeRecorder(base, policy.theta["encoder"].obs_key)
     opt = whole_policy_optimizer(policy, config)
     icm = ICM(config.image_size, config.feature_dim, perception=config.perception)

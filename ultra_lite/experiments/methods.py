@@ -69,17 +69,19 @@ from ultra_lite.runs import (
 )
 
 FAIRNESS = (
-    "Every method: the same perception (the frozen pretrained encoder's features, or for a pixels profile the "
-    "same conv encoder learned from RGB) and network sizes (hierarchical K = 7 unless the K sweep; the flat "
-    "LSTM ablation about the same size), the same pre-training budget in learner frames on the meta-training "
-    "scenes (methods that pre-train), the same meta-testing budget (updates x T x B frames) on the training "
-    "scenes with the same A2C settings and learning rates, the same validation episodes and schedule for "
-    "checkpoint selection, and the same fixed test episodes."
+    "Every method: the same perception (the frozen pretrained encoder's features; the perception ablation's "
+    "rows, and a pixels profile, learn the same conv encoder from RGB) and network sizes (hierarchical K = 7 "
+    "unless the K sweep; the flat LSTM ablation about the same size), the same pre-training budget in learner "
+    "frames on the meta-training scenes (methods that pre-train), the same meta-testing budget (updates x T x B "
+    "frames) on the training scenes with the same A2C settings and learning rates (a new master at master_lr; "
+    "theta, where meta-testing trains it, at shared_lr: see meta_test_trains), the same validation episodes and "
+    "schedule for checkpoint selection, and the same fixed test episodes."
 )
 TUNING = (
     "Equal tuning effort: none per method. Every method uses one shared set of hyperparameters (the learner's "
     "defaults: SAVN's A3C settings, Algorithm 1's W, J, beta, k, lambda, eta as documented in runs.py; DIAYN "
-    "and ICM settings from their papers); nothing was tuned on validation for any method."
+    "and ICM settings from their papers, DIAYN's first-order MAML step from Finn et al. 2017's RL experiments: "
+    "one inner SGD step of 0.1); nothing was tuned on validation for any method."
 )
 
 

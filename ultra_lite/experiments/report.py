@@ -23,6 +23,8 @@ claim               test on our numbers (means across seeds)
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import os
 import statistics
@@ -33,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ultra_lite.experiments.registry import METHODS, TABLES
-from ultra_lite.experiments.runner import load_results
+from ultra_lite.experiments.registry import METHODS, PIXEL_ROWS, TABLES
+from ultra_lite.experiments.runner import load_results, load_sweeps
 from ultra_lite.experiments.stats import fmt_ci, mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, aggregate, paper_rows, render_table
 from ultra_lite.provenance import atomic_write_text
@@ -334,6 +336,55 @@ def tables_present(results: Sequence[dict]) -> list[str]:
     return out
 
 
+ABLATION_TITLE = "Perception ablation (beyond the paper)"
+PIXELS = "pixels"
+"""The perception ablation's table name (``reproduce pixels``; ``pixels.md`` / ``pixels.csv``)."""
+
+
+def ablation_rows() -> list[tuple[str, str]]:
+    """The ablation table's rows, ``(method label, perception)``: each feature row, then its pixels twin."""
+    out = []
+    for pix, feat in PIXEL_ROWS.items():
+        out += [(feat, "features"), (pix, "pixels")]
+    return out
+
+
+def render_ablation(results: Sequence[dict]) -> tuple[str, str] | None:
+    """The perception ablation as markdown and CSV (ours only: the paper has no such rows), or
+    None when no pixel row was run. The feature rows are shown when they are in ``results`` too
+    (the pixel sweep has its own directory: run it into the full sweep's to see both)."""
+    agg = aggregate(results)
+    if not any(name in agg for name in PIXEL_ROWS):
+        return None
+    md = io.StringIO()
+    md.write("| Method | perception | seeds | " + " | ".join(HEADERS[k] for k in METRICS) + " |\n")
+    md.write("|---|---|---|" + "---|" * len(METRICS) + "\n")
+    cs = io.StringIO()
+    w = csv.writer(cs)
+    w.writerow(["method", "perception", "seeds"] + [f"{k}_{s}" for k in METRICS for s in ("mean", "ci95")])
+    for name, perception in ablation_rows():
+        ours = agg.get(name)
+        n = ours[METRICS[0]][2] if ours else 0
+        cells = [fmt_ci(*ours[k][:2]) if ours else "not run" for k in METRICS]
+        md.write(f"| {name} | {perception} | {n} | " + " | ".join(cells) + " |\n")
+        nums = [x for k in METRICS for x in ((f"{ours[k][0]:.4f}", "" if ours[k][1] != ours[k][1] else
+                                              f"{ours[k][1]:.4f}") if ours else ("", ""))]
+        w.writerow([name, perception, n] + nums)
+    return md.getvalue(), cs.getvalue()
+
+
+def sweep_times(out_dir: Path) -> str | None:
+    """The recorded sweeps' wall time (``runner.load_sweeps``) as one sentence, or None."""
+    sweeps = load_sweeps(out_dir)
+    if not sweeps:
+        return None
+    total = sum(float(r.get("wall_s", 0)) for r in sweeps)
+    last = sweeps[-1]
+    return (f"Sweep wall time: {total / 60:.1f} min over {len(sweeps)} run(s) of the sweep (the last: "
+            f"{float(last.get('wall_s', 0)) / 60:.1f} min, {last.get('jobs', '?')} jobs of which "
+            f"{last.get('already_done', 0)} were already done, {last.get('workers', '?')} workers).")
+
+
 def write_figures(out_dir: Path, results: Sequence[dict]) -> list[Path]:
     from ultra_lite.viz.figures import plot_k_sweep, plot_learning_curves, save_figure
 
@@ -372,9 +423,17 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
              f"{', '.join(profiles)}; seeds {', '.join(map(str, seeds))}; commit {', '.join(commits)}; "
              f"{total / 60:.0f} job-minutes in all). Ours: mean ± 95% CI across seeds (Student t; a single seed has "
              "no interval), in percent, on the fixed test episodes; the paper's numbers beside them (AI2-THOR).\n"]
+    times = sweep_times(out_dir)
+    if times:
+        parts.append(times + "\n")
     for t in tables_present(results):
         md, _ = render_table(t, results)
         parts.append(f"{h} {'Table 1' if t == 'table1' else 'Table 2'}\n\n{md}")
+    ablation = render_ablation(results)
+    if ablation is not None:
+        parts.append(f"{h} {ABLATION_TITLE}\n\nOurs only (mean ± 95% CI across seeds, percent, the fixed test "
+                     f"episodes): the same budgets, the networks reading RGB through a conv encoder learned by RL "
+                     f"instead of the frozen pretrained features.\n\n{ablation[0]}")
     for name, title in ((FIG3, "Figure 3: meta-testing learning curves"), (FIG5, "Figure 5: number of sub-policies")):
         if (out_dir / name).is_file():
             rel = os.path.relpath(out_dir / name, link_base)
@@ -395,9 +454,12 @@ def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
     out_dir = Path(out_dir)
     results = load_results(out_dir)
     written = []
-    for t in tables_present(results):
-        md, csv = render_table(t, results)
-        for ext, text in (("md", md), ("csv", csv)):
+    tables = [(t, render_table(t, results)) for t in tables_present(results)]
+    ablation = render_ablation(results)
+    if ablation is not None:
+        tables.append((PIXELS, ablation))
+    for t, (md, csv_text) in tables:
+        for ext, text in (("md", md), ("csv", csv_text)):
             atomic_write_text(out_dir / f"{t}.{ext}", text)
             written.append(out_dir / f"{t}.{ext}")
     written += write_figures(out_dir, results)
@@ -441,6 +503,10 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
         name = "Table 1" if t == "table1" else "Table 2"
         parts.append(f"{name}: ours (profile {profiles}, {seeds} seed{'s' if seeds != 1 else ''}; mean ± 95% CI "
                      f"in percent on the fixed test episodes) / the paper's (AI2-THOR)\n\n{text_table(t, results)}\n")
+    ablation = render_ablation(results)
+    if ablation is not None:
+        parts.append(f"{ABLATION_TITLE}: ours (mean ± 95% CI in percent on the fixed test episodes)\n\n"
+                     f"{ablation[0]}")
     wrap = textwrap.TextWrapper(width=width, initial_indent="  ", subsequent_indent="      ")
     lines = ["The paper's claims here:", wrap.fill(f"above Random: {above_random(results)}")]
     for c in claims(results):

@@ -16,6 +16,8 @@
   included): on Linux the kernel kills them when the sweep dies (``PR_SET_PDEATHSIG``), and
   everywhere a thread in each worker ends it once its parent is gone (:func:`_worker_init`).
 * **Progress.** One overall bar, and a line per finished job with its figures.
+* **Wall time.** Each sweep that ends appends its wall time, jobs and workers to
+  ``OUT/sweeps.jsonl`` (:func:`load_sweeps`); ``summary.md`` reports it.
 """
 
 from __future__ import annotations
@@ -159,7 +161,38 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
     if workers < 1:
         raise ValueError(f"workers={workers}: need at least 1")
     with locked(out_dir):  # one sweep at a time in out_dir (module docstring, "One writer")
-        return _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
+        t0, started = time.perf_counter(), time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        done_before = sum(result_path(out_dir, j).is_file() for j in jobs)
+        results = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
+        record_sweep(out_dir, {"started": started, "wall_s": round(time.perf_counter() - t0, 2), "jobs": len(jobs),
+                               "already_done": done_before, "workers": workers, "backend": backend,
+                               "profiles": sorted({j.profile for j in jobs})})
+        return results
+
+
+SWEEPS_FILE = "sweeps.jsonl"
+"""In a sweep's output directory: one line per ``run_sweep`` call that ended (its wall time)."""
+
+
+def record_sweep(out_dir: Path, record: dict) -> None:
+    """Append ``record`` to ``OUT/sweeps.jsonl`` (rewritten atomically: no torn line)."""
+    path = Path(out_dir) / SWEEPS_FILE
+    old = path.read_text() if path.is_file() else ""
+    from ultra_lite.provenance import atomic_write_text
+
+    atomic_write_text(path, old + json.dumps(record) + "\n")
+
+
+def load_sweeps(out_dir: Path) -> list[dict]:
+    """The sweep records of ``out_dir`` (:data:`SWEEPS_FILE`), oldest first; unreadable lines are skipped."""
+    path = Path(out_dir) / SWEEPS_FILE
+    out = []
+    for line in path.read_text().splitlines() if path.is_file() else []:
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return out
 
 
 def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint) -> list[dict]:
