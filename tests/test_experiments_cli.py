@@ -230,3 +230,45 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     assert {r["profile"] for r in load_results(long)} == {"long"}
     assert main(["report", "--results", "data/results/long", "--readme", "README.md", "--section", "long",
                  "--check"]) == 0
+
+
+def _fake_pixel_job(method, seed, profile, run_dir):
+    """A stand-in for ``run_method`` (a real pixel job renders every pose of ~50 scenes first: a
+    minute under smoke): the row's label, fixed figures and its config's perception."""
+    from ultra_lite.experiments.methods import job_config
+    from ultra_lite.experiments.profiles import get_profile
+    from ultra_lite.experiments.registry import get_method
+
+    spec = get_method(method)
+    return {"method": spec.name, "K": spec.K, "metrics": {"success_all": 10.0 + seed, "spl_all": 5.0,
+                                                          "success_l5": 4.0, "spl_l5": 2.0},
+            "config": {"perception": job_config(spec, get_profile(profile), seed)["perception"]}}
+
+
+def test_the_perception_ablation_is_its_own_sweep_and_table(tmp_path, capsys, monkeypatch):
+    """``reproduce pixels`` runs the two pixel rows into their own directory, records the sweep's
+    wall time, and writes the ablation table (not Table 1 or 2); beside the feature rows it shows both."""
+    import ultra_lite.experiments.methods as methods
+    from ultra_lite.experiments.report import ABLATION_TITLE, render_ablation
+
+    monkeypatch.setattr(methods, "run_method", _fake_pixel_job)
+    out = tmp_path / "pixels"
+    assert main(["reproduce", "pixels", "--profile", "full", "--seeds", "3", "--workers", "1", "--out", str(out),
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "2 methods x 3 seeds = 6 jobs" in printed and ABLATION_TITLE in printed
+    res = load_results(out)
+    assert sorted({r["method_key"] for r in res}) == ["a3c_pixels", "ultra_pixels"]
+    assert {r["config"]["perception"]["perception"] for r in res} == {"pixels"}
+    assert not (out / "table1.md").exists() and not (out / "table2.md").exists()
+    md = (out / "pixels.md").read_text()
+    assert "| A3C from pixels | pixels | 3 | 11.00 ± 2.48 |" in md and "| ULTRA from pixels | pixels | 3 |" in md
+    assert "| ULTRA | features | 0 | not run" in md
+    summary = (out / "summary.md").read_text()
+    assert f"## {ABLATION_TITLE}" in summary and "Sweep wall time:" in summary and "6 jobs" in summary
+    # With the feature rows in the same results, both are shown
+    feats = [_job("a3c", [19.0, 7.0, 9.0, 4.0]), _job("ultra", [27.0, 11.0, 20.0, 8.0])]
+    md, csv_text = render_ablation(res + feats)
+    assert "| ULTRA | features | 1 | 27.00 |" in md and "not run" not in md
+    assert csv_text.splitlines()[0].startswith("method,perception,seeds,success_all_mean")
+    assert render_ablation(feats) is None  # no pixel row: no table

@@ -13,7 +13,7 @@ from ultra_lite.algos.baselines import (
     curriculum_distance,
 )
 from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
-from ultra_lite.experiments.profiles import PROFILES, get_profile
+from ultra_lite.experiments.profiles import LONG_METHODS, PROFILES, get_profile
 from ultra_lite.experiments.registry import (
     METHODS,
     PIXEL_ROWS,
@@ -111,26 +111,54 @@ def test_profiles_budgets_are_consistent():
     for p in PROFILES.values():
         assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update <= p.pretrain_frames
         assert p.val_every <= p.transfer_updates
-    assert PROFILES["full"].default_seeds >= 3
-    assert PROFILES["full"].test_episodes == 0  # all 1000 fixed test episodes
+    assert set(PROFILES) == {"smoke", "quick", "ref", "full", "long"}
+    for name in ("ref", "full", "long"):
+        p = PROFILES[name]
+        assert p.default_seeds >= 5 and p.test_episodes == 0  # all 1000 fixed test episodes
+    quick = PROFILES["quick"]
+    assert quick.default_seeds == 1 and quick.test_episodes > 0
+    # every profile but smoke: both phases of the same size, in whole Algorithm-1 tasks
+    for name in ("quick", "ref", "full", "long"):
+        p = PROFILES[name]
+        assert p.transfer_frames == p.pretrain_frames
+        assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update == p.pretrain_frames
     # "long" is the full profile at ten times the per-job budgets, everything else equal
     full, long = PROFILES["full"], PROFILES["long"]
     assert long.pretrain_frames == 10 * full.pretrain_frames and long.ultra_tasks == 10 * full.ultra_tasks
-    assert long.transfer_updates == 10 * full.transfer_updates and long.val_every == 4 * full.val_every
+    assert long.transfer_updates == 10 * full.transfer_updates and long.val_every == 10 * full.val_every
     assert (long.num_envs, long.rollout_steps, long.val_episodes, long.test_episodes, long.curve_points) == (
         full.num_envs, full.rollout_steps, full.val_episodes, full.test_episodes, full.curve_points)
+    assert set(LONG_METHODS) == {"random", "a3c", "ultra"} <= set(METHODS)
 
 
-def test_every_method_gets_the_same_budgets():
-    prof = get_profile("quick")
-    configs = {k: job_config(get_method(k), prof, 0) for k in TABLES["all"]}
-    transfers = {json.dumps({**c["transfer"], "mode": None, "freeze_shared": None}, sort_keys=True)
-                 for c in configs.values()}
+def _hyperparameters(c: dict) -> dict:
+    """The settings of a job's config that must not depend on the method: A2C's, the learning
+    rates, B, T, the image size and the episode caps."""
+    out = {"transfer": {k: c["transfer"][k] for k in ("a2c", "master_lr", "shared_lr", "num_envs", "image_size",
+                                                      "max_episode_steps", "eval_max_steps")}}
+    if c["pretrain"] is not None:
+        s = c["pretrain"]["settings"]
+        out["pretrain"] = {k: s[k] for k in ("a2c", "master_lr", "shared_lr", "num_envs", "image_size") if k in s}
+    return out
+
+
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+def test_every_method_gets_the_same_budgets(profile):
+    """Every registered method (the pixel rows included) gets the profile's frame budgets in both
+    phases and the same hyperparameters; meta-testing's settings differ only in whether θ trains."""
+    prof = get_profile(profile)
+    configs = {k: job_config(get_method(k), prof, 0) for k in METHODS}
+    transfers = {json.dumps({**c["transfer"], "mode": None, "freeze_shared": None, "perception": None},
+                            sort_keys=True) for c in configs.values()}
     assert len(transfers) == 1
     for c in configs.values():  # the one difference: whether meta-testing trains θ
         assert c["transfer"]["freeze_shared"] == (c["transfer"]["mode"] == "frozen")
     frames = set()
-    for c in configs.values():
+    for key, c in configs.items():
+        f = c["fairness"]
+        assert f["meta_test_frames"] == (0 if METHODS[key].transfer == "none" else prof.transfer_frames)
+        assert f["pretrain_frames"] == (0 if c["pretrain"] is None else prof.pretrain_frames)
+        assert c["transfer"]["frames"] == prof.transfer_frames
         pre = c["pretrain"]
         if pre is None:
             continue
@@ -141,9 +169,13 @@ def test_every_method_gets_the_same_budgets():
         elif pre["kind"] == "no_meta":
             frames.add(s["updates"] // s["updates_per_task"] * s["updates_per_task"] * s["num_envs"]
                        * s["a2c"]["rollout_steps"])
-        else:
+        else:  # DIAYN's skills + FOMAML tasks, Curiosity, the image-goal baselines: `updates` in all
             frames.add(s["updates"] * s["num_envs"] * s["a2c"]["rollout_steps"])
     assert frames == {prof.pretrain_frames}
+    hyper = {json.dumps(_hyperparameters(c)["transfer"], sort_keys=True) for c in configs.values()}
+    assert len(hyper) == 1
+    pre = {json.dumps(_hyperparameters(c)["pretrain"], sort_keys=True) for c in configs.values() if c["pretrain"]}
+    assert len(pre) == 1
 
 
 @pytest.mark.parametrize("perception", ["features", "pixels"])

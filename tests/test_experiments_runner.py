@@ -222,3 +222,16 @@ def test_a_sweeps_jobs_record_the_sweeps_fingerprint(tmp_path):
     assert res[0]["seen"] == res[0]["fingerprint"] == "eeee"
     assert json.loads((tmp_path / "runs" / jobs[0].key / "config.json").read_text())["fingerprint"] == "eeee"
     assert code_fingerprint() == before  # restored after the job
+
+
+def test_each_sweep_records_its_wall_time(tmp_path):
+    from ultra_lite.experiments.runner import load_sweeps
+
+    jobs = [Job("aa", s, "smoke") for s in range(2)]
+    run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False)
+    run_sweep(jobs + [Job("aa", 2, "smoke")], counting_job, tmp_path, workers=1, progress=False)
+    sweeps = load_sweeps(tmp_path)
+    assert [s["jobs"] for s in sweeps] == [2, 3] and [s["already_done"] for s in sweeps] == [0, 2]
+    assert all(s["wall_s"] >= 0 and s["workers"] == 1 and s["profiles"] == ["smoke"] for s in sweeps)
+    (tmp_path / "sweeps.jsonl").write_text((tmp_path / "sweeps.jsonl").read_text() + '{"torn')
+    assert len(load_sweeps(tmp_path)) == 2  # a torn line is skipped, not an error

@@ -32,6 +32,14 @@ from dataclasses import asdict, dataclass
 from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
 
 _T = A2CConfig().rollout_steps
+_FPU = NUM_ENVS * _T
+"""Frames of one A2C update (B × T = 320) in every profile but smoke."""
+QUICK_FRAMES = 384_000
+"""quick: pre-training and meta-testing frames a job (150 Algorithm-1 tasks; 1,200 updates)."""
+REF_FRAMES = 1_024_000
+"""ref: frames a job in each phase (400 tasks; 3,200 updates)."""
+FULL_FRAMES = 460_800
+"""full: frames a job in each phase (180 tasks; 1,440 updates); long has ten times as many."""
 
 
 @dataclass(frozen=True)
@@ -97,22 +105,30 @@ class Profile:
 
 
 PROFILES: dict[str, Profile] = {
-    # seconds per job: every code path, not a result
+    # seconds per job: every code path, not a result (CI)
     "smoke": Profile("smoke", num_envs=4, rollout_steps=8, pretrain_frames=128, transfer_updates=4, val_every=2,
                      val_episodes=4, test_episodes=8, curve_points=2, curve_tasks=4, warmup_updates=1,
                      joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every=2),
-    # Table 1 at one seed in about 15 minutes on two cores (make reproduce)
-    "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
-                     val_every=75, val_episodes=100, test_episodes=400, curve_points=15),
-    # every table and figure at three seeds in about 150 minutes on two cores
-    "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
-                    val_every=75, val_episodes=200, test_episodes=0, curve_points=15, default_seeds=3),
-    # ten times the per-job budgets (~1 M pre-training + ~1 M meta-testing frames): does more data
-    # change the picture? About 8 minutes an ULTRA job, 5 an A3C job, on one core (session 4: 13 min
-    # for 6 jobs on two).
-    "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=972_800, transfer_updates=3000,
-                    val_every=300, val_episodes=200, test_episodes=0, curve_points=15),
+    # make reproduce: Table 1 at one seed in at most 15 minutes on two cores (module docstring)
+    "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=QUICK_FRAMES,
+                     transfer_updates=QUICK_FRAMES // _FPU, val_every=QUICK_FRAMES // _FPU // 4, val_episodes=100,
+                     test_episodes=400, curve_points=16, checkpoint_every=100),
+    # about 60 minutes of two workers: Table 1 at five seeds (reproduce table1 --profile ref)
+    "ref": Profile("ref", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=REF_FRAMES,
+                   transfer_updates=REF_FRAMES // _FPU, val_every=REF_FRAMES // _FPU // 4, val_episodes=200,
+                   test_episodes=0, curve_points=16, checkpoint_every=200, default_seeds=5),
+    # every table and figure at five seeds in about 150 minutes of two workers (reproduce all --profile full)
+    "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=FULL_FRAMES,
+                    transfer_updates=FULL_FRAMES // _FPU, val_every=FULL_FRAMES // _FPU // 4, val_episodes=200,
+                    test_episodes=0, curve_points=16, checkpoint_every=200, default_seeds=5),
+    # ten times full's per-job budgets, for Random, A3C and ULTRA
+    # (reproduce table1 --methods random,a3c,ultra --profile long)
+    "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=10 * FULL_FRAMES,
+                    transfer_updates=10 * FULL_FRAMES // _FPU, val_every=10 * FULL_FRAMES // _FPU // 4,
+                    val_episodes=200, test_episodes=0, curve_points=16, checkpoint_every=500, default_seeds=5),
 }
+LONG_METHODS = ("random", "a3c", "ultra")
+"""The rows the ``long`` profile is meant for (``--methods random,a3c,ultra``)."""
 
 
 def get_profile(name: str) -> Profile:
