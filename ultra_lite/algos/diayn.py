@@ -29,7 +29,13 @@ The pre-training budget (``config.updates`` A2C updates of T × B frames) is spl
 
    with L_z the A2C loss of one rollout (T × B frames) of the whole policy on task z, its
    episodes restarted at the task's start. Each task costs ``(inner_steps + 1)`` updates of the
-   budget, so every frame of pre-training is counted as for any other method.
+   budget, so every frame of pre-training is counted as for any other method. The inner step
+   is Finn et al.'s α = 0.1, untuned (one setting for all, ``experiments.methods.TUNING``). How
+   far it moves θ̃ is logged (``fomaml/theta_shift``): in a quick-profile job on 2026-12-16
+   (random-weight encoder, q_ψ at 18% accuracy against a chance of 14%, rewards near 0) it was
+   about 2e-5 of ‖θ‖, so there the adaptation is nearly a no-op and FOMAML's meta-gradient is
+   close to the plain multi-task gradient at θ; a larger α is the knob if that persists with the
+   trained encoder.
 
 q_ψ reads the state as the policy does (``config.perception``): with "features" the frozen
 pretrained features through a projection of its own (Linear + ReLU, then K logits); with "pixels"

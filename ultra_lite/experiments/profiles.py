@@ -1,5 +1,6 @@
-"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``full``
-(the committed reference results) and ``long`` (ten times the per-job budgets).
+"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``ref``
+(Table 1 at 2 M + 2 M frames in about an hour), ``full`` (the committed reference results) and
+``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 
@@ -11,18 +12,54 @@ Every budget is per (method, seed) job and the same for every method (fairness):
   kept), the same fixed test episodes, and the learning curve of Figure 3 (reward averaged over
   the same ``curve_tasks`` fixed evaluation tasks, ``curve_points`` times).
 
-Measured (two idle cores, one torch thread per process; session 4, B = 32, T = 10):
-``make reproduce`` (``reproduce table1 --profile quick --seeds 1 --workers 2``) took 3 min 49 s
-(jobs: Curiosity 159 s, DIAYN 152 s, ULTRA 71 s, A3C 54 s, Random 1 s; each job's ``wall_time_s``
-and ``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
-frames = 38 Algorithm-1 tasks of (W + J) x T x B = 2,560; 300 meta-testing updates = 96,000
-frames) and adds all 1000 test episodes, 200 validation episodes, Table 2, the K sweep and three
-seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 27 min
-24 s on the idle machine (55 job-minutes; session 4, commit 2e36add; 34 min at session 3's
-B = 16, T = 20); its output is ``data/results/full``. On this machine these budgets are far below
-the paper's: every method is still within noise of Random after them (see the README's Results),
-so the tables measure the pipeline more than the methods. ``long`` multiplies both budgets by ten; scale them further on a
-bigger machine (``--backend dask``).
+Profiles (frames are per job and per phase; "2 workers" = ``--workers 2`` on two cores):
+
+========  ============================  =====  ===========================================  =========
+profile   rows (command)                seeds  frames: pre-training + meta-testing a job    estimate
+========  ============================  =====  ===========================================  =========
+smoke     any (tests)                   1      128 + 128 (B = 4, T = 8)                     seconds
+quick     Table 1 (``make reproduce``)  1      512,000 + 512,000; 400 test episodes         ≈ 8 min
+ref       Table 1 (``reproduce table1   5      2,048,000 + 2,048,000; all 1000 test         ≈ 60 min
+          --profile ref``)                     episodes
+full      Tables 1, 2 and the K sweep   5      409,600 + 409,600; all 1000 test episodes    ≈ 150 min
+          (``reproduce all``)
+long      Random, A3C, ULTRA            5      4,096,000 + 4,096,000 (ten times full)       ≈ 50 min
+          (``reproduce table1 --methods
+          random,a3c,ultra --profile long``)
+pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  see below
+          (``reproduce pixels``)               full``: full's budgets, its own directory)
+========  ============================  =====  ===========================================  =========
+
+Measured 2026-12-16 on the two shared cores while other processes kept the load average at 2-4
+(so about one core per job; one torch thread per process), frozen features from a random-weight
+encoder (the cost does not depend on the weights), with quick's earlier budgets (97,280
+pre-training + 96,000 meta-testing frames), caches warm; each job's ``wall_time_s`` and
+``phase_wall_s`` are in its result: A3C 11 s, ULTRA 18 s (pre-training 8, meta-testing 9), DIAYN
+17 s, Curiosity 21 s, ULTRA − hierarchical policy 30 s, ULTRA − meta-RL update 23 s, Random 0.1 s,
+and the two image-goal pre-training baselines far slower: A3C + random generator 273 s (pre-training
+254 s) and A3C + hand-crafted generator 334 s (292 s). Their pre-training draws a random target for
+every episode and searches the shortest paths to it (``envs.core.ImageGoalSpec.distances``, a
+breadth-first search per reset, ~2-6 ms); with today's episodes of about six steps that search is
+most of their time. Earlier in the afternoon, at load 5, the same A3C and ULTRA jobs took 2x as
+long (25 s and 36 s), so these estimates hold only to a factor of about two.
+
+What the issue asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5 seeds, at least
+2 M + 2 M frames a job, 1000 test episodes, within 150 minutes of 2 workers) does not fit: by
+the figures above (ULTRA − adversarial training and the K sweep's six jobs taken at ULTRA's 18 s)
+one seed of those 16 methods costs about 850 s at the 97 k-frame budgets, 21
+times that at 2 M + 2 M, so 5 seeds need about 88,000 worker-seconds (about 12 hours with 2
+workers; still 3.5 hours without the two image-goal baselines). ``full`` therefore keeps all rows
+and 5 seeds at 409,600 + 409,600 frames (≈ 850 s x 4.2 x 5 / 2 workers ≈ 150 min), and ``ref``
+runs Table 1 (where the issue's A3C-above-Random test lies) at the full 2 M + 2 M for 5 seeds:
+Table 1 costs about 66 s a seed at the 97 k budgets, so ≈ 66 x 21 x 5 / 2 ≈ 58 min. ``long`` is
+ten times ``full`` for Random, A3C and ULTRA (≈ 29 s x 42 x 5 / 2 ≈ 50 min). quick: ≈ 66 s x 5.3
+/ 2 ≈ 3 min of jobs plus, on a fresh machine, the one-off feature and success-table caches (about
+2.5 minutes each for the 120 scenes). The perception ablation (``reproduce pixels``) has its own
+output directory and records its own wall time (``sweeps.jsonl``, shown in ``summary.md``).
+
+Scale further on a bigger machine (``--backend dask``). Once the episodes stop collapsing to a
+step or two (the Done bias), image-goal resets, and so their path searches, become rarer, and
+evaluation episodes longer: re-measure before trusting the estimates.
 """
 
 from __future__ import annotations
@@ -34,12 +71,12 @@ from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
 _T = A2CConfig().rollout_steps
 _FPU = NUM_ENVS * _T
 """Frames of one A2C update (B × T = 320) in every profile but smoke."""
-QUICK_FRAMES = 384_000
-"""quick: pre-training and meta-testing frames a job (150 Algorithm-1 tasks; 1,200 updates)."""
-REF_FRAMES = 1_024_000
-"""ref: frames a job in each phase (400 tasks; 3,200 updates)."""
-FULL_FRAMES = 460_800
-"""full: frames a job in each phase (180 tasks; 1,440 updates); long has ten times as many."""
+QUICK_FRAMES = 512_000
+"""quick: pre-training and meta-testing frames a job, each (200 Algorithm-1 tasks; 1,600 updates)."""
+REF_FRAMES = 2_048_000
+"""ref: frames a job in each phase (800 tasks; 6,400 updates): the issue's 2 M + 2 M."""
+FULL_FRAMES = 409_600
+"""full: frames a job in each phase (160 tasks; 1,280 updates); long has ten times as many."""
 
 
 @dataclass(frozen=True)
