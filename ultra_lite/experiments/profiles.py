@@ -72,11 +72,12 @@ _T = A2CConfig().rollout_steps
 _FPU = NUM_ENVS * _T
 """Frames of one A2C update (B × T = 320) in every profile but smoke."""
 QUICK_FRAMES = 512_000
-"""quick: pre-training and meta-testing frames a job, each (200 Algorithm-1 tasks; 1,600 updates)."""
+"""quick: pre-training and meta-testing frames a job, each (100 Algorithm-1 tasks of
+(W + J) x T x B = 5,120 frames; 1,600 updates)."""
 REF_FRAMES = 2_048_000
-"""ref: frames a job in each phase (800 tasks; 6,400 updates): the issue's 2 M + 2 M."""
+"""ref: frames a job in each phase (400 tasks; 6,400 updates): the issue's 2 M + 2 M."""
 FULL_FRAMES = 409_600
-"""full: frames a job in each phase (160 tasks; 1,280 updates); long has ten times as many."""
+"""full: frames a job in each phase (80 tasks; 1,280 updates); long has ten times as many."""
 
 
 @dataclass(frozen=True)
