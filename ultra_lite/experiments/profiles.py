@@ -18,48 +18,49 @@ Profiles (frames are per job and per phase; "2 workers" = ``--workers 2`` on two
 profile   rows (command)                seeds  frames: pre-training + meta-testing a job    estimate
 ========  ============================  =====  ===========================================  =========
 smoke     any (tests)                   1      128 + 128 (B = 4, T = 8)                     seconds
-quick     Table 1 (``make reproduce``)  1      512,000 + 512,000; 400 test episodes         ≈ 8 min
-ref       Table 1 (``reproduce table1   5      2,048,000 + 2,048,000; all 1000 test         ≈ 60 min
+quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episodes         ≈ 2.5 min
+                                                                                            + caches
+ref       Table 1 (``reproduce table1   5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
           --profile ref``)                     episodes
-full      Tables 1, 2 and the K sweep   5      409,600 + 409,600; all 1000 test episodes    ≈ 150 min
+full      Tables 1, 2 and the K sweep   5      368,640 + 368,640; all 1000 test episodes    ≈ 150 min
           (``reproduce all``)
-long      Random, A3C, ULTRA            5      4,096,000 + 4,096,000 (ten times full)       ≈ 50 min
+long      Random, A3C, ULTRA            5      3,686,400 + 3,686,400 (ten times full)       ≈ 65 min
           (``reproduce table1 --methods
           random,a3c,ultra --profile long``)
-pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  see below
-          (``reproduce pixels``)               full``: full's budgets, its own directory)
+pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  ≈ 35 min
+          (``reproduce pixels``)               full``: full's budgets, its own directory)   (3 seeds)
 ========  ============================  =====  ===========================================  =========
 
-Measured 2026-12-16 on the two shared cores while other processes kept the load average at 2-4
-(so about one core per job; one torch thread per process), frozen features from a random-weight
-encoder (the cost does not depend on the weights), with quick's earlier budgets (97,280
-pre-training + 96,000 meta-testing frames), caches warm; each job's ``wall_time_s`` and
-``phase_wall_s`` are in its result: A3C 11 s, ULTRA 18 s (pre-training 8, meta-testing 9), DIAYN
-17 s, Curiosity 21 s, ULTRA − hierarchical policy 30 s, ULTRA − meta-RL update 23 s, Random 0.1 s,
-and the two image-goal pre-training baselines far slower: A3C + random generator 273 s (pre-training
-254 s) and A3C + hand-crafted generator 334 s (292 s). Their pre-training draws a random target for
-every episode and searches the shortest paths to it (``envs.core.ImageGoalSpec.distances``, a
-breadth-first search per reset, ~2-6 ms); with today's episodes of about six steps that search is
-most of their time. Earlier in the afternoon, at load 5, the same A3C and ULTRA jobs took 2x as
-long (25 s and 36 s), so these estimates hold only to a factor of about two.
+Measured 2026-12-16 (commit d4f9f51 + this file's, i.e. with the Done fix and J = 12) on the two
+shared cores while other processes kept the load average at 3-4 (about one core per job; one
+torch thread per process), the committed encoder, caches warm, at a probe budget of 102,400
+pre-training + 102,400 meta-testing frames a job (each job's ``wall_time_s`` and ``phase_wall_s``
+are in its result): A3C 22 s, ULTRA 21 s (pre-training 11, meta-testing 9: θ frozen is cheaper),
+DIAYN 25 s, Curiosity 35 s, ULTRA − meta-RL update 29 s, ULTRA − hierarchical policy 27 s, Random
+0.1 s; the two image-goal pre-training baselines far slower: A3C + random generator 307 s
+(pre-training 294 s) and A3C + hand-crafted generator about 1.2 times that (334 s against 273 s
+in an earlier measurement). Their pre-training draws a random target for every episode and
+searches the shortest paths to it (``envs.core.ImageGoalSpec.distances``, a breadth-first search
+per reset, 2-6 ms): most of their time. ULTRA − adversarial training and the six other K-sweep
+jobs are taken at ULTRA's 21 s. So one seed of the 16 methods costs about 990 s at the probe
+budget (Table 1 alone 103 s), and the estimates above scale that linearly in frames; at load 5 the
+same jobs took up to twice as long, so they hold to a factor of about two. On a fresh machine
+the first jobs also fill the feature cache (the committed encoder: about 4.6 s a scene, 120
+scenes) and the success tables (about 150 s for the 60 meta-testing scenes) once.
 
 What the issue asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5 seeds, at least
-2 M + 2 M frames a job, 1000 test episodes, within 150 minutes of 2 workers) does not fit: by
-the figures above (ULTRA − adversarial training and the K sweep's six jobs taken at ULTRA's 18 s)
-one seed of those 16 methods costs about 850 s at the 97 k-frame budgets, 21
-times that at 2 M + 2 M, so 5 seeds need about 88,000 worker-seconds (about 12 hours with 2
-workers; still 3.5 hours without the two image-goal baselines). ``full`` therefore keeps all rows
-and 5 seeds at 409,600 + 409,600 frames (≈ 850 s x 4.2 x 5 / 2 workers ≈ 150 min), and ``ref``
-runs Table 1 (where the issue's A3C-above-Random test lies) at the full 2 M + 2 M for 5 seeds:
-Table 1 costs about 66 s a seed at the 97 k budgets, so ≈ 66 x 21 x 5 / 2 ≈ 58 min. ``long`` is
-ten times ``full`` for Random, A3C and ULTRA (≈ 29 s x 42 x 5 / 2 ≈ 50 min). quick: ≈ 66 s x 5.3
-/ 2 ≈ 3 min of jobs plus, on a fresh machine, the one-off feature and success-table caches (about
-2.5 minutes each for the 120 scenes). The perception ablation (``reproduce pixels``) has its own
-output directory and records its own wall time (``sweeps.jsonl``, shown in ``summary.md``).
+2 M + 2 M frames a job, all 1000 test episodes, within 150 minutes of 2 workers) does not fit:
+at 2 M + 2 M the 80 jobs need about 990 s x 20 x 5 ≈ 99,000 worker-seconds, about 14 hours with 2
+workers (4.2 hours even without the two image-goal baselines). ``full`` therefore keeps all rows,
+5 seeds and all test episodes at 368,640 + 368,640 frames (990 s x 3.6 x 5 / 2 ≈ 148 min), and
+``ref`` runs Table 1 (where the issue's A3C-above-Random test lies) at 1,433,600 + 1,433,600 for
+5 seeds (103 s x 14 x 5 / 2 ≈ 60 min). ``long`` is ten times ``full`` for Random, A3C and ULTRA
+(43 s x 36 x 5 / 2 ≈ 65 min). The perception ablation (``reproduce pixels``; measured before
+the Done fix: A3C from pixels 132 s and ULTRA from pixels 184 s at 97 k + 96 k frames, about 40 s
+of each the first renders of every pose of the scenes) has its own output directory and records
+its own wall time (``sweeps.jsonl``, shown in ``summary.md``).
 
-Scale further on a bigger machine (``--backend dask``). Once the episodes stop collapsing to a
-step or two (the Done bias), image-goal resets, and so their path searches, become rarer, and
-evaluation episodes longer: re-measure before trusting the estimates.
+Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
 
 from __future__ import annotations
@@ -71,13 +72,13 @@ from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
 _T = A2CConfig().rollout_steps
 _FPU = NUM_ENVS * _T
 """Frames of one A2C update (B × T = 320) in every profile but smoke."""
-QUICK_FRAMES = 512_000
-"""quick: pre-training and meta-testing frames a job, each (100 Algorithm-1 tasks of
-(W + J) x T x B = 5,120 frames; 1,600 updates)."""
-REF_FRAMES = 2_048_000
-"""ref: frames a job in each phase (400 tasks; 6,400 updates): the issue's 2 M + 2 M."""
-FULL_FRAMES = 409_600
-"""full: frames a job in each phase (80 tasks; 1,280 updates); long has ten times as many."""
+QUICK_FRAMES = 256_000
+"""quick: pre-training and meta-testing frames a job, each (50 Algorithm-1 tasks of
+(W + J) x T x B = 5,120 frames; 800 updates)."""
+REF_FRAMES = 1_433_600
+"""ref: frames a job in each phase (280 tasks; 4,480 updates)."""
+FULL_FRAMES = 368_640
+"""full: frames a job in each phase (72 tasks; 1,152 updates); long has ten times as many."""
 
 
 @dataclass(frozen=True)
