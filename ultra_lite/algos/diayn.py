@@ -24,18 +24,19 @@ The pre-training budget (``config.updates`` A2C updates of T × B frames) is spl
    known only through its reward. Per task (:func:`fomaml_task`)::
 
        θ̃ ← θ;  repeat inner_steps:  θ̃ ← θ̃ − α ∇ L_z(θ̃)          (plain SGD, α = inner_lr)
-       g ← ∇_θ̃ L_z(θ̃) on a fresh rollout                            (first order: no second
+       g ← ∇_θ̃ L_z(θ̃) on the next rollout                           (first order: no second
        θ ← Adam(θ, g)   (φ at master_lr, θ at shared_lr)              derivative through α)
 
-   with L_z the A2C loss of one rollout (T × B frames) of the whole policy on task z, its
-   episodes restarted at the task's start. Each task costs ``(inner_steps + 1)`` updates of the
-   budget, so every frame of pre-training is counted as for any other method. The inner step
-   is Finn et al.'s α = 0.1, untuned (one setting for all, ``experiments.methods.TUNING``). How
-   far it moves θ̃ is logged (``fomaml/theta_shift``): in a quick-profile job on 2026-12-16
-   (random-weight encoder, q_ψ at 18% accuracy against a chance of 14%, rewards near 0) it was
-   about 2e-5 of ‖θ‖, so there the adaptation is nearly a no-op and FOMAML's meta-gradient is
-   close to the plain multi-task gradient at θ; a larger α is the knob if that persists with the
-   trained encoder.
+   with L_z the A2C loss of one rollout (T × B frames) of the whole policy on task z; the task's
+   episodes start afresh at its first rollout and run on through the next ones. Each task costs
+   ``(inner_steps + 1)`` updates of the budget, so every frame of pre-training is counted as for
+   any other method. The inner step is Finn et al.'s α = 0.1, untuned (one setting for all,
+   ``experiments.methods.TUNING``). How far it moves θ̃ is logged (``fomaml/theta_shift``): in a
+   job of 102,400 pre-training frames on 2026-12-16 (the committed encoder; q_ψ at 42% accuracy
+   against a chance of 14%) one inner step moved θ̃ by about 1.4% of ‖θ‖, and the rollout after it
+   earned a mean r_t of −0.15 against −0.58 before it (the two rollouts are consecutive, so part
+   of that gap is the episodes' age); with a random-weight encoder (q_ψ near chance, rewards near
+   0) the step was only 2e-5 of ‖θ‖.
 
 q_ψ reads the state as the policy does (``config.perception``): with "features" the frozen
 pretrained features through a projection of its own (Linear + ReLU, then K logits); with "pixels"
@@ -203,7 +204,7 @@ def _task_loss(policy, runner, env: GoalFreeRecorder, disc: Discriminator, skill
 def fomaml_task(policy, env: GoalFreeRecorder, disc: Discriminator, skill: int, meta_opt: torch.optim.Optimizer,
                 config: DIAYNConfig, generator: torch.Generator) -> dict:
     """One first-order MAML step on skill ``skill``'s task (module docstring, phase 2): θ̃ ← θ,
-    ``inner_steps`` plain SGD steps of step ``inner_lr``, then the gradient at θ̃ on a fresh
+    ``inner_steps`` plain SGD steps of step ``inner_lr``, then the gradient at θ̃ on the next
     rollout is applied to θ by ``meta_opt``. ``policy``'s weights are θ again on return
     (updated); returns the logged figures."""
     params = [p for p in policy.parameters() if p.requires_grad]
