@@ -22,12 +22,12 @@ quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episo
                                                                                             + caches
 ref       Table 1 (``reproduce table1   5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
           --profile ref``)                     episodes
-full      Tables 1, 2 and the K sweep   5      368,640 + 368,640; all 1000 test episodes    ≈ 150 min
+full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test episodes    ≈ 150 min
           (``reproduce all``)
-long      Random, A3C, ULTRA            5      3,686,400 + 3,686,400 (ten times full)       ≈ 65 min
+long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full)       ≈ 80 min
           (``reproduce table1 --methods
           random,a3c,ultra --profile long``)
-pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  ≈ 35 min
+pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  ≈ 30-45 min
           (``reproduce pixels``)               full``: full's budgets, its own directory)   (3 seeds)
 ========  ============================  =====  ===========================================  =========
 
@@ -38,11 +38,10 @@ pre-training + 102,400 meta-testing frames a job (each job's ``wall_time_s`` and
 are in its result): A3C 22 s, ULTRA 21 s (pre-training 11, meta-testing 9: θ frozen is cheaper),
 DIAYN 25 s, Curiosity 35 s, ULTRA − meta-RL update 29 s, ULTRA − hierarchical policy 27 s, Random
 0.1 s; the two image-goal pre-training baselines far slower: A3C + random generator 307 s
-(pre-training 294 s) and A3C + hand-crafted generator about 1.2 times that (334 s against 273 s
-in an earlier measurement). Their pre-training draws a random target for every episode and
+(pre-training 294 s) and A3C + hand-crafted generator 175 s (164 s). Their pre-training draws a random target for every episode and
 searches the shortest paths to it (``envs.core.ImageGoalSpec.distances``, a breadth-first search
 per reset, 2-6 ms): most of their time. ULTRA − adversarial training and the six other K-sweep
-jobs are taken at ULTRA's 21 s. So one seed of the 16 methods costs about 990 s at the probe
+jobs are taken at ULTRA's 21 s. So one seed of the 16 methods costs about 790 s at the probe
 budget (Table 1 alone 103 s), and the estimates above scale that linearly in frames; at load 5 the
 same jobs took up to twice as long, so they hold to a factor of about two. On a fresh machine
 the first jobs also fill the feature cache (the committed encoder: about 4.6 s a scene, 120
@@ -50,12 +49,12 @@ scenes) and the success tables (about 150 s for the 60 meta-testing scenes) once
 
 What the issue asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5 seeds, at least
 2 M + 2 M frames a job, all 1000 test episodes, within 150 minutes of 2 workers) does not fit:
-at 2 M + 2 M the 80 jobs need about 990 s x 20 x 5 ≈ 99,000 worker-seconds, about 14 hours with 2
+at 2 M + 2 M the 80 jobs need about 790 s x 20 x 5 ≈ 79,000 worker-seconds, about 11 hours with 2
 workers (4.2 hours even without the two image-goal baselines). ``full`` therefore keeps all rows,
-5 seeds and all test episodes at 368,640 + 368,640 frames (990 s x 3.6 x 5 / 2 ≈ 148 min), and
+5 seeds and all test episodes at 460,800 + 460,800 frames (790 s x 4.5 x 5 / 2 ≈ 148 min), and
 ``ref`` runs Table 1 (where the issue's A3C-above-Random test lies) at 1,433,600 + 1,433,600 for
 5 seeds (103 s x 14 x 5 / 2 ≈ 60 min). ``long`` is ten times ``full`` for Random, A3C and ULTRA
-(43 s x 36 x 5 / 2 ≈ 65 min). The perception ablation (``reproduce pixels``; measured before
+(43 s x 45 x 5 / 2 ≈ 80 min). The perception ablation (``reproduce pixels``; measured before
 the Done fix: A3C from pixels 132 s and ULTRA from pixels 184 s at 97 k + 96 k frames, about 40 s
 of each the first renders of every pose of the scenes) has its own output directory and records
 its own wall time (``sweeps.jsonl``, shown in ``summary.md``).
@@ -77,8 +76,8 @@ QUICK_FRAMES = 256_000
 (W + J) x T x B = 5,120 frames; 800 updates)."""
 REF_FRAMES = 1_433_600
 """ref: frames a job in each phase (280 tasks; 4,480 updates)."""
-FULL_FRAMES = 368_640
-"""full: frames a job in each phase (72 tasks; 1,152 updates); long has ten times as many."""
+FULL_FRAMES = 460_800
+"""full: frames a job in each phase (90 tasks; 1,440 updates); long has ten times as many."""
 
 
 @dataclass(frozen=True)
