@@ -1,5 +1,6 @@
-"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``full``
-(the committed reference results) and ``long`` (ten times the per-job budgets).
+"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``ref``
+(Table 1 at 2 M + 2 M frames in about an hour), ``full`` (the committed reference results) and
+``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 
@@ -11,18 +12,54 @@ Every budget is per (method, seed) job and the same for every method (fairness):
   kept), the same fixed test episodes, and the learning curve of Figure 3 (reward averaged over
   the same ``curve_tasks`` fixed evaluation tasks, ``curve_points`` times).
 
-Measured (two idle cores, one torch thread per process; session 4, B = 32, T = 10):
-``make reproduce`` (``reproduce table1 --profile quick --seeds 1 --workers 2``) took 3 min 49 s
-(jobs: Curiosity 159 s, DIAYN 152 s, ULTRA 71 s, A3C 54 s, Random 1 s; each job's ``wall_time_s``
-and ``phase_wall_s`` are in its result). ``full`` keeps quick's per-job budgets (97,280 pre-training
-frames = 38 Algorithm-1 tasks of (W + J) x T x B = 2,560; 300 meta-testing updates = 96,000
-frames) and adds all 1000 test episodes, 200 validation episodes, Table 2, the K sweep and three
-seeds: 16 methods x 3 seeds = 48 jobs. ``reproduce all --profile full --workers 2`` took 27 min
-24 s on the idle machine (55 job-minutes; session 4, commit 2e36add; 34 min at session 3's
-B = 16, T = 20); its output is ``data/results/full``. On this machine these budgets are far below
-the paper's: every method is still within noise of Random after them (see the README's Results),
-so the tables measure the pipeline more than the methods. ``long`` multiplies both budgets by ten; scale them further on a
-bigger machine (``--backend dask``).
+Profiles (frames are per job and per phase; "2 workers" = ``--workers 2`` on two cores):
+
+========  ============================  =====  ===========================================  =========
+profile   rows (command)                seeds  frames: pre-training + meta-testing a job    estimate
+========  ============================  =====  ===========================================  =========
+smoke     any (tests)                   1      128 + 128 (B = 4, T = 8)                     seconds
+quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episodes         ≈ 2.5 min
+                                                                                            + caches
+ref       Table 1 (``reproduce table1   5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
+          --profile ref``)                     episodes
+full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test episodes    ≈ 150 min
+          (``reproduce all``)
+long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full)       ≈ 80 min
+          (``reproduce table1 --methods
+          random,a3c,ultra --profile long``)
+pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  ≈ 30-45 min
+          (``reproduce pixels``)               full``: full's budgets, its own directory)   (3 seeds)
+========  ============================  =====  ===========================================  =========
+
+Measured 2026-12-16 (commit d4f9f51 + this file's, i.e. with the Done fix and J = 12) on the two
+shared cores while other processes kept the load average at 3-4 (about one core per job; one
+torch thread per process), the committed encoder, caches warm, at a probe budget of 102,400
+pre-training + 102,400 meta-testing frames a job (each job's ``wall_time_s`` and ``phase_wall_s``
+are in its result): A3C 22 s, ULTRA 21 s (pre-training 11, meta-testing 9: θ frozen is cheaper),
+DIAYN 25 s, Curiosity 35 s, ULTRA − meta-RL update 29 s, ULTRA − hierarchical policy 27 s, Random
+0.1 s; the two image-goal pre-training baselines far slower: A3C + random generator 307 s
+(pre-training 294 s) and A3C + hand-crafted generator 175 s (164 s). Their pre-training draws a random target for every episode and
+searches the shortest paths to it (``envs.core.ImageGoalSpec.distances``, a breadth-first search
+per reset, 2-6 ms): most of their time. ULTRA − adversarial training and the six other K-sweep
+jobs are taken at ULTRA's 21 s. So one seed of the 16 methods costs about 790 s at the probe
+budget (Table 1 alone 103 s), and the estimates above scale that linearly in frames; at load 5 the
+same jobs took up to twice as long, so they hold to a factor of about two. On a fresh machine
+the first jobs also fill the feature cache (the committed encoder: about 4.6 s a scene, 120
+scenes) and the success tables (about 150 s for the 60 meta-testing scenes) once.
+
+What the issue asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5 seeds, at least
+2 M + 2 M frames a job, all 1000 test episodes, within 150 minutes of 2 workers) does not fit:
+at 2 M + 2 M the 80 jobs need about 790 s x 20 x 5 ≈ 79,000 worker-seconds, about 11 hours with 2
+workers (4.2 hours even without the two image-goal baselines). ``full`` therefore keeps all rows,
+5 seeds and all test episodes at 460,800 + 460,800 frames (790 s x 4.5 x 5 / 2 ≈ 148 min), and
+``ref`` runs Table 1 (where the issue's A3C-above-Random test lies) at 1,433,600 + 1,433,600 for
+5 seeds (103 s x 14 x 5 / 2 ≈ 60 min). ``long`` is ten times ``full`` for Random, A3C and ULTRA
+(43 s x 45 x 5 / 2 ≈ 80 min). The perception ablation (``reproduce pixels``; measured before
+the Done fix: A3C from pixels 132 s and ULTRA from pixels 184 s at 97 k + 96 k frames, about 40 s
+of each the first renders of every pose of the scenes) has its own output directory and records
+its own wall time (``sweeps.jsonl``, shown in ``summary.md``).
+
+Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
 
 from __future__ import annotations
@@ -32,6 +69,15 @@ from dataclasses import asdict, dataclass
 from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
 
 _T = A2CConfig().rollout_steps
+_FPU = NUM_ENVS * _T
+"""Frames of one A2C update (B × T = 320) in every profile but smoke."""
+QUICK_FRAMES = 256_000
+"""quick: pre-training and meta-testing frames a job, each (50 Algorithm-1 tasks of
+(W + J) x T x B = 5,120 frames; 800 updates)."""
+REF_FRAMES = 1_433_600
+"""ref: frames a job in each phase (280 tasks; 4,480 updates)."""
+FULL_FRAMES = 460_800
+"""full: frames a job in each phase (90 tasks; 1,440 updates); long has ten times as many."""
 
 
 @dataclass(frozen=True)
@@ -97,22 +143,30 @@ class Profile:
 
 
 PROFILES: dict[str, Profile] = {
-    # seconds per job: every code path, not a result
+    # seconds per job: every code path, not a result (CI)
     "smoke": Profile("smoke", num_envs=4, rollout_steps=8, pretrain_frames=128, transfer_updates=4, val_every=2,
                      val_episodes=4, test_episodes=8, curve_points=2, curve_tasks=4, warmup_updates=1,
                      joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every=2),
-    # Table 1 at one seed in about 15 minutes on two cores (make reproduce)
-    "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
-                     val_every=75, val_episodes=100, test_episodes=400, curve_points=15),
-    # every table and figure at three seeds in about 150 minutes on two cores
-    "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=97_280, transfer_updates=300,
-                    val_every=75, val_episodes=200, test_episodes=0, curve_points=15, default_seeds=3),
-    # ten times the per-job budgets (~1 M pre-training + ~1 M meta-testing frames): does more data
-    # change the picture? About 8 minutes an ULTRA job, 5 an A3C job, on one core (session 4: 13 min
-    # for 6 jobs on two).
-    "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=972_800, transfer_updates=3000,
-                    val_every=300, val_episodes=200, test_episodes=0, curve_points=15),
+    # make reproduce: Table 1 at one seed in at most 15 minutes on two cores (module docstring)
+    "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=QUICK_FRAMES,
+                     transfer_updates=QUICK_FRAMES // _FPU, val_every=QUICK_FRAMES // _FPU // 4, val_episodes=100,
+                     test_episodes=400, curve_points=16, checkpoint_every=100),
+    # about 60 minutes of two workers: Table 1 at five seeds (reproduce table1 --profile ref)
+    "ref": Profile("ref", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=REF_FRAMES,
+                   transfer_updates=REF_FRAMES // _FPU, val_every=REF_FRAMES // _FPU // 4, val_episodes=200,
+                   test_episodes=0, curve_points=16, checkpoint_every=200, default_seeds=5),
+    # every table and figure at five seeds in about 150 minutes of two workers (reproduce all --profile full)
+    "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=FULL_FRAMES,
+                    transfer_updates=FULL_FRAMES // _FPU, val_every=FULL_FRAMES // _FPU // 4, val_episodes=200,
+                    test_episodes=0, curve_points=16, checkpoint_every=200, default_seeds=5),
+    # ten times full's per-job budgets, for Random, A3C and ULTRA
+    # (reproduce table1 --methods random,a3c,ultra --profile long)
+    "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=10 * FULL_FRAMES,
+                    transfer_updates=10 * FULL_FRAMES // _FPU, val_every=10 * FULL_FRAMES // _FPU // 4,
+                    val_episodes=200, test_episodes=0, curve_points=16, checkpoint_every=500, default_seeds=5),
 }
+LONG_METHODS = ("random", "a3c", "ultra")
+"""The rows the ``long`` profile is meant for (``--methods random,a3c,ultra``)."""
 
 
 def get_profile(name: str) -> Profile:
