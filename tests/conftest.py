@@ -9,7 +9,7 @@ import pytest
 
 @pytest.fixture(scope="session", autouse=True)
 def perception_sandbox(pytestconfig, tmp_path_factory):
-    """``{"encoder": path, "cache": dir}``: the session's random encoder and feature cache."""
+    """``{"encoder": path, "cache": dir}``: the test run's random encoder and feature cache."""
     import torch
 
     from ultra_lite.perception.encoder import PerceptionNet, save_encoder

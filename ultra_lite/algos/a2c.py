@@ -89,7 +89,7 @@ class A2CConfig:
     rollout_steps: int = 10
     """T: steps per env per update. SAVN uses 50 with one env per worker; with B = 32 envs
     (:data:`NUM_ENVS`) a batch of 320 frames per update is already larger, and shorter rollouts
-    update more often. Until session 4 the kit used B = 16, T = 20 (the same 320 frames); B = 32
+    update more often. Until commit 2e36add (2026-12-13) the kit used B = 16, T = 20 (the same 320 frames); B = 32
     halves each frame's share of the per-step cost (Python, op dispatch, the master's LSTM step),
     which is what brings joint training to the 3k frames/s target on one core (docs/tuning.md,
     "Throughput"). The cost: 10, not 20, steps of lookahead before a rollout bootstraps from V,
