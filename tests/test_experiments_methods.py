@@ -13,8 +13,16 @@ from ultra_lite.algos.baselines import (
     curriculum_distance,
 )
 from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
-from ultra_lite.experiments.profiles import PROFILES, get_profile
-from ultra_lite.experiments.registry import METHODS, TABLES, get_method, method_by_name, methods_for
+from ultra_lite.experiments.profiles import LONG_METHODS, PROFILES, get_profile
+from ultra_lite.experiments.registry import (
+    METHODS,
+    PIXEL_ROWS,
+    TABLES,
+    get_method,
+    meta_test_trains,
+    method_by_name,
+    methods_for,
+)
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.world.splits import split_scenes
 
@@ -43,8 +51,49 @@ def test_registry_methods_differ_only_where_the_paper_says():
     assert get_method("ultra_no_hier").policy == "flat" and get_method("ultra_no_hier").ultra_policy == "flat"
     assert get_method("ultra_no_adv").ultra_generator == "random"
     assert get_method("ultra_no_meta").pretrain == "no_meta"
-    for k in ("diayn", "curiosity", "ultra", "ultra_no_meta", "ultra_no_adv"):
+    for k in ("ultra", "ultra_no_meta", "ultra_no_adv"):
         assert get_method(k).transfer == "frozen"
+    # Section 4.1: DIAYN and Curiosity "are fine-tuned on training scenes for meta-testing"
+    for k in ("diayn", "curiosity", "a3c_random_gen", "a3c_handcrafted_gen"):
+        assert get_method(k).transfer == "finetune"
+
+
+def test_the_pixel_rows_are_their_feature_rows_learning_from_rgb():
+    assert [METHODS[k].name for k in TABLES["pixels"]] == list(PIXEL_ROWS)
+    for key in TABLES["pixels"]:
+        spec = METHODS[key]
+        twin = method_by_name(PIXEL_ROWS[spec.name])
+        assert spec.perception == "pixels" and twin.perception is None
+        assert (spec.pretrain, spec.transfer, spec.policy, spec.K) == (twin.pretrain, twin.transfer, twin.policy,
+                                                                      twin.K)
+        assert key not in TABLES["all"]  # a sweep of its own
+    prof = get_profile("full")
+    for key in TABLES["pixels"]:
+        spec = METHODS[key]
+        twin = method_by_name(PIXEL_ROWS[spec.name])
+        c, t = job_config(spec, prof, 0), job_config(twin, prof, 0)
+        assert c["perception"]["perception"] == "pixels" and t["perception"]["perception"] == "features"
+        assert c["transfer"]["perception"] == "pixels" and c["architecture"]["encoder_parameters"] > 0
+        # the same frame budgets as the feature row
+        for k in ("pretrain_frames", "meta_test_frames", "meta_test_trains", "meta_test_lr"):
+            assert c["fairness"][k] == t["fairness"][k]
+
+
+@pytest.mark.parametrize("key", list(METHODS))
+def test_every_job_records_what_meta_testing_trains(key):
+    """The fairness entry of every registered method's config says what meta-testing trains, at
+    the learning rates every method shares, and matches what ``train_master`` is told to do."""
+    spec = get_method(key)
+    c = job_config(spec, get_profile("smoke"), 0)
+    f = c["fairness"]
+    trains = f["meta_test_trains"]
+    assert trains == meta_test_trains(spec)
+    expected = {"none": [], "frozen": ["master"], "finetune": ["master", "theta"], "scratch": ["master", "theta"]}
+    assert trains == expected[spec.transfer]
+    assert ("theta" in trains) == (not c["transfer"]["freeze_shared"]) or spec.transfer == "none"
+    lr = {"master": c["transfer"]["master_lr"], "theta": c["transfer"]["shared_lr"]}
+    assert f["meta_test_lr"] == {k: lr[k] for k in trains}
+    assert isinstance(f["statement"], str) and f["statement"]
 
 
 @pytest.mark.parametrize("call, value", [(get_method, "ultra2"), (methods_for, "table3"), (get_profile, "huge")])
@@ -62,26 +111,54 @@ def test_profiles_budgets_are_consistent():
     for p in PROFILES.values():
         assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update <= p.pretrain_frames
         assert p.val_every <= p.transfer_updates
-    assert PROFILES["full"].default_seeds >= 3
-    assert PROFILES["full"].test_episodes == 0  # all 1000 fixed test episodes
+    assert set(PROFILES) == {"smoke", "quick", "ref", "full", "long"}
+    for name in ("ref", "full", "long"):
+        p = PROFILES[name]
+        assert p.default_seeds >= 5 and p.test_episodes == 0  # all 1000 fixed test episodes
+    quick = PROFILES["quick"]
+    assert quick.default_seeds == 1 and quick.test_episodes > 0
+    # every profile but smoke: both phases of the same size, in whole Algorithm-1 tasks
+    for name in ("quick", "ref", "full", "long"):
+        p = PROFILES[name]
+        assert p.transfer_frames == p.pretrain_frames
+        assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update == p.pretrain_frames
     # "long" is the full profile at ten times the per-job budgets, everything else equal
     full, long = PROFILES["full"], PROFILES["long"]
     assert long.pretrain_frames == 10 * full.pretrain_frames and long.ultra_tasks == 10 * full.ultra_tasks
-    assert long.transfer_updates == 10 * full.transfer_updates and long.val_every == 4 * full.val_every
+    assert long.transfer_updates == 10 * full.transfer_updates and long.val_every == 10 * full.val_every
     assert (long.num_envs, long.rollout_steps, long.val_episodes, long.test_episodes, long.curve_points) == (
         full.num_envs, full.rollout_steps, full.val_episodes, full.test_episodes, full.curve_points)
+    assert set(LONG_METHODS) == {"random", "a3c", "ultra"} <= set(METHODS)
 
 
-def test_every_method_gets_the_same_budgets():
-    prof = get_profile("quick")
-    configs = {k: job_config(get_method(k), prof, 0) for k in TABLES["all"]}
-    transfers = {json.dumps({**c["transfer"], "mode": None, "freeze_shared": None}, sort_keys=True)
-                 for c in configs.values()}
+def _hyperparameters(c: dict) -> dict:
+    """The settings of a job's config that must not depend on the method: A2C's, the learning
+    rates, B, T, the image size and the episode caps."""
+    out = {"transfer": {k: c["transfer"][k] for k in ("a2c", "master_lr", "shared_lr", "num_envs", "image_size",
+                                                      "max_episode_steps", "eval_max_steps")}}
+    if c["pretrain"] is not None:
+        s = c["pretrain"]["settings"]
+        out["pretrain"] = {k: s[k] for k in ("a2c", "master_lr", "shared_lr", "num_envs", "image_size") if k in s}
+    return out
+
+
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+def test_every_method_gets_the_same_budgets(profile):
+    """Every registered method (the pixel rows included) gets the profile's frame budgets in both
+    phases and the same hyperparameters; meta-testing's settings differ only in whether θ trains."""
+    prof = get_profile(profile)
+    configs = {k: job_config(get_method(k), prof, 0) for k in METHODS}
+    transfers = {json.dumps({**c["transfer"], "mode": None, "freeze_shared": None, "perception": None},
+                            sort_keys=True) for c in configs.values()}
     assert len(transfers) == 1
     for c in configs.values():  # the one difference: whether meta-testing trains θ
         assert c["transfer"]["freeze_shared"] == (c["transfer"]["mode"] == "frozen")
     frames = set()
-    for c in configs.values():
+    for key, c in configs.items():
+        f = c["fairness"]
+        assert f["meta_test_frames"] == (0 if METHODS[key].transfer == "none" else prof.transfer_frames)
+        assert f["pretrain_frames"] == (0 if c["pretrain"] is None else prof.pretrain_frames)
+        assert c["transfer"]["frames"] == prof.transfer_frames
         pre = c["pretrain"]
         if pre is None:
             continue
@@ -92,9 +169,13 @@ def test_every_method_gets_the_same_budgets():
         elif pre["kind"] == "no_meta":
             frames.add(s["updates"] // s["updates_per_task"] * s["updates_per_task"] * s["num_envs"]
                        * s["a2c"]["rollout_steps"])
-        else:
+        else:  # DIAYN's skills + FOMAML tasks, Curiosity, the image-goal baselines: `updates` in all
             frames.add(s["updates"] * s["num_envs"] * s["a2c"]["rollout_steps"])
     assert frames == {prof.pretrain_frames}
+    hyper = {json.dumps(_hyperparameters(c)["transfer"], sort_keys=True) for c in configs.values()}
+    assert len(hyper) == 1
+    pre = {json.dumps(_hyperparameters(c)["pretrain"], sort_keys=True) for c in configs.values() if c["pretrain"]}
+    assert len(pre) == 1
 
 
 @pytest.mark.parametrize("perception", ["features", "pixels"])

@@ -34,10 +34,6 @@
 # %%
 # %matplotlib inline
 import tempfile
-import warnings
-
-warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm without ipywidgets
-
 import numpy as np
 from IPython.display import display
 
@@ -89,18 +85,32 @@ else:
 # ## A θ to look at
 
 # %%
+def load_committed_theta(policy, results_dir):
+    """Load the committed ULTRA θ (seed 0) into ``policy.theta`` if there is one that fits this
+    policy; returns its path, or None (saying why when one is there but does not fit)."""
+    for path in sorted(results_dir.glob("**/ultra__seed0/**/pretrain_final.pt")):
+        state, _ = load_checkpoint(path, {"kind": "pretrain"})
+        try:
+            policy.theta.load_state_dict(state["theta"])
+        except RuntimeError:  # another perception (a θ with its own pixel encoder, from before 2026-12-16)
+            print(f"{path.relative_to(DATA_DIR)} holds a θ of another perception than this policy's "
+                  f"({policy.perception!r}): the committed results predate the frozen encoder")
+            return None
+        return path
+    return None
+
+
+# %%
 meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
 policy = make_learner(meta_config, seeded(0, 0)[1])
-reference = sorted(FULL.glob("**/ultra__seed0/**/pretrain_final.pt"))
+reference = load_committed_theta(policy, FULL)
 if reference:
-    state, _ = load_checkpoint(reference[0], {"kind": "pretrain"})
-    policy.theta.load_state_dict(state["theta"])
-    print("θ from the committed reference run:", reference[0].relative_to(DATA_DIR))
+    print("θ from the committed reference run:", reference.relative_to(DATA_DIR))
 else:
     meta_config.num_tasks = BUDGET.pick(default=20, ci=2)
     meta_config.scenes = split_scenes("meta_train")[::6]
     policy.theta.load_state_dict(meta_train(meta_config, progress=False).meta_theta.state_dict())
-    print(f"no committed reference θ (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+    print(f"no committed reference θ that fits (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
           f"{meta_config.num_tasks} tasks here (barely trained)")
 
 
@@ -123,14 +133,20 @@ plot_subpolicy_grid(records)
 # %% [markdown]
 # "Consistent behaviour" as a number (`subpolicy_consistency`): for each sub-policy, the
 # distribution of the moves it chose in each scene, compared across scenes with the Jensen–Shannon
-# divergence (in bits); consistency is 1 − the mean divergence over scene pairs — 1 when the
-# sub-policy does the same thing everywhere.
+# divergence (in bits); the *action consistency* is 1 − the mean divergence over scene pairs — 1
+# when the sub-policy does the same thing everywhere. A sub-policy that does nothing would score 1
+# too (a LookUp at its limit changes nothing, so the same view brings the same move; spinning on
+# the spot is the same move in every room), so the score the figures print, `consistency`, is the
+# action consistency times a *displacement* factor: how far the run got from its start, as a
+# fraction of one metre (`DISPLACEMENT_REF_M`, capped at 1), averaged over the scenes. A skill
+# scores high only if it is the same in every room and goes somewhere.
 
 # %%
 result = subpolicy_consistency(records)
 for k, v in result["subpolicies"].items():
     favourite = ACTION_NAMES[int(np.argmax(sum(v["counts"].values())))]
-    print(f"sub-policy {k}: consistency {v['consistency']:.2f}, mostly {favourite}")
+    print(f"sub-policy {k}: consistency {v['consistency']:.2f} (actions {v['action_consistency']:.2f}, "
+          f"displacement {v['displacement']:.2f}), mostly {favourite}")
 print(f"mean consistency {result['mean_consistency']:.2f}")
 plot_action_distributions(result)
 
@@ -138,10 +154,10 @@ plot_action_distributions(result)
 # Read the scores with the maps beside them. With a barely trained θ each sub-policy is a random
 # but distinct function of the image (the heads start with large random output weights, so that
 # the first masters have different skills to choose between), and a sub-policy that looks down and
-# stays there (a LookDown at the limit changes nothing, so the same view brings the same move), or
-# spins on the spot, scores as perfectly "consistent". A skill worth the name is consistent
-# *and* goes somewhere; the paper's Figure 4 — and the committed θ, when it is there — is the
-# trained picture: a few clear behaviours, each the same in every room.
+# stays there, or spins on the spot, has an action consistency near 1 and a displacement near 0:
+# its consistency is near 0. A skill worth the name is consistent *and* goes somewhere; the
+# paper's Figure 4 — and the committed θ, when it is there — is the trained picture: a few clear
+# behaviours, each the same in every room.
 #
 # ## Summary
 #
@@ -155,6 +171,13 @@ plot_action_distributions(result)
 # **10.1 An action distribution.** Write `action_distribution(actions, num_actions)`: the fraction
 # of `actions` (a list of ints) equal to each of `0 .. num_actions − 1`, as a numpy array summing to
 # 1. *Judged on made-up action lists, Done included.*
+#
+# <details><summary>Hint</summary>
+#
+# `np.bincount(np.asarray(actions), minlength=num_actions)` counts each action; divide by the total
+# (as floats).
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def action_distribution(actions, num_actions):
@@ -173,6 +196,13 @@ check_action_distribution(action_distribution)
 # $m = (p + q)/2$, $\mathrm{JSD} = \tfrac12 D_{KL}(p\|m) + \tfrac12 D_{KL}(q\|m)$, where terms with
 # zero probability contribute 0. It is 0 for identical distributions and 1 for disjoint ones.
 # *Judged against the kit's implementation on identical, disjoint and random distributions.*
+#
+# <details><summary>Hint</summary>
+#
+# `m = (p + q) / 2`; a KL in bits is `sum(a * log2(a / b))` over the entries where `a > 0` (those
+# terms where a = 0 are 0; m > 0 wherever p or q is). Average the two KLs.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def jensen_shannon(p, q):
@@ -195,7 +225,15 @@ check_jensen_shannon(jensen_shannon)
 # %% [markdown]
 # **10.3 Consistency.** Write `consistency(distributions)`: `distributions` maps a scene to one
 # sub-policy's action distribution in that scene; return 1 − the mean JSD (bits) over all pairs of
-# scenes (`nan` with fewer than two scenes). *Judged against `subpolicy_consistency`.*
+# scenes (`nan` with fewer than two scenes). *Judged against `subpolicy_consistency`'s
+# `action_consistency`.*
+#
+# <details><summary>Hint</summary>
+#
+# List the scenes, form every unordered pair (`i < j`), take your `jensen_shannon` of each pair's
+# distributions, and return `1 - mean`. No pair (one scene): `float("nan")`.
+#
+# </details>
 
 # %% tags=["exercise", "solution"]
 def consistency(distributions):
@@ -211,3 +249,58 @@ def consistency(distributions):
 from ultra_lite.exercises import check_consistency
 
 check_consistency(consistency)
+
+# %% [markdown]
+# **10.4 Run a sub-policy alone.** Write Figure 4's rollout yourself: `run_subpolicy(policy, k,
+# scene, steps)` runs sub-policy k of `policy` (a `HierarchicalPolicy`) with no master, from the
+# scene's `central_start(graph)` pose, for `steps` steps, and returns the actions it took. At each
+# step: the frozen features of the current pose (`SceneTable([scene]).observe(np.array([idx]))`,
+# then `policy.theta["encoder"].encode(obs[encoder.obs_key])`), sub-policy k's logits over the five
+# moves (`policy.theta["subpolicies"](x)[0, k]`), its most probable move mapped to an action with
+# `MOVE_ACTIONS`, and the pose graph's `next_pose` for the new pose. *Judged against
+# `subpolicy_records` for every sub-policy of a random θ in two scenes (the check refuses an answer
+# that calls it).*
+#
+# <details><summary>Hint</summary>
+#
+# `graph = get_runtime(scene).graph`, `idx = central_start(graph)`. Inside `torch.no_grad()`, loop
+# `steps` times: observe, encode, `move = int(logits.argmax())`, `a = int(MOVE_ACTIONS[move])`,
+# append `a`, `idx = int(graph.next_pose[idx, a])`. The imports are in the cell below.
+#
+# </details>
+
+# %%
+import torch  # noqa: E402, F401 - the Exercises section stands alone
+
+from ultra_lite.agents.core import MOVE_ACTIONS  # noqa: E402, F401
+from ultra_lite.envs.runtime import SceneTable  # noqa: E402, F401
+from ultra_lite.viz.rollouts import central_start  # noqa: E402, F401
+
+
+# %% tags=["exercise", "solution"]
+def run_subpolicy(policy, k, scene, steps):
+    """policy: a HierarchicalPolicy; k: a sub-policy; scene: a scene id. Returns the list of actions."""
+    import torch
+
+    from ultra_lite.agents.core import MOVE_ACTIONS
+    from ultra_lite.envs.runtime import SceneTable, get_runtime
+    from ultra_lite.viz.rollouts import central_start
+
+    graph = get_runtime(scene).graph
+    table = SceneTable([scene], observation="features")
+    encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
+    idx, actions = central_start(graph), []
+    with torch.no_grad():
+        for _ in range(steps):
+            x = encoder.encode(table.observe(np.array([idx]))[encoder.obs_key])  # the frozen features of the view
+            move = int(subs(x)[0, k].argmax())  # sub-policy k's most probable move
+            a = int(MOVE_ACTIONS[move])
+            actions.append(a)
+            idx = int(graph.next_pose[idx, a])
+    return actions
+
+
+# %%
+from ultra_lite.exercises import check_run_subpolicy
+
+check_run_subpolicy(run_subpolicy)

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.grading import CheckResult, Grader, describe
 from ultra_lite.exercises.solutions import nb06 as solution
 
 
@@ -15,7 +15,7 @@ def check_frames_per_task(frames_per_task) -> CheckResult:
     from ultra_lite.algos.ultra import init_meta_learner, run_task
     from ultra_lite.runs import make_config
 
-    g = Grader("check_frames_per_task", frames_per_task)
+    g = Grader("check_frames_per_task", frames_per_task, forbid=(run_task, solution.frames_per_task))
     with g:
         configs = {p: make_config(p).meta_train for p in ("smoke", "quick", "full")}
         odd = dataclasses.replace(configs["quick"], warmup_updates=3, joint_updates=7, num_envs=5)
@@ -40,10 +40,11 @@ def _reference_returns(kl, r, k, lam, eta):
 
 
 def check_generator_returns(generator_returns) -> CheckResult:
-    from ultra_lite.algos.generator import generator_reward
+    from ultra_lite.algos.generator import generator_reward, generator_update
 
     rng = np.random.default_rng(0)
-    g = Grader("check_generator_returns", generator_returns)
+    g = Grader("check_generator_returns", generator_returns,
+               forbid=(generator_reward, generator_update, solution.generator_returns))
     with g:
         for n, r, (k, lam, eta) in ((0, 0.5, (1.0, 0.02, 0.05)), (5, 0.0, (1.0, 0.02, 0.05)),
                                     (12, 0.3, (2.0, 0.1, 1.0)), (30, 1.0, (1.0, 0.02, 0.05))):
@@ -62,11 +63,103 @@ def check_curriculum_slope(curriculum_slope) -> CheckResult:
     flat = [{"task": t, "generator/steps": 5.0} for t in range(10)]
     shuffled = [rising[i] for i in rng.permutation(len(rising))]
     resumed = [{"task": t, "generator/distance": float(t % 7)} for t in range(100, 130)]
-    g = Grader("check_curriculum_slope", curriculum_slope)
+    g = Grader("check_curriculum_slope", curriculum_slope, forbid=(solution.curriculum_slope,))
     with g:
         for name, recs, key in (("a rising log", rising, "generator/steps"), ("a flat log", flat, "generator/steps"),
                                 ("the rising log, shuffled", shuffled, "generator/steps"),
                                 ("a log starting at task 100", resumed, "generator/distance")):
             g.close(g.call(recs, key), solution.curriculum_slope(recs, key), f"curriculum_slope({name}, {key!r})",
                     atol=1e-8)
+    return g.result()
+
+
+# --------------------------------------------------------------------------- 6.4 one task on the toy corridor
+
+
+@dataclasses.dataclass
+class ToyConfig:
+    """The settings of :func:`toy_state`'s meta-learner (the names of ``MetaTrainConfig``'s fields)."""
+
+    warmup_updates: int = 3
+    joint_updates: int = 3
+    master_lr: float = 1e-3
+    shared_lr: float = 3e-4
+    reptile_beta: float = 0.5
+    a2c: object = None
+
+
+def toy_state(seed: int = 0):
+    """Everything Algorithm 1 carries from task to task, for a K = 3 hierarchical policy on the toy
+    corridor (``algos.toy``: 8 corridors of 6 cells, cap 12 steps): ``config`` (a :class:`ToyConfig`),
+    ``env``, ``policy`` (π_{φ,θ}; ``policy.theta`` is the working copy), ``meta_theta`` (θ) with
+    ``meta_optimizer`` (SGD, lr = β), ``theta_optimizer`` (θ̃'s Adam, the run's one inner-loop
+    optimizer: ``algos.reptile.inner_optimizer``, its state kept from task to task, as ``run_task``'s),
+    and ``gen``, the one torch.Generator every draw comes from."""
+    import copy
+    from types import SimpleNamespace
+
+    import torch
+
+    from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.algos.a2c import A2CConfig
+    from ultra_lite.algos.reptile import inner_optimizer
+    from ultra_lite.algos.toy import ToyCorridorEnv
+
+    config = ToyConfig(a2c=A2CConfig(rollout_steps=8))
+    gen = torch.Generator().manual_seed(seed)
+    policy = HierarchicalPolicy(num_options=3, option_len=2, generator=gen)
+    meta_theta = copy.deepcopy(policy.theta)
+    return SimpleNamespace(config=config, env=ToyCorridorEnv(num_envs=8, length=6, seed=seed, max_steps=12),
+                           policy=policy, meta_theta=meta_theta, gen=gen,
+                           meta_optimizer=torch.optim.SGD(meta_theta.parameters(), lr=config.reptile_beta),
+                           theta_optimizer=inner_optimizer(policy.shared_parameters(), config.shared_lr))
+
+
+def _flat(params):
+    import torch
+
+    return torch.cat([p.detach().reshape(-1) for p in params])
+
+
+def check_toy_run_task(toy_run_task) -> CheckResult:
+    """Two tasks in a row from the same seed, the student's against the reference: θ after each
+    task (the meta parameters, exactly), φ, and the success rate; the usual slips named."""
+    import torch
+
+    from ultra_lite.algos.toy import ToyTask
+    from ultra_lite.algos.ultra import run_task
+
+    g = Grader("check_toy_run_task", toy_run_task, forbid=(run_task, solution.toy_run_task))
+    with g:
+        ref, mine = toy_state(0), toy_state(0)
+        for n, task in enumerate((ToyTask(start=0, target=3), ToyTask(start=5, target=1))):
+            case = f"toy_run_task(state, {task}) as task {n + 1} of 2"
+            theta_before = _flat(mine.meta_theta.parameters())
+            want = solution.toy_run_task(ref, task)
+            got = g.call(mine, task, copy_inputs=False)
+            g.true(isinstance(got, dict) and "success_rate" in got, case,
+                   f"expected a dict with 'success_rate' (and 'step_norm'), got {describe(got)}")
+            theta, theta_ref = _flat(mine.meta_theta.parameters()), _flat(ref.meta_theta.parameters())
+            tilde = _flat(mine.policy.theta.parameters())
+            if torch.equal(theta, theta_before):
+                g.fail(f"{case} — state.meta_theta did not move: line 19's Reptile step is missing "
+                       "(reptile_step(meta θ, θ̃, state.meta_optimizer))")
+            phi_ok = torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
+                                    atol=1e-6)
+            if not torch.allclose(theta, theta_ref, atol=1e-6):
+                if torch.allclose(theta, tilde) and not torch.allclose(theta_before, tilde):
+                    g.fail(f"{case} — θ now equals θ̃: that is β = 1 (θ ← θ̃); Reptile moves θ by β of the way, "
+                           "with state.meta_optimizer")
+                where = ("φ matches the reference, so look at the joint period's θ̃ updates and the Reptile step"
+                         if phi_ok else
+                         "φ differs too: re-initialise φ with policy.reset_master(state.gen) and load θ into "
+                         "policy.theta before anything else, then check the warm-up (φ only, policy.train_shared = "
+                         "False) and the joint period (φ and θ̃, θ̃ stepped by state.theta_optimizer), their "
+                         "learning rates and gradient clipping")
+                g.fail(f"{case} — θ after the task differs from the reference "
+                       f"(|Δ| = {float((theta - theta_ref).abs().max()):.3g}); {where}")
+            g.true(phi_ok, case, "θ matches but φ does not: φ's optimizer is Adam (make_adam) at config.master_lr, "
+                   "new for each task and kept from the warm-up through the joint period")
+            g.close(float(got["success_rate"]), want["success_rate"], case + ": success_rate (over every episode "
+                    "that ended in the W + J rollouts)")
     return g.result()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.grading import CheckResult, Grader, describe
 from ultra_lite.exercises.solutions import nb07 as solution
 
 
@@ -14,7 +14,7 @@ def check_nearest_targets(nearest_targets) -> CheckResult:
     vectors, classes = word_vectors()
     made_up = np.array([[1.0, 0.0], [2.0, 0.1], [0.0, 3.0], [-1.0, 0.0], [1.0, 1.0]])
     names = ["east", "east-ish", "north", "west", "north-east"]
-    g = Grader("check_nearest_targets", nearest_targets)
+    g = Grader("check_nearest_targets", nearest_targets, forbid=(solution.nearest_targets,))
     with g:
         for vecs, cls, query, k in ((vectors, classes, "Microwave", 3), (vectors, classes, "Pillow", 5),
                                     (vectors, classes, "Sink", 1), (made_up, names, "east", 4)):
@@ -29,11 +29,13 @@ def check_transfer_parameters(transfer_parameters) -> CheckResult:
     import torch
 
     from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.algos.transfer import train_master
 
     policy = HierarchicalPolicy(num_options=3, goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
     master = {id(p) for p in policy.master_parameters()}
     shared = {id(p) for p in policy.shared_parameters()}
-    g = Grader("check_transfer_parameters", transfer_parameters)
+    g = Grader("check_transfer_parameters", transfer_parameters,
+               forbid=(HierarchicalPolicy.master_parameters, train_master, solution.transfer_parameters))
     with g:
         got = g.call(policy, copy_inputs=False)
         try:
@@ -57,11 +59,48 @@ def check_select_best(select_best) -> CheckResult:
                                       for i, s in enumerate((0.5, 3.0, 3.0, 1.0))],
         "one record": [{"updates": 10, "val/spl_all": 0.0, "val/success_all": 0.0}],
     }
-    g = Grader("check_select_best", select_best)
+    g = Grader("check_select_best", select_best, forbid=(solution.select_best,))
     with g:
         for name, history in histories.items():
             for metric in ("spl_all", "success_all"):
                 got = g.call(history, metric)
                 want = solution.select_best(history, metric)
                 g.equal(got, want, f"select_best({name} history, {metric!r})")
+    return g.result()
+
+
+def check_toy_transfer(toy_transfer) -> CheckResult:
+    """Meta-testing in miniature on the toy corridor, against the reference from the same seed: θ
+    untouched, the master's goal a word vector, φ after training and the success rate."""
+    import torch
+
+    from ultra_lite.algos.toy import ToyTask
+    from ultra_lite.algos.transfer import train_master
+    from ultra_lite.exercises.nb06 import _flat, toy_state
+
+    g = Grader("check_toy_transfer", toy_transfer, forbid=(train_master, solution.toy_transfer))
+    with g:
+        for seed, task, updates in ((0, ToyTask(start=0, target=4), 6), (1, ToyTask(start=5, target=2), 4)):
+            case = f"toy_transfer(toy_state({seed}), {task}, updates={updates})"
+            ref, mine = toy_state(seed), toy_state(seed)
+            for st in (ref, mine):  # a meta-trained θ: the meta parameters differ from the working copy's
+                with torch.no_grad():
+                    for p in st.meta_theta.parameters():
+                        p.mul_(1.1)
+            meta_before = _flat(mine.meta_theta.parameters())
+            want = solution.toy_transfer(ref, task, updates)
+            got = g.call(mine, task, updates, copy_inputs=False)
+            g.true(isinstance(got, (int, float)) and not isinstance(got, bool), case,
+                   f"expected the success rate (a float), got {describe(got)}")
+            g.true(torch.equal(_flat(mine.policy.theta.parameters()), meta_before), case,
+                   "policy.theta is not the meta-trained θ, unchanged: load state.meta_theta into it, then keep it "
+                   "frozen (policy.train_shared = False, and only the master's parameters in the optimizer)")
+            g.true(getattr(mine.policy, "goal", None) == "vector", case,
+                   "the master's goal is not a word vector: policy.reset_master(state.gen, goal='vector', "
+                   "goal_dim=state.env.length)")
+            g.true(torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
+                                  atol=1e-6), case,
+                   "φ after training differs from the reference: reset the master first (from state.gen), then "
+                   "Adam (make_adam) at config.master_lr, gradients clipped over the master's parameters")
+            g.close(float(got), want, case + ": the success rate")
     return g.result()

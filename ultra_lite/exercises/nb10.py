@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
+from ultra_lite.exercises.solutions import nb10 as solution
 
 
 def check_action_distribution(action_distribution) -> CheckResult:
@@ -15,7 +16,8 @@ def check_action_distribution(action_distribution) -> CheckResult:
     rng = np.random.default_rng(0)
     cases = [("[0, 0, 1, 4]", [0, 0, 1, 4], 5), ("one action only", [2] * 9, 5), ("six actions, Done included",
              [0, 1, 2, 3, 4, 5, 5], 6), ("200 random moves", rng.integers(0, 5, 200).tolist(), 5)]
-    g = Grader("check_action_distribution", action_distribution)
+    g = Grader("check_action_distribution", action_distribution,
+               forbid=(_action_counts, solution.action_distribution))
     with g:
         for name, actions, n in cases:
             want = _action_counts(actions, n)
@@ -33,7 +35,7 @@ def check_jensen_shannon(jensen_shannon) -> CheckResult:
     for n in range(3):
         p, q = rng.dirichlet(np.ones(5)), rng.dirichlet(np.ones(5))
         cases.append((f"random pair {n}", p, q))
-    g = Grader("check_jensen_shannon", jensen_shannon)
+    g = Grader("check_jensen_shannon", jensen_shannon, forbid=(_jsd, solution.jensen_shannon))
     with g:
         for name, p, q in cases:
             g.close(g.call(p, q), _jsd(p, q), f"jensen_shannon({name}: p={np.round(p, 3).tolist()}, "
@@ -52,16 +54,37 @@ def check_consistency(consistency) -> CheckResult:
         records[(1, s)] = {"actions": [2] * 20}
     records[(2, "kitchen")] = {"actions": [0, 1]}
     result = subpolicy_consistency(records, num_actions=5)["subpolicies"]
-    g = Grader("check_consistency", consistency)
+    g = Grader("check_consistency", consistency, forbid=(subpolicy_consistency, solution.consistency))
     with g:
         for k, name in ((0, "a sub-policy that drifts between scenes"), (1, "a sub-policy that always turns right"),
                         (2, "a sub-policy seen in one scene")):
             dists = result[k]["distributions"]
             got = g.call(dict(dists))
-            want = result[k]["consistency"]
+            want = result[k]["action_consistency"]  # 1 − mean JSD (the records carry no poses)
             if math.isnan(want):
                 g.true(isinstance(got, float) and math.isnan(got), f"consistency({name})",
                        f"with one scene there is no pair to compare: expected nan, got {got!r}")
             else:
                 g.close(got, want, f"consistency({name})", atol=1e-7)
+    return g.result()
+
+
+def check_run_subpolicy(run_subpolicy) -> CheckResult:
+    """Every sub-policy of a random θ in two scenes, against ``subpolicy_records``' actions."""
+    import torch
+
+    from ultra_lite.agents import HierarchicalPolicy
+    from ultra_lite.viz.rollouts import subpolicy_records
+
+    policy = HierarchicalPolicy(num_options=4, generator=torch.Generator().manual_seed(0))
+    scenes = ["kitchen_00", "bathroom_02"]
+    g = Grader("check_run_subpolicy", run_subpolicy, forbid=(subpolicy_records, solution.run_subpolicy))
+    with g:
+        want = subpolicy_records(policy, scenes, steps=8)
+        for scene in scenes:
+            for k in range(4):
+                case = f"run_subpolicy(policy, k={k}, scene={scene!r}, steps=8)"
+                got = g.call(policy, k, scene, 8, copy_inputs=False)
+                got = [int(a) for a in got] if isinstance(got, (list, tuple)) else got
+                g.equal(got, want[(k, scene)]["actions"], case)
     return g.result()
