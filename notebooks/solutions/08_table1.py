@@ -100,13 +100,30 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 # %% [markdown]
 # ## The committed reference results
 #
-# Each job (method, seed) of the full sweep wrote `jobs/<method>__seed<k>.json`: its test
-# metrics, per-category figures, its meta-testing learning curve, its whole config and its
-# provenance (git commit, versions, machine). `render_table` puts the mean ± 95% confidence
-# interval across seeds beside the paper's number.
+# Two committed runs. **`data/results/ref/`** is Table 1 on the frozen, pretrained features that
+# every agent now reads (`ultra-lite reproduce table1 --profile ref`: five seeds, about 1.4 M
+# pre-training and 1.4 M meta-testing frames a job). **`data/results/full/`** is older: every row
+# of both tables, made before the frozen perception (commit 2e36add), when every agent learned
+# its encoder from pixels on a far smaller budget; there no method rose above Random, so its
+# verdicts were tested on noise. The cell below prints the headline run first, if it is there.
+#
+# Each job (method, seed) wrote `jobs/<method>__seed<k>.json`: its test metrics, per-category
+# figures, its meta-testing learning curve, its whole config and its provenance (git commit,
+# versions, machine). `render_table` puts the mean ± 95% confidence interval across seeds beside
+# the paper's number.
 
 # %%
-FULL = reference_results_dir()  # data/results/full
+HEADLINE = reference_results_dir().parent / "ref"  # Table 1 on the frozen features
+headline = load_results(HEADLINE) if (HEADLINE / "jobs").is_dir() else []
+if headline:
+    seeds = sorted({r["seed"] for r in headline})
+    display(Markdown(f"**Table 1 on the frozen features** (`{HEADLINE.relative_to(DATA_DIR.parent)}`, profile "
+                     f"{headline[0]['profile']}, seeds {seeds}):\n\n" + render_table("table1", headline)[0]))
+    for c in claims(headline):
+        print(f"[{c.verdict}] {c.key}: {c.text}")
+
+# %%
+FULL = reference_results_dir()  # data/results/full: every row, from pixels (commit 2e36add)
 committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
 table1 = [r for r in committed if r["method"] in paper]
 if table1:
@@ -169,10 +186,11 @@ print(f"Random at the quick profile, {m['n_all']} test episodes: Success {m['suc
       f"| L≥5: Success {m['success_l5']:.2f}%  SPL {m['spl_l5']:.2f}%  (paper: {paper['Random']})")
 
 # %% [markdown]
-# Expect our Random well below the paper's 8.21%: our fixed episodes never start with the target
-# in view, and a uniformly random agent says Done one step in six, so it rarely gets anywhere
-# (notebook 2). Levels differ between AI2-THOR and these rooms; the tables compare the *ordering*
-# and the *gaps* between methods.
+# Expect our Random near the paper's 8.21%: the task was calibrated so that a uniform random
+# walker succeeds on about 7 % of the fixed test episodes (`environment.md`, "Calibration"),
+# with about one start in thirteen already seeing its target, as SAVN's random starts allow.
+# Levels differ between AI2-THOR and these rooms; the tables compare the *ordering* and the
+# *gaps* between methods, and a gap counts only where the seeds' 95 % intervals separate.
 #
 # ## Figure 3: meta-testing learning curves
 #
