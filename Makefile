@@ -19,7 +19,7 @@ test: $(STAMP)
 	$(BIN)/ruff check ultra_lite tests scripts
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
-## make reproduce: the quick profile of Table 1 (one seed, 256k + 256k frames a job; at most 15 minutes on two cores, the first run also fills the feature and success caches)
+## make reproduce: the quick profile of Table 1 (one seed, 256k + 256k frames a job; target at most 15 minutes on two cores, not yet timed on a fresh clone, the first run also fills the feature and success caches)
 reproduce: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/ultra-lite reproduce table1 --profile quick --seeds 1 --workers 2 --out runs/quick
 
