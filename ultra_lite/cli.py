@@ -23,8 +23,8 @@ import sys
 from pathlib import Path
 
 COMMAND_MODULES = (
-    "ultra_lite.envs.commands",  # bench env, demo
-    "ultra_lite.algos.commands",  # train, transfer, evaluate, bench train
+    "ultra_lite.envs.commands",  # demo
+    "ultra_lite.algos.commands",  # train, transfer, evaluate, bench
     "ultra_lite.experiments.commands",  # reproduce, report
     "ultra_lite.viz.commands",  # view, figures
     "ultra_lite.perception.commands",  # pretrain-encoder
