@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ultra_lite.perception.features import CACHE_ENV
+from ultra_lite.perception.features import cache_dir as features_cache_dir
 from ultra_lite.render.camera import Camera
 from ultra_lite.render.labels import MIN_TARGET_PIXELS, SUCCESS_IMAGE_SIZE, class_success
 from ultra_lite.world.graph import PoseGraph, pose_graph
@@ -53,18 +55,13 @@ __all__ = [
 
 RENDER_CHUNK = 2048
 """Poses whose labels are rendered and reduced together (about 30 MB of labels and depth)."""
-CACHE_ENV = "ULTRA_LITE_CACHE"
-"""Environment variable naming the cache directory (default ``$XDG_CACHE_HOME/ultra_lite`` or
-``~/.cache/ultra_lite``); the success tables go to its ``success/`` folder."""
 _SOURCES = ("render/camera.py", "render/labels.py", "envs/success.py")
 
 
 def cache_dir() -> Path:
-    """Where the success tables are kept on disk (``<cache>/success``)."""
-    root = os.environ.get(CACHE_ENV)
-    if not root:
-        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ultra_lite"
-    return Path(root) / "success"
+    """Where the success tables are kept on disk: the kit's cache directory
+    (:func:`ultra_lite.perception.features.cache_dir`, ``$ULTRA_LITE_CACHE``) / ``success``."""
+    return features_cache_dir() / "success"
 
 
 @functools.cache
