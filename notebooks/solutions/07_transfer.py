@@ -37,7 +37,7 @@ import numpy as np
 import torch
 
 import ultra_lite  # noqa: F401
-from ultra_lite.algos.transfer import evaluate, train_master
+from ultra_lite.algos.transfer import evaluate, load_committed_theta, train_master
 from ultra_lite.algos.ultra import make_learner, meta_train
 from ultra_lite.envs.runtime import word_vectors
 from ultra_lite.exercises import budget
@@ -79,22 +79,6 @@ plt.title("the 18 target classes' word vectors");
 # Meta-testing starts from a meta-trained θ. The committed reference results hold ULTRA's θ after
 # the full meta-training; if they are not there, we meta-train a few tasks here (far too few to
 # learn much — this notebook is about the mechanics; notebook 8 has the numbers).
-
-# %%
-def load_committed_theta(policy, results_dir):
-    """Load the committed ULTRA θ (seed 0) into ``policy.theta`` if there is one that fits this
-    policy; returns its path, or None (saying why when one is there but does not fit)."""
-    for path in sorted(results_dir.glob("**/ultra__seed0/**/pretrain_final.pt")):
-        state, _ = load_checkpoint(path, {"kind": "pretrain"})
-        try:
-            policy.theta.load_state_dict(state["theta"])
-        except RuntimeError:  # another perception (a θ with its own pixel encoder, from before 2026-12-16)
-            print(f"{path.relative_to(DATA_DIR)} holds a θ of another perception than this policy's "
-                  f"({policy.perception!r}): the committed results predate the frozen encoder")
-            return None
-        return path
-    return None
-
 
 # %%
 meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train

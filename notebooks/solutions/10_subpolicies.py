@@ -44,6 +44,7 @@ from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.provenance import setup_torch
+from ultra_lite.algos.transfer import load_committed_theta
 from ultra_lite.runs import load_checkpoint, make_config, seeded
 from ultra_lite.viz.figures import ACTION_NAMES, plot_action_distributions, plot_k_sweep, plot_subpolicy_grid
 from ultra_lite.viz.figures import subpolicy_consistency
@@ -83,22 +84,6 @@ else:
 # numbers (notebook 8 prints the verdicts).
 #
 # ## A θ to look at
-
-# %%
-def load_committed_theta(policy, results_dir):
-    """Load the committed ULTRA θ (seed 0) into ``policy.theta`` if there is one that fits this
-    policy; returns its path, or None (saying why when one is there but does not fit)."""
-    for path in sorted(results_dir.glob("**/ultra__seed0/**/pretrain_final.pt")):
-        state, _ = load_checkpoint(path, {"kind": "pretrain"})
-        try:
-            policy.theta.load_state_dict(state["theta"])
-        except RuntimeError:  # another perception (a θ with its own pixel encoder, from before 2026-12-16)
-            print(f"{path.relative_to(DATA_DIR)} holds a θ of another perception than this policy's "
-                  f"({policy.perception!r}): the committed results predate the frozen encoder")
-            return None
-        return path
-    return None
-
 
 # %%
 meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train

@@ -95,6 +95,25 @@ def save_policy(path, policy, meta: dict | None = None) -> Path:
                             **perception_record(policy.perception)})
 
 
+def load_committed_theta(policy, results_dir: Path) -> Path | None:
+    """Load the committed ULTRA θ (seed 0) found under ``results_dir`` into ``policy.theta`` if
+    there is one that fits this policy; returns its path, or None (saying why when one is there
+    but does not fit, e.g. a θ with its own pixel encoder from before 2026-12-16)."""
+    from ultra_lite.world.scene import DATA_DIR
+
+    for path in sorted(Path(results_dir).glob("**/ultra__seed0/**/pretrain_final.pt")):
+        state, _ = load_checkpoint(path, {"kind": "pretrain"})
+        try:
+            policy.theta.load_state_dict(state["theta"])
+        except RuntimeError:  # another perception
+            shown = path.relative_to(DATA_DIR) if path.is_relative_to(DATA_DIR) else path
+            print(f"{shown} holds a θ of another perception than this policy's "
+                  f"({policy.perception!r}): the committed results predate the frozen encoder")
+            return None
+        return path
+    return None
+
+
 def load_policy(path):
     """Rebuild and load a policy saved by :func:`save_policy` -> ``(policy, sidecar)``. A features
     policy made on another frozen encoder's features is refused (``CheckpointError``)."""
