@@ -33,3 +33,34 @@ def test_t_quantiles():
 def test_nan_values_are_ignored():
     m, h = mean_ci([1.0, float("nan"), 3.0])
     assert m == 2.0 and h == pytest.approx(12.706 * math.sqrt(2) / math.sqrt(2))
+
+
+def test_detectable_difference_is_the_separation_threshold():
+    """A verdict's power: two samples whose means differ by just more than the detectable
+    difference are separated, by just less are not."""
+    from ultra_lite.experiments.report import detectable_difference, separated_values
+
+    a = [10.0, 11.0, 12.0, 13.0, 14.0]
+    d = detectable_difference(a, a)
+    assert d > 0
+    shifted = lambda delta: [x + delta for x in a]  # noqa: E731
+    assert separated_values(shifted(d * 1.01), a)[0]
+    assert not separated_values(shifted(d * 0.99), a)[0]
+    assert math.isnan(detectable_difference([1.0], a))  # one seed: no interval, no power
+
+
+def test_every_compared_claim_states_its_power():
+    from ultra_lite.experiments.report import claims, console_report
+
+    results = []
+    for name, base in (("Random", 5.0), ("A3C (learn from scratch)", 20.0), ("DIAYN", 18.0), ("Curiosity", 21.0),
+                       ("ULTRA", 27.0)):
+        for seed in range(3):
+            v = base + seed
+            results.append({"method": name, "seed": seed, "metrics": {"success_all": v, "spl_all": v / 2,
+                                                                       "success_l5": v / 3, "spl_l5": v / 6}})
+    cs = {c.key: c for c in claims(results)}
+    for key in ("ordering", "spl_gain", "long_horizon"):
+        assert "points of" in cs[key].power, (key, cs[key].power)
+    assert cs["k_curve"].power == ""  # nothing compared: no power claimed
+    assert "Power: the smallest difference from Random" in " ".join(console_report(results).split())

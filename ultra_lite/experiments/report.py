@@ -62,6 +62,9 @@ class Claim:
     established: bool = True
     """False when the numbers point the paper's way but cannot tell it from noise (one seed, or
     overlapping 95% confidence intervals): the verdict is then "not established"."""
+    power: str = ""
+    """The claim's statistical power: the smallest difference its comparison could have told from
+    noise with these seeds (:func:`detectable_difference`); empty when nothing was compared."""
 
     @property
     def verdict(self) -> str:
@@ -237,6 +240,38 @@ def separated_values(xa: Sequence[float], xb: Sequence[float]) -> tuple[bool, st
     return True, ""
 
 
+def detectable_difference(xa: Sequence[float], xb: Sequence[float]) -> float:
+    """The smallest difference of means that :func:`separated_values` could call real with these
+    seeds: the two 95% half-widths added (their intervals stop overlapping beyond it). NaN with
+    fewer than two values on a side (no interval). It uses the seeds' observed spread, so it is an
+    estimate of the power of the comparison, not a property of the method."""
+    ha, hb = mean_ci(xa)[1], mean_ci(xb)[1]
+    return ha + hb
+
+
+def _values(results: Sequence[dict], name: str, key: str) -> list[float]:
+    return [r["metrics"][key] for r in by_method(results).get(name, [])]
+
+
+def power_text(results: Sequence[dict], pairs: Sequence[tuple[str, str]], key: str) -> str:
+    """"X points on KEY (a vs b, n and m seeds)" for the least and most powerful of ``pairs``."""
+    found = []
+    for a, b in pairs:
+        xa, xb = _values(results, a, key), _values(results, b, key)
+        d = detectable_difference(xa, xb)
+        if not math.isnan(d):
+            found.append((d, a, b, len(xa), len(xb)))
+    if not found:
+        return ""
+    found.sort()
+    d, a, b, na, nb = found[0]
+    text = f"{d:.2f} points of {HEADERS[key]} ({a} vs {b}, {na} and {nb} seeds)"
+    if len(found) > 1:
+        d2, a2, b2, na2, nb2 = found[-1]
+        text = f"{d:.2f} to {d2:.2f} points of {HEADERS[key]} (from {a} vs {b} to {a2} vs {b2})"
+    return text
+
+
 def separated(results: Sequence[dict], a: str, b: str, key: str) -> tuple[bool, str]:
     """Whether methods ``a`` and ``b`` differ beyond noise on ``key`` (:func:`separated_values`)."""
     rs = by_method(results)
@@ -257,9 +292,9 @@ def k_curve_noise(results: Sequence[dict]) -> str | None:
     return None
 
 
-def convergence_noise(results: Sequence[dict]) -> str | None:
-    """Why ULTRA's faster convergence could be noise (None when it is not): each seed's
-    iteration to 90% of its rise, ULTRA's against the baselines' (pooled)."""
+def convergence_per_seed(results: Sequence[dict]) -> tuple[list[float], list[float]]:
+    """Each seed's iteration to 90% of its curve's rise (the last iteration when it never rises):
+    ULTRA's, and the baselines' pooled."""
     groups = by_method(results)
 
     def per_seed(name):
@@ -271,8 +306,13 @@ def convergence_noise(results: Sequence[dict]) -> str | None:
                 out.append(float(c["iterations"][-1]) if t is None else t)  # never rises: the last iteration
         return out
 
-    base = [t for b in CONVERGENCE_BASELINES for t in per_seed(b)]
-    ok, why = separated_values(per_seed(ULTRA), base)
+    return per_seed(ULTRA), [t for b in CONVERGENCE_BASELINES for t in per_seed(b)]
+
+
+def convergence_noise(results: Sequence[dict]) -> str | None:
+    """Why ULTRA's faster convergence could be noise (None when it is not): each seed's
+    iteration to 90% of its rise, ULTRA's against the baselines' (pooled)."""
+    ok, why = separated_values(*convergence_per_seed(results))
     return None if ok else f"iterations to 90% of the rise, ULTRA's seeds against the baselines': {why}"
 
 
@@ -303,6 +343,7 @@ def claims(results: Sequence[dict]) -> list[Claim]:
     checks = {"ordering": ("success_all", "spl_all"), "spl_gain": ("spl_all",),
               "long_horizon": ("success_l5", "spl_l5")}
     for c in out:
+        c.power = claim_power(c.key, results, m)
         if c.holds is False and c.key in ("spl_gain", "long_horizon") and ULTRA in m and A3C in m:
             why = [w for key in checks[c.key] for ok, w in [separated(results, ULTRA, A3C, key)] if not ok]
             if why:  # the paper's direction fails, but the opposite is not shown either
@@ -319,6 +360,55 @@ def claims(results: Sequence[dict]) -> list[Claim]:
                 c.established = False
                 c.text += f" Not separable from noise: {why}."
     return out
+
+
+def claim_power(key: str, results: Sequence[dict], m: dict) -> str:
+    """What the claim's comparison could detect at 95% with these seeds (:func:`detectable_difference`)."""
+    if key == "ordering":
+        rows = [r for r in TABLE1_ORDER if r in m]
+        text = power_text(results, list(zip(rows, rows[1:])), "success_all")
+        where = "over the pairs of rows next to each other in the paper's order"
+    elif key in ("spl_gain", "long_horizon"):
+        metric = "spl_all" if key == "spl_gain" else "success_l5"
+        text, where = power_text(results, [(ULTRA, A3C)], metric), ""
+    elif key == "k_curve":
+        per_k = k_groups(results)
+        if not {4, 7} <= set(per_k):
+            return ""
+        d = detectable_difference([x["spl_all"] for x in per_k[7]], [x["spl_all"] for x in per_k[4]])
+        if math.isnan(d):
+            return ""
+        return f"{d:.2f} points of {HEADERS['spl_all']} (K = 7 vs K = 4, {len(per_k[7])} and {len(per_k[4])} seeds)"
+    elif key == "convergence":
+        u, b = convergence_per_seed(results)
+        d = detectable_difference(u, b)
+        if math.isnan(d):
+            return ""
+        return (f"{d:.0f} iterations to 90% of the rise (ULTRA's {len(u)} seeds vs the baselines' {len(b)}, "
+                f"pooled)")
+    else:
+        return ""
+    return f"{text} {where}".strip() if text else ""
+
+
+def above_random_power(results: Sequence[dict]) -> str:
+    """The smallest Success (All) difference from Random that each row's seeds could detect."""
+    rows = [n for n in by_method(results) if n != "Random"]
+    return power_text(results, [(n, "Random") for n in rows], "success_all") if "Random" in by_method(results) else ""
+
+
+def _random_power(results: Sequence[dict]) -> str:
+    p = above_random_power(results)
+    return f" Power: the smallest difference from Random these seeds could detect at 95% is {p}." if p else ""
+
+
+def _power_sentence(c: Claim) -> str:
+    return f" Power: the smallest difference these seeds could detect at 95% is {c.power}." if c.power else ""
+
+
+def verdict_line(c: Claim) -> str:
+    """One claim as a sentence: verdict, the paper's claim, ours, and the comparison's power."""
+    return f"{c.key}: {c.verdict}. Paper: {c.paper}. Here: {c.text}{_power_sentence(c)}"
 
 
 # --------------------------------------------------------------------------- outputs
@@ -438,9 +528,12 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         if (out_dir / name).is_file():
             rel = os.path.relpath(out_dir / name, link_base)
             parts.append(f"{h} {title}\n\n![{title}]({rel})\n")
-    lines = [f"{h} Which of the paper's claims hold here\n", f"- **above Random:** {above_random(results)}"]
+    lines = [f"{h} Which of the paper's claims hold here\n",
+             "Each verdict's power is the smallest difference its comparison could have told from noise "
+             "with these seeds: the two 95% half-widths added, since a verdict needs the intervals apart.\n",
+             f"- **above Random:** {above_random(results)}{_random_power(results)}"]
     for c in claims(results):
-        lines.append(f"- **{c.key}: {c.verdict}.** Paper: {c.paper}. Here: {c.text}")
+        lines.append(f"- **{c.key}: {c.verdict}.** Paper: {c.paper}. Here: {c.text}{_power_sentence(c)}")
     parts.append("\n".join(lines) + "\n")
     notes = out_dir / NOTES
     if notes.is_file():  # the authors' words on what was tried where a claim fails (no numbers of ours)
@@ -508,9 +601,9 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
         parts.append(f"{ABLATION_TITLE}: ours (mean ± 95% CI in percent on the fixed test episodes)\n\n"
                      f"{ablation[0]}")
     wrap = textwrap.TextWrapper(width=width, initial_indent="  ", subsequent_indent="      ")
-    lines = ["The paper's claims here:", wrap.fill(f"above Random: {above_random(results)}")]
+    lines = ["The paper's claims here:", wrap.fill(f"above Random: {above_random(results)}{_random_power(results)}")]
     for c in claims(results):
-        lines.append(wrap.fill(f"{c.key}: {c.verdict}. Paper: {c.paper}. Here: {c.text}"))
+        lines.append(wrap.fill(verdict_line(c)))
     parts.append("\n".join(lines))
     return "\n".join(parts)
 
