@@ -37,6 +37,7 @@ COURSE = (
     "09_table2",
     "10_subpolicies",
     "11_viewer",
+    "12_what_it_takes_to_learn",
 )
 SOURCES = nbtools.student_sources()
 CI_SECONDS_PER_NOTEBOOK = 90
@@ -49,7 +50,7 @@ def _ids(paths):
     return [p.stem[:2] for p in paths]
 
 
-def test_the_course_has_its_eleven_notebooks():
+def test_the_course_has_its_twelve_notebooks():
     assert [p.stem for p in SOURCES] == list(COURSE)
 
 

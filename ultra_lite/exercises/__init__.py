@@ -60,6 +60,7 @@ from ultra_lite.exercises.nb10 import (
     check_run_subpolicy,
 )
 from ultra_lite.exercises.nb11 import check_path_length_m, check_record_from_actions
+from ultra_lite.exercises.nb12 import check_break_even, check_disagreeing, check_done_bias
 
 __all__ = [
     "BUDGET_ENV",
@@ -72,10 +73,13 @@ __all__ = [
     "check_adapt_copy",
     "check_apply_action",
     "check_bfs_distances",
+    "check_break_even",
     "check_consistency",
     "check_curriculum_slope",
     "check_decision_mask",
+    "check_disagreeing",
     "check_diversity_term",
+    "check_done_bias",
     "check_episode_L",
     "check_eq3_reward",
     "check_fomaml_gradient",
