@@ -180,6 +180,11 @@ DELEGATIONS = {
                     "               for s, v in counts.items()}\n"
                     "    return subpolicy_consistency(records, num_actions=len(next(iter(counts.values()))))"
                     "['subpolicies'][0]['consistency']\n", "subpolicy_consistency"),
+    "break_even": ("from ultra_lite.algos import done_arithmetic as da\n"
+                   "def break_even(k, bonus, gamma, p_now):\n    return da.break_even_success(k, bonus, gamma, p_now)\n",
+                   "break_even_success"),
+    "done_bias": ("from ultra_lite.algos.done_arithmetic import done_entropy_bias\n"
+                  "def done_bias(p_done, coef):\n    return done_entropy_bias(p_done, coef)\n", "done_entropy_bias"),
 }
 
 

@@ -172,9 +172,28 @@ ax.axhline(head_auc, color="tab:green", ls="--", label="the frozen encoder's own
 ax.axhline(0.5, color="grey", ls=":")
 ax.set_xlabel("probe training steps (64 frames each)"); ax.set_ylabel("val ROC AUC"); ax.legend(fontsize=7);
 
+# %% [markdown]
+# And from a sparse reward? The pixel-era results (commit 2e36add, `data/results/full` while it is
+# committed) are what agents that learnt their encoder from pixels, by reward alone, reached. The task
+# changed since (the success rule of section 4, the calibrated starts), so read each learner against the
+# Random of its own era:
+
+# %%
+from ultra_lite.experiments.runner import load_results
+from ultra_lite.experiments.stats import mean_ci
+
+PIXEL_ERA = DATA_DIR / "results" / "full"
+era = load_results(PIXEL_ERA) if (PIXEL_ERA / "jobs").is_dir() else []
+for key in ("random", "a3c", "ultra"):
+    vals = [r["metrics"]["success_all"] for r in era if r["method_key"] == key]
+    if vals:
+        m, h = mean_ci(vals)
+        print(f"pixel era, {key:<7} Success {m:5.2f} ± {h:.2f} % ({len(vals)} seeds)")
+if not era:
+    print("data/results/full is no longer committed: `git show 2e36add:data/results/full/summary.md` has it")
+
 # %%
 from ultra_lite.experiments.registry import TABLES, get_method
-from ultra_lite.experiments.runner import load_results
 
 committed = {r["method_key"] for d in sorted((DATA_DIR / "results").iterdir()) if (d / "jobs").is_dir()
              for r in load_results(d)}
@@ -197,7 +216,6 @@ display(Markdown(
 
 # %%
 from ultra_lite.envs.metrics import summarize
-from ultra_lite.experiments.stats import mean_ci
 
 walks = {"uniform (live)": summarize(random_walk(SUBSET, seed=0)),
          "oracle Done (live)": summarize(random_walk(SUBSET, oracle=True, seed=0))}
@@ -245,6 +263,7 @@ display(Markdown(
 # (`envs.success_audit.highlight_target`) showed the difference. One scene, every pose, both tests:
 
 # %%
+from ultra_lite.envs.success import success_mask
 from ultra_lite.envs.success_audit import class_counts, disagreement, geometric_mask, highlight_target
 from ultra_lite.render.camera import Camera
 from ultra_lite.render.labels import MIN_TARGET_PIXELS
@@ -275,6 +294,7 @@ target = max(audit[sid], key=lambda r: r["geometric_only"])["target"]
 graph = pose_graph(sid)
 counts = class_counts(sid)[:, ALL_TARGETS.index(target)]
 geo = geometric_mask(sid, target)
+assert ((counts >= MIN_TARGET_PIXELS) == success_mask(sid, target)).all()  # the env's own rule, pose for pose
 fooled = np.flatnonzero(geo & (counts < MIN_TARGET_PIXELS))  # the geometric test says visible, the frame disagrees
 fair = np.flatnonzero(geo & (counts >= MIN_TARGET_PIXELS))
 camera = Camera(graph.scene, width=64, height=64)
