@@ -24,8 +24,8 @@ from pathlib import Path
 
 COMMAND_MODULES = (
     "ultra_lite.envs.commands",  # demo
-    "ultra_lite.algos.commands",  # train, transfer, evaluate, bench
-    "ultra_lite.experiments.commands",  # reproduce, report
+    "ultra_lite.algos.commands",  # bench
+    "ultra_lite.experiments.commands",  # train, transfer, evaluate, reproduce, report
     "ultra_lite.viz.commands",  # view, figures
     "ultra_lite.perception.commands",  # pretrain-encoder
 )

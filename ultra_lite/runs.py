@@ -1,14 +1,16 @@
-"""Run directories, checkpoints, seeding and the learner's config dataclasses and profiles.
+"""Run directories, checkpoints, locking and seeding (and, until they move beside their
+algorithms, the learner's config dataclasses).
 
-A run directory holds::
+A run directory holds (``ultra_lite.records`` names every file a job writes)::
 
-    DIR/config.json          every setting, per stage: {"profile", "seed", "meta_train": {...}, "transfer": {...}}
+    DIR/config.json          every setting, per stage: {"fingerprint", STAGE: {...}, ...}
     DIR/provenance.json      git commit, versions, machine, time
-    DIR/meta_train.jsonl     one line per meta-training task (Algorithm 1's loop)
-    DIR/transfer.jsonl       one line per transfer validation
+    DIR/STREAM.jsonl         one line per record of a stream (``meta_train``, ``transfer``, ...)
     DIR/checkpoints/NAME.pt  state dicts (``torch.save``; loaded with ``weights_only=True``)
     DIR/checkpoints/NAME.json   sidecar: what the .pt holds, its sha256, the config it was made with
     DIR/.lock                while a process writes the run: its PID (:func:`locked`; removed when it ends)
+
+The budgets of a run (profiles) are ``experiments/profiles.py``'s, the one profile table.
 
 Determinism: every random draw of task ``i`` comes from generators seeded by ``(seed, stream, i)``
 (:func:`seeded`), never from global state, so a resumed run only needs the networks, the
@@ -177,60 +179,6 @@ class TransferConfig:
     """Figure 3: fixed evaluation tasks (the first validation episodes, evenly spaced) the curve averages over."""
     a2c: A2CConfig = field(default_factory=A2CConfig)
     """Actor-critic settings."""
-
-
-@dataclass
-class RunConfig:
-    """A whole ``ultra-lite train ultra`` run: meta-training, then transfer."""
-
-    profile: str = "quick"
-    """Profile the settings came from."""
-    seed: int = 0
-    """The run's seed (copied into both stages)."""
-    meta_train: MetaTrainConfig = field(default_factory=MetaTrainConfig)
-    transfer: TransferConfig = field(default_factory=TransferConfig)
-
-
-PROFILES: dict[str, dict] = {
-    # seconds: for tests
-    "smoke": {
-        "meta_train": dict(num_tasks=3, num_envs=4, warmup_updates=1, joint_updates=1, generator_max_steps=8,
-                           checkpoint_every=2, a2c=dict(rollout_steps=8)),
-        "transfer": dict(num_envs=4, updates=4, eval_every=2, val_episodes=8, eval_envs=8, a2c=dict(rollout_steps=8)),
-    },
-    # a few minutes: the README's command
-    "quick": {
-        "meta_train": dict(num_tasks=150),
-        "transfer": dict(updates=300, eval_every=60, val_episodes=200),
-    },
-    # tens of minutes
-    "full": {
-        "meta_train": dict(num_tasks=600),
-        "transfer": dict(updates=1500, eval_every=150, val_episodes=0),
-    },
-}
-
-
-def _apply(obj, overrides: dict):
-    for k, v in overrides.items():
-        cur = getattr(obj, k)
-        if is_dataclass(cur) and isinstance(v, dict):
-            _apply(cur, v)
-        else:
-            setattr(obj, k, v)
-    return obj
-
-
-def make_config(profile: str = "quick", seed: int = 0) -> RunConfig:
-    """The settings of a profile ("smoke", "quick", "full") with ``seed``."""
-    if profile not in PROFILES:
-        raise ValueError(f"profile={profile!r}: expected one of {sorted(PROFILES)}")
-    p = PROFILES[profile]
-    cfg = RunConfig(profile=profile, seed=seed)
-    _apply(cfg.meta_train, p.get("meta_train", {}))
-    _apply(cfg.transfer, p.get("transfer", {}))
-    cfg.meta_train.seed = cfg.transfer.seed = seed
-    return cfg
 
 
 def config_from_dict(cls, d: dict):
@@ -458,23 +406,12 @@ class RunDir:
             f.write(json.dumps(record) + "\n")
 
     def read_log(self, stream: str) -> list[dict]:
-        """The records of ``stream.jsonl``. A torn last line (the process was killed while
-        appending it) is dropped: that record's work is redone on resume. A bad line before the
-        last is corruption, an error naming the file and the line."""
-        p = self.log_path(stream)
-        if not p.exists():
-            return []
-        lines = [(n, line) for n, line in enumerate(p.read_text().splitlines(), 1) if line.strip()]
-        out = []
-        for i, (n, line) in enumerate(lines):
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError as e:
-                if i == len(lines) - 1:
-                    break  # torn by a kill mid-write
-                raise ValueError(f"{p}, line {n}: not valid JSON ({e.msg}); the log is corrupt (only a torn "
-                                 "last line is dropped on resume). Use a new --out to start again") from None
-        return out
+        """The records of ``stream.jsonl`` (:func:`ultra_lite.records.read_jsonl`: a torn last line,
+        the process killed while appending it, is dropped and its work redone on resume; a bad
+        line before the last is corruption, an error naming the file and the line)."""
+        from ultra_lite.records import read_jsonl
+
+        return read_jsonl(self.log_path(stream))
 
     def truncate_log(self, stream: str, keep: int) -> None:
         """Keep the first ``keep`` records (after a resume: drop what the lost work had logged,

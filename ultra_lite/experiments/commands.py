@@ -1,4 +1,15 @@
-"""``ultra-lite reproduce`` and ``ultra-lite report``.
+"""``ultra-lite train``, ``transfer``, ``evaluate``, ``reproduce`` and ``report``: one pipeline.
+
+``train METHOD --profile P --seed S --out DIR`` runs exactly one job of the sweep
+(``experiments.methods.run_method``: pre-train, meta-test, test) into DIR, laid out as a
+``reproduce`` job's ``OUT/runs/<method>__seed<S>/`` (``ultra_lite.records``); METHOD is any
+registered key (every row of Tables 1 and 2, the K sweep, the perception ablation), P any
+profile of ``experiments/profiles.py``. An existing DIR is resumed; ``--no-transfer`` stops after
+pre-training. ``transfer DIR`` runs (or resumes) the meta-test and test phases of such a
+directory whose pre-training is done. ``evaluate DIR --split val|test`` scores its
+``transfer_best`` checkpoint on the job's own fixed episodes and sampling seed, so it prints the
+figures of ``transfer_best.json`` (val) and ``test.json`` (test); ``--limit`` and ``--seed``
+change them, and ``--checkpoint FILE`` scores a bare policy checkpoint instead.
 
 ``reproduce TABLE --profile P --seeds N --workers W --backend local|dask [--scheduler ADDR] --out DIR``
 runs one job per (method, seed) (``experiments.runner``; resumable: rerun the same command after an
@@ -18,7 +29,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ultra_lite.cli import out_dir_arg
+from ultra_lite.cli import out_dir_arg, out_file_arg, seed_arg
 from ultra_lite.experiments.profiles import PROFILES, get_profile
 from ultra_lite.experiments.registry import METHODS, TABLES, get_method, methods_for
 
@@ -41,7 +52,62 @@ def _seed_count(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{e}; --seeds N runs the seeds 0..N-1 (N >= 1)") from None
 
 
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{n}: must be at least 0")
+    return n
+
+
+def _run_dir_arg(text: str) -> Path:
+    """argparse type of ``transfer DIR`` / ``evaluate DIR``: a run directory of ``ultra-lite train``."""
+    path = out_dir_arg(text)
+    if not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: no such run directory")
+    if not (path / "config.json").is_file():
+        raise argparse.ArgumentTypeError(f"{text!r}: not a run directory (no config.json; make one with "
+                                         "`ultra-lite train METHOD --out DIR`)")
+    return path
+
+
+def _register_jobs(subparsers) -> None:
+    p = subparsers.add_parser("train", help="run one job of the sweep: pre-train METHOD, meta-test, test",
+                              description=__doc__.split("\n\n")[1])
+    p.add_argument("method", choices=list(METHODS), metavar="METHOD",
+                   help="a registered method key: " + ", ".join(METHODS))
+    p.add_argument("--profile", choices=list(PROFILES), default="quick",
+                   help="budget (experiments/profiles.py): " + ", ".join(PROFILES) + " (default quick)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="the job's seed (0 to 2**32 - 1; default 0)")
+    p.add_argument("--out", type=out_dir_arg, default=None,
+                   help="run directory (default runs/PROFILE/METHOD__seedSEED); an existing one is resumed")
+    p.add_argument("--no-transfer", action="store_true", help="stop after pre-training")
+    p.add_argument("--quiet", action="store_true", help="print only the result")
+    p.set_defaults(func=cmd_train)
+
+    p = subparsers.add_parser("transfer", help="meta-test (and test) a run directory whose pre-training is done")
+    p.add_argument("run", type=_run_dir_arg, metavar="RUN_DIR", help="a run directory of `ultra-lite train`")
+    p.add_argument("--quiet", action="store_true", help="print only the result")
+    p.set_defaults(func=cmd_transfer)
+
+    p = subparsers.add_parser("evaluate", help="score a run directory's transfer_best policy on val or test episodes")
+    p.add_argument("run", type=_run_dir_arg, nargs="?", default=None, metavar="RUN_DIR",
+                   help="a run directory of `ultra-lite train` or `reproduce` (its checkpoints/transfer_best.pt)")
+    p.add_argument("--checkpoint", type=Path, default=None,
+                   help="instead of RUN_DIR: a policy checkpoint (every episode of the split, seed 0 unless given)")
+    p.add_argument("--split", choices=["val", "test"], default="val")
+    p.add_argument("--seed", type=seed_arg, default=None,
+                   help="seed of the action sampling (0 to 2**32 - 1; default: the job's, as in training)")
+    p.add_argument("--limit", type=_count, default=0,
+                   help="an evenly spaced subset of this many of the split's episodes (default: the job's)")
+    p.add_argument("--json", type=out_file_arg, default=None, help="write summary, per-category figures and records here")
+    p.set_defaults(func=cmd_evaluate)
+
+
 def register(subparsers) -> None:
+    _register_jobs(subparsers)
     p = subparsers.add_parser("reproduce", help="run a table's or figure's sweep and write its tables and figures",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("table", help=f"what to reproduce: {', '.join(TABLES)}")
@@ -118,4 +184,120 @@ def cmd_report(args) -> int:
         print(f"{args.readme} ({args.section}): {'out of date' if changed else 'up to date'}")
         return 1 if changed else 0
     print(f"{'rewrote' if changed else 'unchanged'}: the {args.section} section of {args.readme}")
+    return 0
+
+
+# --------------------------------------------------------------------------- train, transfer, evaluate
+
+
+def _print_summary(name: str, summary: dict, by_category: dict) -> None:
+    s = summary
+    print(f"{name}: Success {s['success_all']:.2f}  SPL {s['spl_all']:.2f}  |  L>=5: Success {s['success_l5']:.2f}  "
+          f"SPL {s['spl_l5']:.2f}  (n={s['n_all']}, n_L>=5={s['n_l5']})")
+    for cat, c in by_category.items():
+        print(f"  {cat:12s} Success {c['success_all']:6.2f}  SPL {c['spl_all']:6.2f}  (n={c['n_all']})")
+
+
+def _print_curriculum(log: list[dict], chunks: int = 5) -> None:
+    """Generator steps, distance and r over Algorithm 1's tasks, in a few chunks (the curriculum)."""
+    if not log:
+        return
+    import numpy as np
+
+    print("curriculum (tasks: generator steps / distance s0->s* / learner success rate r):")
+    for part in np.array_split(np.arange(len(log)), min(chunks, len(log))):
+        recs = [log[i] for i in part]
+        print(f"  tasks {part[0]:4d}-{part[-1]:4d}: steps {np.mean([r['generator/steps'] for r in recs]):5.1f}  "
+              f"distance {np.mean([r['generator/distance'] for r in recs]):5.1f}  "
+              f"r {np.mean([r['learner/success_rate'] for r in recs]):.2f}")
+
+
+def _run_job(spec, prof, seed: int, out: Path, stop_after: str, quiet: bool) -> dict:
+    """One job into ``out`` under its lock: every check before the first write (a refused resume
+    changes nothing), then ``run_method``, as a ``reproduce`` job runs (``experiments.runner``)."""
+    from ultra_lite.experiments.methods import job_config, run_method
+    from ultra_lite.provenance import atomic_write_text, code_fingerprint
+    from ultra_lite.records import FINGERPRINT, read_tasks
+    from ultra_lite.runs import RunDir, locked
+
+    with locked(out):  # one writer at a time (runs.acquire_lock)
+        RunDir(out).check("job", job_config(spec, prof, seed))
+        if not quiet:
+            print(f"{spec.key} ({spec.name}), profile {prof.name}, seed {seed}: pre-training "
+                  f"{0 if spec.pretrain == 'none' else prof.pretrain_frames:,} frames, meta-testing "
+                  f"{0 if spec.transfer == 'none' else prof.transfer_frames:,} frames, into {out}", flush=True)
+        atomic_write_text(out / FINGERPRINT, code_fingerprint() + "\n")
+        res = run_method(spec.key, seed, prof.name, out, stop_after=stop_after)
+    if not quiet:
+        _print_curriculum(read_tasks(out))
+    if "metrics" in res:
+        _print_summary("test", res["metrics"], res.get("per_category", {}))
+    print(f"run directory: {out}")
+    return res
+
+
+def cmd_train(args) -> int:
+    from ultra_lite.experiments.methods import job_profile
+    from ultra_lite.provenance import check_output_path
+    from ultra_lite.runs import check_run_dir
+
+    spec = get_method(args.method)
+    prof = job_profile(spec, get_profile(args.profile))
+    out = check_run_dir(check_output_path(args.out or Path("runs") / prof.name / f"{spec.key}__seed{args.seed}"))
+    _run_job(spec, prof, args.seed, out, "pretrain" if args.no_transfer else "test", args.quiet)
+    return 0
+
+
+def cmd_transfer(args) -> int:
+    from ultra_lite.experiments.methods import job_of
+    from ultra_lite.records import PRETRAIN_FINAL, checkpoint_path
+
+    spec, prof, seed = job_of(args.run)
+    if spec.pretrain != "none" and not checkpoint_path(args.run, PRETRAIN_FINAL).with_suffix(".json").is_file():
+        raise FileNotFoundError(f"{args.run}: no pre-training checkpoint (checkpoints/{PRETRAIN_FINAL}.pt); run "
+                                f"`ultra-lite train {spec.key} --profile {prof.name} --seed {seed} --out {args.run}` "
+                                "first")
+    _run_job(spec, prof, seed, Path(args.run), "test", args.quiet)
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from ultra_lite.algos.transfer import evaluate, fixed_subset, load_policy
+    from ultra_lite.envs.tasks import load_episodes
+    from ultra_lite.provenance import atomic_write_json, provenance, setup_torch
+
+    setup_torch()
+    if (args.run is None) == (args.checkpoint is None):
+        raise ValueError("evaluate: give a run directory or --checkpoint FILE (one of the two)")
+    if args.checkpoint is not None:
+        policy, _ = load_policy(args.checkpoint)
+        source, kw = str(args.checkpoint), {}
+        episodes, seed = fixed_subset(load_episodes(args.split), args.limit), args.seed or 0
+    else:
+        from ultra_lite.experiments.methods import job_of, split_protocol
+        from ultra_lite.records import TRANSFER_BEST, checkpoint_path
+
+        spec, prof, job_seed = job_of(args.run)
+        episodes, seed = split_protocol(prof, job_seed, args.split)
+        if args.limit:
+            episodes = fixed_subset(load_episodes(args.split), args.limit)
+        if args.seed is not None:
+            seed = args.seed
+        kw = {"num_envs": prof.eval_envs, "image_size": prof.image_size}
+        if spec.policy == "random":
+            from ultra_lite.algos.baselines import RandomPolicy
+
+            policy, source = RandomPolicy(), f"{args.run} (the random policy)"
+        else:
+            ckpt = checkpoint_path(args.run, TRANSFER_BEST)
+            if not ckpt.is_file():
+                raise FileNotFoundError(f"{args.run}: no {TRANSFER_BEST} checkpoint yet (meta-testing has not "
+                                        f"validated; `ultra-lite transfer {args.run}` runs it)")
+            policy, _ = load_policy(ckpt)
+            source = str(ckpt)
+    ev = evaluate(policy, episodes, seed=seed, progress=True, **kw)
+    _print_summary(args.split, ev["summary"], ev["by_category"])
+    if args.json:
+        atomic_write_json(args.json, {**ev, "checkpoint": source, "split": args.split, "seed": seed,
+                                      "provenance": provenance()})
     return 0

@@ -31,6 +31,7 @@ import json
 import time
 from dataclasses import asdict
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -55,6 +56,8 @@ from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
 from ultra_lite.experiments.profiles import Profile, get_profile
 from ultra_lite.experiments.registry import MethodSpec, get_method, meta_test_trains
 from ultra_lite.provenance import atomic_write_json, setup_torch
+from ultra_lite.records import TEST
+from ultra_lite.records import job_config as recorded_job_config
 from ultra_lite.runs import (
     STREAM_EVAL,
     STREAM_TRANSFER,
@@ -146,6 +149,50 @@ def transfer_settings(spec: MethodSpec, prof: Profile, seed: int) -> dict:
     """What the job's config records of meta-testing."""
     return {"frames": prof.transfer_frames, "max_episode_steps": TRAIN_MAX_STEPS, "eval_max_steps": EVAL_MAX_STEPS,
             **asdict(transfer_config(spec, prof, seed))}
+
+
+class JobConfigs(NamedTuple):
+    pretrain: object
+    """The pre-training config (``MetaTrainConfig`` for Algorithm 1, the baselines' own), or None."""
+    transfer: TransferConfig
+    """Meta-testing's config (``algos.transfer.train_master``)."""
+
+
+def job_configs(method: str = "ultra", profile: str = "quick", seed: int = 0) -> JobConfigs:
+    """The configs of one job of the sweep, what ``ultra-lite train METHOD --profile P --seed S``
+    runs: ``job_configs("ultra", "smoke").pretrain`` is Algorithm 1's smoke config."""
+    spec = get_method(method)
+    prof = job_profile(spec, get_profile(profile))
+    return JobConfigs(pretrain_config(spec, prof, seed), transfer_config(spec, prof, seed))
+
+
+def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
+    """``(spec, profile, seed)`` of a job's run directory, from its ``config.json``. A directory
+    whose recorded budgets are not the profile table's any more is refused, naming the fields."""
+    cfg = recorded_job_config(run_dir)
+    try:
+        spec, name, seed = get_method(cfg["method"]["key"]), cfg["profile"]["name"], int(cfg["seed"])
+    except (KeyError, TypeError) as e:
+        raise ValueError(f"{run_dir}: config.json's job settings lack {e}; not a run directory this code reads") from None
+    prof = job_profile(spec, get_profile(name))
+    now, then = prof.as_dict(), cfg["profile"]
+    diff = sorted(k for k in set(now) | set(then) if now.get(k) != then.get(k))
+    if diff:
+        raise ValueError(f"{run_dir}: made with other {name!r} budgets than the profile table's now (differs in "
+                         f"{diff}); this code cannot continue or score it as that profile")
+    return spec, prof, seed
+
+
+def split_protocol(prof: Profile, seed: int, split: str) -> tuple[list, int]:
+    """``(episodes, sampling seed)`` a job scores ``split`` with: ``val`` as meta-testing's
+    checkpoint selection (``algos.transfer.train_master``: the profile's ``val_episodes`` subset,
+    the job's seed), ``test`` as phase 3 (the profile's ``test_episodes`` subset, a seed drawn
+    from the job's test stream)."""
+    if split == "val":
+        return fixed_subset(load_episodes("val"), prof.val_episodes), seed
+    if split == "test":
+        return fixed_subset(load_episodes("test"), prof.test_episodes), int(seeded(seed, STREAM_EVAL, 1)[0].integers(2**31))
+    raise ValueError(f"split={split!r}: expected 'val' or 'test'")
 
 
 def architecture(spec: MethodSpec, prof: Profile) -> dict:
@@ -268,8 +315,7 @@ def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path 
 
 def score_on_test(policy, prof: Profile, seed: int) -> list[dict]:
     """Phase 3: the profile's fixed test episodes, actions drawn from the job's test stream."""
-    test_eps = fixed_subset(load_episodes("test"), prof.test_episodes)
-    test_seed = int(seeded(seed, STREAM_EVAL, 1)[0].integers(2**31))
+    test_eps, test_seed = split_protocol(prof, seed, "test")
     return evaluate(policy, test_eps, num_envs=prof.eval_envs, seed=test_seed, image_size=prof.image_size,
                     trace=False)["records"]
 
@@ -277,8 +323,12 @@ def score_on_test(policy, prof: Profile, seed: int) -> list[dict]:
 # --------------------------------------------------------------------------- the job
 
 
-def run_method(method_key: str, seed: int, profile: str, run_dir) -> dict:
-    """The runner's ``job_fn``: pre-train -> meta-test -> test, resumable (module docstring)."""
+def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: str = "test") -> dict:
+    """The runner's ``job_fn`` and ``ultra-lite train``: pre-train -> meta-test -> test, resumable
+    (module docstring). ``stop_after="pretrain"`` ends after phase 1 (``train --no-transfer``) and
+    returns ``{"method", "K", "config", "pretrain"}``."""
+    if stop_after not in ("pretrain", "test"):
+        raise ValueError(f"stop_after={stop_after!r}: expected 'pretrain' or 'test'")
     spec = get_method(method_key)
     prof = job_profile(spec, get_profile(profile))
     setup_torch(1)
@@ -286,12 +336,14 @@ def run_method(method_key: str, seed: int, profile: str, run_dir) -> dict:
     config = job_config(spec, prof, seed)
     RunDir(run_dir).init("job", config)
     t0 = time.perf_counter()
-    test_file = run_dir / "test.json"
+    test_file = run_dir / TEST
     if test_file.is_file():
         saved = json.loads(test_file.read_text())
         return saved["result"]
 
     theta, pre_summary = pretrain_phase(spec, prof, seed, run_dir)
+    if stop_after == "pretrain":
+        return {"method": spec.name, "K": spec.K, "config": config, "pretrain": pre_summary}
     t_pre = time.perf_counter() - t0
     _, gen = seeded(seed, STREAM_TRANSFER)
     policy = make_policy(spec, prof, gen)
