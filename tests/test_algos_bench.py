@@ -85,16 +85,16 @@ def test_bench_cli_passes_the_number_of_envs(monkeypatch, capsys):
 
 
 def test_the_bench_times_what_every_training_profile_runs():
-    """B and T of the bench's default are those of every training profile (reproduce's and
-    ``ultra-lite train``'s), so its figures are the speed training gets."""
+    """B and T of the bench's default are those of every training profile (the one profile table,
+    which ``reproduce`` and ``ultra-lite train`` share), so its figures are the speed training gets."""
     from ultra_lite.algos.baselines import PretrainConfig
+    from ultra_lite.experiments.methods import job_configs
     from ultra_lite.experiments.profiles import PROFILES as REPRO
-    from ultra_lite.runs import make_config
 
     trained = {(p.num_envs, p.rollout_steps) for name, p in REPRO.items() if name != "smoke"}
     for name in ("quick", "full"):
-        cfg = make_config(name)
-        trained |= {(cfg.meta_train.num_envs, cfg.meta_train.a2c.rollout_steps),
+        cfg = job_configs("ultra", name)
+        trained |= {(cfg.pretrain.num_envs, cfg.pretrain.a2c.rollout_steps),
                     (cfg.transfer.num_envs, cfg.transfer.a2c.rollout_steps)}
     pre = PretrainConfig()
     trained.add((pre.num_envs, pre.a2c.rollout_steps))

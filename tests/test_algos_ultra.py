@@ -10,19 +10,31 @@ import pytest
 import torch
 
 from ultra_lite.algos import ultra
+from ultra_lite.algos.a2c import A2CConfig
 from ultra_lite.algos.reptile import relative_change, subpolicy_diagnostics
 from ultra_lite.algos.transfer import evaluate, load_policy, train_master
 from ultra_lite.algos.ultra import TIMING_KEYS, init_meta_learner, meta_train, run_task
 from ultra_lite.provenance import setup_torch
-from ultra_lite.runs import CheckpointError, RunDir, make_config
+from ultra_lite.runs import CheckpointError, MetaTrainConfig, RunDir, TransferConfig
 
 setup_torch()
 
 SCENES = ["kitchen_00", "bedroom_00", "bathroom_00"]
 
 
+def tiny_meta(seed=3):
+    """Algorithm 1 in seconds (B = 4, T = 8, W = J = 1): every code path, not a result."""
+    return MetaTrainConfig(seed=seed, num_tasks=3, num_envs=4, warmup_updates=1, joint_updates=1,
+                           generator_max_steps=8, checkpoint_every=2, a2c=A2CConfig(rollout_steps=8))
+
+
+def tiny_transfer(seed=0):
+    return TransferConfig(seed=seed, num_envs=4, updates=4, eval_every=2, val_episodes=8, eval_envs=8,
+                          a2c=A2CConfig(rollout_steps=8))
+
+
 def smoke(num_tasks=3, **kw):
-    cfg = make_config("smoke", seed=3).meta_train
+    cfg = tiny_meta()
     cfg.scenes, cfg.num_tasks = list(SCENES), num_tasks
     for k, v in kw.items():
         setattr(cfg, k, v)
@@ -249,12 +261,12 @@ def test_unknown_perception_is_refused():
 
 
 def test_transfer_and_evaluate_end_to_end(tmp_path):
-    cfg = make_config("smoke", seed=0)
-    cfg.meta_train.scenes = list(SCENES)
-    ms = meta_train(cfg.meta_train, tmp_path, progress=False)
+    meta_cfg, transfer_cfg = tiny_meta(seed=0), tiny_transfer(seed=0)
+    meta_cfg.scenes = list(SCENES)
+    ms = meta_train(meta_cfg, tmp_path, progress=False)
     theta = copy.deepcopy(ms.meta_theta.state_dict())
-    cfg.transfer.scenes = ["kitchen_01", "bedroom_01"]
-    res = train_master(ms.policy, cfg.transfer, tmp_path, progress=False)
+    transfer_cfg.scenes = ["kitchen_01", "bedroom_01"]
+    res = train_master(ms.policy, transfer_cfg, tmp_path, progress=False)
     assert len(res["history"]) == 2 and "val/spl_all" in res["best"]
     assert equal_states(theta, res["policy"].theta.state_dict())  # θ frozen in meta-testing
     policy, meta = load_policy(tmp_path / "checkpoints" / "transfer_best.pt")
@@ -270,7 +282,7 @@ def test_transfer_and_evaluate_end_to_end(tmp_path):
 def test_transfer_resume_equals_uninterrupted(tmp_path):
     from ultra_lite.agents import HierarchicalPolicy
 
-    cfg = make_config("smoke", seed=1).transfer
+    cfg = tiny_transfer(seed=1)
     cfg.scenes = ["kitchen_01", "bedroom_01"]
     cfg.val_episodes = 4
     base = HierarchicalPolicy(generator=torch.Generator().manual_seed(5))

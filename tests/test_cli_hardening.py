@@ -2,6 +2,7 @@
 unsafe output paths and bad seeds refused before anything is written, a torn log line dropped on
 resume, a refused resume that changes nothing, and the package's errors in one line."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -14,10 +15,20 @@ from pathlib import Path
 import pytest
 
 from ultra_lite.cli import main, package_errors
-from ultra_lite.runs import LOCK_FILE, RunDir, RunDirLocked, acquire_lock, locked, make_config, release_lock
+from ultra_lite.experiments.methods import job_config, job_configs
+from ultra_lite.experiments.profiles import get_profile
+from ultra_lite.experiments.registry import get_method
+from ultra_lite.runs import LOCK_FILE, RunDir, RunDirLocked, acquire_lock, locked, release_lock
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE_TRAIN = ["train", "ultra", "--profile", "smoke", "--quiet", "--no-transfer"]
+
+
+def _job_dir(path: Path, method: str = "ultra", profile: str = "smoke", seed: int = 0) -> RunDir:
+    """A job's run directory as `ultra-lite train` starts it (its config.json), no work done."""
+    run = RunDir(path)
+    run.init("job", job_config(get_method(method), get_profile(profile), seed))
+    return run
 
 
 def _holder(path: Path):
@@ -193,7 +204,7 @@ def test_unsafe_output_paths_are_refused_before_anything_is_written(tmp_path, mo
 def test_a_torn_last_log_line_is_dropped_on_resume(tmp_path):
     from ultra_lite.algos.ultra import meta_train
 
-    cfg = make_config("smoke", 0).meta_train
+    cfg = dataclasses.replace(job_configs("ultra", "smoke").pretrain, num_tasks=3)
     meta_train(cfg, tmp_path, stop_after=2, progress=False)
     log = tmp_path / "meta_train.jsonl"
     good = log.read_text()
@@ -219,23 +230,28 @@ def test_a_corrupt_log_line_before_the_last_is_an_error_naming_it(tmp_path):
 
 def test_a_refused_resume_changes_nothing(tmp_path, capsys):
     out = tmp_path / "run"
-    RunDir(out).init("meta_train", make_config("smoke", 0).meta_train)  # e.g. a notebook's meta_train(cfg, out)
+    _job_dir(out)  # a smoke job, started
     before = _files(out)
     assert main(["train", "ultra", "--profile", "quick", "--quiet", "--out", str(out)]) == 1
     err = capsys.readouterr().err
-    assert "holds another meta_train config" in err
+    assert "holds another job config" in err
     assert _files(out) == before  # config.json byte for byte, and nothing added
+    # A run directory of another kind (a notebook's meta_train(cfg, out)) is refused too, unchanged.
+    nb = tmp_path / "notebook_run"
+    RunDir(nb).init("meta_train", job_configs("ultra", "smoke").pretrain)
+    before = _files(nb)
+    assert main(SMOKE_TRAIN + ["--out", str(nb)]) == 1
+    assert "a run directory of another kind" in capsys.readouterr().err
+    assert _files(nb) == before
 
 
 def test_a_resume_with_another_seed_changes_nothing(tmp_path, capsys):
     out = tmp_path / "run"
-    run = RunDir(out)
-    cfg = make_config("smoke", 0)
-    run.init("transfer_settings", cfg.transfer, extra={"profile": "smoke", "seed": 0})
-    run.init("meta_train", cfg.meta_train)
+    _job_dir(out, seed=0)
     before = _files(out)
     assert main(SMOKE_TRAIN + ["--seed", "1", "--out", str(out)]) == 1
-    assert "another transfer_settings config (differs in ['seed'])" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "another job config" in err and "'seed'" in err
     assert _files(out) == before
 
 
@@ -271,14 +287,19 @@ def test_the_packages_errors_are_one_line_and_debug_shows_the_traceback(tmp_path
     ckpt.with_suffix(".json").write_text("{}")
     sweep_job = tmp_path / "job"
     RunDir(sweep_job).init("job", {"method": "a3c"})
-    train_run = tmp_path / "trained"
-    RunDir(train_run).init("meta_train", make_config("smoke", 0).meta_train)
+    notebook_run = tmp_path / "trained"
+    RunDir(notebook_run).init("meta_train", job_configs("ultra", "smoke").pretrain)
+    started = tmp_path / "started"
+    _job_dir(started)
     for args, needle in [
         (["evaluate", "--checkpoint", str(tmp_path / "missing.pt")], "missing.pt: no such checkpoint"),  # CheckpointError
         (["evaluate", "--checkpoint", str(ckpt)], "schema None"),  # CheckpointError
         (["demo", "--scene", "no_such_scene", "--out", str(tmp_path / "d")], "unknown scene 'no_such_scene'"),  # SceneError
-        (["transfer", "--from", str(sweep_job)], "not a run of `ultra-lite train ultra`"),  # ValueError
-        (["transfer", "--from", str(train_run)], "no meta-training checkpoint"),  # FileNotFoundError
+        (["transfer", str(notebook_run)], "not a run directory of `ultra-lite train` or `reproduce`"),  # ValueError
+        (["transfer", str(sweep_job)], "job settings lack ['method.key', 'profile.name', 'seed']"),  # ValueError
+        (["transfer", str(started)], "no pre-training checkpoint"),  # FileNotFoundError
+        (["evaluate", str(started)], "no transfer_best checkpoint yet"),  # FileNotFoundError
+        (["evaluate", str(started), "--checkpoint", str(ckpt)], "one of the two"),  # ValueError
     ]:
         assert main(args) == 1, args
         err = capsys.readouterr().err
@@ -297,12 +318,13 @@ def test_the_packages_errors_are_one_line_and_debug_shows_the_traceback(tmp_path
         assert issubclass(EncoderError, errors)
 
 
-def test_transfer_from_a_missing_or_foreign_directory_is_an_argparse_error(tmp_path, capsys):
+def test_transfer_or_evaluate_of_a_missing_or_foreign_directory_is_an_argparse_error(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
-    for src, needle in [(tmp_path / "nope", "no such run directory"), (tmp_path / "empty", "no config.json")]:
-        with pytest.raises(SystemExit) as e:
-            main(["transfer", "--from", str(src)])
-        assert e.value.code == 2 and needle in capsys.readouterr().err
+    for command in ("transfer", "evaluate"):
+        for src, needle in [(tmp_path / "nope", "no such run directory"), (tmp_path / "empty", "no config.json")]:
+            with pytest.raises(SystemExit) as e:
+                main([command, str(src)])
+            assert e.value.code == 2 and needle in capsys.readouterr().err
 
 
 def test_a_run_directory_removed_and_made_again_in_one_process_is_locked_again(tmp_path):

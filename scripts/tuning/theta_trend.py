@@ -11,7 +11,8 @@ entropy on the probe frames (nats; ln 5 = 1.609 is uniform, the target of issue 
 largest option share of the master's decisions, the generator's steps, the learner's r, and the
 magnitudes of Eq. 3's step term |−λn| and diversity term η·ΣKL (with the raw KL sum). At the end:
 the last task's entropies and option shares, and ‖θ_end − θ_0‖/‖θ_0‖ when the run was made here.
-Settings not given come from ``runs.make_config(--profile)``'s meta-training config.
+Settings not given come from the profile's Algorithm 1 config (``experiments.methods.job_configs``;
+until 2026-12-16 ``runs.make_config``, whose quick profile had 150 tasks).
 
 ``--eval-tasks M`` then measures the meta-objective on M of the run's own tasks (evenly spaced
 over the log): for θ at the start (θ_0) and at the end, a fresh master adapts with θ frozen for
@@ -92,7 +93,8 @@ def main(argv=None):
         return 0
     from ultra_lite.algos.reptile import relative_change
     from ultra_lite.algos.ultra import init_meta_learner, meta_train, restore_meta_learner
-    from ultra_lite.runs import MetaTrainConfig, RunDir, config_from_dict, make_config
+    from ultra_lite.experiments.methods import job_configs
+    from ultra_lite.runs import MetaTrainConfig, RunDir, config_from_dict
     from ultra_lite.world.splits import split_scenes
 
     if args.run:
@@ -109,7 +111,7 @@ def main(argv=None):
     if not args.out:
         ap.error("--out, --run or --log is required")
 
-    cfg = make_config(args.profile, seed=args.seed).meta_train
+    cfg = job_configs("ultra", args.profile, seed=args.seed).pretrain
     for name, attr in (("tasks", "num_tasks"), ("warmup", "warmup_updates"), ("joint", "joint_updates"),
                        ("shared_lr", "shared_lr"), ("beta", "reptile_beta"), ("eta", "eta"), ("lam", "lam")):
         if getattr(args, name) is not None:

@@ -13,11 +13,11 @@ from ultra_lite.exercises.solutions import nb06 as solution
 def check_frames_per_task(frames_per_task) -> CheckResult:
     """The profiles' configs, a modified one, and the frames of a real smoke task."""
     from ultra_lite.algos.ultra import init_meta_learner, run_task
-    from ultra_lite.runs import make_config
+    from ultra_lite.experiments.methods import job_configs
 
     g = Grader("check_frames_per_task", frames_per_task, forbid=(run_task, solution.frames_per_task))
     with g:
-        configs = {p: make_config(p).meta_train for p in ("smoke", "quick", "full")}
+        configs = {p: job_configs("ultra", p).pretrain for p in ("smoke", "quick", "full")}
         odd = dataclasses.replace(configs["quick"], warmup_updates=3, joint_updates=7, num_envs=5)
         configs["quick with W=3, J=7, B=5"] = odd
         for name, cfg in configs.items():

@@ -170,10 +170,13 @@ def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
     """``(spec, profile, seed)`` of a job's run directory, from its ``config.json``. A directory
     whose recorded budgets are not the profile table's any more is refused, naming the fields."""
     cfg = recorded_job_config(run_dir)
-    try:
-        spec, name, seed = get_method(cfg["method"]["key"]), cfg["profile"]["name"], int(cfg["seed"])
-    except (KeyError, TypeError) as e:
-        raise ValueError(f"{run_dir}: config.json's job settings lack {e}; not a run directory this code reads") from None
+    method, profile = cfg.get("method"), cfg.get("profile")
+    missing = [k for k, ok in (("method.key", isinstance(method, dict) and "key" in method),
+                               ("profile.name", isinstance(profile, dict) and "name" in profile),
+                               ("seed", isinstance(cfg.get("seed"), int))) if not ok]
+    if missing:
+        raise ValueError(f"{run_dir}: config.json's job settings lack {missing}; not a run directory this code reads")
+    spec, name, seed = get_method(method["key"]), profile["name"], cfg["seed"]
     prof = job_profile(spec, get_profile(name))
     now, then = prof.as_dict(), cfg["profile"]
     diff = sorted(k for k in set(now) | set(then) if now.get(k) != then.get(k))
