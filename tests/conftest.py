@@ -26,3 +26,16 @@ def perception_sandbox(pytestconfig, tmp_path_factory):
     mp.setenv(CACHE_ENV, str(root / "cache"))
     yield {"encoder": path, "cache": root / "cache"}
     mp.undo()
+
+
+@pytest.fixture(scope="session")
+def smoke_sweep(perception_sandbox, tmp_path_factory):
+    """A real sweep's output, made once a session: ``ultra-lite reproduce table1 --profile smoke
+    --methods ultra`` (seconds). Its job directory is ``runs/ultra__seed0``. Tests read it; a test
+    that writes copies it first."""
+    from ultra_lite.cli import main
+
+    out = tmp_path_factory.mktemp("smoke_sweep")
+    assert main(["reproduce", "table1", "--profile", "smoke", "--methods", "ultra", "--workers", "1",
+                 "--no-progress", "--out", str(out)]) == 0
+    return out

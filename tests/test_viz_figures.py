@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 import numpy as np
@@ -12,7 +10,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from test_viz_data import make_record, make_scene, make_tasks, write_run
 
-from ultra_lite.viz import commands, figures
+from ultra_lite.viz import figures
 from ultra_lite.viz.figures import (
     plot_action_distributions,
     plot_curriculum,
@@ -93,19 +91,6 @@ def test_curriculum_one_start_darker_with_index():
     # without same_start every task is drawn
     fig = plot_curriculum(tasks, scenes=scenes[:1], same_start=False)
     assert len(by_gid(fig.axes[0], "task")) == 7
-
-
-def test_load_tasks_tolerates_missing_keys(tmp_path):
-    rows = [json.dumps({"start": [0, 0, 0, 0], "target": [0.5, 0, 0, 0]}),
-            "not json",
-            json.dumps({"path": [[0, 0, 0, 0], [0.25, 0, 0, 0]], "scene": "kitchen_00"}),
-            json.dumps({"task_index": 7}),
-            ""]
-    (tmp_path / "tasks.jsonl").write_text("\n".join(rows))
-    tasks = figures.load_tasks(tmp_path)
-    assert len(tasks) == 2
-    assert tasks[0]["path"] == [[0, 0, 0, 0], [0.5, 0, 0, 0]] and tasks[0]["scene"] is None
-    assert tasks[1]["target"] == [0.25, 0, 0, 0] and tasks[1]["task_index"] == 1
 
 
 def _subpolicy_records(scenes):
@@ -265,31 +250,3 @@ def test_episode_strip_renders_with_a_camera_object(scene):
     rec = make_record()
     fig = plot_episode_strip(scene, rec, camera=Cam(), steps=[0, 3, 8])
     assert Cam.calls == 3 and len([ax for ax in fig.axes if by_gid(ax, "frame")]) == 3
-
-
-def test_figures_command_writes_what_the_data_allows(tmp_path, monkeypatch, capsys):
-    scenes = {s.id: s for s in (make_scene("kitchen_t0"), make_scene("kitchen_t1", w=3.0))}
-    monkeypatch.setattr(figures, "load_scene", lambda sid: scenes[sid])
-    run = write_run(tmp_path / "run")
-    learner = run / "runs" / "ULTRA__seed0"
-    learner.mkdir(parents=True)
-    (learner / "tasks.jsonl").write_text("\n".join(json.dumps(t) for sid in scenes for t in make_tasks(sid)))
-    eps = [make_record("kitchen_t0"), make_record("kitchen_t1", start=(1.0, 1.0, 90, 0))]
-    (learner / "episodes.jsonl").write_text("\n".join(json.dumps(e) for e in eps))
-    sub = [dict(make_record(s, actions=[k] * 4, options=[k] * 4, target=None), subpolicy=k)
-           for k in (0, 1) for s in scenes]
-    (learner / "subpolicies.json").write_text(json.dumps(sub))
-
-    parser = argparse.ArgumentParser()
-    commands.register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["figures", "--run", str(run), "--out", str(tmp_path / "out")])
-    assert args.func(args) == 0
-    names = sorted(p.stem for p in (tmp_path / "out").glob("*.png"))
-    assert names == sorted(["learning_curves", "k_sweep", "curriculum", "trajectories_kitchen_t0",
-                            "trajectories_kitchen_t1", "episode_strip", "subpolicy_grid", "action_distributions"])
-    # an empty directory: nothing to draw, non-zero exit
-    (tmp_path / "empty").mkdir()
-    args = parser.parse_args(["figures", "--run", str(tmp_path / "empty"), "--out", str(tmp_path / "o2")])
-    assert args.func(args) == 1
-    view = parser.parse_args(["view", "--scene", "kitchen_t0"])
-    assert view.host == "127.0.0.1" and view.port is None

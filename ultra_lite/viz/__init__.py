@@ -3,7 +3,9 @@
 * :mod:`ultra_lite.viz.figures`: ``plot_trajectories``, ``plot_curriculum`` (Figure 2),
   ``plot_learning_curves`` (Figure 3), ``plot_subpolicy_grid`` / ``plot_action_distributions`` /
   ``subpolicy_consistency`` (Figure 4), ``plot_k_sweep`` (Figure 5), ``plot_episode_strip``,
-  ``save_figure`` and loaders for records, tasks and runner jobs.
+  ``save_figure`` and loaders for episode records, generator tasks and runner jobs.
+* :mod:`ultra_lite.viz.run_figures`: ``make_figures(run_dir, out_dir)``, every figure a real run
+  directory's records (``ultra_lite.records``) allow: ``ultra-lite figures`` and the README pictures.
 * :mod:`ultra_lite.viz.viewer`: ``show(scene, records, tasks) -> ViewerHandle``.
 * :mod:`ultra_lite.viz.commands`: the ``view`` and ``figures`` sub-commands.
 
@@ -12,6 +14,7 @@ pay for it.
 """
 
 from .figures import (
+    as_tasks,
     load_jobs,
     load_records,
     load_tasks,
@@ -27,6 +30,7 @@ from .figures import (
 )
 
 __all__ = [
+    "as_tasks",
     "load_jobs",
     "load_records",
     "load_tasks",

@@ -10,12 +10,12 @@ be counted. Artists that carry data have a ``gid`` (``"trajectory"``, ``"task"``
 
 The plain structures drawn:
 
-* **Episode record** (learner's evaluate, env rollouts): ``{"scene", "target", "poses",
+* **Episode record** (``algos.transfer.evaluate``, ``ultra-lite evaluate --json``, sub-policy rollouts): ``{"scene", "target", "poses",
   "actions", "options", "success", "frames"?}``; ``poses`` are ``[x, y, heading, horizon]``
   (start included, one per step), ``options[t]`` is the sub-policy that chose ``actions[t]``
   (``-1`` if none). ``target`` is a class name (object goal) or a pose (image goal).
-* **Generator task** (``tasks.jsonl`` of a learner run): ``{"task_index", "scene", "start",
-  "target", "path"}``; see :func:`load_tasks`.
+* **Generator task** (a line of Algorithm 1's ``meta_train.jsonl``, ``ultra_lite.records``):
+  ``{"task_index", "scene", "start", "target", "path"}``; see :func:`as_tasks`.
 * **Runner jobs** (``RUN/jobs/<method>__seed<k>.json``): ``{"method", "seed", "metrics":
   {"success_all", "spl_all", "success_l5", "spl_l5"}, "curve": {"iterations", "reward"},
   "config", "K"?}``; see :func:`load_jobs`.
@@ -58,6 +58,7 @@ __all__ = [
     "as_scene",
     "draw_scene",
     "draw_trajectory",
+    "as_tasks",
     "load_jobs",
     "load_records",
     "load_tasks",
@@ -217,8 +218,10 @@ def _read_json_or_jsonl(path: Path) -> list:
 
 
 def load_records(path: str | Path) -> list[dict]:
-    """Episode records from a JSON list, a JSON object with an ``"episodes"``/``"records"`` list,
-    or JSON Lines. Records without poses are dropped; missing optional keys get defaults."""
+    """Episode records with their trajectories: the ``records`` of ``ultra-lite evaluate --json
+    FILE`` (``ultra_lite.records.EpisodeRecord``), or a JSON list or JSON Lines of such records.
+    Records without poses (a job's ``test.json`` keeps none) are dropped; missing optional keys
+    get defaults."""
     rows = _read_json_or_jsonl(Path(path))
     if len(rows) == 1 and isinstance(rows[0], dict) and "poses" not in rows[0]:
         for key in ("episodes", "records"):
@@ -239,19 +242,14 @@ def load_records(path: str | Path) -> list[dict]:
     return out
 
 
-def load_tasks(path: str | Path) -> list[dict]:
-    """Generator tasks from ``tasks.jsonl`` (or a run directory holding one).
-
-    Tolerant: unparsable lines are skipped; ``task_index`` defaults to the row's position among
-    the parsed rows, ``scene`` to None, ``path`` to ``[start, target]``, ``start``/``target`` to
-    the path's ends. Tasks with neither a path nor a start and a target are dropped.
-    """
-    path = Path(path)
-    if path.is_dir():
-        path = path / "tasks.jsonl"
+def as_tasks(rows: Iterable[Mapping]) -> list[dict]:
+    """Generator tasks to draw from Algorithm 1's per-task records (``meta_train.jsonl``: see
+    ``ultra_lite.records.TaskRecord``): each gets ``path`` (``[start, target]`` when the record
+    has no path), ``start``/``target`` as poses and ``task_index`` (its ``task``, else its
+    position). Rows with neither a path nor a start and a target are dropped."""
     tasks = []
-    for n, row in enumerate(_read_json_or_jsonl(path)):
-        if not isinstance(row, dict):
+    for n, row in enumerate(rows):
+        if not isinstance(row, Mapping):
             continue
         t = dict(row)
         pth = [list(_pose(p)) for p in (t.get("path") or [])]
@@ -264,10 +262,19 @@ def load_tasks(path: str | Path) -> list[dict]:
         t["path"] = pth
         t["start"] = list(_pose(start)) if start is not None and _is_pose(start) else pth[0]
         t["target"] = list(_pose(target)) if target is not None and _is_pose(target) else pth[-1]
-        t["task_index"] = int(t.get("task_index", n))
+        t["task_index"] = int(t.get("task_index", t.get("task", n)))
         t.setdefault("scene", None)
         tasks.append(t)
     return tasks
+
+
+def load_tasks(path: str | Path) -> list[dict]:
+    """The generator's tasks of a run (:func:`as_tasks`): ``path`` is Algorithm 1's log
+    (``meta_train.jsonl``) or a run directory holding one (``ultra_lite.records.read_tasks``)."""
+    from ultra_lite.records import read_jsonl, read_tasks
+
+    path = Path(path)
+    return as_tasks(read_tasks(path) if path.is_dir() else read_jsonl(path))
 
 
 _JOB_NAME = re.compile(r"^(?P<method>.+?)__seed(?P<seed>-?\d+)$")
