@@ -101,6 +101,18 @@ class EpisodeRecord(TestRecord, total=False):
     options: list  # options[t]: the sub-policy in control at step t (-1: none, a flat policy)
 
 
+class EvalFile(TypedDict, total=False):
+    """What ``ultra-lite evaluate --json FILE`` writes (``view --episodes FILE`` reads it)."""
+
+    records: list  # EpisodeRecord, one per episode
+    summary: dict  # the metrics of JobResult
+    by_category: dict
+    checkpoint: str
+    split: str
+    seed: int
+    provenance: dict
+
+
 class JobResult(TypedDict, total=False):
     """``test.json["result"]`` and, with the sweep's fields, ``OUT/jobs/<key>.json``."""
 

@@ -69,7 +69,8 @@ import ultra_lite  # noqa: F401
 from ultra_lite.algos.ultra import init_meta_learner, meta_train, run_task
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
-from ultra_lite.runs import RunDir, make_config
+from ultra_lite.experiments.methods import job_configs
+from ultra_lite.runs import RunDir
 from ultra_lite.viz.diagrams import algorithm1_timeline
 from ultra_lite.viz.figures import NotebookFigure, plot_curriculum
 from ultra_lite.world import split_scenes
@@ -90,7 +91,7 @@ BUDGET
 # Figure 2) and a few dozen tasks. No object labels are used anywhere in meta-training.
 
 # %%
-config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
+config = job_configs("ultra", BUDGET.pick(default="quick", ci="smoke")).pretrain
 meta_scenes = split_scenes("meta_train")
 config.scenes = [meta_scenes[0], meta_scenes[20], meta_scenes[40]]  # a bathroom, a bedroom, a kitchen
 config.num_tasks = BUDGET.pick(default=50, ci=4)
@@ -200,7 +201,7 @@ plot_curriculum(as_tasks(records), scenes=config.scenes)
 # checkpoint when called again on the same directory. `stop_after` interrupts it on purpose:
 
 # %%
-short = make_config("smoke").meta_train
+short = job_configs("ultra", "smoke").pretrain
 short.scenes, short.num_tasks, short.checkpoint_every = config.scenes, 4, 2
 with tempfile.TemporaryDirectory() as tmp:
     meta_train(short, out=tmp, stop_after=2, progress=False)  # interrupted after 2 tasks
@@ -228,8 +229,9 @@ if logs:
 else:
     state_of = "hold no meta-training log" if reference_results_dir().is_dir() else "are not committed yet"
     print(f"The full reference results {state_of} (data/results/full/**/meta_train.jsonl).\n"
-          "`ultra-lite train ultra --profile quick --no-transfer --out runs/ultra_quick` meta-trains 150 tasks\n"
-          "(a few minutes on two cores); RunDir('runs/ultra_quick').read_log('meta_train') then gives a longer curriculum.")
+          "`ultra-lite train ultra --profile quick --no-transfer --out runs/ultra_quick` meta-trains 50 tasks\n"
+          "(a few minutes on two cores); RunDir('runs/ultra_quick/pretrain').read_log('meta_train') then gives a longer "
+          "curriculum.")
 
 # %% [markdown]
 # ## Summary

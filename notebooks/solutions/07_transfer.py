@@ -42,7 +42,8 @@ from ultra_lite.algos.ultra import make_learner, meta_train
 from ultra_lite.envs.runtime import word_vectors
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
-from ultra_lite.runs import TransferConfig, load_checkpoint, make_config, seeded
+from ultra_lite.experiments.methods import job_configs
+from ultra_lite.runs import TransferConfig, load_checkpoint, seeded
 from ultra_lite.viz.figures import plot_episode_strip, plot_trajectories
 from ultra_lite.world import split_scenes
 from ultra_lite.experiments.runner import reference_results_dir
@@ -81,7 +82,7 @@ plt.title("the 18 target classes' word vectors");
 # learn much — this notebook is about the mechanics; notebook 8 has the numbers).
 
 # %%
-meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
+meta_config = job_configs("ultra", BUDGET.pick(default="quick", ci="smoke")).pretrain
 policy = make_learner(meta_config, seeded(0, 0)[1])
 reference = load_committed_theta(policy, reference_results_dir())
 if reference:

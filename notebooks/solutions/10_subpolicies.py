@@ -45,7 +45,8 @@ from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.provenance import setup_torch
 from ultra_lite.algos.transfer import load_committed_theta
-from ultra_lite.runs import load_checkpoint, make_config, seeded
+from ultra_lite.experiments.methods import job_configs
+from ultra_lite.runs import load_checkpoint, seeded
 from ultra_lite.viz.figures import ACTION_NAMES, plot_action_distributions, plot_k_sweep, plot_subpolicy_grid
 from ultra_lite.viz.figures import subpolicy_consistency
 from ultra_lite.viz.rollouts import subpolicy_records
@@ -86,7 +87,7 @@ else:
 # ## A θ to look at
 
 # %%
-meta_config = make_config(BUDGET.pick(default="quick", ci="smoke")).meta_train
+meta_config = job_configs("ultra", BUDGET.pick(default="quick", ci="smoke")).pretrain
 policy = make_learner(meta_config, seeded(0, 0)[1])
 reference = load_committed_theta(policy, FULL)
 if reference:

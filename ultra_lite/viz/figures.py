@@ -10,7 +10,8 @@ be counted. Artists that carry data have a ``gid`` (``"trajectory"``, ``"task"``
 
 The plain structures drawn:
 
-* **Episode record** (``algos.transfer.evaluate``, ``ultra-lite evaluate --json``, sub-policy rollouts): ``{"scene", "target", "poses",
+* **Episode record** (``algos.transfer.evaluate``, ``ultra-lite evaluate --json``, sub-policy
+  rollouts; ``ultra_lite.records.EpisodeRecord``): ``{"scene", "target", "poses",
   "actions", "options", "success", "frames"?}``; ``poses`` are ``[x, y, heading, horizon]``
   (start included, one per step), ``options[t]`` is the sub-policy that chose ``actions[t]``
   (``-1`` if none). ``target`` is a class name (object goal) or a pose (image goal).
