@@ -82,7 +82,7 @@ def _register_jobs(subparsers) -> None:
                    help="budget (experiments/profiles.py): " + ", ".join(PROFILES) + " (default quick)")
     p.add_argument("--seed", type=seed_arg, default=0, help="the job's seed (0 to 2**32 - 1; default 0)")
     p.add_argument("--out", type=out_dir_arg, default=None,
-                   help="run directory (default runs/PROFILE/METHOD__seedSEED); an existing one is resumed")
+                   help="run directory (default runs/train/PROFILE/METHOD__seedSEED); an existing one is resumed")
     p.add_argument("--no-transfer", action="store_true", help="stop after pre-training")
     p.add_argument("--quiet", action="store_true", help="print only the result")
     p.set_defaults(func=cmd_train)
@@ -248,7 +248,8 @@ def cmd_train(args) -> int:
 
     spec = get_method(args.method)
     prof = job_profile(spec, get_profile(args.profile))
-    out = check_run_dir(check_output_path(args.out or Path("runs") / prof.name / f"{spec.key}__seed{args.seed}"))
+    default = Path("runs") / "train" / prof.name / f"{spec.key}__seed{args.seed}"
+    out = check_run_dir(check_output_path(args.out or default))
     _run_job(spec, prof, args.seed, out, "pretrain" if args.no_transfer else "test", args.quiet)
     return 0
 
