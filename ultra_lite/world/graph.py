@@ -122,6 +122,7 @@ class PoseGraph:
         self._cell_index = {(int(i), int(j)): k for k, (i, j) in enumerate(self.positions)}
         self.poses, self.next_pose, self.collided = _transitions(self.positions, moves)
         self._reverse: tuple[np.ndarray, np.ndarray] | None = None
+        self._pred: np.ndarray | None = None
 
     # ----------------------------------------------------------------------- lookup
     @property
@@ -172,10 +173,9 @@ class PoseGraph:
         frontier, d = np.array([idx]), 0
         while len(frontier):
             d += 1
-            nxt = np.unique(self.next_pose[frontier])
-            nxt = nxt[dist[nxt] < 0]
-            dist[nxt] = d
-            frontier = nxt
+            nxt = self.next_pose[frontier].ravel()
+            dist[nxt[dist[nxt] < 0]] = d
+            frontier = np.flatnonzero(dist == d)  # sorted and unique, without np.unique's hashing
         return dist
 
     def distance_to(self, targets) -> np.ndarray:
@@ -185,20 +185,22 @@ class PoseGraph:
         search on the reversed graph.
         """
         mask = self._as_mask(targets)
-        indptr, src = self._reverse_edges()
-        dist = np.full(self.num_poses, -1, dtype=np.int32)
+        pred = self._predecessors()
+        # One extra slot, the padding of ``pred``'s rows, marked as reached so it never joins a frontier.
+        dist = np.full(self.num_poses + 1, -1, dtype=np.int32)
+        dist[-1] = 0
         frontier = np.nonzero(mask)[0]
         dist[frontier] = 0
         d = 0
         while len(frontier):
             d += 1
-            starts, counts = indptr[frontier], indptr[frontier + 1] - indptr[frontier]
-            offsets = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-            prev = np.unique(src[offsets])
-            prev = prev[dist[prev] < 0]
-            dist[prev] = d
-            frontier = prev
-        return dist
+            prev = pred[frontier].ravel()
+            dist[prev[dist[prev] < 0]] = d
+            # The new frontier, sorted and unique. np.unique's hashing was 70% of the search and the
+            # search 75% of an image-goal A2C update with random targets (cProfile of
+            # pretrain_image_goal, 2026-12-16); one pass over dist is cheaper at these graph sizes.
+            frontier = np.flatnonzero(dist == d)
+        return dist[:-1]
 
     def shortest_path(self, start_idx: int, goal) -> list[int]:
         """Pose indices of one shortest path from ``start_idx`` to the goal, start included.
@@ -232,6 +234,17 @@ class PoseGraph:
         mask = np.zeros(self.num_poses, dtype=bool)
         mask[idx] = True
         return mask
+
+    def _predecessors(self) -> np.ndarray:
+        """(P, max in-degree) int64: row v lists the poses with an action to v, padded with P."""
+        if self._pred is None:
+            indptr, src = self._reverse_edges()
+            counts = np.diff(indptr)
+            pred = np.full((self.num_poses, max(1, int(counts.max(initial=0)))), self.num_poses, dtype=np.int64)
+            col = np.arange(len(src)) - np.repeat(indptr[:-1], counts)
+            pred[np.repeat(np.arange(self.num_poses), counts), col] = src
+            self._pred = pred
+        return self._pred
 
     def _reverse_edges(self) -> tuple[np.ndarray, np.ndarray]:
         """CSR of predecessors: ``src[indptr[v]:indptr[v+1]]`` are the poses with an action to v."""
