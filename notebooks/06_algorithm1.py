@@ -53,6 +53,12 @@
 # `run_task(state, i)` is one pass of the loop (lines 4–24), and `meta_train(config, out)` is the
 # loop with logging, checkpoints and resume. Here we run a short meta-training and watch the
 # generator's curriculum as it happens.
+#
+# **What the reference run shows, in brief** (the next cell writes it from the committed result
+# files): each reference ULTRA job ran 280 tasks of Algorithm 1; the generator's tasks did grow
+# longer, but the learner's success rate fell as they did, so the generator ran ahead of its
+# learner rather than building a curriculum it could keep up with. How sure that is, with five
+# seeds, is in the paragraph's intervals.
 
 # %%
 # %matplotlib inline
@@ -60,7 +66,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from IPython.display import display
+from IPython.display import Markdown, display
 
 import ultra_lite  # noqa: F401
 from ultra_lite.algos.ultra import init_meta_learner, meta_train, run_task
@@ -71,11 +77,13 @@ from ultra_lite.runs import RunDir
 from ultra_lite.viz.diagrams import algorithm1_timeline
 from ultra_lite.viz.figures import NotebookFigure, plot_curriculum
 from ultra_lite.world import split_scenes
+from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import reference_results_dir
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
 BUDGET = budget()
+display(Markdown(reference_findings("algorithm1")))
 BUDGET
 
 # %% [markdown]
@@ -175,8 +183,8 @@ print(f"{len(records)} tasks, {sum(r['charts/frames'] for r in records):,} learn
 # What a run this short shows: the first generator stops early (1/6 a step), so the first tasks
 # are a few steps long; tasks whose goal is the start itself (distance 0) are solved by an
 # immediate Done, and they pay the generator little; longer tasks are mostly failed at first,
-# and pay it close to k. The rising trend of the curriculum takes more tasks than fit in a
-# notebook (the `quick` profile runs 150, `full` more) — see the committed run below.
+# and pay it close to k. Any trend of the curriculum takes more tasks than fit in a notebook
+# (the `quick` profile runs 50, `ref` 280) — see the committed run below.
 #
 # The same tasks on the map, in the style of the paper's Figure 2: from each scene's fixed start,
 # every task's path from s_0 to s*, darker for later tasks (the path is drawn as the straight line
@@ -210,9 +218,13 @@ with tempfile.TemporaryDirectory() as tmp:
 # %% [markdown]
 # ## The committed reference run
 #
-# A curriculum needs hundreds of tasks: more than a notebook should run. The kit's reference
-# results (`ultra-lite reproduce all --profile full`, committed under `data/results/full/`) keep
-# each ULTRA job's meta-training log; this cell reads one if it is there.
+# A trend in the curriculum needs hundreds of tasks: more than a notebook should run. The kit's
+# reference results (`ultra-lite reproduce table1 --profile ref`, committed under
+# `data/results/ref/`) keep each ULTRA job's meta-training log; this cell reads seed 0's. Read the
+# two curves together: the generator's distance rises over the 280 tasks while the learner's
+# success rate r falls. Eq. 3 pays the generator for the learner's *failures* (the k(1 − r) term,
+# notebook 3), so nothing in it holds the tasks at the edge of what the learner can do once the
+# learner stops keeping up.
 
 # %%
 logs = sorted(reference_results_dir().glob("**/meta_train.jsonl"))
@@ -225,7 +237,7 @@ if logs:
     display(plot_curriculum(as_tasks(full), max_scenes=3))
 else:
     state_of = "hold no meta-training log" if reference_results_dir().is_dir() else "are not committed yet"
-    print(f"The full reference results {state_of} (data/results/full/**/meta_train.jsonl).\n"
+    print(f"The reference results {state_of} (data/results/ref/**/meta_train.jsonl).\n"
           "`ultra-lite train ultra --profile quick --no-transfer --out runs/ultra_quick` meta-trains 50 tasks\n"
           "(a few minutes on two cores); RunDir('runs/ultra_quick/pretrain').read_log('meta_train') then gives a longer "
           "curriculum.")
@@ -238,8 +250,9 @@ else:
 #   generator with the learner's success rate; Π keeps its last four policies.
 # * `run_task` is one iteration and returns a log record; `meta_train` is the loop, logged,
 #   checkpointed and resumable.
-# * The generator starts with short tasks by construction, and lengthens them only while the
-#   learner keeps up; in a notebook-sized run the trend is faint — the reference run shows it.
+# * The generator starts with short tasks by construction. In the reference run it lengthens
+#   them over 280 tasks while the learner's success rate falls: the tasks outrun the learner,
+#   which is not the curriculum Section 3.3 describes. In a notebook-sized run no trend shows.
 #
 # ## Exercises
 #

@@ -28,7 +28,13 @@
 # | ULTRA − adversarial training | random targets instead of the generator's curriculum |
 #
 # As in notebook 8, the full reproduction is too long for a notebook: we **read the committed
-# reference results** (`data/results/full/`) and rerun only the seconds-long smoke profile.
+# reference results** (`data/results/ref/`: Table 2's ablations at three seeds, ULTRA and A3C at
+# five, the same budget a job) and rerun only the seconds-long smoke profile.
+#
+# **What the reference run shows, in brief**: the cell after the imports writes it from the result
+# files — each ablation's Success, ULTRA minus it on paired seeds, and how many removals cost
+# ULTRA anything beyond noise. Read it before the paper's table: here ULTRA is itself far below
+# A3C (notebook 8), so the question is whether its parts help it at all.
 
 # %%
 # %matplotlib inline
@@ -41,6 +47,7 @@ import ultra_lite  # noqa: F401
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.registry import get_method, methods_for
+from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.experiments.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
@@ -50,6 +57,7 @@ from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
 BUDGET = budget()
+display(Markdown(reference_findings("table2")))
 BUDGET
 
 # %% [markdown]
@@ -112,8 +120,8 @@ print("the row's gain over A3C, all episodes:", [round(h - a, 2) for h, a in zip
 # ## The committed reference results
 
 # %%
-FULL = reference_results_dir()  # data/results/full
-committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
+REF = reference_results_dir()  # data/results/ref
+committed = load_results(REF) if (REF / "jobs").is_dir() else []
 table2 = [r for r in committed if r["method"] in paper]
 if table2:
     markdown, _ = render_table("table2", table2)
@@ -130,12 +138,12 @@ if table2:
                 parts.append(f"{HEADERS[k]} {m:+.2f} ± {h:.2f}")
             print(f"ULTRA − {name} ({len(seeds)} paired seeds): " + "; ".join(parts))
 else:
-    print(f"No committed results: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
+    print(f"No committed results: {REF.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
           "`ultra-lite reproduce table2 --profile quick` reruns Table 2 at one seed (about 20 minutes).")
 
 # %% [markdown]
 # The same costs drawn beside the paper's: `plot_table2_costs` reads whatever
-# `data/results/full/` holds when it runs (mean and 95% interval of the paired differences; the
+# `data/results/ref/` holds when it runs (mean and 95% interval of the paired differences; the
 # paper's bars only, if nothing is committed), so the figure follows the results.
 
 # %%
@@ -168,7 +176,8 @@ for r in smoke:
 # * Table 2 removes the hierarchy, the meta-RL update and the adversarial curriculum one at a time,
 #   and gives A3C the benefit of pre-training with a random or a hand-crafted generator.
 # * The cost of a removal is ULTRA's metric minus the ablation's; in the paper all three removals
-#   cost most on long episodes, the curriculum most of all.
+#   cost most on long episodes, the curriculum most of all. On the reference run, the paragraph
+#   at the top says which removals cost anything beyond noise, and which help.
 # * Ablation differences are small against seed noise: compare paired seeds, with intervals.
 #
 # ## Exercises

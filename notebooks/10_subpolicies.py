@@ -27,18 +27,24 @@
 #
 # The K sweep is seven ULTRA runs per seed: we read it from the committed reference results. For
 # Figure 4 we need one θ: the committed one if it is there, else a short meta-training here.
+#
+# **What the reference run shows, in brief** (the cell after the imports writes it from the result
+# files, and the Figure 4 cells measure it live): the committed θ of seed 0 is not the paper's
+# picture of a few clear skills. Run alone, its sub-policies turn or look in place, so a score that
+# asks a skill to be the same in every room *and* to go somewhere finds little to praise.
 
 # %%
 # %matplotlib inline
 import tempfile
 import numpy as np
-from IPython.display import display
+from IPython.display import Markdown, display
 
 import ultra_lite  # noqa: F401
 from ultra_lite.algos.ultra import make_learner, meta_train
 from ultra_lite.envs.runtime import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
+from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.provenance import setup_torch
 from ultra_lite.algos.transfer import load_committed_theta
@@ -52,23 +58,24 @@ from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
 BUDGET = budget()
+display(Markdown(reference_findings("subpolicies")))
 BUDGET
 
 # %% [markdown]
 # ## Figure 5: the K sweep
 #
 # `ultra-lite reproduce fig5` runs ULTRA with K = 4, 5, …, 10 (the K = 7 point is the main ULTRA
-# run), three seeds each at the full profile. `plot_k_sweep` draws success and SPL against K, mean
+# run), at the reference run's budget. `plot_k_sweep` draws success and SPL against K, mean
 # ± 95% CI across seeds, solid for all episodes and dashed for L ≥ 5.
 
 # %%
-FULL = reference_results_dir()  # data/results/full
-committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
+REF = reference_results_dir()  # data/results/ref
+committed = load_results(REF) if (REF / "jobs").is_dir() else []
 sweep = [r for r in committed if r.get("K") is not None and r["method"].startswith("ULTRA") and "-" not in r["method"]]
 if len({r["K"] for r in sweep}) >= 2:
     display(plot_k_sweep(sweep))
 else:
-    print(f"No K sweep in the committed results ({FULL.relative_to(DATA_DIR.parent)}/jobs/ "
+    print(f"No K sweep in the committed results ({REF.relative_to(DATA_DIR.parent)}/jobs/ "
           f"{'has none' if committed else 'is not there yet'}).\n"
           "Below: the sweep's plumbing at the smoke profile (numbers that mean nothing).")
     keys = ["ultra_k4", "ultra", "ultra_k10"] if not BUDGET.ci else ["ultra_k4", "ultra"]
@@ -86,14 +93,14 @@ else:
 # %%
 meta_config = job_configs("ultra", BUDGET.pick(default="quick", ci="smoke")).pretrain
 policy = make_learner(meta_config, seeded(0, 0)[1])
-reference = load_committed_theta(policy, FULL)
+reference = load_committed_theta(policy, REF)
 if reference:
     print("θ from the committed reference run:", reference.relative_to(DATA_DIR))
 else:
     meta_config.num_tasks = BUDGET.pick(default=20, ci=2)
     meta_config.scenes = split_scenes("meta_train")[::6]
     policy.theta.load_state_dict(meta_train(meta_config, progress=False).meta_theta.state_dict())
-    print(f"no committed reference θ that fits (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+    print(f"no committed reference θ that fits (data/results/ref/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
           f"{meta_config.num_tasks} tasks here (barely trained)")
 
 
@@ -131,6 +138,9 @@ for k, v in result["subpolicies"].items():
     print(f"sub-policy {k}: consistency {v['consistency']:.2f} (actions {v['action_consistency']:.2f}, "
           f"displacement {v['displacement']:.2f}), mostly {favourite}")
 print(f"mean consistency {result['mean_consistency']:.2f}")
+moving = [k for k, v in result["subpolicies"].items() if v["displacement"] >= 0.5]
+print(f"{len(moving)} of {len(result['subpolicies'])} sub-policies get at least half a metre from their start "
+      f"(mean over the scenes){': ' + ', '.join(map(str, moving)) if moving else ''}")
 plot_action_distributions(result)
 
 # %% [markdown]
@@ -138,14 +148,22 @@ plot_action_distributions(result)
 # but distinct function of the image (the heads start with large random output weights, so that
 # the first masters have different skills to choose between), and a sub-policy that looks down and
 # stays there, or spins on the spot, has an action consistency near 1 and a displacement near 0:
-# its consistency is near 0. A skill worth the name is consistent *and* goes somewhere; the
-# paper's Figure 4 — and the committed θ, when it is there — is the trained picture: a few clear
-# behaviours, each the same in every room.
+# its consistency is near 0. A skill worth the name is consistent *and* goes somewhere. The
+# paper's Figure 4 shows that picture: a few clear behaviours ("go straight and bypass
+# obstacles", "turn right"), each the same in every room. The committed θ, when it is loaded
+# above, is a test of that claim on this kit, not an illustration of it: the line printed after
+# the scores counts the sub-policies that go anywhere at all. Why a Reptile θ here learns to look
+# around rather than walk is not measured; one guess to test (notebook 12's exercises are a
+# start): the generator's first tasks are a few actions long, and many of them are solved by
+# turning or tilting alone.
 #
 # ## Summary
 #
 # * Figure 5: the number of sub-policies is a trade-off; the paper finds K = 7 best, and the kit
-#   uses K = 7 by default.
+#   uses K = 7 by default (the paragraph at the top says what the reference run's sweep shows,
+#   if it has one).
+# * The committed θ's sub-policies, run alone, mostly stay where they start: consistent, perhaps,
+#   but not the walking skills of the paper's Figure 4.
 # * Figure 4: a sub-policy run alone shows its skill; consistency across scenes is measured with
 #   the Jensen–Shannon divergence between its action distributions.
 #

@@ -224,16 +224,10 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     root = Path(__file__).resolve().parents[1]
     monkeypatch.chdir(root)  # the section names the results directory as the README's reader sees it
     results = reference_results_dir().parent
-    # The headline section: Table 1 on the frozen features (profile ref).
+    # The one results section: Tables 1 and 2 on the frozen features (profile ref).
+    assert reference_results_dir() == results / "ref"
     assert {r["profile"] for r in load_results(results / "ref")} == {"ref"}
     assert main(["report", "--results", "data/results/ref", "--readme", "README.md", "--check"]) == 0
-    # The earlier runs from pixels: every row at the full profile of commit 2e36add, and ten times longer.
-    assert main(["report", "--results", str(reference_results_dir().relative_to(root)), "--readme", "README.md",
-                 "--section", "full", "--check"]) == 0
-    long = results / "long"
-    assert {r["profile"] for r in load_results(long)} == {"long"}
-    assert main(["report", "--results", "data/results/long", "--readme", "README.md", "--section", "long",
-                 "--check"]) == 0
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):

@@ -84,17 +84,18 @@ def test_dask_backend_runs_a_two_job_sweep(tmp_path):
     assert json.loads(result_path(tmp_path, jobs[1]).read_text())["metrics"]["success_all"] == 12.0
 
 
-def test_the_committed_reference_results_are_the_full_profile():
+def test_the_committed_reference_results_hold_both_tables():
     from ultra_lite.experiments.registry import TABLES
     from ultra_lite.experiments.runner import reference_results_dir
 
     ref = reference_results_dir()
     results = load_results(ref)
-    assert ref.name == "full" and {r["profile"] for r in results} == {"full"}
+    assert ref.name == "ref" and {r["profile"] for r in results} == {"ref"}
     seeds = {}
     for r in results:
         seeds.setdefault(r["method_key"], set()).add(r["seed"])
-    assert set(seeds) == set(TABLES["all"])  # both tables and both figures
+    assert set(TABLES["table1"]) | set(TABLES["table2"]) <= set(seeds)  # every row of both tables
+    assert all(len(seeds[k]) >= 5 for k in TABLES["table1"])  # Table 1: five seeds
     assert all(len(s) >= 3 for s in seeds.values())  # three seeds or more, every method
 
 

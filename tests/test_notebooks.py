@@ -149,8 +149,8 @@ def test_solution_copy_passes_its_checks(src, tmp_path, ci_env):
     assert len(passed) == len(nbtools.exercise_cells(nbtools.read_source(src))), verdicts
 
 
-def _fake_full_results(root: Path) -> Path:
-    """A data directory whose ``results/full/jobs/`` holds made-up results of every registered method
+def _fake_reference_results(root: Path) -> Path:
+    """A data directory whose ``results/ref/jobs/`` holds made-up results of every registered method
     at two seeds (the paper's numbers plus noise; rising curves), the rest linked to the real data."""
     import json
 
@@ -164,7 +164,7 @@ def _fake_full_results(root: Path) -> Path:
     for entry in DATA_DIR.iterdir():
         if entry.name != "results":
             (root / entry.name).symlink_to(entry)
-    jobs = root / "results" / "full" / "jobs"
+    jobs = root / "results" / "ref" / "jobs"
     jobs.mkdir(parents=True)
     paper = {**paper_rows("table1"), **paper_rows("table2")}
     rng = np.random.default_rng(0)
@@ -181,8 +181,8 @@ def _fake_full_results(root: Path) -> Path:
 
 @pytest.mark.parametrize("stem", ["08_table1", "09_table2", "10_subpolicies"])
 def test_notebook_reads_committed_results(stem, tmp_path, ci_env):
-    """The branches that show the committed full results, run on made-up ones (before the real ones land)."""
-    data = _fake_full_results(tmp_path / "data")
+    """The branches that read the committed reference results, run on made-up ones (every method)."""
+    data = _fake_reference_results(tmp_path / "data")
     nb = nbformat.read(nbtools.NOTEBOOKS_DIR / f"{stem}.ipynb", as_version=4)
     nb.cells.insert(0, nbformat.v4.new_code_cell(
         f"import pathlib\nimport ultra_lite.world.scene as _scene\n_scene.DATA_DIR = pathlib.Path({str(data)!r})"))

@@ -29,6 +29,11 @@
 # whose goal is a **word vector** (notebook 4's pipeline figure, right panel);
 # A2C on the 20 training scenes with SAVN's rewards; the checkpoint chosen on the validation
 # episodes; the numbers reported on the test episodes.
+#
+# **What the reference run shows, in brief** (the cell after the imports writes it from the
+# committed result files): meta-testing over ULTRA's frozen θ learns — every seed ends far above
+# Random — but it ends far below A3C, which trains the whole policy from scratch, and the five seeds
+# disagree widely. Freezing θ, as the paper prescribes, costs ULTRA here.
 
 # %%
 # %matplotlib inline
@@ -46,11 +51,14 @@ from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import TransferConfig, load_checkpoint, seeded
 from ultra_lite.viz.figures import plot_episode_strip, plot_trajectories
 from ultra_lite.world import split_scenes
+from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import reference_results_dir
 from ultra_lite.world.scene import DATA_DIR
+from IPython.display import Markdown, display
 
 setup_torch()
 BUDGET = budget()
+display(Markdown(reference_findings("transfer")))
 BUDGET
 
 # %% [markdown]
@@ -77,9 +85,10 @@ plt.title("the 18 target classes' word vectors");
 # %% [markdown]
 # ## The θ to transfer
 #
-# Meta-testing starts from a meta-trained θ. The committed reference results hold ULTRA's θ after
-# the full meta-training; if they are not there, we meta-train a few tasks here (far too few to
-# learn much — this notebook is about the mechanics; notebook 8 has the numbers).
+# Meta-testing starts from a meta-trained θ. The committed reference results hold each seed's θ
+# after its 280 tasks of Algorithm 1 (`data/results/ref/runs/ultra__seed0/checkpoints/`; this
+# notebook loads seed 0's: its test Success is the first of the seeds listed above); if they are not there, we meta-train a few tasks
+# here (far too few to learn much — this notebook is about the mechanics; notebook 8 has the numbers).
 
 # %%
 meta_config = job_configs("ultra", BUDGET.pick(default="quick", ci="smoke")).pretrain
@@ -92,7 +101,7 @@ else:
     meta_config.scenes = split_scenes("meta_train")[::6]  # ten meta-training scenes
     ms = meta_train(meta_config, progress=False)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
-    print(f"no committed reference θ that fits (data/results/full/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+    print(f"no committed reference θ that fits (data/results/ref/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
           f"{meta_config.num_tasks} tasks here instead")
 
 # %% [markdown]
@@ -147,10 +156,11 @@ plot_trajectories(episode["scene"], [episode] + others, color_by="option")
 plot_episode_strip(episode["scene"], episode, n_frames=8)
 
 # %% [markdown]
-# A master trained for a few dozen updates on a θ meta-trained for a dozen tasks is barely better
-# than chance; do not read anything into these numbers. The comparison the paper makes — ULTRA's θ
-# against DIAYN's, Curiosity's, and against learning from scratch, all with the same meta-testing
-# budget — is Table 1, in notebook 8.
+# A master trained for a few dozen updates here, even over the committed θ, is far short of the
+# reference run's 4,480 meta-testing updates; do not read anything into these numbers. The
+# comparison the paper makes — ULTRA's θ against DIAYN's, Curiosity's, and against learning from
+# scratch, all with the same meta-testing budget — is Table 1, in notebook 8, and its first lines
+# above: on the reference run, the frozen θ is a handicap, not a head start.
 #
 # ## Summary
 #

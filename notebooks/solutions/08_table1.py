@@ -26,9 +26,15 @@
 # baselines that fine-tune) trained on the 20 training scenes with word-vector goals.
 #
 # Reproducing the table takes tens of minutes per method and seed, more than a notebook should
-# run. This notebook **reads the committed reference results** (`data/results/full/`, written by
-# `ultra-lite reproduce all --profile full` with three seeds) and puts them beside the paper's; it
+# run. This notebook **reads the committed reference results** (`data/results/ref/`, written by
+# `ultra-lite reproduce table1 --profile ref --seeds 5`) and puts them beside the paper's; it
 # reruns only what takes seconds.
+#
+# **What the reference run shows, in brief** (the cell after the imports writes it from the
+# result files): every learning method is far above Random, so the task is learnable and the
+# table measures methods, not noise; A3C, DIAYN and Curiosity are level with one another; ULTRA is
+# above Random but below all three, with the widest spread across seeds. None of the paper's
+# claims about ULTRA holds here.
 
 # %%
 # %matplotlib inline
@@ -42,7 +48,8 @@ import ultra_lite  # noqa: F401
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import FAIRNESS, run_method
 from ultra_lite.experiments.registry import get_method, methods_for
-from ultra_lite.experiments.report import claims, relative_gain
+from ultra_lite.experiments.findings import reference_findings
+from ultra_lite.experiments.report import claims, relative_gain, verdict_line
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.experiments.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
@@ -52,6 +59,7 @@ from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
 BUDGET = budget()
+display(Markdown(reference_findings("table1")))
 BUDGET
 
 # %% [markdown]
@@ -100,12 +108,12 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 # %% [markdown]
 # ## The committed reference results
 #
-# Two committed runs. **`data/results/ref/`** is Table 1 on the frozen, pretrained features that
-# every agent now reads (`ultra-lite reproduce table1 --profile ref`: five seeds, about 1.4 M
-# pre-training and 1.4 M meta-testing frames a job). **`data/results/full/`** is older: every row
-# of both tables, made before the frozen perception (commit 2e36add), when every agent learned
-# its encoder from pixels on a far smaller budget; there no method rose above Random, so its
-# verdicts were tested on noise. The cell below prints the headline run first, if it is there.
+# **`data/results/ref/`** is Table 1 on the frozen, pretrained features that every agent reads
+# (`ultra-lite reproduce table1 --profile ref`: five seeds, about 1.4 M pre-training and 1.4 M
+# meta-testing frames a job) and Table 2's ablations at three seeds on the same budget (notebook
+# 9). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
+# agent learned its encoder from pixels on a far smaller budget, had no method above Random: its
+# verdicts were tested on noise (it stays in git history: `git show 2e36add:README.md`).
 #
 # Each job (method, seed) wrote `jobs/<method>__seed<k>.json`: its test metrics, per-category
 # figures, its meta-testing learning curve, its whole config and its provenance (git commit,
@@ -113,24 +121,17 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 # the paper's number.
 
 # %%
-HEADLINE = reference_results_dir().parent / "ref"  # Table 1 on the frozen features
-headline = load_results(HEADLINE) if (HEADLINE / "jobs").is_dir() else []
-if headline:
-    seeds = sorted({r["seed"] for r in headline})
-    display(Markdown(f"**Table 1 on the frozen features** (`{HEADLINE.relative_to(DATA_DIR.parent)}`, profile "
-                     f"{headline[0]['profile']}, seeds {seeds}):\n\n" + render_table("table1", headline)[0]))
-    for c in claims(headline):
-        print(f"[{c.verdict}] {c.key}: {c.text}")
-
-# %%
-FULL = reference_results_dir()  # data/results/full: every row, from pixels (commit 2e36add)
-committed = load_results(FULL) if (FULL / "jobs").is_dir() else []
+REF = reference_results_dir()  # data/results/ref
+committed = load_results(REF) if (REF / "jobs").is_dir() else []
 table1 = [r for r in committed if r["method"] in paper]
 if table1:
-    markdown, _ = render_table("table1", table1)
-    display(Markdown(markdown))
+    seeds = sorted({r["seed"] for r in table1})
+    display(Markdown(f"**Table 1** (`{REF.relative_to(DATA_DIR.parent)}`, profile {table1[0]['profile']}, "
+                     f"seeds {seeds}):\n\n" + render_table("table1", table1)[0]))
+    for c in claims(table1):
+        print(f"[{c.verdict}] {verdict_line(c)}\n")
 else:
-    print(f"No committed results: {FULL.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
+    print(f"No committed results: {REF.relative_to(DATA_DIR.parent)}/jobs/ does not exist.\n"
           "Until they are, this notebook shows the paper's numbers and a seconds-long rerun below;\n"
           "`make reproduce` (about 4 minutes) gives Table 1 at the quick profile.")
 
@@ -158,8 +159,6 @@ def plot_beside_paper(results, table, title):
 
 if table1:
     plot_beside_paper(table1, "table1", "Table 1: the paper (AI2-THOR) beside ultra_lite (64×64 raster rooms)")
-    for c in claims(committed):
-        print(f"[{c.verdict}] {c.key}: {c.text}")
 
 # %% [markdown]
 # ## A rerun you can afford
@@ -189,8 +188,11 @@ print(f"Random at the quick profile, {m['n_all']} test episodes: Success {m['suc
 # Expect our Random near the paper's 8.21%: the task was calibrated so that a uniform random
 # walker succeeds on about 7 % of the fixed test episodes (`environment.md`, "Calibration"),
 # with about one start in thirteen already seeing its target, as SAVN's random starts allow.
-# Levels differ between AI2-THOR and these rooms; the tables compare the *ordering* and the
-# *gaps* between methods, and a gap counts only where the seeds' 95 % intervals separate.
+# Levels differ between AI2-THOR and these rooms, so compare the *ordering* and the *gaps*
+# between methods, and count a gap only where the seeds' 95 % intervals separate. On the
+# reference run two gaps do (every learning method over Random; the three baselines over ULTRA)
+# and the gaps among A3C, DIAYN and Curiosity do not. Each verdict above states its power: the
+# smallest difference its seeds could have told from noise.
 #
 # ## Figure 3: meta-testing learning curves
 #
@@ -207,8 +209,10 @@ plot_learning_curves(curves)
 #
 # * Table 1 compares pre-training methods by what a new master achieves on their θ with the same
 #   meta-testing budget: Success and SPL, all episodes and L ≥ 5, on fixed test episodes.
-# * The numbers to read are the committed full results (three seeds, mean ± 95% CI); a notebook
-#   reruns only the smoke profile, which checks the plumbing, not the claims.
+# * The numbers to read are the committed reference results (five seeds, mean ± 95% CI); a
+#   notebook reruns only the smoke profile, which checks the plumbing, not the claims.
+# * On them every learning method is far above Random, and ULTRA is below every baseline: the
+#   paper's ordering does not reproduce here, and that is this kit's finding.
 # * The claims tested on our numbers (`experiments.report.claims`): the ordering, the relative SPL
 #   gain over A3C, the larger gap on L ≥ 5, the faster convergence, the K curve.
 #

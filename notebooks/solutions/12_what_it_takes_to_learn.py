@@ -173,24 +173,39 @@ ax.axhline(0.5, color="grey", ls=":")
 ax.set_xlabel("probe training steps (64 frames each)"); ax.set_ylabel("val ROC AUC"); ax.legend(fontsize=7);
 
 # %% [markdown]
-# And from a sparse reward? The pixel-era results (commit 2e36add, `data/results/full` while it is
-# committed) are what agents that learnt their encoder from pixels, by reward alone, reached. The task
-# changed since (the success rule of section 4, the calibrated starts), so read each learner against the
-# Random of its own era:
+# And from a sparse reward? The pixel-era results (`data/results/full` of commit 2e36add, removed
+# from the tree on 2026-12-16 and read here from git history) are what agents that learnt their
+# encoder from pixels, by reward alone, reached. The task changed since (the success rule of
+# section 4, the calibrated starts), so read each learner against the Random of its own era:
 
 # %%
 from ultra_lite.experiments.runner import load_results
 from ultra_lite.experiments.stats import mean_ci
 
-PIXEL_ERA = DATA_DIR / "results" / "full"
-era = load_results(PIXEL_ERA) if (PIXEL_ERA / "jobs").is_dir() else []
+def pixel_era_results(commit="2e36add", keys=("random", "a3c", "ultra")):
+    """The job files of data/results/full at `commit`, from git (none without git or the history)."""
+    import json
+    import subprocess
+
+    git = ["git", "-C", str(DATA_DIR.parent)]
+    try:
+        names = subprocess.run(git + ["ls-tree", "--name-only", commit, "data/results/full/jobs/"],
+                               capture_output=True, text=True, check=True).stdout.split()
+        names = [n for n in names if n.rsplit("/", 1)[-1].split("__seed")[0] in keys]
+        return [json.loads(subprocess.run(git + ["show", f"{commit}:{n}"], capture_output=True, text=True,
+                                          check=True).stdout) for n in names]
+    except (OSError, subprocess.CalledProcessError, json.JSONDecodeError):
+        return []
+
+
+era = pixel_era_results()
 for key in ("random", "a3c", "ultra"):
     vals = [r["metrics"]["success_all"] for r in era if r["method_key"] == key]
     if vals:
         m, h = mean_ci(vals)
         print(f"pixel era, {key:<7} Success {m:5.2f} ± {h:.2f} % ({len(vals)} seeds)")
 if not era:
-    print("data/results/full is no longer committed: `git show 2e36add:data/results/full/summary.md` has it")
+    print("no git history here: `git show 2e36add:data/results/full/summary.md` in a clone has the pixel-era tables")
 
 # %%
 from ultra_lite.experiments.registry import TABLES, get_method

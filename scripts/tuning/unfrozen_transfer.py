@@ -7,6 +7,9 @@ checkpoint selection on validation) is the job's. Compare with the job's own (fr
 with A3C's at the same profile.
 
     python scripts/tuning/unfrozen_transfer.py data/results/long/runs/ultra__seed0 --profile long --seed 0 --out runs/unfrozen_long_seed0
+
+(`data/results/long` is the pixel-era run of commit 2e36add: `git checkout 2e36add -- data/results/long`
+first; on today's results, `data/results/ref/runs/ultra__seed0 --profile ref`)
 """
 
 import argparse

@@ -54,11 +54,12 @@ class Job:
 
 
 def reference_results_dir() -> Path:
-    """The committed reference results the notebooks and README read: ``data/results/full``
-    (``ultra-lite reproduce all --profile full``, copied by ``scripts/commit_results.py``)."""
+    """The committed reference results the notebooks and README read: ``data/results/ref``
+    (``ultra-lite reproduce table1 --profile ref --seeds 5`` and ``reproduce table2 ... --seeds 3``
+    into one directory, copied by ``scripts/commit_results.py``)."""
     from ultra_lite.world.scene import DATA_DIR
 
-    return DATA_DIR / "results" / "full"
+    return DATA_DIR / "results" / "ref"
 
 
 def result_path(out_dir: Path, job: Job) -> Path:

@@ -258,7 +258,7 @@ def table2_costs(results: Sequence[dict], paper: dict | None = None) -> dict:
 def plot_table2_costs(results_dir: str | Path | None = None, results: Sequence[dict] | None = None) -> NotebookFigure:
     """How many points each Table 2 row is below ULTRA, the paper's beside ours (mean and 95%
     interval over paired seeds), drawn from whatever ``results_dir`` (default
-    ``data/results/full``) holds — so it redraws when the results change."""
+    ``data/results/ref``) holds — so it redraws when the results change."""
     from ultra_lite.experiments.runner import load_results, reference_results_dir
     from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows
 

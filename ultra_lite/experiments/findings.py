@@ -1,0 +1,203 @@
+"""What the committed reference run shows, in plain words, for the notebooks that read it.
+
+Notebooks 6–10 open with a paragraph on what the reference results (``data/results/ref``,
+:func:`~ultra_lite.experiments.runner.reference_results_dir`) show about their topic and how sure
+that is. The paragraph is written here, from the result files, so that every number in it is the
+files' and the words follow when the results change::
+
+    from ultra_lite.experiments.findings import reference_findings
+    print(reference_findings("table1"))
+
+Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
+``subpolicies`` (10). "Beyond noise" means what the claim verdicts mean
+(:func:`~ultra_lite.experiments.report.separated_values`): 95% intervals across seeds that do
+not overlap; a paired difference is beyond noise when its 95% interval excludes 0.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ultra_lite.experiments.report import A3C, ULTRA, above_random, by_method, claims, k_groups, separated
+from ultra_lite.experiments.runner import load_results, reference_results_dir
+from ultra_lite.experiments.stats import fmt_ci, mean_ci
+from ultra_lite.experiments.tables import paper_rows
+from ultra_lite.world.scene import DATA_DIR
+
+__all__ = ["TOPICS", "reference_findings", "curriculum_change", "paired_difference"]
+
+ENTROPY_TARGET = 0.8 * math.log(5)
+"""The kit's target for a meta-trained θ: mean sub-policy action entropy at most 0.8·ln 5 nats."""
+JSD_TARGET = 0.1
+"""The kit's target for the mean pairwise Jensen–Shannon divergence between sub-policies."""
+WINDOW = 20
+"""Tasks at the start and the end of meta-training compared by :func:`curriculum_change`."""
+
+
+def _success(results: Sequence[dict], name: str) -> list[float]:
+    return [r["metrics"]["success_all"] for r in by_method(results).get(name, [])]
+
+
+def _row(results: Sequence[dict], name: str) -> str:
+    xs = _success(results, name)
+    return f"{fmt_ci(*mean_ci(xs))} % ({len(xs)} seed{'s' if len(xs) != 1 else ''})" if xs else "not run"
+
+
+def paired_difference(results: Sequence[dict], a: str, b: str, key: str = "success_all") -> tuple[float, float, int]:
+    """Mean and 95% half-width of ``a − b`` on ``key`` over the seeds both ran; and their number."""
+    rows = by_method(results)
+    xa = {r["seed"]: r["metrics"][key] for r in rows.get(a, [])}
+    xb = {r["seed"]: r["metrics"][key] for r in rows.get(b, [])}
+    common = sorted(set(xa) & set(xb))
+    m, h = mean_ci([xa[s] - xb[s] for s in common])
+    return m, h, len(common)
+
+
+def _meta_logs(root: Path, method_key: str = "ultra") -> list[list[dict]]:
+    logs = []
+    for path in sorted((root / "runs").glob(f"{method_key}__seed*/pretrain/meta_train.jsonl")):
+        recs = []
+        for line in path.read_text().splitlines():
+            try:
+                recs.append(json.loads(line))
+            except json.JSONDecodeError:  # a torn last line (an interrupted run): dropped, as on resume
+                continue
+        if recs:
+            logs.append(recs)
+    return logs
+
+
+def curriculum_change(log: Sequence[dict], key: str, window: int = WINDOW) -> float:
+    """Mean of ``key`` over the last ``window`` tasks minus its mean over the first ``window``."""
+    xs = [float(r[key]) for r in log if key in r]
+    if len(xs) < 2 * window:
+        return float("nan")
+    return float(np.mean(xs[-window:]) - np.mean(xs[:window]))
+
+
+def _change_text(changes: Sequence[float], unit: str) -> str:
+    m, h = mean_ci(changes)
+    if math.isnan(h):
+        return f"{m:+.2f} {unit} (one seed: no interval)"
+    sure = "beyond noise" if abs(m) > h else "within noise"
+    return f"{m:+.2f} ± {h:.2f} {unit} ({sure})"
+
+
+def _header(results: Sequence[dict], root: Path) -> str:
+    profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
+    try:
+        root = root.resolve().relative_to(DATA_DIR.parent.resolve())  # data/results/... in the repository
+    except ValueError:
+        pass
+    return (f"*Read from `{root}` ({len(results)} jobs, profile {profiles}; mean ± 95% interval across seeds; "
+            f"Success in percent on the fixed test episodes).*")
+
+
+def _algorithm1(results: Sequence[dict], root: Path) -> str:
+    logs = _meta_logs(root)
+    if not logs:
+        return "The reference results hold no ULTRA meta-training log."
+    tasks = sorted({len(log) for log in logs})
+    dist = [curriculum_change(log, "generator/distance") for log in logs]
+    r = [curriculum_change(log, "learner/success_rate") for log in logs]
+    ent = [float(log[-1]["theta/mean_entropy"]) for log in logs if "theta/mean_entropy" in log[-1]]
+    jsd = [float(log[-1]["theta/pairwise_jsd"]) for log in logs if "theta/pairwise_jsd" in log[-1]]
+    text = (f"Each of the {len(logs)} reference ULTRA jobs ran {' or '.join(map(str, tasks))} tasks of Algorithm 1. "
+            f"From the first {WINDOW} tasks to the last {WINDOW}, the generator's proposed distance changed by "
+            f"{_change_text(dist, 'actions')} and the learner's success rate r by "
+            f"{_change_text([100 * x for x in r], 'points')}. ")
+    (md, hd), (mr, hr) = mean_ci(dist), mean_ci(r)
+    if all(abs(x) <= 0.5 for x in dist if not math.isnan(x)):
+        text += "So the curriculum did not grow: the generator kept proposing tasks about as long as at the start. "
+    elif md > hd and mr < -hr:
+        text += ("The tasks grew longer while the learner succeeded less often: the generator moved ahead of the "
+                 "learner rather than with it, the opposite of a curriculum the learner keeps up with. ")
+    elif md > hd:
+        text += "The tasks grew longer while the learner kept up: a curriculum, as Section 3.3 intends. "
+    if ent and jsd:
+        text += (f"At the last task, the sub-policies' mean action entropy was {fmt_ci(*mean_ci(ent))} nats "
+                 f"(target ≤ {ENTROPY_TARGET:.2f}) and their mean pairwise Jensen–Shannon divergence "
+                 f"{fmt_ci(*mean_ci(jsd), digits=3)} (target ≥ {JSD_TARGET}); notebook 12 shows that an untrained "
+                 "θ already meets both, so they say little about what θ learned.")
+    return text
+
+
+def _transfer(results: Sequence[dict], root: Path) -> str:
+    if ULTRA not in by_method(results):
+        return "The reference results hold no ULTRA row."
+    per_seed = ", ".join(f"{x:.1f}" for x in _success(results, ULTRA))
+    text = (f"Meta-testing trains a new master over the frozen θ. On the reference run ULTRA reaches {_row(results, ULTRA)} "
+            f"(seeds: {per_seed}), A3C trained whole from scratch {_row(results, A3C)}, Random "
+            f"{_row(results, 'Random')}. ")
+    ok, why = separated(results, ULTRA, A3C, "success_all")
+    if A3C in by_method(results):
+        m_u, m_a = np.mean(_success(results, ULTRA)), np.mean(_success(results, A3C))
+        word = "below" if m_u < m_a else "above"
+        text += (f"ULTRA is {word} A3C {'beyond noise' if ok else f'within noise ({why})'}. ")
+    text += ("The seeds disagree widely, so one seed's θ (the one this notebook loads) says little about another's.")
+    return text
+
+
+def _table1(results: Sequence[dict], root: Path) -> str:
+    names = [n for n in paper_rows("table1") if n in by_method(results)]
+    rows = "; ".join(f"{n} {_row(results, n)}" for n in names)
+    verdicts = ", ".join(f"{c.key}: {c.verdict}" for c in claims(results))
+    return (f"Table 1 on the reference run: {rows}. Against Random, {above_random(results)} "
+            f"The paper's claims: {verdicts} (the verdicts, with each one's power, are printed below).")
+
+
+def _table2(results: Sequence[dict], root: Path) -> str:
+    groups = by_method(results)
+    ablations = [n for n in paper_rows("table2") if n in groups and n not in (ULTRA, A3C)]
+    if not ablations or ULTRA not in groups:
+        return "Table 2's ablation rows are not in the reference results."
+    parts, above, below = [], [], []
+    for n in ablations:
+        m, h, k = paired_difference(results, ULTRA, n)
+        parts.append(f"{n} {_row(results, n)}: ULTRA − it = {fmt_ci(m, h)} points over {k} paired seeds")
+        if not math.isnan(h) and abs(m) > h:
+            (above if m > 0 else below).append(n)
+    text = "Table 2 on the reference run: " + "; ".join(parts) + ". "
+    text += (f"ULTRA is above {len(above)} and below {len(below)} of its {len(ablations)} ablation rows beyond noise "
+             f"(paired seeds, 95% interval of the difference excluding 0)")
+    text += f"; below: {', '.join(below)}." if below else "."
+    if len(below) == len(ablations):
+        text += " Every removal *helps* here: the opposite of the paper's Table 2."
+    return text
+
+
+def _subpolicies(results: Sequence[dict], root: Path) -> str:
+    per_k = k_groups(results)
+    if len(per_k) >= 3:
+        text = ("The K sweep on the reference run (Success by K): "
+                + "; ".join(f"K = {k}: {fmt_ci(*mean_ci([m['success_all'] for m in v]))} ({len(v)} seeds)"
+                            for k, v in sorted(per_k.items())) + ". ")
+        c = {c.key: c for c in claims(results)}["k_curve"]
+        text += f"Figure 5's claim: {c.verdict}. "
+    else:
+        text = "The K sweep has not been run on the reference results' frozen features, so Figure 5 cannot be read here. "
+    text += ("Figure 4 below runs seed 0's committed θ: whether its sub-policies are skills a master can compose "
+             "is measured there, by a consistency weighted by how far each one moves.")
+    return text
+
+
+TOPICS: dict[str, Callable[[Sequence[dict], Path], str]] = {
+    "algorithm1": _algorithm1, "transfer": _transfer, "table1": _table1, "table2": _table2,
+    "subpolicies": _subpolicies,
+}
+
+
+def reference_findings(topic: str, results_dir: Path | str | None = None) -> str:
+    """A short markdown paragraph: what the reference results show about ``topic`` (module docstring)."""
+    if topic not in TOPICS:
+        raise ValueError(f"topic {topic!r} is not known; valid topics: {', '.join(TOPICS)}")
+    root = Path(results_dir) if results_dir is not None else reference_results_dir()
+    results = load_results(root) if (root / "jobs").is_dir() else []
+    if not results:
+        return f"*No committed results in `{root}`: run `ultra-lite reproduce all --profile ref` to make them.*"
+    return _header(results, root) + "\n\n" + TOPICS[topic](results, root)
