@@ -207,7 +207,7 @@ def test_show_refuses_before_starting_a_server(monkeypatch, busy_port):
 def _view_parser():
     import argparse
 
-    from ultra_lite.viz.commands import register
+    from ultra_lite.cli.viz import register
 
     p = argparse.ArgumentParser(prog="ultra-lite")
     register(p.add_subparsers(dest="command"))

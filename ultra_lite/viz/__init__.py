@@ -7,7 +7,7 @@
 * :mod:`ultra_lite.viz.run_figures`: ``make_figures(run_dir, out_dir)``, every figure a real run
   directory's records (``ultra_lite.records``) allow: ``ultra-lite figures`` and the README pictures.
 * :mod:`ultra_lite.viz.viewer`: ``show(scene, records, tasks) -> ViewerHandle``.
-* :mod:`ultra_lite.viz.commands`: the ``view`` and ``figures`` sub-commands.
+* The ``view`` and ``figures`` sub-commands are :mod:`ultra_lite.cli.viz`.
 
 The viewer module imports viser; it is loaded lazily (``ultra_lite.viz.show``) so figures do not
 pay for it.

@@ -1,4 +1,4 @@
-"""CLI: ``ultra-lite pretrain-encoder`` (rebuild the frozen encoder; :mod:`.pretrain`)."""
+"""CLI: ``ultra-lite pretrain-encoder`` (rebuild the frozen encoder; :mod:`ultra_lite.perception.pretrain`)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def _whole(name: str, lo: int):
 
 
 def register(sub) -> None:
-    from .pretrain import DEFAULT_OUT, PretrainConfig
+    from ultra_lite.perception.pretrain import DEFAULT_OUT, PretrainConfig
 
     d = PretrainConfig()
     p = sub.add_parser(
@@ -44,8 +44,8 @@ def register(sub) -> None:
 
 
 def _pretrain(args) -> int:
-    from ..provenance import setup_torch
-    from .pretrain import PretrainConfig, PretrainError, pretrain_encoder
+    from ultra_lite.provenance import setup_torch
+    from ultra_lite.perception.pretrain import PretrainConfig, PretrainError, pretrain_encoder
 
     setup_torch(1)
     try:

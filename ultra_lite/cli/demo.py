@@ -1,4 +1,4 @@
-"""CLI: ``ultra-lite demo``. (``ultra-lite bench`` lives in ``algos.commands``: it times the learner too.)"""
+"""CLI: ``ultra-lite demo``. (``ultra-lite bench`` lives in ``cli/bench.py``: it times the learner too.)"""
 
 from __future__ import annotations
 

@@ -40,8 +40,8 @@ def cmd_view(args) -> int:
     from ultra_lite.records import read_tasks
     from ultra_lite.world.scene import SceneError
 
-    from .figures import as_scene
-    from .viewer import ViewerError, check_address, show
+    from ultra_lite.viz.figures import as_scene
+    from ultra_lite.viz.viewer import ViewerError, check_address, show
 
     try:  # before anything is loaded: a bad --host or --port fails at once, not after a hang
         check_address(args.host, args.port)
@@ -56,8 +56,8 @@ def cmd_view(args) -> int:
     if eps is not None and not eps.is_file():
         print(f"view: --episodes {eps}: no such file", file=sys.stderr)
         return 2
-    from .figures import as_tasks, load_records
-    from .run_figures import main_job
+    from ultra_lite.viz.figures import as_tasks, load_records
+    from ultra_lite.viz.run_figures import main_job
 
     job = main_job(run) if run is not None else None
     data = {"tasks": as_tasks(read_tasks(job)) if job is not None else [],
@@ -102,7 +102,7 @@ def cmd_figures(args) -> int:
     if not run.is_dir():
         print(f"figures: --run {run}: not a directory", file=sys.stderr)
         return 2
-    from .run_figures import make_figures
+    from ultra_lite.viz.run_figures import make_figures
 
     written = make_figures(run, Path(args.out), max_scenes=args.max_scenes, val_episodes=args.val_episodes)
     if not written:

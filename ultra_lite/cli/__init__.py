@@ -1,7 +1,10 @@
 """The ``ultra-lite`` command line.
 
-Each layer contributes its sub-commands through a ``register(subparsers)`` function in its
-``commands`` module, so that the CLI stays one thin file.
+One module of this package per command group adds its sub-commands through a
+``register(subparsers)`` function: :mod:`.demo` (``demo``), :mod:`.bench` (``bench``),
+:mod:`.experiments` (``train``, ``transfer``, ``evaluate``, ``reproduce``, ``report``), :mod:`.viz`
+(``view``, ``figures``) and :mod:`.perception` (``pretrain-encoder``). The CLI is the top layer:
+it may import every other, and nothing of the library imports it (``docs/design.md``).
 
 What every command shares is here:
 
@@ -23,11 +26,11 @@ import sys
 from pathlib import Path
 
 COMMAND_MODULES = (
-    "ultra_lite.envs.commands",  # demo
-    "ultra_lite.algos.commands",  # bench
-    "ultra_lite.experiments.commands",  # train, transfer, evaluate, reproduce, report
-    "ultra_lite.viz.commands",  # view, figures
-    "ultra_lite.perception.commands",  # pretrain-encoder
+    "ultra_lite.cli.demo",  # demo
+    "ultra_lite.cli.bench",  # bench
+    "ultra_lite.cli.experiments",  # train, transfer, evaluate, reproduce, report
+    "ultra_lite.cli.viz",  # view, figures
+    "ultra_lite.cli.perception",  # pretrain-encoder
 )
 
 SEED_MAX = 2**32 - 1
@@ -81,13 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as e:
-            if e.name != name:
-                raise
-            continue
-        module.register(sub)
+        importlib.import_module(name).register(sub)
     for sp in _subparsers(p):
         for action in sp._actions:
             plain = (int,) if action.dest == "seed" else (None, str, Path)
@@ -137,7 +134,3 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(error_line(e) + " (--debug shows the traceback)", file=sys.stderr)
         return 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

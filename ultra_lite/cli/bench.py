@@ -1,6 +1,6 @@
 """CLI: ``ultra-lite bench env|train|all`` (the simulator, ``envs.bench``, and the learner,
 ``algos.bench``). ``train``, ``transfer`` and ``evaluate`` act on a job of the sweep and are
-``experiments/commands.py``'s.
+``cli/experiments.py``'s.
 """
 
 from __future__ import annotations
