@@ -44,8 +44,8 @@ def register(sub) -> None:
 
 
 def _pretrain(args) -> int:
-    from ultra_lite.provenance import setup_torch
     from ultra_lite.perception.pretrain import PretrainConfig, PretrainError, pretrain_encoder
+    from ultra_lite.provenance import setup_torch
 
     setup_torch(1)
     try:

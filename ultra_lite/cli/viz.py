@@ -38,10 +38,9 @@ def port_number(text: str) -> int:
 
 def cmd_view(args) -> int:
     from ultra_lite.records import read_tasks
-    from ultra_lite.world.scene import SceneError
-
     from ultra_lite.viz.figures import as_scene
     from ultra_lite.viz.viewer import ViewerError, check_address, show
+    from ultra_lite.world.scene import SceneError
 
     try:  # before anything is loaded: a bad --host or --port fails at once, not after a hang
         check_address(args.host, args.port)
