@@ -375,7 +375,7 @@ import torch  # noqa: E402 - the Exercises section stands alone
 
 from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam  # noqa: E402, F401
 from ultra_lite.algos.reptile import reptile_step  # noqa: E402, F401
-from ultra_lite.algos.toy import ToyTask  # noqa: E402
+from ultra_lite.envs.toy import ToyTask  # noqa: E402
 from ultra_lite.exercises.nb06 import toy_state  # noqa: E402
 
 toy = toy_state(seed=0)

@@ -41,7 +41,7 @@ import torch
 import ultra_lite  # noqa: F401
 from ultra_lite.algos.transfer import evaluate, load_committed_theta, train_master
 from ultra_lite.algos.ultra import make_learner, meta_train
-from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.experiments.methods import job_configs
@@ -271,7 +271,7 @@ check_select_best(select_best)
 import torch  # noqa: E402 - the Exercises section stands alone
 
 from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam  # noqa: E402, F401
-from ultra_lite.algos.toy import ToyTask  # noqa: E402, F401
+from ultra_lite.envs.toy import ToyTask  # noqa: E402, F401
 from ultra_lite.exercises.nb06 import toy_state  # noqa: E402, F401
 
 

@@ -41,7 +41,7 @@ from IPython.display import Markdown, display
 
 import ultra_lite  # noqa: F401
 from ultra_lite.algos.ultra import make_learner, meta_train
-from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.findings import reference_findings
@@ -265,7 +265,7 @@ check_consistency(consistency)
 import torch  # noqa: E402, F401 - the Exercises section stands alone
 
 from ultra_lite.agents.core import MOVE_ACTIONS  # noqa: E402, F401
-from ultra_lite.envs.runtime import SceneTable  # noqa: E402, F401
+from ultra_lite.envs.scene_cache import SceneTable  # noqa: E402, F401
 from ultra_lite.viz.rollouts import central_start  # noqa: E402, F401
 
 

@@ -18,7 +18,7 @@ from ultra_lite.agents.core import (
     prev_action_onehot,
 )
 from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, collect_rollout
-from ultra_lite.algos.toy import ToyCorridorEnv
+from ultra_lite.envs.toy import ToyCorridorEnv
 from ultra_lite.provenance import setup_torch
 
 setup_torch()  # one thread, flushed denormals: the speeds the tests' budgets assume
@@ -317,7 +317,7 @@ def test_initial_policy_depends_on_the_goal_as_much_as_on_the_view(cls):
     across the 18 goals (one view) about as much as across 18 views (one goal): the goal path
     is normalised to the observation stream's scale and gates it. Before 2026-12-16 the ratio
     was about 0.13."""
-    from ultra_lite.envs.runtime import word_vectors
+    from ultra_lite.envs.scene_cache import word_vectors
 
     vectors = torch.as_tensor(word_vectors()[0])
     n, g = len(vectors), torch.Generator().manual_seed(0)

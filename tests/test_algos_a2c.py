@@ -16,7 +16,7 @@ from ultra_lite.algos.a2c import (
     option_rewards,
     route_to_subpolicies,
 )
-from ultra_lite.algos.toy import ToyCorridorEnv, ToyTask
+from ultra_lite.envs.toy import ToyCorridorEnv, ToyTask
 from ultra_lite.provenance import setup_torch
 
 setup_torch()  # one thread, flushed denormals: the speeds the tests' budgets assume

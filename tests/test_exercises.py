@@ -157,7 +157,7 @@ def _delegating(source: str, namespace: dict | None = None):
 DELEGATIONS = {
     "spl_percent": ("from ultra_lite.envs.metrics import summarize\n"
                     "def spl_percent(records):\n    return summarize(records)['spl_all']\n", "summarize"),
-    "eq3_reward": ("from ultra_lite.algos.generator import generator_reward\n"
+    "eq3_reward": ("from ultra_lite.algos.task_generator import generator_reward\n"
                    "def eq3_reward(r, n, kl, k, lam, eta):\n    return generator_reward(r, n, kl, k, lam, eta).total\n",
                    "generator_reward"),
     "route": ("from ultra_lite.algos.a2c import route_to_subpolicies as rts\n"

@@ -127,7 +127,7 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
 
 def test_observation_mode_and_encoder_errors(tmp_path, monkeypatch):
     from ultra_lite.envs.batched import BatchedObjectGoalEnv
-    from ultra_lite.envs.runtime import SceneTable
+    from ultra_lite.envs.scene_cache import SceneTable
     from ultra_lite.perception.encoder import EncoderError
 
     for bad in ("pixels", "RGB", None, 3):
@@ -156,7 +156,7 @@ def test_default_encoder_is_the_committed_one_without_the_variable(monkeypatch):
 
 
 def test_table_features_agree_in_every_mode():
-    from ultra_lite.envs.runtime import SceneTable
+    from ultra_lite.envs.scene_cache import SceneTable
 
     g = np.array([0, 5, 77, 5])
     feats = SceneTable([SCENE], observation="features").features(g)

@@ -10,7 +10,7 @@ from ultra_lite.perception.encoder import FEATURE_DIM, EncoderError, read_encode
 from ultra_lite.render.camera import Camera
 from ultra_lite.render.labels import class_success
 from ultra_lite.world import CATEGORIES, PoseGraph, load_scene, scene_ids
-from ultra_lite.world.generator import scene_seed
+from ultra_lite.world.scene_generator import scene_seed
 from ultra_lite.world.splits import SPLIT_NAMES, split_scenes
 
 TINY = dict(scenes=4, frames=96, epochs=2, batch=16, val_poses_per_scene=12, holdout_frames=32)

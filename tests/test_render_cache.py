@@ -107,7 +107,7 @@ def test_get_one_matches_get():
 
 def test_rgb_table_renders_a_scene_in_one_batch_on_first_use(monkeypatch):
     """In "rgb" mode a scene's first look-up renders all its poses in batches, never a pose alone."""
-    from ultra_lite.envs.runtime import SceneTable, get_runtime
+    from ultra_lite.envs.scene_cache import SceneTable, get_runtime
 
     get_runtime.cache_clear()
     table = SceneTable(["bathroom_00"], observation="rgb")

@@ -253,7 +253,7 @@ def test_an_id_field_with_a_path_is_refused():
 
 
 def test_committed_and_generated_scenes_all_validate():
-    from ultra_lite.world import generator as gen
+    from ultra_lite.world import scene_generator as gen
     from ultra_lite.world.scene import scene_ids
 
     committed = scene_ids(SCENES_DIR)

@@ -18,7 +18,7 @@ from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
 from ultra_lite.algos.a2c import A2CConfig, Episodes, Runner, a2c_loss, collect_rollout
 from ultra_lite.algos.transfer import evaluate
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
-from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.provenance import setup_torch
 
 ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

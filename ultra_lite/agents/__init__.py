@@ -2,10 +2,17 @@
 shared hierarchical policy (master φ + sub-policies θ), a flat LSTM actor-critic, and the task
 generator's policy μ."""
 
-from ultra_lite.agents.core import FEATURE_DIM, PERCEPTIONS, ConvEncoder, FrozenFeatures, images_to_tensor
+from ultra_lite.agents.core import (
+    FEATURE_DIM,
+    PERCEPTIONS,
+    ConvEncoder,
+    FrozenFeatures,
+    PolicyOutput,
+    images_to_tensor,
+)
 from ultra_lite.agents.flat import FlatLSTMPolicy
-from ultra_lite.agents.generator import STOP, GeneratorPolicy
-from ultra_lite.agents.hierarchical import HierarchicalPolicy, MasterPolicy, PolicyOutput, SubPolicies
+from ultra_lite.agents.hierarchical import HierarchicalPolicy, MasterPolicy, SubPolicies
+from ultra_lite.agents.task_generator import STOP, GeneratorPolicy
 
 __all__ = [
     "STOP",

@@ -1,6 +1,6 @@
 """Building blocks shared by every network: the two perceptions (frozen pretrained features, or
 the convolutional encoder learned from pixels), seeded initialisation, observation conversion
-and a few distribution helpers.
+a few distribution helpers, and :class:`PolicyOutput`, what every policy returns for one step.
 
 Perception (``perception=`` of every network)
 ---------------------------------------------
@@ -33,6 +33,7 @@ tensor                   shape, dtype                 meaning
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -41,6 +42,37 @@ from torch.nn import functional as F
 
 from ultra_lite.perception.encoder import FEATURE_DIM
 from ultra_lite.world.lattice import NUM_ACTIONS, Action
+
+
+@dataclass
+class PolicyOutput:
+    """What a policy returns for one primitive step of B envs (every field ``(B,)``).
+
+    The per-step terms (``logp_step``, ``entropy_step``) are trained with the per-step advantage;
+    the option terms (zero where ``decision`` is False) with the option-level advantage.
+    """
+
+    action: torch.Tensor
+    """int64: the primitive action sent to the env (0..5, ``Action``)."""
+    value: torch.Tensor
+    """V(s_t, g), the critic."""
+    logp_step: torch.Tensor
+    """log-probability of the per-step choices: Done head + sub-policy move (flat: the action)."""
+    entropy_step: torch.Tensor
+    logp_option: torch.Tensor
+    """log π_φ(o_t | s_t, g) where a new option was chosen, else 0."""
+    entropy_option: torch.Tensor
+    option: torch.Tensor
+    """int64: the sub-policy in control at this step (-1 for a flat policy)."""
+    decision: torch.Tensor
+    """bool: the master chose ``option`` at this step."""
+    sub_acted: torch.Tensor
+    """bool: a sub-policy chose the primitive action (False when the master issued Done)."""
+    logp_sub: torch.Tensor
+    """log π_θ_o(a_t | s_t) where ``sub_acted``, else 0."""
+    done_kl: torch.Tensor | None = None
+    """KL(π(Done | s_t) ‖ Bernoulli(done_prior)) of this step's Done probability against the
+    policy's prior (``algos.a2c``'s ``done_kl_coef`` penalises it); None: not available."""
 
 MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.LookUp, Action.LookDown)
 """The five movement actions (everything but Done), in ``Action`` order: index i is ``Action(i)``."""

@@ -14,7 +14,7 @@ probabilities). The policy is one softmax over the six actions, Done included; i
 entropy term is the entropy of the five moves given no Done (``agents.core.move_entropy``), so
 that the entropy bonus does not pull P(Done) towards 1/6 (``algos.a2c``, "Entropy").
 
-``act`` has the same interface and :class:`~ultra_lite.agents.hierarchical.PolicyOutput` as the
+``act`` has the same interface and :class:`~ultra_lite.agents.core.PolicyOutput` as the
 hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted = False``.
 """
 
@@ -31,6 +31,7 @@ from ultra_lite.agents.core import (
     DONE,
     GoalEmbedding,
     ObsProjection,
+    PolicyOutput,
     bernoulli_kl,
     categorical_logp_entropy,
     default_init_,
@@ -39,7 +40,7 @@ from ultra_lite.agents.core import (
     obs_array,
     prev_action_onehot,
 )
-from ultra_lite.agents.hierarchical import MASTER_OBS_EMBED, GoalCache, PolicyOutput, encode_goal
+from ultra_lite.agents.hierarchical import MASTER_OBS_EMBED, GoalCache, encode_goal
 from ultra_lite.world.lattice import NUM_ACTIONS
 
 __all__ = ["FlatLSTMPolicy", "FlatState", "FlatStep", "GoalEmbedding"]

@@ -59,7 +59,7 @@ Shapes (B envs)
 ``obs["goal_vector"]``     (B, D) float32          word-vector goal (``goal="vector"``)
 ``first``                  (B,) bool               this obs starts an episode (resets φ's LSTM)
 ``SubPolicies(x)``         (B, K, 5) logits        every sub-policy's move logits (θ_1..θ_K)
-``PolicyOutput.*``         (B,)                    see :class:`PolicyOutput`
+``PolicyOutput.*``         (B,)                    see :class:`~ultra_lite.agents.core.PolicyOutput`
 =========================  =====================  ==============================================
 """
 
@@ -79,6 +79,7 @@ from ultra_lite.agents.core import (
     NUM_MOVES,
     GoalEmbedding,
     ObsProjection,
+    PolicyOutput,
     bernoulli_kl,
     bernoulli_logp_entropy,
     categorical_logp_entropy,
@@ -88,38 +89,6 @@ from ultra_lite.agents.core import (
     prev_action_onehot,
 )
 from ultra_lite.world.lattice import NUM_ACTIONS
-
-
-@dataclass
-class PolicyOutput:
-    """What a policy returns for one primitive step of B envs (every field ``(B,)``).
-
-    The per-step terms (``logp_step``, ``entropy_step``) are trained with the per-step advantage;
-    the option terms (zero where ``decision`` is False) with the option-level advantage.
-    """
-
-    action: torch.Tensor
-    """int64: the primitive action sent to the env (0..5, ``Action``)."""
-    value: torch.Tensor
-    """V(s_t, g), the critic."""
-    logp_step: torch.Tensor
-    """log-probability of the per-step choices: Done head + sub-policy move (flat: the action)."""
-    entropy_step: torch.Tensor
-    logp_option: torch.Tensor
-    """log π_φ(o_t | s_t, g) where a new option was chosen, else 0."""
-    entropy_option: torch.Tensor
-    option: torch.Tensor
-    """int64: the sub-policy in control at this step (-1 for a flat policy)."""
-    decision: torch.Tensor
-    """bool: the master chose ``option`` at this step."""
-    sub_acted: torch.Tensor
-    """bool: a sub-policy chose the primitive action (False when the master issued Done)."""
-    logp_sub: torch.Tensor
-    """log π_θ_o(a_t | s_t) where ``sub_acted``, else 0."""
-    done_kl: torch.Tensor | None = None
-    """KL(π(Done | s_t) ‖ Bernoulli(done_prior)) of this step's Done probability against the
-    policy's prior (``algos.a2c``'s ``done_kl_coef`` penalises it); None: not available."""
-
 
 MASTER_OBS_EMBED = 64
 """Width of the master's projection of the frozen features (``MasterPolicy(obs_embed=...)``)."""

@@ -179,7 +179,7 @@ def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Gen
     A policy with ``act_step`` / ``step_terms`` (the kit's two) keeps only each step's logits with
     graph; the log-probabilities, entropies and KLs of all T steps are then evaluated in one
     batched pass (the same numbers, far fewer small ops on the learner's critical path). Any other
-    policy's ``act`` returns an ``agents.hierarchical.PolicyOutput`` per step, and those are stacked."""
+    policy's ``act`` returns an ``agents.core.PolicyOutput`` per step, and those are stacked."""
     runner.state = runner.state.detach()  # truncated BPTT: gradients stop at the rollout start
     env = runner.env
     batched = hasattr(policy, "act_step")

@@ -51,7 +51,7 @@ from ultra_lite.algos.a2c import (
     collect_rollout,
     make_adam,
 )
-from ultra_lite.algos.generator import (
+from ultra_lite.algos.task_generator import (
     PolicyHistory,
     diversity_kl,
     generator_rollout,

@@ -72,7 +72,7 @@ def bench_scenes() -> list[str]:
 
 def _setup(num_envs: int, seed: int, mode: str, perception: str = "features"):
     from ultra_lite.envs.batched import BatchedObjectGoalEnv
-    from ultra_lite.envs.runtime import word_vectors
+    from ultra_lite.envs.scene_cache import word_vectors
 
     setup_torch(1)
     env = BatchedObjectGoalEnv(bench_scenes(), num_envs, seed=seed, observation=observation_mode(perception))

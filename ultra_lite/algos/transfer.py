@@ -42,7 +42,7 @@ from ultra_lite.agents.core import observation_mode
 from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
-from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, ObjectGoalEpisode, load_episodes
 from ultra_lite.provenance import atomic_write_json, setup_torch
 from ultra_lite.runs import (

@@ -80,14 +80,14 @@ from tqdm.auto import tqdm
 from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy
 from ultra_lite.agents.core import observation_mode
 from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam
-from ultra_lite.algos.generator import (
+from ultra_lite.algos.reptile import inner_optimizer, relative_change, reptile_step, subpolicy_diagnostics
+from ultra_lite.algos.task_generator import (
     PolicyHistory,
     diversity_kl,
     generator_rollout,
     generator_update,
     scene_views,
 )
-from ultra_lite.algos.reptile import inner_optimizer, relative_change, reptile_step, subpolicy_diagnostics
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.tasks import ImageGoalTask
 from ultra_lite.provenance import setup_torch

@@ -1,4 +1,5 @@
-"""Gymnasium envs (image goal, object goal), the batched env, tasks, metrics and the success table."""
+"""Gymnasium envs (image goal, object goal), the batched env, tasks, metrics, the success table, the
+per-scene cache (``scene_cache``) and a toy corridor env for quick cells and tests (``toy``)."""
 
 from ultra_lite.envs.tasks import (
     EVAL_MAX_STEPS,

@@ -40,7 +40,7 @@ from ultra_lite.envs.core import (
     ObjectGoalSpec,
     episode_start_from_fixed,
 )
-from ultra_lite.envs.runtime import SceneTable
+from ultra_lite.envs.scene_cache import SceneTable
 from ultra_lite.envs.tasks import TRAIN_MAX_STEPS, ImageGoalTask, ObjectGoalEpisode
 from ultra_lite.world.splits import split_scenes
 

@@ -110,7 +110,7 @@ def _fresh_process(script: str, *args) -> dict:
 
 def bench_first_use(scene_id: str) -> dict:
     """A scene's features from nothing (no process or disk copy): seconds, render and encoder."""
-    from ultra_lite.envs.runtime import get_runtime
+    from ultra_lite.envs.scene_cache import get_runtime
     from ultra_lite.perception.features import clear_memory_cache, scene_features
 
     rt = get_runtime(scene_id, 64, 64)
@@ -154,7 +154,7 @@ def bench_env(scene_id: str | None = None, quick: bool = False, gym_scenes=None)
     ``gym_scenes`` are the scenes of the gym.make comparison (default: the train split; a quick
     run uses ``[scene_id]``)."""
     from ultra_lite.envs.batched import BatchedObjectGoalEnv
-    from ultra_lite.envs.runtime import get_runtime
+    from ultra_lite.envs.scene_cache import get_runtime
     from ultra_lite.render.bench import bench_render
     from ultra_lite.world.graph import pose_graph
     from ultra_lite.world.physics import World

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ultra_lite.envs.metrics import path_length_from_actions
-from ultra_lite.envs.runtime import SceneTable, word_vectors
+from ultra_lite.envs.scene_cache import SceneTable, word_vectors
 from ultra_lite.envs.success import distance_to_success, success_mask
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, ImageGoalTask, ObjectGoalEpisode
 from ultra_lite.world.lattice import NUM_ACTIONS, Action, LatticePose, PoseError, from_lattice, to_lattice

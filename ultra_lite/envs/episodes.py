@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ultra_lite.envs.core import ObjectGoalSpec
-from ultra_lite.envs.runtime import SceneTable
+from ultra_lite.envs.scene_cache import SceneTable
 from ultra_lite.envs.tasks import EPISODES_DIR, ObjectGoalEpisode, load_episodes, save_episodes
 from ultra_lite.world.lattice import LatticePose, from_lattice
 from ultra_lite.world.scene import CATEGORIES

@@ -46,7 +46,7 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
 from ultra_lite.envs.core import EpisodeStart, ImageGoalSpec, NavCore, ObjectGoalSpec
-from ultra_lite.envs.runtime import SceneTable
+from ultra_lite.envs.scene_cache import SceneTable
 from ultra_lite.envs.tasks import ImageGoalTask
 from ultra_lite.perception.features import FEATURE_MAX
 from ultra_lite.render.topdown import draw_topdown

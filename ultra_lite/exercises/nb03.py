@@ -12,8 +12,8 @@ from ultra_lite.exercises.solutions import nb03 as solution
 
 
 def check_eq3_reward(eq3_reward) -> CheckResult:
-    """A grid of (r, n, kl, k, λ, η), against ``algos.generator.generator_reward``."""
-    from ultra_lite.algos.generator import generator_reward
+    """A grid of (r, n, kl, k, λ, η), against ``algos.task_generator.generator_reward``."""
+    from ultra_lite.algos.task_generator import generator_reward
 
     g = Grader("check_eq3_reward", eq3_reward, forbid=(generator_reward, solution.eq3_reward))
     with g:
@@ -28,7 +28,7 @@ def check_eq3_reward(eq3_reward) -> CheckResult:
 def check_diversity_term(diversity_term) -> CheckResult:
     """Random logits, identical policies, an empty Π, and an asymmetric pair (KL's direction)."""
     from ultra_lite.agents.core import categorical_kl
-    from ultra_lite.algos.generator import diversity_kl
+    from ultra_lite.algos.task_generator import diversity_kl
 
     gen = torch.Generator().manual_seed(0)
     cur = torch.randn(7, 6, generator=gen)
@@ -90,7 +90,7 @@ def _grads(loss, leaves):
 def check_generator_loss(generator_loss) -> CheckResult:
     """Made-up walks (with and without a capped last state), then a real walk against the gradients
     ``generator_update`` sends to π_μ^G."""
-    from ultra_lite.algos.generator import generator_update
+    from ultra_lite.algos.task_generator import generator_update
 
     g = Grader("check_generator_loss", generator_loss, forbid=(generator_update, solution.generator_loss))
     with g:
@@ -125,8 +125,13 @@ def check_generator_loss(generator_loss) -> CheckResult:
 def _real_walk_case(g: Grader, generator_loss) -> None:
     """The gradients of the student's loss on a real walk, against generator_update's."""
     from ultra_lite.agents import GeneratorPolicy
-    from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
-    from ultra_lite.envs.runtime import get_runtime
+    from ultra_lite.algos.task_generator import (
+        PolicyHistory,
+        diversity_kl,
+        generator_rollout,
+        generator_update,
+    )
+    from ultra_lite.envs.scene_cache import get_runtime
 
     runtime = get_runtime("living_room_00")
     k, lam, eta, r = 1.0, 0.02, 0.05, 0.25
@@ -168,8 +173,13 @@ def simulate_curriculum(reach_at, updates: int = EXPERIMENT_TASKS, seed: int = 0
     import numpy as np
 
     from ultra_lite.agents import GeneratorPolicy
-    from ultra_lite.algos.generator import PolicyHistory, diversity_kl, generator_rollout, generator_update
-    from ultra_lite.envs.runtime import get_runtime
+    from ultra_lite.algos.task_generator import (
+        PolicyHistory,
+        diversity_kl,
+        generator_rollout,
+        generator_update,
+    )
+    from ultra_lite.envs.scene_cache import get_runtime
     from ultra_lite.world import GRID
 
     runtime = get_runtime(scene)

@@ -18,7 +18,7 @@ def _real_rollout():
     """A short rollout of the hierarchical policy on the toy corridor (seconds, fixed seed)."""
     from ultra_lite.agents import HierarchicalPolicy
     from ultra_lite.algos.a2c import Runner, collect_rollout
-    from ultra_lite.algos.toy import ToyCorridorEnv
+    from ultra_lite.envs.toy import ToyCorridorEnv
 
     env = ToyCorridorEnv(num_envs=4, seed=0, max_steps=9)
     policy = HierarchicalPolicy(num_options=3, option_len=3, generator=torch.Generator().manual_seed(0))

@@ -29,7 +29,7 @@ def check_frames_per_task(frames_per_task) -> CheckResult:
 
 
 def _reference_returns(kl, r, k, lam, eta):
-    """What ``algos.generator.generator_update`` computes inside (its returns-to-go)."""
+    """What ``algos.task_generator.generator_update`` computes inside (its returns-to-go)."""
     import torch
 
     n = len(kl) - 1
@@ -40,7 +40,7 @@ def _reference_returns(kl, r, k, lam, eta):
 
 
 def check_generator_returns(generator_returns) -> CheckResult:
-    from ultra_lite.algos.generator import generator_reward, generator_update
+    from ultra_lite.algos.task_generator import generator_reward, generator_update
 
     rng = np.random.default_rng(0)
     g = Grader("check_generator_returns", generator_returns,
@@ -90,7 +90,7 @@ class ToyConfig:
 
 def toy_state(seed: int = 0):
     """Everything Algorithm 1 carries from task to task, for a K = 3 hierarchical policy on the toy
-    corridor (``algos.toy``: 8 corridors of 6 cells, cap 12 steps): ``config`` (a :class:`ToyConfig`),
+    corridor (``envs.toy``: 8 corridors of 6 cells, cap 12 steps): ``config`` (a :class:`ToyConfig`),
     ``env``, ``policy`` (π_{φ,θ}; ``policy.theta`` is the working copy), ``meta_theta`` (θ) with
     ``meta_optimizer`` (SGD, lr = β), ``theta_optimizer`` (θ̃'s Adam, the run's one inner-loop
     optimizer: ``algos.reptile.inner_optimizer``, its state kept from task to task, as ``run_task``'s),
@@ -103,7 +103,7 @@ def toy_state(seed: int = 0):
     from ultra_lite.agents import HierarchicalPolicy
     from ultra_lite.algos.a2c import A2CConfig
     from ultra_lite.algos.reptile import inner_optimizer
-    from ultra_lite.algos.toy import ToyCorridorEnv
+    from ultra_lite.envs.toy import ToyCorridorEnv
 
     config = ToyConfig(a2c=A2CConfig(rollout_steps=8))
     gen = torch.Generator().manual_seed(seed)
@@ -126,8 +126,8 @@ def check_toy_run_task(toy_run_task) -> CheckResult:
     task (the meta parameters, exactly), φ, and the success rate; the usual slips named."""
     import torch
 
-    from ultra_lite.algos.toy import ToyTask
     from ultra_lite.algos.ultra import run_task
+    from ultra_lite.envs.toy import ToyTask
 
     g = Grader("check_toy_run_task", toy_run_task, forbid=(run_task, solution.toy_run_task))
     with g:

@@ -9,7 +9,7 @@ from ultra_lite.exercises.solutions import nb07 as solution
 
 
 def check_nearest_targets(nearest_targets) -> CheckResult:
-    from ultra_lite.envs.runtime import word_vectors
+    from ultra_lite.envs.scene_cache import word_vectors
 
     vectors, classes = word_vectors()
     made_up = np.array([[1.0, 0.0], [2.0, 0.1], [0.0, 3.0], [-1.0, 0.0], [1.0, 1.0]])
@@ -74,8 +74,8 @@ def check_toy_transfer(toy_transfer) -> CheckResult:
     untouched, the master's goal a word vector, φ after training and the success rate."""
     import torch
 
-    from ultra_lite.algos.toy import ToyTask
     from ultra_lite.algos.transfer import train_master
+    from ultra_lite.envs.toy import ToyTask
     from ultra_lite.exercises.nb06 import _flat, toy_state
 
     g = Grader("check_toy_transfer", toy_transfer, forbid=(train_master, solution.toy_transfer))

@@ -51,7 +51,7 @@ from ultra_lite.algos.icm import ICMConfig, pretrain_icm
 from ultra_lite.algos.transfer import curve_reward, curve_updates, evaluate, fixed_subset, train_master
 from ultra_lite.algos.ultra import meta_train
 from ultra_lite.envs.metrics import summarize, summarize_by
-from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
 from ultra_lite.experiments.profiles import Profile, get_profile
 from ultra_lite.experiments.registry import MethodSpec, get_method, meta_test_trains

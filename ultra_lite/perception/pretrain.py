@@ -3,7 +3,7 @@
 
 SAVN's agents read ImageNet ResNet-18 features, trained on images no navigation split contains.
 The kit's stand-in is a *pretraining world*: single rooms made by the scene generator
-(:func:`ultra_lite.world.generator.generate_scene`) at indices :data:`PRETRAIN_FIRST_INDEX` and
+(:func:`ultra_lite.world.scene_generator.generate_scene`) at indices :data:`PRETRAIN_FIRST_INDEX` and
 above, so at seeds (``1000 * (category + 1) + index``) that none of the 130 committed scenes has;
 no split (meta_train, train, val, test, apartments) holds any of them. Scene ``k`` of the world is
 category ``CATEGORIES[k % 4]``, index ``PRETRAIN_FIRST_INDEX + k // 4``: every category has the
@@ -152,7 +152,7 @@ def pretrain_specs(n_scenes: int, start: int = 0) -> list[tuple[str, int]]:
 
 def pretrain_scene(category: str, index: int) -> Scene:
     """One pretraining scene (the generator's; deterministic)."""
-    from ..world.generator import generate_scene
+    from ..world.scene_generator import generate_scene
 
     if index < PRETRAIN_FIRST_INDEX:
         raise PretrainError(f"pretrain_scene: index={index!r} is below {PRETRAIN_FIRST_INDEX} (the committed scenes' range)")
@@ -438,9 +438,9 @@ def _generator_commit() -> str:
     from ..provenance import ROOT
 
     try:
-        r = subprocess.run(["git", "log", "-1", "--format=%H %s", "--", "ultra_lite/world/generator.py"],
+        r = subprocess.run(["git", "log", "-1", "--format=%H %s", "--", "ultra_lite/world/scene_generator.py"],
                            cwd=ROOT, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ultra_lite/world/generator.py"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ultra_lite/world/scene_generator.py"],
                                cwd=ROOT, capture_output=True, text=True).stdout.strip()
         return r.stdout.strip()[:120] + (" (+ uncommitted changes)" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
@@ -450,9 +450,9 @@ def _generator_commit() -> str:
 def _generator_hash() -> str:
     import hashlib
 
-    from ..world import generator
+    from ..world import scene_generator
 
-    return hashlib.sha256(Path(generator.__file__).read_bytes()).hexdigest()[:16]
+    return hashlib.sha256(Path(scene_generator.__file__).read_bytes()).hexdigest()[:16]
 
 
 def pretrain_encoder(out=DEFAULT_OUT, cfg: PretrainConfig | None = None, show_progress: bool = True,

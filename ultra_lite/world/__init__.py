@@ -39,16 +39,16 @@ from .scene import (
 from .splits import SPLIT_NAMES, SplitError, load_splits, split_scenes
 from .visibility import visibility_table, visible_instances
 
-# The generator is imported on first use: ``python -m ultra_lite.world.generator`` must not find
-# it already imported by the package (runpy warns), and loading a scene never needs it.
+# The scene generator is imported on first use: ``python -m ultra_lite.world.scene_generator``
+# must not find it already imported by the package (runpy warns), and loading a scene never needs it.
 _GENERATOR_NAMES = ("CLASS_COLORS", "FURNITURE_COLORS", "generate_apartment", "generate_scene", "write_all")
 
 
 def __getattr__(name: str):
     if name in _GENERATOR_NAMES:
-        from . import generator
+        from . import scene_generator
 
-        return getattr(generator, name)
+        return getattr(scene_generator, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

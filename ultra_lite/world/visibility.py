@@ -2,7 +2,7 @@
 
 Object-goal success is judged in image space on the camera's label render
 (:mod:`ultra_lite.envs.success`, :mod:`ultra_lite.render.labels`). This module only lets the
-generator (:mod:`.generator`, which sits below the camera) check cheaply that every target
+generator (:mod:`.scene_generator`, which sits below the camera) check cheaply that every target
 instance can be seen from some reachable pose.
 
 An instance is visible from a pose when at least one of its *sample points* passes all of:

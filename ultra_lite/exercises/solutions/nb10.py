@@ -37,7 +37,7 @@ def run_subpolicy(policy, k, scene, steps):
     import torch
 
     from ultra_lite.agents.core import MOVE_ACTIONS
-    from ultra_lite.envs.runtime import SceneTable, get_runtime
+    from ultra_lite.envs.scene_cache import SceneTable, get_runtime
     from ultra_lite.viz.rollouts import central_start
 
     graph = get_runtime(scene).graph

@@ -1,4 +1,5 @@
-"""Per-scene runtime: scene + pose graph + camera + image cache, built once and shared.
+"""The scene cache: per scene, a runtime (scene + pose graph + camera + image cache), built once
+and shared by every env, generator and evaluation of the process.
 
 The learner never renders in its inner loop. :class:`SceneTable` concatenates several scenes into
 one global pose index so that a batch of envs spread over many scenes steps with a handful of

@@ -3,8 +3,8 @@
 ``generate_scene(category, index)`` builds one room from the seed :func:`scene_seed` gives; the
 same call always returns the same scene, so the committed JSON files are reproducible::
 
-    python -m ultra_lite.world.generator          # write data/scenes/*.json and data/splits.json
-    python -m ultra_lite.world.generator --check  # verify the committed files byte for byte
+    python -m ultra_lite.world.scene_generator          # write data/scenes/*.json and data/splits.json
+    python -m ultra_lite.world.scene_generator --check  # verify the committed files byte for byte
 
 A room is a rectangle or an L (a rectangle minus a corner), 2.5-7 m a side, every vertex on the
 0.25 m lattice, with a wall along every outline edge. Furniture typical of the category stands
@@ -83,7 +83,7 @@ each class keeps :data:`MIN_COLOR_DISTANCE` from everything else its room catego
 MIN_COLOR_DISTANCE = 70.0
 """Least Euclidean RGB distance (0-255 levels) between a target class's colour and every furniture
 colour, wall, floor tone, baseboard and ceiling colour of each category it appears in, and every
-other target class of that category (``tests/test_world_generator.py`` checks it over
+other target class of that category (``tests/test_world_scene_generator.py`` checks it over
 :data:`FURNITURE`, :data:`OBJECTS` and the camera's palettes). Floors count as the segment between
 their two checker tones (the camera blends them with distance); a class is also compared lit as a
 box top (x1.15, clipped at 255) against the backgrounds and lit furniture tops, which is what made
@@ -743,7 +743,7 @@ def main(argv: list[str] | None = None) -> int:
     from .splits import SPLITS_PATH, make_splits, splits_json
 
     parser = argparse.ArgumentParser(
-        prog="python -m ultra_lite.world.generator", description=__doc__.split("\n")[0]
+        prog="python -m ultra_lite.world.scene_generator", description=__doc__.split("\n")[0]
     )
     parser.add_argument("--check", action="store_true", help="verify the committed files instead of writing")
     parser.add_argument("--out", type=Path, default=SCENES_DIR, help="scene directory")

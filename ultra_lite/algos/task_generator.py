@@ -46,7 +46,7 @@ from ultra_lite.agents.core import (
     check_perception,
     images_to_tensor,
 )
-from ultra_lite.agents.generator import STOP, GeneratorPolicy
+from ultra_lite.agents.task_generator import STOP, GeneratorPolicy
 from ultra_lite.envs.tasks import ImageGoalTask
 
 
@@ -81,7 +81,7 @@ class GeneratorRollout:
 
 def scene_views(table, scene_idx: int, perception: str) -> Callable[[list], torch.Tensor]:
     """What a generator of ``perception`` sees at scene-local pose indices of scene ``scene_idx``
-    of ``table`` (an ``envs.runtime.SceneTable`` with that observation): ``idx -> (N, FEATURE_DIM)``
+    of ``table`` (an ``envs.scene_cache.SceneTable`` with that observation): ``idx -> (N, FEATURE_DIM)``
     frozen features, or ``(N, 3, H, W)`` images in [0, 1] with pixels."""
     if check_perception(perception) == "features":
         return lambda idx: torch.from_numpy(table.features(table.to_global(scene_idx, idx)))
@@ -90,7 +90,7 @@ def scene_views(table, scene_idx: int, perception: str) -> Callable[[list], torc
 
 @functools.lru_cache(maxsize=8)
 def _feature_table(scene_id: str, width: int, height: int):
-    from ultra_lite.envs.runtime import SceneTable
+    from ultra_lite.envs.scene_cache import SceneTable
 
     return SceneTable([scene_id], width, height, observation="features")
 
@@ -104,7 +104,7 @@ def _default_views(policy: GeneratorPolicy, runtime) -> Callable[[list], torch.T
 
 def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator,
                       views: Callable[[list], torch.Tensor] | None = None) -> GeneratorRollout:
-    """Walk π_μ^G in ``runtime`` (an ``envs.runtime.SceneRuntime``) from pose ``start_index``
+    """Walk π_μ^G in ``runtime`` (an ``envs.scene_cache.SceneRuntime``) from pose ``start_index``
     until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8). ``views``: what the walker
     sees at scene-local pose indices (:func:`scene_views` of the env's table); by default the
     scene's frozen features, or its images for a pixels generator."""

@@ -8,7 +8,7 @@ import torch
 
 from ultra_lite.agents import STOP, GeneratorPolicy
 from ultra_lite.agents.core import FEATURE_DIM, images_to_tensor
-from ultra_lite.algos.generator import (
+from ultra_lite.algos.task_generator import (
     PolicyHistory,
     diversity_kl,
     generator_reward,
@@ -16,7 +16,7 @@ from ultra_lite.algos.generator import (
     generator_update,
     scene_views,
 )
-from ultra_lite.envs.runtime import SceneTable, get_runtime
+from ultra_lite.envs.scene_cache import SceneTable, get_runtime
 from ultra_lite.provenance import setup_torch
 
 setup_torch()  # one thread, flushed denormals: the speeds the tests' budgets assume

@@ -7,7 +7,7 @@ import pytest
 
 from ultra_lite.render import camera as camera_module
 from ultra_lite.render.camera import PALETTES
-from ultra_lite.world import generator as gen
+from ultra_lite.world import scene_generator as gen
 from ultra_lite.world.graph import pose_graph
 from ultra_lite.world.lattice import GRID
 from ultra_lite.world.scene import (
