@@ -138,12 +138,12 @@ def report(args, ms, theta0, log, relative_change):
 def adapt_master(ms, theta, record, index):
     """r of a fresh master trained W + J updates on ``record``'s task with θ = ``theta`` frozen."""
     from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
-    from ultra_lite.algos.ultra import task_of_record
+    from ultra_lite.envs.tasks import ImageGoalTask
     from ultra_lite.runs import seeded
 
     cfg, env, policy = ms.config, ms.env, ms.policy
     _, gen = seeded(cfg.seed, 99, index)
-    env.set_task(task_of_record(record))
+    env.set_task(ImageGoalTask(record["scene"], tuple(record["start"]), tuple(record["target"])))
     policy.reset_master(gen)
     policy.theta.load_state_dict(theta.state_dict())
     policy.train_shared = False

@@ -44,7 +44,7 @@ from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
 from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, ObjectGoalEpisode, load_episodes
-from ultra_lite.provenance import atomic_write_json, setup_torch
+from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import (
     STREAM_EVAL,
     STREAM_TRANSFER,
@@ -350,10 +350,3 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
         policy.load_state_dict(best_state)
     policy.train_shared = False
     return {"best": best, "history": history, "curve": curve, "policy": policy}
-
-
-def write_results(out: str | Path, name: str, result: dict) -> Path:
-    """``out/results/NAME.json``: summary, per-category figures and the per-episode records."""
-    path = Path(out) / "results" / f"{name}.json"
-    atomic_write_json(path, result)
-    return path

@@ -89,7 +89,6 @@ from ultra_lite.algos.task_generator import (
     scene_views,
 )
 from ultra_lite.envs.batched import BatchedImageGoalEnv
-from ultra_lite.envs.tasks import ImageGoalTask
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import (
     STREAM_INIT,
@@ -389,7 +388,7 @@ def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_a
     ``config.checkpoint_every`` tasks (and at the end) and resumed from its last checkpoint if
     the directory already holds one. ``stop_after`` ends the call after that many tasks in total
     (an interruption on purpose, for tests and notebooks). Returns the final state (θ is
-    ``state.meta_theta``; ``meta_checkpoint_path(out)`` names the last checkpoint).
+    ``state.meta_theta``; ``RunDir(out).latest("meta_train")`` names the last checkpoint).
     """
     setup_torch()
     ms = init_meta_learner(config)  # Algorithm 1, lines 1-2
@@ -421,13 +420,3 @@ def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_a
             if ms.tasks_done % config.checkpoint_every == 0 or ms.tasks_done == end:
                 save_meta_checkpoint(ms, run.checkpoint(f"meta_train_{ms.tasks_done:06d}"))
     return ms
-
-
-def meta_checkpoint_path(out: str | Path) -> Path | None:
-    """The last meta-training checkpoint of a run directory."""
-    return RunDir(out).latest("meta_train")
-
-
-def task_of_record(record: dict) -> ImageGoalTask:
-    """The :class:`ImageGoalTask` a log record describes (for figures and replays)."""
-    return ImageGoalTask(record["scene"], tuple(record["start"]), tuple(record["target"]))

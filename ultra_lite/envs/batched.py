@@ -100,10 +100,6 @@ class _BatchedNav:
         }
         return self._obs(), reward, terminated, truncated, info
 
-    @property
-    def poses(self) -> list[tuple]:
-        """Current public poses ``(x, y, heading, horizon)`` of every env."""
-        return [self.core.public_pose(k) for k in range(self.num_envs)]
 
 
 class BatchedImageGoalEnv(_BatchedNav):

@@ -33,7 +33,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 from tqdm.auto import tqdm
@@ -260,7 +260,3 @@ def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint) -> No
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-def describe(jobs: Sequence[Job]) -> list[dict]:
-    return [asdict(j) for j in jobs]

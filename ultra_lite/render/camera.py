@@ -435,10 +435,6 @@ class Camera:
         """Depth of one pose: (H, W) float32 perpendicular distances in metres."""
         return self.render(pose, depth=True)[1]
 
-    def render_depth_batch(self, poses) -> np.ndarray:
-        """Depth of lattice poses ``(N, 4)``: (N, H, W) float32."""
-        return self.render_batch(poses, depth=True)[1]
-
     def render_batch(self, poses, depth: bool | None = None, out: np.ndarray | None = None, labels: bool = False):
         """Render lattice poses ``(N, 4)`` int ``(i, j, h, v)`` -> uint8 ``(N, H, W, 3)``.
 
