@@ -29,7 +29,6 @@ GRID = 0.25
 NUM_HEADINGS = 8
 HEADING_STEP_DEG = 45
 HORIZONS_DEG = (-30, 0, 30)
-HORIZON_STEP_DEG = 30
 
 # MoveAhead displacement on the grid for each heading index h (0 = east, counter-clockwise).
 HEADING_STEPS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
@@ -135,11 +134,6 @@ def to_lattice(pose) -> LatticePose:
 def from_lattice(p: LatticePose) -> tuple[float, float, int, int]:
     """Convert a :class:`LatticePose` to the public ``(x, y, heading, horizon)`` tuple."""
     return (p.i * GRID, p.j * GRID, p.h * HEADING_STEP_DEG, HORIZONS_DEG[p.v])
-
-
-def heading_rad(h: int) -> float:
-    """Heading index to radians (counter-clockwise from +x)."""
-    return h * math.pi / 4.0
 
 
 def apply_action_kinematics(p: LatticePose, action: int) -> LatticePose:

@@ -150,13 +150,6 @@ class Scene:
         ys = [p[1] for r in self.rooms for p in r.outline]
         return (min(xs), min(ys), max(xs), max(ys))
 
-    def room_at(self, x: float, y: float) -> Room | None:
-        """The room whose outline contains (x, y), or None."""
-        for r in self.rooms:
-            if point_in_polygon(x, y, r.outline):
-                return r
-        return None
-
     def to_dict(self) -> dict:
         d = {
             "schema": SCHEMA,
