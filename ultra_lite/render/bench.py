@@ -30,7 +30,7 @@ def free_lattice_poses(scene: Scene, radius: float = AGENT_RADIUS) -> np.ndarray
     A geometric stand-in for the world's reachable-pose enumeration (no connectivity check), used by
     the benchmark and the tests.
     """
-    from .camera import _points_in_polygon
+    from ..world.scene import point_in_polygon
 
     x0, y0, x1, y1 = scene.bounds()
     i = np.arange(int(np.floor(x0 / GRID)), int(np.ceil(x1 / GRID)) + 1)
@@ -39,7 +39,7 @@ def free_lattice_poses(scene: Scene, radius: float = AGENT_RADIUS) -> np.ndarray
     X, Y = ii * GRID, jj * GRID
     ok = np.zeros(X.shape, dtype=bool)
     for room in scene.rooms:
-        ok |= _points_in_polygon(X, Y, room.outline)
+        ok |= point_in_polygon(X, Y, room.outline)
     for (ax, ay), (bx, by) in scene.walls:
         ex, ey = bx - ax, by - ay
         s = np.clip(((X - ax) * ex + (Y - ay) * ey) / (ex * ex + ey * ey), 0, 1)

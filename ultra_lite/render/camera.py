@@ -92,7 +92,7 @@ from ..world.lattice import (
     LatticePose,
     to_lattice,
 )
-from ..world.scene import ALL_TARGETS, Scene
+from ..world.scene import ALL_TARGETS, Scene, point_in_polygon
 
 __all__ = [
     "Camera",
@@ -323,7 +323,7 @@ class Camera:
         grid = np.zeros((ny, nx), dtype=np.int32)
         X, Y = np.meshgrid(gx, gy)
         for k, room in reversed(list(enumerate(self.scene.rooms))):
-            grid[_points_in_polygon(X, Y, room.outline)] = k
+            grid[point_in_polygon(X, Y, room.outline)] = k
         self._room_grid = grid
         self._room_origin = (np.float32(x0), np.float32(y0))
 
@@ -852,18 +852,3 @@ def _row(y, H: int) -> np.ndarray:
     """First row whose centre is at or below the continuous row coordinate y, clipped to 0..H, uint8."""
     r = np.ceil(y - np.float32(0.5))
     return np.minimum(np.maximum(r, np.float32(0)), np.float32(H)).astype(np.uint8)
-
-
-def _points_in_polygon(X: np.ndarray, Y: np.ndarray, poly) -> np.ndarray:
-    """Vectorized even-odd point-in-polygon (same rule as ``scene.point_in_polygon``)."""
-    inside = np.zeros(np.shape(X), dtype=bool)
-    n = len(poly)
-    for k in range(n):
-        x0, y0 = poly[k]
-        x1, y1 = poly[(k + 1) % n]
-        if y0 == y1:
-            continue
-        crosses = (y0 > Y) != (y1 > Y)
-        xc = x0 + (Y - y0) * (x1 - x0) / (y1 - y0)
-        inside ^= crosses & (xc > X)
-    return inside

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..world.lattice import GRID, VISIBILITY_DISTANCE, LatticePose
-from ..world.scene import Scene
-from .camera import DEFAULT_PALETTE, PALETTES, _points_in_polygon
+from ..world.scene import Scene, point_in_polygon
+from .camera import DEFAULT_PALETTE, PALETTES
 
 __all__ = ["draw_topdown", "world_to_pixel", "WorldToPixel", "OPTION_COLORS", "AGENT_RADIUS"]
 
@@ -244,7 +244,7 @@ def _static_layer(scene: Scene, size: int) -> np.ndarray:
     for room in scene.rooms:
         pal = PALETTES.get(room.category, DEFAULT_PALETTE)
         tone = _lighten(tuple((a + b) // 2 for a, b in zip(*pal.floor, strict=True)), 0.3)
-        m = _points_in_polygon(X, Y, room.outline) & ~floor_any
+        m = point_in_polygon(X, Y, room.outline) & ~floor_any
         cv.img[m] = tone
         floor_any |= m
     if GRID * sc >= 6:

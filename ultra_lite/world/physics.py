@@ -19,7 +19,7 @@ import numpy as np
 import pymunk
 
 from .lattice import GRID
-from .scene import Scene
+from .scene import Scene, point_in_polygon
 
 AGENT_RADIUS = 0.2
 """Radius of the agent's body in metres (docs/design.md, "The world")."""
@@ -44,42 +44,8 @@ def points_on_floor(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     y = np.asarray(y, dtype=float)
     out = np.zeros(np.broadcast(x, y).shape, dtype=bool)
     for room in scene.rooms:
-        out |= _in_closed_polygon(x, y, np.asarray(room.outline, dtype=float))
+        out |= point_in_polygon(x, y, room.outline, boundary=True)
     return out
-
-
-def _in_closed_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Even-odd test vectorized over points, with the boundary counted as inside."""
-    inside = np.zeros(np.broadcast(x, y).shape, dtype=bool)
-    on_edge = np.zeros_like(inside)
-    n = len(poly)
-    for k in range(n):
-        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % n]
-        crosses = (y0 > y) != (y1 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-        inside ^= crosses & (xc > x)
-        # Edges are axis-aligned (the schema checks it), so "on the edge" is a box test.
-        on_edge |= (
-            (np.minimum(x0, x1) - 1e-9 <= x)
-            & (x <= np.maximum(x0, x1) + 1e-9)
-            & (np.minimum(y0, y1) - 1e-9 <= y)
-            & (y <= np.maximum(y0, y1) + 1e-9)
-        )
-    return inside | on_edge
-
-
-def _in_closed_polygon_scalar(x: float, y: float, poly) -> bool:
-    """Scalar twin of :func:`_in_closed_polygon` (numpy is slow for one point)."""
-    inside = False
-    n = len(poly)
-    for k in range(n):
-        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % n]
-        if min(x0, x1) - 1e-9 <= x <= max(x0, x1) + 1e-9 and min(y0, y1) - 1e-9 <= y <= max(y0, y1) + 1e-9:
-            return True
-        if (y0 > y) != (y1 > y) and x0 + (y - y0) * (x1 - x0) / (y1 - y0) > x:
-            inside = not inside
-    return inside
 
 
 class World:
@@ -115,7 +81,7 @@ class World:
 
     def on_floor(self, x: float, y: float) -> bool:
         """Whether (x, y) is inside or on the boundary of a room outline."""
-        return any(_in_closed_polygon_scalar(x, y, room.outline) for room in self.scene.rooms)
+        return any(point_in_polygon(x, y, room.outline, boundary=True) for room in self.scene.rooms)
 
     def blockers(self, x: float, y: float) -> list[str]:
         """Ids of what the agent's circle at (x, y) penetrates (walls as ``wall[k]``), sorted."""

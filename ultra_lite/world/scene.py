@@ -184,18 +184,25 @@ def _box_dict(b: Box, with_on: bool) -> dict:
     return d
 
 
-def point_in_polygon(x: float, y: float, poly) -> bool:
-    """Even-odd rule point-in-polygon test."""
-    inside = False
+def point_in_polygon(x, y, poly, boundary: bool = False):
+    """Even-odd rule point-in-polygon test, the package's one: ``x``, ``y`` scalars (-> bool) or
+    numpy arrays (broadcast; -> a bool array). ``boundary=True`` counts a point on an edge (within
+    1e-9; outline edges are axis-aligned, the schema checks it) as inside, as the floor test of
+    ``world.physics`` needs (doorways are shared edges)."""
+    inside = on_edge = False
     n = len(poly)
     for k in range(n):
         x0, y0 = poly[k]
         x1, y1 = poly[(k + 1) % n]
-        if (y0 > y) != (y1 > y):
-            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-            if xc > x:
-                inside = not inside
-    return inside
+        if boundary:
+            on_edge = on_edge | ((min(x0, x1) - 1e-9 <= x) & (x <= max(x0, x1) + 1e-9)
+                                 & (min(y0, y1) - 1e-9 <= y) & (y <= max(y0, y1) + 1e-9))
+        if y0 == y1:  # a horizontal edge is never crossed
+            continue
+        crosses = (y0 > y) != (y1 > y)
+        xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        inside = inside ^ (crosses & (xc > x))
+    return inside | on_edge
 
 
 # --------------------------------------------------------------------------- validation
