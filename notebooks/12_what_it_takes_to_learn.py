@@ -142,12 +142,12 @@ ax.tick_params(axis="x", rotation=45, labelsize=8); ax.set_title("The frozen enc
 # Against pixels: the same labelled frames feed two probes trained alike — a linear head on the
 # frozen features, and the same head on a conv encoder learnt from the images with it (the agent's
 # `perception="pixels"` encoder, `ConvEncoder`). This is the pixel encoder's *best* case: a label at
-# every frame, where an RL agent gets a rare reward after a Done (`perception.probe`). Training
+# every frame, where an RL agent gets a rare reward after a Done (`algos.perception_probe`). Training
 # frames from training scenes, scored on validation scenes:
 
 # %%
 from ultra_lite.perception.encoder import load_encoder
-from ultra_lite.perception.probe import encoder_head_scores, probe_frames, success_auc, train_probe
+from ultra_lite.algos.perception_probe import encoder_head_scores, probe_frames, success_auc, train_probe
 from ultra_lite.world.splits import split_scenes
 
 per_scene, steps = BUDGET.pick(default=250, ci=40), BUDGET.pick(default=400, ci=20)

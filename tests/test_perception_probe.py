@@ -1,10 +1,10 @@
-"""The supervised probe (ultra_lite.perception.probe): labelled frames, both probes, the AUC."""
+"""The supervised probe (ultra_lite.algos.perception_probe): labelled frames, both probes, the AUC."""
 
 import numpy as np
 import pytest
 
+from ultra_lite.algos.perception_probe import encoder_head_scores, probe_frames, success_auc, train_probe
 from ultra_lite.perception.encoder import read_encoder
-from ultra_lite.perception.probe import encoder_head_scores, probe_frames, success_auc, train_probe
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,9 @@ classes, BCE), scored by ROC AUC on frames of scenes never trained on:
   images with it (what an agent with ``perception="pixels"`` must learn, here with a label at
   every frame instead of a rare reward).
 
+It sits in ``algos`` because it trains a network on both perceptions, the pixels one being
+``agents.core.ConvEncoder`` (``perception`` stays below ``agents``).
+
 The score of a class counts only the frames of scenes that hold it (the env asks only for a
 target its scene holds), as the encoder's own held-out metrics do (``data/perception/metrics.json``,
 ``success_auc``). ``scripts/tuning/probe.py`` is the archived, larger probe with word-vector goals.
@@ -24,10 +27,19 @@ from torch import nn
 from torch.nn import functional as F
 
 from ..agents.core import ConvEncoder
+from ..perception.encoder import FrozenEncoder, images_to_input
+from ..perception.pretrain import (
+    NEAR_SHARE,
+    NUM_CLASSES,
+    FrameSet,
+    _holds,
+    _stack,
+    render_frames,
+    roc_auc,
+    sample_poses,
+)
 from ..world.graph import pose_graph
 from ..world.scene import load_scene
-from .encoder import FrozenEncoder, images_to_input
-from .pretrain import NEAR_SHARE, NUM_CLASSES, FrameSet, _holds, _stack, render_frames, roc_auc, sample_poses
 
 __all__ = ["PROBES", "encoder_head_scores", "probe_frames", "success_auc", "train_probe"]
 
