@@ -52,7 +52,7 @@ from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import MetaTrainConfig
-from ultra_lite.viz.figures import draw_scene
+from ultra_lite.viz.scene_drawing import draw_scene
 from ultra_lite.world import GRID
 
 setup_torch()  # one torch thread, flushed denormals (docs/design.md: both matter on this CPU)

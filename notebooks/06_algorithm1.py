@@ -75,7 +75,8 @@ from ultra_lite.provenance import setup_torch
 from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import RunDir
 from ultra_lite.viz.diagrams import algorithm1_timeline
-from ultra_lite.viz.figures import NotebookFigure, plot_curriculum
+from ultra_lite.viz.common import NotebookFigure
+from ultra_lite.viz.scene_drawing import plot_curriculum
 from ultra_lite.world import split_scenes
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import reference_results_dir

@@ -50,8 +50,10 @@ from ultra_lite.provenance import setup_torch
 from ultra_lite.algos.transfer import load_committed_theta
 from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import load_checkpoint, seeded
-from ultra_lite.viz.figures import ACTION_NAMES, plot_action_distributions, plot_k_sweep, plot_subpolicy_grid
-from ultra_lite.viz.figures import subpolicy_consistency
+from ultra_lite.viz.common import ACTION_NAMES
+from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid
+from ultra_lite.viz.plots import plot_k_sweep
+from ultra_lite.viz.subpolicies import subpolicy_consistency
 from ultra_lite.viz.rollouts import subpolicy_records
 from ultra_lite.world import split_scenes
 from ultra_lite.world.scene import DATA_DIR

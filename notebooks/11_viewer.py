@@ -40,7 +40,7 @@ from ultra_lite.envs.success import success_mask
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.viz import show
-from ultra_lite.viz.figures import plot_trajectories
+from ultra_lite.viz.scene_drawing import plot_trajectories
 from ultra_lite.world import Action
 
 setup_torch()

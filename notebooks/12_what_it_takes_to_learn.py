@@ -45,7 +45,7 @@ import ultra_lite  # noqa: F401
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, load_episodes
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
-from ultra_lite.viz.figures import SUBPOLICY_COLORS
+from ultra_lite.viz.common import SUBPOLICY_COLORS
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -177,7 +177,7 @@ ax.set_xlabel("probe training steps (64 frames each)"); ax.set_ylabel("val ROC A
 
 # %%
 from ultra_lite.experiments.runner import load_results
-from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.stats import mean_ci
 
 def pixel_era_results(commit="2e36add", keys=("random", "a3c", "ultra")):
     """The job files of data/results/full at `commit`, from git (none without git or the history)."""

@@ -1,14 +1,9 @@
-"""The course's diagrams (``ultra_lite.viz.diagrams``): each draws what it says, and the Table 2
-cost figure is computed from the results it is given (paired seeds), so it follows them."""
+"""The course's diagrams (``ultra_lite.viz.diagrams``): each draws what it says."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-import pytest
 
-from ultra_lite.experiments.tables import METRICS, paper_rows
 from ultra_lite.viz import diagrams
 
 
@@ -41,31 +36,3 @@ def test_reptile_ends_lower_after_adapting_and_joint_lower_before():
     (r0, rk), (j0, jk) = [[float(v) for v in lab.split("loss ")[1].replace(" before,", "").split(" after")[0].split()]
                           for lab in labels]
     assert rk < jk and j0 < r0
-
-
-def _results(costs: dict) -> list[dict]:
-    """ULTRA at 10 on every metric, each row below it by ``costs[row] + noise`` at three seeds."""
-    out = []
-    for seed, noise in enumerate((-0.5, 0.0, 0.5)):
-        out.append({"method": "ULTRA", "seed": seed, "metrics": dict.fromkeys(METRICS, 10.0)})
-        for row, c in costs.items():
-            out.append({"method": row, "seed": seed, "metrics": dict.fromkeys(METRICS, 10.0 - c - noise)})
-    return out
-
-
-def test_table2_costs_are_paired_differences_with_intervals():
-    costs = diagrams.table2_costs(_results({"ULTRA - meta-RL update": 2.0}) + [
-        {"method": "ULTRA - meta-RL update", "seed": 7, "metrics": dict.fromkeys(METRICS, 0.0)}])  # unpaired: ignored
-    m, h, n = costs["ULTRA - meta-RL update"]["spl_all"]
-    assert n == 3 and m == pytest.approx(2.0) and h == pytest.approx(4.303 * 0.5 / math.sqrt(3), rel=1e-3)
-    assert set(costs) == {"ULTRA - meta-RL update"}
-
-
-def test_the_table2_figure_redraws_from_the_results_it_reads():
-    rows = [n for n in paper_rows("table2") if n != "ULTRA"]
-    fig = diagrams.plot_table2_costs(results=_results(dict.fromkeys(rows, 3.0)))
-    ours = [p for p in fig.axes[0].patches if p.get_gid() == "our_cost"]
-    assert len(ours) == len(rows) and all(p.get_width() == pytest.approx(3.0) for p in ours)
-    empty = diagrams.plot_table2_costs(results=[])
-    assert all(np.isnan(p.get_width()) for p in empty.axes[0].patches if p.get_gid() == "our_cost")
-    assert "no committed results" in empty._suptitle.get_text()

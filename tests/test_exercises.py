@@ -171,9 +171,9 @@ DELEGATIONS = {
     "relative_gain_percent": ("from ultra_lite.experiments.report import relative_gain\n"
                               "def relative_gain_percent(ours, base):\n    return relative_gain(ours, base)\n",
                               "relative_gain"),
-    "mean_ci95": ("from ultra_lite.experiments import stats\n"
+    "mean_ci95": ("from ultra_lite import stats\n"
                   "def mean_ci95(values):\n    return getattr(stats, 'mean_ci')(values)\n", "mean_ci"),
-    "consistency": ("from ultra_lite.viz.figures import subpolicy_consistency\n"
+    "consistency": ("from ultra_lite.viz.subpolicies import subpolicy_consistency\n"
                     "def consistency(distributions):\n"
                     "    counts = {s: (p * 1000).round() for s, p in distributions.items()}\n"
                     "    records = {(0, s): {'actions': [a for a, c in enumerate(v) for _ in range(int(c))]}\n"

@@ -10,19 +10,11 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from test_viz_data import make_record, make_scene, make_tasks, write_run
 
-from ultra_lite.viz import figures
-from ultra_lite.viz.figures import (
-    plot_action_distributions,
-    plot_curriculum,
-    plot_episode_strip,
-    plot_k_sweep,
-    plot_learning_curves,
-    plot_subpolicy_grid,
-    plot_trajectories,
-    save_figure,
-    subpolicy_color,
-    subpolicy_consistency,
-)
+from ultra_lite.viz.common import save_figure, subpolicy_color
+from ultra_lite.viz.loaders import load_jobs
+from ultra_lite.viz.plots import plot_k_sweep, plot_learning_curves
+from ultra_lite.viz.scene_drawing import draw_scene, plot_curriculum, plot_episode_strip, plot_trajectories
+from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid, subpolicy_consistency
 
 
 def by_gid(ax, gid):
@@ -38,7 +30,7 @@ def scene():
 def test_draw_scene_patches_match_the_scene(scene):
     fig = Figure()
     ax = fig.add_subplot()
-    art = figures.draw_scene(ax, scene, highlight="Toaster")
+    art = draw_scene(ax, scene, highlight="Toaster")
     assert len(art["floor"]) == len(scene.rooms)
     assert len(art["walls"][0].get_segments()) == len(scene.walls)
     assert len(by_gid(ax, "furniture")) == len(scene.furniture)
@@ -196,7 +188,7 @@ def test_learning_curves_one_curve_per_method_with_bands(tmp_path):
     np.testing.assert_allclose(curves[1].get_ydata(), want)
     assert "n=3" in curves[1].get_label()
     # single seed: a curve without a band
-    fig = plot_learning_curves([j for j in figures.load_jobs(run) if j["seed"] == 0 and "K" not in j])
+    fig = plot_learning_curves([j for j in load_jobs(run) if j["seed"] == 0 and "K" not in j])
     assert len(by_gid(fig.axes[0], "curve")) == 2 and not by_gid(fig.axes[0], "band")
 
 
@@ -208,12 +200,10 @@ def test_learning_curves_misaligned_iterations():
     np.testing.assert_allclose(c.get_xdata(), [0, 5, 10, 20])
 
 
-def test_mean_ci95():
-    m, h, n = figures.mean_ci95([[1.0, 2.0], [3.0, 2.0], [5.0, 2.0]])
-    np.testing.assert_allclose(m, [3.0, 2.0])
-    np.testing.assert_allclose(h, [4.303 * 2.0 / math.sqrt(3), 0.0])
-    assert n == 3
-
+def test_learning_curve_of_one_seed_has_no_band():
+    """One seed gives no interval (ultra_lite.stats: NaN half width), so no band is drawn."""
+    fig = plot_learning_curves([{"method": "m", "seed": 0, "curve": {"iterations": [0, 10], "reward": [0.0, 1.0]}}])
+    assert by_gid(fig.axes[0], "curve") and not by_gid(fig.axes[0], "band")
 
 def test_k_sweep_error_bars(tmp_path):
     run = write_run(tmp_path / "run")
@@ -226,7 +216,7 @@ def test_k_sweep_error_bars(tmp_path):
     np.testing.assert_allclose(line.get_ydata(), [100 * (0.3 + 0.02 * k + 0.005) for k in (4, 5, 6, 7)])
     assert "%" in ax_s.get_ylabel()
     with pytest.raises(ValueError):
-        plot_k_sweep([j for j in figures.load_jobs(run) if "K" not in j])
+        plot_k_sweep([j for j in load_jobs(run) if "K" not in j])
 
 
 def test_episode_strip_frames_beside_map(scene):

@@ -3,8 +3,8 @@
 import torch
 
 from ultra_lite.agents.hierarchical import HierarchicalPolicy
-from ultra_lite.viz.figures import subpolicy_consistency
 from ultra_lite.viz.rollouts import central_start, subpolicy_records
+from ultra_lite.viz.subpolicies import subpolicy_consistency
 from ultra_lite.world.graph import pose_graph
 from ultra_lite.world.lattice import Action, apply_action_kinematics, to_lattice
 

@@ -24,7 +24,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ultra_lite.viz.figures import load_jobs
+from ultra_lite.viz.loaders import load_jobs
 from ultra_lite.viz.run_figures import README_FIGURES, make_figures
 
 OUT = Path(__file__).resolve().parent

@@ -38,7 +38,7 @@ def port_number(text: str) -> int:
 
 def cmd_view(args) -> int:
     from ultra_lite.records import read_tasks
-    from ultra_lite.viz.figures import as_scene
+    from ultra_lite.viz.common import as_scene
     from ultra_lite.viz.viewer import ViewerError, check_address, show
     from ultra_lite.world.scene import SceneError
 
@@ -55,7 +55,7 @@ def cmd_view(args) -> int:
     if eps is not None and not eps.is_file():
         print(f"view: --episodes {eps}: no such file", file=sys.stderr)
         return 2
-    from ultra_lite.viz.figures import as_tasks, load_records
+    from ultra_lite.viz.loaders import as_tasks, load_records
     from ultra_lite.viz.run_figures import main_job
 
     job = main_job(run) if run is not None else None

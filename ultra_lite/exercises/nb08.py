@@ -20,7 +20,7 @@ def check_relative_gain_percent(relative_gain_percent) -> CheckResult:
 
 
 def check_mean_ci95(mean_ci95) -> CheckResult:
-    from ultra_lite.experiments.stats import mean_ci
+    from ultra_lite.stats import mean_ci
 
     g = Grader("check_mean_ci95", mean_ci95, forbid=(mean_ci, solution.mean_ci95))
     with g:

@@ -11,7 +11,7 @@ from ultra_lite.exercises.solutions import nb10 as solution
 
 
 def check_action_distribution(action_distribution) -> CheckResult:
-    from ultra_lite.viz.figures import _action_counts
+    from ultra_lite.viz.subpolicies import _action_counts
 
     rng = np.random.default_rng(0)
     cases = [("[0, 0, 1, 4]", [0, 0, 1, 4], 5), ("one action only", [2] * 9, 5), ("six actions, Done included",
@@ -26,7 +26,7 @@ def check_action_distribution(action_distribution) -> CheckResult:
 
 
 def check_jensen_shannon(jensen_shannon) -> CheckResult:
-    from ultra_lite.viz.figures import _jsd
+    from ultra_lite.viz.subpolicies import _jsd
 
     rng = np.random.default_rng(1)
     cases = [("identical", np.array([0.5, 0.5, 0.0]), np.array([0.5, 0.5, 0.0])),
@@ -44,7 +44,7 @@ def check_jensen_shannon(jensen_shannon) -> CheckResult:
 
 
 def check_consistency(consistency) -> CheckResult:
-    from ultra_lite.viz.figures import subpolicy_consistency
+    from ultra_lite.viz.subpolicies import subpolicy_consistency
 
     rng = np.random.default_rng(2)
     records = {}

@@ -25,8 +25,8 @@ import numpy as np
 
 from ultra_lite.experiments.report import A3C, ULTRA, above_random, by_method, claims, k_groups, separated
 from ultra_lite.experiments.runner import load_results, reference_results_dir
-from ultra_lite.experiments.stats import fmt_ci, mean_ci
 from ultra_lite.experiments.tables import paper_rows
+from ultra_lite.stats import fmt_ci, mean_ci
 from ultra_lite.world.scene import DATA_DIR
 
 __all__ = ["TOPICS", "reference_findings", "curriculum_change", "paired_difference"]

@@ -37,9 +37,9 @@ import numpy as np
 
 from ultra_lite.experiments.registry import METHODS, PIXEL_ROWS, TABLES
 from ultra_lite.experiments.runner import load_results, load_sweeps
-from ultra_lite.experiments.stats import fmt_ci, mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, aggregate, paper_rows, render_table
 from ultra_lite.provenance import atomic_write_text
+from ultra_lite.stats import fmt_ci, mean_ci
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 FIG3, FIG5 = "fig3_learning_curves.png", "fig5_k_sweep.png"
@@ -476,7 +476,8 @@ def sweep_times(out_dir: Path) -> str | None:
 
 
 def write_figures(out_dir: Path, results: Sequence[dict]) -> list[Path]:
-    from ultra_lite.viz.figures import plot_k_sweep, plot_learning_curves, save_figure
+    from ultra_lite.viz.common import save_figure
+    from ultra_lite.viz.plots import plot_k_sweep, plot_learning_curves
 
     written = []
     names = [METHODS[k].name for k in TABLES["fig3"]]

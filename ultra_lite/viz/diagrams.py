@@ -2,8 +2,8 @@
 trains or freezes, like the paper's Figure 1), one iteration of Algorithm 1 as a timeline, Reptile
 in parameter space, and what each of Table 2's removals costs in our results.
 
-Each function returns a :class:`~ultra_lite.viz.figures.NotebookFigure` (shown once as a cell's
-value; :func:`ultra_lite.viz.figures.save_figure` writes it). Artists that carry meaning have a
+Each function returns a :class:`~ultra_lite.viz.common.NotebookFigure` (shown once as a cell's
+value; :func:`ultra_lite.viz.common.save_figure` writes it). Artists that carry meaning have a
 ``gid`` so that tests can find them. Algorithm 1's line numbers are algpseudocode's numbering of
 the paper's listing (the Reptile step is line 19, the R_G update line 20, Π's bookkeeping lines
 21-24).
@@ -11,13 +11,10 @@ the paper's listing (the Reptile step is line 19, the R_G update line 20, Π's b
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from pathlib import Path
-
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Patch
 
-from ultra_lite.viz.figures import NotebookFigure
+from ultra_lite.viz.common import NotebookFigure
 
 TRAINED, FROZEN, FRESH, DATA = "#d62728", "#7f7f7f", "#ff7f0e", "#1f77b4"
 """Colours of the pipeline figure: trained, frozen, re-initialised then trained, inputs."""
@@ -225,66 +222,4 @@ def reptile_parameter_space(iterations: int = 60, inner_steps: int = 5, inner_lr
     ax1.scatter(*joint_trail[-1], s=60, marker="D", c="tab:gray", zorder=6)
     ax1.set_title(f"{iterations} iterations; dotted: {inner_steps} steps from Reptile's θ to each task", fontsize=9.5)
     ax1.legend(fontsize=7.5, loc="upper left")
-    return fig
-
-
-# --------------------------------------------------------------------------- our Table 2 costs
-
-
-def table2_costs(results: Sequence[dict], paper: dict | None = None) -> dict:
-    """``{row: {metric: (mean, half_width, n)}}``: ULTRA's metric minus each Table 2 row's, over
-    paired seeds (ULTRA and the row at the same seed), mean and 95% half-width."""
-    from ultra_lite.experiments.stats import mean_ci
-    from ultra_lite.experiments.tables import METRICS, paper_rows
-
-    names = list(paper or paper_rows("table2"))
-    by = {}
-    for r in results:
-        by.setdefault(r["method"], {})[r["seed"]] = r["metrics"]
-    out = {}
-    for name in names:
-        if name == "ULTRA" or name not in by or "ULTRA" not in by:
-            continue
-        seeds = sorted(set(by[name]) & set(by["ULTRA"]))
-        if not seeds:
-            continue
-        out[name] = {}
-        for k in METRICS:
-            m, h = mean_ci([by["ULTRA"][s][k] - by[name][s][k] for s in seeds])
-            out[name][k] = (float(m), float(h), len(seeds))
-    return out
-
-
-def plot_table2_costs(results_dir: str | Path | None = None, results: Sequence[dict] | None = None) -> NotebookFigure:
-    """How many points each Table 2 row is below ULTRA, the paper's beside ours (mean and 95%
-    interval over paired seeds), drawn from whatever ``results_dir`` (default
-    ``data/results/ref``) holds — so it redraws when the results change."""
-    from ultra_lite.experiments.runner import load_results, reference_results_dir
-    from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows
-
-    if results is None:
-        root = Path(results_dir) if results_dir is not None else reference_results_dir()
-        results = load_results(root) if (root / "jobs").is_dir() else []
-    paper = paper_rows("table2")
-    ours = table2_costs(results, paper)
-    rows = [n for n in paper if n != "ULTRA"]
-    fig = _figure(15, 3.6)
-    axes = fig.subplots(1, len(METRICS), sharey=True)
-    y = np.arange(len(rows))
-    for ax, k in zip(axes, METRICS):
-        i = METRICS.index(k)
-        ax.barh(y + 0.2, [paper["ULTRA"][i] - paper[n][i] for n in rows], 0.4, color="tab:gray", label="paper",
-                gid="paper_cost")
-        means = [ours[n][k][0] if n in ours else np.nan for n in rows]
-        errs = [ours[n][k][1] if n in ours and np.isfinite(ours[n][k][1]) else 0.0 for n in rows]
-        ax.barh(y - 0.2, means, 0.4, xerr=errs, capsize=3, color="tab:red", label="ultra_lite (95% CI, paired seeds)",
-                gid="our_cost")
-        ax.axvline(0, color="black", lw=0.8)
-        ax.set_title(f"ULTRA − row: {HEADERS[k]}", fontsize=9)
-    axes[0].set_yticks(y, rows, fontsize=8)
-    axes[0].invert_yaxis()
-    axes[0].legend(fontsize=7.5, loc="best")
-    n = sorted({v[METRICS[0]][2] for v in ours.values()})
-    note = f"{n[-1]} paired seeds" if n else "no committed results yet: the paper's bars only"
-    fig.suptitle(f"Table 2: points below ULTRA (positive: removing the part costs), {note}", fontsize=10)
     return fig

@@ -52,7 +52,7 @@ from viser import transforms as vtf
 from ultra_lite.world.lattice import CAMERA_HEIGHT, FOV_DEG, GRID
 from ultra_lite.world.scene import Box, Scene
 
-from .figures import ACTION_NAMES, _is_pose, _options, _pose, as_scene, subpolicy_color
+from .common import ACTION_NAMES, _is_pose, _options, _pose, as_scene, subpolicy_color
 
 __all__ = ["ViewerHandle", "ViewerError", "check_address", "show", "box_node_count"]
 
@@ -574,7 +574,7 @@ def show(scene: Scene | str, records: Sequence[Mapping] | Mapping | None = None,
         h.nodes["tasks_layer"], h.nodes["tasks"] = _add_tasks(server, tasks, max_tasks)
         if records:
             if camera is None and not any(r.get("frames") is not None for r in records):
-                from .figures import _default_camera
+                from .scene_drawing import _default_camera
 
                 camera = _default_camera(scene, image_size)
             h._camera = camera

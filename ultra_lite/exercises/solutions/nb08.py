@@ -14,7 +14,7 @@ def relative_gain_percent(ours, base):
 
 def mean_ci95(values):
     """values: a list of floats. Returns (mean, half_width)."""
-    from ultra_lite.experiments.stats import t975
+    from ultra_lite.stats import t975
 
     n = len(values)
     mean = sum(values) / n

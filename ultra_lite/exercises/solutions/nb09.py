@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ultra_lite.experiments.stats import mean_ci
 from ultra_lite.experiments.tables import METRICS
+from ultra_lite.stats import mean_ci
 
 
 def removal_costs(table, metric):

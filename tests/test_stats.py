@@ -2,9 +2,10 @@
 
 import math
 
+import numpy as np
 import pytest
 
-from ultra_lite.experiments.stats import fmt_ci, mean_ci, t975
+from ultra_lite.stats import fmt_ci, mean_ci, mean_ci_along, t975
 
 
 def test_mean_ci_hand_computed():
@@ -64,3 +65,17 @@ def test_every_compared_claim_states_its_power():
         assert "points of" in cs[key].power, (key, cs[key].power)
     assert cs["k_curve"].power == ""  # nothing compared: no power claimed
     assert "Power: the smallest difference from Random" in " ".join(console_report(results).split())
+
+
+def test_mean_ci_along_is_mean_ci_per_position():
+    m, h, n = mean_ci_along([[1.0, 2.0], [3.0, 2.0], [5.0, 2.0]])
+    np.testing.assert_allclose(m, [3.0, 2.0])
+    np.testing.assert_allclose(h, [4.303 * 2.0 / math.sqrt(3), 0.0])
+    assert n == 3
+    assert mean_ci([1.0, 3.0, 5.0]) == pytest.approx((m[0], h[0]))
+
+
+def test_mean_ci_along_one_seed_has_no_interval():
+    m, h, n = mean_ci_along([[1.0, 2.0, 4.0]])
+    np.testing.assert_allclose(m, [1.0, 2.0, 4.0])
+    assert n == 1 and np.isnan(h).all()

@@ -1,9 +1,17 @@
-"""Means and 95% confidence intervals across seeds (Student's t; no SciPy needed)."""
+"""Means and 95% confidence intervals across seeds (Student's t; no SciPy needed).
+
+The package's one statistics module: the tables and the report (``experiments``) and the figures
+(``viz``) all use it, so an interval means the same everywhere; with a single seed there is no
+interval (the half width is NaN), never a zero-width one. It imports nothing of ``ultra_lite``
+(``docs/design.md``: a base module every layer may use).
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+
+import numpy as np
 
 # Two-sided 97.5% quantiles of Student's t for 1..30 degrees of freedom.
 _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
@@ -28,6 +36,18 @@ def mean_ci(values: Sequence[float]) -> tuple[float, float]:
         return m, float("nan")
     sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1))
     return m, t975(len(xs) - 1) * sd / math.sqrt(len(xs))
+
+
+def mean_ci_along(values, axis: int = 0) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`mean_ci` of each position along ``axis`` of an array (the seeds of a learning
+    curve): ``(mean, half_width, n)`` with ``n = values.shape[axis]``; the half width is NaN
+    everywhere when ``n`` is 1. Every value counts (no NaN is dropped, unlike :func:`mean_ci`)."""
+    v = np.asarray(values, dtype=float)
+    n = v.shape[axis]
+    mean = v.mean(axis=axis)
+    if n < 2:
+        return mean, np.full_like(mean, np.nan), n
+    return mean, t975(n - 1) * v.std(axis=axis, ddof=1) / math.sqrt(n), n
 
 
 def fmt_ci(mean: float, half: float, digits: int = 2) -> str:
