@@ -1,4 +1,6 @@
-"""Shared fixtures: every test runs against a random-initialised frozen encoder (seeded, so the
+"""Shared fixtures.
+
+Every test runs against a random-initialised frozen encoder (seeded, so the
 same weights every session) and a feature cache of the test runs' own, so no test depends on the
 committed encoder weights or writes into the user's cache (``$ULTRA_LITE_ENCODER``,
 ``$ULTRA_LITE_CACHE``). The cache lives in pytest's cache directory, so later sessions find the
@@ -39,3 +41,22 @@ def smoke_sweep(perception_sandbox, tmp_path_factory):
     assert main(["reproduce", "table1", "--profile", "smoke", "--methods", "ultra", "--workers", "1",
                  "--no-progress", "--out", str(out)]) == 0
     return out
+
+
+@pytest.fixture
+def viz_scene():
+    """The viz tests' hand-made kitchen (``test_viz_data.make_scene()``: no committed scene needed)."""
+    from test_viz_data import make_scene
+
+    return make_scene()
+
+
+def _by_gid(ax, gid: str) -> list:
+    return [a for a in ax.get_children() if (a.get_gid() or "") == gid or (a.get_gid() or "").startswith(gid + ":")]
+
+
+@pytest.fixture
+def by_gid():
+    """``by_gid(ax, gid)``: the artists of ``ax`` whose gid is ``gid`` or starts with ``gid + ":"``
+    (the figures tag every artist that carries data: ``"trajectory"``, ``"curve"``, ``"ksweep:spl_all"``, ...)."""
+    return _by_gid

@@ -17,30 +17,20 @@ from ultra_lite.viz.scene_drawing import draw_scene, plot_curriculum, plot_episo
 from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid, subpolicy_consistency
 
 
-def by_gid(ax, gid):
-    arts = list(ax.collections) + list(ax.lines) + list(ax.patches) + list(ax.images)
-    return [a for a in arts if (a.get_gid() or "") == gid or (a.get_gid() or "").startswith(gid + ":")]
-
-
-@pytest.fixture
-def scene():
-    return make_scene()
-
-
-def test_draw_scene_patches_match_the_scene(scene):
+def test_draw_scene_patches_match_the_scene(by_gid, viz_scene):
     fig = Figure()
     ax = fig.add_subplot()
-    art = draw_scene(ax, scene, highlight="Toaster")
-    assert len(art["floor"]) == len(scene.rooms)
-    assert len(art["walls"][0].get_segments()) == len(scene.walls)
-    assert len(by_gid(ax, "furniture")) == len(scene.furniture)
-    assert len(by_gid(ax, "object")) == len(scene.objects)
-    assert len(by_gid(ax, "highlight")) == len(scene.instances("Toaster")) == 2
+    art = draw_scene(ax, viz_scene, highlight="Toaster")
+    assert len(art["floor"]) == len(viz_scene.rooms)
+    assert len(art["walls"][0].get_segments()) == len(viz_scene.walls)
+    assert len(by_gid(ax, "furniture")) == len(viz_scene.furniture)
+    assert len(by_gid(ax, "object")) == len(viz_scene.objects)
+    assert len(by_gid(ax, "highlight")) == len(viz_scene.instances("Toaster")) == 2
 
 
-def test_trajectory_segments_equal_steps_and_are_coloured_by_option(scene, tmp_path):
+def test_trajectory_segments_equal_steps_and_are_coloured_by_option(by_gid, viz_scene, tmp_path):
     rec = make_record()
-    fig = plot_trajectories(scene, rec)
+    fig = plot_trajectories(viz_scene, rec)
     assert isinstance(fig, Figure)
     ax = fig.axes[0]
     (lc,) = by_gid(ax, "trajectory")
@@ -57,10 +47,10 @@ def test_trajectory_segments_equal_steps_and_are_coloured_by_option(scene, tmp_p
     assert path.suffix == ".png" and path.stat().st_size > 1000
 
 
-def test_several_records_and_pose_targets(scene):
+def test_several_records_and_pose_targets(by_gid, viz_scene):
     recs = [make_record(), make_record(start=(2.0, 2.0, 180, 0), actions=[0, 0, 0], options=[-1, -1, -1],
                                        target=[1.25, 2.0, 180, 0], success=False)]
-    fig = plot_trajectories(scene, recs, color_by="episode")
+    fig = plot_trajectories(viz_scene, recs, color_by="episode")
     ax = fig.axes[0]
     segs = [len(c.get_segments()) for c in by_gid(ax, "trajectory")]
     assert segs == [8, 3]
@@ -68,7 +58,7 @@ def test_several_records_and_pose_targets(scene):
     assert "1/2 success" in ax.get_title()
 
 
-def test_curriculum_one_start_darker_with_index():
+def test_curriculum_one_start_darker_with_index(by_gid):
     scenes = [make_scene(f"kitchen_t{i}") for i in range(3)]
     tasks = [t for s in scenes for t in make_tasks(s.id, n=6)]
     fig = plot_curriculum(tasks, scenes=scenes)
@@ -92,7 +82,7 @@ def _subpolicy_records(scenes):
             for k, a in beh.items() for s in scenes}
 
 
-def test_subpolicy_grid_rows_columns_and_segments():
+def test_subpolicy_grid_rows_columns_and_segments(by_gid):
     scenes = [make_scene(f"kitchen_t{i}") for i in range(3)]
     recs = _subpolicy_records(scenes)
     fig = plot_subpolicy_grid(recs, scenes=scenes)
@@ -176,7 +166,7 @@ def test_action_distribution_bars():
     assert len(fig.axes) == 3
 
 
-def test_learning_curves_one_curve_per_method_with_bands(tmp_path):
+def test_learning_curves_one_curve_per_method_with_bands(by_gid, tmp_path):
     run = write_run(tmp_path / "run")
     fig = plot_learning_curves(run)
     ax = fig.axes[0]
@@ -192,7 +182,7 @@ def test_learning_curves_one_curve_per_method_with_bands(tmp_path):
     assert len(by_gid(fig.axes[0], "curve")) == 2 and not by_gid(fig.axes[0], "band")
 
 
-def test_learning_curves_misaligned_iterations():
+def test_learning_curves_misaligned_iterations(by_gid):
     jobs = [{"method": "m", "seed": 0, "curve": {"iterations": [0, 10, 20], "reward": [0, 1, 2]}},
             {"method": "m", "seed": 1, "curve": {"iterations": [0, 5, 20, 30], "reward": [0, 1, 4, 6]}}]
     fig = plot_learning_curves(jobs)
@@ -200,7 +190,7 @@ def test_learning_curves_misaligned_iterations():
     np.testing.assert_allclose(c.get_xdata(), [0, 5, 10, 20])
 
 
-def test_learning_curve_of_one_seed_has_no_band():
+def test_learning_curve_of_one_seed_has_no_band(by_gid):
     """One seed gives no interval (ultra_lite.stats: NaN half width), so no band is drawn."""
     fig = plot_learning_curves([{"method": "m", "seed": 0, "curve": {"iterations": [0, 10], "reward": [0.0, 1.0]}}])
     assert by_gid(fig.axes[0], "curve") and not by_gid(fig.axes[0], "band")
@@ -219,9 +209,9 @@ def test_k_sweep_error_bars(tmp_path):
         plot_k_sweep([j for j in load_jobs(run) if "K" not in j])
 
 
-def test_episode_strip_frames_beside_map(scene):
+def test_episode_strip_frames_beside_map(by_gid, viz_scene):
     rec = make_record(frames=True)
-    fig = plot_episode_strip(scene, rec, n_frames=6)
+    fig = plot_episode_strip(viz_scene, rec, n_frames=6)
     frames = [ax for ax in fig.axes if by_gid(ax, "frame")]
     assert len(frames) == 6
     assert frames[0].get_title().startswith("1: t=0 MoveAhead")
@@ -229,7 +219,7 @@ def test_episode_strip_frames_beside_map(scene):
     assert len(maps) == 1 and len(by_gid(maps[0], "trajectory")[0].get_segments()) == len(rec["actions"])
 
 
-def test_episode_strip_renders_with_a_camera_object(scene):
+def test_episode_strip_renders_with_a_camera_object(by_gid, viz_scene):
     class Cam:
         calls = 0
 
@@ -238,5 +228,5 @@ def test_episode_strip_renders_with_a_camera_object(scene):
             return np.zeros((8, 8, 3), np.uint8)
 
     rec = make_record()
-    fig = plot_episode_strip(scene, rec, camera=Cam(), steps=[0, 3, 8])
+    fig = plot_episode_strip(viz_scene, rec, camera=Cam(), steps=[0, 3, 8])
     assert Cam.calls == 3 and len([ax for ax in fig.axes if by_gid(ax, "frame")]) == 3

@@ -5,12 +5,10 @@ import json
 
 from ultra_lite import records as R
 from ultra_lite.cli import main
-from ultra_lite.viz import figures as F
 from ultra_lite.viz import run_figures
-
-
-def by_gid(ax, gid):
-    return [a for a in ax.get_children() if a.get_gid() == gid]
+from ultra_lite.viz.loaders import load_tasks
+from ultra_lite.viz.scene_drawing import plot_curriculum
+from ultra_lite.viz.subpolicies import plot_subpolicy_grid
 
 
 def test_records_name_and_read_every_file_of_a_real_job(smoke_sweep):
@@ -34,7 +32,7 @@ def test_records_name_and_read_every_file_of_a_real_job(smoke_sweep):
     assert swept["metrics"] == test["result"]["metrics"]
 
 
-def test_each_figure_draws_the_jobs_records(smoke_sweep):
+def test_each_figure_draws_the_jobs_records(by_gid, smoke_sweep):
     job = smoke_sweep / "runs" / "ultra__seed0"
     val = R.read_transfer(job)
     fig = run_figures.plot_meta_test(val)
@@ -46,9 +44,9 @@ def test_each_figure_draws_the_jobs_records(smoke_sweep):
     heights = [b.get_height() for b in by_gid(fig.axes[0], "bar")]
     cats = sorted(result["per_category"])
     assert heights == [result["per_category"][c][k] for k in ("success_all", "spl_all") for c in cats]
-    tasks = F.load_tasks(job)
+    tasks = load_tasks(job)
     assert len(tasks) == len(R.read_tasks(job)) and tasks[0]["path"] == [tasks[0]["start"], tasks[0]["target"]]
-    fig = F.plot_curriculum(tasks, same_start=False)
+    fig = plot_curriculum(tasks, same_start=False)
     assert sum(len(by_gid(ax, "task")) for ax in fig.axes) == len(tasks)
     fig = run_figures.plot_curriculum_trend(R.read_tasks(job))
     assert [len(by_gid(ax, "curve")) for ax in fig.axes] == [1, 1, 1]
@@ -65,7 +63,7 @@ def test_figures_of_a_real_sweep_and_of_one_job(smoke_sweep, tmp_path, capsys):
     assert main(["figures", "--run", str(tmp_path / "empty"), "--out", str(tmp_path / "o2")]) == 1
 
 
-def test_sub_policy_pictures_of_the_transferred_policy(smoke_sweep):
+def test_sub_policy_pictures_of_the_transferred_policy(by_gid, smoke_sweep):
     from ultra_lite.algos.transfer import load_policy
     from ultra_lite.viz.rollouts import subpolicy_records
 
@@ -74,7 +72,7 @@ def test_sub_policy_pictures_of_the_transferred_policy(smoke_sweep):
     K = policy.theta["subpolicies"].num_options
     assert sorted(sub) == sorted((k, s) for k in range(K) for s in run_figures.FIG4_SCENES[:2])
     assert all(r["options"] == [k] * 4 and len(r["poses"]) == 5 for (k, _), r in sub.items())
-    fig = F.plot_subpolicy_grid(sub)
+    fig = plot_subpolicy_grid(sub)
     assert sum(len(by_gid(ax, "trajectory")) > 0 for ax in fig.axes) == K * 2  # a panel per (k, scene)
 
 

@@ -34,8 +34,8 @@ class FakeCamera:
 
 
 @pytest.fixture
-def viewer():
-    scene = make_scene()
+def viewer(viz_scene):
+    scene = viz_scene
     recs = [make_record(), make_record(start=(2.0, 2.0, 180, 0), actions=[0, 1, 1, 0, 3], options=[4, 4, 5, 5, -1],
                                        target=[1.75, 2.25, 90, -30], success=False)]
     cam = FakeCamera()

@@ -32,9 +32,14 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from ultra_lite import records as R
-from ultra_lite.viz import figures as F
+from ultra_lite.viz.common import _new_figure, save_figure
+from ultra_lite.viz.loaders import as_tasks, load_jobs, split_k_suffix
+from ultra_lite.viz.plots import _job_K, plot_k_sweep, plot_learning_curves
+from ultra_lite.viz.scene_drawing import plot_curriculum, plot_episode_strip, plot_trajectories
+from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid
 
 FIG4_SCENES = ("kitchen_01", "living_room_03", "bedroom_00", "bathroom_03")
 """The scenes the sub-policies are run in for Figure 4 (one of each category)."""
@@ -49,13 +54,13 @@ ALL_FIGURES = README_FIGURES + ("meta_test", "test_by_category", "curriculum_tre
 # --------------------------------------------------------------------------- plots of one job's records
 
 
-def plot_meta_test(history: Sequence[Mapping]) -> F.Figure:
+def plot_meta_test(history: Sequence[Mapping]) -> Figure:
     """Meta-testing's validations (``transfer.jsonl``): validation Success and SPL (all episodes
     and L >= 5) and the training episodes' success rate, against meta-testing frames."""
     if not history:
         raise ValueError("plot_meta_test: no validation records")
     frames = np.cumsum([h.get("frames", 0) for h in history])
-    fig = F._new_figure(6.4, 3.8)
+    fig = _new_figure(6.4, 3.8)
     ax = fig.add_subplot()
     for key, label, style in (("val/success_all", "validation Success", "-"), ("val/spl_all", "validation SPL", "-"),
                               ("val/success_l5", "Success, L >= 5", "--"), ("val/spl_l5", "SPL, L >= 5", "--")):
@@ -73,14 +78,14 @@ def plot_meta_test(history: Sequence[Mapping]) -> F.Figure:
     return fig
 
 
-def plot_test_by_category(result: Mapping) -> F.Figure:
+def plot_test_by_category(result: Mapping) -> Figure:
     """A job's test Success and SPL per room category (``test.json["result"]["per_category"]``)."""
     cats = result.get("per_category") or {}
     if not cats:
         raise ValueError("plot_test_by_category: the result has no per-category figures")
     names = sorted(cats)
     x = np.arange(len(names))
-    fig = F._new_figure(6.4, 3.6)
+    fig = _new_figure(6.4, 3.6)
     ax = fig.add_subplot()
     for i, (key, label) in enumerate((("success_all", "Success"), ("spl_all", "SPL"))):
         ax.bar(x + (i - 0.5) * 0.38, [cats[c][key] for c in names], 0.38, label=label, gid="bar")
@@ -96,7 +101,7 @@ def plot_test_by_category(result: Mapping) -> F.Figure:
     return fig
 
 
-def plot_curriculum_trend(log: Sequence[Mapping], chunks: int = 10) -> F.Figure:
+def plot_curriculum_trend(log: Sequence[Mapping], chunks: int = 10) -> Figure:
     """Algorithm 1's curriculum over its tasks (``meta_train.jsonl``): the generator's steps, the
     distance s0 -> s* and the learner's success rate r, each task and a mean over ``chunks``."""
     keys = (("generator/steps", "generator steps"), ("generator/distance", "distance s0 -> s* (actions)"),
@@ -104,7 +109,7 @@ def plot_curriculum_trend(log: Sequence[Mapping], chunks: int = 10) -> F.Figure:
     if not log or not all(k in log[0] for k, _ in keys):
         raise ValueError("plot_curriculum_trend: no Algorithm 1 task records")
     t = np.array([r.get("task", i) for i, r in enumerate(log)])
-    fig = F._new_figure(12.0, 3.4)
+    fig = _new_figure(12.0, 3.4)
     for c, (key, label) in enumerate(keys):
         ax = fig.add_subplot(1, 3, c + 1)
         y = np.array([float(r[key]) for r in log])
@@ -124,7 +129,7 @@ def plot_curriculum_trend(log: Sequence[Mapping], chunks: int = 10) -> F.Figure:
 def _job_of_result(run_dir: Path, result: Mapping) -> dict:
     """A job's ``test.json`` result as the sweep's job dict (``viz.figures.load_jobs``)."""
     cfg = result.get("config") or {}
-    job = {**result, "seed": cfg.get("seed", 0), "method_base": F.split_k_suffix(str(result.get("method")))[0],
+    job = {**result, "seed": cfg.get("seed", 0), "method_base": split_k_suffix(str(result.get("method")))[0],
            "_file": str(run_dir / R.TEST)}
     return job
 
@@ -168,7 +173,7 @@ def make_figures(run_dir, out_dir, *, only: Sequence[str] | None = None, max_sce
         if verbose:
             print(msg)
 
-    def attempt(name: str, fn: Callable[[], F.Figure], title: str | None = None, tagged: bool = True,
+    def attempt(name: str, fn: Callable[[], Figure], title: str | None = None, tagged: bool = True,
                 title_size: float = 11) -> None:
         if name not in wanted:
             return
@@ -183,20 +188,20 @@ def make_figures(run_dir, out_dir, *, only: Sequence[str] | None = None, max_sce
         elif end:
             ax = fig.axes[0]
             ax.set_title(ax.get_title() + end, fontsize=ax.title.get_fontsize())
-        written[name] = F.save_figure(fig, out_dir / f"{name}.png", close=True)
+        written[name] = save_figure(fig, out_dir / f"{name}.png", close=True)
         say(f"wrote {written[name]}")
 
     job = main_job(run_dir)
     test = R.read_test(job) if job is not None else None
     if R.is_sweep_dir(run_dir):
-        jobs = F.load_jobs(run_dir)
-        attempt("learning_curves", lambda: F.plot_learning_curves(jobs))
-        if any(F._job_K(j) not in (None, 7) for j in jobs):
-            attempt("k_sweep", lambda: F.plot_k_sweep(jobs), "Number of sub-policies K (mean ± 95% CI across seeds)")
+        jobs = load_jobs(run_dir)
+        attempt("learning_curves", lambda: plot_learning_curves(jobs))
+        if any(_job_K(j) not in (None, 7) for j in jobs):
+            attempt("k_sweep", lambda: plot_k_sweep(jobs), "Number of sub-policies K (mean ± 95% CI across seeds)")
         elif "k_sweep" in wanted:
             say("skipped k_sweep: no job at K other than 7")
     elif test is not None:
-        attempt("learning_curves", lambda: F.plot_learning_curves([_job_of_result(job, test["result"])]))
+        attempt("learning_curves", lambda: plot_learning_curves([_job_of_result(job, test["result"])]))
     if job is None:
         say(f"skipped the per-job figures: {run_dir} holds no job")
         return written
@@ -207,7 +212,7 @@ def make_figures(run_dir, out_dir, *, only: Sequence[str] | None = None, max_sce
         say(f"skipped test_by_category: no {job / R.TEST}")
     method = R.job_config(job)["method"]["name"] if R.is_job_dir(job) else "ULTRA"
     log = R.read_tasks(job)
-    attempt("curriculum", lambda: F.plot_curriculum(F.as_tasks(log), same_start=False, max_scenes=max_scenes),
+    attempt("curriculum", lambda: plot_curriculum(as_tasks(log), same_start=False, max_scenes=max_scenes),
             f"Tasks proposed by {method}'s generator (start to s*), darker = later")
     attempt("curriculum_trend", lambda: plot_curriculum_trend(log))
     if not set(wanted) & {"subpolicy_grid", "action_distributions", "topdown_trajectories", "episode_strip"}:
@@ -221,9 +226,9 @@ def make_figures(run_dir, out_dir, *, only: Sequence[str] | None = None, max_sce
         from ultra_lite.viz.rollouts import subpolicy_records
 
         sub = subpolicy_records(policy, FIG4_SCENES, steps=subpolicy_steps)
-        attempt("subpolicy_grid", lambda: F.plot_subpolicy_grid(sub),
+        attempt("subpolicy_grid", lambda: plot_subpolicy_grid(sub),
                 f"{method}'s sub-policies, each run alone for {subpolicy_steps} steps from the same start")
-        attempt("action_distributions", lambda: F.plot_action_distributions(sub), tagged=False)
+        attempt("action_distributions", lambda: plot_action_distributions(sub), tagged=False)
     else:
         say("skipped subpolicy_grid, action_distributions: the policy has no sub-policies")
     if set(wanted) & {"topdown_trajectories", "episode_strip"}:
@@ -244,7 +249,7 @@ def _trajectory_figures(policy, val_episodes: int, attempt, method: str) -> None
     scene = load_scene(scene_id)
 
     def trajectories():
-        fig = F.plot_trajectories(scene, recs[:3])
+        fig = plot_trajectories(scene, recs[:3])
         fig.axes[0].set_title(fig.axes[0].get_title() + f"\n{method}'s transferred policy on validation episodes", fontsize=9)
         return fig
 
@@ -252,7 +257,7 @@ def _trajectory_figures(policy, val_episodes: int, attempt, method: str) -> None
         rec = dict(max(recs, key=lambda r: len(r["poses"])))
         cam = Camera(scene, 96, 96)
         rec["frames"] = [cam.render(tuple(p)) for p in rec["poses"]]
-        return F.plot_episode_strip(scene, rec, n_frames=8)
+        return plot_episode_strip(scene, rec, n_frames=8)
 
     attempt("topdown_trajectories", trajectories)
     attempt("episode_strip", strip, "Egocentric frames along one episode (numbers match the map)", title_size=10)
