@@ -40,7 +40,7 @@ import ultra_lite  # registers UltraLite/ImageGoal-v0 and UltraLite/ObjectGoal-v
 from ultra_lite.envs.success import success_mask
 from ultra_lite.exercises import budget
 from ultra_lite.render import Camera, draw_topdown
-from ultra_lite.viz.figures import draw_scene
+from ultra_lite.viz.scene_drawing import draw_scene
 from ultra_lite.world import GRID, Action, load_scene, pose_graph, split_scenes, to_lattice, from_lattice
 
 BUDGET = budget()  # ULTRA_LITE_BUDGET=ci makes every run in the course seconds long

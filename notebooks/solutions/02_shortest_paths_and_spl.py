@@ -47,7 +47,7 @@ from ultra_lite.envs.success import success_mask
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, load_episodes
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.tables import paper_rows
-from ultra_lite.viz.figures import draw_scene, plot_trajectories
+from ultra_lite.viz.scene_drawing import draw_scene, plot_trajectories
 from ultra_lite.world import GRID, Action, load_scene, pose_graph
 
 BUDGET = budget()

@@ -44,18 +44,18 @@ import torch
 import ultra_lite  # noqa: F401
 from ultra_lite.agents import STOP, GeneratorPolicy
 from ultra_lite.agents.core import categorical_kl
-from ultra_lite.algos.generator import (
+from ultra_lite.algos.task_generator import (
     PolicyHistory,
     diversity_kl,
     generator_reward,
     generator_rollout,
     generator_update,
 )
-from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import MetaTrainConfig
-from ultra_lite.viz.figures import draw_scene
+from ultra_lite.viz.scene_drawing import draw_scene
 from ultra_lite.world import GRID
 
 setup_torch()  # one torch thread, flushed denormals (docs/design.md: both matter on this CPU)

@@ -46,7 +46,8 @@ from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.viz.diagrams import pipeline_figure
-from ultra_lite.viz.figures import SUBPOLICY_COLORS, plot_trajectories
+from ultra_lite.viz.common import SUBPOLICY_COLORS
+from ultra_lite.viz.scene_drawing import plot_trajectories
 from ultra_lite.world import Action
 
 setup_torch()

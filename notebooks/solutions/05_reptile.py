@@ -297,14 +297,14 @@ print({k: round(v, 3) for k, v in results.items()})
 #
 # In ULTRA, θ is `policy.theta` (the encoder and the K sub-policies) and the meta parameters live in
 # a separate copy, `meta_theta`, with their own `SGD(lr=β)` optimizer; the master φ is *not* in it.
-# Here is one Algorithm-1 iteration by hand on the toy corridor env (`ultra_lite.algos.toy`: a row
+# Here is one Algorithm-1 iteration by hand on the toy corridor env (`ultra_lite.envs.toy`: a row
 # of six cells drawn as 64×64 images, same interface as the real batched envs, seconds to train),
 # with the kit's functions:
 
 # %%
 from ultra_lite.agents import HierarchicalPolicy
 from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, apply_gradients, collect_rollout
-from ultra_lite.algos.toy import ToyCorridorEnv, ToyTask
+from ultra_lite.envs.toy import ToyCorridorEnv, ToyTask
 
 gen = torch.Generator().manual_seed(0)
 policy = HierarchicalPolicy(num_options=3, option_len=2, generator=gen)

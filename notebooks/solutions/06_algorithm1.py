@@ -78,7 +78,8 @@ from ultra_lite.provenance import setup_torch
 from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import RunDir
 from ultra_lite.viz.diagrams import algorithm1_timeline
-from ultra_lite.viz.figures import NotebookFigure, plot_curriculum
+from ultra_lite.viz.common import NotebookFigure
+from ultra_lite.viz.scene_drawing import plot_curriculum
 from ultra_lite.world import split_scenes
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import reference_results_dir
@@ -381,7 +382,7 @@ import torch  # noqa: E402 - the Exercises section stands alone
 
 from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam  # noqa: E402, F401
 from ultra_lite.algos.reptile import reptile_step  # noqa: E402, F401
-from ultra_lite.algos.toy import ToyTask  # noqa: E402
+from ultra_lite.envs.toy import ToyTask  # noqa: E402
 from ultra_lite.exercises.nb06 import toy_state  # noqa: E402
 
 toy = toy_state(seed=0)

@@ -44,12 +44,12 @@ import torch
 import ultra_lite  # noqa: F401
 from ultra_lite.algos.transfer import evaluate, load_committed_theta, train_master
 from ultra_lite.algos.ultra import make_learner, meta_train
-from ultra_lite.envs.runtime import word_vectors
+from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import TransferConfig, load_checkpoint, seeded
-from ultra_lite.viz.figures import plot_episode_strip, plot_trajectories
+from ultra_lite.viz.scene_drawing import plot_episode_strip, plot_trajectories
 from ultra_lite.world import split_scenes
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import reference_results_dir
@@ -280,7 +280,7 @@ check_select_best(select_best)
 import torch  # noqa: E402 - the Exercises section stands alone
 
 from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam  # noqa: E402, F401
-from ultra_lite.algos.toy import ToyTask  # noqa: E402, F401
+from ultra_lite.envs.toy import ToyTask  # noqa: E402, F401
 from ultra_lite.exercises.nb06 import toy_state  # noqa: E402, F401
 
 

@@ -51,10 +51,10 @@ from ultra_lite.experiments.registry import get_method, methods_for
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.report import claims, relative_gain, verdict_line
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
-from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
-from ultra_lite.viz.figures import plot_learning_curves
+from ultra_lite.viz.plots import plot_learning_curves
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -244,8 +244,8 @@ check_relative_gain_percent(relative_gain_percent)
 # **8.2 A confidence interval across seeds.** Write `mean_ci95(values)`: the mean of the values and
 # the half-width of its 95% confidence interval, $t_{0.975,\,n-1}\, s / \sqrt{n}$ with $s$ the sample
 # standard deviation (ddof = 1); for a single value the half-width is `nan`. Use
-# `ultra_lite.experiments.stats.t975(dof)` for the t quantile. Return `(mean, half_width)`.
-# *Judged against `experiments.stats.mean_ci` on 1, 2, 3 and 10 values.*
+# `ultra_lite.stats.t975(dof)` for the t quantile. Return `(mean, half_width)`.
+# *Judged against `ultra_lite.stats.mean_ci` on 1, 2, 3 and 10 values.*
 #
 # <details><summary>Hint</summary>
 #
@@ -257,7 +257,7 @@ check_relative_gain_percent(relative_gain_percent)
 # %% tags=["exercise", "solution"]
 def mean_ci95(values):
     """values: a list of floats. Returns (mean, half_width)."""
-    from ultra_lite.experiments.stats import t975
+    from ultra_lite.stats import t975
 
     n = len(values)
     mean = sum(values) / n
@@ -335,7 +335,7 @@ check_welch_t(welch_t)
 
 # %%
 from ultra_lite.experiments.runner import load_results, reference_results_dir  # noqa: E402
-from ultra_lite.experiments.stats import t975  # noqa: E402
+from ultra_lite.stats import t975  # noqa: E402
 
 done = (reference_results_dir() / "jobs").is_dir()
 per_seed = {}

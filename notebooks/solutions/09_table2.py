@@ -52,10 +52,10 @@ from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.registry import get_method, methods_for
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
-from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
-from ultra_lite.viz.diagrams import plot_table2_costs
+from ultra_lite.experiments.tables import plot_table2_costs
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -212,7 +212,7 @@ check_removal_costs(removal_costs)
 # %% [markdown]
 # **9.2 Paired seeds.** Write `paired_difference(a, b)`: `a` and `b` map seed → a metric (the same
 # seeds may not all be present in both). Return the mean and 95% half-width of `a[s] − b[s]` over
-# the seeds present in both, as `(mean, half_width)` — `experiments.stats.mean_ci` may help.
+# the seeds present in both, as `(mean, half_width)` — `ultra_lite.stats.mean_ci` may help.
 # *Judged on made-up results, including a seed missing from one side.*
 #
 # <details><summary>Hint</summary>

@@ -44,7 +44,7 @@ from IPython.display import Markdown, display
 
 import ultra_lite  # noqa: F401
 from ultra_lite.algos.ultra import make_learner, meta_train
-from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.experiments.methods import run_method
 from ultra_lite.experiments.findings import reference_findings
@@ -53,8 +53,10 @@ from ultra_lite.provenance import setup_torch
 from ultra_lite.algos.transfer import load_committed_theta
 from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import load_checkpoint, seeded
-from ultra_lite.viz.figures import ACTION_NAMES, plot_action_distributions, plot_k_sweep, plot_subpolicy_grid
-from ultra_lite.viz.figures import subpolicy_consistency
+from ultra_lite.viz.common import ACTION_NAMES
+from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid
+from ultra_lite.viz.plots import plot_k_sweep
+from ultra_lite.viz.subpolicies import subpolicy_consistency
 from ultra_lite.viz.rollouts import subpolicy_records
 from ultra_lite.world import split_scenes
 from ultra_lite.world.scene import DATA_DIR
@@ -277,7 +279,7 @@ check_consistency(consistency)
 import torch  # noqa: E402, F401 - the Exercises section stands alone
 
 from ultra_lite.agents.core import MOVE_ACTIONS  # noqa: E402, F401
-from ultra_lite.envs.runtime import SceneTable  # noqa: E402, F401
+from ultra_lite.envs.scene_cache import SceneTable  # noqa: E402, F401
 from ultra_lite.viz.rollouts import central_start  # noqa: E402, F401
 
 
@@ -287,7 +289,7 @@ def run_subpolicy(policy, k, scene, steps):
     import torch
 
     from ultra_lite.agents.core import MOVE_ACTIONS
-    from ultra_lite.envs.runtime import SceneTable, get_runtime
+    from ultra_lite.envs.scene_cache import SceneTable, get_runtime
     from ultra_lite.viz.rollouts import central_start
 
     graph = get_runtime(scene).graph

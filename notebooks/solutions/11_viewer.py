@@ -37,13 +37,13 @@ import torch
 
 import ultra_lite  # noqa: F401
 from ultra_lite.agents import GeneratorPolicy
-from ultra_lite.algos.generator import generator_rollout
-from ultra_lite.envs.runtime import get_runtime
+from ultra_lite.algos.task_generator import generator_rollout
+from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.envs.success import success_mask
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.viz import show
-from ultra_lite.viz.figures import plot_trajectories
+from ultra_lite.viz.scene_drawing import plot_trajectories
 from ultra_lite.world import Action
 
 setup_torch()

@@ -48,7 +48,7 @@ import ultra_lite  # noqa: F401
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, load_episodes
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
-from ultra_lite.viz.figures import SUBPOLICY_COLORS
+from ultra_lite.viz.common import SUBPOLICY_COLORS
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
@@ -145,12 +145,12 @@ ax.tick_params(axis="x", rotation=45, labelsize=8); ax.set_title("The frozen enc
 # Against pixels: the same labelled frames feed two probes trained alike — a linear head on the
 # frozen features, and the same head on a conv encoder learnt from the images with it (the agent's
 # `perception="pixels"` encoder, `ConvEncoder`). This is the pixel encoder's *best* case: a label at
-# every frame, where an RL agent gets a rare reward after a Done (`perception.probe`). Training
+# every frame, where an RL agent gets a rare reward after a Done (`algos.perception_probe`). Training
 # frames from training scenes, scored on validation scenes:
 
 # %%
 from ultra_lite.perception.encoder import load_encoder
-from ultra_lite.perception.probe import encoder_head_scores, probe_frames, success_auc, train_probe
+from ultra_lite.algos.perception_probe import encoder_head_scores, probe_frames, success_auc, train_probe
 from ultra_lite.world.splits import split_scenes
 
 per_scene, steps = BUDGET.pick(default=250, ci=40), BUDGET.pick(default=400, ci=20)
@@ -180,7 +180,7 @@ ax.set_xlabel("probe training steps (64 frames each)"); ax.set_ylabel("val ROC A
 
 # %%
 from ultra_lite.experiments.runner import load_results
-from ultra_lite.experiments.stats import mean_ci
+from ultra_lite.stats import mean_ci
 
 def pixel_era_results(commit="2e36add", keys=("random", "a3c", "ultra")):
     """The job files of data/results/full at `commit`, from git (none without git or the history)."""
