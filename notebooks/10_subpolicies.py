@@ -43,17 +43,15 @@ import ultra_lite  # noqa: F401
 from ultra_lite.algos.ultra import make_learner, meta_train
 from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.exercises import budget
-from ultra_lite.experiments.methods import run_method
+from ultra_lite.experiments.methods import job_configs, run_method
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.provenance import setup_torch
 from ultra_lite.algos.transfer import load_committed_theta
-from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import load_checkpoint, seeded
 from ultra_lite.viz.common import ACTION_NAMES
-from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid
 from ultra_lite.viz.plots import plot_k_sweep
-from ultra_lite.viz.subpolicies import subpolicy_consistency
+from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid, subpolicy_consistency
 from ultra_lite.viz.rollouts import subpolicy_records
 from ultra_lite.world import split_scenes
 from ultra_lite.world.scene import DATA_DIR
