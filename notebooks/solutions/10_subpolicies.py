@@ -38,7 +38,6 @@
 
 # %%
 # %matplotlib inline
-import tempfile
 import numpy as np
 from IPython.display import Markdown, display
 
@@ -51,7 +50,7 @@ from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
 from ultra_lite.provenance import setup_torch
 from ultra_lite.algos.transfer import load_committed_theta
-from ultra_lite.runs import load_checkpoint, seeded
+from ultra_lite.runs import seeded
 from ultra_lite.viz.common import ACTION_NAMES
 from ultra_lite.viz.plots import plot_k_sweep
 from ultra_lite.viz.subpolicies import plot_action_distributions, plot_subpolicy_grid, subpolicy_consistency
@@ -72,6 +71,8 @@ BUDGET
 # ± 95% CI across seeds, solid for all episodes and dashed for L ≥ 5.
 
 # %%
+import tempfile
+
 REF = reference_results_dir()  # data/results/ref
 committed = load_results(REF) if (REF / "jobs").is_dir() else []
 sweep = [r for r in committed if r.get("K") is not None and r["method"].startswith("ULTRA") and "-" not in r["method"]]
