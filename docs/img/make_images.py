@@ -7,8 +7,7 @@ runs) for the README's pictures, titled with the run's profile and name; every p
 from that directory's result files and checkpoints, nothing synthetic:
 
 * ``learning_curves.png`` (Figure 3): meta-testing reward on 10 fixed evaluation tasks, per method;
-* ``k_sweep.png`` (Figure 5): only when the run holds the K-sweep jobs (otherwise the picture of
-  an earlier run that held them is kept, and the script says so);
+* ``k_sweep.png`` (Figure 5): only when the run holds the K-sweep jobs (the README shows it then);
 * ``curriculum.png`` (Figure 2): the tasks ULTRA's generator proposed, start to s*, by task index;
 * ``subpolicy_grid.png`` / ``action_distributions.png`` (Figure 4): ULTRA's meta-trained
   sub-policies, each run alone from the same start in four scenes;
@@ -40,8 +39,6 @@ def main(argv=None) -> int:
         return 1
     tag = f"  [{jobs[0].get('profile', 'quick')} profile, {args.run.name}]"
     written = make_figures(args.run, OUT, only=README_FIGURES, tag=tag, val_episodes=40, verbose=False)
-    if "k_sweep" not in written and (OUT / "k_sweep.png").is_file():
-        print(f"{args.run} holds no K sweep: docs/img/k_sweep.png is an earlier run's, kept", file=sys.stderr)
     for p in sorted(OUT.glob("*.png")):
         print(p.relative_to(OUT.parent.parent), f"{p.stat().st_size // 1024} KiB")
     return 0
