@@ -202,12 +202,12 @@ plot_curriculum(as_tasks(records), scenes=config.scenes)
 # ## `meta_train`: the same loop, logged and resumable
 #
 # `meta_train(config, out=DIR)` writes `DIR/meta_train.jsonl` (one line per task, the fields of
-# `run_task`'s record), checkpoints every `checkpoint_every` tasks, and resumes from the last
+# `run_task`'s record), checkpoints every `checkpoint_every_tasks` tasks, and resumes from the last
 # checkpoint when called again on the same directory. `stop_after` interrupts it on purpose:
 
 # %%
 short = job_configs("ultra", "smoke").pretrain
-short.scenes, short.num_tasks, short.checkpoint_every = config.scenes, 4, 2
+short.scenes, short.num_tasks, short.checkpoint_every_tasks = config.scenes, 4, 2
 with tempfile.TemporaryDirectory() as tmp:
     meta_train(short, out=tmp, stop_after=2, progress=False)  # interrupted after 2 tasks
     state2 = meta_train(short, out=tmp, progress=False)  # resumes at task 2 and finishes

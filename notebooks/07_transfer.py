@@ -45,7 +45,8 @@ from ultra_lite.envs.runtime import word_vectors
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
 from ultra_lite.experiments.methods import job_configs
-from ultra_lite.runs import TransferConfig, load_checkpoint, seeded
+from ultra_lite.algos.transfer import TransferConfig
+from ultra_lite.runs import load_checkpoint, seeded
 from ultra_lite.viz.figures import plot_episode_strip, plot_trajectories
 from ultra_lite.world import split_scenes
 from ultra_lite.experiments.findings import reference_findings

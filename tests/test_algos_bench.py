@@ -84,18 +84,20 @@ def test_bench_cli_passes_the_number_of_envs(monkeypatch, capsys):
     assert "B=8, T=10" in out and "B=32, T=10" in out
 
 
-def test_the_bench_times_what_every_training_profile_runs():
-    """B and T of the bench's default are those of every training profile (the one profile table,
-    which ``reproduce`` and ``ultra-lite train`` share), so its figures are the speed training gets."""
-    from ultra_lite.algos.baselines import PretrainConfig
+def test_the_bench_and_every_training_profile_take_b_and_t_from_one_source():
+    """B and T have one source, ``algos.a2c.NUM_ENVS`` and ``ROLLOUT_STEPS``: the bench's default,
+    every training profile but smoke, and the configs a job is given (pre-training and
+    meta-testing) are what the profile says, so the bench times the speed training gets."""
+    from ultra_lite.algos.a2c import NUM_ENVS, ROLLOUT_STEPS, A2CConfig
     from ultra_lite.experiments.methods import job_configs
-    from ultra_lite.experiments.profiles import PROFILES as REPRO
+    from ultra_lite.experiments.profiles import PROFILES
 
-    trained = {(p.num_envs, p.rollout_steps) for name, p in REPRO.items() if name != "smoke"}
-    for name in ("quick", "full"):
-        cfg = job_configs("ultra", name)
-        trained |= {(cfg.pretrain.num_envs, cfg.pretrain.a2c.rollout_steps),
-                    (cfg.transfer.num_envs, cfg.transfer.a2c.rollout_steps)}
-    pre = PretrainConfig()
-    trained.add((pre.num_envs, pre.a2c.rollout_steps))
-    assert trained == {(bench.NUM_ENVS, bench.T_STEPS)}
+    assert (bench.NUM_ENVS, bench.T_STEPS, A2CConfig().rollout_steps) == (NUM_ENVS, ROLLOUT_STEPS, ROLLOUT_STEPS)
+    for name, prof in PROFILES.items():
+        if name != "smoke":
+            assert (prof.num_envs, prof.rollout_steps) == (NUM_ENVS, ROLLOUT_STEPS), name
+        for method in ("ultra", "a3c_random_gen", "diayn"):
+            cfg = job_configs(method, name)
+            assert (cfg.pretrain.num_envs, cfg.pretrain.a2c.rollout_steps) == (prof.num_envs, prof.rollout_steps)
+            assert (cfg.transfer.num_envs, cfg.transfer.a2c.rollout_steps) == (prof.num_envs, prof.rollout_steps)
+    assert (PROFILES["smoke"].num_envs, PROFILES["smoke"].rollout_steps) != (NUM_ENVS, ROLLOUT_STEPS)

@@ -12,10 +12,10 @@ import torch
 from ultra_lite.algos import ultra
 from ultra_lite.algos.a2c import A2CConfig
 from ultra_lite.algos.reptile import relative_change, subpolicy_diagnostics
-from ultra_lite.algos.transfer import evaluate, load_policy, train_master
-from ultra_lite.algos.ultra import TIMING_KEYS, init_meta_learner, meta_train, run_task
+from ultra_lite.algos.transfer import TransferConfig, evaluate, load_policy, train_master
+from ultra_lite.algos.ultra import TIMING_KEYS, MetaTrainConfig, init_meta_learner, meta_train, run_task
 from ultra_lite.provenance import setup_torch
-from ultra_lite.runs import CheckpointError, MetaTrainConfig, RunDir, TransferConfig
+from ultra_lite.runs import CheckpointError, RunDir
 
 setup_torch()
 
@@ -25,7 +25,7 @@ SCENES = ["kitchen_00", "bedroom_00", "bathroom_00"]
 def tiny_meta(seed=3):
     """Algorithm 1 in seconds (B = 4, T = 8, W = J = 1): every code path, not a result."""
     return MetaTrainConfig(seed=seed, num_tasks=3, num_envs=4, warmup_updates=1, joint_updates=1,
-                           generator_max_steps=8, checkpoint_every=2, a2c=A2CConfig(rollout_steps=8))
+                           generator_max_steps=8, checkpoint_every_tasks=2, a2c=A2CConfig(rollout_steps=8))
 
 
 def tiny_transfer(seed=0):

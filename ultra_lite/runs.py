@@ -1,5 +1,5 @@
-"""Run directories, checkpoints, locking and seeding (and, until they move beside their
-algorithms, the learner's config dataclasses).
+"""Run directories, checkpoints, locking and seeding. (Each algorithm's config lives beside the
+algorithm: ``ultra_lite.configs`` says how.)
 
 A run directory holds (``ultra_lite.records`` names every file a job writes)::
 
@@ -20,19 +20,19 @@ optimizers and Π from its last checkpoint to continue exactly where the uninter
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import io
 import json
 import os
 import tempfile
 import warnings
-from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
 from ultra_lite.provenance import atomic_write_json, provenance
 
 CHECKPOINT_SCHEMA = "ultra_lite.checkpoint/1"
@@ -50,147 +50,6 @@ class CheckpointError(RuntimeError):
 
 class RunDirLocked(RuntimeError):
     """Another live process is writing the run directory (:func:`locked`)."""
-
-
-# --------------------------------------------------------------------------- configs
-
-
-@dataclass
-class MetaTrainConfig:
-    """Algorithm 1 (ULTRA meta-training). The paper leaves N, W, J, k, λ, η, β and the generator's
-    cap unstated; each value's reason is in its docstring."""
-
-    seed: int = 0
-    """Seeds every generator of the run (networks, tasks, sampling)."""
-    num_tasks: int = 150
-    """Tasks the generator proposes (iterations of Algorithm 1's while loop)."""
-    scenes: str | list = "meta_train"
-    """Split the tasks come from (60 scenes; no object labels are used), or a list of scene ids."""
-    num_envs: int = NUM_ENVS
-    """B envs, all running the current task: a rollout is (T, B) = (10, 32) = 320 frames."""
-    image_size: int = 64
-    """Camera resolution (square)."""
-    perception: str = "features"
-    """What the networks see: "features" (the frozen pretrained encoder's per-pose features; the
-    envs run with ``observation="features"``) or "pixels" (a conv encoder learned from the RGB
-    image, ``observation="rgb"``: the "learned from pixels" ablation)."""
-    max_episode_steps: int = 50
-    """Episode cap in meta-training (SAVN's training cap)."""
-    policy: str = "hierarchical"
-    """"hierarchical" (ULTRA) or "flat" (the "− hierarchical policy" ablation: Reptile on all but the goal embedding)."""
-    num_options: int = 7
-    """K sub-policies (the paper's default; Figure 5 sweeps 4..10)."""
-    option_len: int = 4
-    """N primitive steps per option: ~12 master decisions in a 50-step episode; one option can turn
-    90° or walk 1 m, a skill-sized chunk on a 0.25 m / 45° lattice."""
-    done_prior: float = 1 / 6
-    """Initial probability of the master's Done head at each step: 1/6, what a uniform flat
-    policy over the six actions gives Done (so the hierarchical and flat agents start alike)."""
-    sub_init_gain: float = 1.0
-    """Scale of the sub-policies' initial output weights (``agents.hierarchical.SubPolicies``):
-    distinct random skills from the start, so that the first masters' choices matter."""
-    warmup_updates: int = 4
-    """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). A fresh master needs a few
-    updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
-    joint_updates: int = 12
-    """J: joint rollouts updating φ and θ̃ (lines 14-18). Reptile's θ̃ − θ is J inner steps; with
-    J = 4 (until 2026-12-16) θ moved ~0.7 % a task and stayed a random walk about its start; at 12
-    it moves ~1 % a task and a fresh master does better with the learned θ than with θ_0 on the
-    run's tasks (``scripts/tuning/theta_trend.py --eval-tasks``). A task is then 16 updates
-    (5,120 frames), so 2 M pre-training frames are ~390 tasks."""
-    master_lr: float = 3e-3
-    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates:
-    30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3; 1e-2 was not tried)."""
-    shared_lr: float = 3e-4
-    """α for θ̃: the step of the run's one inner-loop Adam (β1 = 0, state kept across tasks, as
-    Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
-    step of 1e-3 drove the sub-policies' entropy from 0.87 to 0.15 nats in 30 tasks; 3e-4 to 0.35
-    with the same gain for a fresh master (``scripts/tuning/theta_trend.py``)."""
-    reptile_beta: float = 0.5
-    """β of θ ← θ + β(θ̃ − θ) (Algorithm 1, line 19), applied as SGD at step β on θ − θ̃. With one
-    task per outer step, β < 1 is what averages over tasks (β = 1 is sequential fine-tuning,
-    which is near the "− meta-RL update" ablation); Nichol et al. 2018 anneal it from 1 to 0 with
-    5-task meta-batches. 0.5 keeps half of each task's θ̃ − θ."""
-    generator: str = "adversarial"
-    """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
-    training" ablation; μ is then not used)."""
-    generator_max_steps: int = 30
-    """The generator's step cap: 30 actions reach across the largest rooms (7 m = 28 cells)."""
-    generator_lr: float = 1e-3
-    """Adam step of μ: one walk per update, so a moderately fast learner."""
-    k: float = 1.0
-    """k of Eq. 3, the success-rate term's scale; sets the unit of R_G."""
-    lam: float = 0.02
-    """λ of Eq. 3: one extra step must lower r by 2% to pay, so the generator lengthens tasks
-    only while the learner still solves them (the "easiest task it cannot complete")."""
-    eta: float = 1.0
-    """η of Eq. 3, set so that the diversity term is of the step term's order but below it. With Π
-    the four previous policies, a walk's KL sum measured ~0.01 nats per state (0.02-0.25 a walk;
-    median |λn| / KL sum 1.3-3.4 over three 30-task runs, ``scripts/tuning/theta_trend.py``).
-    Both terms grow with the walk's length n: at η = 2 the diversity term (0.16-0.50) exceeded
-    the step term (0.08-0.36), paid more than λ for each extra step, and the walks grew from 4
-    to 18 steps in 30 tasks while r fell to 0.01. η = 1 gives about half the step term, so an
-    extra step still costs ~λ/2. Until 2026-12-16 η = 0.05 left it at a few per cent of it."""
-    history: int = 4
-    """|Π|: the last four policies (Section 3.3)."""
-    start: str = "scene"
-    """Where walks start: "scene" = one fixed start per scene (e_i.start_state; Figure 2 draws
-    tasks from one start) or "random" = a new random start per task."""
-    checkpoint_every: int = 25
-    """Tasks between checkpoints (a resumed run restarts at the last one)."""
-    a2c: A2CConfig = field(default_factory=A2CConfig)
-    """Actor-critic settings shared by warm-up and joint period."""
-
-
-@dataclass
-class TransferConfig:
-    """Meta-testing (Section 3.6): θ frozen, a new master with the word vector as goal."""
-
-    seed: int = 0
-    """Seeds the new master, the envs and the sampling."""
-    scenes: str | list = "train"
-    """Training split (20 scenes, object goal), or a list of scene ids."""
-    num_envs: int = NUM_ENVS
-    """B envs."""
-    updates: int = 300
-    """A2C updates of the master (each (T, B) frames)."""
-    master_lr: float = 3e-3
-    """Adam step of the new master: meta-training's α_φ (``MetaTrainConfig.master_lr``)."""
-    shared_lr: float = 3e-4
-    """Adam step of θ when it is not frozen (fine-tuned and from-scratch baselines):
-    meta-training's θ̃ step (``MetaTrainConfig.shared_lr``)."""
-    freeze_shared: bool = True
-    """Freeze θ (the paper's meta-testing). False fine-tunes everything (the A3C-style baselines)."""
-    eval_every: int = 50
-    """Updates between validations (the best validation checkpoint is kept)."""
-    val_episodes: int = 0
-    """Validation episodes used per check (0 = all; a fixed, evenly spaced subset otherwise)."""
-    select_metric: str = "spl_all"
-    """Validation figure that picks the checkpoint ("success_all" or "spl_all")."""
-    eval_envs: int = 32
-    """Envs stepping the fixed evaluation episodes."""
-    image_size: int = 64
-    """Camera resolution (the policy's encoder must match it)."""
-    perception: str = "features"
-    """"features" or "pixels" (``MetaTrainConfig.perception``); the policy trained must have it."""
-    curve_points: int = 0
-    """Figure 3: evaluations of the curve over meta-testing, plus one before the first update (0 = no curve)."""
-    curve_tasks: int = 10
-    """Figure 3: fixed evaluation tasks (the first validation episodes, evenly spaced) the curve averages over."""
-    a2c: A2CConfig = field(default_factory=A2CConfig)
-    """Actor-critic settings."""
-
-
-def config_from_dict(cls, d: dict):
-    """Rebuild a (nested) config dataclass from its ``asdict``; unknown keys are an error."""
-    out = cls()
-    unknown = sorted(set(d) - {f.name for f in fields(cls)})
-    if unknown:
-        raise ValueError(f"{cls.__name__}: unknown settings {unknown}")
-    for k, v in d.items():
-        cur = getattr(out, k)
-        setattr(out, k, config_from_dict(type(cur), v) if is_dataclass(cur) and isinstance(v, dict) else v)
-    return out
 
 
 def config_hash(cfg) -> str:
@@ -402,8 +261,14 @@ class RunDir:
         return self.path / f"{stream}.jsonl"
 
     def log(self, stream: str, record: dict) -> None:
+        """Append ``record`` to ``stream.jsonl``: the one way the kit logs a run's records."""
         with open(self.log_path(stream), "a") as f:
             f.write(json.dumps(record) + "\n")
+
+    def logger(self, stream: str):
+        """``log(record)`` appending to ``stream.jsonl`` (:meth:`log`), what a pre-training
+        function is handed (``experiments.registry.Pretraining``)."""
+        return functools.partial(self.log, stream)
 
     def read_log(self, stream: str) -> list[dict]:
         """The records of ``stream.jsonl`` (:func:`ultra_lite.records.read_jsonl`: a torn last line,

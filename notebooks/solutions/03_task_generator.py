@@ -54,7 +54,7 @@ from ultra_lite.algos.generator import (
 from ultra_lite.envs.runtime import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
-from ultra_lite.runs import MetaTrainConfig
+from ultra_lite.algos.ultra import MetaTrainConfig
 from ultra_lite.viz.figures import draw_scene
 from ultra_lite.world import GRID
 

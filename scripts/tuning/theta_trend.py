@@ -92,9 +92,10 @@ def main(argv=None):
         summarise(load(args.log))
         return 0
     from ultra_lite.algos.reptile import relative_change
-    from ultra_lite.algos.ultra import init_meta_learner, meta_train, restore_meta_learner
+    from ultra_lite.algos.ultra import MetaTrainConfig, init_meta_learner, meta_train, restore_meta_learner
+    from ultra_lite.configs import config_from_dict
     from ultra_lite.experiments.methods import job_configs
-    from ultra_lite.runs import MetaTrainConfig, RunDir, config_from_dict
+    from ultra_lite.runs import RunDir
     from ultra_lite.world.splits import split_scenes
 
     if args.run:

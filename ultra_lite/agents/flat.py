@@ -86,6 +86,9 @@ class FlatLSTMPolicy(nn.Module):
         if not 0.0 < done_prior < 1.0:
             raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
         self.goal_embed_dim, self.hidden, self.done_prior = goal_embed, hidden, done_prior
+        self.init_args = dict(goal=goal, goal_dim=goal_dim, height=height, width=width, feature_dim=feature_dim,
+                              hidden=hidden, goal_embed=goal_embed, done_prior=done_prior, perception=perception)
+        """Every constructor argument but the generator (``agents.policies.policy_spec``)."""
         encoder = make_perception(perception, height, width, feature_dim)
         self.perception = encoder.perception
         feature_dim = encoder.feature_dim

@@ -121,6 +121,13 @@ class PolicyOutput:
     policy's prior (``algos.a2c``'s ``done_kl_coef`` penalises it); None: not available."""
 
 
+NUM_OPTIONS = 7
+"""K, the sub-policies of the hierarchical policy: the paper's default (Figure 5 sweeps 4..10).
+Every default K of the kit is this one (``algos.ultra.MetaTrainConfig.num_options``, the baselines',
+the method registry's)."""
+OPTION_LEN = 4
+"""N, primitive steps per option (``algos.ultra.MetaTrainConfig.option_len``: why 4)."""
+
 MASTER_OBS_EMBED = 64
 """Width of the master's projection of the frozen features (``MasterPolicy(obs_embed=...)``)."""
 
@@ -320,7 +327,8 @@ class HierarchicalPolicy(nn.Module):
     gradient reaches θ (with pixels the encoder's backward pass is skipped, about 3x cheaper).
     """
 
-    def __init__(self, num_options: int = 7, option_len: int = 4, goal: str = "image", goal_dim: int | None = None,
+    def __init__(self, num_options: int = NUM_OPTIONS, option_len: int = OPTION_LEN, goal: str = "image",
+                 goal_dim: int | None = None,
                  height: int = 64, width: int = 64, feature_dim: int = 256, master_hidden: int = 128,
                  sub_hidden: int = 64, done_prior: float = 1 / NUM_ACTIONS, sub_init_gain: float = 1.0,
                  generator: torch.Generator | None = None, perception: str = "features"):
@@ -328,6 +336,11 @@ class HierarchicalPolicy(nn.Module):
         if option_len < 1:
             raise ValueError(f"option_len={option_len}: an option runs at least one step")
         self.num_options, self.option_len = num_options, option_len
+        self.init_args = dict(num_options=num_options, option_len=option_len, goal=goal, goal_dim=goal_dim,
+                              height=height, width=width, feature_dim=feature_dim, master_hidden=master_hidden,
+                              sub_hidden=sub_hidden, done_prior=done_prior, sub_init_gain=sub_init_gain,
+                              perception=perception)
+        """Every constructor argument but the generator (``agents.policies.policy_spec``)."""
         encoder = make_perception(perception, height, width, feature_dim)
         # φ's own projection of the frozen features (MasterPolicy: obs_embed); none on pixels,
         # whose conv encoder (in θ) already is a learned projection.

@@ -63,7 +63,10 @@ import torch
 
 NUM_ENVS = 32
 """B: envs stepped together in every training loop of the kit (pre-training, Algorithm 1,
-meta-testing, the baselines); with :attr:`A2CConfig.rollout_steps` T = 10 an update is 320 frames."""
+meta-testing, the baselines); with T = :data:`ROLLOUT_STEPS` an update is 320 frames."""
+ROLLOUT_STEPS = 10
+"""T: the default of :attr:`A2CConfig.rollout_steps` (why 10: its docstring); with B = :data:`NUM_ENVS`
+the (T, B) of every training profile but smoke (``experiments.profiles``)."""
 
 
 @dataclass
@@ -86,7 +89,7 @@ class A2CConfig:
     exploring, so the Done probability runs away to ~1/3 within ~100 updates, before any
     target detector is learned (docs/tuning.md); this keeps Done near its prior unless the
     advantage of stopping in a state is large (a success)."""
-    rollout_steps: int = 10
+    rollout_steps: int = ROLLOUT_STEPS
     """T: steps per env per update. SAVN uses 50 with one env per worker; with B = 32 envs
     (:data:`NUM_ENVS`) a batch of 320 frames per update is already larger, and shorter rollouts
     update more often. Until commit 2e36add (2026-12-13) the kit used B = 16, T = 20 (the same 320 frames); B = 32

@@ -24,7 +24,7 @@ Perception: ``config.perception`` ("features", the default, or "pixels") picks w
 of a loop reads and the envs' ``observation`` (as ``MetaTrainConfig.perception``); checkpoints
 record it and the frozen encoder's fingerprint, and a resumed loop refuses another's.
 
-Resuming: each loop checkpoints every ``checkpoint_every`` updates (tasks for
+Resuming: each loop checkpoints every ``checkpoint_every_updates`` updates (whole tasks for
 :func:`pretrain_no_meta`) into ``run_dir/checkpoints/<prefix>_NNNNNN.pt`` and continues from the
 last one. Networks, optimizers and the update count are restored; every update's random draws
 come from ``seeded(seed, stream, update)``, and the envs restart their episodes on resume.
@@ -39,8 +39,10 @@ from types import SimpleNamespace
 import numpy as np
 import torch
 
-from ultra_lite.agents import GeneratorPolicy, HierarchicalPolicy
+from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.agents.core import observation_mode
+from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
+from ultra_lite.agents.policies import make_policy, policy_spec_for
 from ultra_lite.algos.a2c import (
     NUM_ENVS,
     A2CConfig,
@@ -58,11 +60,12 @@ from ultra_lite.algos.generator import (
     generator_update,
     scene_views,
 )
+from ultra_lite.algos.ultra import MetaTrainConfig
+from ultra_lite.configs import default_of
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
 from ultra_lite.envs.tasks import TRAIN_MAX_STEPS, ImageGoalTask
 from ultra_lite.runs import (
-    MetaTrainConfig,
     RunDir,
     config_hash,
     load_checkpoint,
@@ -75,9 +78,6 @@ from ultra_lite.world.lattice import NUM_ACTIONS
 STREAM_PRETRAIN = 10
 """Seed stream of the baselines' pre-training updates (``runs.seeded``; Algorithm 1 uses 0-3)."""
 
-_ULTRA = MetaTrainConfig()
-
-
 @dataclass
 class PretrainConfig:
     """Settings every pre-training loop shares (the same values as Algorithm 1's, where they apply)."""
@@ -88,19 +88,21 @@ class PretrainConfig:
     scenes: str = "meta_train"
     """The 60 meta-training scenes; no object labels are used."""
     num_envs: int = NUM_ENVS
-    image_size: int = 64
-    perception: str = _ULTRA.perception
+    image_size: int = default_of(MetaTrainConfig, "image_size")
+    perception: str = default_of(MetaTrainConfig, "perception")
     """"features" (frozen pretrained features) or "pixels" (conv encoders learned from RGB)."""
     max_episode_steps: int = TRAIN_MAX_STEPS
-    num_options: int = 7
+    num_options: int = NUM_OPTIONS
     """K sub-policies."""
-    option_len: int = _ULTRA.option_len
+    option_len: int = OPTION_LEN
     """N primitive steps per option."""
-    master_lr: float = _ULTRA.master_lr
+    master_lr: float = default_of(MetaTrainConfig, "master_lr")
     """Adam step of the master φ (and of other small heads)."""
-    shared_lr: float = _ULTRA.shared_lr
+    shared_lr: float = default_of(MetaTrainConfig, "shared_lr")
     """Adam step of θ (the sub-policies, and with pixels the encoder)."""
-    checkpoint_every: int = 50
+    checkpoint_every_updates: int = 50
+    """A2C updates between checkpoints (a resumed loop restarts at the last one; :func:`pretrain_no_meta`
+    checkpoints at the last whole task within each such span)."""
     a2c: A2CConfig = field(default_factory=A2CConfig)
 
 
@@ -118,13 +120,14 @@ class CurriculumConfig(PretrainConfig):
 class NoMetaConfig(PretrainConfig):
     """``pretrain_no_meta``: Algorithm 1's generator settings, W + J updates per task."""
 
-    updates_per_task: int = _ULTRA.warmup_updates + _ULTRA.joint_updates
-    generator_max_steps: int = _ULTRA.generator_max_steps
-    generator_lr: float = _ULTRA.generator_lr
-    k: float = _ULTRA.k
-    lam: float = _ULTRA.lam
-    eta: float = _ULTRA.eta
-    history: int = _ULTRA.history
+    updates_per_task: int = default_of(MetaTrainConfig, "warmup_updates") + default_of(MetaTrainConfig,
+                                                                                       "joint_updates")
+    generator_max_steps: int = default_of(MetaTrainConfig, "generator_max_steps")
+    generator_lr: float = default_of(MetaTrainConfig, "generator_lr")
+    k: float = default_of(MetaTrainConfig, "k")
+    lam: float = default_of(MetaTrainConfig, "lam")
+    eta: float = default_of(MetaTrainConfig, "eta")
+    history: int = default_of(MetaTrainConfig, "history")
 
 
 # --------------------------------------------------------------------------- plumbing
@@ -167,10 +170,14 @@ class LoopCheckpoints:
 
 
 def make_hierarchical(config: PretrainConfig, goal: str, goal_dim: int | None, generator: torch.Generator):
+    """The loop's hierarchical policy (``agents.policies.make_policy``): the config's K, N, image
+    size and perception, Algorithm 1's Done prior and sub-policy gain."""
     s = config.image_size
-    return HierarchicalPolicy(config.num_options, config.option_len, goal=goal, goal_dim=goal_dim, height=s,
-                              width=s, done_prior=_ULTRA.done_prior, sub_init_gain=_ULTRA.sub_init_gain,
-                              generator=generator, perception=config.perception)
+    return make_policy(policy_spec_for("hierarchical", num_options=config.num_options, option_len=config.option_len,
+                                       goal=goal, goal_dim=goal_dim, height=s, width=s,
+                                       done_prior=default_of(MetaTrainConfig, "done_prior"),
+                                       sub_init_gain=default_of(MetaTrainConfig, "sub_init_gain"),
+                                       perception=config.perception), generator)
 
 
 def env_kwargs(config: PretrainConfig) -> dict:
@@ -291,16 +298,26 @@ def pretrain_image_goal(config: PretrainConfig, curriculum: bool = False, run_di
         a2c_update(policy, opt, rollout, config.a2c)
         episodes.extend(rollout.episodes)
         frames += rollout.num_frames
-        if (u + 1) % config.checkpoint_every == 0 or u + 1 == config.updates:
+        if (u + 1) % config.checkpoint_every_updates == 0 or u + 1 == config.updates:
             ckpt.save(objects, u + 1)
     return policy.theta.state_dict(), summary_of(episodes, frames, t0, updates=config.updates,
                                                   final_distance=getattr(env, "max_distance", None))
 
 
+def pretrain_random_gen(config: PretrainConfig, run_dir=None, log=None) -> tuple[dict, dict]:
+    """"A3C + random generator" (``experiments.registry.Pretraining``'s signature; ``log`` unused)."""
+    return pretrain_image_goal(config, curriculum=False, run_dir=run_dir)
+
+
+def pretrain_handcrafted(config: CurriculumConfig, run_dir=None, log=None) -> tuple[dict, dict]:
+    """"A3C + hand-crafted generator" (``experiments.registry.Pretraining``'s signature; ``log`` unused)."""
+    return pretrain_image_goal(config, curriculum=True, run_dir=run_dir)
+
+
 # --------------------------------------------------------------------------- ULTRA − meta-RL update
 
 
-def pretrain_no_meta(config: NoMetaConfig, run_dir=None) -> tuple[dict, dict]:
+def pretrain_no_meta(config: NoMetaConfig, run_dir=None, log=None) -> tuple[dict, dict]:
     """"ULTRA − meta-RL update" pre-training (module docstring). ``config.updates`` is rounded
     down to whole tasks of ``updates_per_task``. Returns ``(θ state dict, summary)``."""
     rng, gen = seeded(config.seed, STREAM_PRETRAIN)
@@ -319,6 +336,7 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None) -> tuple[dict, dict]:
     ckpt = LoopCheckpoints(run_dir, "no_meta", config)
     objects = {"policy": policy, "optimizer": opt, "mu": mu, "mu_optimizer": mu_opt}
     num_tasks = max(1, config.updates // config.updates_per_task)
+    every_tasks = max(1, config.checkpoint_every_updates // config.updates_per_task)
     done, extra = ckpt.restore(objects)
     if extra.get("history"):
         history.load_state_dicts(mu, extra["history"])
@@ -342,7 +360,7 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None) -> tuple[dict, dict]:
         history.append(mu)
         episodes.extend(task_eps)
         steps.append(walk.num_steps)
-        if (i + 1) % config.checkpoint_every == 0 or i + 1 == num_tasks:
+        if (i + 1) % every_tasks == 0 or i + 1 == num_tasks:
             ckpt.save(objects, i + 1, {"history": history.state_dicts()})
     return policy.theta.state_dict(), summary_of(episodes, frames, t0, tasks=num_tasks,
                                                   mean_generator_steps=float(np.mean(steps)) if steps else None)

@@ -264,7 +264,7 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     total = n_skill + n_tasks
 
     def checkpoint(progress: int) -> None:
-        if progress % config.checkpoint_every == 0 or progress == total:
+        if progress % config.checkpoint_every_updates == 0 or progress == total:
             ckpt.save(objects, progress)
 
     # ---- phase 1: skills

@@ -181,7 +181,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
         if log is not None:
             log({"update": u, "icm/reward": rewards[-1], "losses/icm_inverse": inv_losses[-1],
                  "losses/icm_forward": fwd_losses[-1]})
-        if (u + 1) % config.checkpoint_every == 0 or u + 1 == config.updates:
+        if (u + 1) % config.checkpoint_every_updates == 0 or u + 1 == config.updates:
             ckpt.save(objects, u + 1)
     tail = max(1, len(rewards) // 5)
 

@@ -30,16 +30,28 @@ Per-episode record (``evaluate(...)["records"]``):
 from __future__ import annotations
 
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
 from ultra_lite.agents.core import observation_mode
-from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
+from ultra_lite.agents.policies import make_policy, policy_spec
+from ultra_lite.algos.a2c import (
+    NUM_ENVS,
+    A2CConfig,
+    Episodes,
+    Runner,
+    a2c_loss,
+    apply_gradients,
+    collect_rollout,
+    make_adam,
+)
+from ultra_lite.algos.ultra import MetaTrainConfig
+from ultra_lite.configs import default_of
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
@@ -50,7 +62,6 @@ from ultra_lite.runs import (
     STREAM_TRANSFER,
     CheckpointError,
     RunDir,
-    TransferConfig,
     config_hash,
     load_checkpoint,
     load_state,
@@ -59,33 +70,63 @@ from ultra_lite.runs import (
     seeded,
 )
 
+# --------------------------------------------------------------------------- config
+
+
+@dataclass
+class TransferConfig:
+    """Meta-testing (Section 3.6): θ frozen, a new master with the word vector as goal."""
+
+    CHOICES: ClassVar[dict] = {"perception": ("features", "pixels"), "select_metric": ("success_all", "spl_all")}
+    """The values a field may take (checked by ``configs.override``)."""
+
+    seed: int = 0
+    """Seeds the new master, the envs and the sampling."""
+    scenes: str | list = "train"
+    """Training split (20 scenes, object goal), or a list of scene ids."""
+    num_envs: int = NUM_ENVS
+    """B envs."""
+    updates: int = 300
+    """A2C updates of the master (each (T, B) frames)."""
+    master_lr: float = default_of(MetaTrainConfig, "master_lr")
+    """Adam step of the new master: meta-training's α_φ (``MetaTrainConfig.master_lr``)."""
+    shared_lr: float = default_of(MetaTrainConfig, "shared_lr")
+    """Adam step of θ when it is not frozen (fine-tuned and from-scratch baselines):
+    meta-training's θ̃ step (``MetaTrainConfig.shared_lr``)."""
+    freeze_shared: bool = True
+    """Freeze θ (the paper's meta-testing). False fine-tunes everything (the A3C-style baselines)."""
+    eval_every: int = 50
+    """Updates between validations (the best validation checkpoint is kept)."""
+    val_episodes: int = 0
+    """Validation episodes used per check (0 = all; a fixed, evenly spaced subset otherwise)."""
+    select_metric: str = "spl_all"
+    """Validation figure that picks the checkpoint ("success_all" or "spl_all")."""
+    eval_envs: int = 32
+    """Envs stepping the fixed evaluation episodes."""
+    image_size: int = default_of(MetaTrainConfig, "image_size")
+    """Camera resolution (the policy's encoder must match it)."""
+    perception: str = "features"
+    """"features" or "pixels" (``MetaTrainConfig.perception``); the policy trained must have it."""
+    curve_points: int = 0
+    """Figure 3: evaluations of the curve over meta-testing, plus one before the first update (0 = no curve)."""
+    curve_tasks: int = 10
+    """Figure 3: fixed evaluation tasks (the first validation episodes, evenly spaced) the curve averages over."""
+    a2c: A2CConfig = field(default_factory=A2CConfig)
+    """Actor-critic settings."""
+
+
+
 # --------------------------------------------------------------------------- policies from specs
 
 
-def policy_spec(policy) -> dict:
-    """What is needed to rebuild ``policy`` before loading its state dict (checkpoint sidecars)."""
-    enc = policy.theta["encoder"]
-    spec = {"policy": "hierarchical" if isinstance(policy, HierarchicalPolicy) else "flat",
-            "goal": policy.goal, "goal_dim": int(policy.phi.goal_dim), "perception": policy.perception,
-            "image_size": int(enc.image_size), "feature_dim": int(enc.feature_dim)}
-    if isinstance(policy, HierarchicalPolicy):
-        spec.update(num_options=policy.num_options, option_len=policy.option_len)
-    return spec
-
-
 def build_policy(spec: dict, generator: torch.Generator | None = None):
-    """A policy of the architecture ``spec`` describes (weights to be loaded)."""
-    s = spec["image_size"]
-    goal_dim = spec.get("goal_dim") if spec["goal"] == "vector" else None
-    perception = spec.get("perception", "pixels")  # specs before 2026-12-16 were all conv encoders
-    if spec["policy"] == "hierarchical":
-        return HierarchicalPolicy(spec["num_options"], spec["option_len"], goal=spec["goal"], goal_dim=goal_dim,
-                                  height=s, width=s, feature_dim=spec["feature_dim"], generator=generator,
-                                  perception=perception)
-    if spec["policy"] == "flat":
-        return FlatLSTMPolicy(goal=spec["goal"], goal_dim=goal_dim, height=s, width=s,
-                              feature_dim=spec["feature_dim"], generator=generator, perception=perception)
-    raise CheckpointError(f"policy spec {spec}: unknown policy kind {spec['policy']!r}")
+    """A policy of the architecture ``spec`` describes (``agents.policies.make_policy``; weights to
+    be loaded). Specs before 2026-12-16 without a perception were all conv encoders."""
+    spec = {"perception": "pixels", **spec}
+    try:
+        return make_policy(spec, generator)
+    except ValueError as e:
+        raise CheckpointError(str(e)) from None
 
 
 def save_policy(path, policy, meta: dict | None = None) -> Path:

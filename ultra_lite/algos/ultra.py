@@ -72,14 +72,17 @@ import copy
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ultra_lite.agents import FlatLSTMPolicy, GeneratorPolicy, HierarchicalPolicy
+from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.agents.core import observation_mode
-from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam
+from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
+from ultra_lite.agents.policies import make_policy, policy_spec_for
+from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig, Episodes, Runner, a2c_loss, collect_rollout, make_adam
 from ultra_lite.algos.generator import (
     PolicyHistory,
     diversity_kl,
@@ -89,13 +92,12 @@ from ultra_lite.algos.generator import (
 )
 from ultra_lite.algos.reptile import inner_optimizer, relative_change, reptile_step, subpolicy_diagnostics
 from ultra_lite.envs.batched import BatchedImageGoalEnv
-from ultra_lite.envs.tasks import ImageGoalTask
+from ultra_lite.envs.tasks import TRAIN_MAX_STEPS, ImageGoalTask
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import (
     STREAM_INIT,
     STREAM_TASK,
     CheckpointError,
-    MetaTrainConfig,
     RunDir,
     config_hash,
     load_checkpoint,
@@ -104,6 +106,100 @@ from ultra_lite.runs import (
     save_checkpoint,
     seeded,
 )
+from ultra_lite.world.lattice import NUM_ACTIONS
+
+
+@dataclass
+class MetaTrainConfig:
+    """Algorithm 1 (ULTRA meta-training). The paper leaves N, W, J, k, λ, η, β and the generator's
+    cap unstated; each value's reason is in its docstring."""
+
+    CHOICES: ClassVar[dict] = {"perception": ("features", "pixels"), "policy": ("hierarchical", "flat"),
+                               "generator": ("adversarial", "random"), "start": ("scene", "random")}
+    """The values a field may take (checked by ``configs.override``)."""
+
+    seed: int = 0
+    """Seeds every generator of the run (networks, tasks, sampling)."""
+    num_tasks: int = 150
+    """Tasks the generator proposes (iterations of Algorithm 1's while loop)."""
+    scenes: str | list = "meta_train"
+    """Split the tasks come from (60 scenes; no object labels are used), or a list of scene ids."""
+    num_envs: int = NUM_ENVS
+    """B envs, all running the current task: a rollout is (T, B) = (10, 32) = 320 frames."""
+    image_size: int = 64
+    """Camera resolution (square)."""
+    perception: str = "features"
+    """What the networks see: "features" (the frozen pretrained encoder's per-pose features; the
+    envs run with ``observation="features"``) or "pixels" (a conv encoder learned from the RGB
+    image, ``observation="rgb"``: the "learned from pixels" ablation)."""
+    max_episode_steps: int = TRAIN_MAX_STEPS
+    """Episode cap in meta-training (SAVN's training cap, ``envs.tasks.TRAIN_MAX_STEPS``)."""
+    policy: str = "hierarchical"
+    """"hierarchical" (ULTRA) or "flat" (the "− hierarchical policy" ablation: Reptile on all but the goal embedding)."""
+    num_options: int = NUM_OPTIONS
+    """K sub-policies (the paper's default; Figure 5 sweeps 4..10)."""
+    option_len: int = OPTION_LEN
+    """N primitive steps per option: ~12 master decisions in a 50-step episode; one option can turn
+    90° or walk 1 m, a skill-sized chunk on a 0.25 m / 45° lattice."""
+    done_prior: float = 1 / NUM_ACTIONS
+    """Initial probability of the master's Done head at each step: 1/6, what a uniform flat
+    policy over the six actions gives Done (so the hierarchical and flat agents start alike)."""
+    sub_init_gain: float = 1.0
+    """Scale of the sub-policies' initial output weights (``agents.hierarchical.SubPolicies``):
+    distinct random skills from the start, so that the first masters' choices matter."""
+    warmup_updates: int = 4
+    """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). A fresh master needs a few
+    updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
+    joint_updates: int = 12
+    """J: joint rollouts updating φ and θ̃ (lines 14-18). Reptile's θ̃ − θ is J inner steps; with
+    J = 4 (until 2026-12-16) θ moved ~0.7 % a task and stayed a random walk about its start; at 12
+    it moves ~1 % a task and a fresh master does better with the learned θ than with θ_0 on the
+    run's tasks (``scripts/tuning/theta_trend.py --eval-tasks``). A task is then 16 updates
+    (5,120 frames), so 2 M pre-training frames are ~390 tasks."""
+    master_lr: float = 3e-3
+    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates:
+    30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3; 1e-2 was not tried)."""
+    shared_lr: float = 3e-4
+    """α for θ̃: the step of the run's one inner-loop Adam (β1 = 0, state kept across tasks, as
+    Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
+    step of 1e-3 drove the sub-policies' entropy from 0.87 to 0.15 nats in 30 tasks; 3e-4 to 0.35
+    with the same gain for a fresh master (``scripts/tuning/theta_trend.py``)."""
+    reptile_beta: float = 0.5
+    """β of θ ← θ + β(θ̃ − θ) (Algorithm 1, line 19), applied as SGD at step β on θ − θ̃. With one
+    task per outer step, β < 1 is what averages over tasks (β = 1 is sequential fine-tuning,
+    which is near the "− meta-RL update" ablation); Nichol et al. 2018 anneal it from 1 to 0 with
+    5-task meta-batches. 0.5 keeps half of each task's θ̃ − θ."""
+    generator: str = "adversarial"
+    """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
+    training" ablation; μ is then not used)."""
+    generator_max_steps: int = 30
+    """The generator's step cap: 30 actions reach across the largest rooms (7 m = 28 cells)."""
+    generator_lr: float = 1e-3
+    """Adam step of μ: one walk per update, so a moderately fast learner."""
+    k: float = 1.0
+    """k of Eq. 3, the success-rate term's scale; sets the unit of R_G."""
+    lam: float = 0.02
+    """λ of Eq. 3: one extra step must lower r by 2% to pay, so the generator lengthens tasks
+    only while the learner still solves them (the "easiest task it cannot complete")."""
+    eta: float = 1.0
+    """η of Eq. 3, set so that the diversity term is of the step term's order but below it. With Π
+    the four previous policies, a walk's KL sum measured ~0.01 nats per state (0.02-0.25 a walk;
+    median |λn| / KL sum 1.3-3.4 over three 30-task runs, ``scripts/tuning/theta_trend.py``).
+    Both terms grow with the walk's length n: at η = 2 the diversity term (0.16-0.50) exceeded
+    the step term (0.08-0.36), paid more than λ for each extra step, and the walks grew from 4
+    to 18 steps in 30 tasks while r fell to 0.01. η = 1 gives about half the step term, so an
+    extra step still costs ~λ/2. Until 2026-12-16 η = 0.05 left it at a few per cent of it."""
+    history: int = 4
+    """|Π|: the last four policies (Section 3.3)."""
+    start: str = "scene"
+    """Where walks start: "scene" = one fixed start per scene (e_i.start_state; Figure 2 draws
+    tasks from one start) or "random" = a new random start per task."""
+    checkpoint_every_tasks: int = 25
+    """Tasks between checkpoints (a resumed run restarts at the last one)."""
+    a2c: A2CConfig = field(default_factory=A2CConfig)
+    """Actor-critic settings shared by warm-up and joint period."""
+
+
 
 TIMING_KEYS = ("charts/fps", "time/task_s", "time/elapsed_s")
 """Log fields that depend on the machine's speed (everything else is fixed by seed and profile)."""
@@ -116,16 +212,22 @@ PROBE_POSES = 256
 """Probe frames in all (split evenly over the probe scenes)."""
 
 
-def make_learner(config: MetaTrainConfig, generator: torch.Generator):
-    """The meta-learner π_{φ,θ} for image goals (hierarchical, or flat for the ablation)."""
+def learner_spec(config: MetaTrainConfig) -> dict:
+    """The spec (``agents.policies``) of the meta-learner π_{φ,θ} for image goals: hierarchical,
+    or flat for the ablation."""
     s = config.image_size
     if config.policy == "hierarchical":
-        return HierarchicalPolicy(config.num_options, config.option_len, goal="image", height=s, width=s,
-                                  done_prior=config.done_prior, sub_init_gain=config.sub_init_gain,
-                                  generator=generator, perception=config.perception)
+        return policy_spec_for("hierarchical", num_options=config.num_options, option_len=config.option_len,
+                               goal="image", height=s, width=s, done_prior=config.done_prior,
+                               sub_init_gain=config.sub_init_gain, perception=config.perception)
     if config.policy == "flat":
-        return FlatLSTMPolicy(goal="image", height=s, width=s, generator=generator, perception=config.perception)
+        return policy_spec_for("flat", goal="image", height=s, width=s, perception=config.perception)
     raise ValueError(f"policy={config.policy!r}: expected 'hierarchical' or 'flat'")
+
+
+def make_learner(config: MetaTrainConfig, generator: torch.Generator):
+    """The meta-learner π_{φ,θ} (:func:`learner_spec`), initialised from ``generator``."""
+    return make_policy(learner_spec(config), generator)
 
 
 @dataclass
@@ -386,7 +488,7 @@ def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_a
     """Run Algorithm 1 for ``config.num_tasks`` tasks.
 
     With ``out`` the run is logged to ``out/meta_train.jsonl``, checkpointed every
-    ``config.checkpoint_every`` tasks (and at the end) and resumed from its last checkpoint if
+    ``config.checkpoint_every_tasks`` tasks (and at the end) and resumed from its last checkpoint if
     the directory already holds one. ``stop_after`` ends the call after that many tasks in total
     (an interruption on purpose, for tests and notebooks). Returns the final state (θ is
     ``state.meta_theta``; ``meta_checkpoint_path(out)`` names the last checkpoint).
@@ -418,9 +520,24 @@ def meta_train(config: MetaTrainConfig, out: str | Path | None = None, *, stop_a
         })
         if run is not None:
             run.log("meta_train", record)
-            if ms.tasks_done % config.checkpoint_every == 0 or ms.tasks_done == end:
+            if ms.tasks_done % config.checkpoint_every_tasks == 0 or ms.tasks_done == end:
                 save_meta_checkpoint(ms, run.checkpoint(f"meta_train_{ms.tasks_done:06d}"))
     return ms
+
+
+def pretrain(config: MetaTrainConfig, run_dir, log=None) -> tuple[dict, dict]:
+    """Algorithm 1 as a method's pre-training (``experiments.registry.Pretraining``): meta-trains
+    into ``run_dir/pretrain/`` (its own per-task log ``meta_train.jsonl`` and checkpoints; ``log``
+    is not used) and returns ``(θ state dict, summary)``: frames, tasks, and the success rate r
+    and the generator's steps over the last fifth of the tasks."""
+    out = Path(run_dir) / "pretrain"
+    ms = meta_train(config, out=out, progress=False)
+    recs = RunDir(out).read_log("meta_train")
+    tail = recs[-max(1, len(recs) // 5):]
+    summary = {"frames": sum(r.get("charts/frames", 0) for r in recs), "tasks": len(recs),
+               "success_rate_final": float(np.mean([r["learner/success_rate"] for r in tail])) if tail else None,
+               "generator_steps_final": float(np.mean([r["generator/steps"] for r in tail])) if tail else None}
+    return ms.meta_theta.state_dict(), summary
 
 
 def meta_checkpoint_path(out: str | Path) -> Path | None:

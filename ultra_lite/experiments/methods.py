@@ -27,6 +27,7 @@ method trains at meta-test and at which learning rates.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import time
 from dataclasses import asdict
@@ -36,34 +37,32 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from ultra_lite.agents import FlatLSTMPolicy, HierarchicalPolicy
+from ultra_lite.agents.policies import make_policy as build_policy
+from ultra_lite.agents.policies import policy_spec_for
 from ultra_lite.algos.a2c import A2CConfig
-from ultra_lite.algos.baselines import (
-    CurriculumConfig,
-    NoMetaConfig,
-    PretrainConfig,
-    RandomPolicy,
-    pretrain_image_goal,
-    pretrain_no_meta,
+from ultra_lite.algos.baselines import NoMetaConfig, RandomPolicy
+from ultra_lite.algos.transfer import (
+    TransferConfig,
+    curve_reward,
+    curve_updates,
+    evaluate,
+    fixed_subset,
+    train_master,
 )
-from ultra_lite.algos.diayn import DIAYNConfig, pretrain_diayn
-from ultra_lite.algos.icm import ICMConfig, pretrain_icm
-from ultra_lite.algos.transfer import curve_reward, curve_updates, evaluate, fixed_subset, train_master
-from ultra_lite.algos.ultra import meta_train
+from ultra_lite.algos.ultra import MetaTrainConfig
+from ultra_lite.configs import default_of, override
 from ultra_lite.envs.metrics import summarize, summarize_by
 from ultra_lite.envs.runtime import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
 from ultra_lite.experiments.profiles import Profile, get_profile
-from ultra_lite.experiments.registry import MethodSpec, get_method, meta_test_trains
+from ultra_lite.experiments.registry import DEFAULT_K, MethodSpec, get_method, meta_test_trains
 from ultra_lite.provenance import atomic_write_json, setup_torch
 from ultra_lite.records import TEST
 from ultra_lite.records import job_config as recorded_job_config
 from ultra_lite.runs import (
     STREAM_EVAL,
     STREAM_TRANSFER,
-    MetaTrainConfig,
     RunDir,
-    TransferConfig,
     config_hash,
     load_checkpoint,
     perception_record,
@@ -82,7 +81,7 @@ FAIRNESS = (
 )
 TUNING = (
     "Equal tuning effort: none per method. Every method uses one shared set of hyperparameters (the learner's "
-    "defaults: SAVN's A3C settings, Algorithm 1's W, J, beta, k, lambda, eta as documented in runs.py; DIAYN "
+    "defaults: SAVN's A3C settings, Algorithm 1's W, J, beta, k, lambda, eta as documented in algos/ultra.py; DIAYN "
     "and ICM settings from their papers, DIAYN's first-order MAML step from Finn et al. 2017's RL experiments: "
     "one inner SGD step of 0.1); nothing was tuned on validation for any method."
 )
@@ -101,7 +100,13 @@ def job_profile(spec: MethodSpec, prof: Profile) -> Profile:
 
 def _pretrain_common(prof: Profile, seed: int, K: int) -> dict:
     return dict(seed=seed, updates=prof.pretrain_updates, num_envs=prof.num_envs, image_size=prof.image_size,
-                perception=prof.perception, num_options=K, checkpoint_every=prof.checkpoint_every, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
+                perception=prof.perception, num_options=K, checkpoint_every_updates=prof.checkpoint_every_updates,
+                a2c=A2CConfig(rollout_steps=prof.rollout_steps))
+
+
+def _job_K(spec: MethodSpec) -> int:
+    """K of the job's networks (the flat and random rows record the default, which they do not use)."""
+    return spec.K if spec.K is not None else DEFAULT_K
 
 
 def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
@@ -110,45 +115,117 @@ def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
     per_task = prof.warmup_updates + prof.joint_updates
     return MetaTrainConfig(
         seed=seed, num_tasks=prof.ultra_tasks, num_envs=prof.num_envs, image_size=prof.image_size,
-        perception=prof.perception, policy=spec.ultra_policy, num_options=spec.K or 7, warmup_updates=prof.warmup_updates,
-        joint_updates=prof.joint_updates, generator=spec.ultra_generator,
-        generator_max_steps=prof.generator_max_steps, checkpoint_every=max(1, prof.checkpoint_every // per_task),
+        perception=prof.perception, policy=spec.ultra_policy, num_options=_job_K(spec),
+        warmup_updates=prof.warmup_updates, joint_updates=prof.joint_updates, generator=spec.ultra_generator,
+        generator_max_steps=prof.generator_max_steps,
+        checkpoint_every_tasks=max(1, prof.checkpoint_every_updates // per_task),
         a2c=A2CConfig(rollout_steps=prof.rollout_steps))
 
 
-def pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
-    """The pre-training settings of ``spec`` (None for methods that do not pre-train)."""
-    prof = job_profile(spec, prof)
-    K = spec.K or 7
-    common = _pretrain_common(prof, seed, K)
-    return {
-        "none": lambda: None,
-        "ultra": lambda: ultra_config(spec, prof, seed),
-        "no_meta": lambda: NoMetaConfig(**common, updates_per_task=prof.warmup_updates + prof.joint_updates,
-                                        generator_max_steps=prof.generator_max_steps),
-        "random_gen": lambda: PretrainConfig(**common),
-        "handcrafted": lambda: CurriculumConfig(**common),
-        "diayn": lambda: DIAYNConfig(**common),
-        "icm": lambda: ICMConfig(**common),
-    }[spec.pretrain]()
+# --------------------------------------------------------------------------- overrides (--set)
 
 
-def transfer_config(spec: MethodSpec, prof: Profile, seed: int) -> TransferConfig:
-    """Meta-testing's settings (``algos.transfer.train_master``), the same for every method but
-    whether θ is frozen (``spec.transfer``: ``frozen`` for ULTRA and its kin, else trained at
-    ``shared_lr``, the same for every method that trains θ)."""
+def override_sections(spec: MethodSpec) -> dict[str, tuple[str, ...]]:
+    """The ``--set`` sections of ``spec``'s job -> the configs they change: its pre-training's
+    (``registry.Pretraining.section``: ``ultra``, ``no_meta``, ``diayn``, ...), ``transfer``
+    (meta-testing's ``TransferConfig``) and ``a2c`` (the ``A2CConfig`` of every phase)."""
+    out = {}
+    if spec.pretraining is not None:
+        out[spec.pretraining.section] = ("pretrain",)
+    out["transfer"] = ("transfer",)
+    out["a2c"] = ("pretrain", "transfer") if spec.pretraining is not None else ("transfer",)
+    return out
+
+
+def _apply_overrides(spec: MethodSpec, pre, tr, overrides: dict | None):
+    """``(pre, tr)`` with ``overrides`` (``{"ultra.reptile_beta": 1.0, ...}``) applied, and the
+    typed values; an override ``spec``'s job has no section for is a ``ValueError``."""
+    typed = {}
+    sections = override_sections(spec)
+    for path, value in (overrides or {}).items():
+        section, _, rest = path.partition(".")
+        if section not in sections:
+            raise ValueError(f"--set {path}={value}: method {spec.key} has no section {section!r}; its sections: "
+                             + ", ".join(sections))
+        field = rest if section != "a2c" else f"a2c.{rest}"
+        for target in sections[section]:
+            if target == "pretrain":
+                pre, typed[path] = override(pre, field, value, path)
+            else:
+                tr, typed[path] = override(tr, field, value, path)
+    return pre, tr, typed
+
+
+def _configs(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None):
+    """``(pre-training config or None, meta-testing config, typed overrides)`` of a job."""
     prof = job_profile(spec, prof)
+    return _apply_overrides(spec, _base_pretrain_config(spec, prof, seed), _base_transfer_config(spec, prof, seed),
+                            overrides)
+
+
+def resolve_overrides(spec: MethodSpec, prof: Profile, overrides: dict | None, seed: int = 0) -> dict:
+    """``overrides`` (texts from ``--set``, or values read back from a ``config.json``) checked
+    against ``spec``'s configs and typed: ``{"ultra.reptile_beta": 1.0}``. Raises ``ValueError``
+    naming the field and the value (an unknown section or field, a value of the wrong type)."""
+    return dict(sorted(_configs(spec, prof, seed, overrides)[2].items()))
+
+
+def overrides_for(spec: MethodSpec, overrides: dict | None) -> dict:
+    """The overrides of a sweep that apply to ``spec``'s job (those of its sections)."""
+    sections = override_sections(spec)
+    return {k: v for k, v in (overrides or {}).items() if k.partition(".")[0] in sections}
+
+
+def overrides_tag(overrides: dict | None) -> str:
+    """A short tag of ``overrides`` for default directory names (``""`` without overrides)."""
+    if not overrides:
+        return ""
+    return "set-" + hashlib.sha256(json.dumps(overrides, sort_keys=True).encode()).hexdigest()[:8]
+
+
+# --------------------------------------------------------------------------- configs of a job
+
+
+def _base_pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
+    pre = spec.pretraining
+    if pre is None:
+        return None
+    if pre.kind == "ultra":
+        return ultra_config(spec, prof, seed)
+    common = _pretrain_common(prof, seed, _job_K(spec))
+    cls = pre.config_class()
+    if issubclass(cls, NoMetaConfig):
+        return cls(**common, updates_per_task=prof.warmup_updates + prof.joint_updates,
+                   generator_max_steps=prof.generator_max_steps)
+    return cls(**common)
+
+
+def pretrain_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None = None):
+    """The pre-training settings of ``spec`` (None for methods that do not pre-train): the
+    profile's budgets over the config of its pre-training (``registry.PRETRAININGS``), then the
+    job's ``overrides``."""
+    return _configs(spec, prof, seed, overrides)[0]
+
+
+def _base_transfer_config(spec: MethodSpec, prof: Profile, seed: int) -> TransferConfig:
     return TransferConfig(
         seed=seed, scenes="train", num_envs=prof.num_envs, updates=prof.transfer_updates,
-        freeze_shared=spec.transfer == "frozen", eval_every=prof.val_every, val_episodes=prof.val_episodes,
+        freeze_shared=spec.meta_testing.freeze_shared, eval_every=prof.val_every, val_episodes=prof.val_episodes,
         select_metric="spl_all", eval_envs=prof.eval_envs, image_size=prof.image_size, perception=prof.perception,
         curve_points=prof.curve_points, curve_tasks=prof.curve_tasks, a2c=A2CConfig(rollout_steps=prof.rollout_steps))
 
 
-def transfer_settings(spec: MethodSpec, prof: Profile, seed: int) -> dict:
+def transfer_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None = None) -> TransferConfig:
+    """Meta-testing's settings (``algos.transfer.train_master``), the same for every method but
+    whether θ is frozen (``spec.meta_testing``: frozen for ULTRA and its kin, else trained at
+    ``shared_lr``, the same for every method that trains θ), then the job's ``overrides``."""
+    return _configs(spec, prof, seed, overrides)[1]
+
+
+def transfer_settings(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None = None) -> dict:
     """What the job's config records of meta-testing."""
     return {"frames": prof.transfer_frames, "max_episode_steps": TRAIN_MAX_STEPS, "eval_max_steps": EVAL_MAX_STEPS,
-            **asdict(transfer_config(spec, prof, seed))}
+            **asdict(transfer_config(spec, prof, seed, overrides))}
 
 
 class JobConfigs(NamedTuple):
@@ -158,12 +235,19 @@ class JobConfigs(NamedTuple):
     """Meta-testing's config (``algos.transfer.train_master``)."""
 
 
-def job_configs(method: str = "ultra", profile: str = "quick", seed: int = 0) -> JobConfigs:
+def job_configs(method: str = "ultra", profile: str = "quick", seed: int = 0,
+                overrides: dict | None = None) -> JobConfigs:
     """The configs of one job of the sweep, what ``ultra-lite train METHOD --profile P --seed S``
-    runs: ``job_configs("ultra", "smoke").pretrain`` is Algorithm 1's smoke config."""
+    runs: ``job_configs("ultra", "smoke").pretrain`` is Algorithm 1's smoke config;
+    ``overrides`` as ``--set`` gives them (``{"ultra.reptile_beta": "1.0"}``)."""
     spec = get_method(method)
     prof = job_profile(spec, get_profile(profile))
-    return JobConfigs(pretrain_config(spec, prof, seed), transfer_config(spec, prof, seed))
+    return JobConfigs(pretrain_config(spec, prof, seed, overrides), transfer_config(spec, prof, seed, overrides))
+
+
+def job_overrides(run_dir) -> dict:
+    """The ``--set`` overrides a job's run directory was made with (``config.json``; {} without)."""
+    return dict(recorded_job_config(run_dir).get("overrides") or {})
 
 
 def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
@@ -198,13 +282,13 @@ def split_protocol(prof: Profile, seed: int, split: str) -> tuple[list, int]:
     raise ValueError(f"split={split!r}: expected 'val' or 'test'")
 
 
-def architecture(spec: MethodSpec, prof: Profile) -> dict:
+def architecture(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
     """The meta-testing policy's kind and parameter counts (θ: encoder + sub-policies, or the flat
     policy's trunk; φ: the master, or the flat policy's goal embedding)."""
     if spec.policy == "random":
         return {"policy": "random", "parameters": 0}
     prof = job_profile(spec, prof)
-    pol = make_policy(spec, prof, torch.Generator().manual_seed(0))
+    pol = make_policy(spec, prof, torch.Generator().manual_seed(0), overrides)
 
     def count(ps):
         return int(sum(p.numel() for p in ps))
@@ -214,11 +298,11 @@ def architecture(spec: MethodSpec, prof: Profile) -> dict:
             "encoder_parameters": count(pol.theta["encoder"].parameters())}
 
 
-def fairness_record(spec: MethodSpec, prof: Profile, seed: int) -> dict:
+def fairness_record(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None = None) -> dict:
     """The job's fairness entry: the shared rules (:data:`FAIRNESS`), what meta-testing trains
     (``registry.meta_test_trains``) at which Adam step sizes, and the job's frame budgets."""
     prof = job_profile(spec, prof)
-    cfg = transfer_config(spec, prof, seed)
+    cfg = transfer_config(spec, prof, seed, overrides)
     trains = meta_test_trains(spec)
     lr = {"master": cfg.master_lr, "theta": cfg.shared_lr}
     return {"statement": FAIRNESS, "meta_test_trains": trains,
@@ -228,39 +312,58 @@ def fairness_record(spec: MethodSpec, prof: Profile, seed: int) -> dict:
             "perception": prof.perception}
 
 
-def job_config(spec: MethodSpec, prof: Profile, seed: int) -> dict:
-    """Everything that defines a job (written to ``run_dir/config.json`` and the result)."""
+def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None = None) -> dict:
+    """Everything that defines a job (written to ``run_dir/config.json`` and the result); with
+    ``--set`` overrides (typed, :func:`resolve_overrides`) also those, which then are part of the
+    job's identity (a run directory made with other overrides is not resumed)."""
     prof = job_profile(spec, prof)
-    pre = pretrain_config(spec, prof, seed)
-    return {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
-            "perception": perception_record(prof.perception), "architecture": architecture(spec, prof),
-            "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
-            "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed)},
-            "fairness": fairness_record(spec, prof, seed), "tuning": TUNING}
+    overrides = resolve_overrides(spec, prof, overrides, seed)
+    pre = pretrain_config(spec, prof, seed, overrides)
+    out = {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
+           "perception": perception_record(prof.perception), "architecture": architecture(spec, prof, overrides),
+           "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
+           "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed, overrides)},
+           "fairness": fairness_record(spec, prof, seed, overrides), "tuning": TUNING}
+    if overrides:
+        out["overrides"] = overrides
+    return out
 
 
-def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator):
-    """The meta-testing policy of ``spec`` (word-vector goal), freshly initialised."""
+def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
+    """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal): the
+    pre-training's K, N, Done prior and sub-policy gain (Algorithm 1's where a method does not
+    set them), so that the θ it pre-trained fits."""
     prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
     s = prof.image_size
+    if spec.policy == "flat":
+        return policy_spec_for("flat", goal="vector", goal_dim=dim, height=s, width=s, perception=prof.perception)
+    pre = pretrain_config(spec, prof, 0, overrides)
+
+    def setting(name):
+        return getattr(pre, name) if hasattr(pre, name) else default_of(MetaTrainConfig, name)
+
+    return policy_spec_for("hierarchical", num_options=_job_K(spec), option_len=setting("option_len"), goal="vector",
+                           goal_dim=dim, height=s, width=s, done_prior=setting("done_prior"),
+                           sub_init_gain=setting("sub_init_gain"), perception=prof.perception)
+
+
+def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator, overrides: dict | None = None):
+    """The meta-testing policy of ``spec`` (word-vector goal), freshly initialised."""
     if spec.policy == "random":
         return RandomPolicy()
-    if spec.policy == "flat":
-        return FlatLSTMPolicy(goal="vector", goal_dim=dim, height=s, width=s, generator=generator,
-                              perception=prof.perception)
-    ultra = MetaTrainConfig()
-    return HierarchicalPolicy(spec.K or 7, ultra.option_len, goal="vector", goal_dim=dim, height=s, width=s,
-                              done_prior=ultra.done_prior, sub_init_gain=ultra.sub_init_gain, generator=generator,
-                              perception=prof.perception)
+    return build_policy(meta_test_policy_spec(spec, prof, overrides), generator)
 
 
 # --------------------------------------------------------------------------- phases
 
 
-def pretrain_phase(spec: MethodSpec, prof: Profile, seed: int, run_dir: Path) -> tuple[dict | None, dict]:
-    """Phase 1 (module docstring): ``(θ state dict or None, summary)``; skipped when done."""
-    cfg = pretrain_config(spec, prof, seed)
+def pretrain_phase(spec: MethodSpec, prof: Profile, seed: int, run_dir: Path,
+                   overrides: dict | None = None) -> tuple[dict | None, dict]:
+    """Phase 1 (module docstring): ``(θ state dict or None, summary)``; skipped when done. Every
+    method's pre-training runs through its registry entry's one signature
+    (``registry.Pretraining``: ``pretrain(config, run_dir, log)``)."""
+    cfg = pretrain_config(spec, prof, seed, overrides)
     if cfg is None:
         return None, {}
     run = RunDir(run_dir)
@@ -269,42 +372,20 @@ def pretrain_phase(spec: MethodSpec, prof: Profile, seed: int, run_dir: Path) ->
     if final.with_suffix(".json").is_file():
         state, meta = load_checkpoint(final, expect)
         return state["theta"], meta["summary"]
-    log_path = run_dir / "pretrain.jsonl"
-
-    def log(record):
-        with open(log_path, "a") as f:
-            f.write(json.dumps(record) + "\n")
-
     t0 = time.perf_counter()
-    if spec.pretrain == "ultra":
-        ms = meta_train(cfg, out=run_dir / "pretrain", progress=False)
-        theta = ms.meta_theta.state_dict()
-        recs = RunDir(run_dir / "pretrain").read_log("meta_train")
-        tail = recs[-max(1, len(recs) // 5):]
-        summary = {"frames": sum(r.get("charts/frames", 0) for r in recs), "tasks": len(recs),
-                   "success_rate_final": float(np.mean([r["learner/success_rate"] for r in tail])) if tail else None,
-                   "generator_steps_final": float(np.mean([r["generator/steps"] for r in tail])) if tail else None}
-    elif spec.pretrain == "no_meta":
-        theta, summary = pretrain_no_meta(cfg, run_dir)
-    elif spec.pretrain in ("random_gen", "handcrafted"):
-        theta, summary = pretrain_image_goal(cfg, curriculum=spec.pretrain == "handcrafted", run_dir=run_dir)
-    elif spec.pretrain == "diayn":
-        theta, summary = pretrain_diayn(cfg, run_dir, log=log)
-    elif spec.pretrain == "icm":
-        theta, summary = pretrain_icm(cfg, run_dir, log=log)
-    else:
-        raise ValueError(f"pretrain={spec.pretrain!r}: unknown pre-training")
+    theta, summary = spec.pretraining.function()(cfg, run_dir, run.logger("pretrain"))
     summary["wall_s"] = round(time.perf_counter() - t0, 2)
     save_checkpoint(final, {"theta": theta}, {**expect, "summary": summary})
     return theta, summary
 
 
-def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path | None) -> dict:
+def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path | None,
+              overrides: dict | None = None) -> dict:
     """Phase 2 (module docstring): ``algos.transfer.train_master`` with :func:`transfer_config`.
     Trains ``policy`` in place, leaves the best validation state loaded, and returns the curve,
     the validation history and the frames used."""
-    cfg = transfer_config(spec, prof, seed)
-    if spec.transfer == "none":  # Random: nothing learns; its curve is flat by construction
+    cfg = transfer_config(spec, prof, seed, overrides)
+    if not spec.meta_testing.trains_at_all:  # Random: nothing learns; its curve is flat by construction
         at = curve_updates(cfg)
         r = curve_reward(policy, cfg)
         return {"curve": {"iterations": at, "reward": [r] * len(at), "frames": [0] * len(at)},
@@ -316,27 +397,31 @@ def meta_test(policy, spec: MethodSpec, prof: Profile, seed: int, run_dir: Path 
             "best_update": res["best"]["updates"], "train_success_rate": float(np.mean(train)) if train else None}
 
 
-def score_on_test(policy, prof: Profile, seed: int) -> list[dict]:
-    """Phase 3: the profile's fixed test episodes, actions drawn from the job's test stream."""
+def score_on_test(policy, prof: Profile, seed: int, cfg: TransferConfig | None = None) -> list[dict]:
+    """Phase 3: the profile's fixed test episodes, actions drawn from the job's test stream, on
+    meta-testing's evaluation envs (``cfg``: the job's ``TransferConfig``; the profile's without)."""
     test_eps, test_seed = split_protocol(prof, seed, "test")
-    return evaluate(policy, test_eps, num_envs=prof.eval_envs, seed=test_seed, image_size=prof.image_size,
-                    trace=False)["records"]
+    envs, size = (prof.eval_envs, prof.image_size) if cfg is None else (cfg.eval_envs, cfg.image_size)
+    return evaluate(policy, test_eps, num_envs=envs, seed=test_seed, image_size=size, trace=False)["records"]
 
 
 # --------------------------------------------------------------------------- the job
 
 
-def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: str = "test") -> dict:
+def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: str = "test",
+               overrides: dict | None = None) -> dict:
     """The runner's ``job_fn`` and ``ultra-lite train``: pre-train -> meta-test -> test, resumable
     (module docstring). ``stop_after="pretrain"`` ends after phase 1 (``train --no-transfer``) and
-    returns ``{"method", "K", "config", "pretrain"}``."""
+    returns ``{"method", "K", "config", "pretrain"}``. ``overrides``: ``--set`` settings
+    (``{"ultra.reptile_beta": 1.0}``), recorded in the config and the result."""
     if stop_after not in ("pretrain", "test"):
         raise ValueError(f"stop_after={stop_after!r}: expected 'pretrain' or 'test'")
     spec = get_method(method_key)
     prof = job_profile(spec, get_profile(profile))
+    overrides = resolve_overrides(spec, prof, overrides, seed)
     setup_torch(1)
     run_dir = Path(run_dir)
-    config = job_config(spec, prof, seed)
+    config = job_config(spec, prof, seed, overrides)
     RunDir(run_dir).init("job", config)
     t0 = time.perf_counter()
     test_file = run_dir / TEST
@@ -344,17 +429,18 @@ def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: st
         saved = json.loads(test_file.read_text())
         return saved["result"]
 
-    theta, pre_summary = pretrain_phase(spec, prof, seed, run_dir)
+    theta, pre_summary = pretrain_phase(spec, prof, seed, run_dir, overrides)
+    extra = {"overrides": overrides} if overrides else {}
     if stop_after == "pretrain":
-        return {"method": spec.name, "K": spec.K, "config": config, "pretrain": pre_summary}
+        return {"method": spec.name, "K": spec.K, "config": config, "pretrain": pre_summary, **extra}
     t_pre = time.perf_counter() - t0
     _, gen = seeded(seed, STREAM_TRANSFER)
-    policy = make_policy(spec, prof, gen)
+    policy = make_policy(spec, prof, gen, overrides)
     if theta is not None:
         policy.theta.load_state_dict(theta)
-    transfer = meta_test(policy, spec, prof, seed, run_dir)
+    transfer = meta_test(policy, spec, prof, seed, run_dir, overrides)
     t_tr = time.perf_counter() - t0 - t_pre
-    records = score_on_test(policy, prof, seed)
+    records = score_on_test(policy, prof, seed, transfer_config(spec, prof, seed, overrides))
     metrics = summarize(records)
     result = {
         "method": spec.name, "K": spec.K, "metrics": metrics, "per_category": summarize_by(records, "category"),
@@ -363,6 +449,7 @@ def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: st
         "transfer": {k: v for k, v in transfer.items() if k != "curve"},
         "phase_wall_s": {"pretrain": round(t_pre, 2), "transfer": round(t_tr, 2),
                          "test": round(time.perf_counter() - t0 - t_pre - t_tr, 2)},
+        **extra,
     }
     atomic_write_json(test_file, {"records": records, "result": result})
     return result

@@ -66,9 +66,12 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig
+from ultra_lite.algos.a2c import NUM_ENVS, ROLLOUT_STEPS
+from ultra_lite.algos.transfer import TransferConfig
+from ultra_lite.algos.ultra import MetaTrainConfig
+from ultra_lite.configs import default_of
 
-_T = A2CConfig().rollout_steps
+_T = ROLLOUT_STEPS
 _FPU = NUM_ENVS * _T
 """Frames of one A2C update (B × T = 320) in every profile but smoke."""
 QUICK_FRAMES = 256_000
@@ -99,22 +102,23 @@ class Profile:
     """Fixed test episodes (0 = all 1000; else an evenly spaced fixed subset, the same for all)."""
     curve_points: int
     """Evaluations of the Figure 3 curve over meta-testing (plus one before the first update)."""
-    curve_tasks: int = 10
+    curve_tasks: int = default_of(TransferConfig, "curve_tasks")
     """Fixed evaluation tasks the curve's reward is averaged over (the paper's 10)."""
-    warmup_updates: int = 4
+    warmup_updates: int = default_of(MetaTrainConfig, "warmup_updates")
     """W of Algorithm 1 (ULTRA and its ablations; ``no_meta`` uses W + J updates per task)."""
-    joint_updates: int = 12
-    """J of Algorithm 1 (``runs.MetaTrainConfig.joint_updates``: why 12)."""
-    generator_max_steps: int = 30
+    joint_updates: int = default_of(MetaTrainConfig, "joint_updates")
+    """J of Algorithm 1 (``algos.ultra.MetaTrainConfig.joint_updates``: why 12)."""
+    generator_max_steps: int = default_of(MetaTrainConfig, "generator_max_steps")
     """Step cap of the task generator's walk."""
-    image_size: int = 64
-    perception: str = "features"
+    image_size: int = default_of(MetaTrainConfig, "image_size")
+    perception: str = default_of(MetaTrainConfig, "perception")
     """What every network reads: "features" (the frozen pretrained encoder's per-pose features) or
     "pixels" (conv encoders learned from RGB: the "learned from pixels" ablation)."""
-    eval_envs: int = 32
+    eval_envs: int = default_of(TransferConfig, "eval_envs")
     """Envs stepping the fixed evaluation episodes."""
-    checkpoint_every: int = 50
-    """Updates (tasks for Algorithm 1) between checkpoints inside a phase."""
+    checkpoint_every_updates: int = 50
+    """A2C updates between checkpoints inside a phase (Algorithm 1 and ``no_meta``: the whole tasks
+    of W + J updates that fit, at least one)."""
     default_seeds: int = 1
     """Seeds when ``--seeds`` is not given."""
 
@@ -146,24 +150,24 @@ PROFILES: dict[str, Profile] = {
     # seconds per job: every code path, not a result (CI)
     "smoke": Profile("smoke", num_envs=4, rollout_steps=8, pretrain_frames=128, transfer_updates=4, val_every=2,
                      val_episodes=4, test_episodes=8, curve_points=2, curve_tasks=4, warmup_updates=1,
-                     joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every=2),
+                     joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every_updates=2),
     # make reproduce: Table 1 at one seed in at most 15 minutes on two cores (module docstring)
     "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=QUICK_FRAMES,
                      transfer_updates=QUICK_FRAMES // _FPU, val_every=QUICK_FRAMES // _FPU // 4, val_episodes=100,
-                     test_episodes=400, curve_points=16, checkpoint_every=100),
+                     test_episodes=400, curve_points=16, checkpoint_every_updates=100),
     # about 60 minutes of two workers: Table 1 at five seeds (reproduce table1 --profile ref)
     "ref": Profile("ref", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=REF_FRAMES,
                    transfer_updates=REF_FRAMES // _FPU, val_every=REF_FRAMES // _FPU // 4, val_episodes=200,
-                   test_episodes=0, curve_points=16, checkpoint_every=200, default_seeds=5),
+                   test_episodes=0, curve_points=16, checkpoint_every_updates=200, default_seeds=5),
     # every table and figure at five seeds in about 150 minutes of two workers (reproduce all --profile full)
     "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=FULL_FRAMES,
                     transfer_updates=FULL_FRAMES // _FPU, val_every=FULL_FRAMES // _FPU // 4, val_episodes=200,
-                    test_episodes=0, curve_points=16, checkpoint_every=200, default_seeds=5),
+                    test_episodes=0, curve_points=16, checkpoint_every_updates=200, default_seeds=5),
     # ten times full's per-job budgets, for Random, A3C and ULTRA
     # (reproduce table1 --methods random,a3c,ultra --profile long)
     "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=10 * FULL_FRAMES,
                     transfer_updates=10 * FULL_FRAMES // _FPU, val_every=10 * FULL_FRAMES // _FPU // 4,
-                    val_episodes=200, test_episodes=0, curve_points=16, checkpoint_every=500, default_seeds=5),
+                    val_episodes=200, test_episodes=0, curve_points=16, checkpoint_every_updates=500, default_seeds=5),
 }
 LONG_METHODS = ("random", "a3c", "ultra")
 """The rows the ``long`` profile is meant for (``--methods random,a3c,ultra``)."""

@@ -48,9 +48,78 @@ match on). A method is three choices, and nothing else differs between methods:
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import asdict, dataclass
 
-DEFAULT_K = 7
+from ultra_lite.agents.hierarchical import NUM_OPTIONS
+
+DEFAULT_K = NUM_OPTIONS
+"""The hierarchical rows' K (``agents.hierarchical.NUM_OPTIONS``; the K sweep's rows set their own)."""
+
+
+def _resolve(ref: str):
+    module, _, name = ref.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+@dataclass(frozen=True)
+class Pretraining:
+    """How a method pre-trains (``MethodSpec.pretrain`` names one of :data:`PRETRAININGS`): the
+    config class and the function, one signature for every method::
+
+        theta, summary = pretrain(config, run_dir, log)
+
+    ``run_dir`` is the job's run directory (the function keeps its checkpoints there and resumes
+    from them), ``log(record)`` appends one record to its ``pretrain.jsonl``; ``theta`` is the
+    state dict of the policy's θ (``policy.theta``), ``summary`` a JSON-able dict. Both are named
+    as ``"module:attribute"``, imported when used (the CLI reads the registry without torch)."""
+
+    kind: str
+    section: str
+    """The ``--set`` section of its config (``ultra-lite train METHOD --set SECTION.FIELD=VALUE``)."""
+    config: str
+    run: str
+
+    def config_class(self):
+        return _resolve(self.config)
+
+    def function(self):
+        return _resolve(self.run)
+
+
+PRETRAININGS: dict[str, Pretraining] = {p.kind: p for p in (
+    Pretraining("ultra", "ultra", "ultra_lite.algos.ultra:MetaTrainConfig", "ultra_lite.algos.ultra:pretrain"),
+    Pretraining("no_meta", "no_meta", "ultra_lite.algos.baselines:NoMetaConfig",
+                "ultra_lite.algos.baselines:pretrain_no_meta"),
+    Pretraining("random_gen", "random_gen", "ultra_lite.algos.baselines:PretrainConfig",
+                "ultra_lite.algos.baselines:pretrain_random_gen"),
+    Pretraining("handcrafted", "handcrafted", "ultra_lite.algos.baselines:CurriculumConfig",
+                "ultra_lite.algos.baselines:pretrain_handcrafted"),
+    Pretraining("diayn", "diayn", "ultra_lite.algos.diayn:DIAYNConfig", "ultra_lite.algos.diayn:pretrain_diayn"),
+    Pretraining("icm", "icm", "ultra_lite.algos.icm:ICMConfig", "ultra_lite.algos.icm:pretrain_icm"),
+)}
+"""Every pre-training but ``none`` (the method then starts meta-testing from a random θ)."""
+
+
+@dataclass(frozen=True)
+class MetaTesting:
+    """How a method meta-tests (``MethodSpec.transfer`` names one of :data:`META_TESTINGS`):
+    ``algos.transfer.train_master`` with ``TransferConfig.freeze_shared = freeze_shared``, or no
+    training at all (``trains_at_all=False``: Random)."""
+
+    mode: str
+    trains: tuple[str, ...]
+    """What it trains: ``"master"`` (φ, or a flat policy's goal embedding), ``"theta"`` (the rest)."""
+    freeze_shared: bool
+    trains_at_all: bool = True
+
+
+META_TESTINGS: dict[str, MetaTesting] = {m.mode: m for m in (
+    MetaTesting("none", (), freeze_shared=False, trains_at_all=False),
+    MetaTesting("frozen", ("master",), freeze_shared=True),
+    MetaTesting("finetune", ("master", "theta"), freeze_shared=False),
+    MetaTesting("scratch", ("master", "theta"), freeze_shared=False),
+)}
 
 
 @dataclass(frozen=True)
@@ -74,6 +143,21 @@ class MethodSpec:
     perception: str | None = None
     """None: the profile's perception; ``"pixels"``: this row learns from RGB whatever the profile."""
     description: str = ""
+
+    def __post_init__(self):
+        if self.pretrain != "none" and self.pretrain not in PRETRAININGS:
+            raise ValueError(f"{self.key}: pretrain={self.pretrain!r}; expected none or {', '.join(PRETRAININGS)}")
+        if self.transfer not in META_TESTINGS:
+            raise ValueError(f"{self.key}: transfer={self.transfer!r}; expected {', '.join(META_TESTINGS)}")
+
+    @property
+    def pretraining(self) -> Pretraining | None:
+        """How it pre-trains (:class:`Pretraining`), None for ``pretrain="none"``."""
+        return PRETRAININGS.get(self.pretrain)
+
+    @property
+    def meta_testing(self) -> MetaTesting:
+        return META_TESTINGS[self.transfer]
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -148,8 +232,7 @@ def meta_test_trains(spec: MethodSpec) -> list[str]:
     """What meta-testing trains for ``spec``: ``[]`` (Random), ``["master"]`` (θ frozen: ULTRA and
     its kin), ``["master", "theta"]`` (θ fine-tuned or learned from scratch at the same learning
     rate as A3C's). A flat policy's "master" is its goal embedding, its θ the rest of the network."""
-    return {"none": [], "frozen": ["master"], "finetune": ["master", "theta"], "scratch": ["master", "theta"]}[
-        spec.transfer]
+    return list(spec.meta_testing.trains)
 
 
 def get_method(key: str) -> MethodSpec:

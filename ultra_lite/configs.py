@@ -1,0 +1,141 @@
+"""What every config dataclass of the kit shares: defaults read off the class, rebuilding from
+``config.json``, and overrides of any field from the command line (``--set SECTION.FIELD=VALUE``).
+
+Each algorithm's config lives beside its algorithm (``algos.a2c.A2CConfig``,
+``algos.ultra.MetaTrainConfig``, ``algos.transfer.TransferConfig``, ``algos.baselines``'
+pre-training configs, ``algos.diayn.DIAYNConfig``, ``algos.icm.ICMConfig``), and each default is
+written once, there: another config that shares a setting reads it with :func:`default_of`
+instead of repeating the number (or making a throwaway instance). A profile
+(``experiments.profiles``) is a set of budgets over these configs.
+
+An override names a field by its path from a config, ``reptile_beta`` or ``a2c.gamma``; its
+text is converted to the field's type (:func:`coerce`): an unknown field, a value of the wrong
+type, or a value outside a field's choices (a config's ``CHOICES``) is a ``ValueError`` naming
+the field and the value. This module imports nothing of the package: every layer may use it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+from dataclasses import MISSING, fields, is_dataclass
+
+
+def default_of(cls, name: str):
+    """The default of field ``name`` of dataclass ``cls`` (no instance is made)."""
+    for f in fields(cls):
+        if f.name == name:
+            if f.default is not MISSING:
+                return f.default
+            if f.default_factory is not MISSING:
+                return f.default_factory()
+            raise ValueError(f"{cls.__name__}.{name} has no default")
+    raise ValueError(f"{cls.__name__} has no field {name!r}")
+
+
+def config_from_dict(cls, d: dict):
+    """Rebuild a (nested) config dataclass from its ``asdict``; unknown keys are an error."""
+    out = cls()
+    unknown = sorted(set(d) - {f.name for f in fields(cls)})
+    if unknown:
+        raise ValueError(f"{cls.__name__}: unknown settings {unknown}")
+    for k, v in d.items():
+        cur = getattr(out, k)
+        setattr(out, k, config_from_dict(type(cur), v) if is_dataclass(cur) and isinstance(v, dict) else v)
+    return out
+
+
+# --------------------------------------------------------------------------- overrides
+
+_SET = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)+)=(.*)$", re.S)
+_INT = re.compile(r"^[+-]?\d+$")
+_TRUE, _FALSE = ("true", "yes", "1", "on"), ("false", "no", "0", "off")
+
+
+def parse_set(text: str) -> tuple[str, str]:
+    """``"SECTION.FIELD=VALUE"`` -> ``("SECTION.FIELD", "VALUE")`` (the text of one ``--set``);
+    a ``ValueError`` naming the text otherwise."""
+    m = _SET.match(text.strip())
+    if not m:
+        raise ValueError(f"--set {text!r}: expected SECTION.FIELD=VALUE (for example ultra.reptile_beta=1.0 "
+                         "or a2c.gamma=0.95)")
+    return m.group(1), m.group(2).strip()
+
+
+def _field_of(cls, name: str, where: str, value: str):
+    names = [f.name for f in fields(cls)]
+    for f in fields(cls):
+        if f.name == name:
+            return f
+    near = difflib.get_close_matches(name, names, n=1, cutoff=0.5)
+    hint = f" (did you mean {near[0]!r}?)" if near else ""
+    raise ValueError(f"--set {where}={value}: {cls.__name__} has no field {name!r}{hint}; its fields: "
+                     + ", ".join(names))
+
+
+def coerce(where: str, type_text: str, value: str):
+    """``value`` (text) as a field of annotation ``type_text`` (``int``, ``float``, ``bool``,
+    ``str``, ``str | list``); a ``ValueError`` naming ``where`` and the value otherwise."""
+    t = type_text.replace(" ", "")
+    if t == "bool":
+        low = value.lower()
+        if low in _TRUE or low in _FALSE:
+            return low in _TRUE
+        raise ValueError(f"--set {where}={value}: {value!r} is not a boolean (true or false)")
+    if t == "int":
+        if not _INT.match(value):
+            raise ValueError(f"--set {where}={value}: {value!r} is not an integer")
+        return int(value)
+    if t == "float":
+        try:
+            x = float(value)
+        except ValueError:
+            raise ValueError(f"--set {where}={value}: {value!r} is not a number") from None
+        if not math.isfinite(x):
+            raise ValueError(f"--set {where}={value}: {value!r} is not a finite number")
+        return x
+    if t == "str":
+        return value
+    if t in ("str|list", "list|str"):  # a split name, or scene ids separated by commas
+        return [s.strip() for s in value.split(",") if s.strip()] if "," in value else value
+    raise ValueError(f"--set {where}={value}: a field of type {type_text} cannot be set from the command line")
+
+
+def _check_typed(where: str, type_text: str, value):
+    """A value already typed (an override read back from ``config.json``) checked against its field."""
+    t = type_text.replace(" ", "")
+    ok = {"bool": lambda v: isinstance(v, bool), "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+          "float": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v),
+          "str": lambda v: isinstance(v, str),
+          "str|list": lambda v: isinstance(v, (str, list))}.get(t, lambda v: False)
+    if not ok(value):
+        raise ValueError(f"--set {where}={value!r}: not a value of type {type_text}")
+    return float(value) if t == "float" else value
+
+
+def override(config, path: str, value, where: str | None = None):
+    """A copy of ``config`` with the field at ``path`` (``"reptile_beta"``, ``"a2c.gamma"``) set
+    to ``value``: a text (``--set``; :func:`coerce` converts it) or a value already typed (read back
+    from a ``config.json``); then the config's ``CHOICES`` are checked. Returns ``(new config, the
+    typed value)``."""
+    where = where or path
+    head, _, rest = path.partition(".")
+    f = _field_of(type(config), head, where, value)
+    cur = getattr(config, head)
+    if is_dataclass(cur):
+        if not rest:
+            raise ValueError(f"--set {where}={value}: {head!r} is a section of {type(config).__name__}, not a "
+                             f"field; name one of its fields ({where}.FIELD=VALUE)")
+        new, typed = override(cur, rest, value, where)
+        return dataclasses.replace(config, **{head: new}), typed
+    if rest:
+        raise ValueError(f"--set {where}={value}: {type(config).__name__}.{head} is a field, not a section")
+    type_text = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    typed = coerce(where, type_text, value) if isinstance(value, str) else _check_typed(where, type_text, value)
+    choices = getattr(type(config), "CHOICES", {}).get(head)
+    if choices is not None and typed not in choices:
+        raise ValueError(f"--set {where}={value}: {type(config).__name__}.{head} is one of "
+                         + ", ".join(repr(c) for c in choices) + f", not {typed!r}")
+    return dataclasses.replace(config, **{head: typed}), typed
