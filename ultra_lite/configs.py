@@ -64,12 +64,31 @@ def parse_set(text: str) -> tuple[str, str]:
     return m.group(1), m.group(2).strip()
 
 
+def set_arg(text: str) -> tuple[str, str]:
+    """argparse type of ``--set SECTION.FIELD=VALUE`` (:func:`parse_set`): a bad text is an
+    argparse error before anything runs; the section, field and value are checked against the
+    job's configs before its first write (``experiments.methods.resolve_overrides``)."""
+    import argparse
+
+    try:
+        return parse_set(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+SET_HELP = ("set any field of the job's configs, SECTION.FIELD=VALUE, repeatable: the method's pre-training "
+            "(ultra, no_meta, random_gen, handcrafted, diayn, icm), transfer (meta-testing) or a2c (every "
+            "phase); e.g. --set ultra.reptile_beta=1.0 --set a2c.entropy_coef=0.02. Recorded in config.json "
+            "and the result; a run made with other settings is not resumed")
+
+
 def _field_of(cls, name: str, where: str, value: str):
     names = [f.name for f in fields(cls)]
     for f in fields(cls):
         if f.name == name:
             return f
-    near = difflib.get_close_matches(name, names, n=1, cutoff=0.5)
+    near = [n for n in names if n.endswith("_" + name) or n.startswith(name + "_")][:1] or \
+        difflib.get_close_matches(name, names, n=1, cutoff=0.5)
     hint = f" (did you mean {near[0]!r}?)" if near else ""
     raise ValueError(f"--set {where}={value}: {cls.__name__} has no field {name!r}{hint}; its fields: "
                      + ", ".join(names))

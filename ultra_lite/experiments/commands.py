@@ -30,6 +30,7 @@ import sys
 from pathlib import Path
 
 from ultra_lite.cli import out_dir_arg, out_file_arg, seed_arg
+from ultra_lite.configs import SET_HELP, set_arg
 from ultra_lite.experiments.profiles import PROFILES, get_profile
 from ultra_lite.experiments.registry import METHODS, TABLES, get_method, methods_for
 
@@ -85,6 +86,8 @@ def _register_jobs(subparsers) -> None:
                    help="run directory (default runs/train/PROFILE/METHOD__seedSEED); an existing one is resumed")
     p.add_argument("--no-transfer", action="store_true", help="stop after pre-training")
     p.add_argument("--quiet", action="store_true", help="print only the result")
+    p.add_argument("--set", dest="overrides", action="append", type=set_arg, default=[], metavar="S.F=V",
+                   help=SET_HELP)
     p.set_defaults(func=cmd_train)
 
     p = subparsers.add_parser("transfer", help="meta-test (and test) a run directory whose pre-training is done")
@@ -120,6 +123,8 @@ def register(subparsers) -> None:
     p.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
     p.add_argument("--out", type=out_dir_arg, default=None, help="output directory (default runs/<table>_<profile>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--set", dest="overrides", action="append", type=set_arg, default=[], metavar="S.F=V",
+                   help=SET_HELP)
     p.set_defaults(func=cmd_reproduce)
 
     r = subparsers.add_parser("report", help="write the README's Results section from a results directory")
@@ -138,10 +143,15 @@ def _fail(msg: str) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from ultra_lite.experiments.methods import run_method
+    from ultra_lite.experiments.methods import (
+        check_sweep_overrides,
+        overrides_tag,
+        run_method,
+        sweep_overrides,
+    )
     from ultra_lite.experiments.report import console_report, write_outputs
     from ultra_lite.experiments.runner import Job, load_results, run_sweep
-    from ultra_lite.provenance import check_output_path
+    from ultra_lite.provenance import check_output_path, code_fingerprint
     from ultra_lite.runs import check_run_dir, locked
 
     try:
@@ -151,16 +161,19 @@ def cmd_reproduce(args) -> int:
             keys = [get_method(k.strip()).key for k in args.methods.split(",") if k.strip()]
         if args.backend not in ("local", "dask"):
             raise ValueError(f"backend {args.backend!r} is not known; valid backends: local, dask")
-        out = check_run_dir(check_output_path(args.out or f"runs/{args.table}_{prof.name}"), marker="jobs")
+        per_method = sweep_overrides(keys, prof, dict(args.overrides))
+        tag = overrides_tag(dict(args.overrides)) and "_" + overrides_tag(dict(args.overrides))
+        out = check_run_dir(check_output_path(args.out or f"runs/{args.table}_{prof.name}{tag}"), marker="jobs")
     except ValueError as e:
         return _fail(str(e))
     seeds = args.seeds or prof.default_seeds
     # Longest first (pre-training, then meta-testing only, then Random), so that workers finish together.
     keys = sorted(keys, key=lambda k: (get_method(k).pretrain == "none", get_method(k).transfer == "none"))
-    jobs = [Job(k, s, prof.name) for s in range(seeds) for k in keys]
+    jobs = [Job(k, s, prof.name, tuple(per_method[k].items())) for s in range(seeds) for k in keys]
     print(f"reproduce {args.table}: {len(keys)} methods x {seeds} seeds = {len(jobs)} jobs, profile {prof.name}, "
           f"{args.workers} workers ({args.backend}), into {out}")
     with locked(out):  # one sweep at a time into `out` (experiments.runner, "One writer")
+        check_sweep_overrides(out, jobs, code_fingerprint())
         run_sweep(jobs, run_method, out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
                   progress=not args.no_progress)
         written = write_outputs(out, args.table)
@@ -212,7 +225,7 @@ def _print_curriculum(log: list[dict], chunks: int = 5) -> None:
               f"r {np.mean([r['learner/success_rate'] for r in recs]):.2f}")
 
 
-def _run_job(spec, prof, seed: int, out: Path, stop_after: str, quiet: bool) -> dict:
+def _run_job(spec, prof, seed: int, out: Path, stop_after: str, quiet: bool, overrides=None) -> dict:
     """One job into ``out`` under its lock: every check before the first write (a refused resume
     changes nothing), then ``run_method``, as a ``reproduce`` job runs (``experiments.runner``)."""
     from ultra_lite.experiments.methods import job_config, run_method
@@ -226,13 +239,13 @@ def _run_job(spec, prof, seed: int, out: Path, stop_after: str, quiet: bool) -> 
             stages = sorted(k for k in body if k != "fingerprint")
             raise ValueError(f"{out / 'config.json'}: a run directory of another kind (its stages: {stages}), not "
                              "a job of `ultra-lite train` or `reproduce`; use a new --out")
-        RunDir(out).check("job", job_config(spec, prof, seed))
+        RunDir(out).check("job", job_config(spec, prof, seed, overrides))
         if not quiet:
             print(f"{spec.key} ({spec.name}), profile {prof.name}, seed {seed}: pre-training "
                   f"{0 if spec.pretrain == 'none' else prof.pretrain_frames:,} frames, meta-testing "
                   f"{0 if spec.transfer == 'none' else prof.transfer_frames:,} frames, into {out}", flush=True)
         atomic_write_text(out / FINGERPRINT, code_fingerprint() + "\n")
-        res = run_method(spec.key, seed, prof.name, out, stop_after=stop_after)
+        res = run_method(spec.key, seed, prof.name, out, stop_after=stop_after, overrides=overrides)
     if not quiet:
         _print_curriculum(read_tasks(out))
     if "metrics" in res:
@@ -242,20 +255,22 @@ def _run_job(spec, prof, seed: int, out: Path, stop_after: str, quiet: bool) -> 
 
 
 def cmd_train(args) -> int:
-    from ultra_lite.experiments.methods import job_profile
+    from ultra_lite.experiments.methods import job_profile, overrides_tag, resolve_overrides
     from ultra_lite.provenance import check_output_path
     from ultra_lite.runs import check_run_dir
 
     spec = get_method(args.method)
     prof = job_profile(spec, get_profile(args.profile))
-    default = Path("runs") / "train" / prof.name / f"{spec.key}__seed{args.seed}"
+    overrides = resolve_overrides(spec, prof, dict(args.overrides), args.seed)
+    tag = overrides_tag(overrides) and "__" + overrides_tag(overrides)
+    default = Path("runs") / "train" / prof.name / f"{spec.key}__seed{args.seed}{tag}"
     out = check_run_dir(check_output_path(args.out or default))
-    _run_job(spec, prof, args.seed, out, "pretrain" if args.no_transfer else "test", args.quiet)
+    _run_job(spec, prof, args.seed, out, "pretrain" if args.no_transfer else "test", args.quiet, overrides)
     return 0
 
 
 def cmd_transfer(args) -> int:
-    from ultra_lite.experiments.methods import job_of
+    from ultra_lite.experiments.methods import job_of, job_overrides
     from ultra_lite.records import PRETRAIN_FINAL, checkpoint_path
 
     spec, prof, seed = job_of(args.run)
@@ -263,7 +278,7 @@ def cmd_transfer(args) -> int:
         raise FileNotFoundError(f"{args.run}: no pre-training checkpoint (checkpoints/{PRETRAIN_FINAL}.pt); run "
                                 f"`ultra-lite train {spec.key} --profile {prof.name} --seed {seed} --out {args.run}` "
                                 "first")
-    _run_job(spec, prof, seed, Path(args.run), "test", args.quiet)
+    _run_job(spec, prof, seed, Path(args.run), "test", args.quiet, job_overrides(args.run))
     return 0
 
 

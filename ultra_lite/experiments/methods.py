@@ -183,6 +183,44 @@ def overrides_tag(overrides: dict | None) -> str:
     return "set-" + hashlib.sha256(json.dumps(overrides, sort_keys=True).encode()).hexdigest()[:8]
 
 
+def sweep_overrides(keys, prof: Profile, overrides: dict | None) -> dict[str, dict]:
+    """Method key -> its jobs' typed overrides (:func:`overrides_for`, :func:`resolve_overrides`),
+    for a sweep over ``keys``. An override no method of the sweep has a section for, or one a
+    method rejects, is a ``ValueError`` naming the field and the value."""
+    overrides = dict(overrides or {})
+    out = {k: resolve_overrides(get_method(k), prof, overrides_for(get_method(k), overrides)) for k in keys}
+    unused = sorted(k for k in overrides if not any(k in o for o in out.values()))
+    if unused:
+        raise ValueError(f"--set {unused[0]}={overrides[unused[0]]}: no method of this sweep has a section "
+                         f"{unused[0].partition('.')[0]!r} (methods: {', '.join(keys)})")
+    return out
+
+
+def check_sweep_overrides(out_dir, jobs, fingerprint: str) -> None:
+    """Refuse (``ValueError``, before any work) a sweep into ``out_dir`` whose finished or
+    half-finished jobs, made by this code (``fingerprint``), were made with other ``--set``
+    overrides than this sweep's: they would be taken as this sweep's results, or resumed."""
+    from ultra_lite.experiments.runner import result_path
+
+    for job in jobs:
+        want = dict(job.overrides)
+        res, cfg = result_path(out_dir, job), Path(out_dir) / "runs" / job.key / "config.json"
+        found = []
+        if res.is_file():
+            body = json.loads(res.read_text())
+            if body.get("fingerprint") == fingerprint:
+                found.append((res, body.get("overrides") or {}))
+        if cfg.is_file():
+            body = RunDir(cfg.parent).read_config()
+            if body.get("fingerprint") == fingerprint:
+                found.append((cfg, (body.get("job") or {}).get("overrides") or {}))
+        for path, had in found:
+            if had != want:
+                raise ValueError(f"{path}: job {job.key} was made with overrides {had or 'none'}, this sweep has "
+                                 f"{want or 'none'}; use another --out (the default directory names the "
+                                 "overrides), or the same --set")
+
+
 # --------------------------------------------------------------------------- configs of a job
 
 

@@ -47,6 +47,9 @@ class Job:
     """Registry key of the method (``ultra``, ``a3c``, ...)."""
     seed: int
     profile: str
+    overrides: tuple = ()
+    """``--set`` overrides of the job, ``((path, value), ...)`` sorted; passed to ``job_fn`` as
+    ``overrides=dict(...)`` when there are any, and recorded in its result."""
 
     @property
     def key(self) -> str:
@@ -133,7 +136,8 @@ def _run_one(job_fn: Callable, job: Job, out_dir: str, fingerprint: str) -> dict
         acquire_lock(run_dir)
         stamp.write_text(fingerprint + "\n")
         with fingerprint_as(fingerprint):  # every stage's RunDir records the sweep's fingerprint
-            res = job_fn(job.method, job.seed, job.profile, run_dir)
+            kw = {"overrides": dict(job.overrides)} if job.overrides else {}
+            res = job_fn(job.method, job.seed, job.profile, run_dir, **kw)
     res = {"method_key": job.method, "seed": job.seed, "profile": job.profile, **res,
            "wall_time_s": round(time.time() - t0, 2), "fingerprint": fingerprint, "provenance": provenance()}
     atomic_write_json(result_path(Path(out_dir), job), res)
