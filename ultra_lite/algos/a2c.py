@@ -361,10 +361,16 @@ def make_adam(params, lr: float = 1e-3, **kwargs) -> torch.optim.Adam:
     return torch.optim.Adam(params, lr=lr, fused=True, **kwargs)
 
 
-def apply_gradients(loss: torch.Tensor, optimizer: torch.optim.Optimizer, params, max_grad_norm: float) -> float:
-    """Backward, clip the gradient norm of ``params``, step. Returns the norm before clipping."""
-    optimizer.zero_grad(set_to_none=True)
+def apply_gradients(loss: torch.Tensor, optimizer, params=None, max_grad_norm: float | None = None) -> float | None:
+    """The kit's one gradient step: zero the gradients of ``optimizer`` (one, or a list stepped
+    together: φ's and θ̃'s in Algorithm 1's joint period), backward, clip the gradient norm of
+    ``params`` to ``max_grad_norm`` (None: no clipping), step each optimizer. Returns the norm
+    before clipping (None without clipping)."""
+    optimizers = [optimizer] if isinstance(optimizer, torch.optim.Optimizer) else list(optimizer)
+    for opt in optimizers:
+        opt.zero_grad(set_to_none=True)
     loss.backward()
-    norm = torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
-    optimizer.step()
-    return float(norm)
+    norm = None if max_grad_norm is None else float(torch.nn.utils.clip_grad_norm_(params, max_grad_norm))
+    for opt in optimizers:
+        opt.step()
+    return norm

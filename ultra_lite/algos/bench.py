@@ -34,7 +34,15 @@ import torch
 
 from ultra_lite.agents import HierarchicalPolicy
 from ultra_lite.agents.core import check_perception, observation_mode
-from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig, Runner, a2c_loss, collect_rollout, make_adam
+from ultra_lite.algos.a2c import (
+    NUM_ENVS,
+    A2CConfig,
+    Runner,
+    a2c_loss,
+    apply_gradients,
+    collect_rollout,
+    make_adam,
+)
 from ultra_lite.provenance import setup_torch
 
 TARGETS_BY_PERCEPTION = {
@@ -102,10 +110,7 @@ def _train(env, policy, params, updates: int, rollout_steps: int, seed: int, win
         for _ in range(n):
             rollout = collect_rollout(runner, policy, cfg.rollout_steps, gen)
             loss, _ = a2c_loss(rollout, cfg, policy.num_options)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
-            opt.step()
+            apply_gradients(loss, opt, params, cfg.max_grad_norm)
             frames += rollout.num_frames
         fps.append(frames / (time.perf_counter() - t0))
     return float(np.median(fps))

@@ -75,7 +75,7 @@ from ultra_lite.agents.core import (
     images_to_tensor,
     obs_array,
 )
-from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, gae, make_adam
+from ultra_lite.algos.a2c import Runner, a2c_loss, apply_gradients, collect_rollout, gae, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
     GoalFreeEnv,
@@ -301,16 +301,10 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
         returns = adv + value.detach()
         loss = (-(torch.stack(logps) * adv).mean() - config.a2c.entropy_coef * torch.stack(ents).mean()
                 + config.a2c.value_coef * 0.5 * ((returns - value) ** 2).mean())
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(policy.shared_parameters() + list(critic.parameters()),
-                                       config.a2c.max_grad_norm)
-        opt.step()
+        apply_gradients(loss, opt, policy.shared_parameters() + list(critic.parameters()), config.a2c.max_grad_norm)
         # q_ψ: cross-entropy of the skill from the state
         disc_loss = F.cross_entropy(disc_logits.reshape(-1, K), skill_tb.reshape(-1))
-        disc_opt.zero_grad(set_to_none=True)
-        disc_loss.backward()
-        disc_opt.step()
+        apply_gradients(disc_loss, disc_opt)
         rewards.append(float(reward.mean()))
         accs.append(float((disc_logits.argmax(-1) == skill_tb).float().mean()))
         frames += T * B

@@ -47,6 +47,7 @@ from ultra_lite.agents.core import (
     images_to_tensor,
 )
 from ultra_lite.agents.generator import STOP, GeneratorPolicy
+from ultra_lite.algos.a2c import apply_gradients
 from ultra_lite.envs.tasks import ImageGoalTask
 
 
@@ -233,10 +234,7 @@ def generator_update(policy: GeneratorPolicy, optimizer: torch.optim.Optimizer, 
     loss_value = 0.5 * ((returns - rollout.value) ** 2).sum()
     entropy = rollout.entropy.sum()
     loss = (loss_policy + value_coef * loss_value - entropy_coef * entropy) / T
-    optimizer.zero_grad(set_to_none=True)
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_(policy.parameters(), max_grad_norm)
-    optimizer.step()
+    apply_gradients(loss, optimizer, policy.parameters(), max_grad_norm)
     terms = generator_reward(success_rate, n, float(kl_per_state.sum()), k, lam, eta)
     return {
         "reward/success_term": terms.success_term,

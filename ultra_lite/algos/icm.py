@@ -35,7 +35,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from ultra_lite.agents.core import FEATURE_DIM, ConvEncoder, check_perception, images_to_tensor
-from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, make_adam
+from ultra_lite.algos.a2c import Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
     GoalFreeEnv,
@@ -167,13 +167,8 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
         # ALGO LOGIC: curiosity is the only reward (no extrinsic term)
         rollout = dataclasses.replace(rollout, reward=reward.view(T, B))
         loss, _ = a2c_loss(rollout, config.a2c, K)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(list(policy.parameters()), config.a2c.max_grad_norm)
-        opt.step()
-        icm_opt.zero_grad(set_to_none=True)
-        icm_loss.backward()
-        icm_opt.step()
+        apply_gradients(loss, opt, list(policy.parameters()), config.a2c.max_grad_norm)
+        apply_gradients(icm_loss, icm_opt)  # ICM's own losses, unclipped
         rewards.append(float(reward.mean()))
         inv_losses.append(float(inv.detach()))
         fwd_losses.append(float(fwd.detach()))

@@ -82,7 +82,16 @@ from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.agents.core import observation_mode
 from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
 from ultra_lite.agents.policies import make_policy, policy_spec_for
-from ultra_lite.algos.a2c import NUM_ENVS, A2CConfig, Episodes, Runner, a2c_loss, collect_rollout, make_adam
+from ultra_lite.algos.a2c import (
+    NUM_ENVS,
+    A2CConfig,
+    Episodes,
+    Runner,
+    a2c_loss,
+    apply_gradients,
+    collect_rollout,
+    make_adam,
+)
 from ultra_lite.algos.generator import (
     PolicyHistory,
     diversity_kl,
@@ -306,15 +315,6 @@ def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
     )
 
 
-def _update(loss: torch.Tensor, optimizers, params, max_grad_norm: float) -> None:
-    for opt in optimizers:
-        opt.zero_grad(set_to_none=True)
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
-    for opt in optimizers:
-        opt.step()
-
-
 def _mean_stats(all_stats: list[dict], prefix: str) -> dict:
     out = {}
     for key in ("losses/policy", "losses/option", "losses/value", "losses/entropy"):
@@ -373,7 +373,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     for _w in range(cfg.warmup_updates):
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 10
         loss, stats = a2c_loss(rollout, cfg.a2c, K)
-        _update(loss, [phi_opt], policy.master_parameters(), cfg.a2c.max_grad_norm)  # line 11
+        apply_gradients(loss, phi_opt, policy.master_parameters(), cfg.a2c.max_grad_norm)  # line 11
         episodes.extend(rollout.episodes)
         frames += rollout.num_frames
         count_decisions(rollout)
@@ -387,7 +387,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     for _j in range(cfg.joint_updates):
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 15
         loss, stats = a2c_loss(rollout, cfg.a2c, K)
-        _update(loss, [phi_opt, ms.theta_optimizer], list(policy.parameters()), cfg.a2c.max_grad_norm)  # 16-17
+        apply_gradients(loss, [phi_opt, ms.theta_optimizer], list(policy.parameters()), cfg.a2c.max_grad_norm)  # 16-17
         episodes.extend(rollout.episodes)
         frames += rollout.num_frames
         count_decisions(rollout)
