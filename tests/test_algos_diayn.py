@@ -125,3 +125,23 @@ def test_bad_fomaml_settings_are_refused_by_name():
         pretrain_diayn(DIAYNConfig(updates=2, fomaml_fraction=1.5))
     with pytest.raises(ValueError, match="inner_steps=0"):
         pretrain_diayn(DIAYNConfig(updates=2, inner_steps=0))
+
+
+@pytest.mark.parametrize("method", ["diayn", "curiosity"])
+def test_pretraining_depends_on_the_seed_alone(method):
+    """Two runs of one seed give the same θ whatever torch's global RNG did in between: the
+    discriminator, skill critic and ICM models draw their weights from the run's own stream."""
+    import torch
+
+    from ultra_lite.algos.diayn import pretrain_diayn
+    from ultra_lite.algos.icm import pretrain_icm
+    from ultra_lite.experiments.methods import job_configs
+
+    fn = pretrain_diayn if method == "diayn" else pretrain_icm
+    cfg = job_configs(method, "smoke").pretrain
+    first = fn(cfg)[0]
+    torch.manual_seed(12345)
+    torch.rand(100)  # global state moves; a run must not notice
+    second = fn(cfg)[0]
+    assert first.keys() == second.keys()
+    assert all(torch.equal(first[k], second[k]) for k in first)

@@ -40,7 +40,7 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import GeneratorPolicy
-from ultra_lite.agents.core import observation_mode
+from ultra_lite.agents.core import default_init_, observation_mode
 from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
 from ultra_lite.agents.policies import make_policy, policy_spec_for
 from ultra_lite.algos.a2c import (
@@ -77,6 +77,18 @@ from ultra_lite.world.lattice import NUM_ACTIONS
 
 STREAM_PRETRAIN = 10
 """Seed stream of the baselines' pre-training updates (``runs.seeded``; Algorithm 1 uses 0-3)."""
+STREAM_AUX_INIT = 11
+"""Seed stream of the initial weights of a pre-training's own networks beside the policy (DIAYN's
+discriminator and skill critic, ICM's models): until 2026-12-16 they took torch's default init
+from the global RNG, so two runs of one seed differed."""
+
+
+def init_aux_(modules, seed: int) -> None:
+    """Draw the weights of ``modules`` (networks beside the policy) from the run's own stream
+    :data:`STREAM_AUX_INIT` (``agents.core.default_init_``), never from torch's global RNG."""
+    _, gen = seeded(seed, STREAM_AUX_INIT)
+    for m in modules:
+        default_init_(m, gen)
 
 @dataclass
 class PretrainConfig:

@@ -82,6 +82,7 @@ from ultra_lite.algos.baselines import (
     LoopCheckpoints,
     PretrainConfig,
     env_kwargs,
+    init_aux_,
     make_hierarchical,
     whole_policy_optimizer,
 )
@@ -252,6 +253,7 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
     critic = SkillCritic(encoder.feature_dim, K)
     disc = Discriminator(K, config.image_size, config.disc_feature_dim, perception=config.perception)
+    init_aux_((critic, disc), config.seed)  # seeded weights: no global RNG (baselines.STREAM_AUX_INIT)
     key = encoder.obs_key  # "features" or "rgb": what the policy and q_ψ read
     opt = make_adam([{"params": policy.shared_parameters(), "lr": config.shared_lr},
                      {"params": critic.parameters(), "lr": config.master_lr}])

@@ -42,6 +42,7 @@ from ultra_lite.algos.baselines import (
     LoopCheckpoints,
     PretrainConfig,
     env_kwargs,
+    init_aux_,
     make_hierarchical,
     whole_policy_optimizer,
 )
@@ -145,6 +146,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
     env = GoalFreeRecorder(base, policy.theta["encoder"].obs_key)
     opt = whole_policy_optimizer(policy, config)
     icm = ICM(config.image_size, config.feature_dim, perception=config.perception)
+    init_aux_((icm,), config.seed)  # seeded weights: no global RNG (baselines.STREAM_AUX_INIT)
     icm_opt = make_adam(icm.parameters(), lr=config.icm_lr)
     ckpt = LoopCheckpoints(run_dir, "icm", config)
     objects = {"policy": policy, "optimizer": opt, "icm": icm, "icm_optimizer": icm_opt}
