@@ -17,17 +17,13 @@ algorithms that write runs. ``viz`` sits beside ``experiments``: both read what 
 make; ``experiments`` may draw with ``viz`` (the sweep's figures), ``viz`` never imports
 ``experiments`` (it reads their files)."""
 
-BASE = {"provenance", "records", "stats"}
+BASE = {"configs", "provenance", "records", "stats"}
 """Modules that import nothing of ``ultra_lite`` and that every layer may import."""
 
 TOP = {"cli", "exercises"}
 """May import every layer; nothing of the library imports them."""
 
-KNOWN_EXCEPTIONS = {
-    ("ultra_lite.runs", "ultra_lite.algos.a2c"):
-        "the learner configs (A2CConfig, NUM_ENVS) still live in runs.py; they move beside A2C in algos/a2c.py "
-        "(issue 13, 'one config per algorithm'), and this entry goes with them",
-}
+KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {}
 """(importing module, imported module) -> why it is allowed for now. A stale entry fails too."""
 
 

@@ -54,7 +54,7 @@ from ultra_lite.algos.task_generator import (
 from ultra_lite.envs.scene_cache import get_runtime
 from ultra_lite.exercises import budget
 from ultra_lite.provenance import setup_torch
-from ultra_lite.runs import MetaTrainConfig
+from ultra_lite.algos.ultra import MetaTrainConfig
 from ultra_lite.viz.scene_drawing import draw_scene
 from ultra_lite.world import GRID
 

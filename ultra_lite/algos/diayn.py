@@ -75,13 +75,14 @@ from ultra_lite.agents.core import (
     images_to_tensor,
     obs_array,
 )
-from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, gae, make_adam
+from ultra_lite.algos.a2c import Runner, a2c_loss, apply_gradients, collect_rollout, gae, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
     GoalFreeEnv,
     LoopCheckpoints,
     PretrainConfig,
     env_kwargs,
+    init_aux_,
     make_hierarchical,
     whole_policy_optimizer,
 )
@@ -252,6 +253,7 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     encoder, subs = policy.theta["encoder"], policy.theta["subpolicies"]
     critic = SkillCritic(encoder.feature_dim, K)
     disc = Discriminator(K, config.image_size, config.disc_feature_dim, perception=config.perception)
+    init_aux_((critic, disc), config.seed)  # seeded weights: no global RNG (baselines.STREAM_AUX_INIT)
     key = encoder.obs_key  # "features" or "rgb": what the policy and q_ψ read
     opt = make_adam([{"params": policy.shared_parameters(), "lr": config.shared_lr},
                      {"params": critic.parameters(), "lr": config.master_lr}])
@@ -264,7 +266,7 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
     total = n_skill + n_tasks
 
     def checkpoint(progress: int) -> None:
-        if progress % config.checkpoint_every == 0 or progress == total:
+        if progress % config.checkpoint_every_updates == 0 or progress == total:
             ckpt.save(objects, progress)
 
     # ---- phase 1: skills
@@ -301,16 +303,10 @@ def pretrain_diayn(config: DIAYNConfig, run_dir=None, log=None) -> tuple[dict, d
         returns = adv + value.detach()
         loss = (-(torch.stack(logps) * adv).mean() - config.a2c.entropy_coef * torch.stack(ents).mean()
                 + config.a2c.value_coef * 0.5 * ((returns - value) ** 2).mean())
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(policy.shared_parameters() + list(critic.parameters()),
-                                       config.a2c.max_grad_norm)
-        opt.step()
+        apply_gradients(loss, opt, policy.shared_parameters() + list(critic.parameters()), config.a2c.max_grad_norm)
         # q_ψ: cross-entropy of the skill from the state
         disc_loss = F.cross_entropy(disc_logits.reshape(-1, K), skill_tb.reshape(-1))
-        disc_opt.zero_grad(set_to_none=True)
-        disc_loss.backward()
-        disc_opt.step()
+        apply_gradients(disc_loss, disc_opt)
         rewards.append(float(reward.mean()))
         accs.append(float((disc_logits.argmax(-1) == skill_tb).float().mean()))
         frames += T * B

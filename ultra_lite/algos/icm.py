@@ -35,13 +35,14 @@ from torch import nn
 from torch.nn import functional as F
 
 from ultra_lite.agents.core import FEATURE_DIM, ConvEncoder, check_perception, images_to_tensor
-from ultra_lite.algos.a2c import Runner, a2c_loss, collect_rollout, make_adam
+from ultra_lite.algos.a2c import Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
     GoalFreeEnv,
     LoopCheckpoints,
     PretrainConfig,
     env_kwargs,
+    init_aux_,
     make_hierarchical,
     whole_policy_optimizer,
 )
@@ -145,6 +146,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
     env = GoalFreeRecorder(base, policy.theta["encoder"].obs_key)
     opt = whole_policy_optimizer(policy, config)
     icm = ICM(config.image_size, config.feature_dim, perception=config.perception)
+    init_aux_((icm,), config.seed)  # seeded weights: no global RNG (baselines.STREAM_AUX_INIT)
     icm_opt = make_adam(icm.parameters(), lr=config.icm_lr)
     ckpt = LoopCheckpoints(run_dir, "icm", config)
     objects = {"policy": policy, "optimizer": opt, "icm": icm, "icm_optimizer": icm_opt}
@@ -167,13 +169,8 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
         # ALGO LOGIC: curiosity is the only reward (no extrinsic term)
         rollout = dataclasses.replace(rollout, reward=reward.view(T, B))
         loss, _ = a2c_loss(rollout, config.a2c, K)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(list(policy.parameters()), config.a2c.max_grad_norm)
-        opt.step()
-        icm_opt.zero_grad(set_to_none=True)
-        icm_loss.backward()
-        icm_opt.step()
+        apply_gradients(loss, opt, list(policy.parameters()), config.a2c.max_grad_norm)
+        apply_gradients(icm_loss, icm_opt)  # ICM's own losses, unclipped
         rewards.append(float(reward.mean()))
         inv_losses.append(float(inv.detach()))
         fwd_losses.append(float(fwd.detach()))
@@ -181,7 +178,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
         if log is not None:
             log({"update": u, "icm/reward": rewards[-1], "losses/icm_inverse": inv_losses[-1],
                  "losses/icm_forward": fwd_losses[-1]})
-        if (u + 1) % config.checkpoint_every == 0 or u + 1 == config.updates:
+        if (u + 1) % config.checkpoint_every_updates == 0 or u + 1 == config.updates:
             ckpt.save(objects, u + 1)
     tail = max(1, len(rewards) // 5)
 

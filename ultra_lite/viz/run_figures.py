@@ -127,7 +127,7 @@ def plot_curriculum_trend(log: Sequence[Mapping], chunks: int = 10) -> Figure:
 
 
 def _job_of_result(run_dir: Path, result: Mapping) -> dict:
-    """A job's ``test.json`` result as the sweep's job dict (``viz.figures.load_jobs``)."""
+    """A job's ``test.json`` result as the sweep's job dict (``viz.loaders.load_jobs``)."""
     cfg = result.get("config") or {}
     job = {**result, "seed": cfg.get("seed", 0), "method_base": split_k_suffix(str(result.get("method")))[0],
            "_file": str(run_dir / R.TEST)}
