@@ -115,7 +115,7 @@ display(Markdown(
     f"policy, stopping now is the better plan at every k, and the gradient says so. One more move "
     f"must raise the Done's success probability by {gap0:.4f} to pay without the bonus, and by "
     f"{gapb:.4f} with the bonus at P(Done) = 0.02: **{gapb / gap0:.1f}× the bar**, which a policy that has "
-    f"not yet learnt to recognise its target cannot clear. Issue 14 reports the training episodes "
+    f"not yet learnt to recognise its target cannot clear. The diagnosis of 2026-12-16 found the training episodes "
     f"collapsing to 2–5 steps (`ultra_lite/algos/a2c.py`, \"Entropy\"); the fix takes no entropy of Done."))
 
 # %% [markdown]
@@ -338,11 +338,11 @@ display(Markdown(
 # %% [markdown]
 # ## 5. θ diagnostics after the fix
 #
-# Issue 14 asked that ULTRA's θ *learn* in meta-training, and that each task log
+# The learner's fix of 2026-12-16 asked that ULTRA's θ *learn* in meta-training, and that each task log
 # `reptile/relative_change` (‖θ̃ − θ‖ / ‖θ‖, how far the task's inner loop moved θ),
 # `theta/entropy` (each sub-policy's action entropy on fixed held-out frames, ln 5 = uniform),
 # `theta/pairwise_jsd` (how different the sub-policies are) and `master/option_share`. Targets:
-# mean entropy ≤ 0.8·ln 5 and mean pairwise JSD ≥ 0.1. Before the fix, the issue reports (pixel-era
+# mean entropy ≤ 0.8·ln 5 and mean pairwise JSD ≥ 0.1. Before the fix, the diagnosis reported (pixel-era
 # run at commit 2e36add) θ tensors only 5–10 % from their initial values and sub-policy entropies of
 # 1.59–1.61 nats: uniform. The committed ULTRA runs' logs:
 
@@ -422,7 +422,7 @@ display(Markdown(
     f"less than they seem. Per task, the inner loop moves θ by {min(rc_end.values()):.2%}–"
     f"{max(rc_end.values()):.2%} of its norm (mean over the last 20 tasks; least: seed {low}), and Reptile "
     f"(β = {beta}) keeps {beta:.0%} of that; how far θ ends from its start is not logged (the steps' directions "
-    f"are not), so the issue's \"5–10 % from the initial value\" has no counterpart here. "
+    f"are not), so the diagnosis's \"5–10 % from the initial value\" has no counterpart here. "
     f"Low entropy is not usefulness either: run alone, seed 0's sub-policies turn or look in place and never "
     f"leave their start (`data/results/ref/notes.md`, `docs/img/subpolicy_grid.png`; notebook 10), and the "
     f"master spreads its choices almost evenly (largest share at the last task "
@@ -442,7 +442,7 @@ display(Markdown(
 # * A random walker with a perfect Done scores several times Random: most of the task is seeing.
 # * The old geometric success test rewarded Dones on frames without the target; rendering the target
 #   recoloured showed it, and the image-space rule makes reward and observation agree.
-# * After the fix, the logged θ diagnostics meet issue 14's entropy and diversity targets — but so does
+# * After the fix, the logged θ diagnostics meet the kit's entropy and diversity targets — but so does
 #   an untrained θ, so the targets cannot tell a learnt θ from a fresh one; read the logs beside the
 #   pictures of notebook 10.
 #

@@ -6,7 +6,7 @@
     python scripts/tuning/theta_trend.py --run runs/x --eval-tasks 20        # its last checkpoint
 
 Printed per fifth: ‖θ̃ − θ‖/‖θ‖ (``reptile/relative_change``), the sub-policies' mean action
-entropy on the probe frames (nats; ln 5 = 1.609 is uniform, the target of issue 14 is at most
+entropy on the probe frames (nats; ln 5 = 1.609 is uniform, the kit's target is at most
 0.8 ln 5 = 1.288), their mean pairwise Jensen–Shannon divergence (bits; target >= 0.1), the
 largest option share of the master's decisions, the generator's steps, the learner's r, and the
 magnitudes of Eq. 3's step term |−λn| and diversity term η·ΣKL (with the raw KL sum). At the end:

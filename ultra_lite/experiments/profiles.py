@@ -52,7 +52,7 @@ What the issue asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5
 at 2 M + 2 M the 80 jobs need about 790 s x 20 x 5 ≈ 79,000 worker-seconds, about 11 hours with 2
 workers (4.2 hours even without the two image-goal baselines). ``full`` therefore keeps all rows,
 5 seeds and all test episodes at 460,800 + 460,800 frames (790 s x 4.5 x 5 / 2 ≈ 148 min), and
-``ref`` runs Table 1 (where the issue's A3C-above-Random test lies) at 1,433,600 + 1,433,600 for
+``ref`` runs Table 1 (where the test of A3C above Random lies) at 1,433,600 + 1,433,600 for
 5 seeds (103 s x 14 x 5 / 2 ≈ 60 min). ``long`` is ten times ``full`` for Random, A3C and ULTRA
 (43 s x 45 x 5 / 2 ≈ 80 min). The perception ablation (``reproduce pixels``; measured before
 the Done fix: A3C from pixels 132 s and ULTRA from pixels 184 s at 97 k + 96 k frames, about 40 s
