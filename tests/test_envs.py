@@ -159,7 +159,7 @@ def test_batched_image_goal_task_runs_for_all_envs():
     b.set_task(task)
     obs = b.reset()
     assert (obs["goal_features"] == obs["goal_features"][0]).all()
-    assert [b.core.public_pose(k) for k in range(b.num_envs)] == [task.start] * 3
+    assert [p for p in b.poses] == [task.start] * 3
 
 
 def test_batched_fixed_episodes_run_once_each():

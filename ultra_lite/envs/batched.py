@@ -100,6 +100,10 @@ class _BatchedNav:
         }
         return self._obs(), reward, terminated, truncated, info
 
+    @property
+    def poses(self) -> list[tuple]:
+        """Current public poses ``(x, y, heading, horizon)`` of every env (notebook 4 draws a walk with them)."""
+        return [self.core.public_pose(k) for k in range(self.num_envs)]
 
 
 class BatchedImageGoalEnv(_BatchedNav):
