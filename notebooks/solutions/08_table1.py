@@ -126,7 +126,7 @@ committed = load_results(REF) if (REF / "jobs").is_dir() else []
 table1 = [r for r in committed if r["method"] in paper]
 if table1:
     seeds = sorted({r["seed"] for r in table1})
-    display(Markdown(f"**Table 1** (`{REF.relative_to(DATA_DIR.parent)}`, profile {table1[0]['profile']}, "
+    display(Markdown(f"**Table 1** (`{REF.relative_to(DATA_DIR.parent)}`, profile {table1[0].get('profile', '?')}, "
                      f"seeds {seeds}):\n\n" + render_table("table1", table1)[0]))
     for c in claims(table1):
         print(f"[{c.verdict}] {verdict_line(c)}\n")

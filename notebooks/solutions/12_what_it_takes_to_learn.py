@@ -198,6 +198,7 @@ def pixel_era_results(commit="2e36add", keys=("random", "a3c", "ultra")):
         return []
 
 
+# %%
 era = pixel_era_results()
 for key in ("random", "a3c", "ultra"):
     vals = [r["metrics"]["success_all"] for r in era if r["method_key"] == key]
