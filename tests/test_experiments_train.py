@@ -73,3 +73,17 @@ def test_evaluate_a_run_directory_gives_the_figures_it_recorded(smoke_sweep, tmp
     assert json.loads((tmp_path / "val.json").read_text())["summary"] == side["val"]  # the selection's figures
     assert main(["evaluate", str(job), "--split", "val", "--limit", "3", "--json", str(tmp_path / "v3.json")]) == 0
     assert json.loads((tmp_path / "v3.json").read_text())["summary"]["n_all"] == 3
+
+
+def test_every_committed_reference_job_is_read_as_its_profile():
+    """``evaluate`` and ``transfer`` read a job's method, profile and seed from its config.json:
+    each committed reference run directory must still match the profile table (fields renamed
+    since it was written included, ``methods.PROFILE_RENAMES``)."""
+    from ultra_lite.experiments.methods import job_of
+    from ultra_lite.experiments.runner import reference_results_dir
+
+    runs = sorted((reference_results_dir() / "runs").iterdir())
+    assert runs
+    for run in runs:
+        spec, prof, seed = job_of(run)
+        assert f"{spec.key}__seed{seed}" == run.name and prof.name == "ref"

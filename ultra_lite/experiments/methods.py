@@ -288,6 +288,20 @@ def job_overrides(run_dir) -> dict:
     return dict(recorded_job_config(run_dir).get("overrides") or {})
 
 
+PROFILE_RENAMES = {"checkpoint_every": "checkpoint_every_updates"}
+"""Profile fields renamed since results were recorded (old name -> new; 2026-12-16: the unit in
+the name). A run directory written under the old name still matches its profile."""
+
+
+def renamed_profile_fields(recorded: dict) -> dict:
+    """A recorded profile with its fields under today's names (:data:`PROFILE_RENAMES`)."""
+    out = dict(recorded)
+    for old, new in PROFILE_RENAMES.items():
+        if old in out and new not in out:
+            out[new] = out.pop(old)
+    return out
+
+
 def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
     """``(spec, profile, seed)`` of a job's run directory, from its ``config.json``. A directory
     whose recorded budgets are not the profile table's any more is refused, naming the fields."""
@@ -300,7 +314,7 @@ def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
         raise ValueError(f"{run_dir}: config.json's job settings lack {missing}; not a run directory this code reads")
     spec, name, seed = get_method(method["key"]), profile["name"], cfg["seed"]
     prof = job_profile(spec, get_profile(name))
-    now, then = prof.as_dict(), cfg["profile"]
+    now, then = prof.as_dict(), renamed_profile_fields(cfg["profile"])
     diff = sorted(k for k in set(now) | set(then) if now.get(k) != then.get(k))
     if diff:
         raise ValueError(f"{run_dir}: made with other {name!r} budgets than the profile table's now (differs in "
