@@ -11,7 +11,8 @@ files' and the words follow when the results change::
 Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
 ``subpolicies`` (10). "Beyond noise" means what the claim verdicts mean
 (:func:`~ultra_lite.experiments.report.separated_values`): 95% intervals across seeds that do
-not overlap; a paired difference is beyond noise when its 95% interval excludes 0.
+not overlap. Table 2's paired differences (the same seed for ULTRA and the ablation) are shown
+beside, with their own 95% intervals.
 """
 
 from __future__ import annotations
@@ -153,21 +154,29 @@ def _table1(results: Sequence[dict], root: Path) -> str:
 
 def _table2(results: Sequence[dict], root: Path) -> str:
     groups = by_method(results)
-    ablations = [n for n in paper_rows("table2") if n in groups and n not in (ULTRA, A3C)]
-    if not ablations or ULTRA not in groups:
+    rows = [n for n in paper_rows("table2") if n in groups and n not in (ULTRA, A3C)]
+    if not rows or ULTRA not in groups:
         return "Table 2's ablation rows are not in the reference results."
     parts, above, below = [], [], []
-    for n in ablations:
+    for n in rows:
         m, h, k = paired_difference(results, ULTRA, n)
-        parts.append(f"{n} {_row(results, n)}: ULTRA − it = {fmt_ci(m, h)} points over {k} paired seeds")
-        if not math.isnan(h) and abs(m) > h:
-            (above if m > 0 else below).append(n)
+        parts.append(f"{n} {_row(results, n)} (ULTRA − it on {k} paired seeds: {fmt_ci(m, h)} points)")
+        if separated(results, ULTRA, n, "success_all")[0]:
+            u, x = np.mean(_success(results, ULTRA)), np.mean(_success(results, n))
+            (above if u > x else below).append(n)
+    removals = [n for n in rows if n.startswith("ULTRA -")]
     text = "Table 2 on the reference run: " + "; ".join(parts) + ". "
-    text += (f"ULTRA is above {len(above)} and below {len(below)} of its {len(ablations)} ablation rows beyond noise "
-             f"(paired seeds, 95% interval of the difference excluding 0)")
+    text += (f"ULTRA ({_row(results, ULTRA)}) is above {len(above)} and below {len(below)} of these {len(rows)} rows "
+             f"beyond noise (95% intervals across seeds apart, the rule of the claim verdicts; the paired "
+             f"differences' intervals are wider, with {k} pairs)")
     text += f"; below: {', '.join(below)}." if below else "."
-    if len(below) == len(ablations):
-        text += " Every removal *helps* here: the opposite of the paper's Table 2."
+    if removals and all(n in below for n in removals):
+        text += (" Every removal of one of ULTRA's parts *raises* its Success here: the opposite of the paper's "
+                 "Table 2.")
+    a3c_rows = [n for n in rows if n.startswith("A3C")]
+    level = [n for n in a3c_rows if not separated(results, n, A3C, "success_all")[0]]
+    if a3c_rows and len(level) == len(a3c_rows):
+        text += " Pre-training A3C with either generator leaves it level with A3C from scratch (within noise)."
     return text
 
 
