@@ -35,14 +35,22 @@ from ultra_lite.experiments.profiles import PROFILES, get_profile
 from ultra_lite.experiments.registry import METHODS, TABLES, get_method, methods_for
 
 
-def _positive(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{n}: must be at least 1")
-    return n
+def _int_at_least(low: int):
+    """argparse type of an integer ``>= low``."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"{n}: must be at least {low}")
+        return n
+
+    return parse
+
+
+_positive = _int_at_least(1)
+_count = _int_at_least(0)
 
 
 def _seed_count(text: str) -> int:
@@ -51,16 +59,6 @@ def _seed_count(text: str) -> int:
         return _positive(text)
     except argparse.ArgumentTypeError as e:
         raise argparse.ArgumentTypeError(f"{e}; --seeds N runs the seeds 0..N-1 (N >= 1)") from None
-
-
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"{n}: must be at least 0")
-    return n
 
 
 def _run_dir_arg(text: str) -> Path:

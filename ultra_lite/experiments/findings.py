@@ -17,7 +17,6 @@ beside, with their own 95% intervals.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -27,6 +26,7 @@ import numpy as np
 from ultra_lite.experiments.report import A3C, ULTRA, above_random, by_method, claims, k_groups, separated
 from ultra_lite.experiments.runner import load_results, reference_results_dir
 from ultra_lite.experiments.tables import paper_rows
+from ultra_lite.records import job_dirs, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
 from ultra_lite.world.scene import DATA_DIR
 
@@ -60,17 +60,9 @@ def paired_difference(results: Sequence[dict], a: str, b: str, key: str = "succe
 
 
 def _meta_logs(root: Path, method_key: str = "ultra") -> list[list[dict]]:
-    logs = []
-    for path in sorted((root / "runs").glob(f"{method_key}__seed*/pretrain/meta_train.jsonl")):
-        recs = []
-        for line in path.read_text().splitlines():
-            try:
-                recs.append(json.loads(line))
-            except json.JSONDecodeError:  # a torn last line (an interrupted run): dropped, as on resume
-                continue
-        if recs:
-            logs.append(recs)
-    return logs
+    """Algorithm 1's per-task logs of ``method_key``'s jobs (``records.read_tasks``), by seed."""
+    dirs = [d for d in job_dirs(root) if d.name.split("__seed")[0] == method_key]
+    return [log for log in map(read_tasks, dirs) if log]
 
 
 def curriculum_change(log: Sequence[dict], key: str, window: int = WINDOW) -> float:

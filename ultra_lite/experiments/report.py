@@ -274,8 +274,7 @@ def power_text(results: Sequence[dict], pairs: Sequence[tuple[str, str]], key: s
 
 def separated(results: Sequence[dict], a: str, b: str, key: str) -> tuple[bool, str]:
     """Whether methods ``a`` and ``b`` differ beyond noise on ``key`` (:func:`separated_values`)."""
-    rs = by_method(results)
-    return separated_values([r["metrics"][key] for r in rs.get(a, [])], [r["metrics"][key] for r in rs.get(b, [])])
+    return separated_values(_values(results, a, key), _values(results, b, key))
 
 
 def k_curve_noise(results: Sequence[dict]) -> str | None:
