@@ -270,3 +270,34 @@ def test_the_perception_ablation_is_its_own_sweep_and_table(tmp_path, capsys, mo
     assert "| ULTRA | features | 1 | 27.00 |" in md and "not run" not in md
     assert csv_text.splitlines()[0].startswith("method,perception,seeds,success_all_mean")
     assert render_ablation(feats) is None  # no pixel row: no table
+
+
+def test_an_ablation_directory_judges_its_pairs_not_the_papers_claims(tmp_path):
+    """The perception ablation run with its feature twins into its own directory: no Table 1 of
+    two rows and no verdict on the paper's claims, but each pair compared, beyond noise or not."""
+    from ultra_lite.experiments.findings import reference_findings
+    from ultra_lite.experiments.report import ablation_only, console_report, write_outputs
+
+    rows = {"a3c": ("A3C (learn from scratch)", 50.0), "a3c_pixels": ("A3C from pixels", 10.0),
+            "ultra": ("ULTRA", 30.0), "ultra_pixels": ("ULTRA from pixels", 28.0)}
+    (tmp_path / "jobs").mkdir()
+    for key, (name, base) in rows.items():
+        for seed in range(3):
+            metrics = {"success_all": base + seed, "spl_all": 5.0, "success_l5": 4.0, "spl_l5": 2.0}
+            (tmp_path / "jobs" / f"{key}__seed{seed}.json").write_text(json.dumps(
+                {"method_key": key, "method": name, "seed": seed, "profile": "full", "K": 7, "metrics": metrics}))
+    res = load_results(tmp_path)
+    assert ablation_only(res) and not ablation_only([r for r in res if "pixels" not in r["method_key"]])
+    write_outputs(tmp_path, "pixels")
+    assert not (tmp_path / "table1.md").exists() and (tmp_path / "pixels.md").is_file()
+    summary = (tmp_path / "summary.md").read_text()
+    assert "Which of the paper's claims" not in summary
+    assert "**A3C (learn from scratch) on features vs A3C from pixels:** 51.00 against 11.00 % Success (All), above it " \
+           "beyond noise; the seeds could tell apart 4.97 points" in summary  # 2 × t(2)·1/√3 = 4.97
+    assert "ULTRA on features vs ULTRA from pixels:** 31.00 against 29.00 % Success (All), above it within noise" \
+        in summary
+    printed = console_report(res)
+    assert "Each row against its twin:" in printed and "The paper's claims" not in printed
+    text = reference_findings("pixels", tmp_path)
+    assert "A3C (learn from scratch) on the frozen features 51.00 ± 2.48 % (3 seeds) against A3C from pixels" in text
+    assert "features − pixels on 3 paired seeds: 40.00 ± 0.00 points" in text

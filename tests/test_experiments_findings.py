@@ -57,3 +57,20 @@ def test_no_results_and_unknown_topic(tmp_path):
     assert "No committed results" in reference_findings("table1", tmp_path)
     with pytest.raises(ValueError, match="topic 'table3'"):
         reference_findings("table3", tmp_path)
+
+
+def test_table2_reads_the_generator_rows_pretraining_episodes(results):
+    """A3C with a generator: frames per pre-training episode from the jobs' ``pretrain`` summaries;
+    under two, the paragraph says the pre-training learned to stop."""
+    for seed, episodes in enumerate((990, 1000, 980)):
+        path = results / "jobs" / f"a3c_random_gen__seed{seed}.json"
+        _job(results, "a3c_random_gen", "A3C + random generator", seed, 61.0)
+        job = json.loads(path.read_text()) | {"pretrain": {"frames": 1000, "episodes": episodes, "success_rate": 0.001}}
+        path.write_text(json.dumps(job))
+    text = reference_findings("table2", results)
+    assert "A3C + random generator 1.01 frames an episode, 0.10 % of episodes successful" in text
+    assert "learned to stop" in text
+    job = json.loads(path.read_text())
+    job["pretrain"]["episodes"] = 200  # five frames an episode: no collapse to report
+    path.write_text(json.dumps(job))
+    assert "learned to stop" not in reference_findings("table2", results)

@@ -106,6 +106,16 @@ def test_distance_to_matches_forward_searches(graph):
         assert dist[start] == min(forward[t] for t in targets)
 
 
+def test_steps_to_is_the_full_searchs_entry(graph):
+    """The search stopped at the start's level gives the full search's distance, for every start."""
+    targets = [graph.index((1.75, 1.25, 90, 0)), graph.index((1.75, 1.25, 90, 30))]
+    dist = graph.distance_to(targets)
+    assert [graph.steps_to(p, targets) for p in range(graph.num_poses)] == dist.tolist()
+    assert graph.steps_to(targets[0], targets) == 0
+    with pytest.raises(ValueError, match="start pose index"):
+        graph.steps_to(graph.num_poses, targets)
+
+
 def test_shortest_path_is_a_valid_shortest_walk(graph):
     start, goal = graph.index((0.25, 0.25, 0, 0)), graph.index((1.75, 1.25, 270, 30))
     path = graph.shortest_path(start, goal)

@@ -26,7 +26,8 @@
 # 1. **The Done collapse**: an entropy bonus on the Done head plus a small step cost made
 #    "stop at once" the best reply to an untrained policy.
 # 2. **Frozen features versus pixels**: what an encoder learnt from pixels knows, against the
-#    frozen pretrained one.
+#    frozen pretrained one, and what agents trained by reward reach with each (the perception
+#    ablation's committed rows).
 # 3. **The oracle random walker**: how much a walker that only *recognises* its target would score,
 #    beside the committed Random row.
 # 4. **The success-test bug**: a geometric visibility test that rewarded Dones on frames that did not
@@ -208,18 +209,19 @@ for key in ("random", "a3c", "ultra"):
 if not era:
     print("no git history here: `git show 2e36add:data/results/full/summary.md` in a clone has the pixel-era tables")
 
-# %%
-from ultra_lite.experiments.registry import TABLES, get_method
+# %% [markdown]
+# On today's task the same question has a direct answer: the perception ablation
+# (`data/results/pixels`, `ultra-lite reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra
+# --profile full --seeds 3`) trains A3C and ULTRA twice at one budget and on the same seeds, once
+# on the frozen features and once learning a conv encoder from RGB by reward alone. The paragraph
+# below is written from its result files (`reference_findings("pixels")`):
 
-committed = {r["method_key"] for d in sorted((DATA_DIR / "results").iterdir()) if (d / "jobs").is_dir()
-             for r in load_results(d)}
-rows = [get_method(k).name for k in TABLES["pixels"]]
-ran = [k for k in TABLES["pixels"] if k in committed]
+# %%
+from ultra_lite.experiments.findings import reference_findings
+
 display(Markdown(
     f"With {probes['pixels']['steps']} steps of supervision the pixel probe reaches AUC {probes['pixels']['auc']:.3f}, "
-    f"the frozen-feature probe {probes['features']['auc']:.3f}. **The \"from pixels\" ablation rows of Table 1 "
-    f"({', '.join(rows)}) have {'been run: ' + ', '.join(ran) if ran else 'not been run'} at the committed budget**; "
-    f"they are registered and run with `ultra-lite reproduce pixels`."))
+    f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n" + reference_findings("pixels")))
 
 # %% [markdown]
 # ## 3. The oracle random walker versus the Random row
@@ -442,7 +444,8 @@ display(Markdown(
 #   now takes no entropy of Done.
 # * Recognition is the bottleneck: the frozen pretrained encoder separates "a Done would succeed
 #   here" from the rest on unseen scenes; in the probe above, an encoder learnt from pixels with the same
-#   labels stays far behind. The "from pixels" rows of Table 1 are registered (`ultra-lite reproduce pixels`).
+#   labels stays far behind, and the perception ablation above measures what that costs an agent
+#   trained by reward.
 # * A random walker with a perfect Done scores several times Random: most of the task is seeing.
 # * The old geometric success test rewarded Dones on frames without the target; rendering the target
 #   recoloured showed it, and the image-space rule makes reward and observation agree.

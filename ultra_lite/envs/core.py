@@ -199,6 +199,7 @@ class ImageGoalSpec:
     def __init__(self, table: SceneTable):
         self.table = table
         self._dist_cache: dict[int, np.ndarray] = {}
+        self._levels: dict[int, np.ndarray] = {}
 
     def _goal_mask(self, g_target: int) -> np.ndarray:
         s = self.table.scene_of[g_target]
@@ -219,7 +220,11 @@ class ImageGoalSpec:
         s = self.table.scene_index(task.scene)
         start = int(self.table.to_global(s, _local_index(self.table, s, task.start, "task.start")))
         target = int(self.table.to_global(s, _local_index(self.table, s, task.target, "task.target")))
-        d = int(self.distances(target)[self.table.local_of[start]])
+        local = int(self.table.local_of[start])
+        if target in self._dist_cache:
+            d = int(self._dist_cache[target][local])
+        else:  # a random task's target seldom comes back: search only as far as the start (its L)
+            d = self.table.runtimes[s].graph.steps_to(local, self._goal_mask(target))
         if d < 0:
             raise PoseError(f"task.target: {task.target!r} is not reachable from {task.start!r}")
         return EpisodeStart(s, start, path_length_from_actions(d), tuple(task.target), target_pose=target)
@@ -229,7 +234,9 @@ class ImageGoalSpec:
         if scene_idx is None:
             scene_idx = int(rng.integers(len(self.table.scene_ids)))
         rt = self.table.runtimes[scene_idx]
-        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        if scene_idx not in self._levels:
+            self._levels[scene_idx] = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        level = self._levels[scene_idx]
         while True:
             a, b = (int(x) for x in rng.choice(level, size=2, replace=False))
             if tuple(rt.graph.poses[a, :3]) != tuple(rt.graph.poses[b, :3]):

@@ -9,7 +9,8 @@ files' and the words follow when the results change::
     print(reference_findings("table1"))
 
 Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
-``subpolicies`` (10). "Beyond noise" means what the claim verdicts mean
+``subpolicies`` (10), and ``pixels`` (notebook 12; read from the perception ablation's own
+directory, :func:`~ultra_lite.experiments.runner.pixel_results_dir`). "Beyond noise" means what the claim verdicts mean
 (:func:`~ultra_lite.experiments.report.separated_values`): 95% intervals across seeds that do
 not overlap. Table 2's paired differences (the same seed for ULTRA and the ablation) are shown
 beside, with their own 95% intervals.
@@ -23,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ultra_lite.experiments.registry import PIXEL_ROWS
 from ultra_lite.experiments.report import A3C, ULTRA, above_random, by_method, claims, k_groups, separated
-from ultra_lite.experiments.runner import load_results, reference_results_dir
+from ultra_lite.experiments.runner import load_results, pixel_results_dir, reference_results_dir
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.records import job_dirs, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
@@ -169,7 +171,32 @@ def _table2(results: Sequence[dict], root: Path) -> str:
     level = [n for n in a3c_rows if not separated(results, n, A3C, "success_all")[0]]
     if a3c_rows and len(level) == len(a3c_rows):
         text += " Pre-training A3C with either generator leaves it level with A3C from scratch (within noise)."
-    return text
+    return text + _pretrain_episodes(results, a3c_rows)
+
+
+def pretrain_episode_length(results: Sequence[dict], name: str) -> tuple[float, float] | None:
+    """Mean frames per pre-training episode and the pre-training success rate (percent), averaged
+    over ``name``'s seeds, from each job's ``pretrain`` summary; None without such summaries."""
+    rows = [r["pretrain"] for r in by_method(results).get(name, [])
+            if (r.get("pretrain") or {}).get("episodes") and "success_rate" in r["pretrain"]]
+    if not rows:
+        return None
+    return (float(np.mean([p["frames"] / p["episodes"] for p in rows])),
+            float(np.mean([100 * p["success_rate"] for p in rows])))
+
+
+def _pretrain_episodes(results: Sequence[dict], names: Sequence[str]) -> str:
+    found = {n: pretrain_episode_length(results, n) for n in names}
+    found = {n: v for n, v in found.items() if v is not None}
+    if not found:
+        return ""
+    text = " Their image-goal pre-training, read from the jobs' summaries: " + "; ".join(
+        f"{n} {steps:.2f} frames an episode, {succ:.2f} % of episodes successful" for n, (steps, succ) in found.items())
+    if all(steps < 2 for steps, _ in found.values()):
+        text += (". Most pre-training episodes ended at their first step: with targets the untrained policy "
+                 "almost never reaches, an immediate Done is the best reply to the step cost (notebook 12's "
+                 "Done-collapse arithmetic), so these rows fine-tune a policy that learned to stop")
+    return text + "."
 
 
 def _subpolicies(results: Sequence[dict], root: Path) -> str:
@@ -187,18 +214,42 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
     return text
 
 
+def _pixels(results: Sequence[dict], root: Path) -> str:
+    groups = by_method(results)
+    pairs = [(pix, feat) for pix, feat in PIXEL_ROWS.items() if pix in groups and feat in groups]
+    if not pairs:
+        return "The perception ablation's rows and their twins on the frozen features are not both in these results."
+    parts = []
+    for pix, feat in pairs:
+        m, h, k = paired_difference(results, feat, pix)
+        ok, why = separated(results, feat, pix, "success_all")
+        word = "above" if np.mean(_success(results, feat)) > np.mean(_success(results, pix)) else "below"
+        parts.append(f"{feat} on the frozen features {_row(results, feat)} against {pix} {_row(results, pix)}: "
+                     f"{word} it {'beyond noise' if ok else f'within noise ({why})'} (features − pixels on {k} "
+                     f"paired seeds: {fmt_ci(m, h)} points)")
+    text = "The perception ablation, every row at the same budget: " + "; ".join(parts) + ". "
+    if "Random" in groups:
+        text += f"Random: {_row(results, 'Random')}. "
+    return text + ("Only the perception differs between a row and its twin: the same networks, budget and seeds, "
+                   "reading the frozen pretrained features or learning a conv encoder from RGB by reward alone.")
+
+
 TOPICS: dict[str, Callable[[Sequence[dict], Path], str]] = {
     "algorithm1": _algorithm1, "transfer": _transfer, "table1": _table1, "table2": _table2,
-    "subpolicies": _subpolicies,
+    "subpolicies": _subpolicies, "pixels": _pixels,
 }
+DEFAULT_DIRS: dict[str, Callable[[], Path]] = {"pixels": pixel_results_dir}
+"""Topics read from another committed directory than the reference run's."""
 
 
 def reference_findings(topic: str, results_dir: Path | str | None = None) -> str:
     """A short markdown paragraph: what the reference results show about ``topic`` (module docstring)."""
     if topic not in TOPICS:
         raise ValueError(f"topic {topic!r} is not known; valid topics: {', '.join(TOPICS)}")
-    root = Path(results_dir) if results_dir is not None else reference_results_dir()
+    root = Path(results_dir) if results_dir is not None else DEFAULT_DIRS.get(topic, reference_results_dir)()
     results = load_results(root) if (root / "jobs").is_dir() else []
     if not results:
-        return f"*No committed results in `{root}`: run `ultra-lite reproduce all --profile ref` to make them.*"
+        how = ("ultra-lite reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra --profile full --seeds 3"
+               if topic == "pixels" else "ultra-lite reproduce all --profile ref")
+        return f"*No committed results in `{root}`: run `{how}` to make them.*"
     return _header(results, root) + "\n\n" + TOPICS[topic](results, root)

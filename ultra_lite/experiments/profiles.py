@@ -1,6 +1,7 @@
 """Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``ref``
-(Table 1 at 2 M + 2 M frames in about an hour), ``full`` (the committed reference results) and
-``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA).
+(the committed reference results, ``data/results/ref``: 1,433,600 + 1,433,600 frames a job),
+``full`` (every row and the K sweep at a third of ref's budget; the perception ablation,
+``data/results/pixels``) and ``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 

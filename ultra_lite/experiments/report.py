@@ -462,6 +462,32 @@ def render_ablation(results: Sequence[dict]) -> tuple[str, str] | None:
     return md.getvalue(), cs.getvalue()
 
 
+def ablation_only(results: Sequence[dict]) -> bool:
+    """Whether ``results`` hold a perception ablation row and nothing but its rows, their feature
+    twins and Random (``reproduce pixels`` into its own directory): no test of the paper's claims."""
+    names = {r["method"] for r in results}
+    allowed = set(PIXEL_ROWS) | set(PIXEL_ROWS.values()) | {"Random"}
+    return bool(names & set(PIXEL_ROWS)) and names <= allowed
+
+
+def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list[str]:
+    """One line per (feature twin, pixel row) pair that ran: which is higher on ``key``, whether
+    beyond noise (:func:`separated`: 95% intervals apart), and the comparison's power
+    (:func:`detectable_difference`)."""
+    lines = []
+    for pix, feat in PIXEL_ROWS.items():
+        xf, xp = _values(results, feat, key), _values(results, pix, key)
+        if not xf or not xp:
+            continue
+        ok, why = separated(results, feat, pix, key)
+        word = "above" if np.mean(xf) > np.mean(xp) else "below"
+        d = detectable_difference(xf, xp)
+        power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points of {HEADERS[key]}"
+        lines.append(f"**{feat} on features vs {pix}:** {np.mean(xf):.2f} against {np.mean(xp):.2f} % "
+                     f"{HEADERS[key]}, {word} it {'beyond noise' if ok else f'within noise ({why})'}{power}.")
+    return lines
+
+
 def sweep_times(out_dir: Path) -> str | None:
     """The recorded sweeps' wall time (``runner.load_sweeps``) as one sentence, or None."""
     sweeps = load_sweeps(out_dir)
@@ -516,7 +542,8 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
     times = sweep_times(out_dir)
     if times:
         parts.append(times + "\n")
-    for t in tables_present(results):
+    only_ablation = ablation_only(results)
+    for t in [] if only_ablation else tables_present(results):
         md, _ = render_table(t, results)
         parts.append(f"{h} {'Table 1' if t == 'table1' else 'Table 2'}\n\n{md}")
     ablation = render_ablation(results)
@@ -524,6 +551,12 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         parts.append(f"{h} {ABLATION_TITLE}\n\nOurs only (mean ± 95% CI across seeds, percent, the fixed test "
                      f"episodes): the same budgets, the networks reading RGB through a conv encoder learned by RL "
                      f"instead of the frozen pretrained features.\n\n{ablation[0]}")
+    if only_ablation:  # two rows of Table 1 are no test of the paper's claims: only the pairs are judged
+        parts.append("\n".join(f"- {line}" for line in ablation_verdicts(results)) + "\n")
+        notes = out_dir / NOTES
+        if notes.is_file():
+            parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
+        return "\n".join(parts)
     for name, title in ((FIG3, "Figure 3: meta-testing learning curves"), (FIG5, "Figure 5: number of sub-policies")):
         if (out_dir / name).is_file():
             rel = os.path.relpath(out_dir / name, link_base)
@@ -547,7 +580,7 @@ def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
     out_dir = Path(out_dir)
     results = load_results(out_dir)
     written = []
-    tables = [(t, render_table(t, results)) for t in tables_present(results)]
+    tables = [] if ablation_only(results) else [(t, render_table(t, results)) for t in tables_present(results)]
     ablation = render_ablation(results)
     if ablation is not None:
         tables.append((PIXELS, ablation))
@@ -592,7 +625,8 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
     profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
     seeds = len({r.get("seed") for r in results})
     parts = []
-    for t in tables_present(results):
+    only_ablation = ablation_only(results)
+    for t in [] if only_ablation else tables_present(results):
         name = "Table 1" if t == "table1" else "Table 2"
         parts.append(f"{name}: ours (profile {profiles}, {seeds} seed{'s' if seeds != 1 else ''}; mean ± 95% CI "
                      f"in percent on the fixed test episodes) / the paper's (AI2-THOR)\n\n{text_table(t, results)}\n")
@@ -601,6 +635,10 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
         parts.append(f"{ABLATION_TITLE}: ours (mean ± 95% CI in percent on the fixed test episodes)\n\n"
                      f"{ablation[0]}")
     wrap = textwrap.TextWrapper(width=width, initial_indent="  ", subsequent_indent="      ")
+    if only_ablation:  # the paper's claims need Tables 1 and 2: only the pairs are judged
+        parts.append("\n".join(["Each row against its twin:"]
+                               + [wrap.fill(line.replace("**", "")) for line in ablation_verdicts(results)]))
+        return "\n".join(parts)
     lines = ["The paper's claims here:", wrap.fill(f"above Random: {above_random(results)}{_random_power(results)}")]
     for c in claims(results):
         lines.append(wrap.fill(verdict_line(c)))

@@ -65,6 +65,15 @@ def reference_results_dir() -> Path:
     return DATA_DIR / "results" / "ref"
 
 
+def pixel_results_dir() -> Path:
+    """The committed perception ablation: ``data/results/pixels`` (``ultra-lite reproduce pixels
+    --methods a3c_pixels,ultra_pixels,a3c,ultra --profile full --seeds 3``: each "from pixels" row
+    beside its twin on the frozen features, at the same budget)."""
+    from ultra_lite.world.scene import DATA_DIR
+
+    return DATA_DIR / "results" / "pixels"
+
+
 def result_path(out_dir: Path, job: Job) -> Path:
     return Path(out_dir) / "jobs" / f"{job.key}.json"
 

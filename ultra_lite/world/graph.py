@@ -184,7 +184,19 @@ class PoseGraph:
         ``targets``: a (P,) bool mask or a list/array of pose indices. Multi-source breadth-first
         search on the reversed graph.
         """
-        mask = self._as_mask(targets)
+        return self._search_back(self._as_mask(targets))[:-1]
+
+    def steps_to(self, start: int, targets) -> int:
+        """Fewest actions from pose ``start`` to any target pose (-1 if none is reachable): the
+        entry ``start`` of :meth:`distance_to`, found by the same search stopped at the level that
+        reaches ``start`` (about half the work for a random pair: an image-goal reset needs only its L)."""
+        if not 0 <= int(start) < self.num_poses:
+            raise ValueError(f"start pose index must be in 0..{self.num_poses - 1}, got {start!r}")
+        return int(self._search_back(self._as_mask(targets), stop_at=int(start))[start])
+
+    def _search_back(self, mask: np.ndarray, stop_at: int | None = None) -> np.ndarray:
+        """(P + 1,) int32 levels of the breadth-first search from ``mask`` on the reversed graph
+        (the last slot is padding); with ``stop_at``, stopped once that pose has its level."""
         pred = self._predecessors()
         # One extra slot, the padding of ``pred``'s rows, marked as reached so it never joins a frontier.
         dist = np.full(self.num_poses + 1, -1, dtype=np.int32)
@@ -192,7 +204,7 @@ class PoseGraph:
         frontier = np.nonzero(mask)[0]
         dist[frontier] = 0
         d = 0
-        while len(frontier):
+        while len(frontier) and (stop_at is None or dist[stop_at] < 0):
             d += 1
             prev = pred[frontier].ravel()
             dist[prev[dist[prev] < 0]] = d
@@ -200,7 +212,7 @@ class PoseGraph:
             # search 75% of an image-goal A2C update with random targets (cProfile of
             # pretrain_image_goal, 2026-12-16); one pass over dist is cheaper at these graph sizes.
             frontier = np.flatnonzero(dist == d)
-        return dist[:-1]
+        return dist
 
     def shortest_path(self, start_idx: int, goal) -> list[int]:
         """Pose indices of one shortest path from ``start_idx`` to the goal, start included.
