@@ -228,6 +228,10 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     assert reference_results_dir() == results / "ref"
     assert {r["profile"] for r in load_results(results / "ref")} == {"ref"}
     assert main(["report", "--results", "data/results/ref", "--readme", "README.md", "--check"]) == 0
+    # The perception ablation at the full profile's budget, in its own directory and section.
+    assert {r["profile"] for r in load_results(results / "pixels")} == {"full"}
+    assert main(["report", "--results", "data/results/pixels", "--readme", "README.md", "--section", "pixels",
+                 "--check"]) == 0
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):
@@ -279,7 +283,7 @@ def test_an_ablation_directory_judges_its_pairs_not_the_papers_claims(tmp_path):
     from ultra_lite.experiments.report import ablation_only, console_report, write_outputs
 
     rows = {"a3c": ("A3C (learn from scratch)", 50.0), "a3c_pixels": ("A3C from pixels", 10.0),
-            "ultra": ("ULTRA", 30.0), "ultra_pixels": ("ULTRA from pixels", 28.0)}
+            "ultra": ("ULTRA", 30.0), "ultra_pixels": ("ULTRA from pixels", 28.0), "random": ("Random", 9.0)}
     (tmp_path / "jobs").mkdir()
     for key, (name, base) in rows.items():
         for seed in range(3):
@@ -295,6 +299,9 @@ def test_an_ablation_directory_judges_its_pairs_not_the_papers_claims(tmp_path):
     assert "**A3C (learn from scratch) on features vs A3C from pixels:** 51.00 against 11.00 % Success (All), above it " \
            "beyond noise; the seeds could tell apart 4.97 points" in summary  # 2 × t(2)·1/√3 = 4.97
     assert "ULTRA on features vs ULTRA from pixels:** 31.00 against 29.00 % Success (All), above it within noise" \
+        in summary
+    assert "**Random:** 10.00 ± 2.48 % Success (All); above it beyond noise: ULTRA from pixels; not above it " \
+           "beyond noise: A3C from pixels." \
         in summary
     printed = console_report(res)
     assert "Each row against its twin:" in printed and "The paper's claims" not in printed

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ultra_lite.experiments.runner import Job, load_results, result_path, run_sweep
+from ultra_lite.experiments.runner import Job, load_results, load_sweeps, result_path, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -117,6 +117,8 @@ def test_finished_jobs_of_other_code_are_run_again_and_kept_aside(tmp_path, caps
     assert (stale / "runs" / jobs[0].key / "calls").read_text() == "1"
     captured = capsys.readouterr()
     assert "2 finished jobs were made by other code or data (dd__seed0, dd__seed1)" in captured.out + captured.err
+    # the sweep record counts as already done only what was not run again
+    assert [s["already_done"] for s in load_sweeps(tmp_path)] == [0, 2, 0]
 
 
 def test_a_half_finished_job_of_other_code_starts_afresh(tmp_path):

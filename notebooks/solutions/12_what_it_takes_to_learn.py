@@ -210,18 +210,21 @@ if not era:
     print("no git history here: `git show 2e36add:data/results/full/summary.md` in a clone has the pixel-era tables")
 
 # %% [markdown]
-# On today's task the same question has a direct answer: the perception ablation
-# (`data/results/pixels`, `ultra-lite reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra
-# --profile full --seeds 3`) trains A3C and ULTRA twice at one budget and on the same seeds, once
-# on the frozen features and once learning a conv encoder from RGB by reward alone. The paragraph
-# below is written from its result files (`reference_findings("pixels")`):
+# On today's task the same question has a direct answer: the perception ablation trains A3C and
+# ULTRA twice at one budget and on the same seeds, once on the frozen features and once learning a
+# conv encoder from RGB by reward alone. It was run at two budgets: the `full` profile's 460,800 +
+# 460,800 frames a job (`data/results/pixels`) and the reference run's 1,433,600 + 1,433,600
+# (`data/results/ref`, beside Tables 1 and 2). The paragraphs below are written from their result
+# files (`reference_findings("pixels", DIR)`):
 
 # %%
 from ultra_lite.experiments.findings import reference_findings
+from ultra_lite.experiments.runner import pixel_results_dir, reference_results_dir
 
 display(Markdown(
     f"With {probes['pixels']['steps']} steps of supervision the pixel probe reaches AUC {probes['pixels']['auc']:.3f}, "
-    f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n" + reference_findings("pixels")))
+    f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n"
+    + "\n\n".join(reference_findings("pixels", d) for d in (pixel_results_dir(), reference_results_dir()))))
 
 # %% [markdown]
 # ## 3. The oracle random walker versus the Random row

@@ -28,8 +28,9 @@ full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test 
 long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full)       ≈ 80 min
           (``reproduce table1 --methods
           random,a3c,ultra --profile long``)
-pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  ≈ 30-45 min
-          (``reproduce pixels``)               full``: full's budgets, its own directory)   (3 seeds)
+pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  14.2 min
+          (``reproduce pixels``)               full``: full's budgets, its own directory)   (3 seeds,
+                                                                                            twins too)
 ========  ============================  =====  ===========================================  =========
 
 Measured 2026-12-16 (commit d4f9f51 + this file's, i.e. with the Done fix and J = 12) on the two
@@ -55,10 +56,12 @@ workers (4.2 hours even without the two image-goal baselines). ``full`` therefor
 5 seeds and all test episodes at 460,800 + 460,800 frames (790 s x 4.5 x 5 / 2 ≈ 148 min), and
 ``ref`` runs Table 1 (where the test of A3C above Random lies) at 1,433,600 + 1,433,600 for
 5 seeds (103 s x 14 x 5 / 2 ≈ 60 min). ``long`` is ten times ``full`` for Random, A3C and ULTRA
-(43 s x 45 x 5 / 2 ≈ 80 min). The perception ablation (``reproduce pixels``; measured before
-the Done fix: A3C from pixels 132 s and ULTRA from pixels 184 s at 97 k + 96 k frames, about 40 s
-of each the first renders of every pose of the scenes) has its own output directory and records
-its own wall time (``sweeps.jsonl``, shown in ``summary.md``).
+(43 s x 45 x 5 / 2 ≈ 80 min). The perception ablation (``reproduce pixels``) has its own output directory and records its own
+wall time (``sweeps.jsonl``, shown in ``summary.md``). Measured 2026-12-16 (commit a71c19c, two
+workers, short timing runs sharing the cores at times): ``reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra
+--profile full --seeds 3`` took 14.2 min; a job of A3C from pixels 127-176 s, of ULTRA from pixels
+238-280 s, against 41-58 s and 77-107 s for their twins on the features (each job's
+``wall_time_s`` in ``data/results/pixels/jobs/``).
 
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """

@@ -485,6 +485,16 @@ def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list
         power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points of {HEADERS[key]}"
         lines.append(f"**{feat} on features vs {pix}:** {np.mean(xf):.2f} against {np.mean(xp):.2f} % "
                      f"{HEADERS[key]}, {word} it {'beyond noise' if ok else f'within noise ({why})'}{power}.")
+    xr = _values(results, "Random", key)
+    pix_rows = [pix for pix in PIXEL_ROWS if _values(results, pix, key)]
+    if xr and pix_rows:
+        above = [pix for pix in pix_rows if separated(results, pix, "Random", key)[0]
+                 and np.mean(_values(results, pix, key)) > np.mean(xr)]
+        level = [pix for pix in pix_rows if pix not in above]
+        text = f"**Random:** {fmt_ci(*mean_ci(xr))} % {HEADERS[key]}; "
+        text += f"above it beyond noise: {', '.join(above) if above else 'no pixel row'}"
+        text += f"; not above it beyond noise: {', '.join(level)}." if level else "."
+        lines.append(text)
     return lines
 
 
@@ -497,7 +507,8 @@ def sweep_times(out_dir: Path) -> str | None:
     last = sweeps[-1]
     return (f"Sweep wall time: {total / 60:.1f} min over {len(sweeps)} run(s) of the sweep (the last: "
             f"{float(last.get('wall_s', 0)) / 60:.1f} min, {last.get('jobs', '?')} jobs of which "
-            f"{last.get('already_done', 0)} were already done, {last.get('workers', '?')} workers).")
+            f"{last.get('already_done', 0)} were already done, {last.get('workers', '?')} "
+            f"worker{'' if last.get('workers') == 1 else 's'}).")
 
 
 def write_figures(out_dir: Path, results: Sequence[dict]) -> list[Path]:
@@ -538,7 +549,8 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
     parts = [f"Generated from the result files in `{out_dir}` ({len(results)} jobs; profile "
              f"{', '.join(profiles)}; seeds {', '.join(map(str, seeds))}; commit {', '.join(commits)}; "
              f"{total / 60:.0f} job-minutes in all). Ours: mean ± 95% CI across seeds (Student t; a single seed has "
-             "no interval), in percent, on the fixed test episodes; the paper's numbers beside them (AI2-THOR).\n"]
+             "no interval), in percent, on the fixed test episodes"
+             + ("." if ablation_only(results) else "; the paper's numbers beside them (AI2-THOR).") + "\n"]
     times = sweep_times(out_dir)
     if times:
         parts.append(times + "\n")

@@ -176,7 +176,10 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
         raise ValueError(f"workers={workers}: need at least 1")
     with locked(out_dir):  # one sweep at a time in out_dir (module docstring, "One writer")
         t0, started = time.perf_counter(), time.strftime("%Y-%m-%dT%H:%M:%S%z")
-        done_before = sum(result_path(out_dir, j).is_file() for j in jobs)
+        fingerprint = fingerprint or code_fingerprint()
+        # Finished under this code: the jobs _sweep skips (a result of other code is run again).
+        done_before = sum(result_path(out_dir, j).is_file()
+                          and _read_result(result_path(out_dir, j)).get("fingerprint") == fingerprint for j in jobs)
         results = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
         record_sweep(out_dir, {"started": started, "wall_s": round(time.perf_counter() - t0, 2), "jobs": len(jobs),
                                "already_done": done_before, "workers": workers, "backend": backend,
