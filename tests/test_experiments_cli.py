@@ -308,3 +308,5 @@ def test_an_ablation_directory_judges_its_pairs_not_the_papers_claims(tmp_path):
     text = reference_findings("pixels", tmp_path)
     assert "A3C (learn from scratch) on the frozen features 51.00 ± 2.48 % (3 seeds) against A3C from pixels" in text
     assert "features − pixels on 3 paired seeds: 40.00 ± 0.00 points" in text
+    assert "Random: 10.00 ± 2.48 % (3 seeds); above it beyond noise: ULTRA from pixels; not beyond noise: " \
+           "A3C from pixels." in text

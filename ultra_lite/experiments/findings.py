@@ -229,7 +229,12 @@ def _pixels(results: Sequence[dict], root: Path) -> str:
                      f"paired seeds: {fmt_ci(m, h)} points)")
     text = "The perception ablation, every row at the same budget: " + "; ".join(parts) + ". "
     if "Random" in groups:
-        text += f"Random: {_row(results, 'Random')}. "
+        clear = [pix for pix, _ in pairs if separated(results, pix, "Random", "success_all")[0]
+                 and np.mean(_success(results, pix)) > np.mean(_success(results, "Random"))]
+        rest = [pix for pix, _ in pairs if pix not in clear]
+        text += f"Random: {_row(results, 'Random')}; "
+        text += (f"above it beyond noise: {', '.join(clear) if clear else 'no row learnt from pixels'}"
+                 + (f"; not beyond noise: {', '.join(rest)}. " if rest else ". "))
     return text + ("Only the perception differs between a row and its twin: the same networks, budget and seeds, "
                    "reading the frozen pretrained features or learning a conv encoder from RGB by reward alone.")
 
