@@ -14,6 +14,10 @@ cache in MB, and:
   scenes it had to compute is reported as ``gym_scenes_computed``; if that is not 0 the run was
   fully cold for those scenes). The clock runs from ``gym.make`` to the last step (imports
   excluded, for both envs);
+* **image-goal resets** (``image_goal_resets_per_s``): 32 image-goal envs on random tasks, every
+  episode ended by a Done at its first step, so each frame is a reset (a random start and target
+  and the fewest actions between them): the regime of an image-goal pre-training whose policy
+  stops at once (the A3C-with-generator rows of Table 2);
 * **MiniGrid's RGB env** under the same protocol, same machine, same run
   (``minigrid_steps_per_s``: ``RGBImgPartialObsWrapper`` over ``MiniGrid-FourRooms-v0``), and the
   ratio ``gym_vs_minigrid``. MiniGrid is a bench-only dependency: without it the bench says so and
@@ -230,6 +234,20 @@ def bench_env(scene_id: str | None = None, quick: bool = False, gym_scenes=None)
 
     dt, n = _timeit(reset_again, min_time)
     out["reset_repeat_ms"] = 1e3 * dt / n
+
+    # Image-goal episodes on random tasks that end at their first step (a Done from every env):
+    # what an image-goal pre-training whose policy stops at once costs, a reset (a random start
+    # and target, and the shortest path between them) per frame.
+    from ultra_lite.envs.batched import BatchedImageGoalEnv
+    from ultra_lite.world.lattice import Action
+
+    goal_env = BatchedImageGoalEnv([scene_id], num_envs=32, seed=0)
+    goal_env.set_task(None)
+    goal_env.reset()
+    goal_env.table.prepare(0)
+    stop = np.full(32, int(Action.Done))
+    dt, n = _timeit(lambda: goal_env.step(stop), min_time)
+    out["image_goal_resets_per_s"] = n * 32 / dt
     out["cache_full_mb"] = rt.graph.poses.shape[0] * 64 * 64 * 3 / 2**20
     out["feature_cache_scene_mb"] = rt.graph.poses.shape[0] * single.table.feature_dim * 2 / 2**20
 
