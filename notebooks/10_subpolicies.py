@@ -72,7 +72,8 @@ import tempfile
 
 REF = reference_results_dir()  # data/results/ref
 committed = load_results(REF) if (REF / "jobs").is_dir() else []
-sweep = [r for r in committed if r.get("K") is not None and r["method"].startswith("ULTRA") and "-" not in r["method"]]
+# ULTRA's row (K = 7) and its K-sweep rows, "ULTRA (K=4)" and the rest: not the ablations, not "ULTRA from pixels"
+sweep = [r for r in committed if r.get("K") is not None and r["method"].split(" (K=")[0] == "ULTRA"]
 if len({r["K"] for r in sweep}) >= 2:
     display(plot_k_sweep(sweep))
 else:

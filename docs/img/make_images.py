@@ -6,7 +6,8 @@ A call of ``ultra_lite.viz.run_figures.make_figures`` (what ``ultra-lite figures
 runs) for the README's pictures, titled with the run's profile and name; every picture is drawn
 from that directory's result files and checkpoints, nothing synthetic:
 
-* ``learning_curves.png`` (Figure 3): meta-testing reward on 10 fixed evaluation tasks, per method;
+* ``learning_curves.png`` (Figure 3): meta-testing reward on 10 fixed evaluation tasks, for
+  Figure 3's methods (Random, A3C, DIAYN, Curiosity, ULTRA);
 * ``k_sweep.png`` (Figure 5): only when the run holds the K-sweep jobs (the README shows it then);
 * ``curriculum.png`` (Figure 2): the tasks ULTRA's generator proposed, start to s*, by task index;
 * ``subpolicy_grid.png`` / ``action_distributions.png`` (Figure 4): ULTRA's meta-trained
@@ -23,6 +24,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ultra_lite.experiments.registry import METHODS, TABLES
 from ultra_lite.viz.loaders import load_jobs
 from ultra_lite.viz.run_figures import README_FIGURES, make_figures
 
@@ -38,7 +40,9 @@ def main(argv=None) -> int:
         print(f"{args.run}: no job results", file=sys.stderr)
         return 1
     tag = f"  [{jobs[0].get('profile', 'quick')} profile, {args.run.name}]"
-    written = make_figures(args.run, OUT, only=README_FIGURES, tag=tag, val_episodes=40, verbose=False)
+    fig3 = [METHODS[k].name for k in TABLES["fig3"]]  # Figure 3's methods, as the paper draws them
+    make_figures(args.run, OUT, only=README_FIGURES, tag=tag, val_episodes=40, verbose=False,
+                 curve_methods=fig3)
     for p in sorted(OUT.glob("*.png")):
         print(p.relative_to(OUT.parent.parent), f"{p.stat().st_size // 1024} KiB")
     return 0

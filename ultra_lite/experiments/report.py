@@ -635,12 +635,14 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
     if not results:
         return "no finished jobs: nothing to report"
     profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
-    seeds = len({r.get("seed") for r in results})
     parts = []
     only_ablation = ablation_only(results)
     for t in [] if only_ablation else tables_present(results):
         name = "Table 1" if t == "table1" else "Table 2"
-        parts.append(f"{name}: ours (profile {profiles}, {seeds} seed{'s' if seeds != 1 else ''}; mean ± 95% CI "
+        rows = by_method(results)
+        counts = sorted({len(rows[n]) for n in paper_rows(t) if n in rows})
+        seeds = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+        parts.append(f"{name}: ours (profile {profiles}, {seeds} seed{'s' if seeds != '1' else ''} a row; mean ± 95% CI "
                      f"in percent on the fixed test episodes) / the paper's (AI2-THOR)\n\n{text_table(t, results)}\n")
     ablation = render_ablation(results)
     if ablation is not None:

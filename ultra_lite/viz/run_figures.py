@@ -157,11 +157,12 @@ def _policy(job: Path):
 
 def make_figures(run_dir, out_dir, *, only: Sequence[str] | None = None, max_scenes: int = 3,
                  subpolicy_steps: int = 16, val_episodes: int = 40, tag: str = "",
-                 verbose: bool = True) -> dict[str, Path]:
+                 verbose: bool = True, curve_methods: Sequence[str] | None = None) -> dict[str, Path]:
     """Write a PNG of every figure (module docstring) that ``run_dir``'s records allow, or of
     those named in ``only``, into ``out_dir``; return ``{name: path}``. ``tag`` is appended to
-    the titles; ``val_episodes`` validation episodes are run for the trajectory maps. Skipped
-    figures are printed with their reason (``verbose``)."""
+    the titles; ``val_episodes`` validation episodes are run for the trajectory maps;
+    ``curve_methods`` picks and orders the learning curves' methods (default: every method with a
+    curve). Skipped figures are printed with their reason (``verbose``)."""
     run_dir, out_dir = Path(run_dir), Path(out_dir)
     wanted = tuple(only) if only is not None else ALL_FIGURES
     unknown = sorted(set(wanted) - set(ALL_FIGURES))
@@ -195,7 +196,7 @@ def make_figures(run_dir, out_dir, *, only: Sequence[str] | None = None, max_sce
     test = R.read_test(job) if job is not None else None
     if R.is_sweep_dir(run_dir):
         jobs = load_jobs(run_dir)
-        attempt("learning_curves", lambda: plot_learning_curves(jobs))
+        attempt("learning_curves", lambda: plot_learning_curves(jobs, methods=curve_methods))
         if any(_job_K(j) not in (None, 7) for j in jobs):
             attempt("k_sweep", lambda: plot_k_sweep(jobs), "Number of sub-policies K (mean ± 95% CI across seeds)")
         elif "k_sweep" in wanted:
