@@ -265,7 +265,9 @@ def test_a_resume_with_another_seed_changes_nothing(tmp_path, capsys):
     (SMOKE_TRAIN + ["--seed", str(2**32)], "a seed is an integer from 0 to 4294967295"),
     (["evaluate", "--checkpoint", "x.pt", "--seed", "-1"], "a seed is an integer"),
     (["demo", "--seed", "-7"], "a seed is an integer"),  # every command's --seed (ultra_lite.cli.SHARED_TYPES)
-    (["reproduce", "table1", "--profile", "smoke", "--seeds", "0,-3"], "'0,-3' is not an integer"),
+    (["reproduce", "table1", "--profile", "smoke", "--seeds", "0,-3"], "--seeds '0,-3': -3: must be at least 0"),
+    (["reproduce", "table1", "--profile", "smoke", "--seeds", "3,x"], "'x' is not an integer"),
+    (["reproduce", "table1", "--profile", "smoke", "--seeds", "3,3"], "give each seed once"),
     (["reproduce", "table1", "--profile", "smoke", "--seeds", "0"], "--seeds N runs the seeds 0..N-1"),
     (["reproduce", "table1", "--profile", "smoke", "--seeds", "-2"], "must be at least 1"),
 ])

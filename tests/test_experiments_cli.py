@@ -276,6 +276,19 @@ def test_the_perception_ablation_is_its_own_sweep_and_table(tmp_path, capsys, mo
     assert render_ablation(feats) is None  # no pixel row: no table
 
 
+def test_seeds_as_a_list_run_exactly_those_seeds(tmp_path, capsys, monkeypatch):
+    """``--seeds 3,4`` adds seeds to a directory without touching (or rerunning) seeds 0..2."""
+    import ultra_lite.experiments.methods as methods
+
+    monkeypatch.setattr(methods, "run_method", _fake_pixel_job)
+    out = tmp_path / "pixels"
+    assert main(["reproduce", "pixels", "--profile", "full", "--seeds", "3,4", "--workers", "1", "--out", str(out),
+                 "--no-progress"]) == 0
+    assert "2 methods x 2 seeds (3, 4) = 4 jobs" in capsys.readouterr().out
+    assert sorted(p.name for p in (out / "jobs").glob("*.json")) == [
+        "a3c_pixels__seed3.json", "a3c_pixels__seed4.json", "ultra_pixels__seed3.json", "ultra_pixels__seed4.json"]
+
+
 def test_an_ablation_directory_judges_its_pairs_not_the_papers_claims(tmp_path):
     """The perception ablation run with its feature twins into its own directory: no Table 1 of
     two rows and no verdict on the paper's claims, but each pair compared, beyond noise or not."""

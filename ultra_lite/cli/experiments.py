@@ -53,12 +53,22 @@ _positive = _int_at_least(1)
 _count = _int_at_least(0)
 
 
-def _seed_count(text: str) -> int:
-    """``--seeds N``: how many seeds (0..N-1), a whole number >= 1."""
+def _seed_count(text: str) -> tuple[int, ...]:
+    """``--seeds N``: the seeds 0..N-1 (N >= 1); ``--seeds 3,4``: exactly those seeds (each >= 0,
+    no repeats), e.g. to add seeds to a table whose first seeds were run by earlier code."""
+    how = "--seeds N runs the seeds 0..N-1 (N >= 1); --seeds A,B,... runs exactly those"
+    if "," in text:
+        try:
+            seeds = tuple(_count(part.strip()) for part in text.split(",") if part.strip())
+        except argparse.ArgumentTypeError as e:
+            raise argparse.ArgumentTypeError(f"--seeds {text!r}: {e}; {how}") from None
+        if not seeds or len(set(seeds)) != len(seeds):
+            raise argparse.ArgumentTypeError(f"--seeds {text!r}: give each seed once; {how}")
+        return seeds
     try:
-        return _positive(text)
+        return tuple(range(_positive(text)))
     except argparse.ArgumentTypeError as e:
-        raise argparse.ArgumentTypeError(f"{e}; --seeds N runs the seeds 0..N-1 (N >= 1)") from None
+        raise argparse.ArgumentTypeError(f"{e}; {how}") from None
 
 
 def _run_dir_arg(text: str) -> Path:
@@ -113,7 +123,7 @@ def register(subparsers) -> None:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("table", help=f"what to reproduce: {', '.join(TABLES)}")
     p.add_argument("--profile", default="quick", help=f"budget: {', '.join(PROFILES)} (default quick)")
-    p.add_argument("--seeds", type=_seed_count, default=None, help="seeds 0..N-1 (default: the profile's)")
+    p.add_argument("--seeds", type=_seed_count, default=None, help="N: seeds 0..N-1; A,B,...: exactly those seeds (default: the profile's)")
     p.add_argument("--methods", default=None,
                    help="comma-separated method keys instead of the table's (valid: " + ", ".join(METHODS) + ")")
     p.add_argument("--workers", type=_positive, default=2, help="parallel jobs (default 2)")
@@ -164,11 +174,12 @@ def cmd_reproduce(args) -> int:
         out = check_run_dir(check_output_path(args.out or f"runs/{args.table}_{prof.name}{tag}"), marker="jobs")
     except ValueError as e:
         return _fail(str(e))
-    seeds = args.seeds or prof.default_seeds
+    seeds = args.seeds or tuple(range(prof.default_seeds))
     # Longest first (pre-training, then meta-testing only, then Random), so that workers finish together.
     keys = sorted(keys, key=lambda k: (get_method(k).pretrain == "none", get_method(k).transfer == "none"))
-    jobs = [Job(k, s, prof.name, tuple(per_method[k].items())) for s in range(seeds) for k in keys]
-    print(f"reproduce {args.table}: {len(keys)} methods x {seeds} seeds = {len(jobs)} jobs, profile {prof.name}, "
+    jobs = [Job(k, s, prof.name, tuple(per_method[k].items())) for s in seeds for k in keys]
+    named = "" if seeds == tuple(range(len(seeds))) else f" ({', '.join(map(str, seeds))})"
+    print(f"reproduce {args.table}: {len(keys)} methods x {len(seeds)} seeds{named} = {len(jobs)} jobs, profile {prof.name}, "
           f"{args.workers} workers ({args.backend}), into {out}")
     with locked(out):  # one sweep at a time into `out` (experiments.runner, "One writer")
         check_sweep_overrides(out, jobs, code_fingerprint())
