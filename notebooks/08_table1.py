@@ -107,8 +107,8 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 #
 # **`data/results/ref/`** is Table 1 on the frozen, pretrained features that every agent reads
 # (`ultra-lite reproduce table1 --profile ref`: five seeds, about 1.4 M pre-training and 1.4 M
-# meta-testing frames a job) and Table 2's ablations at three seeds on the same budget (notebook
-# 9). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
+# meta-testing frames a job), Table 2's other rows at five seeds on the same budget (notebook 9),
+# and Figure 5's K sweep and the "from pixels" rows at three (notebooks 10 and 12). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
 # agent learned its encoder from pixels on a far smaller budget, had no method above Random: its
 # verdicts were tested on noise (it stays in git history: `git show 2e36add:README.md`).
 #

@@ -28,8 +28,8 @@
 # | ULTRA − adversarial training | random targets instead of the generator's curriculum |
 #
 # As in notebook 8, the full reproduction is too long for a notebook: we **read the committed
-# reference results** (`data/results/ref/`: Table 2's ablations at three seeds, ULTRA and A3C at
-# five, the same budget a job) and rerun only the seconds-long smoke profile.
+# reference results** (`data/results/ref/`: every row of Table 2 at five seeds, the same budget a
+# job) and rerun only the seconds-long smoke profile.
 #
 # **What the reference run shows, in brief**: the cell after the imports writes it from the result
 # files — each ablation's Success, ULTRA minus it on paired seeds, and how many removals cost
@@ -238,8 +238,8 @@ check_paired_difference(paired_difference)
 # flipping the signs of the n differences, the fraction whose mean is at least as far from 0 as
 # the observed mean: that fraction is the exact two-sided p-value. Write `sign_flip_p(differences)`.
 # *Judged against the exact enumeration on 1 to 8 differences; the one-sided p-value is told
-# apart.* Then look at what it says about three seeds (below): what is the smallest p-value three
-# paired seeds can ever give?
+# apart.* Then look at what it says about few seeds (below): what is the smallest p-value three
+# paired seeds can ever give, and five (the reference run's)?
 #
 # <details><summary>Hint</summary>
 #
