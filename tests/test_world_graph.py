@@ -116,6 +116,13 @@ def test_steps_to_is_the_full_searchs_entry(graph):
         graph.steps_to(graph.num_poses, targets)
 
 
+def test_poses_at_horizon_are_cached_and_read_only(graph):
+    level = graph.poses_at_horizon(1)
+    assert np.array_equal(level, np.flatnonzero(graph.poses[:, 3] == 1)) and graph.poses_at_horizon(1) is level
+    with pytest.raises(ValueError):
+        level[0] = 0
+
+
 def test_shortest_path_is_a_valid_shortest_walk(graph):
     start, goal = graph.index((0.25, 0.25, 0, 0)), graph.index((1.75, 1.25, 270, 30))
     path = graph.shortest_path(start, goal)

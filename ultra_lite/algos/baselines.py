@@ -249,7 +249,7 @@ class CurriculumImageGoalEnv(BatchedImageGoalEnv):
     def _next_start(self, k: int) -> EpisodeStart:
         s = int(self.rng.integers(len(self.table.scene_ids)))
         rt = self.table.runtimes[s]
-        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        level = rt.graph.poses_at_horizon(START_HORIZON)
         target = int(level[self.rng.integers(len(level))])
         d = self.goals.distances(int(self.table.to_global(s, target)))[level]
         ok = level[(d >= 1) & (d <= self.max_distance)]
@@ -274,7 +274,7 @@ class GoalFreeEnv(BatchedImageGoalEnv):
     def _next_start(self, k: int) -> EpisodeStart:
         s = int(self.rng.integers(len(self.table.scene_ids)))
         rt = self.table.runtimes[s]
-        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        level = rt.graph.poses_at_horizon(START_HORIZON)
         local = int(level[self.rng.integers(len(level))])
         g = int(self.table.to_global(s, local))
         for key, view in self.table.observe(g, "goal_").items():
@@ -343,7 +343,7 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None, log=None) -> tuple[dict
     # One fixed start per scene, as Algorithm 1's default (e_i.start_state).
     starts = []
     for rt in env.table.runtimes:
-        level = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
+        level = rt.graph.poses_at_horizon(START_HORIZON)
         starts.append(int(level[rng.integers(len(level))]))
     ckpt = LoopCheckpoints(run_dir, "no_meta", config)
     objects = {"policy": policy, "optimizer": opt, "mu": mu, "mu_optimizer": mu_opt}

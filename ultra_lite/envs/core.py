@@ -199,7 +199,6 @@ class ImageGoalSpec:
     def __init__(self, table: SceneTable):
         self.table = table
         self._dist_cache: dict[int, np.ndarray] = {}
-        self._levels: dict[int, np.ndarray] = {}
 
     def _goal_mask(self, g_target: int) -> np.ndarray:
         s = self.table.scene_of[g_target]
@@ -234,9 +233,7 @@ class ImageGoalSpec:
         if scene_idx is None:
             scene_idx = int(rng.integers(len(self.table.scene_ids)))
         rt = self.table.runtimes[scene_idx]
-        if scene_idx not in self._levels:
-            self._levels[scene_idx] = np.flatnonzero(rt.graph.poses[:, 3] == START_HORIZON)
-        level = self._levels[scene_idx]
+        level = rt.graph.poses_at_horizon(START_HORIZON)
         while True:
             a, b = (int(x) for x in rng.choice(level, size=2, replace=False))
             if tuple(rt.graph.poses[a, :3]) != tuple(rt.graph.poses[b, :3]):

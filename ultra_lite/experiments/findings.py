@@ -24,8 +24,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ultra_lite.experiments.registry import PIXEL_ROWS
-from ultra_lite.experiments.report import A3C, ULTRA, above_random, by_method, claims, k_groups, separated
+from ultra_lite.experiments.report import (
+    A3C,
+    ULTRA,
+    ablation_pairs,
+    above_beyond_noise,
+    above_random,
+    by_method,
+    claims,
+    k_groups,
+    separated,
+)
 from ultra_lite.experiments.runner import load_results, pixel_results_dir, reference_results_dir
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.records import job_dirs, read_tasks
@@ -155,9 +164,10 @@ def _table2(results: Sequence[dict], root: Path) -> str:
     for n in rows:
         m, h, k = paired_difference(results, ULTRA, n)
         parts.append(f"{n} {_row(results, n)} (ULTRA − it on {k} paired seeds: {fmt_ci(m, h)} points)")
-        if separated(results, ULTRA, n, "success_all")[0]:
-            u, x = np.mean(_success(results, ULTRA)), np.mean(_success(results, n))
-            (above if u > x else below).append(n)
+        if above_beyond_noise(results, ULTRA, n, "success_all"):
+            above.append(n)
+        elif above_beyond_noise(results, n, ULTRA, "success_all"):
+            below.append(n)
     removals = [n for n in rows if n.startswith("ULTRA -")]
     text = "Table 2 on the reference run: " + "; ".join(parts) + ". "
     text += (f"ULTRA ({_row(results, ULTRA)}) is above {len(above)} and below {len(below)} of these {len(rows)} rows "
@@ -215,8 +225,7 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
 
 
 def _pixels(results: Sequence[dict], root: Path) -> str:
-    groups = by_method(results)
-    pairs = [(pix, feat) for pix, feat in PIXEL_ROWS.items() if pix in groups and feat in groups]
+    pairs = ablation_pairs(results)
     if not pairs:
         return "The perception ablation's rows and their twins on the frozen features are not both in these results."
     parts = []
@@ -228,9 +237,8 @@ def _pixels(results: Sequence[dict], root: Path) -> str:
                      f"{word} it {'beyond noise' if ok else f'within noise ({why})'} (features − pixels on {k} "
                      f"paired seeds: {fmt_ci(m, h)} points)")
     text = "The perception ablation, every row at the same budget: " + "; ".join(parts) + ". "
-    if "Random" in groups:
-        clear = [pix for pix, _ in pairs if separated(results, pix, "Random", "success_all")[0]
-                 and np.mean(_success(results, pix)) > np.mean(_success(results, "Random"))]
+    if "Random" in by_method(results):
+        clear = [pix for pix, _ in pairs if above_beyond_noise(results, pix, "Random", "success_all")]
         rest = [pix for pix, _ in pairs if pix not in clear]
         text += f"Random: {_row(results, 'Random')}; "
         text += (f"above it beyond noise: {', '.join(clear) if clear else 'no row learnt from pixels'}"

@@ -277,6 +277,11 @@ def separated(results: Sequence[dict], a: str, b: str, key: str) -> tuple[bool, 
     return separated_values(_values(results, a, key), _values(results, b, key))
 
 
+def above_beyond_noise(results: Sequence[dict], a: str, b: str, key: str) -> bool:
+    """Whether ``a`` is above ``b`` on ``key`` beyond noise: :func:`separated` and the higher mean."""
+    return separated(results, a, b, key)[0] and np.mean(_values(results, a, key)) > np.mean(_values(results, b, key))
+
+
 def k_curve_noise(results: Sequence[dict]) -> str | None:
     """Why the K curve's shape could be noise (None when it is not): K = 7 against K = 4 on
     Success and SPL, and K = 7's SPL against the next best K's."""
@@ -324,8 +329,7 @@ def above_random(results: Sequence[dict]) -> str:
     for name in groups:
         if name == "Random":
             continue
-        keys = [k for k in METRICS if separated(results, name, "Random", k)[0]
-                and np.mean([r["metrics"][k] for r in groups[name]]) > np.mean([r["metrics"][k] for r in groups["Random"]])]
+        keys = [k for k in METRICS if above_beyond_noise(results, name, "Random", k)]
         if keys:
             found.append(f"{name} ({', '.join(keys)})")
     if not found:
@@ -470,15 +474,19 @@ def ablation_only(results: Sequence[dict]) -> bool:
     return bool(names & set(PIXEL_ROWS)) and names <= allowed
 
 
+def ablation_pairs(results: Sequence[dict]) -> list[tuple[str, str]]:
+    """The ``(pixel row, feature twin)`` pairs of :data:`PIXEL_ROWS` whose both rows are in ``results``."""
+    names = {r["method"] for r in results}
+    return [(pix, feat) for pix, feat in PIXEL_ROWS.items() if pix in names and feat in names]
+
+
 def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list[str]:
     """One line per (feature twin, pixel row) pair that ran: which is higher on ``key``, whether
     beyond noise (:func:`separated`: 95% intervals apart), and the comparison's power
-    (:func:`detectable_difference`)."""
+    (:func:`detectable_difference`); then which pixel rows are above Random beyond noise."""
     lines = []
-    for pix, feat in PIXEL_ROWS.items():
+    for pix, feat in ablation_pairs(results):
         xf, xp = _values(results, feat, key), _values(results, pix, key)
-        if not xf or not xp:
-            continue
         ok, why = separated(results, feat, pix, key)
         word = "above" if np.mean(xf) > np.mean(xp) else "below"
         d = detectable_difference(xf, xp)
@@ -488,8 +496,7 @@ def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list
     xr = _values(results, "Random", key)
     pix_rows = [pix for pix in PIXEL_ROWS if _values(results, pix, key)]
     if xr and pix_rows:
-        above = [pix for pix in pix_rows if separated(results, pix, "Random", key)[0]
-                 and np.mean(_values(results, pix, key)) > np.mean(xr)]
+        above = [pix for pix in pix_rows if above_beyond_noise(results, pix, "Random", key)]
         level = [pix for pix in pix_rows if pix not in above]
         text = f"**Random:** {fmt_ci(*mean_ci(xr))} % {HEADERS[key]}; "
         text += f"above it beyond noise: {', '.join(above) if above else 'no pixel row'}"
@@ -546,15 +553,15 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
     seeds = sorted({r.get("seed") for r in results})
     commits = sorted({(r.get("provenance") or {}).get("git_commit", "?") for r in results})
     total = sum(float(r.get("wall_time_s", 0)) for r in results)
+    only_ablation = ablation_only(results)  # two rows of Table 1 are no test of the paper's claims
     parts = [f"Generated from the result files in `{out_dir}` ({len(results)} jobs; profile "
              f"{', '.join(profiles)}; seeds {', '.join(map(str, seeds))}; commit {', '.join(commits)}; "
              f"{total / 60:.0f} job-minutes in all). Ours: mean ± 95% CI across seeds (Student t; a single seed has "
              "no interval), in percent, on the fixed test episodes"
-             + ("." if ablation_only(results) else "; the paper's numbers beside them (AI2-THOR).") + "\n"]
+             + ("." if only_ablation else "; the paper's numbers beside them (AI2-THOR).") + "\n"]
     times = sweep_times(out_dir)
     if times:
         parts.append(times + "\n")
-    only_ablation = ablation_only(results)
     for t in [] if only_ablation else tables_present(results):
         md, _ = render_table(t, results)
         parts.append(f"{h} {'Table 1' if t == 'table1' else 'Table 2'}\n\n{md}")
@@ -563,12 +570,19 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         parts.append(f"{h} {ABLATION_TITLE}\n\nOurs only (mean ± 95% CI across seeds, percent, the fixed test "
                      f"episodes): the same budgets, the networks reading RGB through a conv encoder learned by RL "
                      f"instead of the frozen pretrained features.\n\n{ablation[0]}")
-    if only_ablation:  # two rows of Table 1 are no test of the paper's claims: only the pairs are judged
+    if only_ablation:  # only the pairs are judged
         parts.append("\n".join(f"- {line}" for line in ablation_verdicts(results)) + "\n")
-        notes = out_dir / NOTES
-        if notes.is_file():
-            parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
-        return "\n".join(parts)
+    else:
+        parts += _figures_and_claims(out_dir, results, link_base, h)
+    notes = out_dir / NOTES
+    if notes.is_file():  # the authors' words on what was tried where a claim fails (no numbers of ours)
+        parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
+    return "\n".join(parts)
+
+
+def _figures_and_claims(out_dir: Path, results: Sequence[dict], link_base: Path, h: str) -> list[str]:
+    """The figures' links and the verdict on each of the paper's claims, as markdown parts."""
+    parts = []
     for name, title in ((FIG3, "Figure 3: meta-testing learning curves"), (FIG5, "Figure 5: number of sub-policies")):
         if (out_dir / name).is_file():
             rel = os.path.relpath(out_dir / name, link_base)
@@ -580,10 +594,7 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
     for c in claims(results):
         lines.append(f"- **{c.key}: {c.verdict}.** Paper: {c.paper}. Here: {c.text}{_power_sentence(c)}")
     parts.append("\n".join(lines) + "\n")
-    notes = out_dir / NOTES
-    if notes.is_file():  # the authors' words on what was tried where a claim fails (no numbers of ours)
-        parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
-    return "\n".join(parts)
+    return parts
 
 
 def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
@@ -637,9 +648,9 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
     profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
     parts = []
     only_ablation = ablation_only(results)
+    rows = by_method(results)
     for t in [] if only_ablation else tables_present(results):
         name = "Table 1" if t == "table1" else "Table 2"
-        rows = by_method(results)
         counts = sorted({len(rows[n]) for n in paper_rows(t) if n in rows})
         seeds = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
         parts.append(f"{name}: ours (profile {profiles}, {seeds} seed{'s' if seeds != '1' else ''} a row; mean ± 95% CI "

@@ -176,11 +176,7 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
         raise ValueError(f"workers={workers}: need at least 1")
     with locked(out_dir):  # one sweep at a time in out_dir (module docstring, "One writer")
         t0, started = time.perf_counter(), time.strftime("%Y-%m-%dT%H:%M:%S%z")
-        fingerprint = fingerprint or code_fingerprint()
-        # Finished under this code: the jobs _sweep skips (a result of other code is run again).
-        done_before = sum(result_path(out_dir, j).is_file()
-                          and _read_result(result_path(out_dir, j)).get("fingerprint") == fingerprint for j in jobs)
-        results = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
+        results, done_before = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
         record_sweep(out_dir, {"started": started, "wall_s": round(time.perf_counter() - t0, 2), "jobs": len(jobs),
                                "already_done": done_before, "workers": workers, "backend": backend,
                                "profiles": sorted({j.profile for j in jobs})})
@@ -212,7 +208,9 @@ def load_sweeps(out_dir: Path) -> list[dict]:
     return out
 
 
-def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint) -> list[dict]:
+def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint) -> tuple[list[dict], int]:
+    """Run the jobs not finished under ``fingerprint``; return every job's result and how many
+    were already finished under it (a result of other code is run again, not counted)."""
     (out_dir / "jobs").mkdir(parents=True, exist_ok=True)
     fingerprint = fingerprint or code_fingerprint()
     todo, stale = [], []
@@ -237,7 +235,7 @@ def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerp
         else:
             _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint)
     bar.close()
-    return [_read_result(result_path(out_dir, j)) for j in jobs]
+    return [_read_result(result_path(out_dir, j)) for j in jobs], len(jobs) - len(todo)
 
 
 def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:

@@ -123,6 +123,7 @@ class PoseGraph:
         self.poses, self.next_pose, self.collided = _transitions(self.positions, moves)
         self._reverse: tuple[np.ndarray, np.ndarray] | None = None
         self._pred: np.ndarray | None = None
+        self._at_horizon: dict[int, np.ndarray] = {}
 
     # ----------------------------------------------------------------------- lookup
     @property
@@ -157,6 +158,15 @@ class PoseGraph:
         if blockers:
             return f"position ({x}, {y}) is inside or too close to {', '.join(blockers)}"
         return f"position ({x}, {y}) is free but not reachable from the scene's main area"
+
+    def poses_at_horizon(self, v: int) -> np.ndarray:
+        """Read-only sorted indices of the poses whose horizon index is ``v`` (cached: every random
+        start or target of an episode draws from one of these)."""
+        if v not in self._at_horizon:
+            idx = np.flatnonzero(self.poses[:, 3] == v)
+            idx.setflags(write=False)
+            self._at_horizon[v] = idx
+        return self._at_horizon[v]
 
     def pose(self, idx: int) -> LatticePose:
         return LatticePose(*(int(c) for c in self.poses[idx]))
