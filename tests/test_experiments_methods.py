@@ -111,17 +111,22 @@ def test_profiles_budgets_are_consistent():
     for p in PROFILES.values():
         assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update <= p.pretrain_frames
         assert p.val_every <= p.transfer_updates
-    assert set(PROFILES) == {"smoke", "quick", "ref", "full", "long"}
-    for name in ("ref", "full", "long"):
+    assert set(PROFILES) == {"smoke", "quick", "ref", "ref2m", "full", "long"}
+    for name in ("ref", "ref2m", "full", "long"):
         p = PROFILES[name]
         assert p.default_seeds >= 5 and p.test_episodes == 0  # all 1000 fixed test episodes
     quick = PROFILES["quick"]
     assert quick.default_seeds == 1 and quick.test_episodes > 0
     # every profile but smoke: both phases of the same size, in whole Algorithm-1 tasks
-    for name in ("quick", "ref", "full", "long"):
+    for name in ("quick", "ref", "ref2m", "full", "long"):
         p = PROFILES[name]
         assert p.transfer_frames == p.pretrain_frames
         assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update == p.pretrain_frames
+    # "ref2m" is ref at the "at least 2 M + 2 M frames a job", everything else equal
+    ref, ref2m = PROFILES["ref"], PROFILES["ref2m"]
+    assert ref2m.pretrain_frames >= 2_000_000 and ref2m.transfer_frames >= 2_000_000
+    assert (ref2m.num_envs, ref2m.rollout_steps, ref2m.val_episodes, ref2m.curve_points, ref2m.default_seeds) == (
+        ref.num_envs, ref.rollout_steps, ref.val_episodes, ref.curve_points, ref.default_seeds)
     # "long" is the full profile at ten times the per-job budgets, everything else equal
     full, long = PROFILES["full"], PROFILES["long"]
     assert long.pretrain_frames == 10 * full.pretrain_frames and long.ultra_tasks == 10 * full.ultra_tasks

@@ -83,6 +83,8 @@ QUICK_FRAMES = 256_000
 (W + J) x T x B = 5,120 frames; 800 updates)."""
 REF_FRAMES = 1_433_600
 """ref: frames a job in each phase (280 tasks; 4,480 updates)."""
+REF2M_FRAMES = 2_048_000
+"""ref2m: frames a job in each phase (400 tasks; 6,400 updates): the "at least 2 M + 2 M" budget."""
 FULL_FRAMES = 460_800
 """full: frames a job in each phase (90 tasks; 1,440 updates); long has ten times as many."""
 
@@ -163,6 +165,10 @@ PROFILES: dict[str, Profile] = {
     "ref": Profile("ref", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=REF_FRAMES,
                    transfer_updates=REF_FRAMES // _FPU, val_every=REF_FRAMES // _FPU // 4, val_episodes=200,
                    test_episodes=0, curve_points=16, checkpoint_every_updates=200, default_seeds=5),
+    # ref at 2,048,000 + 2,048,000 frames a job (reproduce table1 --profile ref2m; module docstring)
+    "ref2m": Profile("ref2m", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=REF2M_FRAMES,
+                     transfer_updates=REF2M_FRAMES // _FPU, val_every=REF2M_FRAMES // _FPU // 4, val_episodes=200,
+                     test_episodes=0, curve_points=16, checkpoint_every_updates=200, default_seeds=5),
     # every table and figure at five seeds in about 150 minutes of two workers (reproduce all --profile full)
     "full": Profile("full", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=FULL_FRAMES,
                     transfer_updates=FULL_FRAMES // _FPU, val_every=FULL_FRAMES // _FPU // 4, val_episodes=200,
