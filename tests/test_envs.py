@@ -162,6 +162,20 @@ def test_batched_image_goal_task_runs_for_all_envs():
     assert [p for p in b.poses] == [task.start] * 3
 
 
+def test_random_start_is_the_sampled_tasks_start():
+    """``random_start`` draws what ``start_from_task(sample_task(rng))`` does, from the same
+    generator state; without the path length it keeps the start and target and reads L 0."""
+    spec = BatchedImageGoalEnv(SCENES, num_envs=1, seed=0).goals
+    a, b, c = (np.random.default_rng(7) for _ in range(3))
+    for _ in range(20):
+        want = spec.start_from_task(spec.sample_task(a))
+        assert spec.random_start(b) == want
+        quick = spec.random_start(c, path_length=False)
+        assert quick.L == 0 and (quick.scene_idx, quick.start, quick.target_pose, quick.target_label) == (
+            want.scene_idx, want.start, want.target_pose, want.target_label)
+        assert want.L >= 2  # start and target at least one action apart
+
+
 def test_batched_fixed_episodes_run_once_each():
     from ultra_lite.envs.tasks import ObjectGoalEpisode
 

@@ -216,9 +216,19 @@ def test_curriculum_schedule_and_env_starts_near_the_target():
     assert [curriculum_distance(u, cfg) for u in (0, 5, 10)] == [1, 11, 21]
     env = CurriculumImageGoalEnv(split_scenes("meta_train")[:2], num_envs=8, seed=0, max_distance=2)
     env.reset()
+
+    def true_L(start):  # the full search's L, against the env's search stopped at max_distance
+        graph = env.table.runtimes[start.scene_idx].graph
+        d = graph.distance_to(env.goals.goal_mask(start.target_pose))
+        return int(d[env.table.local_of[start.start]]) + 1
+
     for _ in range(3):
         assert all(1 <= s.L - 1 <= 2 for s in env.core.starts)  # L counts poses: actions + 1
+        assert all(s.L == true_L(s) for s in env.core.starts)
         env.step(np.full(8, 5))  # Done: every env starts a new episode
+    env.max_distance = 0  # no start that close: any start that reaches the target, with its L
+    env.step(np.full(8, 5))
+    assert all(s.L >= 2 and s.L == true_L(s) for s in env.core.starts)
 
 
 def test_random_policy_draws_all_six_actions():

@@ -116,6 +116,17 @@ def test_steps_to_is_the_full_searchs_entry(graph):
         graph.steps_to(graph.num_poses, targets)
 
 
+def test_distance_to_stopped_at_max_steps_keeps_the_near_poses(graph):
+    """The search stopped after ``max_steps`` levels: the full distance up to it, -1 beyond."""
+    targets = [graph.index((1.75, 1.25, 90, 0))]
+    full = graph.distance_to(targets)
+    for m in (0, 1, 3, 7, int(full.max()), int(full.max()) + 5):
+        near = graph.distance_to(targets, max_steps=m)
+        assert np.array_equal(near, np.where(full <= m, full, -1)), m
+    with pytest.raises(ValueError, match="max_steps"):
+        graph.distance_to(targets, max_steps=-1)
+
+
 def test_poses_at_horizon_are_cached_and_read_only(graph):
     level = graph.poses_at_horizon(1)
     assert np.array_equal(level, np.flatnonzero(graph.poses[:, 3] == 1)) and graph.poses_at_horizon(1) is level

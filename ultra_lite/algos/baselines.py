@@ -64,7 +64,8 @@ from ultra_lite.algos.ultra import MetaTrainConfig
 from ultra_lite.configs import default_of
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
-from ultra_lite.envs.tasks import TRAIN_MAX_STEPS, ImageGoalTask
+from ultra_lite.envs.metrics import path_length_from_actions
+from ultra_lite.envs.tasks import TRAIN_MAX_STEPS
 from ultra_lite.runs import (
     RunDir,
     config_hash,
@@ -251,14 +252,21 @@ class CurriculumImageGoalEnv(BatchedImageGoalEnv):
         rt = self.table.runtimes[s]
         level = rt.graph.poses_at_horizon(START_HORIZON)
         target = int(level[self.rng.integers(len(level))])
-        d = self.goals.distances(int(self.table.to_global(s, target)))[level]
+        g_target = int(self.table.to_global(s, target))
+        # Only the poses within max_distance matter: a search stopped there (the full one per
+        # target, cached, was most of this loop's time) gives the same choice
+        mask = self.goals.goal_mask(g_target)
+        dist = rt.graph.distance_to(mask, max_steps=self.max_distance)
+        d = dist[level]
         ok = level[(d >= 1) & (d <= self.max_distance)]
-        if not ok.size:
+        if not ok.size:  # nothing so close: any start that reaches the target
+            dist = rt.graph.distance_to(mask)
+            d = dist[level]
             ok = level[d >= 1]
         start = int(ok[self.rng.integers(len(ok))])
-        task = ImageGoalTask(rt.scene.id, rt.graph.pose_tuple(start), rt.graph.pose_tuple(target))
-        ep = self.goals.start_from_task(task)
-        for key, view in self.table.observe(int(ep.target_pose), "goal_").items():
+        ep = EpisodeStart(s, int(self.table.to_global(s, start)), path_length_from_actions(int(dist[start])),
+                          rt.graph.pose_tuple(target), target_pose=g_target)
+        for key, view in self.table.observe(g_target, "goal_").items():
             self._goal[key][k] = view
         return ep
 
@@ -295,6 +303,7 @@ def pretrain_image_goal(config: PretrainConfig, curriculum: bool = False, run_di
     kw = env_kwargs(config)
     env = CurriculumImageGoalEnv(config.scenes, **kw) if curriculum else BatchedImageGoalEnv(config.scenes, **kw)
     env.set_task(None)  # a new random target every episode: all targets are episodes of one task
+    env.path_lengths = False  # nothing here reads an episode's L (summary_of: success and return only)
     policy = make_hierarchical(config, "image", None, gen)
     opt = whole_policy_optimizer(policy, config)
     ckpt = LoopCheckpoints(run_dir, "curriculum" if curriculum else "random_gen", config)

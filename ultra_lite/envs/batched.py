@@ -128,8 +128,12 @@ class BatchedImageGoalEnv(_BatchedNav):
         self.task = task
         self._task_start = None if task is None else self.goals.start_from_task(task)
 
+    path_lengths: bool = True
+    """Random tasks search their L (``info["shortest_path_length"]``); False: L is 0, not computed
+    (``ImageGoalSpec.random_start``: the pre-training loops that never read it)."""
+
     def _next_start(self, k: int) -> EpisodeStart:
-        ep = self._task_start or self.goals.start_from_task(self.goals.sample_task(self.rng))
+        ep = self._task_start or self.goals.random_start(self.rng, self.path_lengths)
         for key, view in self.table.observe(int(ep.target_pose), "goal_").items():
             self._goal[key][k] = view
         return ep

@@ -200,7 +200,8 @@ class ImageGoalSpec:
         self.table = table
         self._dist_cache: dict[int, np.ndarray] = {}
 
-    def _goal_mask(self, g_target: int) -> np.ndarray:
+    def goal_mask(self, g_target: int) -> np.ndarray:
+        """(P,) bool: the poses of the target's scene where a Done succeeds (s*'s position and heading)."""
         s = self.table.scene_of[g_target]
         poses = self.table.runtimes[s].graph.poses
         p = poses[self.table.local_of[g_target]]
@@ -212,24 +213,20 @@ class ImageGoalSpec:
             if len(self._dist_cache) > 4096:
                 self._dist_cache.clear()
             s = self.table.scene_of[g_target]
-            self._dist_cache[g_target] = self.table.runtimes[s].graph.distance_to(self._goal_mask(g_target))
+            self._dist_cache[g_target] = self.table.runtimes[s].graph.distance_to(self.goal_mask(g_target))
         return self._dist_cache[g_target]
 
     def start_from_task(self, task: ImageGoalTask) -> EpisodeStart:
         s = self.table.scene_index(task.scene)
         start = int(self.table.to_global(s, _local_index(self.table, s, task.start, "task.start")))
         target = int(self.table.to_global(s, _local_index(self.table, s, task.target, "task.target")))
-        local = int(self.table.local_of[start])
-        if target in self._dist_cache:
-            d = int(self._dist_cache[target][local])
-        else:  # a random task's target seldom comes back: search only as far as the start (its L)
-            d = self.table.runtimes[s].graph.steps_to(local, self._goal_mask(target))
+        d = self._steps(s, int(self.table.local_of[start]), target)
         if d < 0:
             raise PoseError(f"task.target: {task.target!r} is not reachable from {task.start!r}")
         return EpisodeStart(s, start, path_length_from_actions(d), tuple(task.target), target_pose=target)
 
-    def sample_task(self, rng: np.random.Generator, scene_idx: int | None = None) -> ImageGoalTask:
-        """A random task: start and target drawn uniformly (horizon 0), at least one action apart."""
+    def _draw(self, rng: np.random.Generator, scene_idx: int | None) -> tuple[int, int, int]:
+        """``(scene, start, target)`` local indices of a random task (:meth:`sample_task`'s draws)."""
         if scene_idx is None:
             scene_idx = int(rng.integers(len(self.table.scene_ids)))
         rt = self.table.runtimes[scene_idx]
@@ -237,9 +234,37 @@ class ImageGoalSpec:
         while True:
             a, b = (int(x) for x in rng.choice(level, size=2, replace=False))
             if tuple(rt.graph.poses[a, :3]) != tuple(rt.graph.poses[b, :3]):
-                break
-        pose = lambda i: from_lattice(LatticePose(*map(int, rt.graph.poses[i])))  # noqa: E731
-        return ImageGoalTask(rt.scene.id, pose(a), pose(b))
+                return scene_idx, a, b
+
+    def sample_task(self, rng: np.random.Generator, scene_idx: int | None = None) -> ImageGoalTask:
+        """A random task: start and target drawn uniformly (horizon 0), at least one action apart."""
+        scene_idx, a, b = self._draw(rng, scene_idx)
+        graph = self.table.runtimes[scene_idx].graph
+        return ImageGoalTask(self.table.runtimes[scene_idx].scene.id, graph.pose_tuple(a), graph.pose_tuple(b))
+
+    def random_start(self, rng: np.random.Generator, path_length: bool = True) -> EpisodeStart:
+        """``start_from_task(sample_task(rng))`` from the same draws, without the round trip through
+        public poses. With ``path_length=False`` the episode's L is not searched for and is 0 ("not
+        computed"): the image-goal pre-training loops read only Done's success, never an SPL, and that
+        search was about 60% of a reset (cProfile of 9,600 resets, 2026-12-18), and a reset follows
+        nearly every frame once a policy learns to stop at once (Table 2's generator rows)."""
+        s, a, b = self._draw(rng, None)
+        start, target = (int(x) for x in self.table.to_global(s, np.array([a, b])))
+        L = 0
+        if path_length:
+            d = self._steps(s, a, target)
+            if d < 0:
+                graph = self.table.runtimes[s].graph
+                raise PoseError(f"task.target: {graph.pose_tuple(b)!r} is not reachable from {graph.pose_tuple(a)!r}")
+            L = path_length_from_actions(d)
+        return EpisodeStart(s, start, L, self.table.runtimes[s].graph.pose_tuple(b), target_pose=target)
+
+    def _steps(self, s: int, local: int, target: int) -> int:
+        """Fewest actions from local pose ``local`` of scene ``s`` to global target ``target``."""
+        if target in self._dist_cache:
+            return int(self._dist_cache[target][local])
+        # a random task's target seldom comes back: search only as far as the start (its L)
+        return self.table.runtimes[s].graph.steps_to(local, self.goal_mask(target))
 
     def is_success(self, ep: EpisodeStart, g: int) -> bool:
         if self.table.scene_of[g] != ep.scene_idx:

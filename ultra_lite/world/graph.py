@@ -188,13 +188,17 @@ class PoseGraph:
             frontier = np.flatnonzero(dist == d)  # sorted and unique, without np.unique's hashing
         return dist
 
-    def distance_to(self, targets) -> np.ndarray:
+    def distance_to(self, targets, max_steps: int | None = None) -> np.ndarray:
         """(P,) int32 fewest actions from each pose to any target pose (-1 if none reachable).
 
         ``targets``: a (P,) bool mask or a list/array of pose indices. Multi-source breadth-first
-        search on the reversed graph.
+        search on the reversed graph. ``max_steps``: stop after that many levels, so that poses
+        farther than it read -1 too (the hand-crafted generator needs only the poses within its
+        current distance).
         """
-        return self._search_back(self._as_mask(targets))[:-1]
+        if max_steps is not None and max_steps < 0:
+            raise ValueError(f"max_steps must be at least 0, got {max_steps!r}")
+        return self._search_back(self._as_mask(targets), max_level=max_steps)[:-1]
 
     def steps_to(self, start: int, targets) -> int:
         """Fewest actions from pose ``start`` to any target pose (-1 if none is reachable): the
@@ -204,9 +208,10 @@ class PoseGraph:
             raise ValueError(f"start pose index must be in 0..{self.num_poses - 1}, got {start!r}")
         return int(self._search_back(self._as_mask(targets), stop_at=int(start))[start])
 
-    def _search_back(self, mask: np.ndarray, stop_at: int | None = None) -> np.ndarray:
+    def _search_back(self, mask: np.ndarray, stop_at: int | None = None, max_level: int | None = None) -> np.ndarray:
         """(P + 1,) int32 levels of the breadth-first search from ``mask`` on the reversed graph
-        (the last slot is padding); with ``stop_at``, stopped once that pose has its level."""
+        (the last slot is padding); with ``stop_at``, stopped once that pose has its level; with
+        ``max_level``, stopped after that level."""
         pred = self._predecessors()
         # One extra slot, the padding of ``pred``'s rows, marked as reached so it never joins a frontier.
         dist = np.full(self.num_poses + 1, -1, dtype=np.int32)
@@ -214,7 +219,7 @@ class PoseGraph:
         frontier = np.nonzero(mask)[0]
         dist[frontier] = 0
         d = 0
-        while len(frontier) and (stop_at is None or dist[stop_at] < 0):
+        while len(frontier) and (stop_at is None or dist[stop_at] < 0) and (max_level is None or d < max_level):
             d += 1
             prev = pred[frontier].ravel()
             dist[prev[dist[prev] < 0]] = d
