@@ -174,6 +174,42 @@ def test_report_writes_a_named_section_and_leaves_the_main_one(tmp_path, capsys)
     assert "<!-- other:start -->" in capsys.readouterr().err and readme.read_text() == text
 
 
+def test_report_against_another_budget_compares_each_trained_row(tmp_path, capsys):
+    """``--against``: each row both directories trained, at each budget, beyond noise or not, the
+    paired change and the power; Random (nothing trained) is left out; a missing directory is an error."""
+    from ultra_lite.experiments.report import budget_verdicts
+    from ultra_lite.experiments.runner import load_results
+
+    def jobs(frames, a3c_at):
+        out = []
+        for s, d in enumerate((-0.5, 0.0, 0.5)):
+            for key, m in (("random", 8.0), ("a3c", a3c_at), ("ultra", 30.0)):
+                j = _job(key, [m + d, 5.0, 3.0, 1.0], s)
+                j["config"] = {"fairness": {"pretrain_frames": 0 if key != "ultra" else frames,
+                                            "meta_test_frames": 0 if key == "random" else frames}}
+                out.append(j)
+        return out
+
+    _write(tmp_path / "big", jobs(2_048_000, 70.0))
+    _write(tmp_path / "small", jobs(1_433_600, 60.0))
+    lines = budget_verdicts(load_results(tmp_path / "big"), load_results(tmp_path / "small"))
+    assert len(lines) == 2 and not any("Random" in line for line in lines)
+    a3c, ultra = lines
+    assert a3c.startswith("**A3C (learn from scratch):** 70.00 ± 1.24 % Success (All) at 0 + 2,048,000 frames")
+    assert "against 60.00 ± 1.24 % at 0 + 1,433,600: above it beyond noise" in a3c
+    assert "paired on 3 seeds 10.00 ± 0.00 points" in a3c and "the seeds could tell apart 2.48 points" in a3c
+    assert "within noise (the 95% intervals overlap" in ultra and "2,048,000 + 2,048,000" in ultra
+    readme = tmp_path / "README.md"
+    readme.write_text("# T\n\n<!-- big:start -->\n<!-- big:end -->\n")
+    assert main(["report", "--results", str(tmp_path / "big"), "--readme", str(readme), "--section", "big",
+                 "--against", str(tmp_path / "small")]) == 0
+    text = readme.read_text()
+    assert f"### Against `{tmp_path / 'small'}`" in text and a3c in text
+    assert main(["report", "--results", str(tmp_path / "big"), "--readme", str(readme), "--section", "big",
+                 "--against", str(tmp_path / "none")]) == 2
+    assert "against=" in capsys.readouterr().err and readme.read_text() == text
+
+
 def test_report_without_results_is_a_clear_error(tmp_path, capsys):
     readme = tmp_path / "README.md"
     readme.write_text("# Title\n")

@@ -74,3 +74,29 @@ def test_table2_reads_the_generator_rows_pretraining_episodes(results):
     job["pretrain"]["episodes"] = 200  # five frames an episode: no collapse to report
     path.write_text(json.dumps(job))
     assert "learned to stop" not in reference_findings("table2", results)
+
+
+def test_budget_compares_each_row_with_the_reference_runs(results, tmp_path, monkeypatch):
+    """``budget``: the rows of a bigger-budget directory against the same rows of the reference
+    run; which rose or fell beyond noise, and whether A3C clears Random at the bigger budget."""
+    import ultra_lite.experiments.findings as findings
+
+    small = tmp_path / "small"
+    for key, name, base in (("random", "Random", 8.0), ("a3c", "A3C (learn from scratch)", 50.0),
+                            ("ultra", "ULTRA", 30.5)):
+        for seed in range(3):
+            _job(small, key, name, seed, base + seed)
+    for out, frames in ((results, 2_048_000), (small, 1_433_600)):
+        for path in (out / "jobs").glob("*.json"):
+            job = json.loads(path.read_text())
+            trained = job["method_key"] != "random"
+            job["config"] = {"fairness": {"pretrain_frames": frames * trained, "meta_test_frames": frames * trained}}
+            path.write_text(json.dumps(job))
+    monkeypatch.setattr(findings, "reference_results_dir", lambda: small)
+    text = reference_findings("budget", results)
+    assert "A3C (learn from scratch): 61.00 ± 2.48 % Success (All) at 2,048,000 + 2,048,000 frames" in text
+    assert "against 51.00 ± 2.48 % at 1,433,600 + 1,433,600: above it beyond noise" in text
+    assert "ULTRA: 31.00 ± 2.48 %" in text and "31.50 ± 2.48 % at 1,433,600 + 1,433,600: below it within noise" in text
+    assert "Random:" not in text  # Random trains nothing: no row of its own
+    assert "Beyond noise, 1 of 2 rows rose with the budget (A3C (learn from scratch)) and 0 fell." in text
+    assert "At this budget A3C 61.00 ± 2.48 % (3 seeds) is above Random" in text

@@ -20,7 +20,9 @@ interruption; a job finished by other code or data is run again, its old files k
 tables beside the paper's numbers, the verdict on each of the paper's claims, and the files it wrote.
 
 ``report --results DIR --readme README.md`` rewrites the README's section between
-``<!-- results:start -->`` and ``<!-- results:end -->`` from DIR (``experiments.report``).
+``<!-- results:start -->`` and ``<!-- results:end -->`` from DIR (``experiments.report``);
+``--section NAME`` writes between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` instead, and
+``--against OTHER`` adds each row's comparison with the same row in OTHER (another budget).
 """
 
 from __future__ import annotations
@@ -142,6 +144,8 @@ def register(subparsers) -> None:
     r.add_argument("--section", default="results",
                    help="the README section to write, between <!-- SECTION:start --> and <!-- SECTION:end --> "
                         "(default results)")
+    r.add_argument("--against", default=None, metavar="DIR",
+                   help="another results directory (the same rows at another budget): compare each row both ran")
     r.set_defaults(func=cmd_report)
 
 
@@ -199,7 +203,8 @@ def cmd_report(args) -> int:
     from ultra_lite.experiments.report import update_readme
 
     try:
-        changed = update_readme(Path(args.results), Path(args.readme), check=args.check, section=args.section)
+        changed = update_readme(Path(args.results), Path(args.readme), check=args.check, section=args.section,
+                                against=Path(args.against) if args.against else None)
     except (ValueError, FileNotFoundError) as e:
         return _fail(str(e))
     if args.check:

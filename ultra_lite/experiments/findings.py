@@ -9,8 +9,10 @@ files' and the words follow when the results change::
     print(reference_findings("table1"))
 
 Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
-``subpolicies`` (10), and ``pixels`` (notebook 12; read from the perception ablation's own
-directory, :func:`~ultra_lite.experiments.runner.pixel_results_dir`). "Beyond noise" means what the claim verdicts mean
+``subpolicies`` (10), ``pixels`` (notebook 12; read from the perception ablation's own
+directory, :func:`~ultra_lite.experiments.runner.pixel_results_dir`) and ``budget`` (notebook 8:
+the rows rerun at 2,048,000 + 2,048,000 frames a job, :func:`~ultra_lite.experiments.runner.ref2m_results_dir`,
+against the same rows of the reference run). "Beyond noise" means what the claim verdicts mean
 (:func:`~ultra_lite.experiments.report.separated_values`): 95% intervals across seeds that do
 not overlap. Table 2's paired differences (the same seed for ULTRA and the ablation) are shown
 beside, with their own 95% intervals.
@@ -30,12 +32,19 @@ from ultra_lite.experiments.report import (
     ablation_pairs,
     above_beyond_noise,
     above_random,
+    budget_changes,
+    budget_verdicts,
     by_method,
     claims,
     k_groups,
     separated,
 )
-from ultra_lite.experiments.runner import load_results, pixel_results_dir, reference_results_dir
+from ultra_lite.experiments.runner import (
+    load_results,
+    pixel_results_dir,
+    ref2m_results_dir,
+    reference_results_dir,
+)
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.records import job_dirs, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
@@ -247,11 +256,30 @@ def _pixels(results: Sequence[dict], root: Path) -> str:
                    "reading the frozen pretrained features or learning a conv encoder from RGB by reward alone.")
 
 
+def _budget(results: Sequence[dict], root: Path) -> str:
+    ref = reference_results_dir()
+    other = load_results(ref) if (ref / "jobs").is_dir() else []
+    lines, changes = budget_verdicts(results, other), budget_changes(results, other)
+    if not lines:
+        return f"No trained row of `{root}` is also in the reference results (`{ref}`)."
+    up = [c.name for c in changes if c.moved == "up"]
+    down = [c.name for c in changes if c.moved == "down"]
+    text = (f"The same rows at two budgets, each against the reference run: {' '.join(line.replace('**', '') for line in lines)} "
+            f"Beyond noise, {len(up)} of {len(lines)} rows rose with the budget{' (' + ', '.join(up) + ')' if up else ''} "
+            f"and {len(down)} fell{' (' + ', '.join(down) + ')' if down else ''}. ")
+    groups = by_method(results)
+    if A3C in groups and "Random" in groups:
+        ok = above_beyond_noise(results, A3C, "Random", "success_all")
+        text += (f"At this budget A3C {_row(results, A3C)} is {'above' if ok else 'not above'} Random "
+                 f"{_row(results, 'Random')} beyond noise.")
+    return text
+
+
 TOPICS: dict[str, Callable[[Sequence[dict], Path], str]] = {
     "algorithm1": _algorithm1, "transfer": _transfer, "table1": _table1, "table2": _table2,
-    "subpolicies": _subpolicies, "pixels": _pixels,
+    "subpolicies": _subpolicies, "pixels": _pixels, "budget": _budget,
 }
-DEFAULT_DIRS: dict[str, Callable[[], Path]] = {"pixels": pixel_results_dir}
+DEFAULT_DIRS: dict[str, Callable[[], Path]] = {"pixels": pixel_results_dir, "budget": ref2m_results_dir}
 """Topics read from another committed directory than the reference run's."""
 
 
@@ -262,7 +290,7 @@ def reference_findings(topic: str, results_dir: Path | str | None = None) -> str
     root = Path(results_dir) if results_dir is not None else DEFAULT_DIRS.get(topic, reference_results_dir)()
     results = load_results(root) if (root / "jobs").is_dir() else []
     if not results:
-        how = ("ultra-lite reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra --profile full --seeds 3"
-               if topic == "pixels" else "ultra-lite reproduce all --profile ref")
+        how = {"pixels": "ultra-lite reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra --profile full --seeds 3",
+               "budget": "ultra-lite reproduce table1 --profile ref2m"}.get(topic, "ultra-lite reproduce all --profile ref")
         return f"*No committed results in `{root}`: run `{how}` to make them.*"
     return _header(results, root) + "\n\n" + TOPICS[topic](results, root)

@@ -23,6 +23,8 @@ quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episo
                                                                                             + caches
 ref       Table 1 (``reproduce table1   5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
           --profile ref``)                     episodes
+ref2m     Table 1 (``reproduce table1   5      2,048,000 + 2,048,000; all 1000 test         ≈ 70 min
+          --profile ref2m``)                   episodes                                     (Table 1)
 full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test episodes    ≈ 150 min
           (``reproduce all``)
 long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full)       ≈ 80 min
@@ -62,6 +64,16 @@ workers, short timing runs sharing the cores at times): ``reproduce pixels --met
 --profile full --seeds 3`` took 14.2 min; a job of A3C from pixels 127-176 s, of ULTRA from pixels
 238-280 s, against 41-58 s and 77-107 s for their twins on the features (each job's
 ``wall_time_s`` in ``data/results/pixels/jobs/``).
+
+``ref2m`` is ``ref`` at 2,048,000 + 2,048,000 frames a job (400 Algorithm-1 tasks, 6,400 A2C updates),
+the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else equal. Its estimate
+scales ref's measured jobs (``data/results/ref/jobs/*.json``, ``wall_time_s``, two workers) by
+2,048,000 / 1,433,600 = 1.43: Table 1's five rows at 5 seeds about 70 min (ref's 48.2 x 1.43) plus
+the first run's caches; Table 2's three ULTRA ablations about 45 min; its two generator rows, whose image-goal
+pre-training resets nearly every frame once their policy stops at once, about 70 min more after
+the resets' cost fell (2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the random
+generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor); the K sweep's
+six other K about 85 min and the two pixel rows about 50 min: about 5.5 hours for every row.
 
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """

@@ -480,6 +480,77 @@ def ablation_pairs(results: Sequence[dict]) -> list[tuple[str, str]]:
     return [(pix, feat) for pix, feat in PIXEL_ROWS.items() if pix in names and feat in names]
 
 
+def job_frames(result: dict) -> tuple[int, int]:
+    """``(pre-training, meta-testing)`` frames of one job, from its config's fairness record."""
+    f = (result.get("config") or {}).get("fairness") or {}
+    return int(f.get("pretrain_frames", 0)), int(f.get("meta_test_frames", 0))
+
+
+def _frames_text(results: Sequence[dict]) -> str:
+    pre, meta = {job_frames(r)[0] for r in results}, {job_frames(r)[1] for r in results}
+    return " / ".join(f"{a:,} + {b:,}" for a in sorted(pre) for b in sorted(meta))
+
+
+@dataclass(frozen=True)
+class BudgetChange:
+    """One row at two budgets (:func:`budget_changes`)."""
+
+    name: str
+    here: list
+    there: list
+    frames_here: str
+    frames_there: str
+    separated: bool
+    why: str
+    paired: tuple[float, float, int]
+    """Mean and 95% half-width of here − there over the seeds both ran, and their number."""
+
+    @property
+    def moved(self) -> str:
+        """"up", "down" (beyond noise) or "level"."""
+        if not self.separated:
+            return "level"
+        return "up" if np.mean(self.here) > np.mean(self.there) else "down"
+
+
+def budget_changes(results: Sequence[dict], other: Sequence[dict], key: str = "success_all") -> list[BudgetChange]:
+    """Each trained row in both ``results`` and ``other`` (the same rows at two budgets), in the
+    tables' order. Rows that train nothing (Random) are left out: their numbers cannot move."""
+    here, there = by_method(results), by_method(other)
+    order = [n for t in ("table1", "table2") for n in paper_rows(t)] + sorted(here)
+    out = []
+    for name in dict.fromkeys(n for n in order if n in here and n in there):
+        if all(job_frames(r) == (0, 0) for r in here[name] + there[name]):
+            continue
+        xa, xb = _values(results, name, key), _values(other, name, key)
+        ok, why = separated_values(xa, xb)
+        pa = {r["seed"]: r["metrics"][key] for r in here[name]}
+        pb = {r["seed"]: r["metrics"][key] for r in there[name]}
+        common = sorted(set(pa) & set(pb))
+        m, h = mean_ci([pa[s] - pb[s] for s in common]) if common else (float("nan"), float("nan"))
+        out.append(BudgetChange(name, xa, xb, _frames_text(here[name]), _frames_text(there[name]), ok, why,
+                                (m, h, len(common))))
+    return out
+
+
+def budget_verdicts(results: Sequence[dict], other: Sequence[dict], key: str = "success_all") -> list[str]:
+    """One line per :func:`budget_changes` row: both means, whether they differ beyond noise
+    (:func:`separated_values`), the paired change on the seeds both ran (the same seed starts from
+    the same weights at either budget) and the comparison's power."""
+    lines = []
+    for c in budget_changes(results, other, key):
+        m, h, n = c.paired
+        paired = f"; paired on {n} seeds {fmt_ci(m, h)} points" if n >= 2 else ""
+        d = detectable_difference(c.here, c.there)
+        power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points"
+        a, b = np.mean(c.here), np.mean(c.there)
+        word = "above" if a > b else "below" if a < b else "level with"
+        lines.append(f"**{c.name}:** {fmt_ci(*mean_ci(c.here))} % {HEADERS[key]} at {c.frames_here} frames "
+                     f"against {fmt_ci(*mean_ci(c.there))} % at {c.frames_there}: {word} it "
+                     f"{'beyond noise' if c.separated else f'within noise ({c.why})'}{paired}{power}.")
+    return lines
+
+
 def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list[str]:
     """One line per (feature twin, pixel row) pair that ran: which is higher on ``key``, whether
     beyond noise (:func:`separated`: 95% intervals apart), and the comparison's power
@@ -545,8 +616,11 @@ def job_times(results: Sequence[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | None = None, level: int = 3) -> str:
-    """The tables, figures and claims as markdown (figure links relative to ``link_base``)."""
+def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | None = None, level: int = 3,
+                     against: Path | None = None) -> str:
+    """The tables, figures and claims as markdown (figure links relative to ``link_base``). With
+    ``against`` (another results directory: the same rows at another budget), each row that both
+    ran is compared with its other budget (:func:`budget_verdicts`) before the notes."""
     h = "#" * level
     link_base = link_base or out_dir
     profiles = sorted({r.get("profile", "?") for r in results})
@@ -574,6 +648,14 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         parts.append("\n".join(f"- {line}" for line in ablation_verdicts(results)) + "\n")
     else:
         parts += _figures_and_claims(out_dir, results, link_base, h)
+    if against is not None:
+        other = load_results(Path(against))
+        if not other:
+            raise ValueError(f"against={against}: no finished jobs (expected {against}/jobs/*.json)")
+        lines = budget_verdicts(results, other)
+        parts.append(f"{h} Against `{against}`\n\nThe same rows at the other directory's budget (mean ± 95% CI "
+                     "across seeds, percent, the fixed test episodes; beyond noise = intervals apart):\n\n"
+                     + ("\n".join(f"- {line}" for line in lines) if lines else "No trained row ran in both.") + "\n")
     notes = out_dir / NOTES
     if notes.is_file():  # the authors' words on what was tried where a claim fails (no numbers of ours)
         parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
@@ -671,13 +753,13 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
     return "\n".join(parts)
 
 
-def readme_section(results_dir: Path, readme: Path, check: bool = False) -> str:
+def readme_section(results_dir: Path, readme: Path, check: bool = False, against: Path | None = None) -> str:
     results = load_results(results_dir)
     if not results:
         raise ValueError(f"{results_dir}: no finished jobs (expected {results_dir}/jobs/*.json)")
     if not check and not (results_dir / FIG3).is_file():  # a check writes nothing
         write_figures(results_dir, results)
-    return results_markdown(results_dir, results, link_base=readme.parent, level=3)
+    return results_markdown(results_dir, results, link_base=readme.parent, level=3, against=against)
 
 
 def markers(section: str = "results") -> tuple[str, str]:
@@ -687,7 +769,8 @@ def markers(section: str = "results") -> tuple[str, str]:
     return f"<!-- {section}:start -->", f"<!-- {section}:end -->"
 
 
-def update_readme(results_dir: Path, readme: Path, check: bool = False, section: str = "results") -> bool:
+def update_readme(results_dir: Path, readme: Path, check: bool = False, section: str = "results",
+                  against: Path | None = None) -> bool:
     """Replace the README's text between the ``section`` markers (:func:`markers`; for the main
     ``results`` section appended under ``## Results`` when the markers are absent). Returns
     whether the README changed (with ``check``: would change)."""
@@ -696,7 +779,7 @@ def update_readme(results_dir: Path, readme: Path, check: bool = False, section:
         raise FileNotFoundError(f"{readme}: no such README")
     start, end = markers(section)
     text = readme.read_text()
-    body = f"{start}\n{readme_section(results_dir, readme, check)}{end}"
+    body = f"{start}\n{readme_section(results_dir, readme, check, against)}{end}"
     if start in text and end in text and text.index(start) < text.index(end):
         new = text[: text.index(start)] + body + text[text.index(end) + len(end):]
     elif start in text or end in text:

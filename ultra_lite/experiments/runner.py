@@ -74,6 +74,15 @@ def pixel_results_dir() -> Path:
     return DATA_DIR / "results" / "pixels"
 
 
+def ref2m_results_dir() -> Path:
+    """The committed rows at 2,048,000 + 2,048,000 frames a job: ``data/results/ref2m``
+    (``ultra-lite reproduce table1 --profile ref2m``, then Table 2's rows that fitted, into one
+    directory), read beside the reference run's same rows."""
+    from ultra_lite.world.scene import DATA_DIR
+
+    return DATA_DIR / "results" / "ref2m"
+
+
 def result_path(out_dir: Path, job: Job) -> Path:
     return Path(out_dir) / "jobs" / f"{job.key}.json"
 
