@@ -47,7 +47,7 @@ from ultra_lite.experiments.methods import FAIRNESS, run_method
 from ultra_lite.experiments.registry import get_method, methods_for
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.report import claims, relative_gain, verdict_line
-from ultra_lite.experiments.runner import Job, load_results, reference_results_dir, run_sweep
+from ultra_lite.experiments.runner import Job, load_results, ref2m_results_dir, reference_results_dir, run_sweep
 from ultra_lite.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
@@ -156,6 +156,22 @@ def plot_beside_paper(results, table, title):
 
 if table1:
     plot_beside_paper(table1, "table1", "Table 1: the paper (AI2-THOR) beside ultra_lite (64×64 raster rooms)")
+
+# %% [markdown]
+# ### The same rows at 2 M + 2 M frames a job
+#
+# **`data/results/ref2m/`** reran Table 1 (and those of Table 2's rows that fitted) at 2,048,000
+# pre-training and 2,048,000 meta-testing frames a job (`ultra-lite reproduce table1 --profile
+# ref2m`), 1.43 times the reference budget, with the same seeds. Does more training move any row?
+# `reference_findings("budget")` compares each row with itself at the two budgets (the same seed
+# starts from the same weights at both, so the paired change is shown too).
+
+# %%
+REF2M = ref2m_results_dir()  # data/results/ref2m
+display(Markdown(reference_findings("budget")))
+bigger = [r for r in load_results(REF2M) if r["method"] in paper] if (REF2M / "jobs").is_dir() else []
+if bigger:
+    display(Markdown("**Table 1 at 2 M + 2 M:**\n\n" + render_table("table1", bigger)[0]))
 
 # %% [markdown]
 # ## A rerun you can afford

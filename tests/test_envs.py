@@ -242,6 +242,7 @@ def test_bench_env_reports_every_figure():
         assert res[key] > 0, key
     assert res["gym_scenes_visited"] == 1 and res["gym_scenes_computed"] + res["gym_scenes_from_disk"] == 1
     assert res["first_use_render_s"] > 0 and res["first_use_encode_s"] > 0 and res["image_goal_resets_per_s"] > 0
+    assert res["image_goal_resets_no_L_per_s"] > 0
     report = format_report(res)
     assert "bathroom_00" in report and "fresh process" in report
 

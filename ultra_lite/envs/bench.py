@@ -17,7 +17,9 @@ cache in MB, and:
 * **image-goal resets** (``image_goal_resets_per_s``): 32 image-goal envs on random tasks, every
   episode ended by a Done at its first step, so each frame is a reset (a random start and target
   and the fewest actions between them): the regime of an image-goal pre-training whose policy
-  stops at once (the A3C-with-generator rows of Table 2);
+  stops at once (the A3C-with-generator rows of Table 2); ``image_goal_resets_no_L_per_s``: the
+  same without the search for each episode's L, which that pre-training does not read
+  (``BatchedImageGoalEnv.path_lengths = False``, what it runs);
 * **MiniGrid's RGB env** under the same protocol, same machine, same run
   (``minigrid_steps_per_s``: ``RGBImgPartialObsWrapper`` over ``MiniGrid-FourRooms-v0``), and the
   ratio ``gym_vs_minigrid``. MiniGrid is a bench-only dependency: without it the bench says so and
@@ -248,6 +250,9 @@ def bench_env(scene_id: str | None = None, quick: bool = False, gym_scenes=None)
     stop = np.full(32, int(Action.Done))
     dt, n = _timeit(lambda: goal_env.step(stop), min_time)
     out["image_goal_resets_per_s"] = n * 32 / dt
+    goal_env.path_lengths = False  # what the generator baselines' pre-training runs (it reads no L)
+    dt, n = _timeit(lambda: goal_env.step(stop), min_time)
+    out["image_goal_resets_no_L_per_s"] = n * 32 / dt
     out["cache_full_mb"] = rt.graph.poses.shape[0] * 64 * 64 * 3 / 2**20
     out["feature_cache_scene_mb"] = rt.graph.poses.shape[0] * single.table.feature_dim * 2 / 2**20
 
