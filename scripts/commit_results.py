@@ -10,7 +10,9 @@ kept: ULTRA's meta-trained θ (``ultra__seed*/checkpoints/pretrain_final.*``) an
 transferred policy (``ultra__seed0/checkpoints/transfer_best.*``). The rest (intermediate
 checkpoints, every other method's weights: ~10 MB a job) and ``stale/`` (results of older code
 that the runner kept aside) are left out, and listed in
-``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them.
+``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them. From
+a sweep still running, the jobs it has finished are copied: the run directories of jobs without a
+``jobs/*.json`` yet, and the sweep's ``.lock``, are left out (and listed) too.
 """
 
 from __future__ import annotations
@@ -50,9 +52,12 @@ def main(argv=None) -> int:
     if a.dst.exists():
         shutil.rmtree(a.dst)
     left_out = []
+    finished = {p.stem for p in (a.src / "jobs").glob("*.json")}
     for path in sorted(p for p in a.src.rglob("*") if p.is_file()):
         rel = path.relative_to(a.src)
-        if keep(rel):
+        # a sweep still running: its lock and its unfinished jobs' run directories stay behind
+        unfinished = rel.name == ".lock" or (rel.parts[0] == "runs" and len(rel.parts) > 2 and rel.parts[1] not in finished)
+        if keep(rel) and not unfinished:
             (a.dst / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, a.dst / rel)
         else:

@@ -37,3 +37,17 @@ def test_copy_lists_what_it_left_out(tmp_path):
     assert not (dst / "runs/a3c__seed0/checkpoints").exists()
     assert "runs/a3c__seed0/checkpoints/transfer_000300.pt\t10" in (dst / "LEFT_OUT.txt").read_text()
     assert commit_results.main([str(tmp_path / "nothing"), str(dst)]) == 1
+
+
+def test_a_running_sweeps_unfinished_jobs_stay_behind(tmp_path):
+    src, dst = tmp_path / "run", tmp_path / "committed"
+    files = {"jobs/a3c__seed0.json": "{}", "runs/a3c__seed0/test.json": "{}", ".lock": "",
+             "runs/a3c__seed1/transfer.jsonl": "{}", "runs/a3c__seed1/checkpoints/transfer_000200.pt": "x"}
+    for rel, text in files.items():
+        (src / rel).parent.mkdir(parents=True, exist_ok=True)
+        (src / rel).write_text(text)
+    assert commit_results.main([str(src), str(dst)]) == 0
+    assert (dst / "runs/a3c__seed0/test.json").is_file() and not (dst / "runs/a3c__seed1").exists()
+    assert not (dst / ".lock").exists()
+    left = (dst / "LEFT_OUT.txt").read_text()
+    assert "runs/a3c__seed1/transfer.jsonl\t2" in left and ".lock\t0" in left

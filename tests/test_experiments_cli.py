@@ -268,6 +268,10 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     assert {r["profile"] for r in load_results(results / "pixels")} == {"full"}
     assert main(["report", "--results", "data/results/pixels", "--readme", "README.md", "--section", "pixels",
                  "--check"]) == 0
+    # The rows rerun at 2 M + 2 M frames a job, beside the reference run's same rows.
+    assert {r["profile"] for r in load_results(results / "ref2m")} == {"ref2m"}
+    assert main(["report", "--results", "data/results/ref2m", "--readme", "README.md", "--section", "ref2m",
+                 "--against", "data/results/ref", "--check"]) == 0
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):

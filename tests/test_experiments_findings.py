@@ -94,9 +94,9 @@ def test_budget_compares_each_row_with_the_reference_runs(results, tmp_path, mon
             path.write_text(json.dumps(job))
     monkeypatch.setattr(findings, "reference_results_dir", lambda: small)
     text = reference_findings("budget", results)
-    assert "A3C (learn from scratch): 61.00 ± 2.48 % Success (All) at 2,048,000 + 2,048,000 frames" in text
+    assert "- **A3C (learn from scratch):** 61.00 ± 2.48 % Success (All) at 2,048,000 + 2,048,000 frames" in text
     assert "against 51.00 ± 2.48 % at 1,433,600 + 1,433,600: above it beyond noise" in text
-    assert "ULTRA: 31.00 ± 2.48 %" in text and "31.50 ± 2.48 % at 1,433,600 + 1,433,600: below it within noise" in text
+    assert "- **ULTRA:** 31.00 ± 2.48 %" in text and "31.50 ± 2.48 % at 1,433,600 + 1,433,600: below it within noise" in text
     assert "Random:" not in text  # Random trains nothing: no row of its own
     assert "Beyond noise, 1 of 2 rows rose with the budget (A3C (learn from scratch)) and 0 fell." in text
     assert "At this budget A3C 61.00 ± 2.48 % (3 seeds) is above Random" in text

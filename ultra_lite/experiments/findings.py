@@ -264,7 +264,8 @@ def _budget(results: Sequence[dict], root: Path) -> str:
         return f"No trained row of `{root}` is also in the reference results (`{ref}`)."
     up = [c.name for c in changes if c.moved == "up"]
     down = [c.name for c in changes if c.moved == "down"]
-    text = (f"The same rows at two budgets, each against the reference run: {' '.join(line.replace('**', '') for line in lines)} "
+    text = ("The same rows at two budgets, each against the reference run:\n\n"
+            + "\n".join(f"- {line}" for line in lines) + "\n\n"
             f"Beyond noise, {len(up)} of {len(lines)} rows rose with the budget{' (' + ', '.join(up) + ')' if up else ''} "
             f"and {len(down)} fell{' (' + ', '.join(down) + ')' if down else ''}. ")
     groups = by_method(results)

@@ -23,7 +23,7 @@ quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episo
                                                                                             + caches
 ref       Table 1 (``reproduce table1   5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
           --profile ref``)                     episodes
-ref2m     Table 1 (``reproduce table1   5      2,048,000 + 2,048,000; all 1000 test         ≈ 70 min
+ref2m     Table 1 (``reproduce table1   5      2,048,000 + 2,048,000; all 1000 test         57.9 min
           --profile ref2m``)                   episodes                                     (Table 1)
 full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test episodes    ≈ 150 min
           (``reproduce all``)
@@ -66,14 +66,17 @@ workers, short timing runs sharing the cores at times): ``reproduce pixels --met
 ``wall_time_s`` in ``data/results/pixels/jobs/``).
 
 ``ref2m`` is ``ref`` at 2,048,000 + 2,048,000 frames a job (400 Algorithm-1 tasks, 6,400 A2C updates),
-the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else equal. Its estimate
-scales ref's measured jobs (``data/results/ref/jobs/*.json``, ``wall_time_s``, two workers) by
-2,048,000 / 1,433,600 = 1.43: Table 1's five rows at 5 seeds about 70 min (ref's 48.2 x 1.43) plus
-the first run's caches; Table 2's three ULTRA ablations about 45 min; its two generator rows, whose image-goal
-pre-training resets nearly every frame once their policy stops at once, about 70 min more after
-the resets' cost fell (2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the random
-generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor); the K sweep's
-six other K about 85 min and the two pixel rows about 50 min: about 5.5 hours for every row.
+the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else equal. Measured
+2026-12-18 with two workers on the two cores (``sweeps.jsonl`` of ``data/results/ref2m``): Table 1's
+25 jobs 57.9 min on a fresh machine (its first jobs filled the feature and success caches: DIAYN's
+and Curiosity's seed 0 took 600 s, their later seeds 340-430 s), Table 2's three ULTRA ablations
+(15 jobs) 48.3 min. The rest scales ref's measured jobs (``data/results/ref/jobs/*.json``,
+``wall_time_s``) by 2,048,000 / 1,433,600 = 1.43: Table 2's two generator rows, whose image-goal
+pre-training resets nearly every frame once their policy stops at once, about 75 min for 5 seeds
+after the resets' cost fell (2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the random
+generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor); the K
+sweep's six other K about 85 min and the two pixel rows about 50 min: about 5.3 hours for every
+row, beyond what ``full`` was asked to fit (150 min).
 
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
