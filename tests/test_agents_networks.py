@@ -225,7 +225,7 @@ def test_done_prior_and_done_kl():
     first = torch.ones(2, dtype=torch.bool)
     for pol in (flat, hier):
         out, _ = pol.act(obs, pol.initial_state(2), first, torch.Generator().manual_seed(0))
-        assert out.done_kl.shape == (2,) and float(out.done_kl.max()) < 1e-3
+        assert out.done_kl.shape == (2,) and float(out.done_kl.detach().max()) < 1e-3
 
 
 # ------------------------------------------------------------------ Done, previous action, goal (2026-12-16)
