@@ -33,7 +33,7 @@ from ultra_lite.experiments.report import (
     above_beyond_noise,
     above_random,
     budget_changes,
-    budget_verdicts,
+    budget_lines,
     by_method,
     claims,
     k_groups,
@@ -259,7 +259,8 @@ def _pixels(results: Sequence[dict], root: Path) -> str:
 def _budget(results: Sequence[dict], root: Path) -> str:
     ref = reference_results_dir()
     other = load_results(ref) if (ref / "jobs").is_dir() else []
-    lines, changes = budget_verdicts(results, other), budget_changes(results, other)
+    changes = budget_changes(results, other)
+    lines = budget_lines(changes)
     if not lines:
         return f"No trained row of `{root}` is also in the reference results (`{ref}`)."
     up = [c.name for c in changes if c.moved == "up"]

@@ -534,11 +534,16 @@ def budget_changes(results: Sequence[dict], other: Sequence[dict], key: str = "s
 
 
 def budget_verdicts(results: Sequence[dict], other: Sequence[dict], key: str = "success_all") -> list[str]:
-    """One line per :func:`budget_changes` row: both means, whether they differ beyond noise
+    """One line per :func:`budget_changes` row (:func:`budget_lines`)."""
+    return budget_lines(budget_changes(results, other, key), key)
+
+
+def budget_lines(changes: Sequence[BudgetChange], key: str = "success_all") -> list[str]:
+    """One line per row at two budgets: both means, whether they differ beyond noise
     (:func:`separated_values`), the paired change on the seeds both ran (the same seed starts from
     the same weights at either budget) and the comparison's power."""
     lines = []
-    for c in budget_changes(results, other, key):
+    for c in changes:
         m, h, n = c.paired
         paired = f"; paired on {n} seeds {fmt_ci(m, h)} points" if n >= 2 else ""
         d = detectable_difference(c.here, c.there)
