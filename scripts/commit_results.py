@@ -12,7 +12,9 @@ checkpoints, every other method's weights: ~10 MB a job) and ``stale/`` (results
 that the runner kept aside) are left out, and listed in
 ``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them. From
 a sweep still running, the jobs it has finished are copied: the run directories of jobs without a
-``jobs/*.json`` yet, and the sweep's ``.lock``, are left out (and listed) too.
+``jobs/*.json`` yet, and the sweep's ``.lock``, are left out (and listed) too. SRC may be a copy
+of DST that a later sweep added rows to: the entries of DST's old ``LEFT_OUT.txt`` for files SRC
+does not hold (left out of the earlier commit, so absent from the copy) are kept in the new list.
 """
 
 from __future__ import annotations
@@ -49,6 +51,8 @@ def main(argv=None) -> int:
     if not (a.src / "jobs").is_dir():
         print(f"{a.src}: not a reproduce output directory (no jobs/)", file=sys.stderr)
         return 1
+    old_list = a.dst / "LEFT_OUT.txt"
+    earlier = old_list.read_text().splitlines()[1:] if old_list.is_file() else []
     if a.dst.exists():
         shutil.rmtree(a.dst)
     left_out = []
@@ -62,6 +66,12 @@ def main(argv=None) -> int:
             shutil.copy2(path, a.dst / rel)
         else:
             left_out.append(f"{rel}\t{path.stat().st_size}")
+    listed = {line.split("\t")[0] for line in left_out}
+    for line in earlier:  # left out of an earlier commit into DST, so SRC (a copy of DST) lacks them
+        rel = line.split("\t")[0]
+        if line and rel not in listed and not (a.src / rel).exists():
+            left_out.append(line)
+            listed.add(rel)
     (a.dst / "LEFT_OUT.txt").write_text("files of the run not committed (path, bytes); rerun to recreate\n"
                                         + "\n".join(left_out) + "\n")
     size = sum(p.stat().st_size for p in a.dst.rglob("*") if p.is_file())

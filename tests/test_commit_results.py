@@ -51,3 +51,23 @@ def test_a_running_sweeps_unfinished_jobs_stay_behind(tmp_path):
     assert not (dst / ".lock").exists()
     left = (dst / "LEFT_OUT.txt").read_text()
     assert "runs/a3c__seed1/transfer.jsonl\t2" in left and ".lock\t0" in left
+
+
+def test_entries_left_out_of_an_earlier_commit_stay_listed(tmp_path):
+    run1, run2, dst = tmp_path / "run1", tmp_path / "run2", tmp_path / "committed"
+    first = {"jobs/a3c__seed0.json": "{}", "runs/a3c__seed0/checkpoints/transfer_000300.pt": "x" * 10}
+    for rel, text in first.items():
+        (run1 / rel).parent.mkdir(parents=True, exist_ok=True)
+        (run1 / rel).write_text(text)
+    assert commit_results.main([str(run1), str(dst)]) == 0
+    # a second sweep into a copy of the committed directory: the first one's checkpoint is not in it
+    import shutil
+    shutil.copytree(dst, run2)
+    (run2 / "jobs/a3c__seed1.json").write_text("{}")
+    (run2 / "runs/a3c__seed1/checkpoints").mkdir(parents=True)
+    (run2 / "runs/a3c__seed1/checkpoints/transfer_000300.pt").write_text("y" * 3)
+    assert commit_results.main([str(run2), str(dst)]) == 0
+    left = (dst / "LEFT_OUT.txt").read_text().splitlines()
+    assert "runs/a3c__seed0/checkpoints/transfer_000300.pt\t10" in left
+    assert "runs/a3c__seed1/checkpoints/transfer_000300.pt\t3" in left
+    assert len(left) == 3 and left[0].startswith("files of the run not committed")

@@ -160,7 +160,7 @@ def _table1(results: Sequence[dict], root: Path) -> str:
     names = [n for n in paper_rows("table1") if n in by_method(results)]
     rows = "; ".join(f"{n} {_row(results, n)}" for n in names)
     verdicts = ", ".join(f"{c.key}: {c.verdict}" for c in claims(results))
-    return (f"Table 1 on the reference run: {rows}. Against Random, {above_random(results)} "
+    return (f"Table 1: {rows}. Against Random, {above_random(results)} "
             f"The paper's claims: {verdicts} (the verdicts, with each one's power, are printed below).")
 
 
@@ -178,7 +178,7 @@ def _table2(results: Sequence[dict], root: Path) -> str:
         elif above_beyond_noise(results, n, ULTRA, "success_all"):
             below.append(n)
     removals = [n for n in rows if n.startswith("ULTRA -")]
-    text = "Table 2 on the reference run: " + "; ".join(parts) + ". "
+    text = "Table 2: " + "; ".join(parts) + ". "
     text += (f"ULTRA ({_row(results, ULTRA)}) is above {len(above)} and below {len(below)} of these {len(rows)} rows "
              f"beyond noise (95% intervals across seeds apart, the rule of the claim verdicts; the paired "
              f"differences' intervals are wider, with {k} pairs)")
@@ -221,7 +221,7 @@ def _pretrain_episodes(results: Sequence[dict], names: Sequence[str]) -> str:
 def _subpolicies(results: Sequence[dict], root: Path) -> str:
     per_k = k_groups(results)
     if len(per_k) >= 3:
-        text = ("The K sweep on the reference run (Success by K): "
+        text = ("The K sweep (Success by K): "
                 + "; ".join(f"K = {k}: {fmt_ci(*mean_ci([m['success_all'] for m in v]))} ({len(v)} seeds)"
                             for k, v in sorted(per_k.items())) + ". ")
         c = {c.key: c for c in claims(results)}["k_curve"]

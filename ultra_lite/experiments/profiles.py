@@ -70,13 +70,13 @@ the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else eq
 2026-12-18 with two workers on the two cores (``sweeps.jsonl`` of ``data/results/ref2m``): Table 1's
 25 jobs 57.9 min on a fresh machine (its first jobs filled the feature and success caches: DIAYN's
 and Curiosity's seed 0 took 600 s, their later seeds 340-430 s), Table 2's three ULTRA ablations
-(15 jobs) 48.3 min, seeds 0 and 1 of Table 2's two generator rows (4 jobs) 40.6 min. The rest scales ref's measured jobs (``data/results/ref/jobs/*.json``,
-``wall_time_s``) by 2,048,000 / 1,433,600 = 1.43: Table 2's two generator rows, whose image-goal
-pre-training resets nearly every frame once their policy stops at once, about 75 min for 5 seeds
-(45 for the three not yet run) after the resets' cost fell (2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the random
-generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor); the K
-sweep's six other K about 85 min and the two pixel rows about 50 min: about 5.3 hours for every
-row, beyond what ``full`` was asked to fit (150 min).
+(15 jobs) 48.3 min, Table 2's two generator rows 40.6 min for seeds 0 and 1 (4 jobs) and 51.5 min
+for seeds 2 to 4 (6 jobs; their image-goal pre-training resets nearly every frame once the policy
+stops at once, and costs less since 2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the
+random generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor). The
+rest scales ref's measured jobs (``data/results/ref/jobs/*.json``, ``wall_time_s``) by 2,048,000 /
+1,433,600 = 1.43: the K sweep's six other K about 85 min and the two pixel rows about 50 min: about
+5.5 hours for every row, beyond what ``full`` was asked to fit (150 min).
 
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
