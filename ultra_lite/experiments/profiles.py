@@ -75,8 +75,10 @@ for seeds 2 to 4 (6 jobs; their image-goal pre-training resets nearly every fram
 stops at once, and costs less since 2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the
 random generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor). The
 rest scales ref's measured jobs (``data/results/ref/jobs/*.json``, ``wall_time_s``) by 2,048,000 /
-1,433,600 = 1.43: the K sweep's six other K about 85 min and the two pixel rows about 50 min: about
-5.5 hours for every row, beyond what ``full`` was asked to fit (150 min).
+1,433,600 = 1.43: the two pixel rows about 50 min. The K sweep's six other K took 92.6 min for
+seeds 0 to 2 (18 jobs of 488-837 s, against 335-395 s for ULTRA's K = 7 jobs in Table 1's sweep;
+the cause is not established), so about 150 min for five seeds. About 7 hours for every row,
+beyond what ``full`` was asked to fit (150 min).
 
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
