@@ -2,12 +2,20 @@
 
 import importlib.util
 import json
+import shutil
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("commit_results", ROOT / "scripts" / "commit_results.py")
 commit_results = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(commit_results)
+
+
+def _write(root: Path, files: dict[str, str]) -> None:
+    """Create ``files`` (relative path -> text) under ``root``."""
+    for rel, text in files.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(text)
 
 
 def test_keep_rules():
@@ -28,9 +36,7 @@ def test_copy_lists_what_it_left_out(tmp_path):
     src, dst = tmp_path / "run", tmp_path / "committed"
     files = {"jobs/a3c__seed0.json": "{}", "runs/a3c__seed0/test.json": "{}",
              "runs/a3c__seed0/checkpoints/transfer_000300.pt": "x" * 10}
-    for rel, text in files.items():
-        (src / rel).parent.mkdir(parents=True, exist_ok=True)
-        (src / rel).write_text(text)
+    _write(src, files)
     assert commit_results.main([str(src), str(dst)]) == 0
     assert json.loads((dst / "jobs/a3c__seed0.json").read_text()) == {}
     assert (dst / "runs/a3c__seed0/test.json").is_file()
@@ -43,9 +49,7 @@ def test_a_running_sweeps_unfinished_jobs_stay_behind(tmp_path):
     src, dst = tmp_path / "run", tmp_path / "committed"
     files = {"jobs/a3c__seed0.json": "{}", "runs/a3c__seed0/test.json": "{}", ".lock": "",
              "runs/a3c__seed1/transfer.jsonl": "{}", "runs/a3c__seed1/checkpoints/transfer_000200.pt": "x"}
-    for rel, text in files.items():
-        (src / rel).parent.mkdir(parents=True, exist_ok=True)
-        (src / rel).write_text(text)
+    _write(src, files)
     assert commit_results.main([str(src), str(dst)]) == 0
     assert (dst / "runs/a3c__seed0/test.json").is_file() and not (dst / "runs/a3c__seed1").exists()
     assert not (dst / ".lock").exists()
@@ -56,16 +60,11 @@ def test_a_running_sweeps_unfinished_jobs_stay_behind(tmp_path):
 def test_entries_left_out_of_an_earlier_commit_stay_listed(tmp_path):
     run1, run2, dst = tmp_path / "run1", tmp_path / "run2", tmp_path / "committed"
     first = {"jobs/a3c__seed0.json": "{}", "runs/a3c__seed0/checkpoints/transfer_000300.pt": "x" * 10}
-    for rel, text in first.items():
-        (run1 / rel).parent.mkdir(parents=True, exist_ok=True)
-        (run1 / rel).write_text(text)
+    _write(run1, first)
     assert commit_results.main([str(run1), str(dst)]) == 0
     # a second sweep into a copy of the committed directory: the first one's checkpoint is not in it
-    import shutil
     shutil.copytree(dst, run2)
-    (run2 / "jobs/a3c__seed1.json").write_text("{}")
-    (run2 / "runs/a3c__seed1/checkpoints").mkdir(parents=True)
-    (run2 / "runs/a3c__seed1/checkpoints/transfer_000300.pt").write_text("y" * 3)
+    _write(run2, {"jobs/a3c__seed1.json": "{}", "runs/a3c__seed1/checkpoints/transfer_000300.pt": "y" * 3})
     assert commit_results.main([str(run2), str(dst)]) == 0
     left = (dst / "LEFT_OUT.txt").read_text().splitlines()
     assert "runs/a3c__seed0/checkpoints/transfer_000300.pt\t10" in left
