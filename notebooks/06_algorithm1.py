@@ -55,7 +55,7 @@
 # generator's curriculum as it happens.
 #
 # **What the reference run shows, in brief** (the next cell writes it from the committed result
-# files): each reference ULTRA job ran 280 tasks of Algorithm 1; the generator's tasks did grow
+# files): each reference ULTRA job ran 400 tasks of Algorithm 1; the generator's tasks did grow
 # longer, but the learner's success rate fell as they did, so the generator ran ahead of its
 # learner rather than building a curriculum it could keep up with. How sure that is, with five
 # seeds, is in the paragraph's intervals.
@@ -185,7 +185,7 @@ print(f"{len(records)} tasks, {sum(r['charts/frames'] for r in records):,} learn
 # are a few steps long; tasks whose goal is the start itself (distance 0) are solved by an
 # immediate Done, and they pay the generator little; longer tasks are mostly failed at first,
 # and pay it close to k. Any trend of the curriculum takes more tasks than fit in a notebook
-# (the `quick` profile runs 50, `ref` 280) — see the committed run below.
+# (the `quick` profile runs 50, `ref2m` 400) — see the committed run below.
 #
 # The same tasks on the map, in the style of the paper's Figure 2: from each scene's fixed start,
 # every task's path from s_0 to s*, darker for later tasks (the path is drawn as the straight line
@@ -220,9 +220,9 @@ with tempfile.TemporaryDirectory() as tmp:
 # ## The committed reference run
 #
 # A trend in the curriculum needs hundreds of tasks: more than a notebook should run. The kit's
-# reference results (`ultra-lite reproduce table1 --profile ref`, committed under
-# `data/results/ref/`) keep each ULTRA job's meta-training log; this cell reads seed 0's. Read the
-# two curves together: the generator's distance rises over the 280 tasks while the learner's
+# reference results (`ultra-lite reproduce table1 --profile ref2m`, committed under
+# `data/results/ref2m/`) keep each ULTRA job's meta-training log; this cell reads seed 0's. Read the
+# two curves together: the generator's distance rises over the 400 tasks while the learner's
 # success rate r falls. Eq. 3 pays the generator for the learner's *failures* (the k(1 − r) term,
 # notebook 3), so nothing in it holds the tasks at the edge of what the learner can do once the
 # learner stops keeping up.
@@ -238,7 +238,7 @@ if logs:
     display(plot_curriculum(as_tasks(full), max_scenes=3))
 else:
     state_of = "hold no meta-training log" if reference_results_dir().is_dir() else "are not committed yet"
-    print(f"The reference results {state_of} (data/results/ref/**/meta_train.jsonl).\n"
+    print(f"The reference results {state_of} (data/results/ref2m/**/meta_train.jsonl).\n"
           "`ultra-lite train ultra --profile quick --no-transfer --out runs/ultra_quick` meta-trains 50 tasks\n"
           "(a few minutes on two cores); RunDir('runs/ultra_quick/pretrain').read_log('meta_train') then gives a longer "
           "curriculum.")
@@ -252,7 +252,7 @@ else:
 # * `run_task` is one iteration and returns a log record; `meta_train` is the loop, logged,
 #   checkpointed and resumable.
 # * The generator starts with short tasks by construction. In the reference run it lengthens
-#   them over 280 tasks while the learner's success rate falls: the tasks outrun the learner,
+#   them over 400 tasks while the learner's success rate falls: the tasks outrun the learner,
 #   which is not the curriculum Section 3.3 describes. In a notebook-sized run no trend shows.
 #
 # ## Exercises

@@ -28,8 +28,8 @@
 # | ULTRA − adversarial training | random targets instead of the generator's curriculum |
 #
 # As in notebook 8, the full reproduction is too long for a notebook: we **read the committed
-# reference results** (`data/results/ref/`: every row of Table 2 at five seeds, the same budget a
-# job) and rerun only the seconds-long smoke profile.
+# reference results** (`data/results/ref2m/`: every row of Table 2 at five seeds, 2,048,000 +
+# 2,048,000 frames a job) and rerun only the seconds-long smoke profile.
 #
 # **What the reference run shows, in brief**: the cell after the imports writes it from the result
 # files — each ablation's Success, ULTRA minus it on paired seeds, and how many removals cost
@@ -120,7 +120,7 @@ print("the row's gain over A3C, all episodes:", [round(h - a, 2) for h, a in zip
 # ## The committed reference results
 
 # %%
-REF = reference_results_dir()  # data/results/ref
+REF = reference_results_dir()  # data/results/ref2m
 committed = load_results(REF) if (REF / "jobs").is_dir() else []
 table2 = [r for r in committed if r["method"] in paper]
 if table2:
@@ -143,7 +143,7 @@ else:
 
 # %% [markdown]
 # The same costs drawn beside the paper's: `plot_table2_costs` reads whatever
-# `data/results/ref/` holds when it runs (mean and 95% interval of the paired differences; the
+# `data/results/ref2m/` holds when it runs (mean and 95% interval of the paired differences; the
 # paper's bars only, if nothing is committed), so the figure follows the results.
 
 # %%

@@ -70,7 +70,7 @@ BUDGET
 # %%
 import tempfile
 
-REF = reference_results_dir()  # data/results/ref
+REF = reference_results_dir()  # data/results/ref2m
 committed = load_results(REF) if (REF / "jobs").is_dir() else []
 # ULTRA's row (K = 7) and its K-sweep rows, "ULTRA (K=4)" and the rest: not the ablations, not "ULTRA from pixels"
 sweep = [r for r in committed if r.get("K") is not None and r["method"].split(" (K=")[0] == "ULTRA"]
@@ -102,7 +102,7 @@ else:
     meta_config.num_tasks = BUDGET.pick(default=20, ci=2)
     meta_config.scenes = split_scenes("meta_train")[::6]
     policy.theta.load_state_dict(meta_train(meta_config, progress=False).meta_theta.state_dict())
-    print(f"no committed reference θ that fits (data/results/ref/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+    print(f"no committed reference θ that fits (data/results/ref2m/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
           f"{meta_config.num_tasks} tasks here (barely trained)")
 
 

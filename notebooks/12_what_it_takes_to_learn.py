@@ -18,7 +18,7 @@
 #
 # For a long stretch of this kit's history no method rose above the random policy (the pixel-era
 # results of commit 2e36add). Then, at once, every learning method rose far above it
-# (`data/results/ref`, notebook 8). This notebook is about that turn, told from measurements:
+# (the reference results, `data/results/ref2m`, notebook 8). This notebook is about that turn, told from measurements:
 #
 # 1. **The Done collapse**: an entropy bonus on the Done head plus a small step cost made
 #    "stop at once" the best reply to an untrained policy.
@@ -51,7 +51,7 @@ from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
 BUDGET = budget()
-REF = DATA_DIR / "results" / "ref"  # Table 1 on the frozen features, five seeds (notebook 8)
+REF = DATA_DIR / "results" / "ref2m"  # the reference results: Tables 1 and 2 on the frozen features (notebook 8)
 BUDGET
 
 # %% [markdown]
@@ -209,19 +209,19 @@ if not era:
 # %% [markdown]
 # On today's task the same question has a direct answer: the perception ablation trains A3C and
 # ULTRA twice at one budget and on the same seeds, once on the frozen features and once learning a
-# conv encoder from RGB by reward alone. It was run at two budgets: the `full` profile's 460,800 +
-# 460,800 frames a job (`data/results/pixels`) and the reference run's 1,433,600 + 1,433,600
-# (`data/results/ref`, beside Tables 1 and 2). The paragraphs below are written from their result
-# files (`reference_findings("pixels", DIR)`):
+# conv encoder from RGB by reward alone. It was run at two budgets: 1,433,600 + 1,433,600 frames a
+# job (`data/results/ref`) and the reference results' 2,048,000 + 2,048,000 (`data/results/ref2m`,
+# beside Tables 1 and 2). The paragraphs below are written from their result files
+# (`reference_findings("pixels", DIR)`):
 
 # %%
 from ultra_lite.experiments.findings import reference_findings
-from ultra_lite.experiments.runner import pixel_results_dir, reference_results_dir
+from ultra_lite.experiments.runner import budget_results_dir, reference_results_dir
 
 display(Markdown(
     f"With {probes['pixels']['steps']} steps of supervision the pixel probe reaches AUC {probes['pixels']['auc']:.3f}, "
     f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n"
-    + "\n\n".join(reference_findings("pixels", d) for d in (pixel_results_dir(), reference_results_dir()))))
+    + "\n\n".join(reference_findings("pixels", d) for d in (budget_results_dir(), reference_results_dir()))))
 
 # %% [markdown]
 # ## 3. The oracle random walker versus the Random row
@@ -230,7 +230,7 @@ display(Markdown(
 # (`envs.walkers.random_walk`): the **uniform** one draws each of the six actions (Done included)
 # with equal probability, as the Random row does; the **oracle** one moves at random and says Done
 # exactly when a Done would succeed. The oracle's score is what recognition alone would buy. Beside
-# them, the committed Random row (`data/results/ref/jobs/random__seed*.json`, 1000 episodes a seed):
+# them, the committed Random row (`data/results/ref2m/jobs/random__seed*.json`, 1000 episodes a seed):
 
 # %%
 from ultra_lite.envs.metrics import summarize
@@ -245,7 +245,7 @@ committed_a3c = {k: mean_ci([r["metrics"][k] for r in ref_a3c]) for k in keys}
 print(f"live: {len(SUBSET)} episodes; committed Random: seeds {sorted(r['seed'] for r in ref_random)}")
 for name, s in walks.items():
     print(f"{name:<20}", "  ".join(f"{k} {s[k]:6.2f}" for k in keys))
-print(f"{'Random row (ref)':<20}", "  ".join(f"{k} {m:6.2f}±{h:.2f}" for k, (m, h) in committed_random.items()))
+print(f"{'Random row (ref2m)':<20}", "  ".join(f"{k} {m:6.2f}±{h:.2f}" for k, (m, h) in committed_random.items()))
 
 # %%
 fig, ax = plt.subplots(figsize=(9, 3.2))
@@ -430,7 +430,7 @@ display(Markdown(
     f"(β = {beta}) keeps {beta:.0%} of that; how far θ ends from its start is not logged (the steps' directions "
     f"are not), so the diagnosis's \"5–10 % from the initial value\" has no counterpart here. "
     f"Low entropy is not usefulness either: run alone, seed 0's sub-policies turn or look in place and never "
-    f"leave their start (`data/results/ref/notes.md`, `docs/img/subpolicy_grid.png`; notebook 10), and the "
+    f"leave their start (every displacement-weighted consistency 0.00: `docs/img/subpolicy_grid.png`, notebook 10), and the "
     f"master spreads its choices almost evenly (largest share at the last task "
     f"{min(max(r['master/option_share']) for r in last.values()):.2f}–{max(max(r['master/option_share']) for r in last.values()):.2f}, "
     f"uniform is {1 / len(next(iter(last.values()))['master/option_share']):.2f})."))

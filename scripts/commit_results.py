@@ -1,6 +1,6 @@
 """Copy an ``ultra-lite reproduce`` output directory into the repository, without the bulk.
 
-    python scripts/commit_results.py runs/table1_ref data/results/ref
+    python scripts/commit_results.py runs/table1_ref2m data/results/ref2m
 
 Everything that makes the tables, figures and claims is copied as is: ``jobs/*.json`` (each
 job's metrics, config, seed, versions and git commit), the tables, figures and ``summary.md``,

@@ -255,23 +255,21 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     from pathlib import Path
 
     from ultra_lite.cli import main
-    from ultra_lite.experiments.runner import load_results, reference_results_dir
+    from ultra_lite.experiments.runner import budget_results_dir, load_results, reference_results_dir
 
     root = Path(__file__).resolve().parents[1]
     monkeypatch.chdir(root)  # the section names the results directory as the README's reader sees it
     results = reference_results_dir().parent
-    # The one results section: Tables 1 and 2 on the frozen features (profile ref).
-    assert reference_results_dir() == results / "ref"
-    assert {r["profile"] for r in load_results(results / "ref")} == {"ref"}
-    assert main(["report", "--results", "data/results/ref", "--readme", "README.md", "--check"]) == 0
-    # The perception ablation at the full profile's budget, in its own directory and section.
-    assert {r["profile"] for r in load_results(results / "pixels")} == {"full"}
-    assert main(["report", "--results", "data/results/pixels", "--readme", "README.md", "--section", "pixels",
-                 "--check"]) == 0
-    # The rows rerun at 2 M + 2 M frames a job, beside the reference run's same rows.
+    # The one results section: every row at 2 M + 2 M frames a job (profile ref2m), each beside
+    # itself at the lower budget of data/results/ref (profile ref).
+    assert reference_results_dir() == results / "ref2m" and budget_results_dir() == results / "ref"
     assert {r["profile"] for r in load_results(results / "ref2m")} == {"ref2m"}
-    assert main(["report", "--results", "data/results/ref2m", "--readme", "README.md", "--section", "ref2m",
-                 "--against", "data/results/ref", "--check"]) == 0
+    assert {r["profile"] for r in load_results(results / "ref")} == {"ref"}
+    assert main(["report", "--results", "data/results/ref2m", "--readme", "README.md", "--against", "data/results/ref",
+                 "--check"]) == 0
+    readme = (root / "README.md").read_text()
+    assert "Generated from the result files in `data/results/ref2m`" in readme
+    assert "Generated from the result files in `data/results/ref` " not in readme  # superseded: no section of its own
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):

@@ -76,8 +76,8 @@ def test_table2_reads_the_generator_rows_pretraining_episodes(results):
     assert "learned to stop" not in reference_findings("table2", results)
 
 
-def test_budget_compares_each_row_with_the_reference_runs(results, tmp_path, monkeypatch):
-    """``budget``: the rows of a bigger-budget directory against the same rows of the reference
+def test_budget_compares_each_row_with_the_lower_budget_run(results, tmp_path, monkeypatch):
+    """``budget``: the rows of the reference directory against the same rows of the lower-budget
     run; which rose or fell beyond noise, and whether A3C clears Random at the bigger budget."""
     import ultra_lite.experiments.findings as findings
 
@@ -92,7 +92,7 @@ def test_budget_compares_each_row_with_the_reference_runs(results, tmp_path, mon
             trained = job["method_key"] != "random"
             job["config"] = {"fairness": {"pretrain_frames": frames * trained, "meta_test_frames": frames * trained}}
             path.write_text(json.dumps(job))
-    monkeypatch.setattr(findings, "reference_results_dir", lambda: small)
+    monkeypatch.setattr(findings, "budget_results_dir", lambda: small)
     text = reference_findings("budget", results)
     assert "- **A3C (learn from scratch):** 61.00 ± 2.48 % Success (All) at 2,048,000 + 2,048,000 frames" in text
     assert "against 51.00 ± 2.48 % at 1,433,600 + 1,433,600: above it beyond noise" in text

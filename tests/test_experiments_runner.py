@@ -90,13 +90,14 @@ def test_the_committed_reference_results_hold_both_tables():
 
     ref = reference_results_dir()
     results = load_results(ref)
-    assert ref.name == "ref" and {r["profile"] for r in results} == {"ref"}
+    assert ref.name == "ref2m" and {r["profile"] for r in results} == {"ref2m"}
     seeds = {}
     for r in results:
         seeds.setdefault(r["method_key"], set()).add(r["seed"])
     assert set(TABLES["table1"]) | set(TABLES["table2"]) <= set(seeds)  # every row of both tables
-    assert all(len(seeds[k]) >= 5 for k in TABLES["table1"])  # Table 1: five seeds
-    assert all(len(s) >= 3 for s in seeds.values())  # three seeds or more, every method
+    rows = set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
+    assert all(len(seeds[k]) >= 5 for k in rows)  # five seeds: every row of both tables and the K sweep
+    assert all(len(s) >= 3 for s in seeds.values())  # three seeds or more, every method (the pixel rows)
 
 
 def test_finished_jobs_of_other_code_are_run_again_and_kept_aside(tmp_path, capsys):

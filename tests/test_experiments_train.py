@@ -86,4 +86,4 @@ def test_every_committed_reference_job_is_read_as_its_profile():
     assert runs
     for run in runs:
         spec, prof, seed = job_of(run)
-        assert f"{spec.key}__seed{seed}" == run.name and prof.name == "ref"
+        assert f"{spec.key}__seed{seed}" == run.name and prof.name == "ref2m"

@@ -150,7 +150,7 @@ def test_solution_copy_passes_its_checks(src, tmp_path, ci_env):
 
 
 def _fake_reference_results(root: Path) -> Path:
-    """A data directory whose ``results/ref/jobs/`` holds made-up results of every registered method
+    """A data directory whose ``results/ref2m/jobs/`` holds made-up results of every registered method
     at two seeds (the paper's numbers plus noise; rising curves), the rest linked to the real data."""
     import json
 
@@ -164,7 +164,7 @@ def _fake_reference_results(root: Path) -> Path:
     for entry in DATA_DIR.iterdir():
         if entry.name != "results":
             (root / entry.name).symlink_to(entry)
-    jobs = root / "results" / "ref" / "jobs"
+    jobs = root / "results" / "ref2m" / "jobs"
     jobs.mkdir(parents=True)
     paper = {**paper_rows("table1"), **paper_rows("table2")}
     rng = np.random.default_rng(0)

@@ -1,6 +1,6 @@
 """Regenerate the README pictures in docs/img/ from a real run (``ultra-lite reproduce`` output).
 
-    python docs/img/make_images.py --run data/results/ref
+    python docs/img/make_images.py --run data/results/ref2m
 
 A call of ``ultra_lite.viz.run_figures.make_figures`` (what ``ultra-lite figures --run DIR``
 runs) for the README's pictures, titled with the run's profile and name; every picture is drawn

@@ -87,7 +87,7 @@ plt.title("the 18 target classes' word vectors");
 # ## The θ to transfer
 #
 # Meta-testing starts from a meta-trained θ. The committed reference results hold each seed's θ
-# after its 280 tasks of Algorithm 1 (`data/results/ref/runs/ultra__seed0/checkpoints/`; this
+# after its 400 tasks of Algorithm 1 (`data/results/ref2m/runs/ultra__seed0/checkpoints/`; this
 # notebook loads seed 0's: its test Success is the first of the seeds listed above); if they are not there, we meta-train a few tasks
 # here (far too few to learn much — this notebook is about the mechanics; notebook 8 has the numbers).
 
@@ -102,7 +102,7 @@ else:
     meta_config.scenes = split_scenes("meta_train")[::6]  # ten meta-training scenes
     ms = meta_train(meta_config, progress=False)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
-    print(f"no committed reference θ that fits (data/results/ref/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
+    print(f"no committed reference θ that fits (data/results/ref2m/**/ultra__seed0/**/pretrain_final.pt): meta-trained "
           f"{meta_config.num_tasks} tasks here instead")
 
 # %% [markdown]

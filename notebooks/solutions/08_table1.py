@@ -26,9 +26,9 @@
 # baselines that fine-tune) trained on the 20 training scenes with word-vector goals.
 #
 # Reproducing the table takes tens of minutes per method and seed, more than a notebook should
-# run. This notebook **reads the committed reference results** (`data/results/ref/`, written by
-# `ultra-lite reproduce table1 --profile ref --seeds 5`) and puts them beside the paper's; it
-# reruns only what takes seconds.
+# run. This notebook **reads the committed reference results** (`data/results/ref2m/`, written by
+# `ultra-lite reproduce table1 --profile ref2m`) and puts them beside the paper's; it reruns only
+# what takes seconds.
 #
 # **What the reference run shows, in brief** (the cell after the imports writes it from the
 # result files): every learning method is far above Random, so the task is learnable and the
@@ -50,7 +50,7 @@ from ultra_lite.experiments.methods import FAIRNESS, run_method
 from ultra_lite.experiments.registry import get_method, methods_for
 from ultra_lite.experiments.findings import reference_findings
 from ultra_lite.experiments.report import claims, relative_gain, verdict_line
-from ultra_lite.experiments.runner import Job, load_results, ref2m_results_dir, reference_results_dir, run_sweep
+from ultra_lite.experiments.runner import Job, budget_results_dir, load_results, reference_results_dir, run_sweep
 from ultra_lite.stats import mean_ci
 from ultra_lite.experiments.tables import HEADERS, METRICS, paper_rows, render_table
 from ultra_lite.provenance import setup_torch
@@ -108,10 +108,11 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 # %% [markdown]
 # ## The committed reference results
 #
-# **`data/results/ref/`** is Table 1 on the frozen, pretrained features that every agent reads
-# (`ultra-lite reproduce table1 --profile ref`: five seeds, about 1.4 M pre-training and 1.4 M
-# meta-testing frames a job), Table 2's other rows at five seeds on the same budget (notebook 9),
-# and Figure 5's K sweep and the "from pixels" rows at three (notebooks 10 and 12). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
+# **`data/results/ref2m/`** is Table 1 on the frozen, pretrained features that every agent reads
+# (`ultra-lite reproduce table1 --profile ref2m`: five seeds, 2,048,000 pre-training and 2,048,000
+# meta-testing frames a job, all 1000 test episodes), Table 2's other rows and Figure 5's K sweep
+# at five seeds on the same budget (notebooks 9 and 10), and the two "from pixels" rows at three
+# (notebook 12). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
 # agent learned its encoder from pixels on a far smaller budget, had no method above Random: its
 # verdicts were tested on noise (it stays in git history: `git show 2e36add:README.md`).
 #
@@ -121,7 +122,7 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 # the paper's number.
 
 # %%
-REF = reference_results_dir()  # data/results/ref
+REF = reference_results_dir()  # data/results/ref2m
 committed = load_results(REF) if (REF / "jobs").is_dir() else []
 table1 = [r for r in committed if r["method"] in paper]
 if table1:
@@ -161,20 +162,21 @@ if table1:
     plot_beside_paper(table1, "table1", "Table 1: the paper (AI2-THOR) beside ultra_lite (64×64 raster rooms)")
 
 # %% [markdown]
-# ### The same rows at 2 M + 2 M frames a job
+# ### The same rows at 0.7 times the budget
 #
-# **`data/results/ref2m/`** reran Table 1 (and those of Table 2's rows that fitted) at 2,048,000
-# pre-training and 2,048,000 meta-testing frames a job (`ultra-lite reproduce table1 --profile
-# ref2m`), 1.43 times the reference budget, with the same seeds. Does more training move any row?
-# `reference_findings("budget")` compares each row with itself at the two budgets (the same seed
-# starts from the same weights at both, so the paired change is shown too).
+# **`data/results/ref/`** holds every row of both tables at 1,433,600 pre-training and 1,433,600
+# meta-testing frames a job (`ultra-lite reproduce table1 --profile ref`, the same seeds): the
+# reference budget before it was raised to the "at least 2 M + 2 M" the rerun asked for. Does
+# 1.43 times the training move any row? `reference_findings("budget")` compares each row with
+# itself at the two budgets (the same seed starts from the same weights at both, so the paired
+# change is shown too).
 
 # %%
-REF2M = ref2m_results_dir()  # data/results/ref2m
+LOWER = budget_results_dir()  # data/results/ref
 display(Markdown(reference_findings("budget")))
-bigger = [r for r in load_results(REF2M) if r["method"] in paper] if (REF2M / "jobs").is_dir() else []
-if bigger:
-    display(Markdown("**Table 1 at 2 M + 2 M:**\n\n" + render_table("table1", bigger)[0]))
+lower = [r for r in load_results(LOWER) if r["method"] in paper] if (LOWER / "jobs").is_dir() else []
+if lower:
+    display(Markdown("**Table 1 at 1.4 M + 1.4 M:**\n\n" + render_table("table1", lower)[0]))
 
 # %% [markdown]
 # ## A rerun you can afford

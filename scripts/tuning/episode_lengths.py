@@ -1,7 +1,7 @@
 """Mean training-episode length and training success per meta-testing period, from the
 ``transfer.jsonl`` logs of reproduce jobs (frames of the period / episodes that ended in it).
 
-    python scripts/tuning/episode_lengths.py data/results/ref/runs/*/transfer.jsonl
+    python scripts/tuning/episode_lengths.py data/results/ref2m/runs/*/transfer.jsonl
 
 (written for the pixel-era `data/results/long` of commit 2e36add; any run directory's logs work)
 """

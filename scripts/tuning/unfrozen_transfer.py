@@ -9,7 +9,7 @@ with A3C's at the same profile.
     python scripts/tuning/unfrozen_transfer.py data/results/long/runs/ultra__seed0 --profile long --seed 0 --out runs/unfrozen_long_seed0
 
 (`data/results/long` is the pixel-era run of commit 2e36add: `git checkout 2e36add -- data/results/long`
-first; on today's results, `data/results/ref/runs/ultra__seed0 --profile ref`)
+first; on today's results, `data/results/ref2m/runs/ultra__seed0 --profile ref2m`)
 """
 
 import argparse

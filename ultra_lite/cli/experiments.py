@@ -138,7 +138,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=cmd_reproduce)
 
     r = subparsers.add_parser("report", help="write the README's Results section from a results directory")
-    r.add_argument("--results", default="data/results/ref", help="a reproduce output directory")
+    r.add_argument("--results", default="data/results/ref2m", help="a reproduce output directory")
     r.add_argument("--readme", default="README.md", help="the README to rewrite")
     r.add_argument("--check", action="store_true", help="only say whether the README is up to date (exit 1 if not)")
     r.add_argument("--section", default="results",

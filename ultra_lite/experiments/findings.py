@@ -1,6 +1,6 @@
 """What the committed reference run shows, in plain words, for the notebooks that read it.
 
-Notebooks 6–10 open with a paragraph on what the reference results (``data/results/ref``,
+Notebooks 6–10 and 12 open with a paragraph on what the reference results (``data/results/ref2m``,
 :func:`~ultra_lite.experiments.runner.reference_results_dir`) show about their topic and how sure
 that is. The paragraph is written here, from the result files, so that every number in it is the
 files' and the words follow when the results change::
@@ -9,13 +9,12 @@ files' and the words follow when the results change::
     print(reference_findings("table1"))
 
 Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
-``subpolicies`` (10), ``pixels`` (notebook 12; read from the perception ablation's own
-directory, :func:`~ultra_lite.experiments.runner.pixel_results_dir`) and ``budget`` (notebook 8:
-the rows rerun at 2,048,000 + 2,048,000 frames a job, :func:`~ultra_lite.experiments.runner.ref2m_results_dir`,
-against the same rows of the reference run). "Beyond noise" means what the claim verdicts mean
-(:func:`~ultra_lite.experiments.report.separated_values`): 95% intervals across seeds that do
-not overlap. Table 2's paired differences (the same seed for ULTRA and the ablation) are shown
-beside, with their own 95% intervals.
+``subpolicies`` (10), ``pixels`` (notebook 12: the two "from pixels" rows beside their twins on
+the features) and ``budget`` (notebooks 8 and 12: each row against the same row at 1,433,600 +
+1,433,600 frames a job, :func:`~ultra_lite.experiments.runner.budget_results_dir`). "Beyond noise"
+means what the claim verdicts mean (:func:`~ultra_lite.experiments.report.separated_values`): 95%
+intervals across seeds that do not overlap. Table 2's paired differences (the same seed for ULTRA
+and the ablation) are shown beside, with their own 95% intervals.
 """
 
 from __future__ import annotations
@@ -39,12 +38,7 @@ from ultra_lite.experiments.report import (
     k_groups,
     separated,
 )
-from ultra_lite.experiments.runner import (
-    load_results,
-    pixel_results_dir,
-    ref2m_results_dir,
-    reference_results_dir,
-)
+from ultra_lite.experiments.runner import budget_results_dir, load_results, reference_results_dir
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.records import job_dirs, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
@@ -101,13 +95,17 @@ def _change_text(changes: Sequence[float], unit: str) -> str:
     return f"{m:+.2f} ± {h:.2f} {unit} ({sure})"
 
 
+def _shown(path: Path) -> Path:
+    """``path`` as the reader of the repository sees it (``data/results/...``), else as given."""
+    try:
+        return path.resolve().relative_to(DATA_DIR.parent.resolve())
+    except ValueError:
+        return path
+
+
 def _header(results: Sequence[dict], root: Path) -> str:
     profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
-    try:
-        root = root.resolve().relative_to(DATA_DIR.parent.resolve())  # data/results/... in the repository
-    except ValueError:
-        pass
-    return (f"*Read from `{root}` ({len(results)} jobs, profile {profiles}; mean ± 95% interval across seeds; "
+    return (f"*Read from `{_shown(root)}` ({len(results)} jobs, profile {profiles}; mean ± 95% interval across seeds; "
             f"Success in percent on the fixed test episodes).*")
 
 
@@ -257,15 +255,15 @@ def _pixels(results: Sequence[dict], root: Path) -> str:
 
 
 def _budget(results: Sequence[dict], root: Path) -> str:
-    ref = reference_results_dir()
-    other = load_results(ref) if (ref / "jobs").is_dir() else []
+    low = budget_results_dir()
+    other = load_results(low) if (low / "jobs").is_dir() else []
     changes = budget_changes(results, other)
     lines = budget_lines(changes)
     if not lines:
-        return f"No trained row of `{root}` is also in the reference results (`{ref}`)."
+        return f"No trained row of `{_shown(root)}` is also in the lower-budget results (`{_shown(low)}`)."
     up = [c.name for c in changes if c.moved == "up"]
     down = [c.name for c in changes if c.moved == "down"]
-    text = ("The same rows at two budgets, each against the reference run:\n\n"
+    text = (f"Each row against itself at the lower budget (`{_shown(low)}`):\n\n"
             + "\n".join(f"- {line}" for line in lines) + "\n\n"
             f"Beyond noise, {len(up)} of {len(lines)} rows rose with the budget{' (' + ', '.join(up) + ')' if up else ''} "
             f"and {len(down)} fell{' (' + ', '.join(down) + ')' if down else ''}. ")
@@ -281,18 +279,16 @@ TOPICS: dict[str, Callable[[Sequence[dict], Path], str]] = {
     "algorithm1": _algorithm1, "transfer": _transfer, "table1": _table1, "table2": _table2,
     "subpolicies": _subpolicies, "pixels": _pixels, "budget": _budget,
 }
-DEFAULT_DIRS: dict[str, Callable[[], Path]] = {"pixels": pixel_results_dir, "budget": ref2m_results_dir}
-"""Topics read from another committed directory than the reference run's."""
 
 
 def reference_findings(topic: str, results_dir: Path | str | None = None) -> str:
     """A short markdown paragraph: what the reference results show about ``topic`` (module docstring)."""
     if topic not in TOPICS:
         raise ValueError(f"topic {topic!r} is not known; valid topics: {', '.join(TOPICS)}")
-    root = Path(results_dir) if results_dir is not None else DEFAULT_DIRS.get(topic, reference_results_dir)()
+    root = Path(results_dir) if results_dir is not None else reference_results_dir()
     results = load_results(root) if (root / "jobs").is_dir() else []
     if not results:
-        how = {"pixels": "ultra-lite reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra --profile full --seeds 3",
-               "budget": "ultra-lite reproduce table1 --profile ref2m"}.get(topic, "ultra-lite reproduce all --profile ref")
+        how = {"pixels": "ultra-lite reproduce pixels --profile ref2m --seeds 0,1,2"}.get(
+            topic, "ultra-lite reproduce all --profile ref2m")
         return f"*No committed results in `{root}`: run `{how}` to make them.*"
     return _header(results, root) + "\n\n" + TOPICS[topic](results, root)

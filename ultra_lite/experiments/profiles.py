@@ -1,7 +1,9 @@
-"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``ref``
-(the committed reference results, ``data/results/ref``: 1,433,600 + 1,433,600 frames a job),
-``full`` (every row and the K sweep at a third of ref's budget; the perception ablation,
-``data/results/pixels``) and ``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA).
+"""Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``ref2m``
+(the committed reference results, ``data/results/ref2m``: every row of Tables 1 and 2, Figure 5's
+K sweep and the two "from pixels" rows at 2,048,000 + 2,048,000 frames a job), ``ref`` (the same
+rows at 1,433,600 + 1,433,600, ``data/results/ref``, kept for the budget comparison), ``full``
+(every row and the K sweep at 460,800 + 460,800, what fits the 150 minutes the rerun's issue set)
+and ``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA, ``data/results/long``).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 

@@ -57,30 +57,24 @@ class Job:
 
 
 def reference_results_dir() -> Path:
-    """The committed reference results the notebooks and README read: ``data/results/ref``
-    (``ultra-lite reproduce table1 --profile ref --seeds 5`` and ``reproduce table2 ... --seeds 3``
-    into one directory, copied by ``scripts/commit_results.py``)."""
-    from ultra_lite.world.scene import DATA_DIR
-
-    return DATA_DIR / "results" / "ref"
-
-
-def pixel_results_dir() -> Path:
-    """The committed perception ablation: ``data/results/pixels`` (``ultra-lite reproduce pixels
-    --methods a3c_pixels,ultra_pixels,a3c,ultra --profile full --seeds 3``: each "from pixels" row
-    beside its twin on the frozen features, at the same budget)."""
-    from ultra_lite.world.scene import DATA_DIR
-
-    return DATA_DIR / "results" / "pixels"
-
-
-def ref2m_results_dir() -> Path:
-    """The committed rows at 2,048,000 + 2,048,000 frames a job: ``data/results/ref2m``
-    (``ultra-lite reproduce table1 --profile ref2m``, then Table 2's rows that fitted, into one
-    directory), read beside the reference run's same rows."""
+    """The committed reference results the notebooks and README read: ``data/results/ref2m``, every
+    row of Tables 1 and 2, Figure 5's K sweep and the two "from pixels" rows at 2,048,000 + 2,048,000
+    frames a job, 5 seeds (3 for the pixel rows), all 1000 test episodes (``ultra-lite reproduce
+    table1|table2|fig5|pixels --profile ref2m`` into one directory, copied by
+    ``scripts/commit_results.py``; its ``notes.md`` lists each sweep's command and commit)."""
     from ultra_lite.world.scene import DATA_DIR
 
     return DATA_DIR / "results" / "ref2m"
+
+
+def budget_results_dir() -> Path:
+    """The same rows at the lower budget of 1,433,600 + 1,433,600 frames a job (profile ``ref``):
+    ``data/results/ref``, kept (its job results, tables and notes; the run directories are in git
+    history, commit b2b4aa0) for one comparison, each row of the reference results beside itself at
+    0.7 times the budget (``ultra-lite report --against``, ``reference_findings("budget")``)."""
+    from ultra_lite.world.scene import DATA_DIR
+
+    return DATA_DIR / "results" / "ref"
 
 
 def result_path(out_dir: Path, job: Job) -> Path:

@@ -101,7 +101,7 @@ def table2_costs(results: Sequence[dict], paper: dict | None = None) -> dict:
 def plot_table2_costs(results_dir: str | Path | None = None, results: Sequence[dict] | None = None):
     """How many points each Table 2 row is below ULTRA, the paper's beside ours (mean and 95%
     interval over paired seeds), drawn from whatever ``results_dir`` (default
-    ``data/results/ref``) holds — so it redraws when the results change."""
+    ``data/results/ref2m``) holds — so it redraws when the results change."""
     import numpy as np
 
     from ultra_lite.experiments.runner import load_results, reference_results_dir
