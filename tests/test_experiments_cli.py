@@ -270,6 +270,11 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     readme = (root / "README.md").read_text()
     assert "Generated from the result files in `data/results/ref2m`" in readme
     assert "Generated from the result files in `data/results/ref` " not in readme  # superseded: no section of its own
+    # Random, A3C and ULTRA at ten times full's budget (profile long), beside themselves at ref2m.
+    assert {r["profile"] for r in load_results(results / "long")} == {"long"}
+    assert {r["method_key"] for r in load_results(results / "long")} == {"random", "a3c", "ultra"}
+    assert main(["report", "--results", "data/results/long", "--readme", "README.md", "--section", "long",
+                 "--against", "data/results/ref2m", "--check"]) == 0
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):

@@ -23,17 +23,19 @@ profile   rows (command)                seeds  frames: pre-training + meta-testi
 smoke     any (tests)                   1      128 + 128 (B = 4, T = 8)                     seconds
 quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episodes         ≈ 2.5 min
                                                                                             + caches
-ref       Table 1 (``reproduce table1   5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
-          --profile ref``)                     episodes
-ref2m     Table 1 (``reproduce table1   5      2,048,000 + 2,048,000; all 1000 test         57.9 min
-          --profile ref2m``)                   episodes                                     (Table 1)
+ref       the same rows (``reproduce    5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
+          table1 --profile ref``)              episodes (``data/results/ref``)              (Table 1)
+ref2m     every row, the K sweep,       5 (3)  2,048,000 + 2,048,000; all 1000 test         57.9 min
+          the pixel rows (``reproduce          episodes (``data/results/ref2m``, the        (Table 1)
+          table1|table2|fig5|pixels            reference results; 3 seeds for the
+          --profile ref2m``)                   pixel rows)
 full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test episodes    ≈ 150 min
           (``reproduce all``)
 long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full)       ≈ 80 min
           (``reproduce table1 --methods
           random,a3c,ultra --profile long``)
 pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  14.2 min
-          (``reproduce pixels``)               full``: full's budgets, its own directory)   (3 seeds,
+          (``reproduce pixels``)               full``: full's budgets)                      (3 seeds,
                                                                                             twins too)
 ========  ============================  =====  ===========================================  =========
 
@@ -65,22 +67,25 @@ wall time (``sweeps.jsonl``, shown in ``summary.md``). Measured 2026-12-16 (comm
 workers, short timing runs sharing the cores at times): ``reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra
 --profile full --seeds 3`` took 14.2 min; a job of A3C from pixels 127-176 s, of ULTRA from pixels
 238-280 s, against 41-58 s and 77-107 s for their twins on the features (each job's
-``wall_time_s`` in ``data/results/pixels/jobs/``).
+``wall_time_s`` in ``data/results/pixels/jobs/``, in the tree until 2026-12-18 and in git
+history since, commit b2b4aa0).
 
-``ref2m`` is ``ref`` at 2,048,000 + 2,048,000 frames a job (400 Algorithm-1 tasks, 6,400 A2C updates),
-the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else equal. Measured
-2026-12-18 with two workers on the two cores (``sweeps.jsonl`` of ``data/results/ref2m``): Table 1's
-25 jobs 57.9 min on a fresh machine (its first jobs filled the feature and success caches: DIAYN's
-and Curiosity's seed 0 took 600 s, their later seeds 340-430 s), Table 2's three ULTRA ablations
-(15 jobs) 48.3 min, Table 2's two generator rows 40.6 min for seeds 0 and 1 (4 jobs) and 51.5 min
-for seeds 2 to 4 (6 jobs; their image-goal pre-training resets nearly every frame once the policy
-stops at once, and costs less since 2026-12-18: 120 pre-training updates 26.3 -> 13.1 s for the
-random generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor for tensor). The
-rest scales ref's measured jobs (``data/results/ref/jobs/*.json``, ``wall_time_s``) by 2,048,000 /
-1,433,600 = 1.43: the two pixel rows about 50 min. The K sweep's six other K took 92.6 min for
-seeds 0 to 2 (18 jobs of 488-837 s, against 335-395 s for ULTRA's K = 7 jobs in Table 1's sweep;
-the cause is not established), so about 150 min for five seeds. About 7 hours for every row,
-beyond what ``full`` was asked to fit (150 min).
+``ref2m`` is ``ref`` at 2,048,000 + 2,048,000 frames a job (400 Algorithm-1 tasks, 6,400 A2C
+updates), the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else equal.
+Measured 2026-12-18 with two workers on the two cores (``sweeps.jsonl`` of ``data/results/ref2m``):
+Table 1's 25 jobs 57.9 min on a fresh machine (its first jobs filled the feature and success
+caches: DIAYN's and Curiosity's seed 0 took 600 s, their later seeds 340-430 s), Table 2's three
+ULTRA ablations (15 jobs) 48.3 min, Table 2's two generator rows 40.6 min for seeds 0 and 1 (4
+jobs) and 51.5 min for seeds 2 to 4 (6 jobs; their image-goal pre-training resets nearly every
+frame once the policy stops at once, and costs less since 2026-12-18: 120 pre-training updates 26.3
+-> 13.1 s for the random generator and 18.2 -> 12.7 s for the hand-crafted one, the same θ tensor
+for tensor). The two pixel rows took 48.4 min for three seeds (A3C from pixels 617-711 s a job,
+ULTRA from pixels 1056-1199 s; its last 10 minutes shared the cores with the ``long`` sweep). The K
+sweep's six other K took 92.6 min for seeds 0 to 2 (18 jobs of 488-837 s; why they were slow is not
+established) and 39.2 min for seeds 3 and 4 (12 jobs of 332-442 s with nothing else on the cores,
+in line with the 335-395 s of ULTRA's K = 7 jobs in Table 1's sweep: K does not make a job slower).
+Every row as run: 378.5 min (6.3 hours) of the two workers, beyond what ``full`` was asked to fit
+(150 min).
 
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
