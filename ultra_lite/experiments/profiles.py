@@ -31,8 +31,8 @@ ref2m     every row, the K sweep,       5 (3)  2,048,000 + 2,048,000; all 1000 t
           --profile ref2m``)                   pixel rows)
 full      Tables 1, 2 and the K sweep   5      460,800 + 460,800; all 1000 test episodes    ≈ 150 min
           (``reproduce all``)
-long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full)       ≈ 80 min
-          (``reproduce table1 --methods
+long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times full;       60.7 min
+          (``reproduce table1 --methods        ``data/results/long``)
           random,a3c,ultra --profile long``)
 pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  14.2 min
           (``reproduce pixels``)               full``: full's budgets)                      (3 seeds,
@@ -62,7 +62,8 @@ workers (4.2 hours even without the two image-goal baselines). ``full`` therefor
 5 seeds and all test episodes at 460,800 + 460,800 frames (790 s x 4.5 x 5 / 2 ≈ 148 min), and
 ``ref`` runs Table 1 (where the test of A3C above Random lies) at 1,433,600 + 1,433,600 for
 5 seeds (103 s x 14 x 5 / 2 ≈ 60 min). ``long`` is ten times ``full`` for Random, A3C and ULTRA
-(43 s x 45 x 5 / 2 ≈ 80 min). The perception ablation (``reproduce pixels``) has its own output directory and records its own
+(43 s x 45 x 5 / 2 ≈ 80 min; measured 2026-12-18 at commit 817733d: 60.7 min, ``sweeps.jsonl`` of
+``data/results/long``). The perception ablation (``reproduce pixels``) has its own output directory and records its own
 wall time (``sweeps.jsonl``, shown in ``summary.md``). Measured 2026-12-16 (commit a71c19c, two
 workers, short timing runs sharing the cores at times): ``reproduce pixels --methods a3c_pixels,ultra_pixels,a3c,ultra
 --profile full --seeds 3`` took 14.2 min; a job of A3C from pixels 127-176 s, of ULTRA from pixels
