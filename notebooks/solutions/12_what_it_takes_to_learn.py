@@ -48,13 +48,14 @@ from IPython.display import Markdown, display
 import ultra_lite  # noqa: F401
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, load_episodes
 from ultra_lite.exercises import budget
+from ultra_lite.experiments.runner import reference_results_dir
 from ultra_lite.provenance import setup_torch
 from ultra_lite.viz.common import SUBPOLICY_COLORS
 from ultra_lite.world.scene import DATA_DIR
 
 setup_torch()
 BUDGET = budget()
-REF = DATA_DIR / "results" / "ref2m"  # the reference results: Tables 1 and 2 on the frozen features (notebook 8)
+REF = reference_results_dir()  # data/results/ref2m: Tables 1 and 2 on the frozen features (notebook 8)
 BUDGET
 
 # %% [markdown]
@@ -219,12 +220,12 @@ if not era:
 
 # %%
 from ultra_lite.experiments.findings import reference_findings
-from ultra_lite.experiments.runner import budget_results_dir, reference_results_dir
+from ultra_lite.experiments.runner import budget_results_dir
 
 display(Markdown(
     f"With {probes['pixels']['steps']} steps of supervision the pixel probe reaches AUC {probes['pixels']['auc']:.3f}, "
     f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n"
-    + "\n\n".join(reference_findings("pixels", d) for d in (budget_results_dir(), reference_results_dir()))))
+    + "\n\n".join(reference_findings("pixels", d) for d in (budget_results_dir(), REF))))
 
 # %% [markdown]
 # ## 3. The oracle random walker versus the Random row
@@ -433,7 +434,7 @@ display(Markdown(
     f"(β = {beta}) keeps {beta:.0%} of that; how far θ ends from its start is not logged (the steps' directions "
     f"are not), so the diagnosis's \"5–10 % from the initial value\" has no counterpart here. "
     f"Low entropy is not usefulness either: run alone, seed 0's sub-policies turn or look in place and never "
-    f"leave their start (every displacement-weighted consistency 0.00: `docs/img/subpolicy_grid.png`, notebook 10), and the "
+    f"leave their start (`data/results/ref2m/notes.md`, `docs/img/subpolicy_grid.png`; notebook 10), and the "
     f"master spreads its choices almost evenly (largest share at the last task "
     f"{min(max(r['master/option_share']) for r in last.values()):.2f}–{max(max(r['master/option_share']) for r in last.values()):.2f}, "
     f"uniform is {1 / len(next(iter(last.values()))['master/option_share']):.2f})."))

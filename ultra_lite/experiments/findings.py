@@ -288,7 +288,6 @@ def reference_findings(topic: str, results_dir: Path | str | None = None) -> str
     root = Path(results_dir) if results_dir is not None else reference_results_dir()
     results = load_results(root) if (root / "jobs").is_dir() else []
     if not results:
-        how = {"pixels": "ultra-lite reproduce pixels --profile ref2m --seeds 0,1,2"}.get(
-            topic, "ultra-lite reproduce all --profile ref2m")
+        how = f"ultra-lite reproduce {'pixels --profile ref2m --seeds 0,1,2' if topic == 'pixels' else 'all --profile ref2m'}"
         return f"*No committed results in `{root}`: run `{how}` to make them.*"
     return _header(results, root) + "\n\n" + TOPICS[topic](results, root)
