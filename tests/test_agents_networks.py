@@ -14,6 +14,7 @@ from ultra_lite.agents.core import (
     ConvEncoder,
     FrozenFeatures,
     images_to_tensor,
+    lstm_sequence,
     move_entropy,
     prev_action_onehot,
 )
@@ -107,6 +108,87 @@ def test_batched_rollout_terms_equal_the_per_step_ones(perception):
                 assert torch.allclose(batched[k][t], v[0], atol=1e-6), k
 
 
+def _per_step_reference(pol, steps):
+    """A rollout's outputs the plain way, for :func:`test_recomputed_rollout_equals_a_per_step_pass`:
+    one step at a time through the policy's own one-step modules (``nn.LSTMCell``, the master's
+    ``forward``, every sub-policy head), the graph carried through the LSTM state."""
+    h, c, out = steps[0].h_in, steps[0].c_in, []
+    for t, s in enumerate(steps):
+        keep = (~s.first).float().unsqueeze(-1)
+        prev = prev_action_onehot(steps[0].prev_action if t == 0 else steps[t - 1].action, s.first)
+        if isinstance(pol, HierarchicalPolicy):
+            opt, done, value, (h, c) = pol.phi(s.x, s.goal, (h * keep, c * keep), prev)
+            move = pol.theta["subpolicies"].selected(s.x, s.option)
+            out.append(torch.cat([opt, done[:, None], value[:, None], move], -1))
+        else:
+            seen = pol.theta["obs_net"](s.x) if "obs_net" in pol.theta else s.x
+            emb, gate = pol.phi(s.x, s.goal)
+            h, c = pol.theta["lstm"](torch.cat([seen * gate, emb, prev], -1), (h * keep, c * keep))
+            out.append(pol.theta["heads"](h))
+    return torch.stack(out)
+
+
+def _recomputed(pol, steps):
+    """The same outputs as :func:`_per_step_reference`, from the batched recomputation."""
+    T = len(steps)
+    x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
+    first = torch.stack([s.first for s in steps])
+    prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
+    if isinstance(pol, HierarchicalPolicy):
+        opt, done, value = pol.phi.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev)
+        option = torch.stack([s.option for s in steps])
+        move = pol.theta["subpolicies"].selected_grouped(x.reshape(-1, x.shape[-1]), option.reshape(-1))
+        return torch.cat([opt, done[..., None], value[..., None], move.view(T, -1, move.shape[-1])], -1)
+    B = first.shape[1]
+    inputs = pol._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev.reshape(-1), first.reshape(-1))
+    hs = lstm_sequence(pol.theta["lstm"], inputs.view(T, B, -1), steps[0].h_in, steps[0].c_in, first)
+    return pol.theta["heads"](hs)
+
+
+@pytest.mark.parametrize("goal", ["image", "vector"])
+@pytest.mark.parametrize("cls", [HierarchicalPolicy, FlatLSTMPolicy])
+def test_recomputed_rollout_equals_a_per_step_pass(cls, goal):
+    """``act_step`` draws without graph and ``step_terms`` recomputes the rollout in a batched
+    pass (``lstm_sequence``, ``MasterPolicy.sequence``, ``SubPolicies.selected_grouped``): its
+    outputs and its gradients, into every parameter, equal a per-step pass with the graph carried
+    through the LSTM state (episodes end and restart inside the rollout)."""
+    env = ToyCorridorEnv(num_envs=6, length=4, max_steps=5, task=None, seed=1)
+    kw = dict(goal_dim=env.length) if goal == "vector" else {}  # the toy goal vector: a one-hot cell
+    pol = cls(goal=goal, generator=torch.Generator().manual_seed(2), **kw)
+    obs, state, first = env.reset(seed=0), pol.initial_state(6), torch.ones(6, dtype=torch.bool)
+    steps, g = [], torch.Generator().manual_seed(3)
+    for _ in range(9):
+        step, state = pol.act_step(obs, state, first, g)
+        obs, _, term, trunc, _ = env.step(step.action.numpy())
+        first = torch.from_numpy(term | trunc)
+        steps.append(step)
+    assert 0 < int(torch.stack([s.first for s in steps[1:]]).sum()) < 6 * 8  # resets inside the rollout
+    ref, new = _per_step_reference(pol, steps), _recomputed(pol, steps)
+    assert ref.shape == new.shape
+    assert torch.allclose(new, ref, atol=1e-5)
+    w = torch.randn(ref.shape, generator=torch.Generator().manual_seed(4))
+    params = [p for p in pol.parameters()]
+    g_ref = torch.autograd.grad((ref * w).sum(), params, allow_unused=True)
+    g_new = torch.autograd.grad((new * w).sum(), params, allow_unused=True)
+    for p, a, b in zip(params, g_ref, g_new):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert torch.allclose(a, b, atol=1e-4, rtol=1e-4), tuple(p.shape)
+    assert sum(a is not None and a.abs().sum() > 0 for a in g_ref) > 5
+
+
+def test_lstm_sequence_frozen_keeps_the_cell_out_of_the_graph():
+    cell = torch.nn.LSTMCell(5, 4)
+    x = torch.randn(3, 2, 5, requires_grad=True)
+    first = torch.tensor([[True, True], [False, True], [False, False]])
+    out = lstm_sequence(cell, x, torch.zeros(2, 4), torch.zeros(2, 4), first, frozen=True)
+    out.sum().backward()
+    assert all(p.grad is None for p in cell.parameters()) and x.grad.abs().sum() > 0
+    # a reset cuts the recurrence: env 1's last step does not depend on its first input
+    grad = torch.autograd.grad(lstm_sequence(cell, x, torch.zeros(2, 4), torch.zeros(2, 4), first)[2, 1].sum(), x)[0]
+    assert grad[0, 1].abs().sum() == 0 and grad[2, 1].abs().sum() > 0
+
+
 def test_theta_phi_partition_and_sizes():
     hier = HierarchicalPolicy(goal="vector", goal_dim=384)
     theta = {id(p) for p in hier.shared_parameters()}
@@ -141,6 +223,7 @@ def test_subpolicies_selected_matches_all():
     x = torch.randn(5, 16, generator=torch.Generator().manual_seed(1))
     opt = torch.tensor([0, 3, 6, 3, 1])
     assert torch.allclose(sp(x)[torch.arange(5), opt], sp.selected(x, opt), atol=1e-6)
+    assert torch.allclose(sp.selected_grouped(x, opt), sp.selected(x, opt), atol=1e-6)  # heads 2, 4, 5 unused
 
 
 def test_option_runs_exactly_n_steps_unless_episode_ends():

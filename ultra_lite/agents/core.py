@@ -289,6 +289,34 @@ def prev_action_onehot(prev_action: torch.Tensor, first: torch.Tensor) -> torch.
     return _ONE_HOT[torch.where(first, NUM_ACTIONS, prev_action)]
 
 
+def lstm_sequence(cell: nn.LSTMCell, inputs: torch.Tensor, h: torch.Tensor, c: torch.Tensor,
+                  first: torch.Tensor, frozen: bool = False) -> torch.Tensor:
+    """``cell`` run over a rollout's ``inputs (T, B, I)`` from the state ``h, c (B, H)`` that entered
+    its first step, the state zeroed before every step where ``first (T, B)`` (an episode starts)
+    -> the hidden states ``(T, B, H)``. The same arithmetic as ``T`` calls of ``cell`` (PyTorch's
+    gate order i, f, g, o), arranged for one CPU thread: the input weights act on all ``T·B`` rows
+    in one matmul, and only the recurrent matmul and the gates run step by step. (``nn.LSTM``
+    would run the whole sequence in one call but cannot reset the state mid-sequence.) ``frozen``:
+    on the weights detached (gradients reach ``inputs`` but not the cell)."""
+    w_ih, w_hh, b_ih, b_hh = cell.weight_ih, cell.weight_hh, cell.bias_ih, cell.bias_hh
+    if frozen:
+        w_ih, w_hh, b_ih, b_hh = w_ih.detach(), w_hh.detach(), b_ih.detach(), b_hh.detach()
+    T, B = first.shape
+    gx = torch.addmm(b_ih + b_hh, inputs.reshape(T * B, -1), w_ih.t()).view(T, B, -1)
+    keep = (~first).unsqueeze(-1).to(gx.dtype).unbind(0)
+    w_hh = w_hh.t()
+    out = []
+    # unbind and chunk, not indexing: their backward is one stack/cat, where each index's would
+    # fill a zero tensor of the whole input.
+    for t, gx_t in enumerate(gx.unbind(0)):
+        gates = torch.addmm(gx_t, h * keep[t], w_hh)
+        i, f, g, o = gates.chunk(4, 1)
+        c = torch.addcmul(torch.sigmoid(f) * (c * keep[t]), torch.sigmoid(i), torch.tanh(g))
+        h = torch.sigmoid(o) * torch.tanh(c)
+        out.append(h)
+    return torch.stack(out)
+
+
 def categorical_sample(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
     """One draw per row of ``logits (B, n)`` -> ``(B,) int64``, from ``generator`` (Gumbel-max)."""
     u = torch.rand(logits.shape, generator=generator).clamp_(1e-10, 1.0)

@@ -35,6 +35,7 @@ from ultra_lite.agents.core import (
     bernoulli_kl,
     categorical_logp_entropy,
     default_init_,
+    lstm_sequence,
     make_perception,
     move_entropy,
     obs_array,
@@ -63,13 +64,21 @@ class FlatState:
 
 @dataclass
 class FlatStep:
-    """What :meth:`FlatLSTMPolicy.act_step` keeps of one step: the action, the value and the
-    head's six action outputs ``(B, 6)`` (with graph; :meth:`FlatLSTMPolicy._logits` makes them
-    the logits)."""
+    """What :meth:`FlatLSTMPolicy.act_step` keeps of one step: the action, drawn without graph, and
+    the inputs and recurrent state it was drawn from (every field ``(B,)`` unless noted), from
+    which :meth:`FlatLSTMPolicy.step_terms` recomputes a rollout's outputs with graph (as
+    :class:`~ultra_lite.agents.hierarchical.HierStep`)."""
 
     action: torch.Tensor
-    value: torch.Tensor
-    logits: torch.Tensor
+    x: torch.Tensor
+    """(B, F) the observation's features (with the conv encoder's graph on pixels)."""
+    goal: torch.Tensor
+    """(B, goal_dim) the goal's features or word vector."""
+    first: torch.Tensor
+    h_in: torch.Tensor
+    """(B, H) the LSTM state entering the step (before the reset where ``first``)."""
+    c_in: torch.Tensor
+    prev_action: torch.Tensor
 
 
 class FlatLSTMPolicy(nn.Module):
@@ -151,7 +160,8 @@ class FlatLSTMPolicy(nn.Module):
             return m(*args)
         return torch.func.functional_call(m, {k: v.detach() for k, v in m.named_parameters()}, args)
 
-    def _step(self, obs, state: FlatState, first):
+    def _inputs(self, obs: dict, state: FlatState):
+        """The observation's and the goal's features ``(B, F)``, ``(B, goal_dim)``."""
         enc = self.theta["encoder"]
         with self._shared_ctx():
             x = enc.encode(obs_array(obs, enc.obs_key))
@@ -159,14 +169,19 @@ class FlatLSTMPolicy(nn.Module):
                 g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
             else:
                 g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
+        return x, g
+
+    def _lstm_input(self, x, g, prev_action, first):
+        with self._shared_ctx():
             # θ's projection needs no graph when θ is frozen: its input is the frozen features.
             seen = self.theta["obs_net"](x) if "obs_net" in self.theta else x
-        keep = (~first).float().unsqueeze(-1)
         embedding, gate = self.phi(x, g)
-        z = torch.cat([seen * gate, embedding, prev_action_onehot(state.prev_action, first)], dim=-1)
-        h, c = self._theta("lstm", z, (state.h * keep, state.c * keep))
-        out = self._theta("heads", h)
-        return out[:, :NUM_ACTIONS], out[:, NUM_ACTIONS], h, c
+        return torch.cat([seen * gate, embedding, prev_action_onehot(prev_action, first)], dim=-1)
+
+    def _cell(self, x, g, state: FlatState, first):
+        """One LSTM step (no graph is needed: acting and the bootstrap value) -> new (h, c)."""
+        keep = (~first).float().unsqueeze(-1)
+        return self.theta["lstm"](self._lstm_input(x, g, state.prev_action, first), (state.h * keep, state.c * keep))
 
     @staticmethod
     def _logits(raw: torch.Tensor) -> torch.Tensor:
@@ -179,11 +194,13 @@ class FlatLSTMPolicy(nn.Module):
         return torch.cat([moves - moves.logsumexp(-1, keepdim=True), raw[..., DONE:]], dim=-1)
 
     def act_step(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
-        """One step -> (:class:`FlatStep`, new state); the rollout's log-probabilities come from
-        :meth:`step_terms` (as :meth:`HierarchicalPolicy.act_step
+        """One step -> (:class:`FlatStep`, new state), drawn without graph; the rollout's
+        log-probabilities come from :meth:`step_terms` (as :meth:`HierarchicalPolicy.act_step
         <ultra_lite.agents.hierarchical.HierarchicalPolicy.act_step>`)."""
-        raw, value, h, c = self._step(obs, state, first)
+        x, g = self._inputs(obs, state)
         with torch.no_grad():
+            h, c = self._cell(x, g, state, first)
+            raw = self.theta["heads"](h)[:, :NUM_ACTIONS]
             # The six-way policy of :meth:`_logits` drawn as the hierarchical policy draws its own:
             # Done with probability sigmoid(Done's output), else a move by Gumbel-max over the
             # move outputs (no per-step normalisation; one uniform draw per choice).
@@ -191,15 +208,27 @@ class FlatLSTMPolicy(nn.Module):
             gumbel = u[:, :DONE].clamp(1e-10, 1.0).log_().neg_().log_().neg_()
             move = (raw[:, :DONE] + gumbel).argmax(-1)
             action = torch.where(u[:, DONE] < torch.sigmoid(raw[:, DONE]), DONE, move)
-        return FlatStep(action=action, value=value, logits=raw), FlatState(h, c, action, state.goal_cache)
+        step = FlatStep(action=action, x=x, goal=g, first=first, h_in=state.h, c_in=state.c,
+                        prev_action=state.prev_action)
+        return step, FlatState(h, c, action, state.goal_cache)
 
     def step_terms(self, steps: list) -> dict:
-        """The ``PolicyOutput`` fields of a rollout's steps, stacked ``(T, B)``: the action's
+        """The ``PolicyOutput`` fields of a rollout's steps (T consecutive ones), stacked ``(T, B)``
+        with graph, recomputed from the steps' inputs and the state that entered the first (the
+        input weights on all T·B rows at once, ``agents.core.lstm_sequence``): the action's
         log-probability and the moves' entropy given no Done (module docstring) are the per-step
         terms; no options."""
-        logits = self._logits(torch.stack([s.logits for s in steps]))
+        T = len(steps)
+        x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
+        first = torch.stack([s.first for s in steps])
         action = torch.stack([s.action for s in steps])
-        value = torch.stack([s.value for s in steps])
+        prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
+        B = first.shape[1]
+        inputs = self._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev.reshape(-1), first.reshape(-1))
+        hs = lstm_sequence(self.theta["lstm"], inputs.view(T, B, -1), steps[0].h_in, steps[0].c_in, first,
+                           frozen=not self.train_shared)
+        raw, value = self._theta("heads", hs).split([NUM_ACTIONS, 1], dim=-1)
+        logits, value = self._logits(raw), value.squeeze(-1)
         logp, _ = categorical_logp_entropy(logits, action)
         ent = move_entropy(logits)
         zero, false = torch.zeros_like(value), torch.zeros(value.shape, dtype=torch.bool)
@@ -216,4 +245,6 @@ class FlatLSTMPolicy(nn.Module):
 
     @torch.no_grad()
     def value(self, obs: dict, state: FlatState, first: torch.Tensor) -> torch.Tensor:
-        return self._step(obs, state, first)[1]
+        """V(s, g) ``(B,)`` without advancing the state (the bootstrap value at a rollout's end)."""
+        x, g = self._inputs(obs, state)
+        return self.theta["heads"](self._cell(x, g, state, first)[0])[:, NUM_ACTIONS]

@@ -84,6 +84,7 @@ from ultra_lite.agents.core import (
     bernoulli_logp_entropy,
     categorical_logp_entropy,
     default_init_,
+    lstm_sequence,
     make_perception,
     obs_array,
     prev_action_onehot,
@@ -104,21 +105,28 @@ MASTER_OBS_EMBED = 64
 @dataclass
 class HierStep:
     """What :meth:`HierarchicalPolicy.act_step` keeps of one step (every field ``(B,)`` unless noted):
-    the choices, and the logits they were drawn from, with graph."""
+    the choices, and the inputs and recurrent state they were drawn from, so that
+    :meth:`HierarchicalPolicy.step_terms` can recompute the logits of a whole rollout with graph
+    (the choices themselves were drawn without one)."""
 
     action: torch.Tensor
-    value: torch.Tensor
     option: torch.Tensor
     decision: torch.Tensor
     sub_acted: torch.Tensor
     """bool: no Done, so the sub-policy's ``move`` was sent."""
     move: torch.Tensor
     """int64: the move the sub-policy in control drew (0..4), sent where ``sub_acted``."""
-    option_logits: torch.Tensor
-    """(B, K) the master's option logits."""
-    done_logit: torch.Tensor
-    move_logits: torch.Tensor
-    """(B, 5) the sub-policy in control's move logits."""
+    x: torch.Tensor
+    """(B, F) the observation's features (with the conv encoder's graph on pixels)."""
+    goal: torch.Tensor
+    """(B, goal_dim) the goal's features or word vector."""
+    first: torch.Tensor
+    """bool: the step starts an episode (the master's LSTM state is reset)."""
+    h_in: torch.Tensor
+    """(B, H) the master's LSTM state entering the step (before the reset where ``first``)."""
+    c_in: torch.Tensor
+    prev_action: torch.Tensor
+    """int64: the previous step's action (read where not ``first``)."""
 
     def output(self, terms: dict) -> PolicyOutput:
         """The :class:`PolicyOutput` of this one step from :meth:`HierarchicalPolicy.step_terms` ``([self])``."""
@@ -217,6 +225,24 @@ class SubPolicies(nn.Module):
         index = option.view(-1, 1, 1).expand(-1, 1, self.num_actions)
         return self.forward(x).gather(1, index).squeeze(1)
 
+    def selected_grouped(self, x: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
+        """:meth:`selected`, evaluating each row's own head only: the rows are grouped by option
+        into a zero-padded ``(K, M, F)`` batch (M the largest group) and pass the K heads as two
+        batched matmuls. On a rollout's T·B rows this is a seventh of the arithmetic of all K
+        heads, forward and backward (``step_terms``); on one step's B rows the bookkeeping costs
+        more than it saves."""
+        N, K, H = x.shape[0], self.num_options, self.hidden
+        counts = torch.bincount(option, minlength=K)
+        M = int(counts.max())
+        order = torch.argsort(option, stable=True)
+        grouped = option[order]
+        slot = grouped * M + torch.arange(N) - (torch.cumsum(counts, 0) - counts)[grouped]
+        rows = torch.full((K * M,), N, dtype=torch.int64).index_put_((slot,), order)  # N: the zero row
+        xs = torch.cat([x, x.new_zeros(1, x.shape[1])])[rows].view(K, M, -1)
+        hidden = F.relu(torch.baddbmm(self.b1.view(K, 1, H), xs, self.w1.view(-1, K, H).transpose(0, 1)))
+        logits = torch.baddbmm(self.b2.view(K, 1, -1), hidden, self.w2).view(K * M, -1)
+        return logits[torch.empty_like(order).index_put_((order,), slot)]
+
 
 class MasterPolicy(nn.Module):
     """φ: goal embedding and gate, an LSTM over [features ⊙ gate, goal embedding, previous
@@ -285,6 +311,22 @@ class MasterPolicy(nn.Module):
         z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
         out, K = self.heads(z), self.num_options
         return out[:, :K], out[:, K], out[:, K + 1], (h, c)
+
+    def sequence(self, x, goal, h, c, first, prev_action):
+        """:meth:`forward` over a rollout's T consecutive steps at once: ``x (T, B, F)``, ``goal
+        (T, B, goal_dim)``, ``h, c (B, H)`` the state entering the first step, ``first (T, B)``
+        bool (reset the state before the step), ``prev_action (T, B)`` int64 each step's previous
+        action -> option logits ``(T, B, K)``, Done logit ``(T, B)``, value ``(T, B)``. Everything
+        but the LSTM's recurrence acts on all T·B rows at once (``agents.core.lstm_sequence``)."""
+        T, B = first.shape
+        X, G = x.reshape(T * B, -1), goal.reshape(T * B, -1)
+        seen = self.obs_net(X) if self.obs_net is not None else X
+        embedding, gate = self.goal_net(X, G)
+        inputs = torch.cat([seen * gate, embedding, prev_action_onehot(prev_action.reshape(-1), first.reshape(-1))], -1)
+        hs = lstm_sequence(self.lstm, inputs.view(T, B, -1), h, c, first).view(T * B, -1)
+        z = torch.cat([hs, F.cosine_similarity(X, G, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else hs
+        options, done, value = self.heads(z).view(T, B, -1).split([self.num_options, 1, 1], dim=-1)
+        return options, done.squeeze(-1), value.squeeze(-1)
 
 
 class HierarchicalPolicy(nn.Module):
@@ -373,13 +415,15 @@ class HierarchicalPolicy(nn.Module):
 
     def act_step(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
         """One primitive step for B envs -> (:class:`HierStep`, new :class:`HierState`): the
-        sampled choices and the logits they were drawn from (with graph); the log-probabilities
-        and entropies are left to :meth:`step_terms`, which evaluates a whole rollout's at once
-        (``algos.a2c.collect_rollout``: one batched pass instead of T small ones)."""
+        sampled choices, drawn without graph, and what they were drawn from. The logits,
+        log-probabilities and entropies are left to :meth:`step_terms`, which recomputes a whole
+        rollout's at once with graph (``algos.a2c.collect_rollout``): the same numbers as a
+        per-step pass, but the batched arithmetic and its one backward pass cost less than T small
+        graphs' on one CPU thread (``docs/tuning.md``, "Throughput on the frozen features")."""
         x, g = self._features(obs, state)
-        opt_logits, done_logit, value, (h, c) = self._master(x, g, state, first)
         K = self.num_options
         with torch.no_grad():
+            opt_logits, done_logit, _, (h, c) = self._master(x, g, state, first)
             # One uniform draw per choice: Gumbel-max for the option (K) and the move (5), and
             # u < P(Done) for the master's Done head.
             u = torch.rand(x.shape[0], K + NUM_MOVES + 1, generator=generator)
@@ -389,31 +433,37 @@ class HierarchicalPolicy(nn.Module):
             option = torch.where(decision, (opt_logits + gumbel[:, :K]).argmax(-1), state.option)
             # The master's Done head, every step (module docstring: who issues Done).
             done = u[:, -1] < torch.sigmoid(done_logit)
-        # The sub-policy in control picks a move; it is sent unless the master said Done.
-        with self._shared_ctx():
+            # The sub-policy in control picks a move; it is sent unless the master said Done.
             logits = self.theta["subpolicies"].selected(x, option)  # (B, 5)
-        with torch.no_grad():
             move = (logits + gumbel[:, K:]).argmax(-1)
             action = torch.where(done, DONE, move)
             steps = torch.where(decision, 1, state.steps_in_option + 1)
-        step = HierStep(action=action, value=value, option=option, decision=decision, sub_acted=~done,
-                        move=move, option_logits=opt_logits, done_logit=done_logit, move_logits=logits)
+        step = HierStep(action=action, option=option, decision=decision, sub_acted=~done, move=move, x=x, goal=g,
+                        first=first, h_in=state.h, c_in=state.c, prev_action=state.prev_action)
         return step, HierState(h, c, option, steps, action, state.goal_cache)
 
     def step_terms(self, steps: list) -> dict:
-        """The :class:`PolicyOutput` fields of a rollout's :class:`HierStep` s, stacked ``(T, B)``
-        (with graph): log-probabilities of the option (at decisions), the Done head and the move
-        (where a sub-policy acted); entropies of the option (at decisions) and of the sub-policy's
-        moves (every step; none of the Done head: module docstring); the value, and Done's KL to
-        its prior."""
+        """The :class:`PolicyOutput` fields of a rollout's :class:`HierStep` s (T consecutive
+        steps), stacked ``(T, B)`` with graph: the master's and the sub-policies' logits recomputed
+        from the steps' inputs and the recurrent state that entered the first step
+        (:meth:`MasterPolicy.sequence`), then the log-probabilities of the option (at decisions),
+        the Done head and the move (where a sub-policy acted); entropies of the option (at
+        decisions) and of the sub-policy's moves (every step; none of the Done head: module
+        docstring); the value, and Done's KL to its prior."""
+        T = len(steps)
+        x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
+        first = torch.stack([s.first for s in steps])
         option = torch.stack([s.option for s in steps])
         decision = torch.stack([s.decision for s in steps])
         sub_acted = torch.stack([s.sub_acted for s in steps])
-        done_logit = torch.stack([s.done_logit for s in steps])
-        value = torch.stack([s.value for s in steps])
-        logp_opt, ent_opt = categorical_logp_entropy(torch.stack([s.option_logits for s in steps]), option)
+        # Step t's previous action is step t-1's; the first step's came with its state.
+        prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
+        opt_logits, done_logit, value = self.phi.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev)
+        with self._shared_ctx():
+            move_logits = self.theta["subpolicies"].selected_grouped(x.reshape(T * x.shape[1], -1), option.reshape(-1))
+        logp_opt, ent_opt = categorical_logp_entropy(opt_logits, option)
         logp_done, _ = bernoulli_logp_entropy(done_logit, ~sub_acted)
-        logp_move, ent_move = categorical_logp_entropy(torch.stack([s.move_logits for s in steps]),
+        logp_move, ent_move = categorical_logp_entropy(move_logits.view(T, -1, NUM_MOVES),
                                                        torch.stack([s.move for s in steps]))
         zero = torch.zeros_like(value)
         logp_sub = torch.where(sub_acted, logp_move, zero)

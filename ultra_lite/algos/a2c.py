@@ -176,13 +176,16 @@ _STACKED = ("value", "logp_step", "entropy_step", "logp_option", "entropy_option
 
 
 def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Generator) -> Rollout:
-    """Step ``runner.env`` for ``num_steps`` with ``policy``; keeps the autograd graph of every
-    log-probability and value so that :func:`a2c_loss` needs no second forward pass.
+    """Step ``runner.env`` for ``num_steps`` with ``policy``; the rollout's log-probabilities,
+    entropies and values carry the autograd graph that :func:`a2c_loss` back-propagates.
 
-    A policy with ``act_step`` / ``step_terms`` (the kit's two) keeps only each step's logits with
-    graph; the log-probabilities, entropies and KLs of all T steps are then evaluated in one
-    batched pass (the same numbers, far fewer small ops on the learner's critical path). Any other
-    policy's ``act`` returns an ``agents.core.PolicyOutput`` per step, and those are stacked."""
+    A policy with ``act_step`` / ``step_terms`` (the kit's two) draws every step's action without
+    graph and keeps the step's inputs; ``step_terms`` then recomputes the whole rollout with graph
+    in one batched pass (every layer but the LSTM's recurrence on all T·B rows at once; the same
+    numbers as a per-step pass, tested). On one CPU thread the batched forward and its one
+    backward cost less than T small graphs' backward (``docs/tuning.md``, "Throughput on the
+    frozen features"). Any other policy's ``act`` returns an ``agents.core.PolicyOutput`` with
+    graph per step, and those are stacked."""
     runner.state = runner.state.detach()  # truncated BPTT: gradients stop at the rollout start
     env = runner.env
     batched = hasattr(policy, "act_step")
