@@ -1,5 +1,7 @@
 """The per-pose feature cache: same features as the encoder, one file per scene, keyed and checked."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -166,11 +168,39 @@ def test_table_features_agree_in_every_mode():
     np.testing.assert_array_equal(both.feature(77), feats[2])
 
 
-def test_overlapped_encoding_gives_the_same_features(cache):
+def test_two_threads_give_the_same_features(cache, monkeypatch):
+    """A first use on two threads (two cameras, or one render function and a second thread that
+    only encodes) gives the features of one thread, bit for bit."""
     scene = load_scene(SCENE)
-    serial = np.array(F.scene_features(scene, use_disk=False))
-    F.clear_memory_cache()
     info = {}
-    overlapped = F.scene_features(scene, use_disk=False, overlap=True, info=info)
-    assert info["overlapped"] and len(serial) > F.CHUNK
-    np.testing.assert_array_equal(overlapped, serial)
+    serial = np.array(F.scene_features(scene, use_disk=False, threads=1, info=info))
+    assert info["threads"] == 1 and len(serial) > 2 * F.CHUNK
+    poses, cam = pose_graph(scene).poses, Camera(scene)
+    for kw in ({}, {"render": lambda a, b: cam.render_batch(poses[a:b])}):
+        F.clear_memory_cache()
+        info = {}
+        two = F.scene_features(scene, use_disk=False, threads=2, info=info, **kw)
+        assert info["threads"] == 2
+        np.testing.assert_array_equal(two, serial)
+    monkeypatch.setenv(F.THREADS_ENV, "1")
+    assert F.feature_threads() == 1
+    monkeypatch.setenv(F.THREADS_ENV, "four")
+    with pytest.raises(ValueError, match="ULTRA_LITE_FEATURE_THREADS='four'"):
+        F.feature_threads()
+    with pytest.raises(ValueError, match="threads=3"):
+        F.scene_features(scene, use_disk=False, threads=3)
+
+
+def test_an_error_in_a_first_use_thread_reaches_the_caller(cache):
+    scene = load_scene(SCENE)
+    poses = pose_graph(scene).poses
+    cam = Camera(scene)
+
+    def render(a, b):
+        if a >= F.CHUNK:
+            raise RuntimeError(f"render of poses {a}:{b} failed")
+        return cam.render_batch(poses[a:b])
+
+    with pytest.raises(RuntimeError, match="render of poses 1024"):
+        F.scene_features(scene, use_disk=False, threads=2, render=render)
+    assert not list(Path(F.cache_dir()).rglob("*.ulf"))  # nothing half-written

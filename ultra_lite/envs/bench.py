@@ -7,7 +7,8 @@ cache in MB, and:
 
 * **first use of a scene, fully cold** (``first_use_s``, split into ``first_use_render_s`` and
   ``first_use_encode_s``): the scene's features computed from nothing (no process copy, no disk
-  copy; rendered, then encoded, on one thread);
+  copy), rendered and encoded on ``first_use_threads`` threads (2 on a two-core machine:
+  ``perception.features.feature_threads``);
 * **a user's gym.make** (``gym_steps_per_s``): ``UltraLite/ObjectGoal-v0`` (default: features,
   the train split, random scenes) stepped with uniform random actions, resets included, in a
   *fresh process*: no in-process cache, and the on-disk feature cache *as it is* (how many of the
@@ -125,7 +126,8 @@ def bench_first_use(scene_id: str) -> dict:
     t0, c0 = time.perf_counter(), time.process_time()
     scene_features(rt.scene, rt.graph.poses, camera=rt.camera, info=info, use_disk=False)
     return {"first_use_s": time.perf_counter() - t0, "first_use_cpu_s": time.process_time() - c0,
-            "first_use_render_s": info["render_s"], "first_use_encode_s": info["encode_s"]}
+            "first_use_render_s": info["render_s"], "first_use_encode_s": info["encode_s"],
+            "first_use_threads": info["threads"]}
 
 
 def bench_gym_vs_minigrid(steps: int, seed: int = 0, scenes=None) -> tuple[dict, str | None]:

@@ -164,11 +164,11 @@ class SceneTable:
         if self.use_features:
             poses = rt.graph.poses
             if self.use_rgb and not rt.cache.bounded:  # "both": encode the images just rendered
-                render = lambda a, b: rt.cache.get(np.arange(a, b))  # noqa: E731
+                source = dict(render=lambda a, b: rt.cache.get(np.arange(a, b)))
             else:  # the camera is built only if the features are not cached
-                render = lambda a, b: rt.camera.render_batch(poses[a:b])  # noqa: E731
+                source = dict(camera=lambda: rt.camera)
             self._features[s] = scene_features(
-                rt.scene, poses, self.encoder, render=render, image_size=(rt.height, rt.width), info=info
+                rt.scene, poses, self.encoder, image_size=(rt.height, rt.width), info=info, **source
             )
         info["total_s"] = time.perf_counter() - t0
         self.first_use[rt.scene.id] = info

@@ -110,10 +110,15 @@ PR_SET_PDEATHSIG = 1
 """prctl(2): the signal a process gets when its parent dies (Linux)."""
 
 
-def _worker_init(parent_pid: int) -> None:
+def _worker_init(parent_pid: int, workers: int = 1) -> None:
     """Pool initializer: this worker dies with the sweep ``parent_pid`` (module docstring, "No
     orphans"). A killed sweep otherwise leaves its workers running, writing ``jobs/*.json``
-    beside the sweep that is started next."""
+    beside the sweep that is started next. With a worker per core, a scene's first use runs on
+    one thread (``perception.features.feature_threads``) unless the user chose otherwise."""
+    if workers >= (os.cpu_count() or 1):
+        from ultra_lite.perception.features import THREADS_ENV
+
+        os.environ.setdefault(THREADS_ENV, "1")
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -248,7 +253,7 @@ def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:
             bar.update()
         return
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init,
-                             initargs=(os.getpid(),)) as pool:
+                             initargs=(os.getpid(), workers)) as pool:
         futures = {pool.submit(_run_one, job_fn, job, str(out_dir), fingerprint): job for job in todo}
         for fut in as_completed(futures):
             bar.write(_line(fut.result()))

@@ -34,10 +34,11 @@ import json
 import os
 import re
 import tempfile
+import threading
 import time
 import zlib
+from collections import deque
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +52,8 @@ __all__ = [
     "FEATURE_MAX",
     "CACHE_ENV",
     "ENCODER_ENV",
+    "THREADS_ENV",
+    "feature_threads",
     "check_observation",
     "cache_dir",
     "default_encoder",
@@ -65,6 +68,7 @@ OBSERVATION_MODES = ("features", "rgb", "both")
 """What the envs observe: the frozen features (default), the RGB images, or both."""
 CACHE_ENV = "ULTRA_LITE_CACHE"
 ENCODER_ENV = "ULTRA_LITE_ENCODER"
+THREADS_ENV = "ULTRA_LITE_FEATURE_THREADS"
 FORMAT = "ultra_lite.features/1"
 MAGIC = b"ULFEAT1\n"
 CHUNK = 1024
@@ -202,39 +206,89 @@ def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
             old.unlink(missing_ok=True)
 
 
-def _compute(poses: np.ndarray, encoder: FrozenEncoder, render: Callable, info: dict, overlap: bool) -> np.ndarray:
-    """Render and encode ``poses`` chunk by chunk. With ``overlap``, the encoder runs chunk ``k`` on
-    a second thread while this one renders chunk ``k + 1`` (numpy and torch release the GIL in
-    their kernels): on an idle second core a first use then costs about the render time alone."""
+def feature_threads() -> int:
+    """Threads a scene's first use runs on: ``$ULTRA_LITE_FEATURE_THREADS`` (1 or 2) if set, else 2
+    on a machine of two cores or more. A sweep's worker processes set 1 when they have a core
+    each (``experiments.runner``): two threads each would only contend."""
+    value = os.environ.get(THREADS_ENV)
+    if value is None:
+        return 2 if (os.cpu_count() or 1) >= 2 else 1
+    if value.strip() not in ("1", "2"):
+        raise ValueError(f"${THREADS_ENV}={value!r}: expected 1 or 2 (threads for a scene's first use)")
+    return int(value)
+
+
+def _compute(poses: np.ndarray, encoder: FrozenEncoder, renders: list, info: dict) -> np.ndarray:
+    """Render and encode ``poses`` chunk by chunk (:data:`CHUNK` poses). ``renders``: one
+    ``render(a, b)`` per thread, each used by its thread alone (None: that thread only encodes).
+    With two threads, this one renders and the other encodes, and each turns to the other task
+    whenever its own has nothing ready: both cores stay busy whichever step is the slower (the
+    render for an apartment, the encoder for a room). Two renders at once run slower each (the
+    GIL, the shared caches), so the second thread renders only when no chunk waits for it; the
+    first encodes when two rendered chunks already wait, so that few are held in memory. numpy
+    and torch release the GIL in their kernels."""
     P = len(poses)
     out = np.empty((P, encoder.feature_dim), dtype=np.float32)
     spent = {"render": 0.0, "encode": 0.0}
-
-    def encode(s: int, e: int, rgb: np.ndarray) -> None:
-        t0 = time.perf_counter()
-        out[s:e] = encoder.features(rgb)
-        spent["encode"] += time.perf_counter() - t0
-
-    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ultra_lite-encode") if overlap and P > CHUNK else None
-    pending = None
-    try:
-        for s in range(0, P, CHUNK):
-            e = min(P, s + CHUNK)
+    chunks = [(s, min(P, s + CHUNK)) for s in range(0, P, CHUNK)]
+    if len(renders) == 1 or len(chunks) == 1:
+        for s, e in chunks:
             t0 = time.perf_counter()
-            rgb = render(s, e)
-            spent["render"] += time.perf_counter() - t0
-            if pool is None:
-                encode(s, e, rgb)
-                continue
-            if pending is not None:
-                pending.result()
-            pending = pool.submit(encode, s, e, rgb)
-        if pending is not None:
-            pending.result()
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True)
-    info.update(render_s=spent["render"], encode_s=spent["encode"], overlapped=pool is not None)
+            rgb = renders[0](s, e)
+            t1 = time.perf_counter()
+            out[s:e] = encoder.features(rgb)
+            spent["render"] += t1 - t0
+            spent["encode"] += time.perf_counter() - t1
+        info.update(render_s=spent["render"], encode_s=spent["encode"], threads=1)
+        return out
+    cond = threading.Condition()
+    ready: deque = deque()  # (chunk, images) rendered, waiting for the encoder
+    todo = {"render": 0, "encoded": 0}
+    errors: list = []
+
+    def take(render, renderer: bool):
+        with cond:
+            while True:
+                if errors or todo["encoded"] == len(chunks):
+                    return None
+                can_render = render is not None and todo["render"] < len(chunks)
+                if can_render and (renderer and len(ready) < 2 or not ready):
+                    todo["render"] += 1
+                    return "render", todo["render"] - 1
+                if ready:
+                    return "encode", ready.popleft()
+                cond.wait()
+
+    def work(render, renderer: bool) -> None:
+        try:
+            while (task := take(render, renderer)) is not None:
+                kind, item = task
+                t0 = time.perf_counter()
+                if kind == "render":
+                    rgb = render(*chunks[item])
+                else:
+                    k, rgb = item
+                    s, e = chunks[k]
+                    out[s:e] = encoder.features(rgb)
+                with cond:
+                    spent[kind] += time.perf_counter() - t0
+                    if kind == "render":
+                        ready.append((item, rgb))
+                    else:
+                        todo["encoded"] += 1
+                    cond.notify_all()
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the calling thread
+            with cond:
+                errors.append(exc)
+                cond.notify_all()
+
+    helper = threading.Thread(target=work, args=(renders[1], False), name="ultra_lite-features", daemon=True)
+    helper.start()
+    work(renders[0], True)
+    helper.join()
+    if errors:
+        raise errors[0]
+    info.update(render_s=spent["render"], encode_s=spent["encode"], threads=2)
     return out
 
 
@@ -247,7 +301,7 @@ def scene_features(
     image_size: tuple[int, int] | None = None,
     info: dict | None = None,
     use_disk: bool = True,
-    overlap: bool = False,
+    threads: int | None = None,
 ) -> np.ndarray:
     """Features of every pose of ``scene``: a read-only ``(P, D)`` float32 array (the values of
     the float16 copy on disk: a fresh computation and a disk read give the same numbers).
@@ -255,17 +309,26 @@ def scene_features(
     ``poses`` default to the scene's reachable poses in pose-graph order; ``encoder`` is ``None``
     (:func:`default_encoder`), a path or a :class:`FrozenEncoder`. ``camera``: the ``Camera`` to
     render with; without one, a camera of ``image_size`` ``(H, W)`` (default: the encoder's) at
-    the lattice's field of view is built only if the features must be computed. ``render(a, b)``
-    may supply the images of ``poses[a:b]`` instead (e.g. from an image cache). Looked up in the process,
+    the lattice's field of view is built only if the features must be computed (``camera`` may also
+    be a function that returns one: it is then called only then). ``render(a, b)`` may supply the
+    images of ``poses[a:b]`` instead (e.g. from an image cache). Looked up in the process,
     then on disk, else computed in one batch and written to disk. ``info`` (a dict) receives
     ``source`` ("memory", "disk" or "computed"), ``key``, ``path``, and for a computation ``why``
     (why the disk copy was not used), ``render_s`` and ``encode_s`` (seconds spent in each;
-    overlapped, they add up to more than the wall time). ``overlap``: encode on a second thread
-    while rendering. Off by default: on this 2-core machine, with other processes busy, it was
-    measured slower than one thread (living_room_02, 13,920 poses: 1.78 s against 1.65 s on
-    2026-12-16); it can pay on a machine with an idle core.
+    on two threads they add up to more than the wall time) and ``threads``. ``threads``: 1, or 2
+    (:func:`feature_threads` by default: 2 on a machine of two cores): two threads render and
+    encode chunks side by side, each with its own camera; with a ``render`` function, which may
+    not be safe to call from two threads, the second thread only encodes. Idle cores: the largest
+    apartment (17,040 poses) in about 2 s instead of 3.5 s, a 10k-pose room in 1.0 s instead of
+    1.9 s (``docs/tuning.md``, "A scene's first use on two threads").
     """
     enc = resolve_encoder(encoder)
+    threads = feature_threads() if threads is None else threads
+    if threads not in (1, 2):
+        raise ValueError(f"threads={threads!r}: expected 1 or 2")
+    make_camera = camera if callable(camera) and not hasattr(camera, "render_batch") else None
+    if make_camera is not None:
+        camera = None
     if camera is not None:
         height, width, fov = camera.height, camera.width, camera.fov_deg
     else:
@@ -294,14 +357,18 @@ def scene_features(
     if arr is not None:
         info["source"] = "disk"
     else:
-        if render is None:
-            if camera is None:
-                from ..render.camera import Camera
+        if render is not None:
+            renders = [render, None][:threads]
+        else:
+            from ..render.camera import Camera
 
-                camera = Camera(scene, width=width, height=height)
-            render = lambda a, b: camera.render_batch(poses[a:b])  # noqa: E731
+            if camera is None:
+                camera = make_camera() if make_camera is not None else Camera(scene, width=width, height=height)
+            cameras = [camera] + [Camera(scene, width=camera.width, height=camera.height, fov_deg=camera.fov_deg)
+                                  for _ in range(threads - 1)]  # one camera per thread: render_batch is not reentrant
+            renders = [lambda a, b, cam=cam: cam.render_batch(poses[a:b]) for cam in cameras]
         t0 = time.perf_counter()
-        feats = _compute(poses, enc, render, info, overlap)
+        feats = _compute(poses, enc, renders, info)
         info["compute_s"] = time.perf_counter() - t0
         arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
         info.update(source="computed", why=why)

@@ -78,6 +78,7 @@ must not render from two threads at once (processes are fine).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -328,14 +329,23 @@ class Camera:
         self._room_origin = (np.float32(x0), np.float32(y0))
 
     def _room_lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Room index of every point ``(x, y)`` (float32 arrays of one shape) from the 5 cm grid;
+        points off the grid take the nearest edge cell. In place where it can be, and one flat
+        ``take``: this runs on every floor pixel of an apartment's frames."""
         g = self._room_grid
-        ix = np.clip(
-            ((x - self._room_origin[0]) * np.float32(1 / _ROOM_CELL)).astype(np.int32), 0, g.shape[1] - 1
-        )
-        iy = np.clip(
-            ((y - self._room_origin[1]) * np.float32(1 / _ROOM_CELL)).astype(np.int32), 0, g.shape[0] - 1
-        )
-        return g[iy, ix]
+        ny, nx = g.shape
+        scale = np.float32(1 / _ROOM_CELL)
+        ix = np.subtract(x, self._room_origin[0], dtype=np.float32)
+        ix *= scale
+        iy = np.subtract(y, self._room_origin[1], dtype=np.float32)
+        iy *= scale
+        # clip in float (exact for the grid's few thousand cells), then truncate to int32
+        np.clip(ix, 0, nx - 1, out=ix)
+        np.clip(iy, 0, ny - 1, out=iy)
+        flat = iy.astype(np.int32)
+        flat *= np.int32(nx)
+        flat += ix.astype(np.int32)
+        return np.take(g.reshape(-1), flat)
 
     def _build_floor_ceiling_tables(self, ceiling_rgb):
         """Static colour table (room, horizon, row, checker parity) and the per-(horizon, heading)
@@ -803,19 +813,23 @@ class Camera:
 
 
 _PARITY_CACHE: dict = {}
-_SCRATCH: dict[str, np.ndarray] = {}
+_SCRATCH = threading.local()
 
 
 def _scratch(name: str, dtype, shape) -> np.ndarray:
-    """A C-contiguous ``shape`` view of the named process-wide scratch buffer (grown on demand).
+    """A C-contiguous ``shape`` view of the named scratch buffer of this thread (grown on demand).
 
-    Shared by all cameras of the process, which is why a render must not run in two threads at
-    once; the contents are garbage on entry.
+    Shared by all cameras of the thread; so two cameras may render at once, each in its own
+    thread (``perception.features``: a scene's first use on two cores), but one camera must not
+    be shared between threads. The contents are garbage on entry.
     """
     size = int(np.prod(shape))
-    buf = _SCRATCH.get(name)
+    buffers = getattr(_SCRATCH, "buffers", None)
+    if buffers is None:
+        buffers = _SCRATCH.buffers = {}
+    buf = buffers.get(name)
     if buf is None or buf.dtype != dtype or buf.size < size:
-        buf = _SCRATCH[name] = np.empty(max(size, 1), dtype=dtype)
+        buf = buffers[name] = np.empty(max(size, 1), dtype=dtype)
     return buf[:size].reshape(shape)
 
 
