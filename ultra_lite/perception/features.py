@@ -282,10 +282,10 @@ def _compute(poses: np.ndarray, encoder: FrozenEncoder, renders: list, info: dic
                 errors.append(exc)
                 cond.notify_all()
 
-    helper = threading.Thread(target=work, args=(renders[1], False), name="ultra_lite-features", daemon=True)
-    helper.start()
+    second = threading.Thread(target=work, args=(renders[1], False), name="ultra_lite-features", daemon=True)
+    second.start()
     work(renders[0], True)
-    helper.join()
+    second.join()
     if errors:
         raise errors[0]
     info.update(render_s=spent["render"], encode_s=spent["encode"], threads=2)
