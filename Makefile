@@ -19,7 +19,7 @@ test: $(STAMP)
 	$(BIN)/ruff check ultra_lite tests scripts
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
-## make reproduce: the quick profile of Table 1 (one seed, 256k + 256k frames a job; target at most 15 minutes on two cores, not yet timed on a fresh clone, the first run also fills the feature and success caches)
+## make reproduce: the quick profile of Table 1 (one seed, 256k + 256k frames a job; target at most 15 minutes on two cores: 5 min 42 s on a fresh clone at 1878fb4, 2026-12-18, the venv built and the feature and success caches filled from empty, the sweep itself 4 min 28 s)
 reproduce: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/ultra-lite reproduce table1 --profile quick --seeds 1 --workers 2 --out runs/quick
 

@@ -21,8 +21,10 @@ Profiles (frames are per job and per phase; "2 workers" = ``--workers 2`` on two
 profile   rows (command)                seeds  frames: pre-training + meta-testing a job    estimate
 ========  ============================  =====  ===========================================  =========
 smoke     any (tests)                   1      128 + 128 (B = 4, T = 8)                     seconds
-quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episodes         ≈ 2.5 min
-                                                                                            + caches
+quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episodes         4.5 min
+                                                                                            (caches
+                                                                                            from
+                                                                                            empty)
 ref       the same rows (``reproduce    5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
           table1 --profile ref``)              episodes (``data/results/ref``)              (Table 1)
 ref2m     every row, the K sweep,       5 (3)  2,048,000 + 2,048,000; all 1000 test         57.9 min
