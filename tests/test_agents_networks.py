@@ -17,6 +17,7 @@ from ultra_lite.agents.core import (
     lstm_sequence,
     move_entropy,
     prev_action_onehot,
+    stack_inputs,
 )
 from ultra_lite.algos.a2c import A2CConfig, Runner, a2c_loss, collect_rollout
 from ultra_lite.envs.toy import ToyCorridorEnv
@@ -88,6 +89,19 @@ def test_pixels_path_trains_its_conv_encoder(cls):
     assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in pol.theta["encoder"].parameters())
 
 
+def _act_steps(env, pol, T: int) -> list:
+    """``T`` consecutive ``act_step`` s of ``pol`` on ``env`` from a reset (seeded draws)."""
+    B = env.num_envs
+    obs, state, first = env.reset(seed=0), pol.initial_state(B), torch.ones(B, dtype=torch.bool)
+    steps, g = [], torch.Generator().manual_seed(3)
+    for _ in range(T):
+        step, state = pol.act_step(obs, state, first, g)
+        obs, _, term, trunc, _ = env.step(step.action.numpy())
+        first = torch.from_numpy(term | trunc)
+        steps.append(step)
+    return steps
+
+
 @pytest.mark.parametrize("perception", ["features", "pixels"])
 def test_batched_rollout_terms_equal_the_per_step_ones(perception):
     """``collect_rollout`` evaluates a rollout's log-probabilities in one batched pass
@@ -95,13 +109,7 @@ def test_batched_rollout_terms_equal_the_per_step_ones(perception):
     env = ToyCorridorEnv(num_envs=5, length=6, task=None, observation="rgb" if perception == "pixels" else "features")
     for pol in (HierarchicalPolicy(num_options=3, option_len=2, goal="image", perception=perception),
                 FlatLSTMPolicy(goal="image", perception=perception)):
-        obs, state, first = env.reset(seed=0), pol.initial_state(5), torch.ones(5, dtype=torch.bool)
-        steps, g = [], torch.Generator().manual_seed(3)
-        for _ in range(6):
-            step, state = pol.act_step(obs, state, first, g)
-            obs, _, term, trunc, _ = env.step(step.action.numpy())
-            first = torch.from_numpy(term | trunc)
-            steps.append(step)
+        steps = _act_steps(env, pol, 6)
         batched = pol.step_terms(steps)
         for t, step in enumerate(steps):
             for k, v in pol.step_terms([step]).items():
@@ -131,9 +139,7 @@ def _per_step_reference(pol, steps):
 def _recomputed(pol, steps):
     """The same outputs as :func:`_per_step_reference`, from the batched recomputation."""
     T = len(steps)
-    x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
-    first = torch.stack([s.first for s in steps])
-    prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
+    x, goal, first, prev = stack_inputs(steps)
     if isinstance(pol, HierarchicalPolicy):
         opt, done, value = pol.phi.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev)
         option = torch.stack([s.option for s in steps])
@@ -155,13 +161,7 @@ def test_recomputed_rollout_equals_a_per_step_pass(cls, goal):
     env = ToyCorridorEnv(num_envs=6, length=4, max_steps=5, task=None, seed=1)
     kw = dict(goal_dim=env.length) if goal == "vector" else {}  # the toy goal vector: a one-hot cell
     pol = cls(goal=goal, generator=torch.Generator().manual_seed(2), **kw)
-    obs, state, first = env.reset(seed=0), pol.initial_state(6), torch.ones(6, dtype=torch.bool)
-    steps, g = [], torch.Generator().manual_seed(3)
-    for _ in range(9):
-        step, state = pol.act_step(obs, state, first, g)
-        obs, _, term, trunc, _ = env.step(step.action.numpy())
-        first = torch.from_numpy(term | trunc)
-        steps.append(step)
+    steps = _act_steps(env, pol, 9)
     assert 0 < int(torch.stack([s.first for s in steps[1:]]).sum()) < 6 * 8  # resets inside the rollout
     ref, new = _per_step_reference(pol, steps), _recomputed(pol, steps)
     assert ref.shape == new.shape

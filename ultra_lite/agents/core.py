@@ -74,6 +74,36 @@ class PolicyOutput:
     """KL(π(Done | s_t) ‖ Bernoulli(done_prior)) of this step's Done probability against the
     policy's prior (``algos.a2c``'s ``done_kl_coef`` penalises it); None: not available."""
 
+@dataclass
+class StepInputs:
+    """What a recurrent policy's ``act_step`` keeps of one step's inputs (every field ``(B,)``
+    unless noted), so that its ``step_terms`` can recompute a whole rollout with graph (the
+    choices themselves are drawn without one): the subclasses add the choices
+    (``agents.hierarchical.HierStep``, ``agents.flat.FlatStep``)."""
+
+    x: torch.Tensor
+    """(B, F) the observation's features (with the conv encoder's graph on pixels)."""
+    goal: torch.Tensor
+    """(B, goal_dim) the goal's features or word vector."""
+    first: torch.Tensor
+    """bool: the step starts an episode (the LSTM state is reset)."""
+    h_in: torch.Tensor
+    """(B, H) the LSTM state entering the step (before the reset where ``first``)."""
+    c_in: torch.Tensor
+    prev_action: torch.Tensor
+    """int64: the previous step's action (read where not ``first``)."""
+
+
+def stack_inputs(steps: list) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """A rollout's T consecutive steps (:class:`StepInputs` with an ``action``) -> ``x (T, B, F)``,
+    ``goal (T, B, goal_dim)``, ``first (T, B)`` and each step's previous action ``(T, B)`` (step
+    t's is step t-1's action; the first step's came with its state)."""
+    x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
+    first = torch.stack([s.first for s in steps])
+    prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
+    return x, goal, first, prev
+
+
 MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.LookUp, Action.LookDown)
 """The five movement actions (everything but Done), in ``Action`` order: index i is ``Action(i)``."""
 NUM_MOVES = len(MOVE_ACTIONS)

@@ -32,6 +32,7 @@ from ultra_lite.agents.core import (
     GoalEmbedding,
     ObsProjection,
     PolicyOutput,
+    StepInputs,
     bernoulli_kl,
     categorical_logp_entropy,
     default_init_,
@@ -40,6 +41,7 @@ from ultra_lite.agents.core import (
     move_entropy,
     obs_array,
     prev_action_onehot,
+    stack_inputs,
 )
 from ultra_lite.agents.hierarchical import MASTER_OBS_EMBED, GoalCache, encode_goal
 from ultra_lite.world.lattice import NUM_ACTIONS
@@ -63,22 +65,12 @@ class FlatState:
 
 
 @dataclass
-class FlatStep:
+class FlatStep(StepInputs):
     """What :meth:`FlatLSTMPolicy.act_step` keeps of one step: the action, drawn without graph, and
-    the inputs and recurrent state it was drawn from (every field ``(B,)`` unless noted), from
-    which :meth:`FlatLSTMPolicy.step_terms` recomputes a rollout's outputs with graph (as
-    :class:`~ultra_lite.agents.hierarchical.HierStep`)."""
+    (:class:`~ultra_lite.agents.core.StepInputs`) the inputs and recurrent state it was drawn
+    from, from which :meth:`FlatLSTMPolicy.step_terms` recomputes a rollout's outputs with graph."""
 
     action: torch.Tensor
-    x: torch.Tensor
-    """(B, F) the observation's features (with the conv encoder's graph on pixels)."""
-    goal: torch.Tensor
-    """(B, goal_dim) the goal's features or word vector."""
-    first: torch.Tensor
-    h_in: torch.Tensor
-    """(B, H) the LSTM state entering the step (before the reset where ``first``)."""
-    c_in: torch.Tensor
-    prev_action: torch.Tensor
 
 
 class FlatLSTMPolicy(nn.Module):
@@ -219,10 +211,8 @@ class FlatLSTMPolicy(nn.Module):
         log-probability and the moves' entropy given no Done (module docstring) are the per-step
         terms; no options."""
         T = len(steps)
-        x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
-        first = torch.stack([s.first for s in steps])
+        x, goal, first, prev = stack_inputs(steps)
         action = torch.stack([s.action for s in steps])
-        prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
         B = first.shape[1]
         inputs = self._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev.reshape(-1), first.reshape(-1))
         hs = lstm_sequence(self.theta["lstm"], inputs.view(T, B, -1), steps[0].h_in, steps[0].c_in, first,

@@ -80,6 +80,7 @@ from ultra_lite.agents.core import (
     GoalEmbedding,
     ObsProjection,
     PolicyOutput,
+    StepInputs,
     bernoulli_kl,
     bernoulli_logp_entropy,
     categorical_logp_entropy,
@@ -88,6 +89,7 @@ from ultra_lite.agents.core import (
     make_perception,
     obs_array,
     prev_action_onehot,
+    stack_inputs,
 )
 from ultra_lite.world.lattice import NUM_ACTIONS
 
@@ -103,11 +105,11 @@ MASTER_OBS_EMBED = 64
 
 
 @dataclass
-class HierStep:
-    """What :meth:`HierarchicalPolicy.act_step` keeps of one step (every field ``(B,)`` unless noted):
-    the choices, and the inputs and recurrent state they were drawn from, so that
-    :meth:`HierarchicalPolicy.step_terms` can recompute the logits of a whole rollout with graph
-    (the choices themselves were drawn without one)."""
+class HierStep(StepInputs):
+    """What :meth:`HierarchicalPolicy.act_step` keeps of one step (every field ``(B,)``): the
+    choices, drawn without graph, and (:class:`~ultra_lite.agents.core.StepInputs`) the inputs
+    and recurrent state they were drawn from, so that :meth:`HierarchicalPolicy.step_terms` can
+    recompute the logits of a whole rollout with graph."""
 
     action: torch.Tensor
     option: torch.Tensor
@@ -116,17 +118,6 @@ class HierStep:
     """bool: no Done, so the sub-policy's ``move`` was sent."""
     move: torch.Tensor
     """int64: the move the sub-policy in control drew (0..4), sent where ``sub_acted``."""
-    x: torch.Tensor
-    """(B, F) the observation's features (with the conv encoder's graph on pixels)."""
-    goal: torch.Tensor
-    """(B, goal_dim) the goal's features or word vector."""
-    first: torch.Tensor
-    """bool: the step starts an episode (the master's LSTM state is reset)."""
-    h_in: torch.Tensor
-    """(B, H) the master's LSTM state entering the step (before the reset where ``first``)."""
-    c_in: torch.Tensor
-    prev_action: torch.Tensor
-    """int64: the previous step's action (read where not ``first``)."""
 
     def output(self, terms: dict) -> PolicyOutput:
         """The :class:`PolicyOutput` of this one step from :meth:`HierarchicalPolicy.step_terms` ``([self])``."""
@@ -451,13 +442,10 @@ class HierarchicalPolicy(nn.Module):
         decisions) and of the sub-policy's moves (every step; none of the Done head: module
         docstring); the value, and Done's KL to its prior."""
         T = len(steps)
-        x, goal = torch.stack([s.x for s in steps]), torch.stack([s.goal for s in steps])
-        first = torch.stack([s.first for s in steps])
+        x, goal, first, prev = stack_inputs(steps)
         option = torch.stack([s.option for s in steps])
         decision = torch.stack([s.decision for s in steps])
         sub_acted = torch.stack([s.sub_acted for s in steps])
-        # Step t's previous action is step t-1's; the first step's came with its state.
-        prev = torch.stack([steps[0].prev_action] + [s.action for s in steps[:-1]])
         opt_logits, done_logit, value = self.phi.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev)
         with self._shared_ctx():
             move_logits = self.theta["subpolicies"].selected_grouped(x.reshape(T * x.shape[1], -1), option.reshape(-1))
