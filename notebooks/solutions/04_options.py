@@ -113,8 +113,10 @@ print(probs[0].numpy().round(3))
 # `policy.act(obs, state, first, generator)` does one primitive step for B envs. The master picks
 # an option where an episode starts (`first`) or where the current option has run N steps; in
 # between, the option is carried in the recurrent state. The master's LSTM still reads every frame
-# (its Done head and critic are per step). `collect_rollout` calls `act` T times and keeps
-# everything as `(T, B)` tensors:
+# (its Done head and critic are per step). `collect_rollout` takes T such steps, drawing each
+# step's choices without an autograd graph (`policy.act_step`), then recomputes the whole
+# rollout's log-probabilities and values with graph in one batched pass (`policy.step_terms`:
+# the same numbers, cheaper on one CPU thread), and keeps everything as `(T, B)` tensors:
 
 # %%
 T = BUDGET.pick(default=48, ci=16)
