@@ -137,7 +137,8 @@ def _per_step_reference(pol, steps):
 
 
 def _recomputed(pol, steps):
-    """The same outputs as :func:`_per_step_reference`, from the batched recomputation."""
+    """The same outputs as :func:`_per_step_reference`, from the batched recomputation
+    (``MasterPolicy.sequence`` with ``SubPolicies.selected_grouped``, ``FlatLSTMPolicy.sequence``)."""
     T = len(steps)
     x, goal, first, prev = stack_inputs(steps)
     if isinstance(pol, HierarchicalPolicy):
@@ -145,10 +146,7 @@ def _recomputed(pol, steps):
         option = torch.stack([s.option for s in steps])
         move = pol.theta["subpolicies"].selected_grouped(x.reshape(-1, x.shape[-1]), option.reshape(-1))
         return torch.cat([opt, done[..., None], value[..., None], move.view(T, -1, move.shape[-1])], -1)
-    B = first.shape[1]
-    inputs = pol._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev.reshape(-1), first.reshape(-1))
-    hs = lstm_sequence(pol.theta["lstm"], inputs.view(T, B, -1), steps[0].h_in, steps[0].c_in, first)
-    return pol.theta["heads"](hs)
+    return pol.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev)
 
 
 @pytest.mark.parametrize("goal", ["image", "vector"])

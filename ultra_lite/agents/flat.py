@@ -210,14 +210,9 @@ class FlatLSTMPolicy(nn.Module):
         input weights on all T·B rows at once, ``agents.core.lstm_sequence``): the action's
         log-probability and the moves' entropy given no Done (module docstring) are the per-step
         terms; no options."""
-        T = len(steps)
         x, goal, first, prev = stack_inputs(steps)
         action = torch.stack([s.action for s in steps])
-        B = first.shape[1]
-        inputs = self._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev.reshape(-1), first.reshape(-1))
-        hs = lstm_sequence(self.theta["lstm"], inputs.view(T, B, -1), steps[0].h_in, steps[0].c_in, first,
-                           frozen=not self.train_shared)
-        raw, value = self._theta("heads", hs).split([NUM_ACTIONS, 1], dim=-1)
+        raw, value = self.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev).split([NUM_ACTIONS, 1], dim=-1)
         logits, value = self._logits(raw), value.squeeze(-1)
         logp, _ = categorical_logp_entropy(logits, action)
         ent = move_entropy(logits)
@@ -227,6 +222,17 @@ class FlatLSTMPolicy(nn.Module):
             "option": torch.full_like(action, -1), "decision": false, "sub_acted": false, "logp_sub": zero,
             "done_kl": bernoulli_kl(torch.softmax(logits, dim=-1)[..., DONE], self.done_prior),
         }
+
+    def sequence(self, x, goal, h, c, first, prev_action) -> torch.Tensor:
+        """The heads' outputs over a rollout's T consecutive steps at once: ``x (T, B, F)``, ``goal
+        (T, B, goal_dim)``, ``h, c (B, H)`` the state entering the first step, ``first (T, B)``,
+        ``prev_action (T, B)`` -> ``(T, B, 7)`` (the six action outputs, then the value); everything
+        but the LSTM's recurrence on all T·B rows at once (``agents.core.lstm_sequence``)."""
+        T, B = first.shape
+        inputs = self._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev_action.reshape(-1),
+                                  first.reshape(-1))
+        hs = lstm_sequence(self.theta["lstm"], inputs.view(T, B, -1), h, c, first, frozen=not self.train_shared)
+        return self._theta("heads", hs)
 
     def act(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
         step, state = self.act_step(obs, state, first, generator)

@@ -294,14 +294,22 @@ class MasterPolicy(nn.Module):
         ``prev_action (B, 6)`` the previous action's one-hot (``agents.core.prev_action_onehot``;
         None: zeros, an episode's first step) -> option logits ``(B, K)``, Done logit ``(B,)``,
         value ``(B,)``, new (h, c)."""
-        seen = self.obs_net(x) if self.obs_net is not None else x
-        embedding, gate = self.goal_net(x, goal)
         if prev_action is None:
             prev_action = torch.zeros(x.shape[0], NUM_ACTIONS)
-        h, c = self.lstm(torch.cat([seen * gate, embedding, prev_action], dim=-1), hc)
-        z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
-        out, K = self.heads(z), self.num_options
+        h, c = self.lstm(self._lstm_input(x, goal, prev_action), hc)
+        out, K = self._heads(h, x, goal), self.num_options
         return out[:, :K], out[:, K], out[:, K + 1], (h, c)
+
+    def _lstm_input(self, x, goal, prev_action):
+        """[projected features ⊙ gate, goal embedding, previous action's one-hot] of any rows."""
+        seen = self.obs_net(x) if self.obs_net is not None else x
+        embedding, gate = self.goal_net(x, goal)
+        return torch.cat([seen * gate, embedding, prev_action], dim=-1)
+
+    def _heads(self, h, x, goal):
+        """The three heads on the LSTM's ``h`` (and, for image goals, cos(x, g)) of any rows."""
+        z = torch.cat([h, F.cosine_similarity(x, goal, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else h
+        return self.heads(z)
 
     def sequence(self, x, goal, h, c, first, prev_action):
         """:meth:`forward` over a rollout's T consecutive steps at once: ``x (T, B, F)``, ``goal
@@ -311,12 +319,9 @@ class MasterPolicy(nn.Module):
         but the LSTM's recurrence acts on all T·B rows at once (``agents.core.lstm_sequence``)."""
         T, B = first.shape
         X, G = x.reshape(T * B, -1), goal.reshape(T * B, -1)
-        seen = self.obs_net(X) if self.obs_net is not None else X
-        embedding, gate = self.goal_net(X, G)
-        inputs = torch.cat([seen * gate, embedding, prev_action_onehot(prev_action.reshape(-1), first.reshape(-1))], -1)
+        inputs = self._lstm_input(X, G, prev_action_onehot(prev_action.reshape(-1), first.reshape(-1)))
         hs = lstm_sequence(self.lstm, inputs.view(T, B, -1), h, c, first).view(T * B, -1)
-        z = torch.cat([hs, F.cosine_similarity(X, G, dim=-1).unsqueeze(-1)], dim=-1) if self.goal == "image" else hs
-        options, done, value = self.heads(z).view(T, B, -1).split([self.num_options, 1, 1], dim=-1)
+        options, done, value = self._heads(hs, X, G).view(T, B, -1).split([self.num_options, 1, 1], dim=-1)
         return options, done.squeeze(-1), value.squeeze(-1)
 
 

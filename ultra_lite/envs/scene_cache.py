@@ -163,12 +163,11 @@ class SceneTable:
             info["render_all_s"] = time.perf_counter() - t0
         if self.use_features:
             poses = rt.graph.poses
-            if self.use_rgb and not rt.cache.bounded:  # "both": encode the images just rendered
-                source = dict(render=lambda a, b: rt.cache.get(np.arange(a, b)))
-            else:  # the camera is built only if the features are not cached
-                source = dict(camera=lambda: rt.camera)
+            # "both": encode the images just rendered; else scene_features builds its cameras (one
+            # per thread) only if the features are not cached
+            render = (lambda a, b: rt.cache.get(np.arange(a, b))) if self.use_rgb and not rt.cache.bounded else None
             self._features[s] = scene_features(
-                rt.scene, poses, self.encoder, image_size=(rt.height, rt.width), info=info, **source
+                rt.scene, poses, self.encoder, render=render, image_size=(rt.height, rt.width), info=info
             )
         info["total_s"] = time.perf_counter() - t0
         self.first_use[rt.scene.id] = info

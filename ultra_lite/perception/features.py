@@ -252,7 +252,7 @@ def _compute(poses: np.ndarray, encoder: FrozenEncoder, renders: list, info: dic
                 if errors or todo["encoded"] == len(chunks):
                     return None
                 can_render = render is not None and todo["render"] < len(chunks)
-                if can_render and (renderer and len(ready) < 2 or not ready):
+                if can_render and ((renderer and len(ready) < 2) or not ready):
                     todo["render"] += 1
                     return "render", todo["render"] - 1
                 if ready:
@@ -309,9 +309,8 @@ def scene_features(
     ``poses`` default to the scene's reachable poses in pose-graph order; ``encoder`` is ``None``
     (:func:`default_encoder`), a path or a :class:`FrozenEncoder`. ``camera``: the ``Camera`` to
     render with; without one, a camera of ``image_size`` ``(H, W)`` (default: the encoder's) at
-    the lattice's field of view is built only if the features must be computed (``camera`` may also
-    be a function that returns one: it is then called only then). ``render(a, b)`` may supply the
-    images of ``poses[a:b]`` instead (e.g. from an image cache). Looked up in the process,
+    the lattice's field of view is built only if the features must be computed. ``render(a, b)``
+    may supply the images of ``poses[a:b]`` instead (e.g. from an image cache). Looked up in the process,
     then on disk, else computed in one batch and written to disk. ``info`` (a dict) receives
     ``source`` ("memory", "disk" or "computed"), ``key``, ``path``, and for a computation ``why``
     (why the disk copy was not used), ``render_s`` and ``encode_s`` (seconds spent in each;
@@ -326,9 +325,6 @@ def scene_features(
     threads = feature_threads() if threads is None else threads
     if threads not in (1, 2):
         raise ValueError(f"threads={threads!r}: expected 1 or 2")
-    make_camera = camera if callable(camera) and not hasattr(camera, "render_batch") else None
-    if make_camera is not None:
-        camera = None
     if camera is not None:
         height, width, fov = camera.height, camera.width, camera.fov_deg
     else:
@@ -363,7 +359,7 @@ def scene_features(
             from ..render.camera import Camera
 
             if camera is None:
-                camera = make_camera() if make_camera is not None else Camera(scene, width=width, height=height)
+                camera = Camera(scene, width=width, height=height)
             cameras = [camera] + [Camera(scene, width=camera.width, height=camera.height, fov_deg=camera.fov_deg)
                                   for _ in range(threads - 1)]  # one camera per thread: render_batch is not reentrant
             renders = [lambda a, b, cam=cam: cam.render_batch(poses[a:b]) for cam in cameras]

@@ -71,8 +71,8 @@ colour point into a per-batch table of column colours, floor and ceiling pixels 
 table indexed by horizon, row and checker parity. The parity itself is tabulated: on the lattice
 the camera position's offset in tiles takes only a few fractional values (``GRID / tile`` is a
 small fraction), so the checker of a frame is two bit-table look-ups (shared between cameras).
-Large per-pixel buffers come from one process-wide scratch pool (a few MB at 64x64), so cameras
-must not render from two threads at once (processes are fine).
+Large per-pixel buffers come from a scratch pool per thread (a few MB at 64x64): two cameras may
+render at once in two threads, but one camera must not be shared between threads.
 """
 
 from __future__ import annotations
