@@ -15,6 +15,7 @@ from ultra_lite.algos.baselines import (
 from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
 from ultra_lite.experiments.profiles import LONG_METHODS, PROFILES, get_profile
 from ultra_lite.experiments.registry import (
+    FIRST_WRITTEN,
     METHODS,
     PIXEL_ROWS,
     TABLES,
@@ -41,7 +42,8 @@ def test_registry_has_every_paper_row_by_its_exact_name(table):
 def test_registry_keys_and_figures():
     assert [METHODS[k].K for k in TABLES["fig5"]] == [4, 5, 6, 7, 8, 9, 10]
     assert TABLES["fig3"] == TABLES["table1"]
-    assert set(TABLES["all"]) == set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
+    assert set(TABLES["all"]) == (set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
+                                  | set(TABLES["beyond"]))
     assert all(k.replace("_", "").isalnum() and k.islower() for k in METHODS)
     assert method_by_name("ULTRA - meta-RL update").key == "ultra_no_meta"
 
@@ -56,6 +58,20 @@ def test_registry_methods_differ_only_where_the_paper_says():
     # Section 4.1: DIAYN and Curiosity "are fine-tuned on training scenes for meta-testing"
     for k in ("diayn", "curiosity", "a3c_random_gen", "a3c_handcrafted_gen"):
         assert get_method(k).transfer == "finetune"
+
+
+def test_the_rows_beyond_the_paper_differ_from_ultra_where_they_say():
+    prof = get_profile("ref2m")
+    ultra, first = job_config(get_method("ultra"), prof, 0), job_config(get_method("ultra_first"), prof, 0)
+    a, b = ultra["pretrain"]["settings"], first["pretrain"]["settings"]
+    assert {k for k in a if a[k] != b[k]} == {k for k, v in FIRST_WRITTEN if v != a[k]}
+    assert dict(FIRST_WRITTEN) == {k: b[k] for k, _ in FIRST_WRITTEN}
+    assert b["done_init"] == "prior" and b["generator_looks"] and b["generator_stop_at_start"]
+    assert a["done_init"] == "goal_match" and not a["generator_looks"] and not a["generator_stop_at_start"]
+    fine = get_method("ultra_finetune")
+    assert fine.transfer == "finetune" and fine.pretrain == "ultra" and not fine.settings
+    assert job_config(fine, prof, 0)["pretrain"] == ultra["pretrain"]  # the same θ's pre-training
+    assert job_config(fine, prof, 0)["fairness"]["meta_test_trains"] == ["master", "theta"]
 
 
 def test_the_pixel_rows_are_their_feature_rows_learning_from_rgb():

@@ -14,6 +14,12 @@ probabilities). The policy is one softmax over the six actions, Done included; i
 entropy term is the entropy of the five moves given no Done (``agents.core.move_entropy``), so
 that the entropy bonus does not pull P(Done) towards 1/6 (``algos.a2c``, "Entropy").
 
+Done on a goal match (``done_init="goal_match"``, image goals; as the hierarchical master's,
+``agents.hierarchical``, "A Done that starts at the goal"): a term of φ's own,
+:class:`GoalMatchDone`, adds ``gain · cos(x, g) + offset`` to Done's output, starting at
+500 · (cos − 0.995) in all with θ's Done bias at the prior (so that a policy met with a word vector,
+which has no such term, starts at the prior again).
+
 ``act`` has the same interface and :class:`~ultra_lite.agents.core.PolicyOutput` as the
 hierarchical policy, with ``option = -1``, ``decision = False`` and ``sub_acted = False``.
 """
@@ -26,6 +32,7 @@ from dataclasses import dataclass, field
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from ultra_lite.agents.core import (
     DONE,
@@ -43,7 +50,14 @@ from ultra_lite.agents.core import (
     prev_action_onehot,
     stack_inputs,
 )
-from ultra_lite.agents.hierarchical import MASTER_OBS_EMBED, GoalCache, encode_goal
+from ultra_lite.agents.hierarchical import (
+    DONE_INITS,
+    GOAL_MATCH_AT,
+    GOAL_MATCH_GAIN,
+    MASTER_OBS_EMBED,
+    GoalCache,
+    encode_goal,
+)
 from ultra_lite.world.lattice import NUM_ACTIONS
 
 __all__ = ["FlatLSTMPolicy", "FlatState", "FlatStep", "GoalEmbedding"]
@@ -73,6 +87,27 @@ class FlatStep(StepInputs):
     action: torch.Tensor
 
 
+class GoalMatchDone(nn.Module):
+    """φ's goal-match term of a flat policy's Done output for image goals: ``gain · cos(x, g) +
+    offset``, both trainable, initialised so that Done's output (θ's Done bias included) is
+    ``GOAL_MATCH_GAIN · (cos − GOAL_MATCH_AT)``."""
+
+    def __init__(self, prior_logit: float):
+        super().__init__()
+        self.prior_logit = prior_logit
+        self.gain = nn.Parameter(torch.empty(()))
+        self.offset = nn.Parameter(torch.empty(()))
+        self.reset_parameters()
+
+    def reset_parameters(self) -> None:
+        with torch.no_grad():
+            self.gain.fill_(GOAL_MATCH_GAIN)
+            self.offset.fill_(-GOAL_MATCH_GAIN * GOAL_MATCH_AT - self.prior_logit)
+
+    def forward(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        return self.gain * F.cosine_similarity(x, goal, dim=-1) + self.offset
+
+
 class FlatLSTMPolicy(nn.Module):
     """Encoder -> [projected features ⊙ goal gate, goal embedding, previous action] -> LSTM ->
     six-action logits and a value (module docstring).
@@ -83,13 +118,17 @@ class FlatLSTMPolicy(nn.Module):
     def __init__(self, goal: str = "image", goal_dim: int | None = None, height: int = 64, width: int = 64,
                  feature_dim: int = 256, hidden: int = 192, goal_embed: int = 64,
                  done_prior: float = 1 / NUM_ACTIONS, generator: torch.Generator | None = None,
-                 perception: str = "features"):
+                 perception: str = "features", done_init: str = "prior"):
         super().__init__()
         if not 0.0 < done_prior < 1.0:
             raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
+        if done_init not in DONE_INITS:
+            raise ValueError(f"done_init={done_init!r}: expected one of {', '.join(DONE_INITS)}")
+        self.done_init = done_init
         self.goal_embed_dim, self.hidden, self.done_prior = goal_embed, hidden, done_prior
         self.init_args = dict(goal=goal, goal_dim=goal_dim, height=height, width=width, feature_dim=feature_dim,
-                              hidden=hidden, goal_embed=goal_embed, done_prior=done_prior, perception=perception)
+                              hidden=hidden, goal_embed=goal_embed, done_prior=done_prior, perception=perception,
+                              done_init=done_init)
         """Every constructor argument but the generator (``agents.policies.policy_spec``)."""
         encoder = make_perception(perception, height, width, feature_dim)
         self.perception = encoder.perception
@@ -119,19 +158,35 @@ class FlatLSTMPolicy(nn.Module):
         nn.init.orthogonal_(w[NUM_ACTIONS:], gain=1.0, generator=generator)  # value
         nn.init.zeros_(self.theta["heads"].bias)
         self.theta["heads"].bias.data[DONE] = math.log(done_prior / (1 - done_prior))
+        self.done_match = self._done_match(goal)
+
+    def _done_match(self, goal: str) -> GoalMatchDone | None:
+        """φ's goal-match Done term for image goals with ``done_init="goal_match"``, else None."""
+        if goal == "image" and self.done_init == "goal_match":
+            return GoalMatchDone(math.log(self.done_prior / (1 - self.done_prior)))
+        return None
+
+    def _done_term(self, x: torch.Tensor, g: torch.Tensor) -> torch.Tensor | float:
+        """What φ adds to Done's output (:class:`GoalMatchDone`; 0 without one)."""
+        return self.done_match(x, g) if self.done_match is not None else 0.0
 
     def shared_parameters(self) -> list[nn.Parameter]:
         return list(self.theta.parameters())
 
     def master_parameters(self) -> list[nn.Parameter]:
-        return list(self.phi.parameters())
+        """φ: the goal embedding (and, for image goals with ``done_init="goal_match"``, the goal-match Done term)."""
+        extra = list(self.done_match.parameters()) if self.done_match is not None else []
+        return list(self.phi.parameters()) + extra
 
     def reset_master(self, generator: torch.Generator, goal: str | None = None, goal_dim: int | None = None) -> None:
         """A fresh goal embedding (for a new goal type when ``goal`` is given)."""
         if goal is not None:
             self.phi = GoalEmbedding(self.theta["encoder"].feature_dim, goal, goal_dim, self.goal_embed_dim,
                                      gate_dim=self.obs_in)
+            self.done_match = self._done_match(goal)
         default_init_(self.phi, generator)
+        if self.done_match is not None:
+            self.done_match.reset_parameters()
 
     @property
     def goal(self) -> str:
@@ -193,6 +248,7 @@ class FlatLSTMPolicy(nn.Module):
         with torch.no_grad():
             h, c = self._cell(x, g, state, first)
             raw = self.theta["heads"](h)[:, :NUM_ACTIONS]
+            raw[:, DONE] += self._done_term(x, g)
             # The six-way policy of :meth:`_logits` drawn as the hierarchical policy draws its own:
             # Done with probability sigmoid(Done's output), else a move by Gumbel-max over the
             # move outputs (no per-step normalisation; one uniform draw per choice).
@@ -232,7 +288,11 @@ class FlatLSTMPolicy(nn.Module):
         inputs = self._lstm_input(x.reshape(T * B, -1), goal.reshape(T * B, -1), prev_action.reshape(-1),
                                   first.reshape(-1))
         hs = lstm_sequence(self.theta["lstm"], inputs.view(T, B, -1), h, c, first, frozen=not self.train_shared)
-        return self._theta("heads", hs)
+        out = self._theta("heads", hs)
+        if self.done_match is None:
+            return out
+        match = self.done_match(x.reshape(T * B, -1), goal.reshape(T * B, -1)).view(T, B, 1)
+        return torch.cat([out[..., :DONE], out[..., DONE:DONE + 1] + match, out[..., DONE + 1:]], dim=-1)
 
     def act(self, obs: dict, state: FlatState, first: torch.Tensor, generator: torch.Generator):
         step, state = self.act_step(obs, state, first, generator)

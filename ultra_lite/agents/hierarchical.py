@@ -37,6 +37,17 @@ unreachable whenever the path length is not a multiple of N. The head's initial 
 hierarchical and the flat agents start equally eager to stop. Options still run exactly N
 primitive steps unless the episode ends (by Done or the cap).
 
+**A Done that starts at the goal (image goals; ``done_init="goal_match"``, Algorithm 1's
+default).** A master with the prior's P(Done) = 1/6 at every step ends an episode after 5.5
+steps on average, whatever the task: in Algorithm 1, where φ is new for every task and has only
+W = 4 warm-up updates, every target 5 or more actions away then had a success rate of zero, and θ
+learnt to turn or look in place (tasks at the start position were 87-99 % of the successes).
+The paper does not say how its fresh masters stop; this kit starts an image-goal master's Done
+head at a steep function of the goal match it reads anyway, logit = 500 · (cos(x, g) − 0.995)
+(:data:`GOAL_MATCH_GAIN`, :data:`GOAL_MATCH_AT`): near 0 away from the goal, 0.92 at it. The
+weights stay trainable (the master may learn better). A word-vector master (meta-testing) has no
+goal image to match and starts at the prior.
+
 **No entropy bonus on the Done head** (since 2026-12-16). A Bernoulli's entropy peaks at
 P(Done) = 0.5, and its gradient acts like adding ``c_ent · ln((1 − p)/p)`` to Done's advantage at
 every step (+0.016 at p = 1/6, +0.039 at p = 0.02 with c_ent = 0.01: 1.6–4x the step cost), a
@@ -102,6 +113,16 @@ OPTION_LEN = 4
 
 MASTER_OBS_EMBED = 64
 """Width of the master's projection of the frozen features (``MasterPolicy(obs_embed=...)``)."""
+
+DONE_INITS = ("prior", "goal_match")
+"""How a master's Done head starts (``MasterPolicy(done_init=...)``): ``"prior"``, P(Done) =
+``done_prior`` at every step; ``"goal_match"`` (image goals), P(Done) a steep function of the goal
+match cos(x, g): :data:`GOAL_MATCH_GAIN` · (cos − :data:`GOAL_MATCH_AT`)."""
+GOAL_MATCH_GAIN = 500.0
+"""Slope of the goal-match Done logit in cos(x, g): the logit moves by 5 per 0.01 of cosine."""
+GOAL_MATCH_AT = 0.995
+"""The cosine at which a goal-match Done head starts at P(Done) = 0.5: at the goal itself
+(cos = 1) P(Done) = 0.92, at cos = 0.99 it is 0.08, at cos = 0.98 it is 0.0006."""
 
 
 @dataclass
@@ -251,12 +272,18 @@ class MasterPolicy(nn.Module):
     are most of an update's arithmetic, reads 64 + ``goal_embed`` + 6 inputs instead of 256 +
     ``goal_embed`` + 6. The goal match (x ⊙ g and cos(x, g)) is always taken on the features
     themselves, where it is exact.
+
+    ``done_init``: ``"prior"`` (P(Done) = ``done_prior`` at every step) or ``"goal_match"`` (image
+    goals: the Done logit starts as 500 · (cos(x, g) − 0.995); module docstring). A vector-goal
+    master always starts at the prior.
     """
 
     def __init__(self, num_options: int, feature_dim: int, goal: str = "image", goal_dim: int | None = None,
                  hidden: int = 128, goal_embed: int = 64, done_prior: float = 1 / NUM_ACTIONS,
-                 obs_embed: int | None = None):
+                 obs_embed: int | None = None, done_init: str = "prior"):
         super().__init__()
+        if done_init not in DONE_INITS:
+            raise ValueError(f"done_init={done_init!r}: expected one of {', '.join(DONE_INITS)}")
         if goal not in ("image", "vector"):
             raise ValueError(f"goal={goal!r}: expected 'image' or 'vector'")
         if goal == "vector" and not goal_dim:
@@ -264,6 +291,8 @@ class MasterPolicy(nn.Module):
         if not 0.0 < done_prior < 1.0:
             raise ValueError(f"done_prior={done_prior}: must lie in (0, 1)")
         self.goal, self.done_prior, self.num_options = goal, done_prior, num_options
+        # A word-vector goal has no image to match: its master starts at the prior (module docstring).
+        self.done_init = done_init if goal == "image" else "prior"
         self.goal_dim = feature_dim if goal == "image" else int(goal_dim)
         self.goal_net = GoalEmbedding(feature_dim, goal, goal_dim, goal_embed, gate_dim=obs_embed or feature_dim)
         self.obs_net = ObsProjection(feature_dim, obs_embed) if obs_embed else None
@@ -284,6 +313,9 @@ class MasterPolicy(nn.Module):
         nn.init.orthogonal_(w[K + 1:], gain=1.0, generator=generator)  # value
         nn.init.zeros_(self.heads.bias)
         self.heads.bias.data[K] = math.log(self.done_prior / (1 - self.done_prior))
+        if self.done_init == "goal_match":  # the last input column is cos(x, g) (_heads)
+            w[K, -1] = GOAL_MATCH_GAIN
+            self.heads.bias.data[K] = -GOAL_MATCH_GAIN * GOAL_MATCH_AT
 
     def embed_goal(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """``x (B, F)`` features, ``goal (B, goal_dim)`` -> the goal embedding ``(B, goal_embed)``."""
@@ -338,7 +370,7 @@ class HierarchicalPolicy(nn.Module):
                  goal_dim: int | None = None,
                  height: int = 64, width: int = 64, feature_dim: int = 256, master_hidden: int = 128,
                  sub_hidden: int = 64, done_prior: float = 1 / NUM_ACTIONS, sub_init_gain: float = 1.0,
-                 generator: torch.Generator | None = None, perception: str = "features"):
+                 generator: torch.Generator | None = None, perception: str = "features", done_init: str = "prior"):
         super().__init__()
         if option_len < 1:
             raise ValueError(f"option_len={option_len}: an option runs at least one step")
@@ -346,13 +378,13 @@ class HierarchicalPolicy(nn.Module):
         self.init_args = dict(num_options=num_options, option_len=option_len, goal=goal, goal_dim=goal_dim,
                               height=height, width=width, feature_dim=feature_dim, master_hidden=master_hidden,
                               sub_hidden=sub_hidden, done_prior=done_prior, sub_init_gain=sub_init_gain,
-                              perception=perception)
+                              perception=perception, done_init=done_init)
         """Every constructor argument but the generator (``agents.policies.policy_spec``)."""
         encoder = make_perception(perception, height, width, feature_dim)
         # φ's own projection of the frozen features (MasterPolicy: obs_embed); none on pixels,
         # whose conv encoder (in θ) already is a learned projection.
         obs_embed = MASTER_OBS_EMBED if encoder.perception == "features" else None
-        self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior, obs_embed=obs_embed)
+        self.master_kwargs = dict(hidden=master_hidden, done_prior=done_prior, obs_embed=obs_embed, done_init=done_init)
         self.perception = encoder.perception
         self.theta = nn.ModuleDict({
             "encoder": encoder,

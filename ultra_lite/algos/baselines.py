@@ -109,6 +109,12 @@ class PretrainConfig:
     """K sub-policies."""
     option_len: int = OPTION_LEN
     """N primitive steps per option."""
+    done_init: str = default_of(MetaTrainConfig, "done_init")
+    """How the image-goal master's Done head starts (Algorithm 1's: ``MetaTrainConfig.done_init``).
+    With the prior's P(Done) = 1/6 at every step the image-goal loops collapsed to an immediate
+    Done: +5 was never seen, the critic learnt V ≈ −0.01 × the remaining steps, below a failed
+    Done's −0.01, and every Done had a positive advantage. A goal-match Done is saturated near 0
+    away from the goal, so that arithmetic has no gradient to push it up with."""
     master_lr: float = default_of(MetaTrainConfig, "master_lr")
     """Adam step of the master φ (and of other small heads)."""
     shared_lr: float = default_of(MetaTrainConfig, "shared_lr")
@@ -136,6 +142,8 @@ class NoMetaConfig(PretrainConfig):
     updates_per_task: int = default_of(MetaTrainConfig, "warmup_updates") + default_of(MetaTrainConfig,
                                                                                        "joint_updates")
     generator_max_steps: int = default_of(MetaTrainConfig, "generator_max_steps")
+    generator_looks: bool = default_of(MetaTrainConfig, "generator_looks")
+    generator_stop_at_start: bool = default_of(MetaTrainConfig, "generator_stop_at_start")
     generator_lr: float = default_of(MetaTrainConfig, "generator_lr")
     k: float = default_of(MetaTrainConfig, "k")
     lam: float = default_of(MetaTrainConfig, "lam")
@@ -190,7 +198,7 @@ def make_hierarchical(config: PretrainConfig, goal: str, goal_dim: int | None, g
                                        goal=goal, goal_dim=goal_dim, height=s, width=s,
                                        done_prior=default_of(MetaTrainConfig, "done_prior"),
                                        sub_init_gain=default_of(MetaTrainConfig, "sub_init_gain"),
-                                       perception=config.perception), generator)
+                                       perception=config.perception, done_init=config.done_init), generator)
 
 
 def env_kwargs(config: PretrainConfig) -> dict:
@@ -366,7 +374,8 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None, log=None) -> tuple[dict
         trng, g = seeded(config.seed, STREAM_PRETRAIN, i)
         s = int(trng.integers(len(env.table.scene_ids)))
         walk = generator_rollout(mu, env.table.runtimes[s], starts[s], g,
-                                 views=scene_views(env.table, s, config.perception))
+                                 views=scene_views(env.table, s, config.perception), looks=config.generator_looks,
+                                 stop_at_start=config.generator_stop_at_start)
         env.set_task(walk.task)
         runner = Runner.start(env, policy)  # every env starts the new task; φ is *not* re-initialised
         task_eps = Episodes()
@@ -376,7 +385,7 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None, log=None) -> tuple[dict
             task_eps.extend(rollout.episodes)
             frames += rollout.num_frames
         r = task_eps.success_rate()
-        kl = diversity_kl(mu, history, walk.images, walk.step_frac)
+        kl = diversity_kl(mu, history, walk.images, walk.step_frac, walk.allowed)
         generator_update(mu, mu_opt, walk, kl, r, config.k, config.lam, config.eta)  # Eq. 3
         history.append(mu)
         episodes.extend(task_eps)

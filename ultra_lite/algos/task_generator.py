@@ -26,6 +26,17 @@ below the step term or it pays the generator for walking longer.
 
 How R_G is spread over the walk for REINFORCE (it sums to R_G): −λ for each action executed,
 η Σ_{π'} KL at each state, and k(1 − r) at the last state.
+
+Tasks that ask the learner to move (the paper is silent; :func:`allowed_actions`). Image-goal
+success ignores the horizon, so a walk's LookUp / LookDown change nothing a learner must do; and a
+walk that stops where it started (only the heading changed) asks for a turn in place. With every
+action allowed, 16-57 % of the targets sat at the start position and gave 87-99 % of all
+meta-training successes: θ was paid for turning and looking, and learnt not to move. So by default
+(``looks=False``, ``stop_at_start=False``) the walk's actions are MoveAhead, RotateLeft,
+RotateRight and Stop, and Stop is not allowed while the walker stands at s_0's position: every
+target is at another position unless the cap ends the walk there. The disallowed actions' logits
+are masked (:data:`MASKED_LOGIT`) when μ samples, and in the KL terms of Eq. 3, which compare
+policies on the same support; n still counts every action executed.
 """
 
 from __future__ import annotations
@@ -49,6 +60,11 @@ from ultra_lite.agents.core import (
 from ultra_lite.agents.task_generator import STOP, GeneratorPolicy
 from ultra_lite.algos.a2c import apply_gradients
 from ultra_lite.envs.tasks import ImageGoalTask
+from ultra_lite.world.lattice import Action
+
+MASKED_LOGIT = -1e9
+"""The logit of an action the walker may not take (:func:`allowed_actions`): probability 0, and
+finite, so that the KL terms of Eq. 3 stay finite (0 · finite)."""
 
 
 @dataclass
@@ -74,6 +90,9 @@ class GeneratorRollout:
     """(n+1,) baseline, with graph."""
     distance: int
     """Fewest actions from s_0 to s* (position and heading: the image-goal success test)."""
+    allowed: torch.Tensor | None = None
+    """(n+1, 6) bool: the actions the walker could take at each state (:func:`allowed_actions`;
+    None: all six)."""
 
     @property
     def num_steps(self) -> int:
@@ -103,23 +122,46 @@ def _default_views(policy: GeneratorPolicy, runtime) -> Callable[[list], torch.T
     return scene_views(_feature_table(runtime.scene.id, cam.width, cam.height), 0, "features")
 
 
+def allowed_actions(graph, pose: int, start: int, looks: bool = False, stop_at_start: bool = False) -> torch.Tensor:
+    """``(6,)`` bool: the actions a walker at scene-local ``pose`` that started at ``start`` may
+    take (module docstring, "Tasks that ask the learner to move"): without ``looks`` no LookUp /
+    LookDown; without ``stop_at_start`` no Stop while at the start's position (any heading or
+    horizon)."""
+    ok = torch.ones(len(Action), dtype=torch.bool)
+    if not looks:
+        ok[Action.LookUp] = ok[Action.LookDown] = False
+    if not stop_at_start and tuple(graph.poses[pose, :2]) == tuple(graph.poses[start, :2]):
+        ok[STOP] = False
+    return ok
+
+
+def masked(logits: torch.Tensor, allowed: torch.Tensor | None) -> torch.Tensor:
+    """``logits`` with the disallowed actions at :data:`MASKED_LOGIT` (``allowed`` None: as they are)."""
+    return logits if allowed is None else logits.masked_fill(~allowed, MASKED_LOGIT)
+
+
 def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator,
-                      views: Callable[[list], torch.Tensor] | None = None) -> GeneratorRollout:
+                      views: Callable[[list], torch.Tensor] | None = None, looks: bool = False,
+                      stop_at_start: bool = False) -> GeneratorRollout:
     """Walk π_μ^G in ``runtime`` (an ``envs.scene_cache.SceneRuntime``) from pose ``start_index``
     until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8). ``views``: what the walker
     sees at scene-local pose indices (:func:`scene_views` of the env's table); by default the
-    scene's frozen features, or its images for a pixels generator."""
+    scene's frozen features, or its images for a pixels generator. ``looks``, ``stop_at_start``:
+    the walker's action set (:func:`allowed_actions`; both False by default, module docstring)."""
     graph, cap = runtime.graph, policy.max_steps
     views = views if views is not None else _default_views(policy, runtime)
-    poses, actions, logps, ents, values, imgs, fracs = [int(start_index)], [], [], [], [], [], []
+    poses, actions, logps, ents, values, imgs, fracs, oks = [int(start_index)], [], [], [], [], [], [], []
     while True:
         n = len(poses) - 1
         img = views([poses[-1]])
         frac = torch.tensor([n / cap])
+        ok = allowed_actions(graph, poses[-1], poses[0], looks, stop_at_start)
         logits, value = policy(img, frac)
+        logits = masked(logits, ok)
         imgs.append(img)
         fracs.append(frac)
         values.append(value)
+        oks.append(ok)
         if n >= cap:
             break
         a = categorical_sample(logits, generator)
@@ -139,7 +181,7 @@ def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, genera
         task=task, pose_indices=np.asarray(poses), actions=np.asarray(actions, dtype=np.int64),
         images=torch.cat(imgs), step_frac=torch.cat(fracs),
         logp=torch.cat(logps) if logps else torch.zeros(0), entropy=torch.cat(ents) if ents else torch.zeros(0),
-        value=torch.cat(values), distance=distance,
+        value=torch.cat(values), distance=distance, allowed=torch.stack(oks),
     )
 
 
@@ -172,20 +214,22 @@ class PolicyHistory:
 
 
 @torch.no_grad()
-def diversity_kl(policy: GeneratorPolicy, history, images: torch.Tensor, step_frac: torch.Tensor) -> torch.Tensor:
+def diversity_kl(policy: GeneratorPolicy, history, images: torch.Tensor, step_frac: torch.Tensor,
+                 allowed: torch.Tensor | None = None) -> torch.Tensor:
     """Σ_{π' ∈ Π} KL(π'(·|s_t) ‖ π(·|s_t)) at each state of the walk: ``(T,)``.
 
     ``history``: a :class:`PolicyHistory` or a list of policies; ``images`` the walk's views
     (``(T, FEATURE_DIM)`` features or ``(T, 3, H, W)`` images), ``step_frac (T,)`` the current
-    trajectory's states. Zero for an empty Π.
+    trajectory's states; ``allowed (T, 6)`` the walk's action masks (``GeneratorRollout.allowed``),
+    applied to every policy alike. Zero for an empty Π.
     """
     policies = history.policies if isinstance(history, PolicyHistory) else history
     out = torch.zeros(images.shape[0])
     if not policies:
         return out
-    logits = policy(images, step_frac)[0]
+    logits = masked(policy(images, step_frac)[0], allowed)
     for old in policies:
-        out += categorical_kl(old(images, step_frac)[0], logits)
+        out += categorical_kl(masked(old(images, step_frac)[0], allowed), logits)
     return out
 
 

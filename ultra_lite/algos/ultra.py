@@ -44,13 +44,22 @@ iteration, callable from a notebook cell. Per-task log fields (``meta_train.json
 ``task``                     index i; ``scene``, ``start``, ``target`` the task's poses
 ``generator/steps``          n, actions the generator executed (the curriculum)
 ``generator/distance``       fewest actions from s_0 to s* (position and heading)
-``learner/success_rate``     r; ``learner/episodes`` how many episodes it is over
+``learner/success_rate``     r, over the episodes that finished in the joint period (lines 14-18);
+                             ``learner/episodes`` how many; ``learner/mean_length`` their mean
+                             length; ``learner/warmup_*`` the same of the warm-up (lines 9-12)
+``generator/same_position``  the target stands at the start's position (only heading differs)
 ``reward/*``                 Eq. 3's three terms and R_G
 ``losses/warmup_*``,         the A2C losses (means over the period)
 ``losses/joint_*``
 ``losses/generator_*``       μ's REINFORCE losses
 ``reptile/step_norm``        ‖θ̃ − θ‖ before the Reptile step
 ``reptile/relative_change``  ‖θ̃ − θ‖ / ‖θ‖ (θ before the step)
+``reptile/outer_step``       θ took its outer step after this task (every ``meta_batch`` tasks);
+                             then ``reptile/cosine_previous`` (the step's pseudo-gradient against
+                             the previous step's), ``reptile/drift`` ‖θ − θ_0‖,
+                             ``reptile/random_walk_drift`` β·√(Σ‖g_i‖²) (what steps of those sizes
+                             in independent directions would give) and their ratio
+                             ``reptile/drift_ratio`` (:class:`ReptileLog`)
 ``theta/entropy``            (K,) each sub-policy's mean action entropy (nats; ln 5 = 1.609 is
                              uniform) on the fixed probe frames, after the Reptile step
 ``theta/mean_entropy``       its mean over the K sub-policies
@@ -80,7 +89,7 @@ from tqdm.auto import tqdm
 
 from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.agents.core import observation_mode
-from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
+from ultra_lite.agents.hierarchical import DONE_INITS, NUM_OPTIONS, OPTION_LEN
 from ultra_lite.agents.policies import make_policy, policy_spec_for
 from ultra_lite.algos.a2c import (
     NUM_ENVS,
@@ -124,7 +133,8 @@ class MetaTrainConfig:
     cap unstated; each value's reason is in its docstring."""
 
     CHOICES: ClassVar[dict] = {"perception": ("features", "pixels"), "policy": ("hierarchical", "flat"),
-                               "generator": ("adversarial", "random"), "start": ("scene", "random")}
+                               "generator": ("adversarial", "random"), "start": ("scene", "random"),
+                               "done_init": DONE_INITS, "success_over": ("joint", "task")}
     """The values a field may take (checked by ``configs.override``)."""
 
     seed: int = 0
@@ -153,6 +163,12 @@ class MetaTrainConfig:
     done_prior: float = 1 / NUM_ACTIONS
     """Initial probability of the master's Done head at each step: 1/6, what a uniform flat
     policy over the six actions gives Done (so the hierarchical and flat agents start alike)."""
+    done_init: str = "goal_match"
+    """How every fresh master's Done head starts (``agents.hierarchical``, "A Done that starts at
+    the goal"): "goal_match", logit 500 · (cos(x, g) − 0.995), so that an episode runs on until the
+    view matches the goal image; "prior", P(Done) = ``done_prior`` at every step, which ended
+    meta-training episodes after 5.5 steps whatever the task (Algorithm 1 as first written). The
+    paper is silent on how a fresh master stops."""
     sub_init_gain: float = 1.0
     """Scale of the sub-policies' initial output weights (``agents.hierarchical.SubPolicies``):
     distinct random skills from the start, so that the first masters' choices matter."""
@@ -183,6 +199,16 @@ class MetaTrainConfig:
     training" ablation; μ is then not used)."""
     generator_max_steps: int = 30
     """The generator's step cap: 30 actions reach across the largest rooms (7 m = 28 cells)."""
+    generator_looks: bool = False
+    """Whether the generator's walk may LookUp / LookDown. Image-goal success ignores the horizon,
+    so a look changes nothing the learner must do; with looks, walks were mostly turns and looks
+    and ended 0.19-0.66 m from the start (``algos.task_generator``, "Tasks that ask the learner
+    to move"). A decision where the paper is silent."""
+    generator_stop_at_start: bool = False
+    """Whether the walk may Stop at s_0's position (only the heading differing). False: every
+    target is at another position unless the cap ends the walk there; with True, 16-57 % of the
+    targets sat at the start and gave 87-99 % of the successes. A decision where the paper is
+    silent."""
     generator_lr: float = 1e-3
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
@@ -200,6 +226,14 @@ class MetaTrainConfig:
     extra step still costs ~λ/2. Until 2026-12-16 η = 0.05 left it at a few per cent of it."""
     history: int = 4
     """|Π|: the last four policies (Section 3.3)."""
+    success_over: str = "joint"
+    """Which episodes r (Eq. 3's success rate, line 20) is taken over: "joint", those that finished
+    in the joint period (lines 14-18), the learner the task trained; "task", every episode of the
+    task's W + J rollouts, the warm-up's fresh master's included (Algorithm 1 as first written)."""
+    meta_batch: int = 1
+    """Tasks per Reptile outer step (line 19): each task of a meta-batch adapts θ̃ from the same θ,
+    and θ takes one step along the mean of their θ̃ − θ (Nichol et al. 2018's batched Reptile). 1 is
+    Algorithm 1 as written, one task per step."""
     start: str = "scene"
     """Where walks start: "scene" = one fixed start per scene (e_i.start_state; Figure 2 draws
     tasks from one start) or "random" = a new random start per task."""
@@ -228,15 +262,82 @@ def learner_spec(config: MetaTrainConfig) -> dict:
     if config.policy == "hierarchical":
         return policy_spec_for("hierarchical", num_options=config.num_options, option_len=config.option_len,
                                goal="image", height=s, width=s, done_prior=config.done_prior,
-                               sub_init_gain=config.sub_init_gain, perception=config.perception)
+                               sub_init_gain=config.sub_init_gain, perception=config.perception,
+                               done_init=config.done_init)
     if config.policy == "flat":
-        return policy_spec_for("flat", goal="image", height=s, width=s, perception=config.perception)
+        return policy_spec_for("flat", goal="image", height=s, width=s, perception=config.perception,
+                               done_init=config.done_init)
     raise ValueError(f"policy={config.policy!r}: expected 'hierarchical' or 'flat'")
 
 
 def make_learner(config: MetaTrainConfig, generator: torch.Generator):
     """The meta-learner π_{φ,θ} (:func:`learner_spec`), initialised from ``generator``."""
     return make_policy(learner_spec(config), generator)
+
+
+@dataclass
+class ReptileLog:
+    """What line 19 carries between tasks: the meta-batch's summed θ̃ − θ (``config.meta_batch``
+    tasks per outer step), and the record of the outer steps' direction. θ's drift from θ_0 is set
+    against what a random walk of the same steps would give, β·√(Σ‖g_i‖²) (the steps' own norms
+    added in quadrature): a drift near that is a random walk, one well above it a direction
+    (log fields ``reptile/*``, :func:`run_task`)."""
+
+    theta_start: list
+    """θ_0, the meta parameters before the first outer step (tensors, ``meta_theta``'s order)."""
+    pending: list | None = None
+    """Σ (θ̃ − θ) over the tasks of the meta-batch so far (None: none yet)."""
+    pending_count: int = 0
+    previous: torch.Tensor | None = None
+    """The previous outer step's pseudo-gradient θ − mean θ̃, flattened."""
+    step_sq_sum: float = 0.0
+    """Σ ‖θ_i − θ_{i−1}‖² over the outer steps so far."""
+    outer_steps: int = 0
+
+    @classmethod
+    def start(cls, meta_theta: torch.nn.Module) -> ReptileLog:
+        return cls([p.detach().clone() for p in meta_theta.parameters()])
+
+    def state_dict(self) -> dict:
+        return {"theta_start": self.theta_start, "pending": self.pending, "pending_count": self.pending_count,
+                "previous": self.previous, "step_sq_sum": self.step_sq_sum, "outer_steps": self.outer_steps}
+
+    def load_state_dict(self, state: dict) -> None:
+        for k, v in state.items():
+            setattr(self, k, v)
+
+
+def _flat(tensors) -> torch.Tensor:
+    return torch.cat([t.reshape(-1) for t in tensors])
+
+
+def reptile_outer(ms: MetaLearnerState, delta: list) -> dict:
+    """Line 19 over a meta-batch: add this task's θ̃ − θ (``delta``) to the batch; when it holds
+    ``config.meta_batch`` tasks, step θ along their mean (an SGD step at β on the pseudo-gradient
+    θ − mean θ̃, ``algos.reptile.reptile_step``) and log the step's direction. Returns the log
+    fields (``reptile/outer_step`` and, at an outer step, ``reptile/cosine_previous``,
+    ``reptile/drift``, ``reptile/random_walk_drift``, ``reptile/drift_ratio``)."""
+    log = ms.reptile
+    log.pending = delta if log.pending is None else [a + b for a, b in zip(log.pending, delta)]
+    log.pending_count += 1
+    if log.pending_count < ms.config.meta_batch:
+        return {"reptile/outer_step": False}
+    params = list(ms.meta_theta.parameters())
+    mean = [d / log.pending_count for d in log.pending]
+    before = [p.detach().clone() for p in params]
+    reptile_step(params, [p.detach() + m for p, m in zip(params, mean)], ms.meta_optimizer)
+    g = -_flat(mean)
+    out = {"reptile/outer_step": True}
+    if log.previous is not None:
+        out["reptile/cosine_previous"] = float(torch.nn.functional.cosine_similarity(g, log.previous, dim=0))
+    log.step_sq_sum += float(_flat([p.detach() - b for p, b in zip(params, before)]).pow(2).sum())
+    log.previous, log.pending, log.pending_count = g, None, 0
+    log.outer_steps += 1
+    drift = float(_flat([p.detach() - t for p, t in zip(params, log.theta_start)]).norm())
+    walk = log.step_sq_sum ** 0.5
+    out.update({"reptile/drift": drift, "reptile/random_walk_drift": walk,
+                "reptile/drift_ratio": drift / walk if walk > 0 else 0.0})
+    return out
 
 
 @dataclass
@@ -263,6 +364,8 @@ class MetaLearnerState:
     starts: dict = field(default_factory=dict)
     """scene id -> fixed start pose index (``config.start == "scene"``)."""
     tasks_done: int = 0
+    reptile: ReptileLog | None = None
+    """The meta-batch being gathered and the outer steps' direction record (:class:`ReptileLog`)."""
 
 
 def probe_observations(table, seed: int, num_poses: int = PROBE_POSES, num_scenes: int = PROBE_SCENES) -> dict:
@@ -311,7 +414,7 @@ def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
         theta_optimizer=inner_optimizer(policy.shared_parameters(), lr=config.shared_lr),
         mu=mu, mu_optimizer=make_adam(mu.parameters(), lr=config.generator_lr),
         history=PolicyHistory(config.history), starts=starts,
-        probe=probe_observations(env.table, config.seed),
+        probe=probe_observations(env.table, config.seed), reptile=ReptileLog.start(meta_theta),
     )
 
 
@@ -341,7 +444,8 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         s0 = int(level[rng.integers(len(level))])
     # Lines 5-8: walk π_μ^G from s_0; s* <- s_T, o* <- o_T; SetTask(s_0, s*, o*)
     if cfg.generator == "adversarial":
-        walk = generator_rollout(ms.mu, runtime, s0, gen, views=scene_views(env.table, scene_idx, cfg.perception))
+        walk = generator_rollout(ms.mu, runtime, s0, gen, views=scene_views(env.table, scene_idx, cfg.perception),
+                                 looks=cfg.generator_looks, stop_at_start=cfg.generator_stop_at_start)
         task = walk.task
         gen_steps, distance = walk.num_steps, walk.distance
     elif cfg.generator == "random":
@@ -357,7 +461,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     policy.reset_master(gen)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
     runner = Runner.start(env, policy)
-    episodes = Episodes()
+    warm_episodes, episodes = Episodes(), Episodes()  # r is the joint period's (line 20)
     frames = 0
     K = getattr(policy, "num_options", 0)
     decisions = torch.zeros(max(K, 1), dtype=torch.int64)
@@ -374,7 +478,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 10
         loss, stats = a2c_loss(rollout, cfg.a2c, K)
         apply_gradients(loss, phi_opt, policy.master_parameters(), cfg.a2c.max_grad_norm)  # line 11
-        episodes.extend(rollout.episodes)
+        warm_episodes.extend(rollout.episodes)
         frames += rollout.num_frames
         count_decisions(rollout)
         warm_stats.append(stats)
@@ -393,22 +497,30 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         count_decisions(rollout)
         joint_stats.append(stats)
 
-    # Line 19: θ <- θ + β(θ̃ − θ), an SGD step on the pseudo-gradient θ − θ̃ (sub-policies only)
+    # Line 19: θ <- θ + β(θ̃ − θ), an SGD step on the pseudo-gradient θ − θ̃ (sub-policies only);
+    # with config.meta_batch > 1 along the mean θ̃ − θ of that many tasks (ReptileLog)
     rel_change = relative_change(ms.meta_theta.parameters(), policy.theta.parameters())
-    step_norm = reptile_step(ms.meta_theta.parameters(), policy.theta.parameters(), ms.meta_optimizer)
+    delta = [q.detach() - p.detach() for p, q in zip(ms.meta_theta.parameters(), policy.theta.parameters())]
+    step_norm = float(_flat(delta).norm())
+    reptile_record = reptile_outer(ms, delta)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
 
-    # Line 20: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G
+    # Line 20: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G. r is over the episodes
+    # that finished in the joint period: the learner the task trained, not the warm-up's fresh master.
+    if cfg.success_over == "task":
+        episodes = Episodes(*(getattr(warm_episodes, k) + getattr(episodes, k) for k in ("success", "length", "ret", "L")))
     r = episodes.success_rate()
     record = {
         "task": task_index, "scene": scene_id, "start": list(task.start), "target": list(task.target),
         "generator/steps": gen_steps, "generator/distance": distance,
+        "generator/same_position": bool(tuple(task.start[:2]) == tuple(task.target[:2])),
         "learner/success_rate": r, "learner/episodes": episodes.count,
         "learner/mean_length": float(np.mean(episodes.length)) if episodes.length else 0.0,
+        "learner/warmup_success_rate": warm_episodes.success_rate(), "learner/warmup_episodes": warm_episodes.count,
     }
     if walk is not None:
         # Eq. 2 over τ and Π: Π holds the policies of the four previous tasks, ms.mu walked this one
-        kl = diversity_kl(ms.mu, ms.history, walk.images, walk.step_frac)
+        kl = diversity_kl(ms.mu, ms.history, walk.images, walk.step_frac, walk.allowed)
         # Lines 21-24: if len(Π) == 4: Π.pop(0); Π.append(μ), with μ snapshotted *before* its
         # update, so that the policy walking the next task is not in Π (module docstring).
         ms.history.append(ms.mu)
@@ -425,6 +537,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     dt = time.perf_counter() - t0
     record["reptile/step_norm"] = step_norm
     record["reptile/relative_change"] = rel_change
+    record.update(reptile_record)
     record["charts/frames"] = frames
     record["charts/fps"] = frames / dt
     record["time/task_s"] = dt
@@ -445,6 +558,7 @@ def checkpoint_state(ms: MetaLearnerState) -> dict:
         "history": ms.history.state_dicts(),
         "starts": dict(ms.starts),
         "tasks_done": ms.tasks_done,
+        "reptile": ms.reptile.state_dict(),
     }
 
 
@@ -470,6 +584,7 @@ def restore_meta_learner(ms: MetaLearnerState, path) -> None:
     ms.history.load_state_dicts(ms.mu, state["history"])
     ms.starts = dict(state["starts"])
     ms.tasks_done = int(state["tasks_done"])
+    ms.reptile.load_state_dict(state["reptile"])
 
 
 def load_meta_theta(path, policy) -> dict:
@@ -539,3 +654,69 @@ def pretrain(config: MetaTrainConfig, run_dir, log=None) -> tuple[dict, dict]:
                "generator_steps_final": float(np.mean([r["generator/steps"] for r in tail])) if tail else None}
     return ms.meta_theta.state_dict(), summary
 
+
+
+# --------------------------------------------------------------------------- what a run did
+
+FRONTIER = (0.2, 0.8)
+"""A task is at the learner's frontier when its success rate r lies in this range (Figure 2's
+"easiest task it cannot yet complete")."""
+
+
+def _thirds(values) -> tuple[float, float]:
+    v = np.asarray(values, dtype=float)
+    k = max(1, len(v) // 3)
+    return float(v[:k].mean()), float(v[-k:].mean())
+
+
+def meta_training_stats(records: list[dict]) -> dict:
+    """What a meta-training log (``meta_train.jsonl``'s records, :func:`run_task`) says about the
+    curriculum, the learner's episodes and Reptile:
+
+    - ``frontier_share``: tasks with r in :data:`FRONTIER`; ``zero_share``: tasks with r = 0;
+      ``mean_r``;
+    - ``other_position_share``: targets at another position than the start;
+    - ``distance_first_third`` / ``distance_last_third``: the proposed distance (actions) early and
+      late, and ``distance_trend``: the least-squares slope of distance against the task index,
+      per 100 tasks;
+    - ``episode_length``: the learner's mean episode length (joint period) against
+      ``mean_distance``, and ``reach_share``: tasks whose mean episode is at least as long as the
+      task's distance (an episode shorter than the distance cannot reach the target);
+    - Eq. 3's mean terms;
+    - Reptile: ``cosine_previous`` (mean, 10th and 90th percentiles over outer steps) and the last
+      outer step's ``drift``, ``random_walk_drift`` and ``drift_ratio``.
+    """
+    if not records:
+        raise ValueError("meta_training_stats: no records (an empty meta_train.jsonl?)")
+    r = np.array([x["learner/success_rate"] for x in records], dtype=float)
+    dist = np.array([x["generator/distance"] for x in records], dtype=float)
+    length = np.array([x.get("learner/mean_length", 0.0) for x in records], dtype=float)
+    idx = np.arange(len(records), dtype=float)
+    out = {
+        "tasks": len(records),
+        "mean_r": float(r.mean()),
+        "frontier_share": float(((r >= FRONTIER[0]) & (r <= FRONTIER[1])).mean()),
+        "zero_share": float((r == 0).mean()),
+        "mean_distance": float(dist.mean()),
+        "distance_trend": float(np.polyfit(idx, dist, 1)[0] * 100) if len(records) > 1 else 0.0,
+        "episode_length": float(length.mean()),
+        "reach_share": float((length >= dist).mean()),
+        "generator_steps": float(np.mean([x["generator/steps"] for x in records])),
+    }
+    out["distance_first_third"], out["distance_last_third"] = _thirds(dist)
+    same = [x["generator/same_position"] for x in records if "generator/same_position" in x]
+    if same:
+        out["other_position_share"] = float(1 - np.mean(same))
+    for term in ("success_term", "step_term", "diversity_term", "total"):
+        vals = [x[f"reward/{term}"] for x in records if f"reward/{term}" in x]
+        if vals:
+            out[f"reward_{term}"] = float(np.mean(vals))
+    cos = [x["reptile/cosine_previous"] for x in records if "reptile/cosine_previous" in x]
+    if cos:
+        out["cosine_previous"] = float(np.mean(cos))
+        out["cosine_previous_p10"], out["cosine_previous_p90"] = (float(v) for v in np.percentile(cos, [10, 90]))
+    outer = [x for x in records if "reptile/drift" in x]
+    if outer:
+        for k in ("drift", "random_walk_drift", "drift_ratio"):
+            out[k] = float(outer[-1][f"reptile/{k}"])
+    return out

@@ -228,6 +228,12 @@ def _base_pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
     pre = spec.pretraining
     if pre is None:
         return None
+    cfg = _profile_pretrain_config(spec, prof, seed)
+    return dataclasses.replace(cfg, **dict(spec.settings)) if spec.settings else cfg
+
+
+def _profile_pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
+    pre = spec.pretraining
     if pre.kind == "ultra":
         return ultra_config(spec, prof, seed)
     common = _pretrain_common(prof, seed, _job_K(spec))

@@ -53,6 +53,11 @@ from dataclasses import asdict, dataclass
 
 from ultra_lite.agents.hierarchical import NUM_OPTIONS
 
+FIRST_WRITTEN = (("done_init", "prior"), ("generator_looks", True), ("generator_stop_at_start", True),
+                 ("lam", 0.02), ("generator_max_steps", 30), ("success_over", "task"), ("meta_batch", 1))
+"""Algorithm 1's settings as the kit first ran them (``algos.ultra.MetaTrainConfig``'s docstrings
+say what each did): the "ULTRA (Algorithm 1 as first written)" row."""
+
 DEFAULT_K = NUM_OPTIONS
 """The hierarchical rows' K (``agents.hierarchical.NUM_OPTIONS``; the K sweep's rows set their own)."""
 
@@ -142,6 +147,9 @@ class MethodSpec:
     """Algorithm 1's tasks (``pretrain="ultra"`` only): ``adversarial`` or ``random``."""
     perception: str | None = None
     """None: the profile's perception; ``"pixels"``: this row learns from RGB whatever the profile."""
+    settings: tuple = ()
+    """``(field, value)`` pairs of the pre-training config this row sets over the profile's (e.g.
+    Algorithm 1 as first written: its Done prior, generator and Reptile settings)."""
     description: str = ""
 
     def __post_init__(self):
@@ -200,6 +208,16 @@ _SPECS = (
                            "frozen under a new master"),
     MethodSpec("ultra_no_adv", "ULTRA - adversarial training", "ultra", "frozen", ultra_generator="random",
                description="Algorithm 1 with uniformly random targets as the meta-training tasks"),
+    # Beyond the paper: what each change to Algorithm 1 bought, and θ fine-tuned.
+    MethodSpec("ultra_first", "ULTRA (Algorithm 1 as first written)", "ultra", "frozen",
+               settings=FIRST_WRITTEN,
+               description="Algorithm 1 with the kit's first settings: masters' Done at the prior 1/6 a step, a "
+                           "generator that may look up/down and stop at the start's position, lambda = 0.02 and a "
+                           "30-step cap, r over the warm-up and joint periods, one task per Reptile step; then θ "
+                           "frozen"),
+    MethodSpec("ultra_finetune", "ULTRA, θ fine-tuned at meta-test", "ultra", "finetune",
+               description="Algorithm 1, then at meta-test a new master and θ fine-tuned at A3C's learning rate "
+                           "(as the pre-training baselines)"),
     *(_ultra_k(k) for k in (4, 5, 6, 7, 8, 9, 10)),
     # The perception ablation (beyond the paper): the same rows learning a conv encoder from RGB.
     MethodSpec("a3c_pixels", "A3C from pixels", "none", "scratch", perception="pixels",
@@ -221,7 +239,9 @@ TABLES: dict[str, list[str]] = {
     "fig3": ["random", "a3c", "diayn", "curiosity", "ultra"],
     "fig5": ["ultra_k4", "ultra_k5", "ultra_k6", "ultra", "ultra_k8", "ultra_k9", "ultra_k10"],
 }
-TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"]))
+# Beyond the paper: what Algorithm 1's changes bought, and θ fine-tuned at meta-test.
+TABLES["beyond"] = ["a3c", "ultra", "ultra_first", "ultra_finetune"]
+TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"] + TABLES["beyond"]))
 # Its own sweep (``ultra-lite reproduce pixels``), not part of "all": the perception ablation.
 TABLES["pixels"] = ["a3c_pixels", "ultra_pixels"]
 PIXEL_ROWS: dict[str, str] = {"A3C from pixels": "A3C (learn from scratch)", "ULTRA from pixels": "ULTRA"}

@@ -429,6 +429,42 @@ def tables_present(results: Sequence[dict]) -> list[str]:
     return out
 
 
+BEYOND_TITLE = "Beyond the paper: what Algorithm 1's changes bought, θ fine-tuned, and the frozen-skills ceiling"
+BEYOND_ROWS = ("ULTRA (Algorithm 1 as first written)", "ULTRA, θ fine-tuned at meta-test", "Hand-written skills (frozen)")
+"""Rows the paper has not (``registry``: ``ultra_first``, ``ultra_finetune``, ``handwritten``),
+each compared with ULTRA and A3C by :func:`beyond_paper`."""
+
+
+def beyond_paper(results: Sequence[dict]) -> tuple[str, list[str]] | None:
+    """The rows of :data:`BEYOND_ROWS` that ran, beside ULTRA and A3C: a markdown table (mean ±
+    95% CI across seeds) and one verdict line per row against ULTRA and against A3C on Success
+    (All), each with its power (:func:`detectable_difference`). None when none of them ran."""
+    names = {r["method"] for r in results}
+    rows = [n for n in BEYOND_ROWS if n in names]
+    if not rows:
+        return None
+    agg = aggregate(results)
+    shown = [n for n in (A3C, ULTRA) if n in names] + rows
+    md = ["| Method | seeds | " + " | ".join(HEADERS[k] for k in METRICS) + " |",
+          "|---|---|" + "---|" * len(METRICS)]
+    for n in shown:
+        md.append(f"| {n} | {agg[n][METRICS[0]][2]} | " + " | ".join(fmt_ci(*agg[n][k][:2]) for k in METRICS) + " |")
+    key, lines = "success_all", []
+    for n in rows:
+        for other in (ULTRA, A3C):
+            if other not in names:
+                continue
+            xa, xb = _values(results, n, key), _values(results, other, key)
+            ma, mb = float(np.mean(xa)), float(np.mean(xb))
+            apart, why = separated_values(xa, xb)
+            verdict = (("above" if ma > mb else "below") + " beyond noise") if apart else "level within noise"
+            d = detectable_difference(xa, xb)
+            power = "" if math.isnan(d) else f" (power: {d:.2f} points, {len(xa)} and {len(xb)} seeds)"
+            lines.append(f"{n} vs {other} on {HEADERS[key]}: {ma:.2f} vs {mb:.2f}, {verdict}"
+                         + (f": {why}" if why else "") + power)
+    return "\n".join(md) + "\n", lines
+
+
 ABLATION_TITLE = "Perception ablation (beyond the paper)"
 PIXELS = "pixels"
 """The perception ablation's table name (``reproduce pixels``; ``pixels.md`` / ``pixels.csv``)."""
@@ -644,6 +680,12 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
     for t in [] if only_ablation else tables_present(results):
         md, _ = render_table(t, results)
         parts.append(f"{h} {'Table 1' if t == 'table1' else 'Table 2'}\n\n{md}")
+    beyond = beyond_paper(results)
+    if beyond is not None:
+        parts.append(f"{h} {BEYOND_TITLE}\n\nOurs only (mean ± 95% CI across seeds, percent, the fixed test "
+                     f"episodes; the same budgets as the rows above). The hand-written skills read the env's true "
+                     f"state (blocked ahead, horizon), which no learner does.\n\n{beyond[0]}\n"
+                     + "\n".join(f"- {line}" for line in beyond[1]) + "\n")
     ablation = render_ablation(results)
     if ablation is not None:
         parts.append(f"{h} {ABLATION_TITLE}\n\nOurs only (mean ± 95% CI across seeds, percent, the fixed test "
