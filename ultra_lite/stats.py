@@ -56,3 +56,14 @@ def fmt_ci(mean: float, half: float, digits: int = 2) -> str:
     if math.isnan(half):
         return f"{mean:.{digits}f}"
     return f"{mean:.{digits}f} ± {half:.{digits}f}"
+
+
+def censored_values(values: Sequence[float | None], limits: Sequence[float]) -> tuple[list[float], int]:
+    """Right-censored observations (a seed's frames to a threshold it may never reach): each value,
+    or its limit where it is None (the seed had not reached it when the run ended, so its true
+    value is above the limit). Returns the values with the limits in place and how many were
+    censored; :func:`mean_ci` of them is a lower bound on the mean when any was."""
+    if len(values) != len(limits):
+        raise ValueError(f"{len(values)} values but {len(limits)} limits: one limit per value")
+    out = [float(lim) if v is None else float(v) for v, lim in zip(values, limits)]
+    return out, sum(v is None for v in values)

@@ -10,8 +10,10 @@ files' and the words follow when the results change::
 
 Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
 ``subpolicies`` (10), ``pixels`` (notebook 12: the two "from pixels" rows beside their twins on
-the features) and ``budget`` (notebooks 8 and 12: each row against the same row at 1,433,600 +
-1,433,600 frames a job, :func:`~ultra_lite.experiments.runner.budget_results_dir`). "Beyond noise"
+the features), ``budget`` (notebooks 8 and 12: each row against the same row at 1,433,600 +
+1,433,600 frames a job, :func:`~ultra_lite.experiments.runner.budget_results_dir`) and
+``efficiency`` (the paper's fast-adaptation claim: each row's meta-testing frames to reach 50 % and
+90 % of A3C's final Success, :func:`~ultra_lite.experiments.report.efficiency_rows`). "Beyond noise"
 means what the claim verdicts mean (:func:`~ultra_lite.experiments.report.separated_values`): 95%
 intervals across seeds that do not overlap. Table 2's paired differences (the same seed for ULTRA
 and the ablation) are shown beside, with their own 95% intervals.
@@ -35,6 +37,10 @@ from ultra_lite.experiments.report import (
     budget_lines,
     by_method,
     claims,
+    efficiency_lines,
+    efficiency_rows,
+    efficiency_verdict,
+    final_success,
     k_groups,
     separated,
 )
@@ -275,9 +281,29 @@ def _budget(results: Sequence[dict], root: Path) -> str:
     return text
 
 
+def _efficiency(results: Sequence[dict], root: Path) -> str:
+    rows = efficiency_rows(results)
+    if not rows:
+        return "These results hold no validation curve of A3C (learn from scratch): no row's frames can be set beside its."
+    target, n = final_success(results)
+    faster = {level: [r.name for r in rs[1:] if efficiency_verdict(r, rs[0])[0] == "fewer"] for level, rs in rows.items()}
+    slower = {level: [r.name for r in rs[1:] if efficiency_verdict(r, rs[0])[0] == "more"] for level, rs in rows.items()}
+    text = (f"The paper's fast adaptation, measured on Success: A3C's final Success is {target:.2f} % (the mean of its "
+            f"{n} seeds' last validation). ")
+    names = [ULTRA] if ULTRA in by_method(results) else []
+    lines = efficiency_lines(results, names)
+    if lines:
+        text += " ".join(lines) + " "
+    for level in rows:
+        text += (f"At {100 * level:.0f} %: {len(faster[level])} of {len(rows[level]) - 1} other rows reach it in fewer "
+                 f"frames than A3C beyond noise{' (' + ', '.join(faster[level]) + ')' if faster[level] else ''}, "
+                 f"{len(slower[level])} in more. ")
+    return text + "Frames are counted at the validations, so a row is known to within the validation step."
+
+
 TOPICS: dict[str, Callable[[Sequence[dict], Path], str]] = {
     "algorithm1": _algorithm1, "transfer": _transfer, "table1": _table1, "table2": _table2,
-    "subpolicies": _subpolicies, "pixels": _pixels, "budget": _budget,
+    "subpolicies": _subpolicies, "pixels": _pixels, "budget": _budget, "efficiency": _efficiency,
 }
 
 

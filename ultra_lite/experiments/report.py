@@ -19,6 +19,14 @@ claim               test on our numbers (means across seeds)
 ``k_curve``         Success and SPL rise from K = 4 to K = 7, and K = 7 has the best SPL of
                     K = 4..10 (the paper: flat success and falling SPL beyond 7)
 ==================  ===========================================================================
+
+Beside the claims, the **sample efficiency** of each row (the paper's fast adaptation, on Success
+rather than on the reward curve): the meta-testing frames each seed needs to reach 50 % and 90 %
+of A3C's final Success (the mean of A3C's seeds' last validation), read at the validations of its
+meta-testing (``transfer.validation``), with the seeds that reached it, the ratio to A3C's frames,
+whether it needs fewer frames beyond noise, and the comparison's power (:func:`efficiency_rows`,
+:func:`efficiency_verdict`). A seed that never reaches the threshold is censored, never dropped:
+it counts at its budget, and "fewer" is only said when every seed of the row reached it.
 """
 
 from __future__ import annotations
@@ -39,7 +47,7 @@ from ultra_lite.experiments.registry import METHODS, PIXEL_ROWS, TABLES
 from ultra_lite.experiments.runner import load_results, load_sweeps
 from ultra_lite.experiments.tables import HEADERS, METRICS, aggregate, paper_rows, render_table
 from ultra_lite.provenance import atomic_write_text
-from ultra_lite.stats import fmt_ci, mean_ci
+from ultra_lite.stats import censored_values, fmt_ci, mean_ci
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 FIG3, FIG5 = "fig3_learning_curves.png", "fig5_k_sweep.png"
@@ -581,6 +589,223 @@ def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list
     return lines
 
 
+# --------------------------------------------------------------------------- sample efficiency
+
+EFFICIENCY_LEVELS = (0.5, 0.9)
+"""Fractions of A3C's final Success whose frames to reach are compared (:func:`efficiency_rows`)."""
+PAPER_ITERATION_RATIO = 1 / 3
+"""The paper's fast-adaptation claim: ULTRA converges in "about one-third" of the baselines' iterations."""
+
+
+def validation_curve(result: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """A job's meta-testing Success curve: ``(frames, Success (All) in percent)`` at each validation
+    on the fixed validation episodes (``transfer.validation``: ``update`` and ``success_all``), the
+    frames being meta-testing frames (updates × the profile's ``frames_per_update``). None for a job
+    that validated nothing (Random, which trains nothing at meta-test)."""
+    val = (result.get("transfer") or {}).get("validation") or []
+    if not val:
+        return None
+    fpu = ((result.get("config") or {}).get("profile") or {}).get("frames_per_update")
+    where = f"{result.get('method_key', result.get('method', '?'))} seed {result.get('seed', '?')}"
+    if not isinstance(fpu, int) or fpu <= 0:
+        raise ValueError(f"{where}: config.profile.frames_per_update is {fpu!r}; a positive integer is needed to "
+                         "turn its validations' updates into frames")
+    for v in val:
+        if not isinstance(v.get("update"), int) or not isinstance(v.get("success_all"), (int, float)):
+            raise ValueError(f"{where}: a transfer.validation entry without an integer 'update' and a numeric "
+                             f"'success_all': {v!r}")
+    val = sorted(val, key=lambda v: v["update"])
+    return (np.asarray([v["update"] * fpu for v in val], dtype=float),
+            np.asarray([v["success_all"] for v in val], dtype=float))
+
+
+def frames_to_reach(frames: np.ndarray, success: np.ndarray, threshold: float) -> float | None:
+    """Frames of the first validation at or above ``threshold`` (an upper bound on when the curve
+    crossed it: it crossed between that validation and the one before); None when none is."""
+    hit = np.flatnonzero(np.asarray(success) >= threshold)
+    return float(frames[hit[0]]) if hit.size else None
+
+
+def final_success(results: Sequence[dict], name: str = A3C) -> tuple[float, int]:
+    """``name``'s final Success: the mean over its seeds of the last validation's Success (All) (the
+    same fixed validation episodes as the curves it is a target for), and how many seeds."""
+    curves = [c for c in (validation_curve(r) for r in by_method(results).get(name, [])) if c is not None]
+    return (float(np.mean([c[1][-1] for c in curves])) if curves else float("nan")), len(curves)
+
+
+@dataclass(frozen=True)
+class FramesToReach:
+    """One method's frames to reach ``level`` × the reference's final Success (:func:`efficiency_rows`)."""
+
+    name: str
+    level: float
+    threshold: float
+    """The Success (All) in percent to reach: ``level`` × the reference's final Success."""
+    seeds: tuple
+    frames: tuple
+    """Per seed: meta-testing frames of its first validation at or above ``threshold``; None when
+    it never got there (censored: its frames are more than its budget)."""
+    budgets: tuple
+    """Per seed: the frames of its last validation (what a censored seed is known to exceed)."""
+    step: float
+    """The largest gap between validations (frames): a frame count is known to within it."""
+
+    @property
+    def reached(self) -> int:
+        return sum(f is not None for f in self.frames)
+
+    @property
+    def values(self) -> list[float]:
+        """Frames per seed, a censored seed at its budget (:func:`ultra_lite.stats.censored_values`)."""
+        return censored_values(list(self.frames), list(self.budgets))[0]
+
+    @property
+    def censored(self) -> int:
+        return len(self.frames) - self.reached
+
+
+def efficiency_rows(results: Sequence[dict], levels: Sequence[float] = EFFICIENCY_LEVELS,
+                    reference: str = A3C) -> dict[float, list[FramesToReach]]:
+    """Per level: every method with validation curves, in the tables' order, and its frames to reach
+    ``level`` × ``reference``'s :func:`final_success` (``reference`` first). Empty without the
+    reference's curves."""
+    target, _ = final_success(results, reference)
+    if math.isnan(target):
+        return {}
+    groups = by_method(results)
+    order = [reference] + [n for t in ("table1", "table2") for n in paper_rows(t)] + sorted(groups)
+    out: dict[float, list[FramesToReach]] = {}
+    for level in levels:
+        if not 0 < level <= 1:
+            raise ValueError(f"level={level}: a fraction of the reference's final Success in (0, 1]")
+        rows = []
+        for name in dict.fromkeys(n for n in order if n in groups):
+            runs = sorted(((r, validation_curve(r)) for r in groups[name]), key=lambda x: x[0].get("seed", 0))
+            runs = [(r, c) for r, c in runs if c is not None]
+            if not runs:
+                continue
+            steps = [float(np.max(np.diff(np.concatenate([[0.0], c[0]])))) for _, c in runs]
+            rows.append(FramesToReach(
+                name, level, level * target, tuple(r.get("seed") for r, _ in runs),
+                tuple(frames_to_reach(c[0], c[1], level * target) for _, c in runs),
+                tuple(float(c[0][-1]) for _, c in runs), max(steps)))
+        out[level] = rows
+    return out
+
+
+def _frames(x: float) -> str:
+    return f"{x:,.0f}"
+
+
+def efficiency_verdict(row: FramesToReach, ref: FramesToReach) -> tuple[str, str]:
+    """Whether ``row`` reaches the threshold in fewer frames than ``ref`` beyond noise:
+    ``("fewer" | "more" | "within noise", why)``. A censored seed's frames are unknown above its
+    budget, so "fewer" needs every seed of ``row`` to have reached it (``ref``'s censored seeds at
+    their budget: the smallest they can be), and "more" every seed of ``ref``; beyond noise is
+    :func:`separated_values` (95% intervals apart)."""
+    xa, xb = row.values, ref.values
+    ok, why = separated_values(xa, xb)
+    if not ok and min(len(xa), len(xb)) >= 2:
+        why = "the 95% intervals overlap"  # the frames are in the table beside; not repeated here
+    ma, mb = float(np.mean(xa)), float(np.mean(xb))
+    if ok and ma < mb:
+        if row.censored:
+            return "within noise", (f"{row.censored} of {len(row.frames)} seeds never reached it, so fewer frames "
+                                    "cannot be shown")
+        return "fewer", ""
+    if ok and ma > mb:
+        if ref.censored:
+            return "within noise", (f"{ref.censored} of {len(ref.frames)} seeds of {ref.name} never reached it, so "
+                                    "more frames cannot be shown")
+        return "more", ""
+    return "within noise", why
+
+
+def efficiency_ratio(row: FramesToReach, ref: FramesToReach) -> str:
+    """``row``'s mean frames over ``ref``'s, with "≥" / "≤" where censored seeds make it a bound."""
+    r = float(np.mean(row.values)) / float(np.mean(ref.values))
+    if row.censored and ref.censored:
+        return f"{r:.2f} (both censored: no bound)"
+    return f"{'≥ ' if row.censored else '≤ ' if ref.censored else ''}{r:.2f}"
+
+
+def efficiency_power(row: FramesToReach, ref: FramesToReach) -> float:
+    """The smallest difference in frames the comparison could have told from noise
+    (:func:`detectable_difference`), never below the validations' step (nothing finer is seen);
+    NaN with fewer than two seeds on a side."""
+    d = detectable_difference(row.values, ref.values)
+    return d if math.isnan(d) else max(d, row.step, ref.step)
+
+
+def _frames_cell(row: FramesToReach) -> str:
+    m, h = mean_ci(row.values)
+    text = _frames(m) if math.isnan(h) else f"{_frames(m)} ± {_frames(h)}"
+    return f"≥ {text}" if row.censored else text
+
+
+def efficiency_tables(results: Sequence[dict], h: str = "###") -> str | None:
+    """The sample-efficiency section as markdown (None without A3C's validation curves): the
+    target, then a table per level (:data:`EFFICIENCY_LEVELS`) with each method's seeds that
+    reached it, its mean frames (95% CI across seeds, censored seeds at their budget), the ratio
+    to A3C's, the verdict (:func:`efficiency_verdict`) and its power (:func:`efficiency_power`)."""
+    rows = efficiency_rows(results)
+    if not rows:
+        return None
+    target, n = final_success(results, A3C)
+    no_curve = sorted(n for n in by_method(results) if all(validation_curve(r) is None for r in by_method(results)[n]))
+    steps = sorted({_frames(r.step) for rs in rows.values() for r in rs})
+    parts = [f"{h} Sample efficiency: meta-testing frames to reach A3C's final Success\n\n"
+             f"The paper's fast-adaptation claim: ULTRA converges in about one-third of the baselines' iterations. "
+             f"Here, on Success: A3C's final Success is the mean of its {n} seeds' last validation, "
+             f"{target:.2f} % on the fixed validation episodes; each seed's frames to reach a fraction of it are the "
+             f"meta-testing frames of its first validation at or above it (validations every {' or '.join(steps)} "
+             f"frames: a count is known to within that step). A seed that never reached it is censored: counted at "
+             f"its budget, so a mean with one is a lower bound (≥) and the ratio a bound; \"fewer beyond noise\" "
+             f"needs every seed to have reached it and the 95% intervals apart. Power: the smallest difference "
+             f"in frames the seeds could tell from noise (the half-widths added, at least the validation step)."
+             + (f" Without a validation curve (they train nothing at meta-test): {', '.join(no_curve)}." if no_curve
+                else "") + "\n"]
+    for level, rs in rows.items():
+        ref = rs[0]
+        lines = [f"**{100 * level:.0f} % of A3C's final Success ({ref.threshold:.2f} % Success):**\n",
+                 "| Method | seeds reached | frames (mean ± 95% CI) | × A3C's frames | fewer frames than A3C? | "
+                 "power (frames) |", "|---|---|---|---|---|---|"]
+        for r in rs:
+            if r is ref:
+                lines.append(f"| {r.name} | {r.reached} of {len(r.frames)} | {_frames_cell(r)} | 1 | (the reference) "
+                             f"| |")
+                continue
+            word, why = efficiency_verdict(r, ref)
+            verdict = {"fewer": "fewer, beyond noise", "more": "more, beyond noise"}.get(word, f"within noise ({why})")
+            d = efficiency_power(r, ref)
+            lines.append(f"| {r.name} | {r.reached} of {len(r.frames)} | {_frames_cell(r)} | "
+                         f"{efficiency_ratio(r, ref)} | {verdict} | {'—' if math.isnan(d) else _frames(d)} |")
+        parts.append("\n".join(lines) + "\n")
+    return "\n".join(parts)
+
+
+def efficiency_lines(results: Sequence[dict], names: Sequence[str] | None = None) -> list[str]:
+    """One sentence per method and level (``names``: only those; default every method but A3C):
+    the seeds that reached the threshold, the frames, the ratio to A3C's, the verdict and its power."""
+    out = []
+    for level, rs in efficiency_rows(results).items():
+        ref = rs[0]
+        for r in rs[1:]:
+            if names is not None and r.name not in names:
+                continue
+            word, why = efficiency_verdict(r, ref)
+            d = efficiency_power(r, ref)
+            verdict = ("in fewer frames than A3C beyond noise" if word == "fewer" else
+                       "in more frames than A3C beyond noise" if word == "more" else f"not in fewer frames than "
+                       f"A3C beyond noise ({why})")
+            power = "" if math.isnan(d) else f"; the seeds could tell apart {_frames(d)} frames"
+            out.append(f"{r.name}, {100 * level:.0f} % of A3C's final Success ({r.threshold:.2f} %): {r.reached} of "
+                       f"{len(r.frames)} seeds reached it, {_frames_cell(r)} frames against A3C's {_frames_cell(ref)} "
+                       f"({efficiency_ratio(r, ref)} times; the paper's convergence: about {PAPER_ITERATION_RATIO:.2f}), "
+                       f"{verdict}{power}.")
+    return out
+
+
 def sweep_times(out_dir: Path) -> str | None:
     """The recorded sweeps' wall time (``runner.load_sweeps``) as one sentence, or None."""
     sweeps = load_sweeps(out_dir)
@@ -681,7 +906,8 @@ def _figures_and_claims(out_dir: Path, results: Sequence[dict], link_base: Path,
     for c in claims(results):
         lines.append(f"- **{c.key}: {c.verdict}.** Paper: {c.paper}. Here: {c.text}{_power_sentence(c)}")
     parts.append("\n".join(lines) + "\n")
-    return parts
+    efficiency = efficiency_tables(results, h)
+    return parts + ([efficiency] if efficiency else [])
 
 
 def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
@@ -755,6 +981,10 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
     for c in claims(results):
         lines.append(wrap.fill(verdict_line(c)))
     parts.append("\n".join(lines))
+    efficiency = efficiency_lines(results)
+    if efficiency:
+        parts.append("\n".join(["Sample efficiency (meta-testing frames to a fraction of A3C's final Success):"]
+                                + [wrap.fill(line) for line in efficiency]))
     return "\n".join(parts)
 
 
