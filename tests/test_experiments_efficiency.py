@@ -154,3 +154,9 @@ def test_the_findings_paragraph_reads_the_same_verdicts(results):
     # At 90 %: of DIAYN, Curiosity, ULTRA and ULTRA - adversarial training only ULTRA is faster
     # beyond noise; Curiosity (never reaches it, 4000 ± 0 against 3000 ± 0) is slower.
     assert "At 90 %: 1 of 4 other rows reach it in fewer frames than A3C beyond noise (ULTRA), 1 in more." in text
+
+
+def test_a_reference_that_never_succeeds_sets_no_threshold(tmp_path):
+    res = [_job("a3c", s, [0.0, 0.0]) for s in range(2)] + [_job("ultra", s, [0.0, 5.0]) for s in range(2)]
+    assert efficiency_rows(res) == {} and efficiency_lines(res) == []
+    assert "0.00 %: there is no fraction of it to reach" in efficiency_tables(res)

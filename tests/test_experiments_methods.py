@@ -111,13 +111,14 @@ def test_profiles_budgets_are_consistent():
     for p in PROFILES.values():
         assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update <= p.pretrain_frames
         assert p.val_every <= p.transfer_updates
-    assert set(PROFILES) == {"smoke", "quick", "ref", "ref2m", "full", "long"}
-    for name in ("ref", "ref2m", "full", "long"):
+    assert set(PROFILES) == {"smoke", "quick", "ref", "ref2m", "full", "long", "low"}
+    for name in ("ref", "ref2m", "full", "long", "low"):
         p = PROFILES[name]
         assert p.default_seeds >= 5 and p.test_episodes == 0  # all 1000 fixed test episodes
     quick = PROFILES["quick"]
     assert quick.default_seeds == 1 and quick.test_episodes > 0
-    # every profile but smoke: both phases of the same size, in whole Algorithm-1 tasks
+    # every profile but smoke and low (ref2m's pre-training, less meta-testing: test_experiments_low_profile.py):
+    # both phases of the same size, in whole Algorithm-1 tasks
     for name in ("quick", "ref", "ref2m", "full", "long"):
         p = PROFILES[name]
         assert p.transfer_frames == p.pretrain_frames

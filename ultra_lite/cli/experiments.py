@@ -18,6 +18,9 @@ interruption; a job finished by other code or data is run again, its old files k
 ``table2.md``/``.csv`` (for the tables whose rows were run), ``fig3_learning_curves.png``,
 ``fig5_k_sweep.png`` (when those jobs are there) and ``summary.md``. It ends by printing the
 tables beside the paper's numbers, the verdict on each of the paper's claims, and the files it wrote.
+``--pretrained-from SRC`` first copies each job's finished pre-training from the sweep SRC (the same
+method and seed, made by this code with the same pre-training config: ``experiments.sharing``), so
+that a profile with another meta-testing budget (``low``) meta-tests the θ that SRC's jobs did.
 
 ``report --results DIR --readme README.md`` rewrites the README's section between
 ``<!-- results:start -->`` and ``<!-- results:end -->`` from DIR (``experiments.report``);
@@ -135,6 +138,10 @@ def register(subparsers) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--set", dest="overrides", action="append", type=set_arg, default=[], metavar="S.F=V",
                    help=SET_HELP)
+    p.add_argument("--pretrained-from", default=None, metavar="SRC",
+                   help="another reproduce directory whose jobs' finished pre-training (same method, seed, code and "
+                        "pre-training config) this sweep's jobs meta-test instead of pre-training again "
+                        "(experiments/sharing.py; e.g. --profile low from a ref2m sweep)")
     p.set_defaults(func=cmd_reproduce)
 
     r = subparsers.add_parser("report", help="write the README's Results section from a results directory")
@@ -187,6 +194,10 @@ def cmd_reproduce(args) -> int:
           f"{args.workers} workers ({args.backend}), into {out}")
     with locked(out):  # one sweep at a time into `out` (experiments.runner, "One writer")
         check_sweep_overrides(out, jobs, code_fingerprint())
+        if args.pretrained_from:
+            err = _share_pretraining(Path(args.pretrained_from), out, jobs, code_fingerprint())
+            if err:
+                return err
         run_sweep(jobs, run_method, out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
                   progress=not args.no_progress)
         written = write_outputs(out, args.table)
@@ -196,6 +207,18 @@ def cmd_reproduce(args) -> int:
     for path in written:
         print(f"  {path}")
     print(f"  {out / 'jobs'}/ (one result per job), {out / 'runs'}/ (their run directories)")
+    return 0
+
+
+def _share_pretraining(src: Path, out: Path, jobs, fingerprint: str) -> int:
+    """``--pretrained-from``: copy the jobs' pre-training from ``src`` (0, or the CLI's error code)."""
+    from ultra_lite.experiments.sharing import share_pretraining
+
+    try:
+        copied = share_pretraining(src, out, jobs, fingerprint)
+    except ValueError as e:
+        return _fail(str(e))
+    print(f"pre-training shared from {src}: {len(copied)} job(s){': ' + ', '.join(copied) if copied else ''}")
     return 0
 
 

@@ -2,8 +2,9 @@
 (the committed reference results, ``data/results/ref2m``: every row of Tables 1 and 2, Figure 5's
 K sweep and the two "from pixels" rows at 2,048,000 + 2,048,000 frames a job), ``ref`` (the same
 rows at 1,433,600 + 1,433,600, ``data/results/ref``, kept for the budget comparison), ``full``
-(every row and the K sweep at 460,800 + 460,800, what fits the 150 minutes the rerun's issue set)
-and ``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA, ``data/results/long``).
+(every row and the K sweep at 460,800 + 460,800, what fits the 150 minutes the rerun's issue set),
+``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA, ``data/results/long``) and
+``low`` (``ref2m``'s pre-training and 15 % of its meta-testing: the low-resource setting).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 
@@ -39,6 +40,12 @@ long      Random, A3C, ULTRA            5      4,608,000 + 4,608,000 (ten times 
 pixels    "A3C / ULTRA from pixels"     any    the profile's (``reproduce pixels --profile  14.2 min
           (``reproduce pixels``)               full``: full's budgets)                      (3 seeds,
                                                                                             twins too)
+low       Random, A3C, ULTRA and any    5      2,048,000 (ref2m's, shareable) + 307,200     ≈ 4 min
+          row given (``reproduce               (15 % of ref2m's), 10 validations; all       (shared
+          table1 --methods                     1000 test episodes                           pre-
+          random,a3c,ultra --profile                                                        training),
+          low --pretrained-from                                                             ≈ 12 min
+          REF2M_OUT``)                                                                      (not)
 ========  ============================  =====  ===========================================  =========
 
 Measured 2026-12-16 (commit d4f9f51 + this file's, i.e. with the Done fix and J = 12) on the two
@@ -90,6 +97,27 @@ in line with the 335-395 s of ULTRA's K = 7 jobs in Table 1's sweep: K does not 
 Every row as run: 378.5 min (6.3 hours) of the two workers, beyond what ``full`` was asked to fit
 (150 min).
 
+``low`` is the low-resource setting the paper's fast-adaptation claim is about: ``ref2m``'s
+pre-training, every config field equal (so the same θ), then 960 meta-testing updates (307,200
+frames, 15 % of ``ref2m``'s 6,400) validated 10 times (every 30,720 frames, against ``ref2m``'s 4
+validations 512,000 frames apart), so that the sample-efficiency verdicts of ``experiments.report``
+(frames to 50 % and 90 % of A3C's final Success, with their power) read a finer curve; all 1000
+test episodes, 5 seeds. It takes the rows it is given (``--methods``; :data:`LOW_METHODS` are
+Random, A3C and ULTRA, and a ceiling row such as hand-written frozen skills belongs beside them).
+Its pre-training is ``ref2m``'s job for job, so it need not be rerun: ``reproduce ... --profile low
+--pretrained-from OUT`` copies each job's finished pre-training from the ``ref2m`` sweep ``OUT``
+(``experiments.sharing``: the same method, seed, code fingerprint and pre-training config, or
+nothing is copied). Without it, or where ``OUT`` lacks a job's θ (the committed results keep θ for
+ULTRA's jobs only, and are by older code once the training code changes), the pre-training is
+rerun, which costs what ``ref2m``'s does. Estimated from the committed ``ref2m`` jobs' times
+(``phase_wall_s``, commit 40e12dd, two workers on the two cores): A3C's meta-testing took 176-215
+s a job for 6,400 updates, so about 26-32 s at 960; ULTRA's 153-174 s (about 23-26 s at 960) after
+180-219 s of pre-training; a test phase of all 1000 episodes 1.6-2.7 s, so the six extra
+validations of 200 episodes add about 3 s a job; Random 0.1-0.2 s. Five seeds of Random, A3C and
+ULTRA, plus a ceiling row taken at ULTRA's meta-testing cost (not measured: it is not run yet):
+about 5 x (0.2 + 31 + 27 + 27) ≈ 430 worker-seconds, under 4 minutes of two workers, with the
+pre-training shared; about 5 x 200 s more (ULTRA's pre-training; about 12 minutes in all) without.
+
 Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
 """
 
@@ -114,6 +142,11 @@ REF2M_FRAMES = 2_048_000
 """ref2m: frames a job in each phase (400 tasks; 6,400 updates): the "at least 2 M + 2 M" budget."""
 FULL_FRAMES = 460_800
 """full: frames a job in each phase (90 tasks; 1,440 updates); long has ten times as many."""
+LOW_UPDATES = 960
+"""low: meta-testing A2C updates (307,200 frames, 15 % of ref2m's 6,400 updates)."""
+LOW_VALIDATIONS = 10
+"""low: validations over meta-testing (every 96 updates = 30,720 frames; ref2m validates 4 times,
+every 512,000 frames), the points the sample-efficiency verdicts read."""
 
 
 @dataclass(frozen=True)
@@ -205,9 +238,19 @@ PROFILES: dict[str, Profile] = {
     "long": Profile("long", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=10 * FULL_FRAMES,
                     transfer_updates=10 * FULL_FRAMES // _FPU, val_every=10 * FULL_FRAMES // _FPU // 4,
                     val_episodes=200, test_episodes=0, curve_points=16, checkpoint_every_updates=500, default_seeds=5),
+    # ref2m's pre-training (the same configs: shareable, reproduce --pretrained-from), 15 % of its meta-testing
+    # (reproduce table1 --methods random,a3c,ultra --profile low; module docstring)
+    "low": Profile("low", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=REF2M_FRAMES,
+                   transfer_updates=LOW_UPDATES, val_every=LOW_UPDATES // LOW_VALIDATIONS, val_episodes=200,
+                   test_episodes=0, curve_points=16, checkpoint_every_updates=200, default_seeds=5),
 }
 LONG_METHODS = ("random", "a3c", "ultra")
 """The rows the ``long`` profile is meant for (``--methods random,a3c,ultra``)."""
+LOW_METHODS = ("random", "a3c", "ultra")
+"""The rows the ``low`` profile is meant for (``--methods random,a3c,ultra``, and any other row
+given: the profile takes the methods it is given, e.g. a ceiling row with hand-written skills)."""
+LOW_SHARES_PRETRAINING_WITH = "ref2m"
+"""The profile whose pre-training ``low``'s is, config for config (tested)."""
 
 
 def get_profile(name: str) -> Profile:

@@ -668,10 +668,10 @@ def efficiency_rows(results: Sequence[dict], levels: Sequence[float] = EFFICIENC
                     reference: str = A3C) -> dict[float, list[FramesToReach]]:
     """Per level: every method with validation curves, in the tables' order, and its frames to reach
     ``level`` × ``reference``'s :func:`final_success` (``reference`` first). Empty without the
-    reference's curves."""
+    reference's curves, or when its final Success is 0 (nothing to reach a fraction of)."""
     target, _ = final_success(results, reference)
-    if math.isnan(target):
-        return {}
+    if math.isnan(target) or target <= 0:
+        return {}  # no curve, or nothing to reach a fraction of
     groups = by_method(results)
     order = [reference] + [n for t in ("table1", "table2") for n in paper_rows(t)] + sorted(groups)
     out: dict[float, list[FramesToReach]] = {}
@@ -749,9 +749,11 @@ def efficiency_tables(results: Sequence[dict], h: str = "###") -> str | None:
     reached it, its mean frames (95% CI across seeds, censored seeds at their budget), the ratio
     to A3C's, the verdict (:func:`efficiency_verdict`) and its power (:func:`efficiency_power`)."""
     rows = efficiency_rows(results)
-    if not rows:
-        return None
     target, n = final_success(results, A3C)
+    if not rows:
+        return None if math.isnan(target) else (
+            f"{h} Sample efficiency: meta-testing frames to reach A3C's final Success\n\nA3C's final Success (the mean "
+            f"of its {n} seeds' last validation) is {target:.2f} %: there is no fraction of it to reach.\n")
     no_curve = sorted(n for n in by_method(results) if all(validation_curve(r) is None for r in by_method(results)[n]))
     steps = sorted({_frames(r.step) for rs in rows.values() for r in rs})
     parts = [f"{h} Sample efficiency: meta-testing frames to reach A3C's final Success\n\n"
