@@ -118,6 +118,8 @@ class HierStep(StepInputs):
     """bool: no Done, so the sub-policy's ``move`` was sent."""
     move: torch.Tensor
     """int64: the move the sub-policy in control drew (0..4), sent where ``sub_acted``."""
+    sub_x: torch.Tensor | None = None
+    """What the sub-policies read when it is not ``x`` (:meth:`HierarchicalPolicy.subpolicy_input`)."""
 
     def output(self, terms: dict) -> PolicyOutput:
         """The :class:`PolicyOutput` of this one step from :meth:`HierarchicalPolicy.step_terms` ``([self])``."""
@@ -409,6 +411,11 @@ class HierarchicalPolicy(nn.Module):
         keep = (~first).float().unsqueeze(-1)
         return self.phi(x, g, (state.h * keep, state.c * keep), prev_action_onehot(state.prev_action, first))
 
+    def subpolicy_input(self, obs: dict, x: torch.Tensor) -> torch.Tensor:
+        """What the sub-policies read at a step: the features ``x``. A subclass may give them other
+        inputs from ``obs`` (``agents.skills.HandwrittenSkillsPolicy``: the env's true state)."""
+        return x
+
     def act_step(self, obs: dict, state: HierState, first: torch.Tensor, generator: torch.Generator):
         """One primitive step for B envs -> (:class:`HierStep`, new :class:`HierState`): the
         sampled choices, drawn without graph, and what they were drawn from. The logits,
@@ -430,12 +437,14 @@ class HierarchicalPolicy(nn.Module):
             # The master's Done head, every step (module docstring: who issues Done).
             done = u[:, -1] < torch.sigmoid(done_logit)
             # The sub-policy in control picks a move; it is sent unless the master said Done.
-            logits = self.theta["subpolicies"].selected(x, option)  # (B, 5)
+            sub_x = self.subpolicy_input(obs, x)
+            logits = self.theta["subpolicies"].selected(sub_x, option)  # (B, 5)
             move = (logits + gumbel[:, K:]).argmax(-1)
             action = torch.where(done, DONE, move)
             steps = torch.where(decision, 1, state.steps_in_option + 1)
         step = HierStep(action=action, option=option, decision=decision, sub_acted=~done, move=move, x=x, goal=g,
-                        first=first, h_in=state.h, c_in=state.c, prev_action=state.prev_action)
+                        first=first, h_in=state.h, c_in=state.c, prev_action=state.prev_action,
+                        sub_x=None if sub_x is x else sub_x)
         return step, HierState(h, c, option, steps, action, state.goal_cache)
 
     def step_terms(self, steps: list) -> dict:
@@ -452,8 +461,10 @@ class HierarchicalPolicy(nn.Module):
         decision = torch.stack([s.decision for s in steps])
         sub_acted = torch.stack([s.sub_acted for s in steps])
         opt_logits, done_logit, value = self.phi.sequence(x, goal, steps[0].h_in, steps[0].c_in, first, prev)
+        sub_x = x if steps[0].sub_x is None else torch.stack([s.sub_x for s in steps])
         with self._shared_ctx():
-            move_logits = self.theta["subpolicies"].selected_grouped(x.reshape(T * x.shape[1], -1), option.reshape(-1))
+            move_logits = self.theta["subpolicies"].selected_grouped(sub_x.reshape(T * x.shape[1], -1),
+                                                                     option.reshape(-1))
         logp_opt, ent_opt = categorical_logp_entropy(opt_logits, option)
         logp_done, _ = bernoulli_logp_entropy(done_logit, ~sub_acted)
         logp_move, ent_move = categorical_logp_entropy(move_logits.view(T, -1, NUM_MOVES),

@@ -1,6 +1,6 @@
 """One way to build a policy network from its spec: :func:`make_policy` and :func:`policy_spec`.
 
-A spec is a JSON-able dict, ``{"policy": "hierarchical" | "flat", **every constructor argument
+A spec is a JSON-able dict, ``{"policy": "hierarchical" | "flat" | "handwritten", **every constructor argument
 but the generator}`` (``HierarchicalPolicy.init_args``, ``FlatLSTMPolicy.init_args``), so that a
 checkpoint's sidecar rebuilds exactly the network that was saved. Every place that builds the
 learner's networks goes through :func:`make_policy`: Algorithm 1's learner
@@ -15,9 +15,11 @@ import torch
 
 from ultra_lite.agents.flat import FlatLSTMPolicy
 from ultra_lite.agents.hierarchical import HierarchicalPolicy
+from ultra_lite.agents.skills import HandwrittenSkillsPolicy
 
-POLICIES = {"hierarchical": HierarchicalPolicy, "flat": FlatLSTMPolicy}
-"""Spec ``"policy"`` -> the network class."""
+POLICIES = {"hierarchical": HierarchicalPolicy, "flat": FlatLSTMPolicy, "handwritten": HandwrittenSkillsPolicy}
+"""Spec ``"policy"`` -> the network class (``handwritten``: the kit's master over the hand-written
+skills of ``agents.skills``, which read the env's true state)."""
 
 
 def policy_spec_for(kind: str, **kwargs) -> dict:
@@ -54,7 +56,9 @@ def make_policy(spec: dict, generator: torch.Generator | None = None):
 def policy_spec(policy) -> dict:
     """The spec that rebuilds ``policy`` (before loading its state dict): its constructor
     arguments, with the goal it has now (``reset_master`` may have given it another)."""
-    kind = next((k for k, cls in POLICIES.items() if isinstance(policy, cls)), None)
+    # the exact class first: a subclass (the hand-written skills' policy) is a kind of its own
+    kind = next((k for k, cls in POLICIES.items() if type(policy) is cls), None) or next(
+        (k for k, cls in POLICIES.items() if isinstance(policy, cls)), None)
     if kind is None:
         raise ValueError(f"{type(policy).__name__}: not a policy network make_policy builds")
     spec = {"policy": kind, **policy.init_args, "goal": policy.goal}

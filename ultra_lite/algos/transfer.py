@@ -8,7 +8,9 @@
   and the same per room category.
 
 The envs observe what the policy's perception reads (``policy.perception``: the frozen features,
-or RGB for a pixels policy). Policy checkpoints record the perception and the frozen encoder's
+or RGB for a pixels policy), and the env's true state only for a policy that reads it
+(:func:`reads_true_state`: the hand-written skills of ``agents.skills``; every other policy's
+envs are made without it). Policy checkpoints record the perception and the frozen encoder's
 fingerprint, and :func:`load_policy` refuses one made on other features.
 
 Evaluation samples actions from the policy (seeded by the run's seed), as training does and as
@@ -169,6 +171,13 @@ def load_policy(path):
 # --------------------------------------------------------------------------- evaluation
 
 
+def reads_true_state(policy) -> bool:
+    """Whether ``policy`` reads the env's true state (``policy.privileged``: the hand-written
+    skills' policy), so that its envs must be made with ``privileged=True``. False for every
+    learner."""
+    return bool(getattr(policy, "privileged", False))
+
+
 def _public_pose(env, g: int) -> list:
     rt = env.table.runtimes[env.table.scene_of[g]]
     x, y, heading, horizon = rt.graph.pose_tuple(int(env.table.local_of[g]))
@@ -204,7 +213,8 @@ def evaluate(policy, split: str | list[ObjectGoalEpisode] = "val", *, num_envs: 
     policy.train_shared = False
     env = BatchedObjectGoalEnv(num_envs=min(num_envs, len(episodes)), seed=seed, max_steps=max_steps,
                                episodes=episodes, width=image_size, height=image_size,
-                               observation=observation_mode(getattr(policy, "perception", "features")))
+                               observation=observation_mode(getattr(policy, "perception", "features")),
+                               privileged=reads_true_state(policy))
     obs = env.reset()
     state = policy.initial_state(env.num_envs)
     first = torch.ones(env.num_envs, dtype=torch.bool)
@@ -309,7 +319,8 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
     optimizer, params = transfer_optimizer(policy, config)
     size = config.image_size
     env = BatchedObjectGoalEnv(config.scenes, config.num_envs, seed=config.seed, max_steps=TRAIN_MAX_STEPS,
-                               width=size, height=size, observation=observation_mode(config.perception))
+                               width=size, height=size, observation=observation_mode(config.perception),
+                               privileged=reads_true_state(policy))
     num_periods = -(-config.updates // config.eval_every)
     val_all = load_episodes("val")
     val_eps, curve_eps = fixed_subset(val_all, config.val_episodes), fixed_subset(val_all, config.curve_tasks)

@@ -13,12 +13,18 @@ key                       shape, dtype                meaning
 ``reward``                (B,) float32                +5 on success, -0.01 otherwise
 ``terminated``            (B,) bool                   Done was issued (success or not)
 ``truncated``             (B,) bool                   the step cap was reached
+``obs["privileged_blocked"]``  (B,) bool              ``privileged=True`` only: MoveAhead is blocked here
+``obs["privileged_horizon"]``  (B,) int64             ``privileged=True`` only: camera horizon, degrees
 ``info["success"]``       (B,) bool                   Done succeeded this step
 ``info["collided"]``      (B,) bool                   MoveAhead was blocked
 ``info["shortest_path_length"]``  (B,) int64          L of the episode that just ran (poses)
 ``info["episode_steps"]`` (B,) int64                  actions taken in the episode that just ran
 ``info["pose_index"]``    (B,) int64                  global pose index after the step
 ========================  ==========================  ===========================================
+
+``privileged=True`` adds the env's true state at each env's pose (``SceneTable.privileged``),
+which no learner reads: only the hand-written skills of ``agents.skills`` do. It is off by
+default, so every other policy's observations are the keys above and nothing else.
 
 ``observation=`` picks the keys: ``"features"`` (the default; D = ``FEATURE_DIM``, see
 :mod:`ultra_lite.perception.features`), ``"rgb"`` or ``"both"``; ``encoder=`` the frozen encoder
@@ -56,7 +62,8 @@ def _resolve_scenes(scenes) -> list[str]:
 
 class _BatchedNav:
     def __init__(self, scenes, num_envs: int, seed: int, max_steps: int, width: int, height: int,
-                 observation: str = "features", encoder=None):
+                 observation: str = "features", encoder=None, privileged: bool = False):
+        self.privileged = bool(privileged)
         self.table = SceneTable(_resolve_scenes(scenes), width, height, observation=observation, encoder=encoder)
         self.observation = self.table.observation
         self.feature_dim = self.table.feature_dim  # resolves the encoder now: missing weights fail here
@@ -75,7 +82,10 @@ class _BatchedNav:
         return self.goals.is_success(self.core.starts[k], g)
 
     def _obs(self) -> dict:
-        return {**self.core.observe(), **self._goal_obs()}
+        obs = {**self.core.observe(), **self._goal_obs()}
+        if self.privileged:
+            obs.update(self.table.privileged(self.core.pose))
+        return obs
 
     def reset(self, seed: int | None = None) -> dict:
         if seed is not None:
@@ -113,8 +123,8 @@ class BatchedImageGoalEnv(_BatchedNav):
 
     def __init__(self, scenes="meta_train", num_envs: int = 16, seed: int = 0,
                  max_steps: int = TRAIN_MAX_STEPS, width: int = 64, height: int = 64,
-                 observation: str = "features", encoder=None):
-        super().__init__(scenes, num_envs, seed, max_steps, width, height, observation, encoder)
+                 observation: str = "features", encoder=None, privileged: bool = False):
+        super().__init__(scenes, num_envs, seed, max_steps, width, height, observation, encoder, privileged)
         self.goals = ImageGoalSpec(self.table)
         self.task: ImageGoalTask | None = None
         self._task_start: EpisodeStart | None = None
@@ -149,10 +159,10 @@ class BatchedObjectGoalEnv(_BatchedNav):
 
     def __init__(self, scenes="train", num_envs: int = 16, seed: int = 0, max_steps: int = TRAIN_MAX_STEPS,
                  episodes: list[ObjectGoalEpisode] | None = None, width: int = 64, height: int = 64,
-                 observation: str = "features", encoder=None):
+                 observation: str = "features", encoder=None, privileged: bool = False):
         if episodes is not None and isinstance(scenes, str):
             scenes = sorted({e.scene for e in episodes})
-        super().__init__(scenes, num_envs, seed, max_steps, width, height, observation, encoder)
+        super().__init__(scenes, num_envs, seed, max_steps, width, height, observation, encoder, privileged)
         self.goals = ObjectGoalSpec(self.table)
         self.episodes = episodes
         self._next_episode = 0

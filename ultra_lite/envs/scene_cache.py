@@ -29,6 +29,7 @@ from ultra_lite.perception.features import check_observation, resolve_encoder, s
 from ultra_lite.render.cache import PoseImageCache
 from ultra_lite.render.camera import Camera
 from ultra_lite.world.graph import PoseGraph, pose_graph
+from ultra_lite.world.lattice import HORIZONS_DEG, Action
 from ultra_lite.world.scene import ALL_TARGETS, DATA_DIR, Scene, load_scene
 
 EMBEDDINGS_FILE = DATA_DIR / "embeddings" / "targets.json"
@@ -107,6 +108,9 @@ class SceneTable:
             [rt.graph.next_pose.astype(np.int64) + off for rt, off in zip(self.runtimes, self.offsets[:-1])]
         )
         self.collided = np.concatenate([rt.graph.collided for rt in self.runtimes])
+        self.horizon_deg = np.asarray(HORIZONS_DEG, dtype=np.int64)[
+            np.concatenate([rt.graph.poses[:, 3] for rt in self.runtimes])]
+        """(P_total,) int64: each pose's camera horizon in degrees (positive looks down)."""
         self.scene_of = np.repeat(np.arange(len(sizes)), sizes)
         self.local_of = np.concatenate([np.arange(n) for n in sizes])
         self.height, self.width = height, width
@@ -235,6 +239,15 @@ class SceneTable:
                 self._need("images")
             self.prepare(s)
         return self.runtimes[s].cache.get_one(self.local_of[g])
+
+    def privileged(self, g) -> dict:
+        """The env's true state at global pose indices ``g (N,)``, which no learner reads:
+        ``privileged_blocked (N,) bool`` (MoveAhead is blocked at the pose) and
+        ``privileged_horizon (N,) int64`` (the camera's horizon in degrees, positive down). Only
+        the hand-written skills read them (``agents.skills``; the envs' ``privileged=True``)."""
+        g = np.asarray(g, dtype=np.int64)
+        return {"privileged_blocked": self.collided[g, int(Action.MoveAhead)].astype(bool),
+                "privileged_horizon": self.horizon_deg[g].copy()}
 
     def observe(self, g, prefix: str = "") -> dict:
         """The observation keys of global pose indices ``g`` (an int: one pose; an array: a batch):

@@ -39,7 +39,10 @@ def subpolicy_records(policy, scenes, steps: int = 16, width: int = 64, height: 
         poses = [[from_lattice(LatticePose(*map(int, rt.graph.poses[start])))] for _ in range(K)]
         actions = [[] for _ in range(K)]
         for _ in range(steps):
-            x = encoder.encode(table.observe(idx)[encoder.obs_key])
+            obs = table.observe(idx)
+            if getattr(policy, "privileged", False):  # the hand-written skills read the true state
+                obs.update(table.privileged(idx))
+            x = policy.subpolicy_input(obs, encoder.encode(obs[encoder.obs_key]))
             logits = subs(x)[torch.arange(K), torch.arange(K)]  # (K, moves): head k on its own trajectory
             moves = logits.argmax(-1).numpy()
             for k in range(K):
