@@ -15,6 +15,7 @@ from ultra_lite.algos.baselines import (
 from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
 from ultra_lite.experiments.profiles import LONG_METHODS, PROFILES, get_profile
 from ultra_lite.experiments.registry import (
+    BEYOND_PAPER,
     METHODS,
     PIXEL_ROWS,
     TABLES,
@@ -41,7 +42,14 @@ def test_registry_has_every_paper_row_by_its_exact_name(table):
 def test_registry_keys_and_figures():
     assert [METHODS[k].K for k in TABLES["fig5"]] == [4, 5, 6, 7, 8, 9, 10]
     assert TABLES["fig3"] == TABLES["table1"]
-    assert set(TABLES["all"]) == set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
+    assert set(TABLES["all"]) == (set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
+                                  | set(TABLES["ceiling"]))
+    # the rows beyond the paper: in the registry and the full sweep, in no paper table
+    assert set(BEYOND_PAPER) <= set(TABLES["ceiling"]) & set(TABLES["all"])
+    assert not {METHODS[k].name for k in BEYOND_PAPER} & (set(paper_rows("table1")) | set(paper_rows("table2")))
+    hw = get_method("handwritten")
+    assert (hw.name, hw.pretrain, hw.transfer, hw.policy, hw.K) == ("Hand-written skills (frozen)", "none", "frozen",
+                                                                   "handwritten", 7)
     assert all(k.replace("_", "").isalnum() and k.islower() for k in METHODS)
     assert method_by_name("ULTRA - meta-RL update").key == "ultra_no_meta"
 

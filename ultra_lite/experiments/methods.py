@@ -384,7 +384,8 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | Non
 def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
     """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal): the
     pre-training's K, N, Done prior and sub-policy gain (Algorithm 1's where a method does not
-    set them), so that the θ it pre-trained fits."""
+    set them), so that the θ it pre-trained fits. The hand-written skills' row gets the same master
+    and N over its scripted θ (``agents.skills.HandwrittenSkillsPolicy``)."""
     prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
     s = prof.image_size
@@ -395,7 +396,10 @@ def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | Non
     def setting(name):
         return getattr(pre, name) if hasattr(pre, name) else default_of(MetaTrainConfig, name)
 
-    return policy_spec_for("hierarchical", num_options=_job_K(spec), option_len=setting("option_len"), goal="vector",
+    # The hand-written skills' policy (agents.skills) is the same master over scripted θ: the same K, N
+    # and Done prior as the hierarchical rows.
+    kind = "handwritten" if spec.policy == "handwritten" else "hierarchical"
+    return policy_spec_for(kind, num_options=_job_K(spec), option_len=setting("option_len"), goal="vector",
                            goal_dim=dim, height=s, width=s, done_prior=setting("done_prior"),
                            sub_init_gain=setting("sub_init_gain"), perception=prof.perception)
 

@@ -24,7 +24,9 @@ match on). A method is three choices, and nothing else differs between methods:
   ================  ==========================================================================
 
 * ``policy`` — ``hierarchical`` (K sub-policies + master, the paper's) or ``flat`` (an LSTM
-  actor-critic of about the same size), or ``random`` (uniform actions).
+  actor-critic of about the same size), or ``random`` (uniform actions), or ``handwritten`` (the
+  master over seven hand-written skills that read the env's true state: "Hand-written skills
+  (frozen)", the ceiling of the frozen-option design, beyond the paper; ``agents.skills``).
 * ``transfer`` — how meta-testing trains on the 20 training scenes (word-vector goals; the same
   budget in frames, validation selection and test episodes for every method):
 
@@ -133,7 +135,8 @@ class MethodSpec:
     transfer: str
     """``frozen``, ``finetune``, ``scratch``, ``none``."""
     policy: str = "hierarchical"
-    """``hierarchical``, ``flat`` or ``random``."""
+    """``hierarchical``, ``flat``, ``random``, or ``handwritten`` (the kit's master over the
+    hand-written skills of ``agents.skills``, which read the env's true state)."""
     K: int | None = DEFAULT_K
     """Sub-policies (None for the flat and random policies)."""
     ultra_policy: str = "hierarchical"
@@ -201,6 +204,14 @@ _SPECS = (
     MethodSpec("ultra_no_adv", "ULTRA - adversarial training", "ultra", "frozen", ultra_generator="random",
                description="Algorithm 1 with uniformly random targets as the meta-training tasks"),
     *(_ultra_k(k) for k in (4, 5, 6, 7, 8, 9, 10)),
+    # Beyond the paper: the ceiling of the frozen-option design.
+    MethodSpec("handwritten", "Hand-written skills (frozen)", "none", "frozen", policy="handwritten",
+               description="seven hand-written sub-policies (forward unless blocked, then RotateLeft; the same "
+                           "turning right; RotateLeft; RotateRight; a glance down and a glance up that return to "
+                           "level; a random wander), frozen under a new master trained as ULTRA's is (θ frozen), "
+                           "no pre-training (agents.skills). The skills read the env's true state (whether "
+                           "MoveAhead is blocked, the camera's horizon), which no learner does: the ceiling of the "
+                           "frozen-option design, beyond the paper"),
     # The perception ablation (beyond the paper): the same rows learning a conv encoder from RGB.
     MethodSpec("a3c_pixels", "A3C from pixels", "none", "scratch", perception="pixels",
                description="A3C (learn from scratch) with a conv encoder learned from RGB instead of the frozen "
@@ -221,7 +232,13 @@ TABLES: dict[str, list[str]] = {
     "fig3": ["random", "a3c", "diayn", "curiosity", "ultra"],
     "fig5": ["ultra_k4", "ultra_k5", "ultra_k6", "ultra", "ultra_k8", "ultra_k9", "ultra_k10"],
 }
-TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"]))
+# Beyond the paper (no paper number): the ceiling of the frozen-option design, beside the rows it
+# bounds (ULTRA's frozen θ) and A3C.
+TABLES["ceiling"] = ["a3c", "ultra", "handwritten"]
+BEYOND_PAPER: tuple[str, ...] = ("handwritten",)
+"""Keys of the rows beyond the paper: the report shows them in a table of their own (ours only),
+beside the A3C and ULTRA rows when those ran too."""
+TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"] + TABLES["ceiling"]))
 # Its own sweep (``ultra-lite reproduce pixels``), not part of "all": the perception ablation.
 TABLES["pixels"] = ["a3c_pixels", "ultra_pixels"]
 PIXEL_ROWS: dict[str, str] = {"A3C from pixels": "A3C (learn from scratch)", "ULTRA from pixels": "ULTRA"}
@@ -244,8 +261,8 @@ def get_method(key: str) -> MethodSpec:
 
 
 def methods_for(table: str) -> list[str]:
-    """The method keys a table or figure needs (``table1``, ``table2``, ``fig3``, ``fig5``, ``all``,
-    ``pixels``)."""
+    """The method keys a table or figure needs (``table1``, ``table2``, ``fig3``, ``fig5``, ``ceiling``,
+    ``all``, ``pixels``)."""
     try:
         return list(TABLES[table])
     except KeyError:

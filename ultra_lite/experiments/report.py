@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ultra_lite.experiments.registry import METHODS, PIXEL_ROWS, TABLES
+from ultra_lite.experiments.registry import BEYOND_PAPER, METHODS, PIXEL_ROWS, TABLES
 from ultra_lite.experiments.runner import load_results, load_sweeps
 from ultra_lite.experiments.tables import HEADERS, METRICS, aggregate, paper_rows, render_table
 from ultra_lite.provenance import atomic_write_text
@@ -480,6 +480,60 @@ def ablation_pairs(results: Sequence[dict]) -> list[tuple[str, str]]:
     return [(pix, feat) for pix, feat in PIXEL_ROWS.items() if pix in names and feat in names]
 
 
+BEYOND_TITLE = "Beyond the paper"
+BEYOND = "beyond"
+"""The table of the rows beyond the paper (``registry.BEYOND_PAPER``; ``beyond.md`` / ``beyond.csv``)."""
+HANDWRITTEN = METHODS["handwritten"].name
+BEYOND_REFERENCES = (A3C, ULTRA)
+"""The paper's rows the beyond-the-paper rows are shown and judged beside (when they ran)."""
+
+
+def beyond_rows() -> list[str]:
+    """The labels of the rows beyond the paper (``registry.BEYOND_PAPER``), in registry order."""
+    return [METHODS[k].name for k in BEYOND_PAPER]
+
+
+def render_beyond(results: Sequence[dict]) -> tuple[str, str] | None:
+    """The rows beyond the paper (ours only: the paper has no number for them) as markdown and
+    CSV, after A3C and ULTRA when those ran too; None when no such row ran."""
+    agg = aggregate(results)
+    rows = [n for n in beyond_rows() if n in agg]
+    if not rows:
+        return None
+    shown = [n for n in BEYOND_REFERENCES if n in agg] + rows
+    md = io.StringIO()
+    md.write("| Method | seeds | " + " | ".join(HEADERS[k] for k in METRICS) + " |\n")
+    md.write("|---|---|" + "---|" * len(METRICS) + "\n")
+    cs = io.StringIO()
+    w = csv.writer(cs)
+    w.writerow(["method", "seeds"] + [f"{k}_{s}" for k in METRICS for s in ("mean", "ci95")])
+    for name in shown:
+        ours = agg[name]
+        n = ours[METRICS[0]][2]
+        md.write(f"| {name} | {n} | " + " | ".join(fmt_ci(*ours[k][:2]) for k in METRICS) + " |\n")
+        w.writerow([name, n] + [x for k in METRICS for x in (f"{ours[k][0]:.4f}",
+                                                              "" if ours[k][1] != ours[k][1] else f"{ours[k][1]:.4f}")])
+    return md.getvalue(), cs.getvalue()
+
+
+def beyond_verdicts(results: Sequence[dict], key: str = "success_all") -> list[str]:
+    """One line per (row beyond the paper, A3C or ULTRA) pair that ran: which is higher on
+    ``key``, whether beyond noise (:func:`separated`: 95% intervals apart), and the comparison's
+    power (:func:`detectable_difference`)."""
+    lines = []
+    names = {r["method"] for r in results}
+    for row in (n for n in beyond_rows() if n in names):
+        for ref in (n for n in BEYOND_REFERENCES if n in names):
+            xr, xb = _values(results, ref, key), _values(results, row, key)
+            ok, why = separated(results, ref, row, key)
+            word = "above" if np.mean(xr) > np.mean(xb) else "below"
+            d = detectable_difference(xr, xb)
+            power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points of {HEADERS[key]}"
+            lines.append(f"**{ref} vs {row}:** {np.mean(xr):.2f} against {np.mean(xb):.2f} % {HEADERS[key]}, "
+                         f"{word} it {'beyond noise' if ok else f'within noise ({why})'}{power}.")
+    return lines
+
+
 def job_frames(result: dict) -> tuple[int, int]:
     """``(pre-training, meta-testing)`` frames of one job, from its config's fairness record."""
     f = (result.get("config") or {}).get("fairness") or {}
@@ -649,6 +703,16 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         parts.append(f"{h} {ABLATION_TITLE}\n\nOurs only (mean ± 95% CI across seeds, percent, the fixed test "
                      f"episodes): the same budgets, the networks reading RGB through a conv encoder learned by RL "
                      f"instead of the frozen pretrained features.\n\n{ablation[0]}")
+    beyond = render_beyond(results)
+    if beyond is not None:
+        verdicts = beyond_verdicts(results)
+        rows = {r["method"] for r in results}
+        why = (" Hand-written skills (frozen): the kit's master over seven scripted sub-policies that read the env's "
+               "true state (whether MoveAhead is blocked, the camera's horizon), which no learner does: the ceiling "
+               "of the frozen-option design." if HANDWRITTEN in rows else "")
+        parts.append(f"{h} {BEYOND_TITLE}\n\nOurs only (the paper has no such rows; mean ± 95% CI across seeds, "
+                     f"percent, the fixed test episodes), beside A3C and ULTRA where they ran.{why}\n\n{beyond[0]}"
+                     + ("\n" + "\n".join(f"- {line}" for line in verdicts) + "\n" if verdicts else ""))
     if only_ablation:  # only the pairs are judged
         parts.append("\n".join(f"- {line}" for line in ablation_verdicts(results)) + "\n")
     else:
@@ -694,6 +758,9 @@ def write_outputs(out_dir: Path, table: str | None = None) -> list[Path]:
     ablation = render_ablation(results)
     if ablation is not None:
         tables.append((PIXELS, ablation))
+    beyond = render_beyond(results)
+    if beyond is not None:
+        tables.append((BEYOND, beyond))
     for t, (md, csv_text) in tables:
         for ext, text in (("md", md), ("csv", csv_text)):
             atomic_write_text(out_dir / f"{t}.{ext}", text)
@@ -747,6 +814,12 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
         parts.append(f"{ABLATION_TITLE}: ours (mean ± 95% CI in percent on the fixed test episodes)\n\n"
                      f"{ablation[0]}")
     wrap = textwrap.TextWrapper(width=width, initial_indent="  ", subsequent_indent="      ")
+    beyond = render_beyond(results)
+    if beyond is not None:
+        true_state = "; the hand-written skills read the env's true state" if HANDWRITTEN in rows else ""
+        parts.append(f"{BEYOND_TITLE}: ours (mean ± 95% CI in percent on the fixed test episodes{true_state})\n\n"
+                     f"{beyond[0]}"
+                     + "".join(f"\n{wrap.fill(line.replace('**', ''))}" for line in beyond_verdicts(results)) + "\n")
     if only_ablation:  # the paper's claims need Tables 1 and 2: only the pairs are judged
         parts.append("\n".join(["Each row against its twin:"]
                                + [wrap.fill(line.replace("**", "")) for line in ablation_verdicts(results)]))
