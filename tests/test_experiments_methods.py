@@ -15,6 +15,7 @@ from ultra_lite.algos.baselines import (
 from ultra_lite.experiments.methods import fixed_subset, job_config, run_method
 from ultra_lite.experiments.profiles import LONG_METHODS, PROFILES, get_profile
 from ultra_lite.experiments.registry import (
+    BEYOND_PAPER,
     FIRST_WRITTEN,
     METHODS,
     PIXEL_ROWS,
@@ -44,6 +45,13 @@ def test_registry_keys_and_figures():
     assert TABLES["fig3"] == TABLES["table1"]
     assert set(TABLES["all"]) == (set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
                                   | set(TABLES["beyond"]))
+    # the rows beyond the paper: in the registry and the full sweep, in no paper table
+    assert set(BEYOND_PAPER) <= set(TABLES["beyond"]) & set(TABLES["all"])
+    assert set(TABLES["ceiling"]) <= set(TABLES["beyond"])
+    assert not {METHODS[k].name for k in BEYOND_PAPER} & (set(paper_rows("table1")) | set(paper_rows("table2")))
+    hw = get_method("handwritten")
+    assert (hw.name, hw.pretrain, hw.transfer, hw.policy, hw.K) == ("Hand-written skills (frozen)", "none", "frozen",
+                                                                   "handwritten", 7)
     assert all(k.replace("_", "").isalnum() and k.islower() for k in METHODS)
     assert method_by_name("ULTRA - meta-RL update").key == "ultra_no_meta"
 

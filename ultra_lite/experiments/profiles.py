@@ -103,7 +103,7 @@ frames, 15 % of ``ref2m``'s 6,400) validated 10 times (every 30,720 frames, agai
 validations 512,000 frames apart), so that the sample-efficiency verdicts of ``experiments.report``
 (frames to 50 % and 90 % of A3C's final Success, with their power) read a finer curve; all 1000
 test episodes, 5 seeds. It takes the rows it is given (``--methods``; :data:`LOW_METHODS` are
-Random, A3C and ULTRA, and a ceiling row such as hand-written frozen skills belongs beside them).
+Random, A3C, ULTRA and the hand-written frozen skills, the ceiling of the frozen-option design).
 Its pre-training is ``ref2m``'s job for job, so it need not be rerun: ``reproduce ... --profile low
 --pretrained-from OUT`` copies each job's finished pre-training from the ``ref2m`` sweep ``OUT``
 (``experiments.sharing``: the same method, seed, code fingerprint and pre-training config, or
@@ -246,9 +246,9 @@ PROFILES: dict[str, Profile] = {
 }
 LONG_METHODS = ("random", "a3c", "ultra")
 """The rows the ``long`` profile is meant for (``--methods random,a3c,ultra``)."""
-LOW_METHODS = ("random", "a3c", "ultra")
-"""The rows the ``low`` profile is meant for (``--methods random,a3c,ultra``, and any other row
-given: the profile takes the methods it is given, e.g. a ceiling row with hand-written skills)."""
+LOW_METHODS = ("random", "a3c", "ultra", "handwritten")
+"""The rows the ``low`` profile is meant for (``--methods random,a3c,ultra,handwritten``; the
+profile takes any other row it is given)."""
 LOW_SHARES_PRETRAINING_WITH = "ref2m"
 """The profile whose pre-training ``low``'s is, config for config (tested)."""
 
