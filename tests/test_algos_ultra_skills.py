@@ -199,3 +199,14 @@ def test_meta_training_stats_counts_what_it_says():
     assert st["drift_ratio"] == 3.0 and st["cosine_previous"] == 0.5
     with pytest.raises(ValueError, match="no records"):
         meta_training_stats([])
+
+
+def test_mix_drift_tells_a_steady_change_from_a_random_walk():
+    steady = [np.full((2, 5), 0.2) + np.array([[0.1 * i, -0.1 * i, 0, 0, 0], [0] * 5]) * 0.1 for i in range(9)]
+    jitter = [np.full((2, 5), 0.2) + np.array([[0.01 * (-1) ** i, -0.01 * (-1) ** i, 0, 0, 0], [0] * 5])
+              for i in range(9)]
+    a = meta_training_stats([_rec(i, 0.5, 3, **{"theta/action_mix": m.tolist()}) for i, m in enumerate(steady)])
+    b = meta_training_stats([_rec(i, 0.5, 3, **{"theta/action_mix": m.tolist()}) for i, m in enumerate(jitter)])
+    assert a["mix_drift_ratio"] == pytest.approx(8 ** 0.5)  # 8 equal steps in one direction: √8
+    assert b["mix_drift_ratio"] < 0.01  # back and forth: it ends where it began
+    assert a["move_ahead_last"][0] == pytest.approx(0.28)

@@ -89,9 +89,12 @@ def subpolicy_diagnostics(subpolicies, features: torch.Tensor) -> dict:
     ``entropy`` (K,) each one's mean action entropy in nats (uniform over the 5 moves: ln 5 ≈
     1.609), ``mean_entropy``, and ``pairwise_jsd``, the mean over pairs k < j of the per-frame
     Jensen–Shannon divergence between π_k(·|x) and π_j(·|x) in bits (0: the sub-policies act
-    alike, so the master's choice does nothing)."""
+    alike, so the master's choice does nothing), and ``action_mix`` (K, 5) each one's mean action
+    probabilities on the frames. Entropy and divergence are met by an untrained θ too (0.6-1.2
+    nats at ``sub_init_gain = 1``): they say the sub-policies differ, not that they are skills."""
     logits = subpolicies(features)  # (N, K, A)
     ent = categorical_entropy(logits).mean(0)  # (K,)
+    mix = torch.softmax(logits, -1).mean(0)  # (K, A)
     K = logits.shape[1]
     if K > 1:
         jsd = pairwise_jsd(torch.softmax(logits, -1))
@@ -99,4 +102,5 @@ def subpolicy_diagnostics(subpolicies, features: torch.Tensor) -> dict:
         mean_jsd = float(jsd[iu[0], iu[1]].mean())
     else:
         mean_jsd = 0.0
-    return {"entropy": [float(e) for e in ent], "mean_entropy": float(ent.mean()), "pairwise_jsd": mean_jsd}
+    return {"entropy": [float(e) for e in ent], "mean_entropy": float(ent.mean()), "pairwise_jsd": mean_jsd,
+            "action_mix": mix.tolist()}

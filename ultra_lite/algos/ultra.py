@@ -64,7 +64,9 @@ iteration, callable from a notebook cell. Per-task log fields (``meta_train.json
                              uniform) on the fixed probe frames, after the Reptile step
 ``theta/mean_entropy``       its mean over the K sub-policies
 ``theta/pairwise_jsd``       mean over sub-policy pairs of their per-frame Jensen–Shannon
-                             divergence (bits) on the probe frames
+                             divergence (bits) on the probe frames (entropy and divergence are
+                             met by an untrained θ too: no evidence of skills)
+``theta/action_mix``         (K, 5) each sub-policy's mean move probabilities on the probe frames
 ``master/option_share``      (K,) share of the master's decisions that chose each option
                              (warm-up and joint period together)
 ``charts/fps``               frames per second of the task (walk + W + J rollouts + updates)
@@ -391,7 +393,7 @@ def theta_diagnostics(policy, probe: dict) -> dict:
     with torch.no_grad():
         d = subpolicy_diagnostics(policy.theta["subpolicies"], enc.encode(probe[enc.obs_key]))
     return {"theta/entropy": d["entropy"], "theta/mean_entropy": d["mean_entropy"],
-            "theta/pairwise_jsd": d["pairwise_jsd"]}
+            "theta/pairwise_jsd": d["pairwise_jsd"], "theta/action_mix": d["action_mix"]}
 
 
 def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
@@ -684,7 +686,11 @@ def meta_training_stats(records: list[dict]) -> dict:
       task's distance (an episode shorter than the distance cannot reach the target);
     - Eq. 3's mean terms;
     - Reptile: ``cosine_previous`` (mean, 10th and 90th percentiles over outer steps) and the last
-      outer step's ``drift``, ``random_walk_drift`` and ``drift_ratio``.
+      outer step's ``drift``, ``random_walk_drift`` and ``drift_ratio`` (in θ's parameters);
+      ``mix_drift`` and ``mix_drift_ratio``, the same in what the sub-policies do (their probe
+      action mixes, ``theta/action_mix``, from the first task's to the last's, against the
+      per-task changes added in quadrature), and ``move_ahead_last``, each sub-policy's
+      P(MoveAhead) on the probe frames at the end.
     """
     if not records:
         raise ValueError("meta_training_stats: no records (an empty meta_train.jsonl?)")
@@ -715,6 +721,13 @@ def meta_training_stats(records: list[dict]) -> dict:
     if cos:
         out["cosine_previous"] = float(np.mean(cos))
         out["cosine_previous_p10"], out["cosine_previous_p90"] = (float(v) for v in np.percentile(cos, [10, 90]))
+    mixes = [np.asarray(x["theta/action_mix"], dtype=float) for x in records if "theta/action_mix" in x]
+    if len(mixes) > 2:
+        steps = np.diff(np.stack(mixes), axis=0)
+        walk = float(np.sqrt((steps ** 2).sum()))
+        out["mix_drift"] = float(np.linalg.norm(mixes[-1] - mixes[0]))
+        out["mix_drift_ratio"] = out["mix_drift"] / walk if walk > 0 else 0.0
+        out["move_ahead_last"] = [round(float(p), 3) for p in mixes[-1][:, 0]]
     outer = [x for x in records if "reptile/drift" in x]
     if outer:
         for k in ("drift", "random_walk_drift", "drift_ratio"):
