@@ -210,3 +210,26 @@ def test_mix_drift_tells_a_steady_change_from_a_random_walk():
     assert a["mix_drift_ratio"] == pytest.approx(8 ** 0.5)  # 8 equal steps in one direction: √8
     assert b["mix_drift_ratio"] < 0.01  # back and forth: it ends where it began
     assert a["move_ahead_last"][0] == pytest.approx(0.28)
+
+
+def test_a_fresh_generator_stops_with_the_prior_it_is_given(table):
+    from ultra_lite.agents.task_generator import stop_bias_for
+
+    rt = table.runtimes[0]
+    views = lambda idx: torch.from_numpy(table.features(np.asarray(idx)))  # noqa: E731
+    level = rt.graph.poses_at_horizon(1)
+    mu = GeneratorPolicy(12, generator=torch.Generator().manual_seed(0), stop_bias=stop_bias_for(0.5, 4))
+    with torch.no_grad():
+        logits = mu(views([int(level[0])]), torch.zeros(1))[0]
+    elsewhere = next(int(p) for p in level if tuple(rt.graph.poses[p, :2]) != tuple(rt.graph.poses[level[0], :2]))
+    allowed = allowed_actions(rt.graph, int(level[0]), elsewhere)  # a walker away from its start
+    assert float(torch.softmax(logits.masked_fill(~allowed, MASKED_LOGIT), -1)[0, STOP]) == pytest.approx(0.5, abs=0.01)
+    g = torch.Generator().manual_seed(1)
+    eager = [generator_rollout(mu, rt, int(s), g, views=views) for s in level[:40]]
+    flat = GeneratorPolicy(12, generator=torch.Generator().manual_seed(0))
+    uniform = [generator_rollout(flat, rt, int(s), g, views=views) for s in level[:40]]
+    # the walk must first leave the start's position (MoveAhead, 1 in 3 there), then stops at 1/2
+    assert np.mean([w.num_steps for w in eager]) < np.mean([w.num_steps for w in uniform])
+    assert np.mean([w.distance for w in eager]) < min(3.0, np.mean([w.distance for w in uniform]))
+    with pytest.raises(ValueError, match="p_stop"):
+        stop_bias_for(1.0, 4)

@@ -28,6 +28,8 @@ output ``value``     (T,)                 baseline for REINFORCE
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -39,12 +41,22 @@ STOP = NUM_ACTIONS - 1
 """The generator's Stop action (index 5, in place of Done)."""
 
 
+def stop_bias_for(p_stop: float, num_allowed: int) -> float:
+    """The Stop logit that gives a fresh generator P(Stop) = ``p_stop`` at a state where
+    ``num_allowed`` actions (Stop included) are allowed, the others' logits being 0."""
+    if not 0.0 < p_stop < 1.0:
+        raise ValueError(f"p_stop={p_stop}: must lie in (0, 1)")
+    return math.log(p_stop * (num_allowed - 1) / (1.0 - p_stop))
+
+
 class GeneratorPolicy(nn.Module):
     """π_μ^G: the view (frozen features, or a small conv encoder of its own on pixels) + an MLP
-    with the step fraction -> 6 logits, value. ``feature_dim`` is the conv encoder's width (pixels)."""
+    with the step fraction -> 6 logits, value. ``feature_dim`` is the conv encoder's width (pixels).
+    ``stop_bias``: Stop's initial logit, the others' being 0 (:func:`stop_bias_for`)."""
 
     def __init__(self, max_steps: int = 30, height: int = 64, width: int = 64, feature_dim: int = 128,
-                 hidden: int = 128, generator: torch.Generator | None = None, perception: str = "features"):
+                 hidden: int = 128, generator: torch.Generator | None = None, perception: str = "features",
+                 stop_bias: float = 0.0):
         super().__init__()
         if max_steps < 1:
             raise ValueError(f"max_steps={max_steps}: the generator needs at least one step")
@@ -58,6 +70,7 @@ class GeneratorPolicy(nn.Module):
         default_init_(self, generator)
         head_init_(self.policy_head, generator, gain=0.01)
         head_init_(self.value_head, generator, gain=1.0)
+        self.policy_head.bias.data[STOP] = stop_bias  # how eager the first walks are to stop: how short
 
     def forward(self, views: torch.Tensor, step_frac: torch.Tensor):
         z = F.relu(self.body(torch.cat([self.encoder(views), step_frac.unsqueeze(-1)], dim=-1)))

@@ -39,7 +39,6 @@ from types import SimpleNamespace
 import numpy as np
 import torch
 
-from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.agents.core import default_init_, observation_mode
 from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
 from ultra_lite.agents.policies import make_policy, policy_spec_for
@@ -60,7 +59,7 @@ from ultra_lite.algos.task_generator import (
     generator_update,
     scene_views,
 )
-from ultra_lite.algos.ultra import MetaTrainConfig
+from ultra_lite.algos.ultra import MetaTrainConfig, make_generator
 from ultra_lite.configs import default_of
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
@@ -144,6 +143,7 @@ class NoMetaConfig(PretrainConfig):
     generator_max_steps: int = default_of(MetaTrainConfig, "generator_max_steps")
     generator_looks: bool = default_of(MetaTrainConfig, "generator_looks")
     generator_stop_at_start: bool = default_of(MetaTrainConfig, "generator_stop_at_start")
+    generator_stop_prior: float = default_of(MetaTrainConfig, "generator_stop_prior")
     generator_lr: float = default_of(MetaTrainConfig, "generator_lr")
     k: float = default_of(MetaTrainConfig, "k")
     lam: float = default_of(MetaTrainConfig, "lam")
@@ -353,8 +353,7 @@ def pretrain_no_meta(config: NoMetaConfig, run_dir=None, log=None) -> tuple[dict
     env = BatchedImageGoalEnv(config.scenes, **env_kwargs(config))
     policy = make_hierarchical(config, "image", None, gen)
     opt = whole_policy_optimizer(policy, config)
-    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen,
-                         perception=config.perception)
+    mu = make_generator(config, gen)
     mu_opt = make_adam(mu.parameters(), lr=config.generator_lr)
     history = PolicyHistory(config.history)
     # One fixed start per scene, as Algorithm 1's default (e_i.start_state).

@@ -93,6 +93,7 @@ from ultra_lite.agents import GeneratorPolicy
 from ultra_lite.agents.core import observation_mode
 from ultra_lite.agents.hierarchical import DONE_INITS, NUM_OPTIONS, OPTION_LEN
 from ultra_lite.agents.policies import make_policy, policy_spec_for
+from ultra_lite.agents.task_generator import stop_bias_for
 from ultra_lite.algos.a2c import (
     NUM_ENVS,
     A2CConfig,
@@ -206,6 +207,11 @@ class MetaTrainConfig:
     so a look changes nothing the learner must do; with looks, walks were mostly turns and looks
     and ended 0.19-0.66 m from the start (``algos.task_generator``, "Tasks that ask the learner
     to move"). A decision where the paper is silent."""
+    generator_stop_prior: float = 0.5
+    """A fresh generator's P(Stop) at each state away from the start (among the actions its walk
+    may take): 0.5 makes the first tasks about two actions long, so the curriculum starts where a
+    learner can succeed and Eq. 3 lengthens it from there (Figure 2). Algorithm 1 as first written:
+    1/6, a uniform policy over the six actions."""
     generator_stop_at_start: bool = False
     """Whether the walk may Stop at s_0's position (only the heading differing). False: every
     target is at another position unless the cap ends the walk there; with True, 16-57 % of the
@@ -270,6 +276,15 @@ def learner_spec(config: MetaTrainConfig) -> dict:
         return policy_spec_for("flat", goal="image", height=s, width=s, perception=config.perception,
                                done_init=config.done_init)
     raise ValueError(f"policy={config.policy!r}: expected 'hierarchical' or 'flat'")
+
+
+def make_generator(config, generator: torch.Generator) -> GeneratorPolicy:
+    """π_μ^G of a config with Algorithm 1's generator fields (``MetaTrainConfig``, the "− meta-RL"
+    baseline's ``NoMetaConfig``): its cap, perception and first P(Stop) over the walk's actions."""
+    allowed = 6 if config.generator_looks else 4
+    return GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=generator,
+                           perception=config.perception,
+                           stop_bias=stop_bias_for(config.generator_stop_prior, allowed))
 
 
 def make_learner(config: MetaTrainConfig, generator: torch.Generator):
@@ -404,8 +419,7 @@ def init_meta_learner(config: MetaTrainConfig) -> MetaLearnerState:
                               max_steps=config.max_episode_steps, width=config.image_size, height=config.image_size,
                               observation=observation_mode(config.perception))
     meta_theta = copy.deepcopy(policy.theta)
-    mu = GeneratorPolicy(config.generator_max_steps, config.image_size, config.image_size, generator=gen,
-                         perception=config.perception)
+    mu = make_generator(config, gen)
     starts = {}
     for sid, rt in zip(env.table.scene_ids, env.table.runtimes):
         level = np.flatnonzero(rt.graph.poses[:, 3] == 1)  # horizon 0: episodes start looking ahead

@@ -56,6 +56,7 @@ from dataclasses import asdict, dataclass
 from ultra_lite.agents.hierarchical import NUM_OPTIONS
 
 FIRST_WRITTEN = (("done_init", "prior"), ("generator_looks", True), ("generator_stop_at_start", True),
+                 ("generator_stop_prior", 1 / 6),
                  ("lam", 0.02), ("generator_max_steps", 30), ("success_over", "task"), ("meta_batch", 1))
 """Algorithm 1's settings as the kit first ran them (``algos.ultra.MetaTrainConfig``'s docstrings
 say what each did): the "ULTRA (Algorithm 1 as first written)" row."""
