@@ -3,8 +3,9 @@
 One module of this package per command group adds its sub-commands through a
 ``register(subparsers)`` function: :mod:`.demo` (``demo``), :mod:`.bench` (``bench``),
 :mod:`.experiments` (``train``, ``transfer``, ``evaluate``, ``reproduce``, ``report``), :mod:`.viz`
-(``view``, ``figures``) and :mod:`.perception` (``pretrain-encoder``). The CLI is the top layer:
-it may import every other, and nothing of the library imports it (``docs/design.md``).
+(``view``, ``figures``), :mod:`.perception` (``pretrain-encoder``) and :mod:`.skills`
+(``skills``). The CLI is the top layer: it may import every other, and nothing of the library
+imports it (``docs/design.md``).
 
 What every command shares is here:
 
@@ -31,6 +32,7 @@ COMMAND_MODULES = (
     "ultra_lite.cli.experiments",  # train, transfer, evaluate, reproduce, report
     "ultra_lite.cli.viz",  # view, figures
     "ultra_lite.cli.perception",  # pretrain-encoder
+    "ultra_lite.cli.skills",  # skills
 )
 
 SEED_MAX = 2**32 - 1

@@ -16,7 +16,8 @@ runs one job per (method, seed) (``experiments.runner``; resumable: rerun the sa
 interruption; a job finished by other code or data is run again, its old files kept in
 ``DIR/stale/``), then writes into DIR: ``jobs/*.json`` (per-job results), ``table1.md``/``.csv`` and
 ``table2.md``/``.csv`` (for the tables whose rows were run), ``fig3_learning_curves.png``,
-``fig5_k_sweep.png`` (when those jobs are there) and ``summary.md``. It ends by printing the
+``fig5_k_sweep.png`` (when those jobs are there), ``summary.md`` and the skill report
+(``skills.json``, ``skills.md``: ``ultra-lite skills``). It ends by printing the
 tables beside the paper's numbers, the verdict on each of the paper's claims, and the files it wrote.
 
 ``report --results DIR --readme README.md`` rewrites the README's section between
@@ -163,6 +164,7 @@ def cmd_reproduce(args) -> int:
     )
     from ultra_lite.experiments.report import console_report, write_outputs
     from ultra_lite.experiments.runner import Job, load_results, run_sweep
+    from ultra_lite.experiments.skills import write_sweep_skills
     from ultra_lite.provenance import check_output_path, code_fingerprint
     from ultra_lite.runs import check_run_dir, locked
 
@@ -189,7 +191,8 @@ def cmd_reproduce(args) -> int:
         check_sweep_overrides(out, jobs, code_fingerprint())
         run_sweep(jobs, run_method, out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
                   progress=not args.no_progress)
-        written = write_outputs(out, args.table)
+        written = write_sweep_skills(out, progress=not args.no_progress)  # skills.json, skills.md (summary.md shows them)
+        written += write_outputs(out, args.table)
     print()
     print(console_report(load_results(out)))
     print(f"files in {out}:")

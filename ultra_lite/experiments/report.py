@@ -661,6 +661,11 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         parts.append(f"{h} Against `{against}`\n\nThe same rows at the other directory's budget (mean ± 95% CI "
                      "across seeds, percent, the fixed test episodes; beyond noise = intervals apart):\n\n"
                      + ("\n".join(f"- {line}" for line in lines) if lines else "No trained row ran in both.") + "\n")
+    from ultra_lite.experiments.skills import skills_section
+
+    skills = None if only_ablation else skills_section(out_dir, level=level)
+    if skills:  # skills.json, when the sweep or `ultra-lite skills` wrote one
+        parts.append(skills)
     notes = out_dir / NOTES
     if notes.is_file():  # the authors' words on what was tried where a claim fails (no numbers of ours)
         parts.append(f"{h} Notes\n\n{notes.read_text().strip()}\n")
