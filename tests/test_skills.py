@@ -167,3 +167,19 @@ def test_skills_cli_bad_input_names_the_path(smoke_sweep, tmp_path, capsys):
     err = capsys.readouterr().err
     assert str(ckpt) in err and "corrupt or truncated" in err
     assert not (bad / "skills.json").exists()
+
+
+def test_a3c_theta_is_its_meta_test_policy(perception_sandbox, tmp_path, capsys):
+    """A3C trains the hierarchical policy from scratch at meta-test: its θ is the tested policy's
+    sub-policies (transfer_best), its θ_0 that policy's initial heads."""
+    from ultra_lite.cli import main
+    from ultra_lite.experiments.skills import load_skill_report
+
+    run = tmp_path / "a3c__seed0"
+    assert main(["train", "a3c", "--profile", "smoke", "--seed", "0", "--out", str(run), "--quiet"]) == 0
+    assert main(["skills", str(run), "--scenes", SCENE, "--starts-per-scene", "2", "--probes-per-scene", "2",
+                 "--no-progress"]) == 0
+    (job,) = load_skill_report(run)["jobs"]
+    assert job["method"] == "a3c" and job["theta_source"] == "checkpoints/transfer_best.pt"
+    assert job["theta"] is not None and job["theta_0"] is not None and job["skipped"] is None
+    assert job["theta"] != job["theta_0"]  # four updates moved the heads

@@ -39,6 +39,7 @@ from ultra_lite.experiments.report import (
     separated,
 )
 from ultra_lite.experiments.runner import budget_results_dir, load_results, reference_results_dir
+from ultra_lite.experiments.skills import SKILLS_JSON, load_skill_report, skills_sentences
 from ultra_lite.experiments.tables import paper_rows
 from ultra_lite.records import job_dirs, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
@@ -133,8 +134,8 @@ def _algorithm1(results: Sequence[dict], root: Path) -> str:
     if ent and jsd:
         text += (f"At the last task, the sub-policies' mean action entropy was {fmt_ci(*mean_ci(ent))} nats "
                  f"(target ≤ {ENTROPY_TARGET:.2f}) and their mean pairwise Jensen–Shannon divergence "
-                 f"{fmt_ci(*mean_ci(jsd), digits=3)} (target ≥ {JSD_TARGET}); notebook 12 shows that an untrained "
-                 "θ already meets both, so they say little about what θ learned.")
+                 f"{fmt_ci(*mean_ci(jsd), digits=3)} (target ≥ {JSD_TARGET}), targets met by an untrained θ too "
+                 "(notebook 12; the θ_0 rows of `skills.md`), so they say little about what θ learned.")
     return text
 
 
@@ -228,6 +229,8 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
         text = "The K sweep has not been run on the reference results' frozen features, so Figure 5 cannot be read here. "
     text += ("Figure 4 below runs seed 0's committed θ: whether its sub-policies are skills a master can compose "
              "is measured there, by a consistency weighted by how far each one moves.")
+    if (root / SKILLS_JSON).is_file():
+        text += " The skill report (`skills.md`, Figure 4 as numbers): " + skills_sentences(load_skill_report(root))
     return text
 
 

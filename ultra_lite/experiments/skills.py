@@ -6,8 +6,9 @@ directory. For every job whose policy is hierarchical and reads the frozen featu
 
 * **θ** is the sub-policies the job keeps: ``checkpoints/pretrain_final.pt`` for a method that
   pre-trains (ULTRA, its K sweep and ablations, DIAYN, ...), and for a method that trains the
-  hierarchical policy from scratch at meta-test (A3C) the meta-test policy's final sub-policies
-  (the newest ``checkpoints/transfer_NNNNNN.pt``, else ``transfer_best.pt``);
+  hierarchical policy from scratch at meta-test (A3C) the sub-policies of the policy meta-testing
+  ends with, the one the test episodes score (``checkpoints/transfer_best.pt``: meta-testing
+  loads its best validation state at the end);
 * **θ_0** is the θ the run started from, rebuilt from its seed and config: Algorithm 1's
   learner as ``algos.ultra.init_meta_learner`` draws it (``seeded(seed, STREAM_INIT)``), or the
   meta-test policy as ``experiments.methods.run_method`` draws it (``seeded(seed,
@@ -102,8 +103,7 @@ def job_thetas(run_dir: Path) -> dict:
     expect = perception_record(prof.perception)
     ckpts = run_dir / CHECKPOINTS
     if spec.pretrain == "none":
-        periods = sorted(p for p in ckpts.glob("transfer_[0-9]*.pt") if p.with_suffix(".json").is_file())
-        path = periods[-1] if periods else ckpts / f"{TRANSFER_BEST}.pt"
+        path = ckpts / f"{TRANSFER_BEST}.pt"
         if path.with_suffix(".json").is_file():
             state, _ = load_checkpoint(path, expect)
             trained = make_policy(spec, prof, seeded(seed, STREAM_TRANSFER)[1], overrides)
@@ -355,4 +355,34 @@ def skills_section(out_dir, level: int = 3, example: str = "ultra__seed0") -> st
         text += (f"\n{len(skipped)} jobs not measured ({SKILLS_MD} lists each and why; most keep no θ in this "
                  "directory).\n")
     return text
+
+
+def skills_sentences(report: dict) -> str:
+    """A few sentences of the report for prose (``experiments.findings``): per method, each
+    measured seed's movers, left and right turners and mean long-run displacement, θ beside θ_0."""
+    by_method: dict[str, list[dict]] = {}
+    for e in report["jobs"]:
+        if e.get("theta") is not None:
+            by_method.setdefault(e["name"] or e["method"], []).append(e)
+    if not by_method:
+        return "The skill report measured no θ here (no job keeps one in this directory)."
+    L = (report.get("probe") or {}).get("long_steps", LONG_STEPS)
+    out = []
+    for name, entries in by_method.items():
+        entries = sorted(entries, key=lambda e: e["seed"])
+        seeds = ", ".join(str(e["seed"]) for e in entries)
+
+        def per_seed(which, key, fmt="{}", entries=entries):
+            return ", ".join(fmt.format(theta_summary(e[which])[key]) if e.get(which) else "–" for e in entries)
+
+        text = (f"{name} (seeds {seeds}), run alone: movers {per_seed('theta', 'mover')} of "
+                f"{entries[0]['K']}, left turners {per_seed('theta', 'left_turner')}, right turners "
+                f"{per_seed('theta', 'right_turner')}, mean {L}-step displacement "
+                f"{per_seed('theta', 'mean_displacement_m', '{:.2f}')} m")
+        if any(e.get("theta_0") for e in entries):
+            text += (f"; their untrained θ_0: movers {per_seed('theta_0', 'mover')}, left turners "
+                     f"{per_seed('theta_0', 'left_turner')}, right turners {per_seed('theta_0', 'right_turner')}, "
+                     f"displacement {per_seed('theta_0', 'mean_displacement_m', '{:.2f}')} m")
+        out.append(text + ".")
+    return " ".join(out)
 
