@@ -162,6 +162,60 @@ plot_action_distributions(result)
 # start): the generator's first tasks are a few actions long, and many of them are solved by
 # turning or tilting alone.
 #
+# ## Figure 4 as numbers: the skill report
+#
+# Four scenes and one start each show a θ's behaviour; they cannot count its skills. The skill
+# report (`ultra-lite skills DIR`, `ultra_lite.experiments.skills`; the sweep writes `skills.json`
+# and `skills.md` into its results directory when it ends) runs **every** sub-policy alone,
+# sampling its moves, from fixed level starts of the 60 meta-test scenes (40 a scene), for N = 4
+# steps (one option) and for 40, and reads its action mix on fixed probe poses. It calls a
+# sub-policy a **mover** if P(MoveAhead) ≥ 0.3 on the probe poses *and* its 40-step runs end at
+# least 0.5 m from their start on average; a **left** (**right**) **turner** if its 4-step runs
+# turn it +60° (−60°) or more on average; a **looker** if P(LookUp) + P(LookDown) ≥ 0.5 and its
+# 4-step runs end with the camera off level on ≥ 75 % of the starts. Beside each θ it measures the
+# same for **θ_0**, the run's untrained θ rebuilt from its seed and config: what meta-training
+# started from. The committed report of the reference results:
+
+# %%
+from ultra_lite.algos.skills import SkillProbe
+from ultra_lite.experiments.skills import DIAGNOSTICS_NOTE, load_skill_report, subpolicy_table, summary_table
+from ultra_lite.runs import STREAM_INIT
+
+if (REF / "skills.json").is_file():
+    skills = load_skill_report(REF)
+    display(Markdown(summary_table(skills) + f"\n¹ {DIAGNOSTICS_NOTE}."))
+    seed0 = next((e for e in skills["jobs"] if e["job"] == "ultra__seed0" and e["theta"]), None)
+    if seed0:
+        display(Markdown("**ULTRA seed 0, θ** (each sub-policy: action mix on the probe poses, then its runs alone)\n\n"
+                         + subpolicy_table(seed0["theta"])))
+else:
+    print(f"no skill report in {REF.relative_to(DATA_DIR.parent)} (`ultra-lite skills {REF}` writes it)")
+
+# %% [markdown]
+# The same measurement, live, on the θ loaded above and on θ_0 for its seed (the untrained heads
+# that `make_learner` draws from the run's seed), on fewer starts so that it takes seconds. Compare
+# the two tables: whatever meta-training did to the heads shows as the difference.
+
+# %%
+probe = SkillProbe(BUDGET.pick(default="test", ci=scenes), starts_per_scene=BUDGET.pick(default=20, ci=3),
+                   probes_per_scene=BUDGET.pick(default=10, ci=3))
+theta_0 = make_learner(meta_config, seeded(0, STREAM_INIT)[1]).theta["subpolicies"]
+for label, heads in (("θ (above)", policy.theta["subpolicies"]), ("θ_0 (untrained)", theta_0)):
+    live = probe.measure(heads, policy.option_len)
+    c = live["counts"]
+    display(Markdown(f"**{label}**: {c['mover']} movers, {c['left_turner']} left and {c['right_turner']} right "
+                     f"turners, {c['looker']} lookers of {len(live['subpolicies'])}; mean entropy "
+                     f"{live['diagnostics']['mean_entropy_nats']:.2f} nats, pairwise JSD "
+                     f"{live['diagnostics']['pairwise_jsd_bits']:.2f} bits ({DIAGNOSTICS_NOTE})\n\n"
+                     + subpolicy_table(live)))
+
+# %% [markdown]
+# Algorithm 1's log keeps two numbers about θ at every task, the sub-policies' mean action entropy
+# and their mean pairwise Jensen–Shannon divergence on fixed frames (`theta/mean_entropy`,
+# `theta/pairwise_jsd`), with targets of ≤ 0.8·ln 5 nats and ≥ 0.1 bits. They are **met by an
+# untrained θ too** (every θ_0 row of the committed report meets both), so they are no evidence of
+# skills; the classes are.
+#
 # ## Summary
 #
 # * Figure 5: the number of sub-policies is a trade-off; the paper finds K = 7 best, and the kit
@@ -171,6 +225,8 @@ plot_action_distributions(result)
 #   but not the walking skills of the paper's Figure 4.
 # * Figure 4: a sub-policy run alone shows its skill; consistency across scenes is measured with
 #   the Jensen–Shannon divergence between its action distributions.
+# * The skill report counts the skills: movers, left and right turners and lookers of every θ,
+#   beside its untrained θ_0. The entropy and JSD diagnostics of θ are met by an untrained θ too.
 #
 # ## Exercises
 #
