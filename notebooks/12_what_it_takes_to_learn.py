@@ -363,8 +363,8 @@ print({s: len(v) for s, v in logs.items()}, "tasks per seed; keys logged:",
 
 # %%
 ENT_TARGET, JSD_TARGET = 0.8 * math.log(5), 0.1
-panels = (("theta/mean_entropy", "mean sub-policy entropy (nats)", ENT_TARGET),
-          ("theta/pairwise_jsd", "mean pairwise JSD (bits)", JSD_TARGET),
+panels = (("theta/mean_entropy", "mean sub-policy entropy (nats; met by an untrained θ too)", ENT_TARGET),
+          ("theta/pairwise_jsd", "mean pairwise JSD (bits; met by an untrained θ too)", JSD_TARGET),
           ("reptile/relative_change", "‖θ̃ − θ‖ / ‖θ‖ per task", None))
 fig, axes = plt.subplots(1, 3, figsize=(15, 3.4))
 for ax, (key, label, target_line) in zip(axes, panels):
@@ -405,14 +405,15 @@ print(f"untrained θ, K = {K}: mean entropy {min(ent0):.2f}–{max(ent0):.2f} na
 # %%
 last = {s: rows[-1] for s, rows in logs.items()}
 moved = {s: float(np.mean([r["reptile/relative_change"] for r in rows[-20:]])) for s, rows in logs.items()}
-lines = [f"| seed | mean entropy (last task) | JSD (last task) | entropy ≤ {ENT_TARGET:.2f} | JSD ≥ {JSD_TARGET} | "
+lines = [f"| seed | mean entropy (last task) | JSD (last task) | entropy ≤ {ENT_TARGET:.2f}¹ | JSD ≥ {JSD_TARGET}¹ | "
          "relative change, last 20 tasks | largest option share (last) |", "|---|---|---|---|---|---|---|"]
 for s, r in last.items():
     lines.append(f"| {s} | {r['theta/mean_entropy']:.2f} | {r['theta/pairwise_jsd']:.2f} | "
                  f"{'yes' if r['theta/mean_entropy'] <= ENT_TARGET else 'no'} | "
                  f"{'yes' if r['theta/pairwise_jsd'] >= JSD_TARGET else 'no'} | {moved[s]:.2%} a task | "
                  f"{max(r['master/option_share']):.2f} |")
-display(Markdown("\n".join(lines)))
+display(Markdown("\n".join(lines) + "\n\n¹ met by an untrained θ too (below; `ultra-lite skills` counts the skills "
+                 "themselves: notebook 10)"))
 
 # %%
 ok = [s for s, r in last.items() if r["theta/mean_entropy"] <= ENT_TARGET and r["theta/pairwise_jsd"] >= JSD_TARGET]

@@ -32,7 +32,7 @@ def test_python_dash_m_runs_the_command():
                        cwd=ROOT, timeout=120)
     assert r.returncode == 0, r.stderr
     for command in ("demo", "bench", "train", "transfer", "evaluate", "reproduce", "report", "view", "figures",
-                    "pretrain-encoder"):
+                    "pretrain-encoder", "skills"):
         assert command in r.stdout
     bad = subprocess.run([sys.executable, "-m", "ultra_lite.cli", "no-such-command"], capture_output=True,
                          text=True, env=env, cwd=ROOT, timeout=120)

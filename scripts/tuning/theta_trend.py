@@ -60,7 +60,7 @@ def summarise(recs, out=sys.stdout):
     if "theta/entropy" in last:
         print("  last task: entropies " + " ".join(f"{e:.3f}" for e in last["theta/entropy"])
               + f" (mean {last['theta/mean_entropy']:.3f}, 0.8 ln 5 = {0.8 * np.log(5):.3f}); "
-              f"pairwise JSD {last['theta/pairwise_jsd']:.3f} bits", file=out)
+              f"pairwise JSD {last['theta/pairwise_jsd']:.3f} bits (both met by an untrained θ too)", file=out)
     if "master/option_share" in last:
         share = np.mean([r["master/option_share"] for r in recs[-max(1, len(recs) // 5):]], axis=0)
         print("  option share, last fifth: " + " ".join(f"{s:.2f}" for s in share), file=out)
