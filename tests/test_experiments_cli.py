@@ -36,10 +36,15 @@ def test_reproduce_smoke_table_end_to_end(tmp_path, capsys):
     for row in paper_rows("table1"):
         assert f"| {row} | 1 |" in md
     assert len(list((out / "jobs").glob("*.json"))) == 5
+    # Its last line: the sweep's wall time, the sum of its jobs' times, the parallel efficiency.
+    last = printed.strip().splitlines()[-1]
+    assert last.startswith("sweep: ") and "its 5 jobs took" in last and "on 1 worker: parallel efficiency" in last
     # Rerunning the same command recomputes nothing.
     capsys.readouterr()
     assert main(["reproduce", "table1", "--profile", "smoke", "--workers", "1", "--out", str(out), "--no-progress"]) == 0
-    assert "done " not in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "done " not in printed
+    assert "nothing to run, all 5 jobs had finished earlier" in printed.strip().splitlines()[-1]
 
 
 @pytest.mark.parametrize("args, needle", [

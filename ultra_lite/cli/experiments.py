@@ -17,7 +17,11 @@ interruption; a job finished by other code or data is run again, its old files k
 ``DIR/stale/``), then writes into DIR: ``jobs/*.json`` (per-job results), ``table1.md``/``.csv`` and
 ``table2.md``/``.csv`` (for the tables whose rows were run), ``fig3_learning_curves.png``,
 ``fig5_k_sweep.png`` (when those jobs are there) and ``summary.md``. It ends by printing the
-tables beside the paper's numbers, the verdict on each of the paper's claims, and the files it wrote.
+tables beside the paper's numbers, the verdict on each of the paper's claims, the files it wrote,
+and the sweep's wall time, the sum of its jobs' times and its parallel efficiency (the sum over
+workers x wall time). With ``--backend dask`` the workers need the same code but no shared
+filesystem: a worker that cannot see DIR runs its job in a scratch directory of its own and sends
+the job's files back (``docs/cluster.md``).
 
 ``report --results DIR --readme README.md`` rewrites the README's section between
 ``<!-- results:start -->`` and ``<!-- results:end -->`` from DIR (``experiments.report``);
@@ -128,7 +132,9 @@ def register(subparsers) -> None:
     p.add_argument("--seeds", type=_seed_count, default=None, help="N: seeds 0..N-1; A,B,...: exactly those seeds (default: the profile's)")
     p.add_argument("--methods", default=None,
                    help="comma-separated method keys instead of the table's (valid: " + ", ".join(METHODS) + ")")
-    p.add_argument("--workers", type=_positive, default=2, help="parallel jobs (default 2)")
+    p.add_argument("--workers", type=_positive, default=2,
+                   help="parallel jobs: processes of the local pool or the dask LocalCluster (default 2; with "
+                        "--scheduler the cluster has its own)")
     p.add_argument("--backend", default="local", help="local (process pool) or dask")
     p.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
     p.add_argument("--out", type=out_dir_arg, default=None, help="output directory (default runs/<table>_<profile>)")
@@ -162,7 +168,7 @@ def cmd_reproduce(args) -> int:
         sweep_overrides,
     )
     from ultra_lite.experiments.report import console_report, write_outputs
-    from ultra_lite.experiments.runner import Job, load_results, run_sweep
+    from ultra_lite.experiments.runner import Job, load_results, load_sweeps, run_sweep
     from ultra_lite.provenance import check_output_path, code_fingerprint
     from ultra_lite.runs import check_run_dir, locked
 
@@ -196,7 +202,24 @@ def cmd_reproduce(args) -> int:
     for path in written:
         print(f"  {path}")
     print(f"  {out / 'jobs'}/ (one result per job), {out / 'runs'}/ (their run directories)")
+    print(sweep_timing(load_sweeps(out)[-1]))
     return 0
+
+
+def sweep_timing(record: dict) -> str:
+    """The closing line of ``reproduce``: a sweep record's wall time, the sum of the times of the
+    jobs it ran, and the parallel efficiency (``experiments.runner.efficiency``)."""
+    from ultra_lite.experiments.runner import efficiency
+
+    ran = record["jobs"] - record.get("already_done", 0)
+    wall, n = record["wall_s"], record["workers"]
+    if not ran:
+        return f"sweep: {wall:.1f} s wall time; nothing to run, all {record['jobs']} jobs had finished earlier"
+    eff = efficiency(record)
+    job_s = record.get("job_s", 0.0)
+    return (f"sweep: {wall / 60:.2f} min wall time; its {ran} jobs took {job_s / 60:.2f} min together on {n} "
+            f"worker{'s' * (n != 1)}: parallel efficiency {eff:.0%}" if eff is not None else
+            f"sweep: {wall / 60:.2f} min wall time, {ran} jobs (parallel efficiency: not recorded)")
 
 
 def cmd_report(args) -> int:

@@ -8,7 +8,11 @@
   A finished or half-finished job made by other code or data is run again, and its old files are
   moved, not deleted, to ``OUT/stale/<old fingerprint>/``.
 * **Backends.** ``local``: a process pool, one torch thread per process. ``dask``: the same jobs
-  on a Dask distributed cluster (``--scheduler ADDRESS``, or a LocalCluster on 127.0.0.1).
+  on a Dask distributed cluster (``--scheduler ADDRESS``, or a LocalCluster on 127.0.0.1). A
+  Dask worker that sees ``OUT`` (a shared filesystem) writes its job there; one that does not runs
+  it in a scratch directory of its own and sends the job's files back, which the client writes
+  into ``OUT`` under the same lock, atomic writes and resume rules (:func:`_remote_job`,
+  :func:`_deliver`; ``docs/cluster.md``). Workers of other code or encoder weights are refused.
 * **One writer.** The sweep holds the lock of ``OUT`` and each job the lock of its run directory
   (:func:`~ultra_lite.runs.locked`): a second sweep into the same ``OUT`` is refused, naming the
   first one's PID.
@@ -16,8 +20,9 @@
   included): on Linux the kernel kills them when the sweep dies (``PR_SET_PDEATHSIG``), and
   everywhere a thread in each worker ends it once its parent is gone (:func:`_worker_init`).
 * **Progress.** One overall bar, and a line per finished job with its figures.
-* **Wall time.** Each sweep that ends appends its wall time, jobs and workers to
-  ``OUT/sweeps.jsonl`` (:func:`load_sweeps`); ``summary.md`` reports it.
+* **Wall time.** Each sweep that ends appends its wall time, jobs, workers and the sum of its
+  jobs' times to ``OUT/sweeps.jsonl`` (:func:`record_sweep`, :func:`load_sweeps`,
+  :func:`efficiency`); ``summary.md`` reports it, ``reproduce`` prints it at its end.
 """
 
 from __future__ import annotations
@@ -135,23 +140,33 @@ def _watch_parent(parent_pid: int, every: float = 0.5) -> None:
     os._exit(1)
 
 
+def _claim_run_dir(out_dir: Path, job: Job, fingerprint: str) -> Path:
+    """Lock the job's run directory ``OUT/runs/<key>`` (within a :func:`~ultra_lite.runs.locked`
+    block) and stamp it with ``fingerprint``; a directory of other code is moved to ``stale/``
+    first, one of this code kept for the job to resume from. Returns the run directory."""
+    from ultra_lite.runs import acquire_lock, release_lock
+
+    run_dir = out_dir / "runs" / job.key
+    stamp = run_dir / FINGERPRINT_FILE
+    if run_dir.is_dir() and any(p.name != ".lock" for p in run_dir.iterdir()):
+        acquire_lock(run_dir)  # a live writer of this job's directory: refused before anything moves
+        old = stamp.read_text().strip() if stamp.is_file() else None
+        if old != fingerprint:  # checkpoints of other code: start this job afresh
+            release_lock(run_dir)
+            _move_to_stale(out_dir, run_dir, old)
+    acquire_lock(run_dir)
+    stamp.write_text(fingerprint + "\n")
+    return run_dir
+
+
 def _run_one(job_fn: Callable, job: Job, out_dir: str, fingerprint: str) -> dict:
     from ultra_lite.provenance import setup_torch
-    from ultra_lite.runs import acquire_lock, locked, release_lock
+    from ultra_lite.runs import locked
 
     setup_torch(1)
     t0 = time.time()
-    run_dir = Path(out_dir) / "runs" / job.key
-    stamp = run_dir / FINGERPRINT_FILE
     with locked():  # releases the job's locks (its run directory's and its stages') when it ends
-        if run_dir.is_dir() and any(p.name != ".lock" for p in run_dir.iterdir()):
-            acquire_lock(run_dir)  # a live writer of this job's directory: refused before anything moves
-            old = stamp.read_text().strip() if stamp.is_file() else None
-            if old != fingerprint:  # checkpoints of other code: start this job afresh
-                release_lock(run_dir)
-                _move_to_stale(Path(out_dir), run_dir, old)
-        acquire_lock(run_dir)
-        stamp.write_text(fingerprint + "\n")
+        run_dir = _claim_run_dir(Path(out_dir), job, fingerprint)
         with fingerprint_as(fingerprint):  # every stage's RunDir records the sweep's fingerprint
             kw = {"overrides": dict(job.overrides)} if job.overrides else {}
             res = job_fn(job.method, job.seed, job.profile, run_dir, **kw)
@@ -184,10 +199,12 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
         raise ValueError(f"workers={workers}: need at least 1")
     with locked(out_dir):  # one sweep at a time in out_dir (module docstring, "One writer")
         t0, started = time.perf_counter(), time.strftime("%Y-%m-%dT%H:%M:%S%z")
-        results, done_before = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
+        extra: dict = {}
+        results, done_before = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint,
+                                      extra)
         record_sweep(out_dir, {"started": started, "wall_s": round(time.perf_counter() - t0, 2), "jobs": len(jobs),
                                "already_done": done_before, "workers": workers, "backend": backend,
-                               "profiles": sorted({j.profile for j in jobs})})
+                               "profiles": sorted({j.profile for j in jobs}), **extra})
         return results
 
 
@@ -196,12 +213,28 @@ SWEEPS_FILE = "sweeps.jsonl"
 
 
 def record_sweep(out_dir: Path, record: dict) -> None:
-    """Append ``record`` to ``OUT/sweeps.jsonl`` (rewritten atomically: no torn line)."""
+    """Append ``record`` to ``OUT/sweeps.jsonl`` (rewritten atomically: no torn line).
+
+    A record of :func:`run_sweep` holds ``started``, ``wall_s``, ``jobs``, ``already_done``,
+    ``workers`` (the parallel jobs: for the Dask backend, the most worker threads the cluster had),
+    ``backend``, ``profiles`` and ``job_s``, the sum of the wall times of the jobs this sweep ran
+    (:func:`efficiency`); a Dask sweep adds ``files`` (``shared``: the workers wrote into ``OUT``
+    themselves; ``copied``: they ran in scratch directories of their own and sent the files back;
+    ``copied+shared``: both) and ``hosts`` (jobs run per worker host)."""
     path = Path(out_dir) / SWEEPS_FILE
     old = path.read_text() if path.is_file() else ""
     from ultra_lite.provenance import atomic_write_text
 
     atomic_write_text(path, old + json.dumps(record) + "\n")
+
+
+def efficiency(record: dict) -> float | None:
+    """Parallel efficiency of a sweep record: its jobs' summed time over ``workers`` x its wall
+    time (1.0: every worker busy from the first second to the last); ``None`` if it ran no job."""
+    job_s, wall, n = record.get("job_s"), record.get("wall_s"), record.get("workers")
+    if not job_s or not wall or not n:
+        return None
+    return job_s / (n * wall)
 
 
 def load_sweeps(out_dir: Path) -> list[dict]:
@@ -216,9 +249,11 @@ def load_sweeps(out_dir: Path) -> list[dict]:
     return out
 
 
-def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint) -> tuple[list[dict], int]:
+def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint,
+           record: dict) -> tuple[list[dict], int]:
     """Run the jobs not finished under ``fingerprint``; return every job's result and how many
-    were already finished under it (a result of other code is run again, not counted)."""
+    were already finished under it (a result of other code is run again, not counted). What the
+    sweep record gains (``job_s``, the Dask backend's ``files``, ...) goes into ``record``."""
     (out_dir / "jobs").mkdir(parents=True, exist_ok=True)
     fingerprint = fingerprint or code_fingerprint()
     todo, stale = [], []
@@ -241,9 +276,12 @@ def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerp
         if backend == "local":
             _run_local(todo, job_fn, out_dir, workers, bar, fingerprint)
         else:
-            _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint)
+            record.update(_run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint))
     bar.close()
-    return [_read_result(result_path(out_dir, j)) for j in jobs], len(jobs) - len(todo)
+    results = [_read_result(result_path(out_dir, j)) for j in jobs]
+    ran = {j.key for j in todo}
+    record["job_s"] = round(sum(r.get("wall_time_s", 0.0) for j, r in zip(jobs, results) if j.key in ran), 2)
+    return results, len(jobs) - len(todo)
 
 
 def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:
@@ -260,25 +298,187 @@ def _run_local(todo, job_fn, out_dir, workers, bar, fingerprint) -> None:
             bar.update()
 
 
-def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint) -> None:
+SWEEP_MARK = ".dask-sweep"
+"""In ``OUT`` while a Dask sweep runs: a random token of that sweep. A worker that reads the token
+at the path of ``OUT`` it was given shares the client's filesystem and writes its job there
+itself; any other worker runs the job in a scratch directory of its own and sends its files back."""
+
+
+def _kept(rel: Path) -> bool:
+    """Whether a file of a job's run directory (``rel``, relative to it) comes back from a worker:
+    every record, and of the checkpoints the job's final ones (``checkpoints/pretrain_final``,
+    ``checkpoints/transfer_best``: what ``evaluate`` and the notebooks read); not the intermediate
+    checkpoints a resume reads (``checkpoints/<name>_<n>``, ``pretrain/checkpoints/``), the lock or
+    a temporary file."""
+    from ultra_lite.records import CHECKPOINTS, PRETRAIN_FINAL, TRANSFER_BEST
+
+    if rel.name.startswith("."):
+        return False
+    if CHECKPOINTS not in rel.parts:
+        return True
+    return len(rel.parts) == 2 and rel.parts[0] == CHECKPOINTS and rel.name.split(".")[0] in (PRETRAIN_FINAL,
+                                                                                           TRANSFER_BEST)
+
+
+def _read_tree(root: Path, keep: Callable[[Path], bool]) -> dict[str, bytes]:
+    """``{relative posix path: bytes}`` of the files under ``root`` that ``keep`` accepts."""
+    if not root.is_dir():
+        return {}
+    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*"))
+            if p.is_file() and not p.is_symlink() and keep(p.relative_to(root))}
+
+
+def _inside(root: Path, rel: str) -> Path:
+    """``root / rel``, refused (``ValueError``) if ``rel`` is absolute or climbs out of ``root``."""
+    parts = Path(rel).parts
+    if not parts or Path(rel).is_absolute() or ".." in parts:
+        raise ValueError(f"file {rel!r}: not a path inside {root}")
+    return root / rel
+
+
+def _identity() -> dict:
+    """What a worker must share with the client for its results to be the sweep's: the code
+    fingerprint of its package (the client's own, not a fingerprint the sweep was given) and the
+    sha256 of its encoder weights (``$ULTRA_LITE_ENCODER`` or the committed ones; ``None`` where
+    none loads)."""
+    from ultra_lite.perception.encoder import EncoderError
+    from ultra_lite.perception.features import default_encoder
+
+    try:
+        encoder = default_encoder().fingerprint
+    except EncoderError:
+        encoder = None
+    return {"code": code_fingerprint(), "encoder": encoder}
+
+
+def _check_worker(identity: dict, host: str) -> None:
+    mine = _identity()
+    fixes = {"code": "install the client's commit on every worker",
+             "encoder": "give the workers the client's encoder file ($ULTRA_LITE_ENCODER)"}
+    for what, theirs in identity.items():
+        if theirs is not None and mine.get(what) != theirs:
+            raise RuntimeError(f"worker {host} (PID {os.getpid()}): its {what} fingerprint is {mine.get(what)}, "
+                               f"the sweep's {theirs}; {fixes[what]}, or its results would be recorded as "
+                               "another code's")
+
+
+def _remote_job(job_fn: Callable, job: Job, out_dir: str, fingerprint: str, mark: str, identity: dict,
+                partial: dict[str, bytes] | None = None) -> dict:
+    """A Dask worker's side of one job. Where ``out_dir`` holds the sweep's ``mark``
+    (:data:`SWEEP_MARK`) the worker shares the client's filesystem and runs :func:`_run_one` into
+    it; else it runs the job in a scratch directory of its own (under its ``tempfile.gettempdir()``,
+    removed when the job ends), starting from ``partial`` (the files of the client's unfinished run
+    directory of this code, if any), and returns the result and the run directory's files
+    (:func:`_kept`) for the client to write (:func:`_deliver`)."""
+    import socket
+    import tempfile
+
+    host = socket.gethostname()
+    _check_worker(identity, host)
+    if len(os.sched_getaffinity(0)) < 2:  # a worker of one core: a scene's first use on one thread
+        from ultra_lite.perception.features import THREADS_ENV
+
+        os.environ.setdefault(THREADS_ENV, "1")
+    try:
+        shared = (Path(out_dir) / SWEEP_MARK).read_text().strip() == mark
+    except (OSError, UnicodeDecodeError):
+        shared = False
+    if shared:
+        return {"files": "shared", "host": host, "result": _run_one(job_fn, job, out_dir, fingerprint)}
+    root = Path(tempfile.gettempdir()) / "ultra-lite-scratch"
+    root.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=f"{job.key}-", dir=root))
+    try:
+        run_dir = scratch / "runs" / job.key
+        for rel, data in (partial or {}).items():
+            path = _inside(run_dir, rel)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(data)
+        res = _run_one(job_fn, job, str(scratch), fingerprint)
+        return {"files": "copied", "host": host, "result": res, "run_files": _read_tree(run_dir, _kept)}
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _partial(out_dir: Path, job: Job, fingerprint: str) -> dict[str, bytes] | None:
+    """The files of ``OUT/runs/<key>`` for a worker without ``OUT`` to resume from, when the
+    directory holds an unfinished run of this code (else ``None``: the job starts afresh)."""
+    run_dir = out_dir / "runs" / job.key
+    stamp = run_dir / FINGERPRINT_FILE
+    if not stamp.is_file() or stamp.read_text().strip() != fingerprint:
+        return None
+    return _read_tree(run_dir, lambda rel: not rel.name.startswith(".")) or None
+
+
+def _deliver(out_dir: Path, job: Job, reply: dict, fingerprint: str) -> dict:
+    """Write a job that a worker ran in its scratch directory into ``out_dir`` as :func:`_run_one`
+    writes it: under the run directory's lock (:func:`_claim_run_dir`: a live writer there is
+    refused, a directory of other code moved to ``stale/``), every file atomically, the result last
+    (a job is finished once its result is there: a sweep killed while delivering runs it again)."""
+    from ultra_lite.provenance import atomic_write_bytes
+    from ultra_lite.runs import locked
+
+    res = reply["result"]
+    with locked():
+        run_dir = _claim_run_dir(out_dir, job, fingerprint)
+        for rel, data in reply["run_files"].items():
+            atomic_write_bytes(_inside(run_dir, rel), data)
+        atomic_write_json(result_path(out_dir, job), res)
+    return res
+
+
+def _run_dask(todo, job_fn, out_dir, workers, scheduler, bar, fingerprint) -> dict:
+    """The jobs on a Dask cluster (``scheduler``'s, or a LocalCluster of ``workers`` on
+    127.0.0.1), each as :func:`_remote_job`; returns what the sweep record gains (``files``,
+    ``hosts``, ``workers``)."""
+    import secrets
+    from collections import Counter
+
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise RuntimeError("backend='dask' needs the optional extra: pip install 'ultra_lite[cluster]'") from None
+    from ultra_lite.provenance import atomic_write_text
+
+    mark = secrets.token_hex(16)
+    mark_path = out_dir / SWEEP_MARK
+    atomic_write_text(mark_path, mark + "\n")
+    identity = _identity()
     cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
+    modes, hosts, slots = Counter(), Counter(), 0
     try:
-        futures = [client.submit(_run_one, job_fn, job, str(out_dir), fingerprint, key=f"ultra-{job.key}", pure=False) for job in todo]
-        for fut in dask_completed(futures):
-            bar.write(_line(fut.result()))
-            bar.update()
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+        try:
+            futures = {}
+            for job in todo:
+                partial = _partial(out_dir, job, fingerprint)
+                if partial:
+                    partial = client.scatter([partial], hash=False)[0]
+                fut = client.submit(_remote_job, job_fn, job, str(out_dir), fingerprint, mark, identity, partial,
+                                    key=f"ultra-{job.key}-{mark[:8]}", pure=False)
+                futures[fut] = job
+            for fut in dask_completed(list(futures)):
+                job, reply = futures[fut], fut.result()
+                res = reply["result"] if reply["files"] == "shared" else _deliver(out_dir, job, reply, fingerprint)
+                modes[reply["files"]] += 1
+                hosts[reply["host"]] += 1
+                slots = max(slots, sum(client.nthreads().values()))
+                bar.write(_line(res))
+                bar.update()
+        finally:
+            client.close()
     finally:
-        client.close()
         if cluster is not None:
             cluster.close()
+        try:
+            if mark_path.read_text().strip() == mark:
+                mark_path.unlink()
+        except OSError:
+            pass
+    return {"files": "+".join(sorted(modes)), "hosts": dict(hosts), "workers": slots or workers}
