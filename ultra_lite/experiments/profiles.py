@@ -90,7 +90,8 @@ in line with the 335-395 s of ULTRA's K = 7 jobs in Table 1's sweep: K does not 
 Every row as run: 378.5 min (6.3 hours) of the two workers, beyond what ``full`` was asked to fit
 (150 min).
 
-Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
+Scale further on a bigger machine or a cluster (``--backend dask``, ``docs/cluster.md``: the
+expected wall time of the reference rerun on N workers); re-measure before trusting the estimates.
 """
 
 from __future__ import annotations
