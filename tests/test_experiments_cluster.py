@@ -63,7 +63,7 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
     proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
     deadline = time.time() + 120
     try:
-        while time.time() < deadline and not result_path(out, Job("cc", 0, "smoke")).exists():
+        while time.time() < deadline and not list((out / "jobs").glob("*.json")):
             assert proc.poll() is None, "the sweep ended before its first job did"
             time.sleep(0.05)
     finally:
@@ -72,7 +72,7 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
     done_before = {p.name: p.stat().st_mtime_ns for p in (out / "jobs").glob("*.json")}
     assert 1 <= len(done_before) < 4
     # a job that came back brought its run directory; the workers wrote nothing of theirs beside the client's
-    assert (out / "runs" / "cc__seed0" / "calls").read_text() == "1"
+    assert all((out / "runs" / name.removesuffix(".json") / "calls").read_text() == "1" for name in done_before)
     assert not (tmp_path / "worker" / "out").exists()
 
     subprocess.run([sys.executable, "-c", script], env={**env, "FAKE_JOB_SLEEP": "0"}, check=True, timeout=300)
