@@ -6,8 +6,10 @@ Everything that makes the tables, figures and claims is copied as is: ``jobs/*.j
 job's metrics, config, seed, versions and git commit), the tables, figures and ``summary.md``,
 and per job its ``config.json``, ``provenance.json``, ``test.json`` (every test episode's record)
 and logs (``*.jsonl``). Of the checkpoints only what the notebooks and README pictures read is
-kept: ULTRA's meta-trained θ (``ultra__seed*/checkpoints/pretrain_final.*``) and seed 0's
-transferred policy (``ultra__seed0/checkpoints/transfer_best.*``). The rest (intermediate
+kept: every ULTRA row's pre-trained θ (``ultra*__seed*/checkpoints/pretrain_final.*``: ULTRA, its
+ablations, the K sweep and the rows beyond the paper; what the skill report measures), ULTRA seed
+0's transferred policy and A3C's (``ultra__seed0``, ``a3c__seed*``: ``checkpoints/transfer_best.*``,
+the skill report's A3C θ). The rest (intermediate
 checkpoints, every other method's weights: ~10 MB a job) and ``stale/`` (results of older code
 that the runner kept aside) are left out, and listed in
 ``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them. From
@@ -25,8 +27,8 @@ import sys
 from pathlib import Path
 
 KEEP_CHECKPOINTS = {
-    "pretrain_final": lambda job: job.startswith("ultra__seed"),
-    "transfer_best": lambda job: job == "ultra__seed0",
+    "pretrain_final": lambda job: job.startswith("ultra"),
+    "transfer_best": lambda job: job == "ultra__seed0" or job.startswith("a3c__seed"),
 }
 
 

@@ -200,8 +200,12 @@ class MetaTrainConfig:
     generator: str = "adversarial"
     """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
     training" ablation; μ is then not used)."""
-    generator_max_steps: int = 30
-    """The generator's step cap: 30 actions reach across the largest rooms (7 m = 28 cells)."""
+    generator_max_steps: int = 12
+    """The generator's step cap. A fresh master with W + J = 16 updates reaches targets 1-3 actions
+    away (r 0.7, 0.4, 0.2 at distances 1, 2, 3 over the first 50-90 tasks) and almost never 5 or
+    more: 12 actions (a walk's distance is about half its steps) leave room for the curriculum to
+    grow with the learner. 30 (Algorithm 1 as first written) let walks wander to 10-12 actions away,
+    where r = 0 (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     generator_looks: bool = False
     """Whether the generator's walk may LookUp / LookDown. Image-goal success ignores the horizon,
     so a look changes nothing the learner must do; with looks, walks were mostly turns and looks
@@ -221,9 +225,14 @@ class MetaTrainConfig:
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
     """k of Eq. 3, the success-rate term's scale; sets the unit of R_G."""
-    lam: float = 0.02
-    """λ of Eq. 3: one extra step must lower r by 2% to pay, so the generator lengthens tasks
-    only while the learner still solves them (the "easiest task it cannot complete")."""
+    lam: float = 0.1
+    """λ of Eq. 3: one extra step must lower r by 10 % to pay. Eq. 3's optimum for the generator
+    is where r falls by λ/k a step; a walk's distance grows about one action per two steps, and r
+    falls by about 0.2-0.3 an action near the frontier here, so λ = 0.1 puts the optimum at r ≈
+    0.2-0.4 (the "easiest task it cannot complete"). At λ = 0.02 (Algorithm 1 as first written)
+    the optimum lay in r = 0's tail: 57 % of tasks had r = 0 and 1.6 % r in [0.3, 0.7]; over 36-90
+    tasks λ = 0.06 gave 26 % of tasks in [0.2, 0.8], 0.1 gave 34 % and 0.15 28 %
+    (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     eta: float = 1.0
     """η of Eq. 3, set so that the diversity term is of the step term's order but below it. With Π
     the four previous policies, a walk's KL sum measured ~0.01 nats per state (0.02-0.25 a walk;

@@ -118,7 +118,8 @@ ULTRA, plus a ceiling row taken at ULTRA's meta-testing cost (not measured: it i
 about 5 x (0.2 + 31 + 27 + 27) ≈ 430 worker-seconds, under 4 minutes of two workers, with the
 pre-training shared; about 5 x 200 s more (ULTRA's pre-training; about 12 minutes in all) without.
 
-Scale further on a bigger machine (``--backend dask``); re-measure before trusting the estimates.
+Scale further on a bigger machine or a cluster (``--backend dask``, ``docs/cluster.md``: the
+expected wall time of the reference rerun on N workers); re-measure before trusting the estimates.
 """
 
 from __future__ import annotations
