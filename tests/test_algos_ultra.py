@@ -23,9 +23,12 @@ SCENES = ["kitchen_00", "bedroom_00", "bathroom_00"]
 
 
 def tiny_meta(seed=3):
-    """Algorithm 1 in seconds (B = 4, T = 8, W = J = 1): every code path, not a result."""
+    """Algorithm 1 in seconds (B = 4, T = 8, W = J = 1): every code path, not a result. One task per
+    Reptile step at β = 0.5, so that each task's outer step can be checked (meta-batches:
+    ``test_algos_ultra_skills.py``)."""
     return MetaTrainConfig(seed=seed, num_tasks=3, num_envs=4, warmup_updates=1, joint_updates=1,
-                           generator_max_steps=8, checkpoint_every_tasks=2, a2c=A2CConfig(rollout_steps=8))
+                           generator_max_steps=8, checkpoint_every_tasks=2, a2c=A2CConfig(rollout_steps=8),
+                           meta_batch=1, reptile_beta=0.5)
 
 
 def tiny_transfer(seed=0):

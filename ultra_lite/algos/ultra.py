@@ -192,20 +192,21 @@ class MetaTrainConfig:
     Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
     step of 1e-3 drove the sub-policies' entropy from 0.87 to 0.15 nats in 30 tasks; 3e-4 to 0.35
     with the same gain for a fresh master (``scripts/tuning/theta_trend.py``)."""
-    reptile_beta: float = 0.5
-    """β of θ ← θ + β(θ̃ − θ) (Algorithm 1, line 19), applied as SGD at step β on θ − θ̃. With one
-    task per outer step, β < 1 is what averages over tasks (β = 1 is sequential fine-tuning,
-    which is near the "− meta-RL update" ablation); Nichol et al. 2018 anneal it from 1 to 0 with
-    5-task meta-batches. 0.5 keeps half of each task's θ̃ − θ."""
+    reptile_beta: float = 1.0
+    """β of θ ← θ + β(θ̃ − θ) (Algorithm 1, line 19), applied as SGD at step β on θ − θ̃, with θ̃ − θ
+    the mean over a meta-batch of ``meta_batch`` tasks (Nichol et al. 2018 start β at 1 with
+    5-task meta-batches). With one task per step, β = 1 would be sequential fine-tuning (near the
+    "− meta-RL update" ablation) and β < 1 is what averages over tasks; Algorithm 1 as first
+    written had β = 0.5 and one task a step."""
     generator: str = "adversarial"
     """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
     training" ablation; μ is then not used)."""
-    generator_max_steps: int = 12
+    generator_max_steps: int = 16
     """The generator's step cap. A fresh master with W + J = 16 updates reaches targets 1-3 actions
-    away (r 0.7, 0.4, 0.2 at distances 1, 2, 3 over the first 50-90 tasks) and almost never 5 or
-    more: 12 actions (a walk's distance is about half its steps) leave room for the curriculum to
-    grow with the learner. 30 (Algorithm 1 as first written) let walks wander to 10-12 actions away,
-    where r = 0 (``docs/tuning.md``, "Algorithm 1's curriculum")."""
+    away (r ≈ 0.75, 0.3, 0.1 at distances 1, 2, 3 over the first 80 tasks) and almost never 5 or
+    more; a walk's distance is about half its steps, so 16 leaves room for the curriculum to grow
+    with the learner. At 30 (Algorithm 1 as first written) 81 % of the walks ran to the cap
+    (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     generator_looks: bool = False
     """Whether the generator's walk may LookUp / LookDown. Image-goal success ignores the horizon,
     so a look changes nothing the learner must do; with looks, walks were mostly turns and looks
@@ -225,14 +226,14 @@ class MetaTrainConfig:
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
     """k of Eq. 3, the success-rate term's scale; sets the unit of R_G."""
-    lam: float = 0.1
-    """λ of Eq. 3: one extra step must lower r by 10 % to pay. Eq. 3's optimum for the generator
-    is where r falls by λ/k a step; a walk's distance grows about one action per two steps, and r
-    falls by about 0.2-0.3 an action near the frontier here, so λ = 0.1 puts the optimum at r ≈
-    0.2-0.4 (the "easiest task it cannot complete"). At λ = 0.02 (Algorithm 1 as first written)
-    the optimum lay in r = 0's tail: 57 % of tasks had r = 0 and 1.6 % r in [0.3, 0.7]; over 36-90
-    tasks λ = 0.06 gave 26 % of tasks in [0.2, 0.8], 0.1 gave 34 % and 0.15 28 %
-    (``docs/tuning.md``, "Algorithm 1's curriculum")."""
+    lam: float = 0.06
+    """λ of Eq. 3: one extra step must lower r by 6 % to pay. Eq. 3's optimum for the generator is
+    where r falls by λ/k a step; a walk's distance grows about one action per two steps and r falls
+    by 0.1-0.5 an action near the frontier here, so λ = 0.06 puts the optimum at distances 2-3 (r
+    0.1-0.3, the "easiest task it cannot complete"). At λ = 0.02 (Algorithm 1 as first written) the
+    optimum lay in r = 0's tail: 57 % of tasks had r = 0. Tried over 50-94 tasks: 0.06 and 0.1 put
+    26-34 % of the tasks in r ∈ [0.2, 0.8] with 7-19 % at r = 0, 0.15 shortened the walks to one
+    action (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     eta: float = 1.0
     """η of Eq. 3, set so that the diversity term is of the step term's order but below it. With Π
     the four previous policies, a walk's KL sum measured ~0.01 nats per state (0.02-0.25 a walk;
@@ -247,10 +248,13 @@ class MetaTrainConfig:
     """Which episodes r (Eq. 3's success rate, line 20) is taken over: "joint", those that finished
     in the joint period (lines 14-18), the learner the task trained; "task", every episode of the
     task's W + J rollouts, the warm-up's fresh master's included (Algorithm 1 as first written)."""
-    meta_batch: int = 1
+    meta_batch: int = 4
     """Tasks per Reptile outer step (line 19): each task of a meta-batch adapts θ̃ from the same θ,
-    and θ takes one step along the mean of their θ̃ − θ (Nichol et al. 2018's batched Reptile). 1 is
-    Algorithm 1 as written, one task per step."""
+    and θ takes one step along the mean of their θ̃ − θ (Nichol et al. 2018's batched Reptile).
+    One task a step (Algorithm 1 as written) left θ a random walk: consecutive steps' cosine
+    0.00 ± 0.01 and θ's drift 1.0-1.1 times the random-walk prediction over 50-90 tasks; 4 tasks
+    at β = 1 gave a cosine of 0.075 and a drift 1.45 times it after 20 steps (80 tasks), and the
+    sub-policies' action mixes 2.1 times (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     start: str = "scene"
     """Where walks start: "scene" = one fixed start per scene (e_i.start_state; Figure 2 draws
     tasks from one start) or "random" = a new random start per task."""
