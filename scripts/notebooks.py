@@ -48,18 +48,26 @@ KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "nam
 # --------------------------------------------------------------------------- locating notebooks
 
 
+def notebook_number(stem: str) -> str:
+    """``04_options`` -> ``04``; ``04b_actor_critic`` -> ``04b`` (a notebook read after 04)."""
+    return stem.split("_", 1)[0]
+
+
 def student_sources(names: list[str] | None = None) -> list[Path]:
-    """The course's ``NN_name.py`` sources, sorted (all, or those whose stem starts with a name)."""
-    found = sorted(p for p in NOTEBOOKS_DIR.glob("[0-9][0-9]_*.py"))
+    """The course's ``NN_name.py`` (and ``NNb_name.py``) sources in course order (all, or those
+    whose number is a given name, or whose stem starts with a longer one: ``04`` is
+    ``04_options`` alone, ``04b`` the notebook after it)."""
+    found = sorted(p for p in NOTEBOOKS_DIR.glob("[0-9][0-9]*_*.py") if notebook_number(p.stem)[:2].isdigit())
     if names:
         wanted = [Path(n).stem for n in names]
-        found = [p for p in found if any(p.stem.startswith(w) for w in wanted)]
+        found = [p for p in found if any(notebook_number(p.stem) == w or ("_" in w and p.stem.startswith(w))
+                                         for w in wanted)]
     return found
 
 
 def solutions_module(stem: str) -> str:
-    """``01_environment`` -> ``ultra_lite.exercises.solutions.nb01``."""
-    return f"ultra_lite.exercises.solutions.nb{stem[:2]}"
+    """``01_environment`` -> ``ultra_lite.exercises.solutions.nb01`` (``04b_...`` -> ``nb04b``)."""
+    return f"ultra_lite.exercises.solutions.nb{notebook_number(stem)}"
 
 
 # --------------------------------------------------------------------------- reading and writing

@@ -28,7 +28,7 @@ def _exercises():
     for src in nbtools.student_sources():
         nb = nbtools.read_source(src)
         for _, name, source in nbtools.exercise_cells(nb):
-            out.append(pytest.param(src.stem, name, source, id=f"{src.stem[:2]}-{name}"))
+            out.append(pytest.param(src.stem, name, source, id=f"{nbtools.notebook_number(src.stem)}-{name}"))
     return out
 
 

@@ -30,6 +30,7 @@ COURSE = (
     "02_shortest_paths_and_spl",
     "03_task_generator",
     "04_options",
+    "04b_actor_critic",
     "05_reptile",
     "06_algorithm1",
     "07_transfer",
@@ -47,10 +48,10 @@ MAX_CELL_LINES = 25
 
 
 def _ids(paths):
-    return [p.stem[:2] for p in paths]
+    return [nbtools.notebook_number(p.stem) for p in paths]
 
 
-def test_the_course_has_its_twelve_notebooks():
+def test_the_course_has_its_thirteen_notebooks():
     assert [p.stem for p in SOURCES] == list(COURSE)
 
 
@@ -60,7 +61,7 @@ def test_twins_in_sync_and_outputs_stripped():
 
 
 @pytest.mark.parametrize("path", sorted(nbtools.NOTEBOOKS_DIR.glob("*.ipynb")) +
-                         sorted(nbtools.SOLUTIONS_DIR.glob("*.ipynb")), ids=lambda p: p.parent.name + "/" + p.stem[:2])
+                         sorted(nbtools.SOLUTIONS_DIR.glob("*.ipynb")), ids=lambda p: p.parent.name + "/" + nbtools.notebook_number(p.stem))
 def test_committed_ipynb_holds_no_outputs(path):
     assert nbtools.outputs_problems(path) == []
     nb = nbformat.read(path, as_version=4)

@@ -28,6 +28,7 @@ from ultra_lite.exercises.nb04 import (
     check_option_return,
     check_route,
 )
+from ultra_lite.exercises.nb04b import check_actor_critic_loss, check_gae_by_hand
 from ultra_lite.exercises.nb05 import (
     check_adapt_copy,
     check_fomaml_gradient,
@@ -70,6 +71,7 @@ __all__ = [
     "STRICT_ENV",
     "budget",
     "check_action_distribution",
+    "check_actor_critic_loss",
     "check_adapt_copy",
     "check_apply_action",
     "check_bfs_distances",
@@ -84,6 +86,7 @@ __all__ = [
     "check_eq3_reward",
     "check_fomaml_gradient",
     "check_frames_per_task",
+    "check_gae_by_hand",
     "check_generator_loss",
     "check_generator_returns",
     "check_interpretation",
