@@ -32,7 +32,8 @@
 #
 # **What the reference run shows, in brief** (the cell after the imports writes it from the
 # result files): every learning method is far above Random, so the task is learnable and the
-# table measures methods, not noise; A3C, DIAYN and Curiosity are level with one another; ULTRA is
+# table measures methods, not noise; A3C is above Curiosity on Success (all episodes and L ≥ 5), with
+# DIAYN level with both; ULTRA is
 # above Random but below all three, with the widest spread across seeds. None of the paper's
 # claims about ULTRA holds here.
 
@@ -89,6 +90,26 @@ for key in methods_for("table1"):
 print("\nFairness:", FAIRNESS)
 
 # %% [markdown]
+# **What DIAYN and Curiosity pre-train.** Both learn without any goal or task reward.
+#
+# * **DIAYN** ("Diversity is all you need", Eysenbach et al., 2019) learns K *skills*, here the
+#   K sub-policies θ_z: per episode a skill z ~ Uniform(K) acts alone, and a **discriminator**
+#   $q_\psi(z \mid s)$ learns to tell from the state which skill reached it. The skill is rewarded
+#   by how well it can be told apart, $r_t = \log q_\psi(z \mid s_{t+1}) - \log p(z)$: a
+#   lower bound on the mutual information $I(S; Z)$ between skills and states, so skills are
+#   pushed to visit *different* states. The paper's DIAYN row then meta-learns over these skills'
+#   tasks with MAML (first-order here; `ultra_lite/algos/diayn.py`).
+# * **Curiosity** (ICM, Pathak et al., 2017) rewards the agent for what it cannot yet predict. An
+#   inverse model learns features φ(s) that predict the action from $(\phi(s_t), \phi(s_{t+1}))$;
+#   a forward model predicts $\phi(s_{t+1})$ from $(\phi(s_t), a_t)$, and its error is the
+#   reward, $r^i_t = \eta \cdot \tfrac12 \lVert f(\phi(s_t), a_t) - \phi(s_{t+1}) \rVert^2$
+#   (η a scale; ICM's loss weighs the forward against the inverse model by β). States the agent
+#   has seen often become predictable and stop paying, so it keeps moving to new ones
+#   (`ultra_lite/algos/icm.py`).
+#
+# Both pre-train the same hierarchical policy ULTRA uses, with the actor-critic of notebook 4b; only
+# the reward differs.
+#
 # **How each baseline is meta-tested** is a choice the paper leaves open for DIAYN and Curiosity:
 # it says that ULTRA's sub-policies are fixed and a new master is trained, and that the pre-training
 # baselines of Table 2 are fine-tuned, but not what was done with DIAYN's and Curiosity's
@@ -209,7 +230,7 @@ print(f"Random at the quick profile, {m['n_all']} test episodes: Success {m['suc
 # Levels differ between AI2-THOR and these rooms, so compare the *ordering* and the *gaps*
 # between methods, and count a gap only where the seeds' 95 % intervals separate. On the
 # reference run two gaps do (every learning method over Random; the three baselines over ULTRA)
-# and the gaps among A3C, DIAYN and Curiosity do not. Each verdict above states its power: the
+# and so does A3C's over Curiosity on Success, while DIAYN's intervals overlap both of theirs. Each verdict above states its power: the
 # smallest difference its seeds could have told from noise.
 #
 # ## Figure 3: meta-testing learning curves
@@ -323,7 +344,7 @@ check_ranking(ranking)
 # $\nu = (s_a^2/n_a + s_b^2/n_b)^2 / \big[(s_a^2/n_a)^2/(n_a - 1) + (s_b^2/n_b)^2/(n_b - 1)\big]$. Return
 # `(t, dof)`. *Judged on made-up seeds of equal and unequal sizes and spreads; Student's pooled
 # variance is told apart.* Then apply it to ULTRA against A3C in the committed results (below): with
-# three seeds a side, how large must |t| be for p < 0.05 (`t975(dof)` is the two-sided 5% threshold)?
+# five seeds a side, how large must |t| be for p < 0.05 (`t975(dof)` is the two-sided 5% threshold)?
 #
 # <details><summary>Hint</summary>
 #
