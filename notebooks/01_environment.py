@@ -46,8 +46,10 @@ BUDGET
 # %% [markdown]
 # ## A scene from above
 #
-# There are 120 rooms — 30 kitchens, 30 living rooms, 30 bedrooms, 30 bathrooms, like the iTHOR
-# rooms the paper uses — generated once from a seed and frozen as JSON in `data/scenes/`.
+# There are 130 scenes, generated once from a seed and frozen as JSON in `data/scenes/`: 120 single
+# rooms — 30 kitchens, 30 living rooms, 30 bedrooms, 30 bathrooms, like the iTHOR rooms the paper
+# uses — and 10 multi-room apartments, a split of their own (`apartments`) for long-horizon
+# exercises beyond the paper.
 # A scene is walls, furniture (boxes that block the agent) and target objects (boxes with a
 # class: the things the agent will be asked to find).
 

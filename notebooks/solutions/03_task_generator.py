@@ -262,6 +262,29 @@ fig.suptitle("the proposed tasks under different weights of Eq. 3 (simulated lea
 #
 # All runs share a seed, so their first tasks are the same; they part as the rewards differ.
 #
+# **Why λ = 0.02 collapses here although the theory plot puts its best task far out.** The plot
+# above shows where the expected reward $k(1 - r(d)) - \lambda d$ is *largest*; a REINFORCE
+# generator only climbs its *local* slope from where it is. Well below the learner's reach,
+# $1 - r(d)$ is nearly 0, so the first steps earn almost nothing and each costs λ: near d = 0 the
+# reward is flat, even falling, before it rises towards the maximum. The numbers, for reach 6 and
+# λ = 0.02, and what the λ = 0.02 run above ended with:
+
+# %%
+R_002 = 1.0 * (1 - success_curve(d, reach=6)) - 0.02 * d
+dip = int(R_002[: R_002.argmax()].argmin())
+print(f"R(0) = {R_002[0]:+.3f}; R falls to {R_002[dip]:+.3f} at d = {dip}, then rises to its maximum "
+      f"{R_002.max():+.3f} at d = {int(R_002.argmax())}")
+lam_runs = dict((s_["lam"], log) for s_, log in runs["λ (step cost)"])
+print(f"λ = 0.02 run: mean walk length n over the last 20 tasks {np.mean(lam_runs[0.02]['steps'][-20:]):.2f}")
+
+# %% [markdown]
+# A generator whose walks are short sees only that flat, slightly falling stretch: longer walks
+# pay off only once they come near the learner's edge, and a policy that mostly stops early rarely
+# samples one. So the run settles at the local optimum, walks of under a step on average
+# (printed), while the best task of the plot lies many steps out. With η = 0 in this sweep nothing
+# else pays for walking; the diversity term, which pays per state visited, and a learner whose
+# reach grows (exercises 3.5–3.6) are what can carry the generator across.
+#
 # The left plot above has a second lesson: with λ = 0.05 the best task drops to d = 0 once the
 # learner's reach passes about 14. A task of distance d can never pay more than k − λd, so no task
 # beyond k/λ steps is worth proposing, and a generator facing a strong learner gives up. λ must be

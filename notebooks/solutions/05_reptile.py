@@ -368,8 +368,10 @@ print("task 2's θ̃ started from θ after task 1's Reptile step:",
 
 # %% [markdown]
 # `ultra_lite.algos.ultra.run_task` is this function with the task generator in front and the
-# generator's update behind, and one more difference: θ̃'s Adam is created once per run and keeps
-# its state from task to task (as Nichol et al. do), where this sketch makes a fresh one per task.
+# generator's update behind, and two more differences. φ keeps one Adam through the warm-up and
+# the joint period, where this sketch creates a second one (`joint_opt`) at the joint period and so
+# restarts φ's moment estimates. And θ̃'s Adam (β1 = 0) is created once per run and keeps its state
+# from task to task (as Nichol et al. do), where this sketch makes a fresh one per task.
 # Notebook 6 runs it.
 #
 # ## Summary

@@ -52,6 +52,13 @@
 # ```
 #
 # (The loops as printed run W + 1 and J + 1 times; the kit reads them as W and J updates.)
+#
+# **An ordering the listing leaves open: Π before μ's update.** Lines 20–24 update μ, then
+# append "μ" to Π. Read literally, the μ appended is the updated one, the policy that will walk
+# the next task; Eq. 2 would then compare that policy with itself, a KL of 0, and one of the four
+# diversity terms would always vanish. The kit snapshots μ into Π *before* line 20's update, so Π
+# holds the four policies that walked the four previous tasks and never the one walking the
+# current task (an inference; `ultra_lite.algos.ultra`'s module docstring).
 # `ultra_lite.algos.ultra` follows the listing: `init_meta_learner(config)` is lines 1–2,
 # `run_task(state, i)` is one pass of the loop (lines 4–24), and `meta_train(config, out)` is the
 # loop with logging, checkpoints and resume. Here we run a short meta-training and watch the

@@ -158,7 +158,8 @@ plot_episode_strip(episode["scene"], episode, n_frames=8)
 
 # %% [markdown]
 # A master trained for a few dozen updates here, even over the committed θ, is far short of the
-# reference run's 4,480 meta-testing updates; do not read anything into these numbers. The
+# reference run's 6,400 meta-testing updates (the `ref2m` profile's `transfer_updates`); do not
+# read anything into these numbers. The
 # comparison the paper makes — ULTRA's θ against DIAYN's, Curiosity's, and against learning from
 # scratch, all with the same meta-testing budget — is Table 1, in notebook 8, and its first lines
 # above: on the reference run, the frozen θ is a handicap, not a head start.
