@@ -19,9 +19,11 @@
 # %% [markdown]
 # # 12. What it takes to learn
 #
-# For a long stretch of this kit's history no method rose above the random policy (the pixel-era
-# results of commit 2e36add). Then, at once, every learning method rose far above it
-# (the reference results, `data/results/ref2m`, notebook 8). This notebook is about that turn, told from measurements:
+# In an earlier configuration of the kit — an entropy bonus on Done, an encoder learnt from pixels,
+# a geometric success test — no method rose above the random policy (the "pixel-era" results, kept
+# in the repository's git history). With the changes this notebook measures, every learning method
+# rose far above it (the reference results, `data/results/ref2m`, notebook 8). This notebook is
+# about that turn, told from measurements:
 #
 # 1. **The Done collapse**: an entropy bonus on the Done head plus a small step cost made
 #    "stop at once" the best reply to an untrained policy.
@@ -32,7 +34,7 @@
 #    beside the committed Random row.
 # 4. **The success-test bug**: a geometric visibility test that rewarded Dones on frames that did not
 #    show the target, and the picture that exposed it.
-# 5. **θ diagnostics after the fix**: do the meta-trained sub-policies learn anything?
+# 5. **θ diagnostics in meta-training**: do the meta-trained sub-policies learn anything?
 #
 # Every number below is computed in a cell, from committed files or a small live run.
 
@@ -62,8 +64,8 @@ BUDGET
 # ## 1. The Done collapse, in arithmetic
 #
 # The reward (`ultra_lite.envs.tasks`): every step costs `REWARD_STEP`, a failed Done too; a
-# successful Done pays `REWARD_SUCCESS` instead. Until 2026-12-16 the loss also carried an
-# entropy bonus on the master's **Bernoulli Done head**, with the same coefficient as every other
+# successful Done pays `REWARD_SUCCESS` instead. In the earlier configuration the loss also carried
+# an entropy bonus on the master's **Bernoulli Done head**, with the same coefficient as every other
 # entropy term (`A2CConfig().entropy_coef`). With $p = \sigma(z)$ the probability of Done, the
 # bonus's gradient is $c\,p(1-p)\ln\frac{1-p}{p}$, and the policy gradient of an advantage $A$ on
 # Done is, in expectation, $A\,p(1-p)$: so the bonus acts exactly like adding
@@ -120,8 +122,8 @@ display(Markdown(
     f"policy, stopping now is the better plan at every k, and the gradient says so. One more move "
     f"must raise the Done's success probability by {gap0:.4f} to pay without the bonus, and by "
     f"{gapb:.4f} with the bonus at P(Done) = 0.02: **{gapb / gap0:.1f}× the bar**, which a policy that has "
-    f"not yet learnt to recognise its target cannot clear. The diagnosis of 2026-12-16 found the training episodes "
-    f"collapsing to 2–5 steps (`ultra_lite/algos/a2c.py`, \"Entropy\"); the fix takes no entropy of Done."))
+    f"not yet learnt to recognise its target cannot clear. With that bonus the training episodes were measured "
+    f"collapsing to 2–5 steps (`ultra_lite/algos/a2c.py`, \"Entropy\"); the kit takes no entropy of Done."))
 
 # %% [markdown]
 # ## 2. Frozen features versus pixels
@@ -175,16 +177,19 @@ ax.axhline(0.5, color="grey", ls=":")
 ax.set_xlabel("probe training steps (64 frames each)"); ax.set_ylabel("val ROC AUC"); ax.legend(fontsize=7);
 
 # %% [markdown]
-# And from a sparse reward? The pixel-era results (`data/results/full` of commit 2e36add, removed
-# from the tree on 2026-12-16 and read here from git history) are what agents that learnt their
-# encoder from pixels, by reward alone, reached. The task changed since (the success rule of
+# And from a sparse reward? The pixel-era results (`data/results/full` of an earlier revision, no
+# longer in the tree and read here from git history) are what agents that learnt their encoder
+# from pixels, by reward alone, reached. The task changed since (the success rule of
 # section 4, the calibrated starts), so read each learner against the Random of its own era:
 
 # %%
 from ultra_lite.experiments.runner import load_results
 from ultra_lite.stats import mean_ci
 
-def pixel_era_results(commit="2e36add", keys=("random", "a3c", "ultra")):
+PIXEL_ERA = "2e36add"  # the git revision whose data/results/full holds the pixel-era results
+
+
+def pixel_era_results(commit=PIXEL_ERA, keys=("random", "a3c", "ultra")):
     """The job files of data/results/full at `commit`, from git (none without git or the history)."""
     import json
     import subprocess
@@ -208,7 +213,7 @@ for key in ("random", "a3c", "ultra"):
         m, h = mean_ci(vals)
         print(f"pixel era, {key:<7} Success {m:5.2f} ± {h:.2f} % ({len(vals)} seeds)")
 if not era:
-    print("no git history here: `git show 2e36add:data/results/full/summary.md` in a clone has the pixel-era tables")
+    print(f"no git history here: `git show {PIXEL_ERA}:data/results/full/summary.md` in a clone has the pixel-era tables")
 
 # %% [markdown]
 # On today's task the same question has a direct answer: the perception ablation trains A3C and
@@ -346,14 +351,14 @@ display(Markdown(
     f"with the image rule they agree by construction."))
 
 # %% [markdown]
-# ## 5. θ diagnostics after the fix
+# ## 5. θ diagnostics in meta-training
 #
-# The learner's fix of 2026-12-16 asked that ULTRA's θ *learn* in meta-training, and that each task log
+# The kit asks that ULTRA's θ *learn* in meta-training, and each task logs
 # `reptile/relative_change` (‖θ̃ − θ‖ / ‖θ‖, how far the task's inner loop moved θ),
 # `theta/entropy` (each sub-policy's action entropy on fixed held-out frames, ln 5 = uniform),
 # `theta/pairwise_jsd` (how different the sub-policies are) and `master/option_share`. Targets:
-# mean entropy ≤ 0.8·ln 5 and mean pairwise JSD ≥ 0.1. Before the fix, the diagnosis reported (pixel-era
-# run at commit 2e36add) θ tensors only 5–10 % from their initial values and sub-policy entropies of
+# mean entropy ≤ 0.8·ln 5 and mean pairwise JSD ≥ 0.1. In the earlier configuration (a pixel-era
+# run) θ's tensors ended only 5–10 % from their initial values and the sub-policies' entropies were
 # 1.59–1.61 nats: uniform. The committed ULTRA runs' logs:
 
 # %%
@@ -432,7 +437,7 @@ display(Markdown(
     f"less than they seem. Per task, the inner loop moves θ by {min(rc_end.values()):.2%}–"
     f"{max(rc_end.values()):.2%} of its norm (mean over the last 20 tasks; least: seed {low}), and Reptile "
     f"(β = {beta}) keeps {beta:.0%} of that; how far θ ends from its start is not logged (the steps' directions "
-    f"are not), so the diagnosis's \"5–10 % from the initial value\" has no counterpart here. "
+    f"are not), so the pixel-era run's \"5–10 % from the initial value\" has no counterpart here. "
     f"Low entropy is not usefulness either: run alone, seed 0's sub-policies turn or look in place and never "
     f"leave their start (`data/results/ref2m/notes.md`, `docs/img/subpolicy_grid.png`; notebook 10), and the "
     f"master spreads its choices almost evenly (largest share at the last task "
@@ -453,7 +458,7 @@ display(Markdown(
 # * A random walker with a perfect Done scores several times Random: most of the task is seeing.
 # * The old geometric success test rewarded Dones on frames without the target; rendering the target
 #   recoloured showed it, and the image-space rule makes reward and observation agree.
-# * After the fix, the logged θ diagnostics meet the kit's entropy and diversity targets — but so does
+# * In the reference runs, the logged θ diagnostics meet the kit's entropy and diversity targets — but so does
 #   an untrained θ, so the targets cannot tell a learnt θ from a fresh one; read the logs beside the
 #   pictures of notebook 10.
 #
