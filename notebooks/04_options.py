@@ -194,7 +194,7 @@ print("route", tuple(route.shape), "| steps per sub-policy:", route.sum(dim=(0, 
 assert (route.sum(-1) == rollout.sub_acted.long()).all()  # one sub-policy per step, none on Done
 
 # %% [markdown]
-# The actor-critic loss (notebook 6 and `ultra_lite/algos/a2c.py`) uses the mask: per-step
+# The actor-critic loss (notebook 4b takes it apart; `ultra_lite/algos/a2c.py`) uses the mask: per-step
 # advantages train the Done head and the acting sub-policy, option-level advantages train the
 # option head. With `num_options=K` it also logs each sub-policy's share:
 
