@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 export OMP_NUM_THREADS := 1
 
-.PHONY: test reproduce lint lab bench clean-venv
+.PHONY: test reproduce lint lab bench clean-venv browser
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -14,8 +14,12 @@ $(STAMP): requirements.txt pyproject.toml
 	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
-## make test: lint, then the whole test suite (notebooks included)
-test: $(STAMP)
+## make browser: Debian's chromium and chromium-driver for the viewer's browser test (as root; silent when present)
+browser:
+	@scripts/install_browser.sh
+
+## make test: lint, then the whole test suite (notebooks included; the viewer in headless chromium)
+test: $(STAMP) browser
 	$(BIN)/ruff check ultra_lite tests scripts
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 

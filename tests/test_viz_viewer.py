@@ -62,7 +62,10 @@ def test_scene_nodes(viewer):
     assert [len(viewer.nodes[k]) for k in ("walls", "furniture", "objects")] == [4, 2, 3]
     registry = getattr(viewer.server.scene, "_handle_from_node_name", None)
     if registry is not None:  # viser's own node table agrees
-        assert sum(isinstance(hd, BoxHandle) for hd in registry.values()) == n
+        boxes = {name for name, hd in registry.items() if isinstance(hd, BoxHandle)}
+        ends = {name for name in boxes if name.startswith("/episodes/") and name.endswith("/end")}
+        assert len(ends) == len(viewer.records)  # each episode's end marker is a cube
+        assert len(boxes - ends) == n
     # a box has its footprint, height and colour
     counter = viewer.nodes["furniture"][0]
     np.testing.assert_allclose(counter.dimensions, (0.6, 1.6, 0.9))
@@ -75,6 +78,18 @@ def test_scene_nodes(viewer):
     assert eps[0]["options"].points.shape == (8, 2, 3)
     assert len(viewer.nodes["tasks"]) == 7
     assert viewer.frustum is not None and viewer.agent is not None
+    # markers and paths: thick trajectories, no marker or task in a sub-policy's colour
+    from ultra_lite.viz import viewer as vw
+    from ultra_lite.viz.common import END_COLOR, START_COLOR, SUBPOLICY_COLORS
+
+    palette = {vw._hex_rgb(c) for c in SUBPOLICY_COLORS}
+    assert vw._hex_rgb(START_COLOR) not in palette and vw._hex_rgb(END_COLOR) not in palette
+    assert len(palette) == len(SUBPOLICY_COLORS)
+    assert eps[0]["options"].thickness == vw.PATH_THICKNESS > 2 * vw.TASK_THICKNESS
+    for task in viewer.nodes["tasks"]:
+        r, g, b = (int(c) for c in np.asarray(task.colors).reshape(-1, 3)[0])
+        assert r == g == b, "generator tasks are drawn in greys"
+    np.testing.assert_allclose(eps[0]["start"].position[:2], make_record()["poses"][0][:2])
 
 
 def test_time_slider_moves_the_agent(viewer):

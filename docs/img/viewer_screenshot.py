@@ -1,31 +1,32 @@
-"""Screenshot of the viser viewer for the README (``python docs/img/viewer_screenshot.py``).
+"""The README's picture of the viser viewer (``python docs/img/viewer_screenshot.py``).
 
-Needs Debian's ``chromium`` (headless, software WebGL). Shows one object-goal episode walked along
-its shortest path (a real path on the real pose graph; no learned behaviour).
+The same page and the same screenshot as ``tests/test_viewer_browser.py``: ``ultra-lite view``'s
+server on 127.0.0.1, headless Chromium (Debian's ``chromium`` and ``chromium-driver``,
+``scripts/install_browser.sh``) driven by selenium, the default camera, the controls loaded.
+Shows one object-goal episode walked along its shortest path (a real path on the real pose graph;
+no learned behaviour, so no sub-policy colours: the path is the dark grey of "no sub-policy").
 """
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 import gymnasium as gym
 
 import ultra_lite  # noqa: F401
 from ultra_lite.envs.demo import shortest_path_actions
+from ultra_lite.viz import browser
 from ultra_lite.viz.viewer import show
 
 OUT = Path(__file__).resolve().parent / "viewer.png"
 
 
 def main(scene: str = "living_room_02", seed: int = 1) -> int:
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    if browser is None:
-        print("chromium not found: apt-get install chromium", file=sys.stderr)
+    try:
+        browser.browser_paths()
+    except browser.BrowserMissing as e:
+        print(e, file=sys.stderr)
         return 1
     env = gym.make("UltraLite/ObjectGoal-v0", scenes=[scene]).unwrapped
     _, info = env.reset(seed=seed)
@@ -36,16 +37,10 @@ def main(scene: str = "living_room_02", seed: int = 1) -> int:
         actions.append(a)
     record = {"scene": scene, "target": info["target"], "poses": [list(p) for p in poses], "actions": actions,
               "options": [-1] * len(actions), "success": info["success"]}
-    handle = show(env.table.runtimes[0].scene, records=[record])
-    handle.set_time(len(actions))
-    time.sleep(1.0)
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run([browser, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-                        "--disable-quic", "--no-first-run", "--disable-background-networking",
-                        "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-                        "--window-size=1200,800", "--virtual-time-budget=15000", f"--screenshot={OUT}", handle.url],
-                       check=True, capture_output=True, timeout=180)
-    handle.stop()
+    with show(env.table.runtimes[0].scene, records=[record], host="127.0.0.1") as handle:
+        handle.set_time(len(actions) // 2)
+        with browser.open_browser() as driver:
+            browser.screenshot(driver, handle.url, OUT)
     print(f"wrote {OUT}")
     return 0
 

@@ -24,13 +24,17 @@ from ultra_lite.world.scene import Scene, load_scene
 
 ACTION_NAMES = tuple(a.name for a in Action)
 
-# Ten distinguishable colours for sub-policies 0..9 (tab10 with its grey replaced), and a grey
-# for steps no sub-policy chose (option -1: e.g. a flat policy, or the master's Done).
+# Colour-blind-safe colours (Okabe & Ito 2008, "Color Universal Design"): sub-policies 0..6 take
+# the palette's seven hues (K = 7 is the kit's main setting), 7..9 three of Paul Tol's "muted"
+# hues, and past 10 the list cycles. Starts (black), ends (white, outlined) and a path no
+# sub-policy chose (option -1: a flat policy, the master's Done, a shortest-path walk; dark grey)
+# are achromatic, so no marker shares a sub-policy's hue; the viewer draws generator tasks in a
+# light grey ramp (``viewer.TASK_LIGHT``/``TASK_DARK``), lighter and thinner than any trajectory.
 SUBPOLICY_COLORS = (
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-    "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#393b79",
+    "#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442",
+    "#332288", "#882255", "#999933",
 )  # fmt: skip
-NO_OPTION_COLOR = "#7f7f7f"
+NO_OPTION_COLOR = "#505050"
 
 FLOOR_COLORS = {
     "kitchen": "#f3ecdc",
@@ -40,8 +44,8 @@ FLOOR_COLORS = {
 }
 WALL_COLOR = "#2b2b2b"
 TARGET_COLOR = "#ffc400"
-START_COLOR = "#2ca02c"
-END_COLOR = "#d62728"
+START_COLOR = "#000000"
+END_COLOR = "#FFFFFF"
 
 
 # --------------------------------------------------------------------------- small helpers

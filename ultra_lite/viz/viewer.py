@@ -14,14 +14,20 @@ What it shows:
 
 * the scene extruded to 3D: walls as thin boxes ``wall_height`` high, furniture and objects as
   boxes with their ``z = (base, top)`` and colours, the room floors and a 0.25 m floor grid;
-* episode trajectories as line segments a few centimetres above the floor, one segment per
-  step, coloured by the sub-policy that acted (toggle "sub-policy colours" off for one colour
-  per episode); start (green) and end (red) balls; object targets outlined in gold, pose
-  targets as a gold ball;
-* generator tasks as paths whose darkness grows with the task index, with their targets;
+* episode trajectories as thick line segments a few centimetres above the floor, one segment
+  per step, coloured by the sub-policy that acted (the colour-blind-safe palette of
+  ``viz.common.SUBPOLICY_COLORS``; toggle "sub-policy colours" off for one colour per episode);
+  a black ball at the start and a white, black-edged cube at the end; object targets outlined
+  in gold, pose targets as a gold ball;
+* generator tasks as thinner light-grey paths whose darkness grows with the task index, with
+  their targets (achromatic, so no task shares a sub-policy's colour);
 * the agent as a coordinate frame (x = heading) with a camera frustum at ``CAMERA_HEIGHT``,
   pitched by the horizon, showing the egocentric image of the current step (from
-  ``record["frames"]`` or :class:`ultra_lite.render.camera.Camera`; skipped if neither exists).
+  ``record["frames"]`` or :class:`ultra_lite.render.camera.Camera` at ``IMAGE_SIZE`` pixels,
+  shown ``IMAGE_UPSCALE`` times larger in the control panel; skipped if neither exists).
+
+The default camera looks down on the scene steeply (``CAMERA_ELEVATION_DEG`` above the floor)
+and the walls are drawn half-transparent, so that no wall hides a start or a trajectory.
 
 GUI: an episode dropdown, a step slider, play/pause and speed, and checkboxes for the layers
 (evaluation episodes, all episodes or only the selected one, generator tasks, sub-policy
@@ -52,9 +58,9 @@ from viser import transforms as vtf
 from ultra_lite.world.lattice import CAMERA_HEIGHT, FOV_DEG, GRID
 from ultra_lite.world.scene import Box, Scene
 
-from .common import ACTION_NAMES, _is_pose, _options, _pose, as_scene, subpolicy_color
+from .common import ACTION_NAMES, END_COLOR, START_COLOR, _is_pose, _options, _pose, as_scene, subpolicy_color
 
-__all__ = ["ViewerHandle", "ViewerError", "check_address", "show", "box_node_count"]
+__all__ = ["ViewerHandle", "ViewerError", "check_address", "default_camera", "show", "box_node_count"]
 
 MAX_PORT = 65535
 
@@ -107,6 +113,20 @@ FLOOR_RGB = {
 }
 PATH_Z = 0.04
 TASK_Z = 0.025
+PATH_THICKNESS = 0.09
+"""Trajectory width in metres (world units): about a third of a lattice cell."""
+TASK_THICKNESS = 0.03
+TASK_LIGHT, TASK_DARK = (215, 215, 215), (120, 120, 120)
+"""The generator tasks' grey ramp (first task light, last dark)."""
+START_RADIUS, END_SIZE = 0.2, 0.2
+WALL_OPACITY = 0.55
+IMAGE_SIZE = 128
+"""Side of the egocentric image the viewer renders (pixels; the camera's largest size)."""
+IMAGE_UPSCALE = 2
+"""Each rendered pixel is shown as an ``IMAGE_UPSCALE``-pixel square (nearest neighbour): a
+256-pixel image in the panel and on the frustum, no detail invented."""
+CAMERA_ELEVATION_DEG = 68.0
+"""Angle of the default camera's line of sight above the floor plane."""
 EPISODE_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
                   (140, 86, 75), (227, 119, 194), (23, 190, 207), (188, 189, 34), (57, 59, 121))
 
@@ -165,6 +185,40 @@ def _box_edges(b: Box, pad: float = 0.04) -> np.ndarray:
 def box_node_count(scene: Scene) -> int:
     """The number of box nodes the viewer adds for ``scene``: walls + furniture + objects."""
     return len(scene.walls) + len(scene.furniture) + len(scene.objects)
+
+
+def _upscale(img: np.ndarray) -> np.ndarray:
+    """``img`` (H, W, 3) with each pixel repeated ``IMAGE_UPSCALE`` times along both axes."""
+    return np.repeat(np.repeat(img, IMAGE_UPSCALE, axis=0), IMAGE_UPSCALE, axis=1)
+
+
+def _linear_u8(rgb: np.ndarray) -> np.ndarray:
+    """sRGB colours (uint8) to the linear values viser's per-vertex line colours expect.
+
+    viser hands a line's per-vertex colours to three.js as they are, which treats them as linear
+    and encodes them to sRGB for the screen: #0072B2 came out as a light cyan. Decoding sRGB here
+    first makes the screen show the palette's own colours (a single colour, passed as one tuple,
+    is already treated as sRGB)."""
+    c = np.asarray(rgb, dtype=np.float64) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(lin * 255.0).astype(np.uint8)
+
+
+def _rgb(hex_color: str) -> tuple[int, int, int]:
+    return _hex_rgb(hex_color)
+
+
+def default_camera(scene: Scene) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """``(position, look_at)`` of the viewer's initial camera for ``scene``: from the south,
+    ``CAMERA_ELEVATION_DEG`` above the floor, far enough to frame the whole scene, aimed a little
+    east of its centre so that the scene clears the control panel."""
+    x0, y0, x1, y1 = scene.bounds()
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    span = max(x1 - x0, y1 - y0)
+    dist = 1.15 * span + 1.5
+    e = math.radians(CAMERA_ELEVATION_DEG)
+    cx += 0.12 * span  # the control panel covers the right of the page: the scene sits left of it
+    return (cx, cy - dist * math.cos(e), dist * math.sin(e)), (cx, cy, 0.0)
 
 
 def _label(i: int, r: Mapping) -> str:
@@ -289,13 +343,13 @@ class ViewerHandle:
         r = self.record
         frames = r.get("frames") if r else None
         if frames is not None and t < len(frames) and frames[t] is not None:
-            return np.asarray(frames[t], dtype=np.uint8)
+            return _upscale(np.asarray(frames[t], dtype=np.uint8))
         if self._camera is None:
             return None
         key = tuple(r["poses"][t])
         if key not in self._image_cache:
             try:
-                self._image_cache[key] = np.asarray(self._camera.render(key), dtype=np.uint8)
+                self._image_cache[key] = _upscale(np.asarray(self._camera.render(key), dtype=np.uint8))
             except Exception:
                 self._image_cache[key] = None
         return self._image_cache[key]
@@ -397,7 +451,7 @@ def _add_scene(server: viser.ViserServer, scene: Scene) -> dict[str, list]:
         (ax_, ay), (bx, by) = a, b
         length = math.hypot(bx - ax_, by - ay)
         ang = math.atan2(by - ay, bx - ax_)
-        nodes["walls"].append(s.add_box(f"/scene/walls/{k}", color=WALL_COLOR,
+        nodes["walls"].append(s.add_box(f"/scene/walls/{k}", color=WALL_COLOR, opacity=WALL_OPACITY,
                                         dimensions=(length + WALL_THICKNESS, WALL_THICKNESS, H),
                                         position=((ax_ + bx) / 2, (ay + by) / 2, H / 2), wxyz=_yaw_wxyz(math.degrees(ang))))
     for layer, boxes in (("furniture", scene.furniture), ("objects", scene.objects)):
@@ -424,19 +478,24 @@ def _add_episodes(server: viser.ViserServer, scene: Scene, records: list[dict]) 
         z = PATH_Z + 0.002 * (i % 5)
         segs = _segments(poses, z) if n else np.zeros((1, 2, 3), np.float32)
         if n:
-            cols = np.array([_hex_rgb(subpolicy_color(o)) for o in _options(r, n)], dtype=np.uint8)
+            cols = _linear_u8(np.array([_hex_rgb(subpolicy_color(o)) for o in _options(r, n)], dtype=np.uint8))
             cols = np.repeat(cols[:, None, :], 2, axis=1)
         else:
             cols = np.zeros((1, 2, 3), np.uint8)
         ep["n_segments"] = n
-        ep["options"] = s.add_line_segments(f"{g}/path_options", segs, cols, thickness=0.035)
+        ep["options"] = s.add_line_segments(f"{g}/path_options", segs, cols, thickness=PATH_THICKNESS)
         ep["plain"] = s.add_line_segments(f"{g}/path_plain", segs, EPISODE_COLORS[i % len(EPISODE_COLORS)],
-                                          thickness=0.035, visible=False)
+                                          thickness=PATH_THICKNESS, visible=False)
         if len(poses):
-            ep["start"] = s.add_icosphere(f"{g}/start", radius=0.07, color=(44, 160, 44),
-                                          position=(poses[0, 0], poses[0, 1], z))
-            ep["end"] = s.add_icosphere(f"{g}/end", radius=0.06, color=(214, 39, 40),
-                                        position=(poses[-1, 0], poses[-1, 1], z))
+            ep["start"] = s.add_icosphere(f"{g}/start", radius=START_RADIUS, color=_rgb(START_COLOR),
+                                          position=(poses[0, 0], poses[0, 1], START_RADIUS))
+            ex, ey = poses[-1, 0], poses[-1, 1]
+            ep["end"] = s.add_box(f"{g}/end", color=_rgb(END_COLOR), dimensions=(END_SIZE,) * 3,
+                                  position=(ex, ey, END_SIZE / 2))
+            ep["end_edges"] = s.add_line_segments(
+                f"{g}/end_edges", _box_edges(Box(id="end", kind="end", center=(ex, ey), size=(END_SIZE, END_SIZE),
+                                                 z=(0.0, END_SIZE), color=(0, 0, 0)), pad=0.005), (0, 0, 0),
+                thickness=0.015)
         tgt = r.get("target")
         if isinstance(tgt, str):
             boxes = scene.instances(tgt)
@@ -465,7 +524,7 @@ def _add_tasks(server: viser.ViserServer, tasks: list[dict], max_tasks: int) -> 
     lo = min(t.get("task_index", 0) for t in tasks)
     hi = max(max(t.get("task_index", 0) for t in tasks), lo + 1)
     handles = []
-    light, dark = np.array([198, 219, 239]), np.array([8, 48, 107])
+    light, dark = np.array(TASK_LIGHT), np.array(TASK_DARK)
     for n, t in enumerate(tasks):
         path = t.get("path") or [t.get("start"), t.get("target")]
         path = [p for p in path if p is not None]
@@ -475,7 +534,7 @@ def _add_tasks(server: viser.ViserServer, tasks: list[dict], max_tasks: int) -> 
         col = tuple(int(c) for c in (light + u * (dark - light)))
         poses = np.array([_pose(p) for p in path])
         segs = _segments(poses, TASK_Z)
-        handles.append(s.add_line_segments(f"/tasks/{n}/path", segs, col, thickness=0.025))
+        handles.append(s.add_line_segments(f"/tasks/{n}/path", segs, col, thickness=TASK_THICKNESS))
         tx, ty, _, _ = _pose(path[-1])
         s.add_icosphere(f"/tasks/{n}/target", radius=0.045, color=col, position=(tx, ty, TASK_Z))
     return layer, handles
@@ -484,6 +543,7 @@ def _add_tasks(server: viser.ViserServer, tasks: list[dict], max_tasks: int) -> 
 def _add_gui(h: ViewerHandle) -> None:
     gui = h.server.gui
     g = h.gui
+    gui.configure_theme(control_width="large")  # room for a legible egocentric image
     g["info_title"] = gui.add_markdown(f"**{h.scene.id}** ({h.scene.category}) — {len(h.records)} episodes, "
                                        f"{len(h.tasks)} generator tasks")
     if h.records:
@@ -533,12 +593,13 @@ def _add_gui(h: ViewerHandle) -> None:
     used = sorted({o for r in h.records for o in _options(r, max(len(r.get("poses") or []) - 1, 0))})
     if used:
         items = " ".join(f'<span style="color:{subpolicy_color(o)}">■</span> {o if o >= 0 else "none"}' for o in used)
-        g["legend"] = gui.add_html(f'<div style="font-size:0.85em">sub-policies: {items}</div>')
+        g["legend"] = gui.add_html(f'<div style="font-size:0.85em">sub-policies: {items} · start ● black · '
+                                   f'end ■ white{" · generator tasks: grey" if h.tasks else ""}</div>')
 
 
 def show(scene: Scene | str, records: Sequence[Mapping] | Mapping | None = None,
          tasks: Sequence[Mapping] | None = None, port: int | None = None, host: str = "127.0.0.1",
-         image_size: int = 96, camera=None, max_tasks: int = 300, verbose: bool = False) -> ViewerHandle:
+         image_size: int = IMAGE_SIZE, camera=None, max_tasks: int = 300, verbose: bool = False) -> ViewerHandle:
     """Serve ``scene`` (a Scene or an id) with episode ``records`` and generator ``tasks`` in 3D.
 
     ``port=None`` (or 0) lets the OS choose a free port (``handle.port``/``handle.url`` tell
@@ -562,11 +623,7 @@ def show(scene: Scene | str, records: Sequence[Mapping] | Mapping | None = None,
             # viser moves on to the next port when one is taken (taken since check_address)
             raise ViewerError(f"port={port} on host={host!r}: taken (viser fell back to {server.get_port()})")
         server.scene.set_up_direction("+z")
-        x0, y0, x1, y1 = scene.bounds()
-        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-        span = max(x1 - x0, y1 - y0)
-        server.initial_camera.position = (cx - 0.35 * span, cy - 1.0 * span, 1.25 * span + 1.0)
-        server.initial_camera.look_at = (cx, cy, 0.0)
+        server.initial_camera.position, server.initial_camera.look_at = default_camera(scene)
         h = ViewerHandle(server=server, scene=scene, records=records, tasks=tasks, host=host,
                          port=server.get_port())
         h.nodes.update(_add_scene(server, scene))
@@ -579,10 +636,10 @@ def show(scene: Scene | str, records: Sequence[Mapping] | Mapping | None = None,
                 camera = _default_camera(scene, image_size)
             h._camera = camera
             h.agent = server.scene.add_frame("/agent", axes_length=0.35, axes_radius=0.02, origin_radius=0.05)
-            server.scene.add_icosphere("/agent/body", radius=0.14, color=(250, 250, 250), position=(0, 0, 0.14),
-                                       opacity=0.85)
+            server.scene.add_icosphere("/agent/body", radius=0.08, color=(250, 250, 250), position=(0, 0, 0.3),
+                                       opacity=0.6)  # above and smaller than the start ball, which stays visible
             h.frustum = server.scene.add_camera_frustum("/agent/camera", fov=math.radians(FOV_DEG), aspect=1.0,
-                                                        scale=0.35, color=(30, 30, 30),
+                                                        scale=0.45, color=(30, 30, 30),
                                                         position=(0.0, 0.0, CAMERA_HEIGHT))
         _add_gui(h)
         h._refresh_visibility()
