@@ -111,8 +111,9 @@ def draw_trajectory(ax, record: Mapping, color_by: str = "option", color=None, l
     ``color_by``: ``"option"`` (the sub-policy that acted), ``"time"`` (step index, viridis) or
     ``"none"`` (the single ``color``). In-place steps (rotations, looks, Done) are zero-length
     segments, counted all the same (``len(segments) == len(poses) - 1``), and rotations and looks
-    are also shown as small dots in the acting colour. Marks the start (green circle + heading)
-    and the end (red square + heading).
+    are also shown as small dots in the acting colour. Marks the start (black circle + heading)
+    and the end (white, black-edged square + heading): achromatic, so that no marker shares a
+    sub-policy's colour (``viz.common``).
     """
     poses = _poses(record)
     n = max(len(poses) - 1, 0)
@@ -140,7 +141,7 @@ def draw_trajectory(ax, record: Mapping, color_by: str = "option", color=None, l
         _heading_arrow(ax, poses[0], START_COLOR, zorder=zorder + 1)
         out["end"] = ax.scatter([poses[-1, 0]], [poses[-1, 1]], s=55, marker="s", c=END_COLOR,
                                 edgecolors="black", linewidths=0.8, zorder=zorder + 2, gid="end")
-        _heading_arrow(ax, poses[-1], END_COLOR, zorder=zorder + 1)
+        _heading_arrow(ax, poses[-1], "black", zorder=zorder + 1)  # a white arrow would vanish on the floor
     return out
 
 
