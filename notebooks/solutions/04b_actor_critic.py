@@ -99,6 +99,7 @@ reward = torch.tensor([[REWARD_STEP], [REWARD_STEP], [REWARD_STEP], [REWARD_SUCC
 done = torch.tensor([[False], [False], [False], [True], [False], [False]])
 value = torch.tensor([[1.0], [1.5], [2.5], [4.0], [0.5], [0.4]])
 bootstrap = torch.tensor([0.3])
+print("reward:", reward[:, 0].tolist(), "| done:", done[:, 0].tolist())
 for lam in (0.0, 0.95, 1.0):
     print(f"λ = {lam:4}: A =", gae(reward, value, done, bootstrap, gamma=0.99, lam=lam)[:, 0].numpy().round(3))
 
