@@ -63,9 +63,20 @@ BUDGET
 # ## The generator's walk
 #
 # $\pi^G_\mu$ sees its own 64×64 view and the fraction of its step cap already used (without it, a
-# memoryless walker could not learn "walk about n steps, then stop"). It chooses one of the five
-# movement actions or **Stop**. A fresh generator stops with probability 1/6 at each step, so its
-# first tasks are short: the curriculum starts easy by construction.
+# memoryless walker could not learn "walk about n steps, then stop"). Its network scores the five
+# movement actions and **Stop**; the walk takes one of those it may (below). A fresh generator,
+# near-uniform over the actions its walk may take, stops with probability 1/4 at each step once it
+# has left its start, so its first tasks are short: the curriculum starts easy by construction.
+#
+# Two decisions of the kit where the paper is silent (`MetaTrainConfig`'s docstrings,
+# `docs/design.md`, "What makes Algorithm 1 ask for skills"): in Algorithm 1 the walk has **no
+# LookUp / LookDown** (image-goal success ignores the horizon, so a look asks nothing of the
+# learner), and **Stop is not allowed while the walker stands at its start's position** (a target
+# that differs from the start only in heading asks for a turn in place). With every action allowed,
+# 16-57 % of the targets sat at the start and gave 87-99 % of all meta-training successes: θ learnt
+# to turn and tilt, not to move. `generator_rollout` applies both rules by default (`looks=True,
+# stop_at_start=True` give the walk as first written), and Algorithm 1's generator starts with
+# P(Stop) = 0.5 (`generator_stop_prior`), so its first tasks are one or two actions away.
 
 # %%
 runtime = get_runtime("living_room_00")  # scene + pose graph + camera + image cache
@@ -302,9 +313,12 @@ for ax, (settings, log) in zip(axes, runs["η (diversity)"]):
 fig.tight_layout()
 
 # %% [markdown]
-# The kit's defaults (k = 1, λ = 0.02, η = 0.05) make the step cost bind — one more step must
-# lower r by 2% — and keep diversity a tie-breaker; notebook 6 shows the curriculum they give
-# against the real meta-learner.
+# The sweeps above use this notebook's toy learner. Against the real meta-learner the kit uses
+# k = 1, λ = 0.06, η = 1 and a 16-step cap: one more step must lower r by 6 % to pay, which puts
+# Eq. 3's optimum at tasks two or three actions away, where a fresh master succeeds a third to a
+# tenth of the time. At λ = 0.02 (Algorithm 1 as first written) most tasks had r = 0; eleven short
+# runs that led to the choice are in `docs/tuning.md`, "Algorithm 1's curriculum", and notebook 6
+# shows the curriculum they give.
 #
 # ## Summary
 #

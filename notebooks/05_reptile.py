@@ -306,7 +306,7 @@ from ultra_lite.envs.toy import ToyCorridorEnv, ToyTask
 gen = torch.Generator().manual_seed(0)
 policy = HierarchicalPolicy(num_options=3, option_len=2, generator=gen)
 meta_theta = copy.deepcopy(policy.theta)  # θ, the meta parameters
-meta_optimizer = torch.optim.SGD(meta_theta.parameters(), lr=0.5)  # β = 0.5, the kit's default
+meta_optimizer = torch.optim.SGD(meta_theta.parameters(), lr=0.5)  # β = 0.5: one task a step (the kit steps at β = 1 on 4-task means)
 env = ToyCorridorEnv(num_envs=8, length=6, max_steps=12)
 config = A2CConfig(rollout_steps=8)
 W = J = BUDGET.pick(default=6, ci=2)

@@ -188,10 +188,12 @@ print(f"{len(records)} tasks, {sum(r['charts/frames'] for r in records):,} learn
       f"{np.mean([r['time/task_s'] for r in records]):.2f} s a task")
 
 # %% [markdown]
-# What a run this short shows: the first generator stops early (1/6 a step), so the first tasks
-# are a few steps long; tasks whose goal is the start itself (distance 0) are solved by an
-# immediate Done, and they pay the generator little; longer tasks are mostly failed at first,
-# and pay it close to k. Any trend of the curriculum takes more tasks than fit in a notebook
+# What a run this short shows: the first generator stops early (P(Stop) = 0.5 once it has left
+# its start's position), so the first tasks are one or two actions away; every fresh master's Done
+# starts at the goal match (logit 500 · (cos(x, g) − 0.995)), so its episodes run on until the view
+# matches the goal image, and the tasks one action away are solved most of the time; longer tasks
+# are mostly failed at first, and pay the generator close to k. θ takes its Reptile step every
+# `config.meta_batch` = 4 tasks, along the mean of their θ̃ − θ (`reptile/outer_step` in the log). Any trend of the curriculum takes more tasks than fit in a notebook
 # (the `quick` profile runs 50, `ref2m` 400) — see the committed run below.
 #
 # The same tasks on the map, in the style of the paper's Figure 2: from each scene's fixed start,
