@@ -105,7 +105,7 @@ def test_finished_jobs_of_other_code_are_run_again_and_kept_aside(tmp_path, caps
     run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False, fingerprint="aaaa")
     old = result_path(tmp_path, jobs[0]).read_text()
     assert json.loads(old)["fingerprint"] == "aaaa"
-    assert (tmp_path / "runs" / jobs[0].key / "fingerprint.txt").read_text() == "aaaa\n"
+    assert (tmp_path / "runs" / jobs[0].key / "fingerprint.txt").read_text().split()[0] == "aaaa"
     # the same code: nothing reruns
     run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False, fingerprint="aaaa")
     assert all((tmp_path / "runs" / j.key / "calls").read_text() == "1" for j in jobs)

@@ -10,8 +10,11 @@ instead of repeating the number (or making a throwaway instance). A profile
 
 An override names a field by its path from a config, ``reptile_beta`` or ``a2c.gamma``; its
 text is converted to the field's type (:func:`coerce`): an unknown field, a value of the wrong
-type, or a value outside a field's choices (a config's ``CHOICES``) is a ``ValueError`` naming
-the field and the value. This module imports nothing of the package: every layer may use it.
+type, a value outside a field's choices (a config's ``CHOICES``) or outside its range (a config's
+``RANGES``: a :class:`Range` per numeric field, e.g. learning rates > 0, 0 < γ <= 1, counts >= 1,
+K and N bounded so that the networks fit memory) is a ``ValueError`` naming the field and the
+value. The configs check their own ranges when built (:func:`check_config`), and a ``--set`` key
+given twice is refused (:func:`overrides_dict`). This module imports nothing of the package: every layer may use it.
 """
 
 from __future__ import annotations
@@ -47,11 +50,121 @@ def config_from_dict(cls, d: dict):
     return out
 
 
+# --------------------------------------------------------------------------- ranges
+
+
+@dataclasses.dataclass(frozen=True)
+class Range:
+    """The values a numeric field may take: ``low`` and ``high`` (None: unbounded), each bound
+    included unless ``open_low`` / ``open_high``; ``what`` says why, for the error."""
+
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+    open_high: bool = False
+    what: str = ""
+
+    def __contains__(self, x) -> bool:
+        if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+            return False
+        if self.low is not None and (x <= self.low if self.open_low else x < self.low):
+            return False
+        return not (self.high is not None and (x >= self.high if self.open_high else x > self.high))
+
+    def text(self) -> str:
+        def num(v):
+            return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else f"{v:g}"
+
+        lo = None if self.low is None else f"{num(self.low)} {'<' if self.open_low else '<='} "
+        hi = None if self.high is None else f" {'<' if self.open_high else '<='} {num(self.high)}"
+        if lo and hi:
+            body = f"{lo}x{hi}"
+        elif lo:
+            body = f"{'>' if self.open_low else '>='} {num(self.low)}"
+        elif hi:
+            body = hi.strip()
+        else:
+            body = "a finite number"
+        return body + (f" ({self.what})" if self.what else "")
+
+
+def positive(what: str = "", high: float | None = None) -> Range:
+    """``x > 0`` (a learning rate, a norm), at most ``high``."""
+    return Range(0, high, open_low=True, what=what)
+
+
+def at_least(low: float, high: float | None = None, what: str = "") -> Range:
+    """``low <= x <= high`` (a count: ``at_least(1)``)."""
+    return Range(low, high, what=what)
+
+
+SEED_RANGE = Range(0, 2**32 - 1, what="a seed")
+UNIT = Range(0, 1, what="a fraction")
+LEARNING_RATE = positive("a learning rate", high=10.0)
+
+
+OPTIONS_RANGE = at_least(1, 32, "K sub-policies: the diagnostics hold 256 x K x K x 5 numbers")
+OPTION_LEN_RANGE = at_least(1, 100, "N primitive steps an option")
+ENVS_RANGE = at_least(1, 256, "parallel envs: each holds a scene and its observation buffers")
+IMAGE_RANGE = at_least(8, 256, "pixels a side")
+STEPS_RANGE = at_least(1, 10_000, "steps")
+COUNT = at_least(1, what="a count")
+NONNEG = at_least(0)
+
+
+def ranges_of(cls) -> dict:
+    """Field -> :class:`Range` of config class ``cls``: its ``RANGES`` and its bases' (a subclass's
+    own win)."""
+    out: dict = {}
+    for klass in reversed(getattr(cls, "__mro__", (cls,))):
+        out.update(vars(klass).get("RANGES", {}) or {})
+    return out
+
+
+def check_value(cls, name: str, value, where: str | None = None) -> None:
+    """``ValueError`` naming the field and the value when ``value`` is outside ``cls``'s range for
+    ``name`` (no range: any value passes)."""
+    rng = ranges_of(cls).get(name)
+    if rng is not None and value not in rng:
+        head = f"--set {where}={value}: " if where else ""
+        raise ValueError(f"{head}{cls.__name__}.{name} must be {rng.text()}, not {value!r}")
+
+
+def check_config(config, where: str = "") -> None:
+    """Every field of ``config`` (and of its nested configs) within its range (:func:`check_value`)
+    and its ``CHOICES``; a ``ValueError`` naming the first field outside and its value. The
+    configs call it from ``__post_init__``, so a config built with a bad value is refused."""
+    cls = type(config)
+    choices = getattr(cls, "CHOICES", {}) or {}
+    for f in fields(config):
+        v = getattr(config, f.name)
+        if is_dataclass(v):
+            check_config(v, f"{where}{f.name}.")
+            continue
+        rng = ranges_of(cls).get(f.name)
+        if rng is not None and v not in rng:
+            raise ValueError(f"{cls.__name__}.{f.name} = {v!r}: must be {rng.text()}"
+                             + (f" (field {where}{f.name})" if where else ""))
+        if f.name in choices and v not in choices[f.name]:
+            raise ValueError(f"{cls.__name__}.{f.name} = {v!r}: one of " + ", ".join(map(repr, choices[f.name])))
+
+
 # --------------------------------------------------------------------------- overrides
 
 _SET = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)+)=(.*)$", re.S)
 _INT = re.compile(r"^[+-]?\d+$")
 _TRUE, _FALSE = ("true", "yes", "1", "on"), ("false", "no", "0", "off")
+
+
+def overrides_dict(pairs) -> dict:
+    """``[(path, value), ...]`` (the ``--set`` options, :func:`set_arg`) as a dict; a path given
+    twice is a ``ValueError`` naming it and both values (which one was meant?)."""
+    out: dict = {}
+    for path, value in pairs or ():
+        if path in out:
+            raise ValueError(f"--set {path}: given twice ({out[path]!r} and {value!r}); give each field once")
+        out[path] = value
+    return out
 
 
 def parse_set(text: str) -> tuple[str, str]:
@@ -157,4 +270,5 @@ def override(config, path: str, value, where: str | None = None):
     if choices is not None and typed not in choices:
         raise ValueError(f"--set {where}={value}: {type(config).__name__}.{head} is one of "
                          + ", ".join(repr(c) for c in choices) + f", not {typed!r}")
+    check_value(type(config), head, typed, where)
     return dataclasses.replace(config, **{head: typed}), typed

@@ -44,7 +44,7 @@ def code_fingerprint(root: Path | None = None) -> str:
 
     With no ``root`` it fingerprints this package's tree **once per process** and keeps the value:
     it names the code this process loaded, so a file edited while a run is going changes neither
-    what the run records nor whether its next stage may resume (before commit 203fc66, 2026-12-13, an edit during a
+    what the run records nor whether its next stage may resume (before commit 203fc66 an edit during a
     sweep made the jobs' later stages refuse their own directories). The next process sees the
     edit. A sweep's workers take the sweep's value (:func:`fingerprint_as`). With ``root``, the
     tree under ``root`` is hashed afresh."""
@@ -111,14 +111,49 @@ def atomic_write_text(path: str | Path, text: str) -> None:
             f.write(text)
         os.chmod(tmp, 0o644)  # mkstemp makes 0600 files
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, OSError) and not e.filename:  # a full disk: name the file it could not write
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
         raise
 
 
 def atomic_write_json(path: str | Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=1, sort_keys=False) + "\n")
+
+
+def write_output_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to a file the user named (``--json FILE``) without replacing what is not a
+    regular file: a symlink is written through (its target is replaced atomically, the link
+    stays), a character device or a FIFO (``/dev/null``, ``/dev/stdout``, a named pipe) is written
+    into as it is, and anything else that is not a regular file (a directory, a socket, a block
+    device) is refused with a ``ValueError`` naming it. A regular or new file is written
+    atomically (:func:`atomic_write_text`). Returns the path written."""
+    import stat
+
+    path = Path(path)
+    try:
+        st = os.stat(path)  # follows links: what a write through the name would reach
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise ValueError(f"{path}: cannot be written ({e.strerror})") from None
+    if st is not None and (stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode)):
+        with open(path, "w") as f:  # no O_TRUNC on a device: open "w" only truncates a regular file
+            f.write(text)
+        return path
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{path}: exists and is not a regular file (nor a character device or a FIFO); "
+                         "name a file")
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+    atomic_write_text(target, text)
+    return target
+
+
+def write_output_json(path: str | Path, obj) -> Path:
+    """:func:`write_output_text` of ``obj`` as JSON."""
+    return write_output_text(path, json.dumps(obj, indent=1, sort_keys=False) + "\n")
 
 
 def setup_torch(threads: int = 1) -> None:
@@ -159,6 +194,16 @@ def check_output_path(text: str | os.PathLike, kind: str = "dir", what: str = "-
         raise ValueError(f"{what} {raw!r}: exists and is not a directory")
     if kind == "file" and path.is_dir():
         raise ValueError(f"{what} {raw!r}: is a directory; name a file")
+    if kind == "file" and path.exists() and not path.is_file():
+        import stat
+
+        mode = os.stat(path).st_mode
+        if not (stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)):
+            raise ValueError(f"{what} {raw!r}: exists and is not a regular file (nor a character device or a "
+                             "FIFO); name a file")
+        if not os.access(path, os.W_OK):
+            raise ValueError(f"{what} {raw!r}: cannot be written (permission denied)")
+        return path  # written into as it is (write_output_text)
     base = _nearest_existing(full if kind == "dir" else full.parent)
     if not base.is_dir():
         raise ValueError(f"{what} {raw!r}: cannot be created ({base} is not a directory)")

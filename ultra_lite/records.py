@@ -5,7 +5,8 @@ One job of the sweep (``ultra-lite train METHOD --out DIR``, or ``ultra-lite rep
 
     DIR/config.json              {"fingerprint", "job": every setting of the job, "transfer": meta-testing's config}
     DIR/provenance.json          git commit, versions, machine, time
-    DIR/fingerprint.txt          the code fingerprint its checkpoints were made with
+    DIR/fingerprint.txt          the code fingerprint its checkpoints were made with (in a sweep, then
+                                 a hash of the job's profile, overrides and encoder)
     DIR/pretrain/meta_train.jsonl   Algorithm 1 (methods that pre-train with it): one TaskRecord a task,
                                  with pretrain/config.json, pretrain/checkpoints/ of its own
     DIR/pretrain.jsonl           the other pre-training loops' log lines (DIAYN, Curiosity, ...)
@@ -185,9 +186,12 @@ def job_config(run_dir: str | Path) -> dict:
         raise ValueError(f"{run_dir}: not a run directory (no {CONFIG}; make one with "
                          "`ultra-lite train METHOD --out DIR`)")
     body = read_json(cfg)
-    if "job" not in body:
+    if not isinstance(body, dict) or "job" not in body:
         raise ValueError(f"{run_dir}: not a run directory of `ultra-lite train` or `reproduce` (its {CONFIG} "
-                         f"has no job settings, only {sorted(body)})")
+                         f"has no job settings, only {sorted(body) if isinstance(body, dict) else body!r})")
+    if not isinstance(body["job"], dict):
+        raise ValueError(f"{cfg}: its \"job\" entry is {body['job']!r}, not a job's settings (an object); a "
+                         "hand-edited file? Restore it, or run the job again into a new --out")
     return body["job"]
 
 

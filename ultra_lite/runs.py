@@ -6,7 +6,8 @@ A run directory holds (``ultra_lite.records`` names every file a job writes)::
     DIR/config.json          every setting, per stage: {"fingerprint", STAGE: {...}, ...}
     DIR/provenance.json      git commit, versions, machine, time
     DIR/STREAM.jsonl         one line per record of a stream (``meta_train``, ``transfer``, ...)
-    DIR/checkpoints/NAME.pt  state dicts (``torch.save``; loaded with ``weights_only=True``)
+    DIR/checkpoints/NAME.pt  state dicts (``torch.save``; loaded with ``weights_only=True``); of a
+                             numbered series (NAME_000012) only the newest few (prune_checkpoints)
     DIR/checkpoints/NAME.json   sidecar: what the .pt holds, its sha256, the config it was made with
     DIR/.lock                while a process writes the run: its PID (:func:`locked`; removed when it ends)
 
@@ -25,6 +26,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import tempfile
 import warnings
 from dataclasses import asdict, is_dataclass
@@ -106,6 +108,26 @@ def _same_file(path: Path, fd: int) -> bool:
     return (st.st_dev, st.st_ino) == (fst.st_dev, fst.st_ino)
 
 
+def _open_lock(lock: Path) -> int:
+    """Open (or create) ``lock`` without following a symlink and without truncating: a ``.lock``
+    that is a symlink, or not a regular file, is refused (``ValueError`` naming it), so that a
+    planted link cannot make the lock's PID overwrite the file it points to."""
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0), 0o644)
+    except OSError:
+        if lock.is_symlink():
+            raise ValueError(f"{lock}: is a symbolic link (to {os.readlink(lock)!r}), not a lock file; remove it "
+                             "(a run directory's .lock is a plain file this code makes)") from None
+        raise
+    import stat
+
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise ValueError(f"{lock}: is not a regular file; remove it (a run directory's .lock is a plain file this "
+                         "code makes)")
+    return fd
+
+
 def acquire_lock(path: str | Path) -> bool:
     """Take the exclusive lock of run directory ``path`` (made if missing) for this process:
     ``fcntl.flock`` on ``path/.lock``, which then holds this process's PID. Re-entrant within a
@@ -123,7 +145,7 @@ def acquire_lock(path: str | Path) -> bool:
     d.mkdir(parents=True, exist_ok=True)
     lock = d / LOCK_FILE
     while True:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = _open_lock(lock)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -190,6 +212,31 @@ def check_run_dir(path: str | Path, marker: str = "config.json", what: str = "--
     return p
 
 
+def append_no_follow(path: Path, text: str) -> None:
+    """Append ``text`` to ``path`` (made if missing), refusing (``ValueError``) a ``path`` that is a
+    symlink or not a regular file: a planted link must not make a run append to the file it names."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+                     | getattr(os, "O_NONBLOCK", 0), 0o644)
+    except OSError:
+        if Path(path).is_symlink():
+            raise ValueError(f"{path}: is a symbolic link, not a log this code wrote; remove it") from None
+        raise
+    import stat
+
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ValueError(f"{path}: is not a regular file, not a log this code wrote; remove it")
+        data = text.encode()
+        try:
+            while data:
+                data = data[os.write(fd, data):]
+        except OSError as e:  # a full disk: name the log
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
+    finally:
+        os.close(fd)
+
+
 # --------------------------------------------------------------------------- run directory
 
 
@@ -207,10 +254,14 @@ class RunDir:
         if not cfile.exists():
             return {}
         try:
-            return json.loads(cfile.read_text())
-        except json.JSONDecodeError as e:
+            body = json.loads(cfile.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise ValueError(f"{cfile}: not valid JSON ({e}); it is not a run directory this code can resume. "
                              "Use a new --out, or move this directory away to start again") from None
+        if not isinstance(body, dict):
+            raise ValueError(f"{cfile}: a JSON {type(body).__name__}, not a run's settings (an object); it is not a "
+                             "run directory this code can resume. Use a new --out, or move this directory away")
+        return body
 
     def check(self, stage: str, config, extra: dict | None = None) -> dict:
         """Raise ``ValueError`` where :meth:`init` would refuse (another ``stage`` config, another
@@ -255,15 +306,27 @@ class RunDir:
         body[stage] = asdict(config) if is_dataclass(config) else dict(config)
         atomic_write_json(self.path / "config.json", body)
         self.checkpoints.mkdir(exist_ok=True)
+        self.remove_tmp()
         atomic_write_json(self.path / "provenance.json", provenance())
+
+    def remove_tmp(self) -> list[Path]:
+        """Remove the temporary files (``.NAME.*.tmp``) that a writer killed between writing and
+        renaming left in the directory and its checkpoints (:meth:`init` calls it with the lock
+        held: no other writer can be mid-write). Returns what was removed."""
+        removed = []
+        for d in (self.path, self.checkpoints):
+            for p in sorted(d.glob(".*.tmp")) if d.is_dir() else ():
+                if p.is_file() or p.is_symlink():
+                    p.unlink(missing_ok=True)
+                    removed.append(p)
+        return removed
 
     def log_path(self, stream: str) -> Path:
         return self.path / f"{stream}.jsonl"
 
     def log(self, stream: str, record: dict) -> None:
         """Append ``record`` to ``stream.jsonl``: the one way the kit logs a run's records."""
-        with open(self.log_path(stream), "a") as f:
-            f.write(json.dumps(record) + "\n")
+        append_no_follow(self.log_path(stream), json.dumps(record) + "\n")
 
     def logger(self, stream: str):
         """``log(record)`` appending to ``stream.jsonl`` (:meth:`log`), what a pre-training
@@ -304,7 +367,7 @@ def perception_record(perception: str) -> dict:
     "encoder_fingerprint"}``, the fingerprint of the frozen encoder whose features they read
     (``$ULTRA_LITE_ENCODER`` or the committed ``data/perception/encoder.pt``), None for pixels.
     :func:`load_checkpoint` refuses a checkpoint whose record differs from the run's."""
-    from ultra_lite.agents.core import check_perception
+    from ultra_lite.perception.modes import check_perception
 
     if check_perception(perception) == "pixels":
         return {"perception": "pixels", "encoder_fingerprint": None}
@@ -336,13 +399,45 @@ def save_checkpoint(path: str | Path, state: dict, meta: dict) -> Path:
     torch.save(state, buf)
     data = buf.getvalue()
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except OSError as e:  # a full disk: remove the partial file and name the checkpoint
+        Path(tmp).unlink(missing_ok=True)
+        raise OSError(e.errno, e.strerror or str(e), str(path)) from None
     sidecar = {"schema": CHECKPOINT_SCHEMA, "file": path.name, "sha256": hashlib.sha256(data).hexdigest(),
                "keys": sorted(state), **meta}
     atomic_write_json(path.with_suffix(".json"), sidecar)
+    prune_checkpoints(path)
     return path
+
+
+KEEP_CHECKPOINTS = 3
+"""Numbered checkpoints (``PREFIX_NNNNNN.pt``) of one prefix kept in a directory: the newest few
+(a resume needs the last; one before it survives a save cut short). Named ones (``transfer_best``,
+``pretrain_final``: the selected and final states) are never pruned."""
+
+_NUMBERED = re.compile(r"^(?P<prefix>.+)_(?P<n>[0-9]{6,})$")
+
+
+def prune_checkpoints(path: Path, keep: int = KEEP_CHECKPOINTS) -> list[Path]:
+    """After saving the numbered checkpoint ``path``, remove the older ones of its prefix beyond
+    the newest ``keep`` (sidecar first, so a half-removed one is never taken for a checkpoint).
+    Returns the removed ``.pt`` paths."""
+    import glob
+
+    m = _NUMBERED.match(path.stem)
+    if m is None:
+        return []
+    prefix = m.group("prefix")
+    found = sorted(p for p in path.parent.glob(f"{glob.escape(prefix)}_[0-9]*.pt")
+                   if (q := _NUMBERED.match(p.stem)) and q.group("prefix") == prefix)
+    removed = found[:-keep] if keep > 0 else found
+    for old in removed:
+        old.with_suffix(".json").unlink(missing_ok=True)
+        old.unlink(missing_ok=True)
+    return removed
 
 
 def load_checkpoint(path: str | Path, expect: dict | None = None) -> tuple[dict, dict]:
@@ -361,6 +456,11 @@ def load_checkpoint(path: str | Path, expect: dict | None = None) -> tuple[dict,
         meta = json.loads(side.read_text())
     except json.JSONDecodeError as e:
         raise CheckpointError(f"{side}: not valid JSON ({e})") from None
+    except UnicodeDecodeError:
+        raise CheckpointError(f"{side}: not valid JSON (not UTF-8 text)") from None
+    if not isinstance(meta, dict):
+        raise CheckpointError(f"{side}: a sidecar is a JSON object, this one is {type(meta).__name__} "
+                              "(a hand-edited or foreign file?)")
     if meta.get("schema") != CHECKPOINT_SCHEMA:
         raise CheckpointError(f"{side}: schema {meta.get('schema')!r}, expected {CHECKPOINT_SCHEMA!r}")
     data = path.read_bytes()

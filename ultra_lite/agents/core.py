@@ -41,6 +41,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from ultra_lite.perception.encoder import FEATURE_DIM
+from ultra_lite.perception.modes import PERCEPTIONS, check_perception, observation_mode  # noqa: F401 - re-exported
 from ultra_lite.world.lattice import NUM_ACTIONS, Action
 
 
@@ -109,22 +110,6 @@ MOVE_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.
 NUM_MOVES = len(MOVE_ACTIONS)
 DONE = int(Action.Done)
 assert DONE == NUM_ACTIONS - 1  # six-action logits are (moves..., Done): move_entropy slices them so
-
-PERCEPTIONS = ("features", "pixels")
-"""What a network sees: the frozen pretrained features, or pixels through a conv encoder it learns."""
-
-
-def check_perception(perception: str) -> str:
-    """``perception`` if it is one of :data:`PERCEPTIONS`, else a ``ValueError`` naming it."""
-    if perception not in PERCEPTIONS:
-        raise ValueError(f"perception={perception!r}: expected 'features' (the frozen pretrained encoder's "
-                         "per-pose features) or 'pixels' (a conv encoder learned from the RGB image)")
-    return perception
-
-
-def observation_mode(perception: str) -> str:
-    """The env ``observation=`` a network of ``perception`` needs ("features" or "rgb")."""
-    return "features" if check_perception(perception) == "features" else "rgb"
 
 
 def obs_array(obs: dict, key: str):
@@ -264,7 +249,7 @@ class GoalEmbedding(nn.Module):
     * **Scale.** Whatever the goal's own scale (the word vectors have unit norm over 384
       dimensions, about 0.05 a component; the trained encoder's features about 2.3 a unit), each
       unit of the embedding starts at about the scale of the observation stream's (normalised the
-      same way, :class:`ObsProjection`). Before 2026-12-16 the plain ``ReLU(W z)`` of a word vector
+      same way, :class:`ObsProjection`). Before commit e096233 the plain ``ReLU(W z)`` of a word vector
       was 6x (random encoder) to 50x (trained encoder) weaker a unit than the image features and
       joined only additively.
     * **Gate** (gated attention, Chaplot et al. 2018): ``(B, gate_dim)``, multiplied into the

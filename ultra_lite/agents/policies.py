@@ -30,7 +30,7 @@ def policy_spec_for(kind: str, **kwargs) -> dict:
 
 def _constructor_args(spec: dict) -> dict:
     args = {k: v for k, v in spec.items() if k != "policy"}
-    if "image_size" in args:  # sidecars before 2026-12-16 recorded one square image size
+    if "image_size" in args:  # sidecars before commit fecc14b recorded one square image size
         s = args.pop("image_size")
         args.setdefault("height", s)
         args.setdefault("width", s)
@@ -39,12 +39,31 @@ def _constructor_args(spec: dict) -> dict:
     return args
 
 
+SIZE_LIMITS = {"num_options": 32, "option_len": 100, "height": 256, "width": 256, "goal_dim": 4096,
+               "feature_dim": 4096, "hidden": 4096, "master_hidden": 4096, "sub_hidden": 4096, "goal_embed": 4096}
+"""The largest value each size argument of a policy spec may take (a spec read from a sidecar is
+checked before any memory is allocated: a hand-edited one could ask for hundreds of GB)."""
+
+
+def check_spec_sizes(spec: dict) -> None:
+    """``ValueError`` naming the argument and its value when a size of ``spec`` is not a whole
+    number from 1 to its :data:`SIZE_LIMITS` entry."""
+    for name, v in _constructor_args(spec).items():
+        if name in SIZE_LIMITS and v is not None and (not isinstance(v, int) or isinstance(v, bool)
+                                                      or not 1 <= v <= SIZE_LIMITS[name]):
+            raise ValueError(f"policy spec: {name}={v!r} must be a whole number from 1 to {SIZE_LIMITS[name]}")
+
+
 def make_policy(spec: dict, generator: torch.Generator | None = None):
     """The network ``spec`` describes, initialised from ``generator`` (weights to be trained, or
-    loaded). An unknown kind or argument is a ``ValueError`` naming it."""
+    loaded). An unknown kind or argument, or a size beyond :data:`SIZE_LIMITS`, is a
+    ``ValueError`` naming it."""
+    if not isinstance(spec, dict):
+        raise ValueError(f"policy spec {spec!r}: expected an object with a 'policy' kind")
     kind = spec.get("policy")
     if kind not in POLICIES:
         raise ValueError(f"policy spec {spec}: unknown policy kind {kind!r}; expected one of {', '.join(POLICIES)}")
+    check_spec_sizes(spec)
     try:
         return POLICIES[kind](**_constructor_args(spec), generator=generator)
     except TypeError as e:

@@ -13,6 +13,9 @@ One update is three public steps a notebook can call one cell at a time::
     loss, stats = a2c_loss(rollout, config)                               # Eq.: see below
     apply_gradients(loss, optimizer, params, config.max_grad_norm)
 
+and the last two are the kit's one update step, :func:`a2c_update`, which every training loop
+calls on its collected rollout.
+
 Loss (means over the T·B steps)::
 
     A_t      = GAE(γ, λ) of the per-step critic V(s_t, g)          -> Done head, sub-policy moves
@@ -21,7 +24,7 @@ Loss (means over the T·B steps)::
     loss     = -(logp_step · A + logp_option · A^opt) - c_ent · (H_step + H_option)
                + c_v · ½ (V - (A + V))²
 
-Entropy (since 2026-12-16): ``H_step`` is the entropy of the *moves* only: the five moves of the
+Entropy (since commit e096233; CHANGELOG.md): ``H_step`` is the entropy of the *moves* only: the five moves of the
 sub-policy in control (hierarchical policy), or the five moves given no Done (flat policy,
 ``agents.core.move_entropy``); ``H_option`` is the master's option choice. No entropy is taken of
 Done. A Bernoulli Done head's entropy pushes P(Done) towards 0.5 (its gradient acts like adding
@@ -57,9 +60,12 @@ the same).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 import torch
+
+from ultra_lite.configs import NONNEG, UNIT, Range, at_least, check_config, positive
 
 NUM_ENVS = 32
 """B: envs stepped together in every training loop of the kit (pre-training, Algorithm 1,
@@ -72,6 +78,15 @@ the (T, B) of every training profile but smoke (``experiments.profiles``)."""
 @dataclass
 class A2CConfig:
     """Actor-critic settings (SAVN's A3C defaults where they apply; paper_tables.json)."""
+
+    RANGES: ClassVar[dict] = {
+        "gamma": Range(0, 1, open_low=True, what="a discount"), "gae_lambda": UNIT, "entropy_coef": NONNEG,
+        "value_coef": NONNEG, "max_grad_norm": positive("a norm"), "done_kl_coef": NONNEG,
+        "rollout_steps": at_least(1, 1000, "steps a rollout")}
+    """The values each numeric field may take (``configs.Range``; checked by ``--set`` and when built)."""
+
+    def __post_init__(self):
+        check_config(self)
 
     gamma: float = 0.99
     """Discount (SAVN 0.99)."""
@@ -92,7 +107,7 @@ class A2CConfig:
     rollout_steps: int = ROLLOUT_STEPS
     """T: steps per env per update. SAVN uses 50 with one env per worker; with B = 32 envs
     (:data:`NUM_ENVS`) a batch of 320 frames per update is already larger, and shorter rollouts
-    update more often. Until commit 2e36add (2026-12-13) the kit used B = 16, T = 20 (the same 320 frames); B = 32
+    update more often. Until commit 2e36add the kit used B = 16, T = 20 (the same 320 frames); B = 32
     halves each frame's share of the per-step cost (Python, op dispatch, the master's LSTM step),
     which is what brings joint training to the 3k frames/s target on one core (docs/tuning.md,
     "Throughput"). The cost: 10, not 20, steps of lookahead before a rollout bootstraps from V,
@@ -377,3 +392,20 @@ def apply_gradients(loss: torch.Tensor, optimizer, params=None, max_grad_norm: f
     for opt in optimizers:
         opt.step()
     return norm
+
+
+def a2c_update(policy, optimizer, rollout: Rollout, config: A2CConfig, params=None,
+               num_options: int | None = None) -> dict:
+    """The kit's one A2C update step on a collected ``rollout``: :func:`a2c_loss`, then
+    :func:`apply_gradients` (zero, backward, clip the norm of ``params`` to
+    ``config.max_grad_norm``, step ``optimizer``: one, or a list stepped together). ``params``
+    default to every parameter the optimizers step; ``num_options`` to ``policy.num_options``
+    (0 for a flat policy). Every training loop updates through it (meta-testing, the baselines,
+    ICM); returns the logged losses."""
+    K = getattr(policy, "num_options", 0) if num_options is None else num_options
+    loss, stats = a2c_loss(rollout, config, K)
+    if params is None:
+        optimizers = [optimizer] if isinstance(optimizer, torch.optim.Optimizer) else list(optimizer)
+        params = [p for opt in optimizers for g in opt.param_groups for p in g["params"]]
+    apply_gradients(loss, optimizer, params, config.max_grad_norm)
+    return stats

@@ -1,7 +1,7 @@
 """The baselines' pre-training loops (Tables 1 and 2), the random policy, and the loop plumbing
 (settings, checkpoints) that ``algos.diayn`` and ``algos.icm`` share.
 
-Every loop here reuses the learner's public steps (``collect_rollout``, ``a2c_loss``, the
+Every loop here reuses the learner's public steps (``collect_rollout``, ``algos.a2c.a2c_update``, the
 generator's ``generator_rollout`` / ``generator_update``) and differs from ULTRA only where the
 paper says the baseline differs:
 
@@ -35,12 +35,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from types import SimpleNamespace
+from typing import ClassVar
 
 import numpy as np
 import torch
 
 from ultra_lite.agents import GeneratorPolicy
-from ultra_lite.agents.core import default_init_, observation_mode
+from ultra_lite.agents.core import default_init_
 from ultra_lite.agents.hierarchical import NUM_OPTIONS, OPTION_LEN
 from ultra_lite.agents.policies import make_policy, policy_spec_for
 from ultra_lite.algos.a2c import (
@@ -48,8 +49,7 @@ from ultra_lite.algos.a2c import (
     A2CConfig,
     Episodes,
     Runner,
-    a2c_loss,
-    apply_gradients,
+    a2c_update,
     collect_rollout,
     make_adam,
 )
@@ -61,11 +61,25 @@ from ultra_lite.algos.task_generator import (
     scene_views,
 )
 from ultra_lite.algos.ultra import MetaTrainConfig
-from ultra_lite.configs import default_of
+from ultra_lite.configs import (
+    COUNT,
+    ENVS_RANGE,
+    IMAGE_RANGE,
+    LEARNING_RATE,
+    NONNEG,
+    OPTION_LEN_RANGE,
+    OPTIONS_RANGE,
+    SEED_RANGE,
+    STEPS_RANGE,
+    at_least,
+    check_config,
+    default_of,
+)
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.core import START_HORIZON, EpisodeStart
 from ultra_lite.envs.metrics import path_length_from_actions
 from ultra_lite.envs.tasks import TRAIN_MAX_STEPS
+from ultra_lite.perception.modes import observation_mode
 from ultra_lite.runs import (
     RunDir,
     config_hash,
@@ -80,7 +94,7 @@ STREAM_PRETRAIN = 10
 """Seed stream of the baselines' pre-training updates (``runs.seeded``; Algorithm 1 uses 0-3)."""
 STREAM_AUX_INIT = 11
 """Seed stream of the initial weights of a pre-training's own networks beside the policy (DIAYN's
-discriminator and skill critic, ICM's models): until 2026-12-16 they took torch's default init
+discriminator and skill critic, ICM's models): before commit 557297f they took torch's default init
 from the global RNG, so two runs of one seed differed."""
 
 
@@ -94,6 +108,20 @@ def init_aux_(modules, seed: int) -> None:
 @dataclass
 class PretrainConfig:
     """Settings every pre-training loop shares (the same values as Algorithm 1's, where they apply)."""
+
+    RANGES: ClassVar[dict] = {
+        "seed": SEED_RANGE, "updates": COUNT, "num_envs": ENVS_RANGE, "image_size": IMAGE_RANGE,
+        "max_episode_steps": STEPS_RANGE, "num_options": OPTIONS_RANGE, "option_len": OPTION_LEN_RANGE,
+        "master_lr": LEARNING_RATE, "shared_lr": LEARNING_RATE, "checkpoint_every_updates": COUNT,
+        # the subclasses' fields
+        "start_distance": COUNT, "final_distance": COUNT, "updates_per_task": COUNT,
+        "generator_max_steps": at_least(1, 1000), "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG,
+        "eta": NONNEG, "history": at_least(1, 64)}
+    """The range of each numeric field, this class's and its subclasses' (``configs.Range``; checked
+    by ``--set`` and when built)."""
+
+    def __post_init__(self):
+        check_config(self)
 
     seed: int = 0
     updates: int = 480
@@ -203,13 +231,6 @@ def whole_policy_optimizer(policy, config: PretrainConfig) -> torch.optim.Optimi
     """Adam over φ (``master_lr``) and θ (``shared_lr``): a policy trained whole."""
     return make_adam([{"params": policy.master_parameters(), "lr": config.master_lr},
                              {"params": policy.shared_parameters(), "lr": config.shared_lr}])
-
-
-def a2c_update(policy, optimizer: torch.optim.Optimizer, rollout, config: A2CConfig) -> dict:
-    """One A2C step on a rollout; returns the logged losses."""
-    loss, stats = a2c_loss(rollout, config, getattr(policy, "num_options", 0))
-    apply_gradients(loss, optimizer, [p for g in optimizer.param_groups for p in g["params"]], config.max_grad_norm)
-    return stats
 
 
 def summary_of(episodes: Episodes, frames: int, t0: float, **extra) -> dict:

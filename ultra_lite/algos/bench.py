@@ -5,7 +5,7 @@ per-pose feature (or image) tables filled first: the steady state of a run, whic
 per scene) with the hierarchical policy, B envs, T-step rollouts (by default the training
 profiles' B = 32, T = 10), one torch thread per process. ``perception="features"`` (the default)
 times the learner on the frozen pretrained features (``observation="features"``);
-``perception="pixels"`` the conv encoder learned from RGB (the kit's learner before 2026-12-16):
+``perception="pixels"`` the conv encoder learned from RGB (the kit's learner before commit 7d68bf0):
 
 * **end-to-end** frames/s: env steps + forward + loss + backward + optimizer step — what a
   training run gets;
@@ -33,7 +33,6 @@ import numpy as np
 import torch
 
 from ultra_lite.agents import HierarchicalPolicy
-from ultra_lite.agents.core import check_perception, observation_mode
 from ultra_lite.algos.a2c import (
     NUM_ENVS,
     A2CConfig,
@@ -43,6 +42,7 @@ from ultra_lite.algos.a2c import (
     collect_rollout,
     make_adam,
 )
+from ultra_lite.perception.modes import check_perception, observation_mode
 from ultra_lite.provenance import setup_torch
 
 TARGETS_BY_PERCEPTION = {

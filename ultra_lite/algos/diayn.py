@@ -60,6 +60,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -87,11 +88,17 @@ from ultra_lite.algos.baselines import (
     whole_policy_optimizer,
 )
 from ultra_lite.algos.icm import GoalFreeRecorder
+from ultra_lite.configs import LEARNING_RATE, UNIT, at_least
+from ultra_lite.perception.modes import observation_mode
 from ultra_lite.runs import seeded
 
 
 @dataclass
 class DIAYNConfig(PretrainConfig):
+    RANGES: ClassVar[dict] = {"disc_lr": LEARNING_RATE, "disc_feature_dim": at_least(1, 4096), "fomaml_fraction": UNIT,
+                              "inner_steps": at_least(1, 100), "inner_lr": LEARNING_RATE}
+    """The range of each numeric field beyond ``PretrainConfig``'s (``configs.Range``)."""
+
     disc_lr: float = 3e-4
     """Adam step of the discriminator q_ψ."""
     disc_feature_dim: int = 128
@@ -139,7 +146,7 @@ class Discriminator(nn.Module):
 
     @property
     def obs_key(self) -> str:
-        return "features" if self.perception == "features" else "rgb"
+        return observation_mode(self.perception)
 
     def encode_obs(self, views) -> torch.Tensor:
         """``(N, FEATURE_DIM)`` float32 features, or ``(N, H, W, 3)`` uint8 images -> ``forward``'s input."""

@@ -1,4 +1,4 @@
-"""The Done-collapse arithmetic: why, before 2026-12-16, stopping at once beat exploring.
+"""The Done-collapse arithmetic: why, before commit e096233, stopping at once beat exploring.
 
 Two numbers decide whether an actor-critic agent learns to explore before its Done: what
 exploring costs (every step pays ``REWARD_STEP``, a failed Done too; a successful Done pays

@@ -28,14 +28,15 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ultra_lite.agents.core import FEATURE_DIM, ConvEncoder, check_perception, images_to_tensor
-from ultra_lite.algos.a2c import Runner, a2c_loss, apply_gradients, collect_rollout, make_adam
+from ultra_lite.agents.core import FEATURE_DIM, ConvEncoder, images_to_tensor
+from ultra_lite.algos.a2c import Runner, a2c_update, apply_gradients, collect_rollout, make_adam
 from ultra_lite.algos.baselines import (
     STREAM_PRETRAIN,
     GoalFreeEnv,
@@ -46,12 +47,17 @@ from ultra_lite.algos.baselines import (
     make_hierarchical,
     whole_policy_optimizer,
 )
+from ultra_lite.configs import LEARNING_RATE, NONNEG, UNIT, at_least
+from ultra_lite.perception.modes import check_perception
 from ultra_lite.runs import seeded
 from ultra_lite.world.lattice import NUM_ACTIONS
 
 
 @dataclass
 class ICMConfig(PretrainConfig):
+    RANGES: ClassVar[dict] = {"eta": NONNEG, "beta": UNIT, "icm_lr": LEARNING_RATE, "feature_dim": at_least(1, 4096)}
+    """The range of each numeric field beyond ``PretrainConfig``'s (``configs.Range``)."""
+
     eta: float = 0.01
     """η, the intrinsic reward's scale (Pathak et al.'s 0.01 on a summed squared error)."""
     beta: float = 0.2
@@ -168,8 +174,7 @@ def pretrain_icm(config: ICMConfig, run_dir=None, log=None) -> tuple[dict, dict]
         reward[live] = r_int
         # ALGO LOGIC: curiosity is the only reward (no extrinsic term)
         rollout = dataclasses.replace(rollout, reward=reward.view(T, B))
-        loss, _ = a2c_loss(rollout, config.a2c, K)
-        apply_gradients(loss, opt, list(policy.parameters()), config.a2c.max_grad_norm)
+        a2c_update(policy, opt, rollout, config.a2c, list(policy.parameters()), num_options=K)
         apply_gradients(icm_loss, icm_opt)  # ICM's own losses, unclipped
         rewards.append(float(reward.mean()))
         inv_losses.append(float(inv.detach()))

@@ -38,24 +38,33 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ultra_lite.agents.core import observation_mode
 from ultra_lite.agents.policies import make_policy, policy_spec
 from ultra_lite.algos.a2c import (
     NUM_ENVS,
     A2CConfig,
     Episodes,
     Runner,
-    a2c_loss,
-    apply_gradients,
+    a2c_update,
     collect_rollout,
     make_adam,
 )
 from ultra_lite.algos.ultra import MetaTrainConfig
-from ultra_lite.configs import default_of
+from ultra_lite.configs import (
+    COUNT,
+    ENVS_RANGE,
+    IMAGE_RANGE,
+    LEARNING_RATE,
+    NONNEG,
+    SEED_RANGE,
+    at_least,
+    check_config,
+    default_of,
+)
 from ultra_lite.envs.batched import BatchedObjectGoalEnv
 from ultra_lite.envs.metrics import spl_term, summarize, summarize_by
 from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, ObjectGoalEpisode, load_episodes
+from ultra_lite.perception.modes import PERCEPTIONS, observation_mode
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import (
     STREAM_EVAL,
@@ -77,8 +86,16 @@ from ultra_lite.runs import (
 class TransferConfig:
     """Meta-testing (Section 3.6): θ frozen, a new master with the word vector as goal."""
 
-    CHOICES: ClassVar[dict] = {"perception": ("features", "pixels"), "select_metric": ("success_all", "spl_all")}
+    CHOICES: ClassVar[dict] = {"perception": PERCEPTIONS, "select_metric": ("success_all", "spl_all")}
     """The values a field may take (checked by ``configs.override``)."""
+    RANGES: ClassVar[dict] = {
+        "seed": SEED_RANGE, "num_envs": ENVS_RANGE, "updates": COUNT, "master_lr": LEARNING_RATE,
+        "shared_lr": LEARNING_RATE, "eval_every": COUNT, "val_episodes": at_least(0, what="0 = all"),
+        "eval_envs": ENVS_RANGE, "image_size": IMAGE_RANGE, "curve_points": NONNEG, "curve_tasks": COUNT}
+    """The range of each numeric field (``configs.Range``; checked by ``--set`` and when built)."""
+
+    def __post_init__(self):
+        check_config(self)
 
     seed: int = 0
     """Seeds the new master, the envs and the sampling."""
@@ -121,7 +138,7 @@ class TransferConfig:
 
 def build_policy(spec: dict, generator: torch.Generator | None = None):
     """A policy of the architecture ``spec`` describes (``agents.policies.make_policy``; weights to
-    be loaded). Specs before 2026-12-16 without a perception were all conv encoders."""
+    be loaded). Specs before commit 7d68bf0 without a perception were all conv encoders."""
     spec = {"perception": "pixels", **spec}
     try:
         return make_policy(spec, generator)
@@ -139,7 +156,7 @@ def save_policy(path, policy, meta: dict | None = None) -> Path:
 def load_committed_theta(policy, results_dir: Path) -> Path | None:
     """Load the committed ULTRA θ (seed 0) found under ``results_dir`` into ``policy.theta`` if
     there is one that fits this policy; returns its path, or None (saying why when one is there
-    but does not fit, e.g. a θ with its own pixel encoder from before 2026-12-16)."""
+    but does not fit, e.g. a θ with its own pixel encoder from before commit 7d68bf0)."""
     from ultra_lite.world.scene import DATA_DIR
 
     for path in sorted(Path(results_dir).glob("**/ultra__seed0/**/pretrain_final.pt")):
@@ -159,9 +176,19 @@ def load_policy(path):
     """Rebuild and load a policy saved by :func:`save_policy` -> ``(policy, sidecar)``. A features
     policy made on another frozen encoder's features is refused (``CheckpointError``)."""
     _, side = load_checkpoint(path, {"kind": "policy"})
-    perception = side.get("perception", side.get("policy_spec", {}).get("perception", "pixels"))
+    spec = side.get("policy_spec")
+    if not isinstance(spec, dict):
+        raise CheckpointError(f"{path}: its sidecar's policy_spec is {spec!r}, not a policy's spec")
+    perception = side.get("perception", spec.get("perception", "pixels"))
+    if perception not in ("features", "pixels"):
+        raise CheckpointError(f"{path}: its sidecar's perception is {perception!r}, expected 'features' or 'pixels'")
     state, meta = load_checkpoint(path, {"kind": "policy", **perception_record(perception)})
-    policy = build_policy(meta["policy_spec"])
+    try:
+        policy = build_policy(meta["policy_spec"])
+    except CheckpointError as e:
+        raise CheckpointError(f"{path}: its sidecar's {e}") from None
+    if not isinstance(state, dict) or "policy" not in state:
+        raise CheckpointError(f"{path}: holds no 'policy' state")
     load_state(policy, state["policy"], "the policy", path)
     return policy, meta
 
@@ -348,8 +375,7 @@ def train_master(policy, config: TransferConfig, out: str | Path | None = None, 
         for u in range(u0, min(u0 + config.eval_every, config.updates)):
             curve_point(u)
             rollout = collect_rollout(runner, policy, config.a2c.rollout_steps, gen)
-            loss, stats = a2c_loss(rollout, config.a2c, getattr(policy, "num_options", 0))
-            apply_gradients(loss, optimizer, params, config.a2c.max_grad_norm)
+            stats = a2c_update(policy, optimizer, rollout, config.a2c, params)
             episodes.extend(rollout.episodes)
             frames += rollout.num_frames
             losses.append(stats)

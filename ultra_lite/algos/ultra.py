@@ -100,6 +100,20 @@ from ultra_lite.algos.task_generator import (
     generator_update,
     scene_views,
 )
+from ultra_lite.configs import (
+    COUNT,
+    ENVS_RANGE,
+    IMAGE_RANGE,
+    LEARNING_RATE,
+    NONNEG,
+    OPTION_LEN_RANGE,
+    OPTIONS_RANGE,
+    SEED_RANGE,
+    STEPS_RANGE,
+    Range,
+    at_least,
+    positive,
+)
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.tasks import TRAIN_MAX_STEPS
 from ultra_lite.provenance import setup_torch
@@ -126,6 +140,16 @@ class MetaTrainConfig:
     CHOICES: ClassVar[dict] = {"perception": ("features", "pixels"), "policy": ("hierarchical", "flat"),
                                "generator": ("adversarial", "random"), "start": ("scene", "random")}
     """The values a field may take (checked by ``configs.override``)."""
+    RANGES: ClassVar[dict] = {
+        "seed": SEED_RANGE, "num_tasks": COUNT, "num_envs": ENVS_RANGE, "image_size": IMAGE_RANGE,
+        "max_episode_steps": STEPS_RANGE, "num_options": OPTIONS_RANGE, "option_len": OPTION_LEN_RANGE,
+        "done_prior": Range(0, 1, open_low=True, open_high=True, what="a probability"),
+        "sub_init_gain": positive("a gain"), "warmup_updates": NONNEG, "joint_updates": COUNT,
+        "master_lr": LEARNING_RATE, "shared_lr": LEARNING_RATE,
+        "reptile_beta": Range(0, 1, open_low=True, what="Reptile's outer step"),
+        "generator_max_steps": at_least(1, 1000), "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG,
+        "eta": NONNEG, "history": at_least(1, 64), "checkpoint_every_tasks": COUNT}
+    """The range of each numeric field (``configs.Range``; checked by ``configs.override``)."""
 
     seed: int = 0
     """Seeds every generator of the run (networks, tasks, sampling)."""

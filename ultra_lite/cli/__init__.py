@@ -34,6 +34,8 @@ COMMAND_MODULES = (
 )
 
 SEED_MAX = 2**32 - 1
+RESUMABLE = ("train", "transfer", "reproduce")
+"""The commands whose work resumes from its checkpoints when run again (what Ctrl-C may promise)."""
 
 
 def seed_arg(text: str) -> int:
@@ -127,7 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         if args.debug:
             raise
-        print("ultra-lite: interrupted (a run resumes from its last checkpoint with the same command)", file=sys.stderr)
+        resumes = args.command in RESUMABLE
+        print("ultra-lite: interrupted" + (" (a run resumes from its last checkpoint with the same command)"
+                                           if resumes else ""), file=sys.stderr)
         return 130
     except Exception as e:
         if args.debug or not isinstance(e, package_errors()):

@@ -20,7 +20,7 @@ def _positive_int(text: str) -> int:
 
 
 def _bench(args) -> int:
-    from ultra_lite.provenance import atomic_write_json, provenance, setup_torch
+    from ultra_lite.provenance import provenance, setup_torch, write_output_json
 
     setup_torch(1)
     results = {}
@@ -39,7 +39,7 @@ def _bench(args) -> int:
         results["train"] = bench_train(quick=args.quick, **kw)
         print(fmt_train(results["train"]))
     if args.json:
-        atomic_write_json(args.json, {"results": results, "provenance": provenance()})
+        write_output_json(args.json, {"results": results, "provenance": provenance()})
     return 0
 
 

@@ -32,7 +32,7 @@ import sys
 from pathlib import Path
 
 from ultra_lite.cli import out_dir_arg, out_file_arg, seed_arg
-from ultra_lite.configs import SET_HELP, set_arg
+from ultra_lite.configs import SET_HELP, overrides_dict, set_arg
 from ultra_lite.experiments.profiles import PROFILES, get_profile
 from ultra_lite.experiments.registry import METHODS, TABLES, get_method, methods_for
 
@@ -157,6 +157,7 @@ def _fail(msg: str) -> int:
 def cmd_reproduce(args) -> int:
     from ultra_lite.experiments.methods import (
         check_sweep_overrides,
+        job_encoder,
         overrides_tag,
         run_method,
         sweep_overrides,
@@ -173,15 +174,16 @@ def cmd_reproduce(args) -> int:
             keys = [get_method(k.strip()).key for k in args.methods.split(",") if k.strip()]
         if args.backend not in ("local", "dask"):
             raise ValueError(f"backend {args.backend!r} is not known; valid backends: local, dask")
-        per_method = sweep_overrides(keys, prof, dict(args.overrides))
-        tag = overrides_tag(dict(args.overrides)) and "_" + overrides_tag(dict(args.overrides))
+        per_method = sweep_overrides(keys, prof, overrides_dict(args.overrides))
+        tag = overrides_tag(overrides_dict(args.overrides)) and "_" + overrides_tag(overrides_dict(args.overrides))
         out = check_run_dir(check_output_path(args.out or f"runs/{args.table}_{prof.name}{tag}"), marker="jobs")
     except ValueError as e:
         return _fail(str(e))
     seeds = args.seeds or tuple(range(prof.default_seeds))
     # Longest first (pre-training, then meta-testing only, then Random), so that workers finish together.
     keys = sorted(keys, key=lambda k: (get_method(k).pretrain == "none", get_method(k).transfer == "none"))
-    jobs = [Job(k, s, prof.name, tuple(per_method[k].items())) for s in seeds for k in keys]
+    encoder = {k: job_encoder(get_method(k), prof) for k in keys}
+    jobs = [Job(k, s, prof.name, tuple(per_method[k].items()), encoder[k]) for s in seeds for k in keys]
     named = "" if seeds == tuple(range(len(seeds))) else f" ({', '.join(map(str, seeds))})"
     print(f"reproduce {args.table}: {len(keys)} methods x {len(seeds)} seeds{named} = {len(jobs)} jobs, profile {prof.name}, "
           f"{args.workers} workers ({args.backend}), into {out}")
@@ -275,7 +277,7 @@ def cmd_train(args) -> int:
 
     spec = get_method(args.method)
     prof = job_profile(spec, get_profile(args.profile))
-    overrides = resolve_overrides(spec, prof, dict(args.overrides), args.seed)
+    overrides = resolve_overrides(spec, prof, overrides_dict(args.overrides), args.seed)
     tag = overrides_tag(overrides) and "__" + overrides_tag(overrides)
     default = Path("runs") / "train" / prof.name / f"{spec.key}__seed{args.seed}{tag}"
     out = check_run_dir(check_output_path(args.out or default))
@@ -299,7 +301,7 @@ def cmd_transfer(args) -> int:
 def cmd_evaluate(args) -> int:
     from ultra_lite.algos.transfer import evaluate, fixed_subset, load_policy
     from ultra_lite.envs.tasks import load_episodes
-    from ultra_lite.provenance import atomic_write_json, provenance, setup_torch
+    from ultra_lite.provenance import provenance, setup_torch, write_output_json
 
     setup_torch()
     if (args.run is None) == (args.checkpoint is None):
@@ -333,6 +335,6 @@ def cmd_evaluate(args) -> int:
     ev = evaluate(policy, episodes, seed=seed, progress=True, **kw)
     _print_summary(args.split, ev["summary"], ev["by_category"])
     if args.json:
-        atomic_write_json(args.json, {**ev, "checkpoint": source, "split": args.split, "seed": seed,
+        write_output_json(args.json, {**ev, "checkpoint": source, "split": args.split, "seed": seed,
                                       "provenance": provenance()})
     return 0

@@ -59,8 +59,12 @@ def cmd_view(args) -> int:
     from ultra_lite.viz.run_figures import main_job
 
     job = main_job(run) if run is not None else None
-    data = {"tasks": as_tasks(read_tasks(job)) if job is not None else [],
-            "records": load_records(eps) if eps is not None else []}
+    try:
+        data = {"tasks": as_tasks(read_tasks(job)) if job is not None else [],
+                "records": load_records(eps, strict=True) if eps is not None else []}
+    except ValueError as e:
+        print(f"view: {e}", file=sys.stderr)
+        return 2
     scene_id = args.scene
     if scene_id is None:
         ids = [r.get("scene") for r in data["records"] if r.get("scene")] + [t.get("scene") for t in data["tasks"]
@@ -101,14 +105,29 @@ def cmd_figures(args) -> int:
     if not run.is_dir():
         print(f"figures: --run {run}: not a directory", file=sys.stderr)
         return 2
+    from ultra_lite.records import is_sweep_dir
     from ultra_lite.viz.run_figures import make_figures
 
+    if is_sweep_dir(run):  # a damaged job result is an error, not a figure silently left out
+        from ultra_lite.experiments.runner import load_results
+
+        try:
+            load_results(run)
+        except ValueError as e:
+            print(f"figures: {e}", file=sys.stderr)
+            return 2
     written = make_figures(run, Path(args.out), max_scenes=args.max_scenes, val_episodes=args.val_episodes)
     if not written:
         print(f"figures: nothing to draw from {run}", file=sys.stderr)
         return 1
     print(f"{len(written)} figures in {args.out}")
     return 0
+
+
+def _int_at_least(low: int):
+    from ultra_lite.cli.experiments import _int_at_least as at_least
+
+    return at_least(low)
 
 
 def register(subparsers) -> None:
@@ -130,7 +149,7 @@ def register(subparsers) -> None:
                               description=__doc__.split("\n\n", 1)[1])
     f.add_argument("--run", required=True, help="run directory (a job's, or a sweep's output)")
     f.add_argument("--out", required=True, help="output directory for the PNGs")
-    f.add_argument("--max-scenes", type=int, default=3, help="scenes per multi-scene figure (default 3)")
-    f.add_argument("--val-episodes", type=int, default=40,
+    f.add_argument("--max-scenes", type=_int_at_least(1), default=3, help="scenes per multi-scene figure (default 3)")
+    f.add_argument("--val-episodes", type=_int_at_least(1), default=40,
                    help="validation episodes the transferred policy runs for the trajectory maps (default 40)")
     f.set_defaults(func=cmd_figures)

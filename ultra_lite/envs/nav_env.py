@@ -1,4 +1,4 @@
-"""The two Gymnasium envs: ``UltraLite/ImageGoal-v0`` and ``UltraLite/ObjectGoal-v0``.
+"""The two Gymnasium envs: ``UltraLite/ImageGoal-v1`` and ``UltraLite/ObjectGoal-v1``.
 
 Both are single-episode views of :class:`~ultra_lite.envs.core.NavCore`, so they share every
 rule with the batched env. ``environment.md`` is their full page; in short:
@@ -34,8 +34,10 @@ limit), ``step()`` raises ``gymnasium.error.ResetNeeded`` until ``reset()``.
 **info**: ``scene``, ``pose``, ``target``, ``shortest_path_length`` (L: poses on the shortest
 path, start included), ``collided``, and on Done ``success``.
 
-Version history: v0 — first release; 2026-12-16: ``observation=`` (features by default), reset
-options validated, ``step()`` after the end refused (same dynamics, rewards and caps).
+Version history (``environment.md``, "Version history"): v0, the first release, judged success
+geometrically; v1 judges it in image space (``envs.success``), takes ``observation=`` (features by
+default), validates its arguments and reset options and refuses ``step()`` after the end. Only v1
+is registered (``gym.make`` of a v0 id names v1).
 """
 
 from __future__ import annotations
@@ -90,7 +92,18 @@ class _NavEnv(gym.Env):
             raise ValueError(f"render_mode={render_mode!r}: supported {self.metadata['render_modes']}")
         self.render_mode = render_mode
         self.split = split
-        self.table = SceneTable(list(scenes) if scenes is not None else split_scenes(split), width, height,
+        for name, v in (("width", width), ("height", height)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 8 <= v <= 256:
+                raise ValueError(f"{name}={v!r}: the camera's {name} is a whole number of pixels from 8 to 256")
+        if isinstance(scenes, str):
+            scenes = [s.strip() for s in scenes.split(",") if s.strip()]  # one id, or ids separated by commas
+        elif scenes is not None:
+            if not hasattr(scenes, "__iter__"):
+                raise ValueError(f"scenes={scenes!r}: expected a scene id or a list of scene ids")
+            scenes = list(scenes)
+            if not all(isinstance(s, str) for s in scenes):
+                raise ValueError(f"scenes={scenes!r}: expected a scene id or a list of scene ids")
+        self.table = SceneTable(list(scenes) if scenes is not None else split_scenes(split), int(width), int(height),
                                 observation=observation, encoder=encoder)
         self.observation = self.table.observation
         self.core = NavCore(self.table, 1, _UNBOUNDED_STEPS)
@@ -153,7 +166,7 @@ class _NavEnv(gym.Env):
     def step(self, action):
         if self._ended:
             raise ResetNeeded("step() after the episode ended (or before the first reset()); call reset() first")
-        if not (isinstance(action, (int, np.integer)) and 0 <= action < NUM_ACTIONS):
+        if isinstance(action, (bool, np.bool_)) or not (isinstance(action, (int, np.integer)) and 0 <= action < NUM_ACTIONS):
             raise ValueError(f"action={action!r} is not one of the six actions 0..5 ({', '.join(a.name for a in Action)})")
         reward, terminated, _, success, self._collided = self.core.step_one(int(action), self._success)
         info = self._get_info()

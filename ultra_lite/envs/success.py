@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ultra_lite.perception.features import CACHE_ENV
+from ultra_lite.perception.features import CACHE_ENV, remove_stale_tmp, warn_cache_once
 from ultra_lite.perception.features import cache_dir as features_cache_dir
 from ultra_lite.render.camera import Camera
 from ultra_lite.render.labels import MIN_TARGET_PIXELS, SUCCESS_IMAGE_SIZE, class_success
@@ -81,13 +81,20 @@ def _table_key(scene: Scene, graph: PoseGraph) -> str:
 
 def _read_cached(path: Path, key: str, shape: tuple[int, int]) -> np.ndarray | None:
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:  # fh: closed even when np.load fails
             if str(z["key"]) != key:
                 return None
             table = np.unpackbits(z["bits"], axis=0, count=shape[0]).astype(bool)
-    except (OSError, ValueError, KeyError):
-        return None  # missing, unreadable or malformed: recompute
-    return table if table.shape == shape else None
+    except FileNotFoundError:
+        return None
+    except Exception as e:  # noqa: BLE001 - any damage (empty, truncated, not a zip, bad arrays): recompute
+        warn_cache_once(path, f"{path}: a damaged success-table cache file ({type(e).__name__}: "
+                        f"{(str(e).splitlines() or [''])[0][:120]}); recomputing it")
+        return None
+    if table.shape != shape:
+        warn_cache_once(path, f"{path}: a success-table cache file of another shape; recomputing it")
+        return None
+    return table
 
 
 def _write_cached(path: Path, key: str, table: np.ndarray) -> None:
@@ -98,14 +105,17 @@ def _write_cached(path: Path, key: str, table: np.ndarray) -> None:
             with os.fdopen(fd, "wb") as f:
                 np.savez(f, key=np.array(key), bits=np.packbits(table, axis=0))
             os.replace(tmp, path)
+            remove_stale_tmp(path.parent)
             for old in path.parent.glob(f"{path.stem.rsplit('-', 1)[0]}-*.npz"):
                 if old != path:  # tables under an older key are never read again
                     old.unlink(missing_ok=True)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
-    except OSError:
-        pass  # a read-only or full cache directory only costs the recomputation next time
+    except OSError as e:  # a read-only or full cache directory only costs the recomputation next time
+        warn_cache_once(path.parent, f"{path.parent}: the success-table cache cannot be written "
+                        f"({e.strerror or e}); every process recomputes its scenes' tables. Point "
+                        f"${CACHE_ENV} at a writable directory")
 
 
 def compute_success_table(scene: Scene, graph: PoseGraph | None = None) -> np.ndarray:

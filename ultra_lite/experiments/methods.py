@@ -50,7 +50,7 @@ from ultra_lite.algos.transfer import (
     train_master,
 )
 from ultra_lite.algos.ultra import MetaTrainConfig
-from ultra_lite.configs import default_of, override
+from ultra_lite.configs import check_config, default_of, override
 from ultra_lite.envs.metrics import summarize, summarize_by
 from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
@@ -159,8 +159,11 @@ def _apply_overrides(spec: MethodSpec, pre, tr, overrides: dict | None):
 def _configs(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None):
     """``(pre-training config or None, meta-testing config, typed overrides)`` of a job."""
     prof = job_profile(spec, prof)
-    return _apply_overrides(spec, _base_pretrain_config(spec, prof, seed), _base_transfer_config(spec, prof, seed),
-                            overrides)
+    pre, tr, typed = _apply_overrides(spec, _base_pretrain_config(spec, prof, seed),
+                                      _base_transfer_config(spec, prof, seed), overrides)
+    if pre is not None:
+        check_config(pre)  # Algorithm 1's config checks its ranges here (the others when built)
+    return pre, tr, typed
 
 
 def resolve_overrides(spec: MethodSpec, prof: Profile, overrides: dict | None, seed: int = 0) -> dict:
@@ -196,24 +199,35 @@ def sweep_overrides(keys, prof: Profile, overrides: dict | None) -> dict[str, di
     return out
 
 
+def job_encoder(spec: MethodSpec, prof: Profile) -> str | None:
+    """Fingerprint of the frozen encoder ``spec``'s job reads (``runs.perception_record``: the
+    committed one or ``$ULTRA_LITE_ENCODER``; None for a pixels row): part of a sweep job's
+    identity (``runner.Job.encoder``)."""
+    return perception_record(job_profile(spec, prof).perception)["encoder_fingerprint"]
+
+
 def check_sweep_overrides(out_dir, jobs, fingerprint: str) -> None:
     """Refuse (``ValueError``, before any work) a sweep into ``out_dir`` whose finished or
     half-finished jobs, made by this code (``fingerprint``), were made with other ``--set``
     overrides than this sweep's: they would be taken as this sweep's results, or resumed."""
-    from ultra_lite.experiments.runner import result_path
+    from ultra_lite.experiments.runner import _read_result, result_path
 
     for job in jobs:
         want = dict(job.overrides)
         res, cfg = result_path(out_dir, job), Path(out_dir) / "runs" / job.key / "config.json"
         found = []
         if res.is_file():
-            body = json.loads(res.read_text())
+            body = _read_result(res)
             if body.get("fingerprint") == fingerprint:
                 found.append((res, body.get("overrides") or {}))
         if cfg.is_file():
             body = RunDir(cfg.parent).read_config()
+            job_body = body.get("job") if isinstance(body, dict) else None
+            if not isinstance(job_body, dict):
+                raise ValueError(f"{cfg}: its 'job' entry is {job_body!r}, not a job's settings (a hand-edited "
+                                 "file?); move that run directory away to rerun the job")
             if body.get("fingerprint") == fingerprint:
-                found.append((cfg, (body.get("job") or {}).get("overrides") or {}))
+                found.append((cfg, job_body.get("overrides") or {}))
         for path, had in found:
             if had != want:
                 raise ValueError(f"{path}: job {job.key} was made with overrides {had or 'none'}, this sweep has "
@@ -289,7 +303,7 @@ def job_overrides(run_dir) -> dict:
 
 
 PROFILE_RENAMES = {"checkpoint_every": "checkpoint_every_updates"}
-"""Profile fields renamed since results were recorded (old name -> new; 2026-12-16: the unit in
+"""Profile fields renamed since results were recorded (old name -> new; commit ef1d500: the unit in
 the name). A run directory written under the old name still matches its profile."""
 
 
@@ -382,22 +396,33 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | Non
 
 
 def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
-    """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal): the
-    pre-training's K, N, Done prior and sub-policy gain (Algorithm 1's where a method does not
-    set them), so that the θ it pre-trained fits."""
+    """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal), built
+    from the job's own pre-training config, overrides included: its K, N, Done prior, sub-policy
+    gain, perception and image size (Algorithm 1's defaults where a pre-training does not set
+    them; the profile's without pre-training), so that the θ it pre-trained fits. Meta-testing
+    settings that contradict the pre-training's networks (another perception or image size) are
+    a ``ValueError`` naming both, before anything runs."""
     prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
-    s = prof.image_size
+    pre, tr, _ = _configs(spec, prof, 0, overrides)
+    if pre is not None:
+        for name in ("perception", "image_size"):
+            if hasattr(pre, name) and getattr(pre, name) != getattr(tr, name):
+                section = spec.pretraining.section
+                raise ValueError(f"--set: meta-testing's {name} is {getattr(tr, name)!r} but the pre-training's "
+                                 f"networks ({section}.{name}) have {getattr(pre, name)!r}; θ would not fit. Set "
+                                 f"both ({section}.{name} and transfer.{name}) or neither")
+    s, perception = tr.image_size, tr.perception
     if spec.policy == "flat":
-        return policy_spec_for("flat", goal="vector", goal_dim=dim, height=s, width=s, perception=prof.perception)
-    pre = pretrain_config(spec, prof, 0, overrides)
+        return policy_spec_for("flat", goal="vector", goal_dim=dim, height=s, width=s, perception=perception)
 
     def setting(name):
         return getattr(pre, name) if hasattr(pre, name) else default_of(MetaTrainConfig, name)
 
-    return policy_spec_for("hierarchical", num_options=_job_K(spec), option_len=setting("option_len"), goal="vector",
+    K = pre.num_options if hasattr(pre, "num_options") else _job_K(spec)
+    return policy_spec_for("hierarchical", num_options=K, option_len=setting("option_len"), goal="vector",
                            goal_dim=dim, height=s, width=s, done_prior=setting("done_prior"),
-                           sub_init_gain=setting("sub_init_gain"), perception=prof.perception)
+                           sub_init_gain=setting("sub_init_gain"), perception=perception)
 
 
 def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator, overrides: dict | None = None):

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 import statistics
@@ -581,6 +582,30 @@ def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list
     return lines
 
 
+def overrides_note(results: Sequence[dict]) -> str | None:
+    """One sentence naming every ``--set`` override the results were made with (per method, with
+    its seeds), and the profiles when they are mixed; None when every job ran the profile's own
+    settings under one profile. A table made with overrides must say so wherever it is read."""
+    groups: dict = {}
+    for r in results:
+        ov = r.get("overrides") or {}
+        if ov:
+            key = (r.get("method", r.get("method_key", "?")), json.dumps(ov, sort_keys=True))
+            groups.setdefault(key, []).append(r.get("seed"))
+    parts = []
+    if groups:
+        items = [f"{method} (seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, sorted(seeds)))}): "
+                 + ", ".join(f"{k}={v!r}" for k, v in json.loads(ov).items())
+                 for (method, ov), seeds in sorted(groups.items())]
+        parts.append("**Settings changed with --set** (not the profile's; these rows are not the profile's "
+                     "results): " + "; ".join(items) + ".")
+    profiles = sorted({str(r.get("profile", "?")) for r in results})
+    if len(profiles) > 1:
+        parts.append(f"**Mixed profiles:** the jobs ran under {', '.join(profiles)}; rows of different budgets are "
+                     "not comparable.")
+    return " ".join(parts) or None
+
+
 def sweep_times(out_dir: Path) -> str | None:
     """The recorded sweeps' wall time (``runner.load_sweeps``) as one sentence, or None."""
     sweeps = load_sweeps(out_dir)
@@ -638,6 +663,9 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
              f"{total / 60:.0f} job-minutes in all). Ours: mean ± 95% CI across seeds (Student t; a single seed has "
              "no interval), in percent, on the fixed test episodes"
              + ("." if only_ablation else "; the paper's numbers beside them (AI2-THOR).") + "\n"]
+    note = overrides_note(results)
+    if note:
+        parts.append(note + "\n")
     times = sweep_times(out_dir)
     if times:
         parts.append(times + "\n")
@@ -733,7 +761,8 @@ def console_report(results: Sequence[dict], width: int = 110) -> str:
     if not results:
         return "no finished jobs: nothing to report"
     profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
-    parts = []
+    note = overrides_note(results)
+    parts = [textwrap.fill(note.replace("**", ""), width=width) + "\n"] if note else []
     only_ablation = ablation_only(results)
     rows = by_method(results)
     for t in [] if only_ablation else tables_present(results):
@@ -784,6 +813,10 @@ def update_readme(results_dir: Path, readme: Path, check: bool = False, section:
         raise FileNotFoundError(f"{readme}: no such README")
     start, end = markers(section)
     text = readme.read_text()
+    for m in (start, end):
+        if text.count(m) > 1:
+            raise ValueError(f"{readme}: the marker {m} appears {text.count(m)} times; keep one {section} section "
+                             "(only one would be rewritten)")
     body = f"{start}\n{readme_section(results_dir, readme, check, against)}{end}"
     if start in text and end in text and text.index(start) < text.index(end):
         new = text[: text.index(start)] + body + text[text.index(end) + len(end):]

@@ -4,9 +4,11 @@
   and never recomputed; an unfinished job keeps its checkpoints in ``OUT/runs/<key>__seed<k>/``
   and resumes from them. Stop the sweep at any moment and rerun the same command.
 * **Never stale.** Every result and run directory records the code fingerprint it was made with
-  (:func:`~ultra_lite.provenance.code_fingerprint`: the package's source and the data it reads).
-  A finished or half-finished job made by other code or data is run again, and its old files are
-  moved, not deleted, to ``OUT/stale/<old fingerprint>/``.
+  (:func:`~ultra_lite.provenance.code_fingerprint`: the package's source and the data it reads)
+  and the job's identity (:meth:`Job.identity`: its profile, ``--set`` overrides and the
+  fingerprint of the frozen encoder it reads). A finished or half-finished job made by other code
+  or data, or under another identity, is run again, and its old files are moved, not deleted, to
+  ``OUT/stale/<old fingerprint>/``.
 * **Backends.** ``local``: a process pool, one torch thread per process. ``dask``: the same jobs
   on a Dask distributed cluster (``--scheduler ADDRESS``, or a LocalCluster on 127.0.0.1).
 * **One writer.** The sweep holds the lock of ``OUT`` and each job the lock of its run directory
@@ -38,7 +40,13 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from ultra_lite.provenance import atomic_write_json, code_fingerprint, fingerprint_as, provenance
+from ultra_lite.provenance import (
+    atomic_write_json,
+    atomic_write_text,
+    code_fingerprint,
+    fingerprint_as,
+    provenance,
+)
 
 
 @dataclass(frozen=True)
@@ -50,6 +58,15 @@ class Job:
     overrides: tuple = ()
     """``--set`` overrides of the job, ``((path, value), ...)`` sorted; passed to ``job_fn`` as
     ``overrides=dict(...)`` when there are any, and recorded in its result."""
+    encoder: str | None = None
+    """Fingerprint of the frozen encoder whose features the job's networks read (None: pixels, or
+    a job that reads none). With the profile and the overrides, part of the job's identity
+    (:meth:`identity`): a finished job is reused only under the same identity and code."""
+
+    def identity(self) -> dict:
+        """What a finished job's result must match, besides the code fingerprint, to be reused:
+        its profile, overrides and encoder (module docstring, "Never stale")."""
+        return {"profile": self.profile, "overrides": {k: v for k, v in self.overrides}, "encoder": self.encoder}
 
     @property
     def key(self) -> str:
@@ -87,10 +104,25 @@ def load_results(out_dir: Path) -> list[dict]:
 
 
 def _read_result(path: Path) -> dict:
+    """A job's result file, checked: a JSON object with a ``method`` and numeric ``metrics``; a
+    ``ValueError`` naming the file otherwise."""
     try:
-        return json.loads(path.read_text())
+        body = json.loads(path.read_text())
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: corrupt result file ({e.msg}); delete it to rerun that job") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: corrupt result file (not UTF-8 text); delete it to rerun that job") from None
+    if not isinstance(body, dict):
+        raise ValueError(f"{path}: a result file is a JSON object, this one is {type(body).__name__}; delete it to "
+                         "rerun that job")
+    metrics = body.get("metrics")
+    if not isinstance(body.get("method"), str) or not isinstance(metrics, dict):
+        raise ValueError(f"{path}: a result file without a method name or metrics; delete it to rerun that job")
+    bad = sorted(k for k, v in metrics.items() if not isinstance(v, (int, float)) or isinstance(v, bool))
+    if bad:
+        raise ValueError(f"{path}: metric {bad[0]!r} is {metrics[bad[0]]!r}, not a number; delete the file to rerun "
+                         "that job")
+    return body
 
 
 FINGERPRINT_FILE = "fingerprint.txt"
@@ -143,22 +175,36 @@ def _run_one(job_fn: Callable, job: Job, out_dir: str, fingerprint: str) -> dict
     t0 = time.time()
     run_dir = Path(out_dir) / "runs" / job.key
     stamp = run_dir / FINGERPRINT_FILE
+    mark = f"{fingerprint} {_identity_tag(job)}"
     with locked():  # releases the job's locks (its run directory's and its stages') when it ends
         if run_dir.is_dir() and any(p.name != ".lock" for p in run_dir.iterdir()):
             acquire_lock(run_dir)  # a live writer of this job's directory: refused before anything moves
-            old = stamp.read_text().strip() if stamp.is_file() else None
-            if old != fingerprint:  # checkpoints of other code: start this job afresh
+            old = stamp.read_text().strip() if stamp.is_file() and not stamp.is_symlink() else None
+            if old != mark:  # checkpoints of other code, profile, overrides or encoder: start afresh
                 release_lock(run_dir)
-                _move_to_stale(Path(out_dir), run_dir, old)
+                _move_to_stale(Path(out_dir), run_dir, (old or "unknown").split()[0])
         acquire_lock(run_dir)
-        stamp.write_text(fingerprint + "\n")
+        atomic_write_text(stamp, mark + "\n")  # replaces, never follows, a planted link
         with fingerprint_as(fingerprint):  # every stage's RunDir records the sweep's fingerprint
             kw = {"overrides": dict(job.overrides)} if job.overrides else {}
             res = job_fn(job.method, job.seed, job.profile, run_dir, **kw)
     res = {"method_key": job.method, "seed": job.seed, "profile": job.profile, **res,
-           "wall_time_s": round(time.time() - t0, 2), "fingerprint": fingerprint, "provenance": provenance()}
+           "wall_time_s": round(time.time() - t0, 2), "fingerprint": fingerprint, "identity": job.identity(),
+           "provenance": provenance()}
     atomic_write_json(result_path(Path(out_dir), job), res)
     return res
+
+
+def _identity_tag(job: Job) -> str:
+    """A short hash of :meth:`Job.identity` (what a run directory's fingerprint stamp adds)."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(job.identity(), sort_keys=True).encode()).hexdigest()[:12]
+
+
+def _same_identity(res: dict, job: Job) -> bool:
+    """Whether a finished job's result was made with ``job``'s profile, overrides and encoder."""
+    return res.get("identity") == job.identity()
 
 
 def _line(res: dict) -> str:
@@ -183,12 +229,22 @@ def run_sweep(jobs: Sequence[Job], job_fn: Callable, out_dir: Path, workers: int
     if workers < 1:
         raise ValueError(f"workers={workers}: need at least 1")
     with locked(out_dir):  # one sweep at a time in out_dir (module docstring, "One writer")
+        _remove_tmp(out_dir)
         t0, started = time.perf_counter(), time.strftime("%Y-%m-%dT%H:%M:%S%z")
         results, done_before = _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint)
         record_sweep(out_dir, {"started": started, "wall_s": round(time.perf_counter() - t0, 2), "jobs": len(jobs),
                                "already_done": done_before, "workers": workers, "backend": backend,
                                "profiles": sorted({j.profile for j in jobs})})
         return results
+
+
+def _remove_tmp(out_dir: Path) -> None:
+    """Remove the temporary files (``.NAME.*.tmp``) a sweep killed mid-write left in ``out_dir`` and
+    ``out_dir/jobs`` (the caller holds ``out_dir``'s lock: no other sweep is writing them)."""
+    for d in (out_dir, out_dir / "jobs"):
+        for p in d.glob(".*.tmp") if d.is_dir() else ():
+            if p.is_file() or p.is_symlink():
+                p.unlink(missing_ok=True)
 
 
 SWEEPS_FILE = "sweeps.jsonl"
@@ -225,16 +281,18 @@ def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerp
     for j in jobs:
         path = result_path(out_dir, j)
         if path.is_file():
-            old = _read_result(path).get("fingerprint")
-            if old == fingerprint:
+            res = _read_result(path)
+            old = res.get("fingerprint")
+            if old == fingerprint and _same_identity(res, j):
                 continue
             _move_to_stale(out_dir, path, old)
             stale.append(j.key)
         todo.append(j)
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="sweep", unit="job", disable=not progress)
     if stale:
-        bar.write(f"{len(stale)} finished jobs were made by other code or data ({', '.join(stale)}): running them "
-                  f"again; their old files are in {out_dir / 'stale'}")
+        bar.write(f"{len(stale)} finished jobs were made by other code or data ({', '.join(stale)}), or under "
+                  f"another profile, --set overrides or encoder: running them again; their old files are in "
+                  f"{out_dir / 'stale'}")
     if todo:
         if len(todo) < len(jobs):
             bar.write(f"resuming: {len(jobs) - len(todo)} of {len(jobs)} jobs already finished in {out_dir}")

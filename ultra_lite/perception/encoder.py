@@ -197,6 +197,9 @@ def read_encoder(path) -> FrozenEncoder:
         net.load_state_dict(blob["state"])
     except (KeyError, TypeError, ValueError, RuntimeError) as e:
         raise _fail(path, f"weights do not fit the encoder's architecture ({e})") from None
+    bad = [name for name, t in net.state_dict().items() if t.is_floating_point() and not torch.isfinite(t).all()]
+    if bad:
+        raise _fail(path, f"weights hold NaN or infinite values ({', '.join(bad[:3])}); its features would be NaN")
     return FrozenEncoder(net, hashlib.sha256(raw).hexdigest(), dict(blob["meta"]), path)
 
 

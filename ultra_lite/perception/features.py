@@ -178,7 +178,46 @@ def _read(path: Path, key: str, shape: tuple[int, int]) -> tuple[np.ndarray | No
     if zlib.crc32(data) != crc:
         return None, "corrupt data (CRC mismatch)"
     arr = np.frombuffer(data, dtype=dtype).reshape(shape)
+    if not np.isfinite(arr).all():
+        return None, "corrupt data (NaN or infinite values)"
     return arr, "disk"
+
+
+_WARNED: set = set()
+
+
+def warn_cache_once(where, message: str) -> None:
+    """``warnings.warn(message)`` the first time this process meets ``where`` (a damaged cache
+    entry, an unwritable cache directory): one warning, not one a scene."""
+    import warnings
+
+    if where in _WARNED:
+        return
+    _WARNED.add(where)
+    warnings.warn(message, stacklevel=3)
+
+
+STALE_TMP_S = 3600.0
+"""A ``*.tmp`` file in a shared cache directory older than this (seconds) was left by a killed
+writer (a cache file takes well under a second to write) and is removed by the next write."""
+
+
+def remove_stale_tmp(directory: Path, older_than_s: float = STALE_TMP_S) -> int:
+    """Remove the ``*.tmp`` files of ``directory`` last modified over ``older_than_s`` seconds ago
+    (what a writer killed between its temporary file and its rename leaves); returns how many."""
+    n, now = 0, time.time()
+    try:
+        entries = list(Path(directory).glob("*.tmp"))
+    except OSError:
+        return 0
+    for p in entries:
+        try:
+            if p.is_file() and not p.is_symlink() and now - p.stat().st_mtime > older_than_s:
+                p.unlink()
+                n += 1
+        except OSError:
+            continue
+    return n
 
 
 def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
@@ -199,6 +238,7 @@ def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    remove_stale_tmp(path.parent)
     # One version per scene: drop this scene's files made under other keys.
     pattern = re.compile(re.escape(path.name.rsplit("-", 1)[0]) + r"-[0-9a-f]{16}\.ulf")
     for old in path.parent.iterdir():
@@ -365,6 +405,9 @@ def scene_features(
             renders = [lambda a, b, cam=cam: cam.render_batch(poses[a:b]) for cam in cameras]
         t0 = time.perf_counter()
         feats = _compute(poses, enc, renders, info)
+        if not np.isfinite(feats).all():
+            raise ValueError(f"{enc.path or 'the encoder (in memory)'}: its features of scene {scene.id} hold NaN or "
+                             "infinite values; rebuild or restore the encoder")
         info["compute_s"] = time.perf_counter() - t0
         arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
         info.update(source="computed", why=why)
@@ -374,6 +417,9 @@ def scene_features(
                                         "image_size": [height, width]})
             except OSError as e:  # an unwritable cache costs time, never correctness
                 info["write_error"] = f"{path}: {e.strerror or e}"
+                warn_cache_once(path.parent, f"{path.parent}: the feature cache cannot be written "
+                                f"({e.strerror or e}); every process recomputes its scenes' features. "
+                                f"Point ${CACHE_ENV} at a writable directory")
     arr = arr.astype(np.float32)  # served as float32: numpy's float16 gathers are 7x slower
     arr.setflags(write=False)
     _MEMORY[key] = arr
@@ -433,9 +479,9 @@ def main(argv=None) -> int:
     print(f"{len(ids)} scenes, {sum(r['poses'] for r in res['scenes'])} poses; cache {res['cache_dir']}: "
           f"{res['files']} files, {res['disk_bytes'] / 2**20:.1f} MB; slowest {worst['scene']} {worst['wall_s']:.2f} s")
     if args.json:
-        from ..provenance import atomic_write_json
+        from ..provenance import write_output_json
 
-        atomic_write_json(args.json, res)
+        write_output_json(args.json, res)
     return 0
 
 

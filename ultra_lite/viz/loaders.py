@@ -22,41 +22,71 @@ from pathlib import Path
 from .common import _is_pose, _pose
 
 
-def _read_json_or_jsonl(path: Path) -> list:
-    text = path.read_text()
+def _read_json_or_jsonl(path: Path, strict: bool = False) -> list:
+    """A JSON file's rows (a list, or one object) or a JSON Lines file's. A line that is not JSON
+    is skipped (a live log's truncated last line), or with ``strict`` a ``ValueError`` naming the
+    file and the line, unless it is the last line of a JSON Lines file."""
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text file (JSON or JSON Lines)") from None
     try:
         data = json.loads(text)
-    except json.JSONDecodeError:
-        data = None
+    except json.JSONDecodeError as e:
+        data, whole = None, e
     if data is not None:
         return data if isinstance(data, list) else [data]
     rows = []
-    for line in text.splitlines():
-        line = line.strip()
-        if not line:
-            continue
+    lines = [(n, line.strip()) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
+    for i, (n, line) in enumerate(lines):
         try:
             rows.append(json.loads(line))
-        except json.JSONDecodeError:
+        except json.JSONDecodeError as e:
+            if strict and not (rows and i == len(lines) - 1):
+                raise ValueError(f"{path}: not valid JSON ({whole.msg} at line {whole.lineno}) nor JSON Lines (line "
+                                 f"{n}: {e.msg}); a truncated or edited file? Write it again with `ultra-lite "
+                                 "evaluate DIR --json FILE`") from None
             continue  # tolerate a truncated last line of a live log
     return rows
 
 
-def load_records(path: str | Path) -> list[dict]:
+def _check_record(path: Path, i: int, r: dict) -> None:
+    """``ValueError`` naming the file and the record when an episode record cannot be drawn."""
+    where = f"{path}: episode record {i}"
+    if r.get("scene") is not None and not isinstance(r["scene"], str):
+        raise ValueError(f"{where}: scene is {r['scene']!r}, not a scene id")
+    def pose(p):
+        return _is_pose(p) and len(p) <= 4 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in p)
+
+    if not isinstance(r["poses"], list) or not all(pose(p) for p in r["poses"]):
+        raise ValueError(f"{where}: poses is not a list of [x, y, heading, horizon]")
+    for key in ("actions", "options"):
+        v = r.get(key)
+        if v is not None and (not isinstance(v, list) or not all(isinstance(a, int) and not isinstance(a, bool)
+                                                                  for a in v)):
+            raise ValueError(f"{where}: {key} is not a list of integers")
+
+
+def load_records(path: str | Path, strict: bool = False) -> list[dict]:
     """Episode records with their trajectories: the ``records`` of ``ultra-lite evaluate --json
     FILE`` (``ultra_lite.records.EpisodeRecord``), or a JSON list or JSON Lines of such records.
     Records without poses (a job's ``test.json`` keeps none) are dropped; missing optional keys
-    get defaults."""
-    rows = _read_json_or_jsonl(Path(path))
+    get defaults. ``strict`` (``ultra-lite view --episodes``): a file that is not JSON, a record
+    that cannot be drawn, or a file without one record with poses is a ``ValueError`` naming the
+    file."""
+    path = Path(path)
+    rows = _read_json_or_jsonl(path, strict)
     if len(rows) == 1 and isinstance(rows[0], dict) and "poses" not in rows[0]:
         for key in ("episodes", "records"):
             if isinstance(rows[0].get(key), list):
                 rows = rows[0][key]
                 break
     out = []
-    for r in rows:
+    for i, r in enumerate(rows):
         if not isinstance(r, dict) or not r.get("poses"):
             continue
+        if strict:
+            _check_record(path, i, r)
         r = dict(r)
         r.setdefault("scene", None)
         r.setdefault("target", None)
@@ -64,6 +94,9 @@ def load_records(path: str | Path) -> list[dict]:
         r.setdefault("options", [-1] * len(r["actions"]))
         r.setdefault("success", False)
         out.append(r)
+    if strict and not out:
+        raise ValueError(f"{path}: no episode record with a trajectory (poses); the file `ultra-lite evaluate DIR "
+                         "--json FILE` writes has them")
     return out
 
 

@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ultra_lite.agents.core import MOVE_ACTIONS, observation_mode
+from ultra_lite.agents.core import MOVE_ACTIONS
 from ultra_lite.envs.scene_cache import SceneTable, get_runtime
+from ultra_lite.perception.modes import observation_mode
 from ultra_lite.world.lattice import LatticePose, from_lattice
 
 

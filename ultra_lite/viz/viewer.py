@@ -205,7 +205,8 @@ class ViewerHandle:
 
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        host = f"[{self.host}]" if ":" in self.host else self.host  # an IPv6 address is bracketed in a URL
+        return f"http://{host}:{self.port}"
 
     # ------------------------------------------------------------------ time and episodes
     @property
