@@ -121,7 +121,7 @@ import gymnasium as gym
 
 from ultra_lite.envs.demo import shortest_path_actions
 
-env = gym.make("UltraLite/ObjectGoal-v0", scenes=["kitchen_00"]).unwrapped
+env = gym.make("UltraLite/ObjectGoal-v1", scenes=["kitchen_00"]).unwrapped
 obs, info = env.reset(seed=0)
 walk = shortest_path_actions(env)
 for act in walk:

@@ -307,3 +307,12 @@ def test_step_after_the_end_is_refused_until_reset(env_id):
     raw.step(int(Action.Done))
     with pytest.raises(ResetNeeded):
         raw.step(0)
+
+
+def test_the_envs_are_v1_and_the_old_id_points_to_it():
+    from gymnasium.error import DeprecatedEnv
+
+    assert IMAGE_GOAL_ID.endswith("-v1") and OBJECT_GOAL_ID.endswith("-v1")
+    with pytest.raises(DeprecatedEnv, match="ObjectGoal-v1"):
+        gym.make("UltraLite/ObjectGoal-v0")
+

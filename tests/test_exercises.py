@@ -152,7 +152,7 @@ def _delegating(source: str, namespace: dict | None = None):
     return namespace[source.split("def ", 1)[1].split("(", 1)[0]]
 
 
-# The exercises found passable by calling what the notebook had already imported (issue 15), each
+# The exercises found passable by calling what the notebook had already imported, each
 # answered by delegation the way a student would write it.
 DELEGATIONS = {
     "spl_percent": ("from ultra_lite.envs.metrics import summarize\n"

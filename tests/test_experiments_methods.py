@@ -122,7 +122,7 @@ def test_profiles_budgets_are_consistent():
         p = PROFILES[name]
         assert p.transfer_frames == p.pretrain_frames
         assert p.ultra_tasks * (p.warmup_updates + p.joint_updates) * p.frames_per_update == p.pretrain_frames
-    # "ref2m" is ref at the "at least 2 M + 2 M frames a job", everything else equal
+    # "ref2m" is ref at the target "at least 2 M + 2 M frames a job", everything else equal
     ref, ref2m = PROFILES["ref"], PROFILES["ref2m"]
     assert ref2m.pretrain_frames >= 2_000_000 and ref2m.transfer_frames >= 2_000_000
     assert (ref2m.num_envs, ref2m.rollout_steps, ref2m.val_episodes, ref2m.curve_points, ref2m.default_seeds) == (

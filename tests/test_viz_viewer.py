@@ -151,7 +151,7 @@ def test_scene_only_without_records_or_camera():
 
 # --------------------------------------------------------------------------- bad host and port
 # viser, given a port out of range or a host that does not resolve, never reports ready and the
-# command hung (issue 13, defect 3): both are checked before any server starts.
+# command hung: both are checked before any server starts.
 
 
 @pytest.fixture

@@ -1,5 +1,5 @@
 """Bad poses: every field is checked for type and finiteness before any arithmetic, and the
-error names the field and its value (issue 13, defect 8: a NaN gave ``cannot convert float NaN
+error names the field and its value (a NaN used to give ``cannot convert float NaN
 to integer``)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Bad scene input: each error names the file, the field and the value (issue 2, section 8)."""
+"""Bad scene input: each error names the file, the field and the value ."""
 
 from __future__ import annotations
 
@@ -117,7 +117,7 @@ def test_id_must_match_file_name(tmp_path, good):
 
 
 # --------------------------------------------------------------------------- the geometry
-# Issue 13, defect 10: self-intersecting outlines, contents outside the room, rooms with no free
+# Self-intersecting outlines, contents outside the room, rooms with no free
 # cell or no targets, absurd sizes and unsafe ids used to pass (and fail later, in numpy or in a
 # pose graph of hundreds of millions of poses).
 

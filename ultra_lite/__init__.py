@@ -1,6 +1,6 @@
 """ultra_lite: a notebook-first kit for ULTRA (Li et al., CVPR 2020) on a laptop CPU.
 
-``import ultra_lite`` registers ``UltraLite/ImageGoal-v0`` and ``UltraLite/ObjectGoal-v0``.
+``import ultra_lite`` registers ``UltraLite/ImageGoal-v1`` and ``UltraLite/ObjectGoal-v1``.
 """
 
 __version__ = "0.1.0"

@@ -27,7 +27,7 @@ def main(scene: str = "living_room_02", seed: int = 1) -> int:
     if browser is None:
         print("chromium not found: apt-get install chromium", file=sys.stderr)
         return 1
-    env = gym.make("UltraLite/ObjectGoal-v0", scenes=[scene]).unwrapped
+    env = gym.make("UltraLite/ObjectGoal-v1", scenes=[scene]).unwrapped
     _, info = env.reset(seed=seed)
     poses, actions = [info["pose"]], []
     for a in shortest_path_actions(env):

@@ -36,7 +36,7 @@ import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
 
-import ultra_lite  # registers UltraLite/ImageGoal-v0 and UltraLite/ObjectGoal-v0
+import ultra_lite  # registers UltraLite/ImageGoal-v1 and UltraLite/ObjectGoal-v1
 from ultra_lite.envs.success import success_mask
 from ultra_lite.exercises import budget
 from ultra_lite.render import Camera, draw_topdown
@@ -171,10 +171,10 @@ ax.set_title("where MoveAhead collides");
 #
 # ULTRA trains in two stages, with two kinds of goal:
 #
-# * **Image goal** (meta-training, `UltraLite/ImageGoal-v0`): the goal is the egocentric image `o*`
+# * **Image goal** (meta-training, `UltraLite/ImageGoal-v1`): the goal is the egocentric image `o*`
 #   at a target pose `s*`; Done at `s*`'s position and heading is a success. No object labels are
 #   needed — this is what makes meta-training *unsupervised*.
-# * **Object goal** (meta-testing, `UltraLite/ObjectGoal-v0`): the goal is a class, given as its
+# * **Object goal** (meta-testing, `UltraLite/ObjectGoal-v1`): the goal is a class, given as its
 #   index and a word vector. Success is judged *in the image*: a Done succeeds when the camera's
 #   label render of the pose (at 64×64) shows at least `MIN_TARGET_PIXELS` = 4 pixels of one
 #   instance of the class within 1.5 m (AI2-THOR's visibility distance). So whenever a Done is
@@ -187,7 +187,7 @@ ax.set_title("where MoveAhead collides");
 # `obs["rgb"]` and `obs["goal_rgb"]` (what we want to look at here); `"both"` gives all.
 
 # %%
-env_img = gym.make("UltraLite/ImageGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array", observation="rgb")
+env_img = gym.make("UltraLite/ImageGoal-v1", scenes=["kitchen_00"], render_mode="rgb_array", observation="rgb")
 obs, info = env_img.reset(seed=3)
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
 axes[0].imshow(env_img.render()); axes[0].set_title("map (the env's render)")
@@ -198,7 +198,7 @@ for ax in axes:
 print(info)
 
 # %%
-env_obj = gym.make("UltraLite/ObjectGoal-v0", scenes=["kitchen_00"], render_mode="rgb_array")
+env_obj = gym.make("UltraLite/ObjectGoal-v1", scenes=["kitchen_00"], render_mode="rgb_array")
 obs, info = env_obj.reset(seed=3, options={"target": "Microwave"})
 print(info)
 print("goal_class", obs["goal_class"], "goal_vector", obs["goal_vector"].shape, obs["goal_vector"][:4], "...")
@@ -225,7 +225,7 @@ fig.colorbar(sc, ax=axes[1]);
 # A random agent, for the feel of it:
 
 # %%
-env = gym.make("UltraLite/ObjectGoal-v0", split="train")
+env = gym.make("UltraLite/ObjectGoal-v1", split="train")
 print(env.spec.id, "time limit:", env.spec.max_episode_steps, "steps;", env.action_space)
 obs, info = env.reset(seed=0)
 ret, steps = 0.0, 0
@@ -247,7 +247,7 @@ print(f"{info['scene']}, target {info['target']} (L = {info['shortest_path_lengt
 import time
 
 steps = BUDGET.pick(default=5000, ci=500)
-env = gym.make("UltraLite/ImageGoal-v0", scenes=split_scenes("meta_train")[:4]).unwrapped
+env = gym.make("UltraLite/ImageGoal-v1", scenes=split_scenes("meta_train")[:4]).unwrapped
 env.reset(seed=0)
 rng = np.random.default_rng(0)
 t0 = time.perf_counter()

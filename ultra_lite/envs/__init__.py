@@ -11,8 +11,8 @@ from ultra_lite.envs.tasks import (
     load_episodes,
 )
 
-IMAGE_GOAL_ID = "UltraLite/ImageGoal-v0"
-OBJECT_GOAL_ID = "UltraLite/ObjectGoal-v0"
+IMAGE_GOAL_ID = "UltraLite/ImageGoal-v1"
+OBJECT_GOAL_ID = "UltraLite/ObjectGoal-v1"
 
 
 def success_poses(scene_id: str, target: str) -> list[tuple[float, float, int, int]]:

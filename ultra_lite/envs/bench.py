@@ -9,7 +9,7 @@ cache in MB, and:
   ``first_use_encode_s``): the scene's features computed from nothing (no process copy, no disk
   copy), rendered and encoded on ``first_use_threads`` threads (2 on a two-core machine:
   ``perception.features.feature_threads``);
-* **a user's gym.make** (``gym_steps_per_s``): ``UltraLite/ObjectGoal-v0`` (default: features,
+* **a user's gym.make** (``gym_steps_per_s``): ``UltraLite/ObjectGoal-v1`` (default: features,
   the train split, random scenes) stepped with uniform random actions, resets included, in a
   *fresh process*: no in-process cache, and the on-disk feature cache *as it is* (how many of the
   scenes it had to compute is reported as ``gym_scenes_computed``; if that is not 0 the run was
@@ -56,7 +56,7 @@ from ultra_lite.provenance import setup_torch
 setup_torch(1)
 steps, seed, scenes = int(sys.argv[1]), int(sys.argv[2]), json.loads(sys.argv[3])
 t0 = time.perf_counter()
-env = gym.make("UltraLite/ObjectGoal-v0", **({} if scenes is None else {"scenes": scenes}))
+env = gym.make("UltraLite/ObjectGoal-v1", **({} if scenes is None else {"scenes": scenes}))
 t1 = time.perf_counter()
 rng = np.random.default_rng(seed)
 env.reset(seed=seed)
@@ -131,7 +131,7 @@ def bench_first_use(scene_id: str) -> dict:
 
 
 def bench_gym_vs_minigrid(steps: int, seed: int = 0, scenes=None) -> tuple[dict, str | None]:
-    """Steps/s of ``gym.make("UltraLite/ObjectGoal-v0")`` and of MiniGrid's RGB env, each in a
+    """Steps/s of ``gym.make("UltraLite/ObjectGoal-v1")`` and of MiniGrid's RGB env, each in a
     fresh process (see the module docstring). Returns the figures and a note (MiniGrid missing)."""
     import json
 

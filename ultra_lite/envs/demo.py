@@ -36,7 +36,7 @@ def run_demo(scene_id: str = "kitchen_00", seed: int = 0, out_dir: str | Path = 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    env = gym.make("UltraLite/ObjectGoal-v0", scenes=[scene_id], render_mode="rgb_array", observation="rgb").unwrapped
+    env = gym.make("UltraLite/ObjectGoal-v1", scenes=[scene_id], render_mode="rgb_array", observation="rgb").unwrapped
     obs, info = env.reset(seed=seed)
     frames = [obs["rgb"]]
     ret, steps = 0.0, 0

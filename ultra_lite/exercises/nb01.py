@@ -48,13 +48,13 @@ def check_pose_from_index(pose_from_index) -> CheckResult:
 
 
 def check_run_random_episodes(run_random_episodes) -> CheckResult:
-    """Five episodes of ``UltraLite/ObjectGoal-v0`` in two kitchens, seed 7, against the reference loop."""
+    """Five episodes of ``UltraLite/ObjectGoal-v1`` in two kitchens, seed 7, against the reference loop."""
     import gymnasium as gym
 
     import ultra_lite  # noqa: F401 - registers the envs
 
     def make():
-        return gym.make("UltraLite/ObjectGoal-v0", scenes=["kitchen_00", "kitchen_01"])
+        return gym.make("UltraLite/ObjectGoal-v1", scenes=["kitchen_00", "kitchen_01"])
 
     g = Grader("check_run_random_episodes", run_random_episodes, forbid=(solution.run_random_episodes,))
     with g:

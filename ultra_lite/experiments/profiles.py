@@ -2,7 +2,7 @@
 (the committed reference results, ``data/results/ref2m``: every row of Tables 1 and 2, Figure 5's
 K sweep and the two "from pixels" rows at 2,048,000 + 2,048,000 frames a job), ``ref`` (the same
 rows at 1,433,600 + 1,433,600, ``data/results/ref``, kept for the budget comparison), ``full``
-(every row and the K sweep at 460,800 + 460,800, what fits the 150 minutes the rerun's issue set)
+(every row and the K sweep at 460,800 + 460,800, what fits a 150-minute budget of two workers)
 and ``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA, ``data/results/long``).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
@@ -57,7 +57,7 @@ same jobs took up to twice as long, so they hold to a factor of about two. On a 
 the first jobs also fill the feature cache (the committed encoder: about 4.6 s a scene, 120
 scenes) and the success tables (about 150 s for the 60 meta-testing scenes) once.
 
-What the issue asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5 seeds, at least
+What was asked of ``full`` (every row of Tables 1 and 2 and the K sweep, 5 seeds, at least
 2 M + 2 M frames a job, all 1000 test episodes, within 150 minutes of 2 workers) does not fit:
 at 2 M + 2 M the 80 jobs need about 790 s x 20 x 5 ≈ 79,000 worker-seconds, about 11 hours with 2
 workers (4.2 hours even without the two image-goal baselines). ``full`` therefore keeps all rows,
@@ -74,7 +74,7 @@ workers, short timing runs sharing the cores at times): ``reproduce pixels --met
 history since, commit b2b4aa0).
 
 ``ref2m`` is ``ref`` at 2,048,000 + 2,048,000 frames a job (400 Algorithm-1 tasks, 6,400 A2C
-updates), the "at least 2 M + 2 M" the rerun's issue asks of every row, everything else equal.
+updates), the "at least 2 M + 2 M" target of every row, everything else equal.
 Measured 2026-12-18 with two workers on the two cores (``sweeps.jsonl`` of ``data/results/ref2m``):
 Table 1's 25 jobs 57.9 min on a fresh machine (its first jobs filled the feature and success
 caches: DIAYN's and Curiosity's seed 0 took 600 s, their later seeds 340-430 s), Table 2's three

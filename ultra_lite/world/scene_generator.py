@@ -77,7 +77,7 @@ CLASS_COLORS: dict[str, tuple[int, int, int]] = {
     "Toaster": (200, 60, 20),
     "ToiletPaper": (248, 144, 232),
 }
-"""A fixed colour per target class (every class of ``ALL_TARGETS``), chosen (2026-12-16) so that
+"""A fixed colour per target class (every class of ``ALL_TARGETS``), chosen (commit e8f5b91) so that
 each class keeps :data:`MIN_COLOR_DISTANCE` from everything else its room categories show."""
 
 MIN_COLOR_DISTANCE = 70.0
