@@ -121,9 +121,12 @@ def test_fomaml_restores_theta_and_applies_the_gradient_taken_at_the_adapted_wei
 def test_bad_fomaml_settings_are_refused_by_name():
     from ultra_lite.algos.diayn import DIAYNConfig, pretrain_diayn
 
-    with pytest.raises(ValueError, match="fomaml_fraction=1.5"):
+    # refused when the config is built (configs.check_config), before any pre-training
+    with pytest.raises(ValueError, match="fomaml_fraction = 1.5"):
         pretrain_diayn(DIAYNConfig(updates=2, fomaml_fraction=1.5))
-    with pytest.raises(ValueError, match="inner_steps=0"):
+    with pytest.raises(ValueError, match="fomaml_fraction = 1.0"):
+        DIAYNConfig(fomaml_fraction=1.0)
+    with pytest.raises(ValueError, match="inner_steps = 0"):
         pretrain_diayn(DIAYNConfig(updates=2, inner_steps=0))
 
 

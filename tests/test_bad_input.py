@@ -460,6 +460,10 @@ def test_the_meta_test_policy_follows_the_pretrainings_structure():
     pre = pretrain_config(spec, prof, 0, ov)
     got = meta_test_policy_spec(spec, prof, ov)
     assert (got["num_options"], got["option_len"]) == (pre.num_options, pre.option_len) == (5, 3)
+    from ultra_lite.experiments.methods import job_config
+
+    cfg = job_config(spec, prof, 0, ov)
+    assert cfg["K"] == cfg["architecture"]["K"] == 5  # the job records the K its networks have
     with pytest.raises(ValueError, match=r"transfer.image_size"):
         meta_test_policy_spec(spec, prof, {"transfer.image_size": "32"})
 

@@ -88,14 +88,14 @@ from ultra_lite.algos.baselines import (
     whole_policy_optimizer,
 )
 from ultra_lite.algos.icm import GoalFreeRecorder
-from ultra_lite.configs import LEARNING_RATE, UNIT, at_least
+from ultra_lite.configs import LEARNING_RATE, Range, at_least
 from ultra_lite.perception.modes import observation_mode
 from ultra_lite.runs import seeded
 
 
 @dataclass
 class DIAYNConfig(PretrainConfig):
-    RANGES: ClassVar[dict] = {"disc_lr": LEARNING_RATE, "disc_feature_dim": at_least(1, 4096), "fomaml_fraction": UNIT,
+    RANGES: ClassVar[dict] = {"disc_lr": LEARNING_RATE, "disc_feature_dim": at_least(1, 4096), "fomaml_fraction": Range(0, 1, open_high=True, what="a share of the updates"),
                               "inner_steps": at_least(1, 100), "inner_lr": LEARNING_RATE}
     """The range of each numeric field beyond ``PretrainConfig``'s (``configs.Range``)."""
 

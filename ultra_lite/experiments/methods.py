@@ -109,6 +109,15 @@ def _job_K(spec: MethodSpec) -> int:
     return spec.K if spec.K is not None else DEFAULT_K
 
 
+def networks_K(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> int | None:
+    """K of the job's hierarchical networks as its pre-training config has it (an override of
+    ``SECTION.num_options`` included); ``spec.K`` (None for the flat and random rows) otherwise."""
+    if spec.K is None:
+        return None
+    pre = _configs(spec, prof, 0, overrides)[0]
+    return pre.num_options if pre is not None and hasattr(pre, "num_options") else spec.K
+
+
 def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
     """Algorithm 1's settings for a method that pre-trains with it (ULTRA, its ablations, the K sweep)."""
     prof = job_profile(spec, prof)
@@ -359,7 +368,8 @@ def architecture(spec: MethodSpec, prof: Profile, overrides: dict | None = None)
     def count(ps):
         return int(sum(p.numel() for p in ps))
 
-    return {"policy": type(pol).__name__, "image_size": prof.image_size, "K": spec.K, "perception": pol.perception,
+    return {"policy": type(pol).__name__, "image_size": prof.image_size, "K": networks_K(spec, prof, overrides),
+            "perception": pol.perception,
             "theta_parameters": count(pol.shared_parameters()), "phi_parameters": count(pol.master_parameters()),
             "encoder_parameters": count(pol.theta["encoder"].parameters())}
 
@@ -385,7 +395,7 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | Non
     prof = job_profile(spec, prof)
     overrides = resolve_overrides(spec, prof, overrides, seed)
     pre = pretrain_config(spec, prof, seed, overrides)
-    out = {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
+    out = {"method": spec.as_dict(), "K": networks_K(spec, prof, overrides), "seed": seed, "profile": prof.as_dict(),
            "perception": perception_record(prof.perception), "architecture": architecture(spec, prof, overrides),
            "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
            "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed, overrides)},
@@ -509,7 +519,7 @@ def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: st
     theta, pre_summary = pretrain_phase(spec, prof, seed, run_dir, overrides)
     extra = {"overrides": overrides} if overrides else {}
     if stop_after == "pretrain":
-        return {"method": spec.name, "K": spec.K, "config": config, "pretrain": pre_summary, **extra}
+        return {"method": spec.name, "K": config["K"], "config": config, "pretrain": pre_summary, **extra}
     t_pre = time.perf_counter() - t0
     _, gen = seeded(seed, STREAM_TRANSFER)
     policy = make_policy(spec, prof, gen, overrides)
@@ -520,7 +530,7 @@ def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: st
     records = score_on_test(policy, prof, seed, transfer_config(spec, prof, seed, overrides))
     metrics = summarize(records)
     result = {
-        "method": spec.name, "K": spec.K, "metrics": metrics, "per_category": summarize_by(records, "category"),
+        "method": spec.name, "K": config["K"], "metrics": metrics, "per_category": summarize_by(records, "category"),
         "curve": transfer["curve"], "config": config,
         "pretrain": pre_summary,
         "transfer": {k: v for k, v in transfer.items() if k != "curve"},
