@@ -495,3 +495,23 @@ def test_ctrl_c_promises_a_resume_only_where_there_is_one(monkeypatch, capsys, c
     assert main(argv) == 130
     err = capsys.readouterr().err
     assert "interrupted" in err and ("resumes" in err) == promise
+
+
+def test_an_unwritable_cache_warns_once(tmp_path):
+    from ultra_lite.envs import success
+
+    blocker = tmp_path / "cache_is_a_file"
+    blocker.write_text("")
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        for scene in ("kitchen_00", "kitchen_01"):
+            success._write_cached(blocker / "success" / f"{scene}-abc.npz", "abc", np.ones((2, 3), bool))
+    msgs = [str(x.message) for x in w if issubclass(x.category, UserWarning)]
+    assert len(msgs) == 1 and "cannot be written" in msgs[0] and "ULTRA_LITE_CACHE" in msgs[0]
+
+
+def test_a_meta_testing_override_that_contradicts_the_pretraining_makes_no_directory(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(SMOKE_TRAIN + ["--out", str(out), "--set", "transfer.image_size=32"]) == 1
+    assert "ultra.image_size and transfer.image_size" in capsys.readouterr().err
+    assert not out.exists()

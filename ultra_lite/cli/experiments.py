@@ -249,13 +249,14 @@ def _run_job(spec, prof, seed: int, out: Path, stop_after: str, quiet: bool, ove
     from ultra_lite.records import FINGERPRINT, read_tasks
     from ultra_lite.runs import RunDir, locked
 
+    config = job_config(spec, prof, seed, overrides)  # every check of the settings before the directory is made
     with locked(out):  # one writer at a time (runs.acquire_lock)
         body = RunDir(out).read_config()
         if body and "job" not in body:
             stages = sorted(k for k in body if k != "fingerprint")
             raise ValueError(f"{out / 'config.json'}: a run directory of another kind (its stages: {stages}), not "
                              "a job of `ultra-lite train` or `reproduce`; use a new --out")
-        RunDir(out).check("job", job_config(spec, prof, seed, overrides))
+        RunDir(out).check("job", config)
         if not quiet:
             print(f"{spec.key} ({spec.name}), profile {prof.name}, seed {seed}: pre-training "
                   f"{0 if spec.pretrain == 'none' else prof.pretrain_frames:,} frames, meta-testing "

@@ -179,7 +179,9 @@ def resolve_overrides(spec: MethodSpec, prof: Profile, overrides: dict | None, s
     """``overrides`` (texts from ``--set``, or values read back from a ``config.json``) checked
     against ``spec``'s configs and typed: ``{"ultra.reptile_beta": 1.0}``. Raises ``ValueError``
     naming the field and the value (an unknown section or field, a value of the wrong type)."""
-    return dict(sorted(_configs(spec, prof, seed, overrides)[2].items()))
+    pre, tr, typed = _configs(spec, prof, seed, overrides)
+    _check_meta_test_fits(spec, pre, tr)  # before any run directory is made
+    return dict(sorted(typed.items()))
 
 
 def overrides_for(spec: MethodSpec, overrides: dict | None) -> dict:
@@ -405,6 +407,19 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | Non
     return out
 
 
+def _check_meta_test_fits(spec: MethodSpec, pre, tr) -> None:
+    """``ValueError`` when meta-testing's perception or image size contradicts the pre-training's
+    networks (θ would not fit the meta-testing policy)."""
+    if pre is None:
+        return
+    for name in ("perception", "image_size"):
+        if hasattr(pre, name) and getattr(pre, name) != getattr(tr, name):
+            section = spec.pretraining.section
+            raise ValueError(f"--set: meta-testing's {name} is {getattr(tr, name)!r} but the pre-training's "
+                             f"networks ({section}.{name}) have {getattr(pre, name)!r}; θ would not fit. Set "
+                             f"both ({section}.{name} and transfer.{name}) or neither")
+
+
 def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
     """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal), built
     from the job's own pre-training config, overrides included: its K, N, Done prior, sub-policy
@@ -415,13 +430,7 @@ def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | Non
     prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
     pre, tr, _ = _configs(spec, prof, 0, overrides)
-    if pre is not None:
-        for name in ("perception", "image_size"):
-            if hasattr(pre, name) and getattr(pre, name) != getattr(tr, name):
-                section = spec.pretraining.section
-                raise ValueError(f"--set: meta-testing's {name} is {getattr(tr, name)!r} but the pre-training's "
-                                 f"networks ({section}.{name}) have {getattr(pre, name)!r}; θ would not fit. Set "
-                                 f"both ({section}.{name} and transfer.{name}) or neither")
+    _check_meta_test_fits(spec, pre, tr)
     s, perception = tr.image_size, tr.perception
     if spec.policy == "flat":
         return policy_spec_for("flat", goal="vector", goal_dim=dim, height=s, width=s, perception=perception)

@@ -109,7 +109,8 @@ def _read_result(path: Path) -> dict:
     try:
         body = json.loads(path.read_text())
     except json.JSONDecodeError as e:
-        raise ValueError(f"{path}: corrupt result file ({e.msg}); delete it to rerun that job") from None
+        raise ValueError(f"{path}: corrupt result file ({e.msg}, line {e.lineno} column {e.colno}); delete it to "
+                         "rerun that job") from None
     except UnicodeDecodeError:
         raise ValueError(f"{path}: corrupt result file (not UTF-8 text); delete it to rerun that job") from None
     if not isinstance(body, dict):
