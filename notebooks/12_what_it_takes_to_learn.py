@@ -59,7 +59,7 @@ BUDGET
 # ## 1. The Done collapse, in arithmetic
 #
 # The reward (`ultra_lite.envs.tasks`): every step costs `REWARD_STEP`, a failed Done too; a
-# successful Done pays `REWARD_SUCCESS` instead. Until 2026-12-16 the loss also carried an
+# successful Done pays `REWARD_SUCCESS` instead. Before commit e096233 the loss also carried an
 # entropy bonus on the master's **Bernoulli Done head**, with the same coefficient as every other
 # entropy term (`A2CConfig().entropy_coef`). With $p = \sigma(z)$ the probability of Done, the
 # bonus's gradient is $c\,p(1-p)\ln\frac{1-p}{p}$, and the policy gradient of an advantage $A$ on
@@ -117,7 +117,7 @@ display(Markdown(
     f"policy, stopping now is the better plan at every k, and the gradient says so. One more move "
     f"must raise the Done's success probability by {gap0:.4f} to pay without the bonus, and by "
     f"{gapb:.4f} with the bonus at P(Done) = 0.02: **{gapb / gap0:.1f}× the bar**, which a policy that has "
-    f"not yet learnt to recognise its target cannot clear. The diagnosis of 2026-12-16 found the training episodes "
+    f"not yet learnt to recognise its target cannot clear. The kit's diagnosis (commit e096233) found the training episodes "
     f"collapsing to 2–5 steps (`ultra_lite/algos/a2c.py`, \"Entropy\"); the fix takes no entropy of Done."))
 
 # %% [markdown]
@@ -173,7 +173,7 @@ ax.set_xlabel("probe training steps (64 frames each)"); ax.set_ylabel("val ROC A
 
 # %% [markdown]
 # And from a sparse reward? The pixel-era results (`data/results/full` of commit 2e36add, removed
-# from the tree on 2026-12-16 and read here from git history) are what agents that learnt their
+# from the tree since and read here from git history) are what agents that learnt their
 # encoder from pixels, by reward alone, reached. The task changed since (the success rule of
 # section 4, the calibrated starts), so read each learner against the Random of its own era:
 
@@ -345,7 +345,7 @@ display(Markdown(
 # %% [markdown]
 # ## 5. θ diagnostics after the fix
 #
-# The learner's fix of 2026-12-16 asked that ULTRA's θ *learn* in meta-training, and that each task log
+# The learner's fix (commit e096233 and J = 12, CHANGELOG.md) asked that ULTRA's θ *learn* in meta-training, and that each task log
 # `reptile/relative_change` (‖θ̃ − θ‖ / ‖θ‖, how far the task's inner loop moved θ),
 # `theta/entropy` (each sub-policy's action entropy on fixed held-out frames, ln 5 = uniform),
 # `theta/pairwise_jsd` (how different the sub-policies are) and `master/option_share`. Targets:
