@@ -28,7 +28,7 @@ def main(scene: str = "living_room_02", seed: int = 1) -> int:
     except browser.BrowserMissing as e:
         print(e, file=sys.stderr)
         return 1
-    env = gym.make("UltraLite/ObjectGoal-v0", scenes=[scene]).unwrapped
+    env = gym.make("UltraLite/ObjectGoal-v1", scenes=[scene]).unwrapped
     _, info = env.reset(seed=seed)
     poses, actions = [info["pose"]], []
     for a in shortest_path_actions(env):

@@ -50,7 +50,7 @@ from ultra_lite.algos.transfer import (
     train_master,
 )
 from ultra_lite.algos.ultra import MetaTrainConfig
-from ultra_lite.configs import default_of, override
+from ultra_lite.configs import check_config, default_of, override
 from ultra_lite.envs.metrics import summarize, summarize_by
 from ultra_lite.envs.scene_cache import word_vectors
 from ultra_lite.envs.tasks import EVAL_MAX_STEPS, TRAIN_MAX_STEPS, load_episodes
@@ -109,6 +109,15 @@ def _job_K(spec: MethodSpec) -> int:
     return spec.K if spec.K is not None else DEFAULT_K
 
 
+def networks_K(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> int | None:
+    """K of the job's hierarchical networks as its pre-training config has it (an override of
+    ``SECTION.num_options`` included); ``spec.K`` (None for the flat and random rows) otherwise."""
+    if spec.K is None:
+        return None
+    pre = _configs(spec, prof, 0, overrides)[0]
+    return pre.num_options if pre is not None and hasattr(pre, "num_options") else spec.K
+
+
 def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
     """Algorithm 1's settings for a method that pre-trains with it (ULTRA, its ablations, the K sweep)."""
     prof = job_profile(spec, prof)
@@ -159,15 +168,20 @@ def _apply_overrides(spec: MethodSpec, pre, tr, overrides: dict | None):
 def _configs(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | None):
     """``(pre-training config or None, meta-testing config, typed overrides)`` of a job."""
     prof = job_profile(spec, prof)
-    return _apply_overrides(spec, _base_pretrain_config(spec, prof, seed), _base_transfer_config(spec, prof, seed),
-                            overrides)
+    pre, tr, typed = _apply_overrides(spec, _base_pretrain_config(spec, prof, seed),
+                                      _base_transfer_config(spec, prof, seed), overrides)
+    if pre is not None:
+        check_config(pre)  # Algorithm 1's config checks its ranges here (the others when built)
+    return pre, tr, typed
 
 
 def resolve_overrides(spec: MethodSpec, prof: Profile, overrides: dict | None, seed: int = 0) -> dict:
     """``overrides`` (texts from ``--set``, or values read back from a ``config.json``) checked
     against ``spec``'s configs and typed: ``{"ultra.reptile_beta": 1.0}``. Raises ``ValueError``
     naming the field and the value (an unknown section or field, a value of the wrong type)."""
-    return dict(sorted(_configs(spec, prof, seed, overrides)[2].items()))
+    pre, tr, typed = _configs(spec, prof, seed, overrides)
+    _check_meta_test_fits(spec, pre, tr)  # before any run directory is made
+    return dict(sorted(typed.items()))
 
 
 def overrides_for(spec: MethodSpec, overrides: dict | None) -> dict:
@@ -196,24 +210,35 @@ def sweep_overrides(keys, prof: Profile, overrides: dict | None) -> dict[str, di
     return out
 
 
+def job_encoder(spec: MethodSpec, prof: Profile) -> str | None:
+    """Fingerprint of the frozen encoder ``spec``'s job reads (``runs.perception_record``: the
+    committed one or ``$ULTRA_LITE_ENCODER``; None for a pixels row): part of a sweep job's
+    identity (``runner.Job.encoder``)."""
+    return perception_record(job_profile(spec, prof).perception)["encoder_fingerprint"]
+
+
 def check_sweep_overrides(out_dir, jobs, fingerprint: str) -> None:
     """Refuse (``ValueError``, before any work) a sweep into ``out_dir`` whose finished or
     half-finished jobs, made by this code (``fingerprint``), were made with other ``--set``
     overrides than this sweep's: they would be taken as this sweep's results, or resumed."""
-    from ultra_lite.experiments.runner import result_path
+    from ultra_lite.experiments.runner import _read_result, result_path
 
     for job in jobs:
         want = dict(job.overrides)
         res, cfg = result_path(out_dir, job), Path(out_dir) / "runs" / job.key / "config.json"
         found = []
         if res.is_file():
-            body = json.loads(res.read_text())
+            body = _read_result(res)
             if body.get("fingerprint") == fingerprint:
                 found.append((res, body.get("overrides") or {}))
         if cfg.is_file():
             body = RunDir(cfg.parent).read_config()
+            job_body = body.get("job") if isinstance(body, dict) else None
+            if not isinstance(job_body, dict):
+                raise ValueError(f"{cfg}: its 'job' entry is {job_body!r}, not a job's settings (a hand-edited "
+                                 "file?); move that run directory away to rerun the job")
             if body.get("fingerprint") == fingerprint:
-                found.append((cfg, (body.get("job") or {}).get("overrides") or {}))
+                found.append((cfg, job_body.get("overrides") or {}))
         for path, had in found:
             if had != want:
                 raise ValueError(f"{path}: job {job.key} was made with overrides {had or 'none'}, this sweep has "
@@ -295,7 +320,7 @@ def job_overrides(run_dir) -> dict:
 
 
 PROFILE_RENAMES = {"checkpoint_every": "checkpoint_every_updates"}
-"""Profile fields renamed since results were recorded (old name -> new; 2026-12-16: the unit in
+"""Profile fields renamed since results were recorded (old name -> new; commit ef1d500: the unit in
 the name). A run directory written under the old name still matches its profile."""
 
 
@@ -351,7 +376,8 @@ def architecture(spec: MethodSpec, prof: Profile, overrides: dict | None = None)
     def count(ps):
         return int(sum(p.numel() for p in ps))
 
-    return {"policy": type(pol).__name__, "image_size": prof.image_size, "K": spec.K, "perception": pol.perception,
+    return {"policy": type(pol).__name__, "image_size": prof.image_size, "K": networks_K(spec, prof, overrides),
+            "perception": pol.perception,
             "theta_parameters": count(pol.shared_parameters()), "phi_parameters": count(pol.master_parameters()),
             "encoder_parameters": count(pol.theta["encoder"].parameters())}
 
@@ -377,7 +403,7 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | Non
     prof = job_profile(spec, prof)
     overrides = resolve_overrides(spec, prof, overrides, seed)
     pre = pretrain_config(spec, prof, seed, overrides)
-    out = {"method": spec.as_dict(), "K": spec.K, "seed": seed, "profile": prof.as_dict(),
+    out = {"method": spec.as_dict(), "K": networks_K(spec, prof, overrides), "seed": seed, "profile": prof.as_dict(),
            "perception": perception_record(prof.perception), "architecture": architecture(spec, prof, overrides),
            "pretrain": None if pre is None else {"kind": spec.pretrain, "settings": asdict(pre)},
            "transfer": {"mode": spec.transfer, **transfer_settings(spec, prof, seed, overrides)},
@@ -387,27 +413,45 @@ def job_config(spec: MethodSpec, prof: Profile, seed: int, overrides: dict | Non
     return out
 
 
+def _check_meta_test_fits(spec: MethodSpec, pre, tr) -> None:
+    """``ValueError`` when meta-testing's perception or image size contradicts the pre-training's
+    networks (θ would not fit the meta-testing policy)."""
+    if pre is None:
+        return
+    for name in ("perception", "image_size"):
+        if hasattr(pre, name) and getattr(pre, name) != getattr(tr, name):
+            section = spec.pretraining.section
+            raise ValueError(f"--set: meta-testing's {name} is {getattr(tr, name)!r} but the pre-training's "
+                             f"networks ({section}.{name}) have {getattr(pre, name)!r}; θ would not fit. Set "
+                             f"both ({section}.{name} and transfer.{name}) or neither")
+
+
 def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
-    """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal): the
-    pre-training's K, N, Done prior and sub-policy gain (Algorithm 1's where a method does not
-    set them), so that the θ it pre-trained fits. The hand-written skills' row gets the same master
-    and N over its scripted θ (``agents.skills.HandwrittenSkillsPolicy``)."""
+    """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal), built
+    from the job's own pre-training config, overrides included: its K, N, Done prior, sub-policy
+    gain, perception and image size (Algorithm 1's defaults where a pre-training does not set
+    them; the profile's without pre-training), so that the θ it pre-trained fits. Meta-testing
+    settings that contradict the pre-training's networks (another perception or image size) are
+    a ``ValueError`` naming both, before anything runs. The hand-written skills' row gets the same
+    master and N over its scripted θ (``agents.skills.HandwrittenSkillsPolicy``)."""
     prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
-    s = prof.image_size
+    pre, tr, _ = _configs(spec, prof, 0, overrides)
+    _check_meta_test_fits(spec, pre, tr)
+    s, perception = tr.image_size, tr.perception
     if spec.policy == "flat":
-        return policy_spec_for("flat", goal="vector", goal_dim=dim, height=s, width=s, perception=prof.perception)
-    pre = pretrain_config(spec, prof, 0, overrides)
+        return policy_spec_for("flat", goal="vector", goal_dim=dim, height=s, width=s, perception=perception)
 
     def setting(name):
         return getattr(pre, name) if hasattr(pre, name) else default_of(MetaTrainConfig, name)
 
+    K = pre.num_options if hasattr(pre, "num_options") else _job_K(spec)
     # The hand-written skills' policy (agents.skills) is the same master over scripted θ: the same K, N
     # and Done prior as the hierarchical rows.
     kind = "handwritten" if spec.policy == "handwritten" else "hierarchical"
-    return policy_spec_for(kind, num_options=_job_K(spec), option_len=setting("option_len"), goal="vector",
+    return policy_spec_for(kind, num_options=K, option_len=setting("option_len"), goal="vector",
                            goal_dim=dim, height=s, width=s, done_prior=setting("done_prior"),
-                           sub_init_gain=setting("sub_init_gain"), perception=prof.perception)
+                           sub_init_gain=setting("sub_init_gain"), perception=perception)
 
 
 def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator, overrides: dict | None = None):
@@ -494,7 +538,7 @@ def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: st
     theta, pre_summary = pretrain_phase(spec, prof, seed, run_dir, overrides)
     extra = {"overrides": overrides} if overrides else {}
     if stop_after == "pretrain":
-        return {"method": spec.name, "K": spec.K, "config": config, "pretrain": pre_summary, **extra}
+        return {"method": spec.name, "K": config["K"], "config": config, "pretrain": pre_summary, **extra}
     t_pre = time.perf_counter() - t0
     _, gen = seeded(seed, STREAM_TRANSFER)
     policy = make_policy(spec, prof, gen, overrides)
@@ -505,7 +549,7 @@ def run_method(method_key: str, seed: int, profile: str, run_dir, stop_after: st
     records = score_on_test(policy, prof, seed, transfer_config(spec, prof, seed, overrides))
     metrics = summarize(records)
     result = {
-        "method": spec.name, "K": spec.K, "metrics": metrics, "per_category": summarize_by(records, "category"),
+        "method": spec.name, "K": config["K"], "metrics": metrics, "per_category": summarize_by(records, "category"),
         "curve": transfer["curve"], "config": config,
         "pretrain": pre_summary,
         "transfer": {k: v for k, v in transfer.items() if k != "curve"},
