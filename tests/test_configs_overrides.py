@@ -56,15 +56,15 @@ def test_a_bad_override_fails_before_the_run_directory_is_made(tmp_path, capsys)
 def test_a_run_with_other_overrides_is_never_resumed_and_the_refusal_changes_nothing(tmp_path):
     out = tmp_path / "run"
     base = ["train", "ultra", "--profile", "smoke", "--out", str(out), "--no-transfer", "--quiet"]
-    assert main(base + ["--set", "ultra.reptile_beta=1.0"]) == 0
+    assert main(base + ["--set", "ultra.reptile_beta=0.5"]) == 0
     cfg = json.loads((out / "config.json").read_text())
-    assert cfg["job"]["overrides"] == {"ultra.reptile_beta": 1.0}
-    assert cfg["job"]["pretrain"]["settings"]["reptile_beta"] == 1.0
+    assert cfg["job"]["overrides"] == {"ultra.reptile_beta": 0.5}
+    assert cfg["job"]["pretrain"]["settings"]["reptile_beta"] == 0.5
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
     for other in ([], ["--set", "ultra.reptile_beta=0.25"]):
         assert main(base + other) != 0
         assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
-    assert main(base + ["--set", "ultra.reptile_beta=1"]) == 0  # the same settings resume
+    assert main(base + ["--set", "ultra.reptile_beta=0.50"]) == 0  # the same settings resume
 
 
 def _fake_job(method, seed, profile, run_dir, overrides=None):

@@ -48,7 +48,7 @@ head at a steep function of the goal match it reads anyway, logit = 500 · (cos(
 weights stay trainable (the master may learn better). A word-vector master (meta-testing) has no
 goal image to match and starts at the prior.
 
-**No entropy bonus on the Done head** (since 2026-12-16). A Bernoulli's entropy peaks at
+**No entropy bonus on the Done head** (since commit e096233). A Bernoulli's entropy peaks at
 P(Done) = 0.5, and its gradient acts like adding ``c_ent · ln((1 − p)/p)`` to Done's advantage at
 every step (+0.016 at p = 1/6, +0.039 at p = 0.02 with c_ent = 0.01: 1.6–4x the step cost), a
 standing push to stop that collapsed training episodes to 2–5 steps. The joint entropy of the

@@ -99,8 +99,7 @@ from ultra_lite.algos.a2c import (
     A2CConfig,
     Episodes,
     Runner,
-    a2c_loss,
-    apply_gradients,
+    a2c_update,
     collect_rollout,
     make_adam,
 )
@@ -128,6 +127,7 @@ from ultra_lite.configs import (
 )
 from ultra_lite.envs.batched import BatchedImageGoalEnv
 from ultra_lite.envs.tasks import TRAIN_MAX_STEPS
+from ultra_lite.perception.modes import PERCEPTIONS
 from ultra_lite.provenance import setup_torch
 from ultra_lite.runs import (
     STREAM_INIT,
@@ -149,7 +149,7 @@ class MetaTrainConfig:
     """Algorithm 1 (ULTRA meta-training). The paper leaves N, W, J, k, λ, η, β and the generator's
     cap unstated; each value's reason is in its docstring."""
 
-    CHOICES: ClassVar[dict] = {"perception": ("features", "pixels"), "policy": ("hierarchical", "flat"),
+    CHOICES: ClassVar[dict] = {"perception": PERCEPTIONS, "policy": ("hierarchical", "flat"),
                                "generator": ("adversarial", "random"), "start": ("scene", "random"),
                                "done_init": DONE_INITS, "success_over": ("joint", "task")}
     """The values a field may take (checked by ``configs.override``)."""
@@ -206,7 +206,7 @@ class MetaTrainConfig:
     updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
     joint_updates: int = 12
     """J: joint rollouts updating φ and θ̃ (lines 14-18). Reptile's θ̃ − θ is J inner steps; with
-    J = 4 (until 2026-12-16) θ moved ~0.7 % a task and stayed a random walk about its start; at 12
+    J = 4 (before commit e096233) θ moved ~0.7 % a task and stayed a random walk about its start; at 12
     it moves ~1 % a task and a fresh master does better with the learned θ than with θ_0 on the
     run's tasks (``scripts/tuning/theta_trend.py --eval-tasks``). A task is then 16 updates
     (5,120 frames), so 2 M pre-training frames are ~390 tasks."""
@@ -267,7 +267,7 @@ class MetaTrainConfig:
     Both terms grow with the walk's length n: at η = 2 the diversity term (0.16-0.50) exceeded
     the step term (0.08-0.36), paid more than λ for each extra step, and the walks grew from 4
     to 18 steps in 30 tasks while r fell to 0.01. η = 1 gives about half the step term, so an
-    extra step still costs ~λ/2. Until 2026-12-16 η = 0.05 left it at a few per cent of it."""
+    extra step still costs ~λ/2. Before commit e096233 η = 0.05 left it at a few per cent of it."""
     history: int = 4
     """|Π|: the last four policies (Section 3.3)."""
     success_over: str = "joint"
@@ -531,8 +531,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     warm_stats = []
     for _w in range(cfg.warmup_updates):
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 10
-        loss, stats = a2c_loss(rollout, cfg.a2c, K)
-        apply_gradients(loss, phi_opt, policy.master_parameters(), cfg.a2c.max_grad_norm)  # line 11
+        stats = a2c_update(policy, phi_opt, rollout, cfg.a2c, policy.master_parameters(), num_options=K)  # line 11
         warm_episodes.extend(rollout.episodes)
         frames += rollout.num_frames
         count_decisions(rollout)
@@ -545,8 +544,8 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     joint_stats = []
     for _j in range(cfg.joint_updates):
         rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 15
-        loss, stats = a2c_loss(rollout, cfg.a2c, K)
-        apply_gradients(loss, [phi_opt, ms.theta_optimizer], list(policy.parameters()), cfg.a2c.max_grad_norm)  # 16-17
+        stats = a2c_update(policy, [phi_opt, ms.theta_optimizer], rollout, cfg.a2c, list(policy.parameters()),
+                           num_options=K)  # lines 16-17
         episodes.extend(rollout.episodes)
         frames += rollout.num_frames
         count_decisions(rollout)
@@ -632,7 +631,7 @@ def restore_meta_learner(ms: MetaLearnerState, path) -> None:
     load_state(ms.mu, state["mu"], "the generator μ", path)
     ms.meta_optimizer.load_state_dict(state["meta_optimizer"])
     if "theta_optimizer" not in state:
-        raise CheckpointError(f"{path}: no inner-loop optimizer state (a checkpoint from before 2026-12-16's "
+        raise CheckpointError(f"{path}: no inner-loop optimizer state (a checkpoint from before commit e096233's "
                               "persistent θ̃ optimizer); start the run again in a new directory")
     ms.theta_optimizer.load_state_dict(state["theta_optimizer"])
     ms.mu_optimizer.load_state_dict(state["mu_optimizer"])

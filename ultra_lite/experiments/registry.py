@@ -173,7 +173,10 @@ class MethodSpec:
         return META_TESTINGS[self.transfer]
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The spec as JSON writes and reads it back (``settings`` as lists: a config.json compares equal)."""
+        d = asdict(self)
+        d["settings"] = [list(pair) for pair in self.settings]
+        return d
 
 
 def _ultra_k(k: int) -> MethodSpec:
