@@ -117,7 +117,8 @@ def test_viewer_page_shows_trajectory_and_start_from_the_default_camera(chromium
             def visible(img):
                 return all(n >= MIN_PIXELS for n in _counts(img).values())
 
-            on = browser.screenshot(driver, f"http://127.0.0.1:{port}", tmp_path / "on.png", settle=visible)
+            on = browser.screenshot(driver, f"http://127.0.0.1:{port}", tmp_path / "on.png", settle=visible,
+                                    labels=("Play", "Layers"))
             from selenium.webdriver.common.by import By
 
             # switch the episodes layer off in the page itself, as a user would

@@ -40,7 +40,7 @@ def main(scene: str = "living_room_02", seed: int = 1) -> int:
     with show(env.table.runtimes[0].scene, records=[record], host="127.0.0.1") as handle:
         handle.set_time(len(actions) // 2)
         with browser.open_browser() as driver:
-            browser.screenshot(driver, handle.url, OUT)
+            browser.screenshot(driver, handle.url, OUT, labels=("Play", "Layers"))
     print(f"wrote {OUT}")
     return 0
 

@@ -115,8 +115,10 @@ def _close_notifications(driver) -> None:
 
 
 def screenshot(driver, url: str, path: str | Path, settle: Callable[[np.ndarray], bool] | None = None,
-               timeout: float = CONTROLS_TIMEOUT_S, load: bool = True) -> np.ndarray:
-    """Open ``url`` (unless ``load=False``: the page already shown), wait for its controls, close
+               timeout: float = CONTROLS_TIMEOUT_S, load: bool = True,
+               labels: tuple[str, ...] = ("Layers",)) -> np.ndarray:
+    """Open ``url`` (unless ``load=False``: the page already shown), wait for its controls (the
+    texts ``labels``: "Layers" is always there, "Play" only with episodes), close
     its notifications and save a screenshot to ``path``; returns it as ``(H, W, 3) uint8``.
 
     The 3D scene arrives over the page's websocket after the controls: with ``settle`` given, the
@@ -125,7 +127,7 @@ def screenshot(driver, url: str, path: str | Path, settle: Callable[[np.ndarray]
     if load:
         driver.set_page_load_timeout(timeout)
         _retrying(lambda: driver.get(url), timeout)
-    wait_for_controls(driver, timeout=timeout)
+    wait_for_controls(driver, labels=labels, timeout=timeout)
     _close_notifications(driver)
     time.sleep(1.0)
     path = Path(path)

@@ -29,7 +29,7 @@ ACTION_NAMES = tuple(a.name for a in Action)
 # hues, and past 10 the list cycles. Starts (black), ends (white, outlined) and a path no
 # sub-policy chose (option -1: a flat policy, the master's Done, a shortest-path walk; dark grey)
 # are achromatic, so no marker shares a sub-policy's hue; the viewer draws generator tasks in a
-# light grey ramp (``viewer.TASK_LIGHT``/``TASK_DARK``), lighter and thinner than any trajectory.
+# grey ramp (``viewer.TASK_LIGHT``/``TASK_DARK``), lighter and thinner than any trajectory.
 SUBPOLICY_COLORS = (
     "#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442",
     "#332288", "#882255", "#999933",

@@ -19,7 +19,7 @@ What it shows:
   ``viz.common.SUBPOLICY_COLORS``; toggle "sub-policy colours" off for one colour per episode);
   a black ball at the start and a white, black-edged cube at the end; object targets outlined
   in gold, pose targets as a gold ball;
-* generator tasks as thinner light-grey paths whose darkness grows with the task index, with
+* generator tasks as thinner grey paths whose darkness grows with the task index, with
   their targets (achromatic, so no task shares a sub-policy's colour);
 * the agent as a coordinate frame (x = heading) with a camera frustum at ``CAMERA_HEIGHT``,
   pitched by the horizon, showing the egocentric image of the current step (from
@@ -115,8 +115,8 @@ PATH_Z = 0.04
 TASK_Z = 0.025
 PATH_THICKNESS = 0.09
 """Trajectory width in metres (world units): about a third of a lattice cell."""
-TASK_THICKNESS = 0.03
-TASK_LIGHT, TASK_DARK = (215, 215, 215), (120, 120, 120)
+TASK_THICKNESS = 0.04
+TASK_LIGHT, TASK_DARK = (175, 175, 175), (100, 100, 100)
 """The generator tasks' grey ramp (first task light, last dark)."""
 START_RADIUS, END_SIZE = 0.2, 0.2
 WALL_OPACITY = 0.55
