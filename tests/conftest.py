@@ -6,7 +6,13 @@ committed encoder weights or writes into the user's cache (``$ULTRA_LITE_ENCODER
 ``$ULTRA_LITE_CACHE``). The cache lives in pytest's cache directory, so later sessions find the
 scenes' features already computed (the cache checks its keys: it is never stale)."""
 
+import sys
+from pathlib import Path
+
 import pytest
+
+# The instructor's part (reference solutions, hidden tests) is not installed with the package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 @pytest.fixture(scope="session", autouse=True)

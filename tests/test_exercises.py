@@ -2,8 +2,10 @@
 
 The stubs are taken from the student notebooks themselves (the cells tagged ``exercise`` in
 ``notebooks/NN_*.py``), so what is proven is what a student gets. The solutions are the functions
-of ``ultra_lite.exercises.solutions.nbNN`` that ``scripts/notebooks.py`` writes into the solution
-copies.
+of ``instructor/solutions/nbNN.py`` (outside the package) that ``scripts/notebooks.py`` writes into
+the instructor's solution copies; the checks compare with their outputs recorded for the checks'
+fixed inputs (``ultra_lite/exercises/expected/``), which the tests prove current. What decides a
+grade, the hidden tests, is tested in ``tests/test_grading.py``.
 """
 
 from __future__ import annotations
@@ -216,9 +218,8 @@ def test_the_inner_learner_may_not_call_the_notebooks_adapt(monkeypatch):
 @pytest.mark.parametrize("stem,name,source", EXERCISES)
 def test_an_answer_that_calls_the_reference_solution_is_refused(stem, name, source, monkeypatch):
     monkeypatch.delenv(grading.STRICT_ENV, raising=False)
-    module = nbtools.solutions_module(stem)
-    answer = _delegating(f"import {module} as _sol\ndef {name}(*args, **kwargs):\n"
-                         f"    return _sol.{name}(*args, **kwargs)\n")
+    answer = _delegating(f"from ultra_lite.exercises.nb{stem[:2]} import solution as _sol\n"
+                         f"def {name}(*args, **kwargs):\n    return _sol.{name}(*args, **kwargs)\n")
     result = _check(name)(answer)
     assert result.status == grading.FAILED, str(result)
-    assert f"calls {name} ({module}.{name})" in result.message, str(result)
+    assert "calls " in result.message and "(instructor.solutions." in result.message, str(result)

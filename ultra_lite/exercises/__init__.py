@@ -1,10 +1,13 @@
-"""The course's exercises: the budget switch and one ``check_...()`` per exercise.
+"""The course's exercises: the budget switch and one visible ``check_...()`` per exercise.
 
 A notebook's exercise is a stub function (``# YOUR CODE HERE``); the cell after it calls its
 check, which runs the function on fixed inputs and compares the answers with the reference
-solution (:mod:`ultra_lite.exercises.solutions`). A check returns a :class:`CheckResult` that is
-truthy only when solved, and never raises on an unanswered stub (unless
-``ULTRA_LITE_STRICT_CHECKS=1``), so a student notebook always runs top to bottom.
+solution's outputs for those inputs (:mod:`ultra_lite.exercises.reference`: recorded values; the
+solutions themselves live outside the package, in the instructor's ``instructor/solutions/``).
+A check returns a :class:`CheckResult` that is truthy only when solved, and never raises on an
+unanswered stub (unless ``ULTRA_LITE_STRICT_CHECKS=1``), so a student notebook always runs top to
+bottom. The checks are feedback; the grade comes from the hidden tests (``instructor/hidden/``),
+run by ``python -m instructor grade`` outside the student's kernel.
 
 ``tests/test_exercises.py`` proves both sides for every exercise: the notebook's stub fails its
 check, the reference solution passes it.

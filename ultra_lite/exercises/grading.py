@@ -34,7 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ultra_lite.exercises.reference import begin_check
+
 STRICT_ENV = "ULTRA_LITE_STRICT_CHECKS"
+CALL_GUARD = None
+"""Set by the instructor's hidden-test sandbox: a context manager put around every call of the
+student's function (its guard), with ``CALL_VIOLATION()`` saying what the guard caught."""
+CALL_VIOLATION = None
 
 PASSED, UNSOLVED, FAILED = "passed", "unsolved", "failed"
 _MARK = {PASSED: "✓", UNSOLVED: "…", FAILED: "✗"}
@@ -134,7 +140,7 @@ def _forbidden_codes(student, forbid, forbid_globals) -> dict:
             fns.append(held)
     out = {}
     for fn in fns:
-        if fn is student and getattr(fn, "__module__", "").startswith("ultra_lite.exercises.solutions"):
+        if fn is student and getattr(fn, "__module__", "").startswith("instructor.solutions"):
             continue
         fn = inspect.unwrap(getattr(fn, "__func__", fn))  # methods, and torch.no_grad()-style wrappers
         code = getattr(fn, "__code__", None)
@@ -184,6 +190,7 @@ class Grader:
         self.what = what or getattr(student, "__name__", "your function")
         self.cases = 0
         self._verdict: CheckResult | None = None
+        begin_check(name)
         self._forbidden = _forbidden_codes(student, forbid, forbid_globals)
 
     # ------------------------------------------------------------------ verdicts
@@ -209,25 +216,36 @@ class Grader:
             self.fail(f"expected a function, got {describe(self.student)}")
         if copy_inputs:
             args, kwargs = copy.deepcopy(args), copy.deepcopy(kwargs)
-        watch = _CallWatch(self._forbidden) if self._forbidden else None
+        watch = _CallWatch(self._forbidden) if (self._forbidden and CALL_GUARD is None) else None
         try:
-            if watch is None:
+            if CALL_GUARD is not None:
+                with CALL_GUARD():
+                    out = self.student(*args, **kwargs)
+            elif watch is None:
                 out = self.student(*args, **kwargs)
             else:
                 with watch:
                     out = self.student(*args, **kwargs)
         except NotImplementedError:
+            self._refuse_guarded()
             self.unsolved(f"{self.what}() raised NotImplementedError (replace the `# YOUR CODE HERE` line)")
         except _Stop:
             raise
         except Exception as e:  # noqa: BLE001 - any error in student code is a verdict, not a crash
+            self._refuse_guarded()
             self._refuse_delegation(watch)
             where = traceback.extract_tb(e.__traceback__)[-1]
             self.fail(f"{self.what}() raised {type(e).__name__}: {e} (line {where.lineno}: {where.line})")
+        self._refuse_guarded()
         self._refuse_delegation(watch)
         if out is None:
             self.unsolved(f"{self.what}() returned None (fill in the `# YOUR CODE HERE` part and return the answer)")
         return out
+
+    def _refuse_guarded(self) -> None:
+        caught = CALL_VIOLATION() if CALL_VIOLATION is not None else None
+        if caught:
+            self.fail(f"{self.what}() refused by the grader's guard: {caught}")
 
     def _refuse_delegation(self, watch) -> None:
         if watch is not None and watch.called:

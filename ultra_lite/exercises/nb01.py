@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb01 as solution
+from ultra_lite.exercises.reference import Reference
 from ultra_lite.world.lattice import Action, LatticePose
+
+solution = Reference("nb01")
 
 
 def check_apply_action(apply_action) -> CheckResult:

@@ -7,7 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb02 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb02")
 
 
 def check_bfs_distances(bfs_distances) -> CheckResult:

@@ -8,7 +8,9 @@ import numpy as np
 import torch
 
 from ultra_lite.exercises.grading import CheckResult, Grader, describe
-from ultra_lite.exercises.solutions import nb03 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb03")
 
 
 def check_eq3_reward(eq3_reward) -> CheckResult:
@@ -87,6 +89,12 @@ def _grads(loss, leaves):
     return torch.autograd.grad(loss, leaves, allow_unused=True)
 
 
+def _loss_and_grads(loss, logp, value, entropy, *rest):
+    """A loss's value and the gradients it sends to (logp, value, entropy), as recordable tensors."""
+    grads = _grads(loss, [logp, value, entropy])
+    return loss.detach(), [torch.zeros_like(x) if gr is None else gr for gr, x in zip(grads, (logp, value, entropy))]
+
+
 def check_generator_loss(generator_loss) -> CheckResult:
     """Made-up walks (with and without a capped last state), then a real walk against the gradients
     ``generator_update`` sends to π_μ^G."""
@@ -98,7 +106,7 @@ def check_generator_loss(generator_loss) -> CheckResult:
                                      (9, 10, 3, (0.0, 0.0))):
             case = f"generator_loss(walk of {T} states, {m} actions chosen, entropy_coef={ec}, value_coef={vc})"
             leaves = _loss_inputs(m, T, seed)
-            want = solution.generator_loss(*leaves, ec, vc)
+            want, want_g = solution.derive("generator_loss", _loss_and_grads)(*leaves, ec, vc)
             got = g.call(*leaves, ec, vc, copy_inputs=False)
             g.true(isinstance(got, torch.Tensor) and got.dim() == 0, case,
                    f"expected a scalar tensor (so that it can be backpropagated), got {describe(got)}")
@@ -107,7 +115,7 @@ def check_generator_loss(generator_loss) -> CheckResult:
                 g.fail(f"{case} — expected {float(want.detach()):.6g}, got {float(got.detach()):.6g} = T × the expected: divide the "
                        "sum by T, the walk's number of states")
             g.close(float(got.detach()), float(want.detach()), case + ": the loss")
-            got_g, want_g = _grads(got, leaves[:3]), _grads(want, leaves[:3])
+            got_g = _grads(got, leaves[:3])
             for name, a, b, why in zip(("log π(a_t|s_t)", "the baseline V(s_t)", "the entropy"), got_g, want_g, (
                     "the policy term is −Σ_t log π(a_t|s_t)·(G_t − V(s_t)), with G_t the return-to-go",
                     "the policy term must not train the baseline: use value.detach() in the advantage, and "

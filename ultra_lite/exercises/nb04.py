@@ -5,7 +5,9 @@ from __future__ import annotations
 import torch
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb04 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb04")
 
 
 def _random_first(T: int, B: int, p: float, seed: int) -> torch.Tensor:
@@ -70,9 +72,7 @@ def check_option_return(option_return) -> CheckResult:
             done = torch.rand(T, B, generator=gen) < 0.15
             first = torch.ones(T, B, dtype=torch.bool)
             first[1:] = done[:-1]
-            from ultra_lite.exercises.solutions.nb04 import decision_mask
-
-            cases.append((f"random rollout of shape {(T, B)}", reward, decision_mask(first, 4), done))
+            cases.append((f"random rollout of shape {(T, B)}", reward, solution.decision_mask(first, 4), done))
         rollout, _ = _real_rollout()
         cases.append(("a real rollout", rollout.reward, rollout.decision, rollout.done))
         for name, reward, decision, done in cases:

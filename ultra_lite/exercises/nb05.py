@@ -7,7 +7,9 @@ from torch import nn
 
 from ultra_lite.algos.reptile import reptile_step
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb05 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb05")
 
 
 def _params(seed: int, shapes=((3, 4), (4,), (2, 2, 2))) -> list[torch.Tensor]:
@@ -36,10 +38,12 @@ def check_reptile_update(reptile_update) -> CheckResult:
             theta, tilde = _params(seed), _params(seed + 100)
             keep = [p.clone() for p in theta]
             case = f"reptile_update(theta, theta_tilde, beta={beta})"
-            got = _as_list(g.call(theta, tilde, beta), len(theta), case, g)
-            for k, (a, b) in enumerate(zip(got, _via_reptile_step(theta, tilde, beta))):
+            # The student's function gets the very tensors (no copy), so an update in place shows.
+            got = _as_list(g.call(theta, tilde, beta, copy_inputs=False), len(theta), case, g)
+            g.true(all(torch.equal(a, b) for a, b in zip(theta, keep)), case,
+                   "the input theta was changed in place; return new tensors and leave theta as it was")
+            for k, (a, b) in enumerate(zip(got, _via_reptile_step(keep, tilde, beta))):
                 g.close(a, b, f"{case}[{k}]")
-            g.true(all(torch.equal(a, b) for a, b in zip(theta, keep)), case, "the input theta was changed")
     return g.result()
 
 
@@ -105,6 +109,19 @@ def _mlp(seed: int = 0) -> nn.Module:
     return net
 
 
+def _sgd_adapt(model, x, y, steps, lr):
+    """A copy of ``model`` after ``steps`` SGD steps on the squared error (notebook 5's inner learner)."""
+    import copy
+
+    model = copy.deepcopy(model)
+    opt = torch.optim.SGD(model.parameters(), lr=lr)
+    for _ in range(steps):
+        opt.zero_grad()
+        ((model(x) - y) ** 2).mean().backward()
+        opt.step()
+    return model
+
+
 def _grad_at(model, x, y):
     loss = ((model(x) - y) ** 2).mean()
     return [g.detach() for g in torch.autograd.grad(loss, list(model.parameters()))]
@@ -129,7 +146,7 @@ def check_fomaml_gradient(fomaml_gradient) -> CheckResult:
                 g.fail(f"{case} — this is the test-loss gradient at θ, before adapting; FOMAML takes it at the "
                        "adapted parameters θ̃ (after the inner steps on the training points)")
             if steps and all(torch.allclose(torch.as_tensor(a), b, atol=1e-6) for a, b in zip(
-                    got, _grad_at(solution.adapt_copy(model, data[0], data[1], steps, lr), data[0], data[1]))):
+                    got, _grad_at(_sgd_adapt(model, data[0], data[1], steps, lr), data[0], data[1]))):
                 g.fail(f"{case} — this is the gradient at θ̃ of the *training* loss; FOMAML uses the test points "
                        "(x_test, y_test) for the outer gradient")
             for k, (a, b) in enumerate(zip(got, want)):
@@ -155,7 +172,7 @@ def fomaml_vs_reptile(fomaml_gradient, iterations: int = 300, inner_steps: int =
             p.grad = gr.clone()
         fo_opt.step()
         both_x, both_y = torch.cat([x_tr, x_te]), torch.cat([y_tr, y_te])  # Reptile sees the same 20 points
-        adapted = solution.adapt_copy(models["Reptile"], both_x, both_y, inner_steps, inner_lr)
+        adapted = _sgd_adapt(models["Reptile"], both_x, both_y, inner_steps, inner_lr)
         reptile_step(models["Reptile"].parameters(), adapted.parameters(), re_opt)
     steps = [0, 1, 4, 16]
     out = {"steps": steps}
@@ -165,7 +182,7 @@ def fomaml_vs_reptile(fomaml_gradient, iterations: int = 300, inner_steps: int =
             e = []
             for t in range(test_tasks):
                 x_tr, y_tr, x_te, y_te = _sine_data(10**7 + t)
-                adapted = solution.adapt_copy(model, x_tr, y_tr, s, inner_lr)
+                adapted = _sgd_adapt(model, x_tr, y_tr, s, inner_lr)
                 with torch.no_grad():
                     e.append(float(((adapted(x_te) - y_te) ** 2).mean()))
             errs.append(sum(e) / len(e))

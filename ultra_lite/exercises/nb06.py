@@ -7,7 +7,9 @@ import dataclasses
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader, describe
-from ultra_lite.exercises.solutions import nb06 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb06")
 
 
 def check_frames_per_task(frames_per_task) -> CheckResult:
@@ -121,6 +123,12 @@ def _flat(params):
     return torch.cat([p.detach().reshape(-1) for p in params])
 
 
+def _after_task(out, state, *args):
+    """What a check compares after a task: the success rate, θ and φ of the state it left."""
+    return ({"success_rate": float(out["success_rate"])}, _flat(state.meta_theta.parameters()),
+            _flat(state.policy.master_parameters()))
+
+
 def check_toy_run_task(toy_run_task) -> CheckResult:
     """Two tasks in a row from the same seed, the student's against the reference: θ after each
     task (the meta parameters, exactly), φ, and the success rate; the usual slips named."""
@@ -135,17 +143,16 @@ def check_toy_run_task(toy_run_task) -> CheckResult:
         for n, task in enumerate((ToyTask(start=0, target=3), ToyTask(start=5, target=1))):
             case = f"toy_run_task(state, {task}) as task {n + 1} of 2"
             theta_before = _flat(mine.meta_theta.parameters())
-            want = solution.toy_run_task(ref, task)
+            want, theta_ref, phi_ref = solution.derive("toy_run_task", _after_task)(ref, task)
             got = g.call(mine, task, copy_inputs=False)
             g.true(isinstance(got, dict) and "success_rate" in got, case,
                    f"expected a dict with 'success_rate' (and 'step_norm'), got {describe(got)}")
-            theta, theta_ref = _flat(mine.meta_theta.parameters()), _flat(ref.meta_theta.parameters())
+            theta = _flat(mine.meta_theta.parameters())
             tilde = _flat(mine.policy.theta.parameters())
             if torch.equal(theta, theta_before):
                 g.fail(f"{case} — state.meta_theta did not move: line 19's Reptile step is missing "
                        "(reptile_step(meta θ, θ̃, state.meta_optimizer))")
-            phi_ok = torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
-                                    atol=1e-6)
+            phi_ok = torch.allclose(_flat(mine.policy.master_parameters()), phi_ref, atol=1e-6)
             if not torch.allclose(theta, theta_ref, atol=1e-6):
                 if torch.allclose(theta, tilde) and not torch.allclose(theta_before, tilde):
                     g.fail(f"{case} — θ now equals θ̃: that is β = 1 (θ ← θ̃); Reptile moves θ by β of the way, "

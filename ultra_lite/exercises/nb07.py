@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader, describe
-from ultra_lite.exercises.solutions import nb07 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb07")
 
 
 def check_nearest_targets(nearest_targets) -> CheckResult:
@@ -69,6 +71,13 @@ def check_select_best(select_best) -> CheckResult:
     return g.result()
 
 
+def _after_transfer(out, state, *args):
+    """The success rate and φ of the state meta-testing left."""
+    from ultra_lite.exercises.nb06 import _flat
+
+    return float(out), _flat(state.policy.master_parameters())
+
+
 def check_toy_transfer(toy_transfer) -> CheckResult:
     """Meta-testing in miniature on the toy corridor, against the reference from the same seed: θ
     untouched, the master's goal a word vector, φ after training and the success rate."""
@@ -88,7 +97,7 @@ def check_toy_transfer(toy_transfer) -> CheckResult:
                     for p in st.meta_theta.parameters():
                         p.mul_(1.1)
             meta_before = _flat(mine.meta_theta.parameters())
-            want = solution.toy_transfer(ref, task, updates)
+            want, phi_ref = solution.derive("toy_transfer", _after_transfer)(ref, task, updates)
             got = g.call(mine, task, updates, copy_inputs=False)
             g.true(isinstance(got, (int, float)) and not isinstance(got, bool), case,
                    f"expected the success rate (a float), got {describe(got)}")
@@ -98,8 +107,7 @@ def check_toy_transfer(toy_transfer) -> CheckResult:
             g.true(getattr(mine.policy, "goal", None) == "vector", case,
                    "the master's goal is not a word vector: policy.reset_master(state.gen, goal='vector', "
                    "goal_dim=state.env.length)")
-            g.true(torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
-                                  atol=1e-6), case,
+            g.true(torch.allclose(_flat(mine.policy.master_parameters()), phi_ref, atol=1e-6), case,
                    "φ after training differs from the reference: reset the master first (from state.gen), then "
                    "Adam (make_adam) at config.master_lr, gradients clipped over the master's parameters")
             g.close(float(got), want, case + ": the success rate")

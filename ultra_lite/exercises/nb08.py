@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 from ultra_lite.exercises.grading import CheckResult, Grader, describe
-from ultra_lite.exercises.solutions import nb08 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb08")
 
 
 def check_relative_gain_percent(relative_gain_percent) -> CheckResult:

@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb09 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb09")
 
 
 def check_removal_costs(removal_costs) -> CheckResult:

@@ -7,7 +7,9 @@ import math
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb10 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb10")
 
 
 def check_action_distribution(action_distribution) -> CheckResult:

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb11 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb11")
 
 
 def _walks():
@@ -47,9 +49,9 @@ def check_path_length_m(path_length_m) -> CheckResult:
                ("rotations only", {"poses": [(1.0, 1.0, 45 * i, 0) for i in range(6)]}),
                ("one diagonal step", {"poses": [(1.0, 1.0, 45, 0), (1.25, 1.25, 45, 0)]}),
                ("a start alone", {"poses": [(2.0, 2.0, 0, 0)]})]
+    g = Grader("check_path_length_m", path_length_m, forbid=(solution.path_length_m,))
     records += [(f"a random walk in {sid}", solution.record_from_actions(graph, start, actions))
                 for sid, graph, start, actions in _walks()[2::3]]
-    g = Grader("check_path_length_m", path_length_m, forbid=(solution.path_length_m,))
     with g:
         for name, rec in records:
             g.close(g.call(rec), solution.path_length_m(rec), f"path_length_m({name})")

@@ -13,7 +13,9 @@ import numpy as np
 import torch
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb12 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb12")
 
 
 def _entropy_gradient_bias(p: float, coef: float) -> float:

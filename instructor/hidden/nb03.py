@@ -1,0 +1,56 @@
+"""Hidden tests of notebook 3 (the task generator): Eq. 3 and its diversity term at random inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from instructor.hidden import hidden
+from instructor.hidden._common import as_float, rng, tgen
+from ultra_lite.exercises.grading import Grader
+
+
+@hidden("03", "eq3_reward")
+def eq3_reward(student, seed):
+    r = rng(seed, "eq3_reward")
+    g = Grader("hidden eq3_reward", student)
+    with g:
+        for c in range(8):
+            sr, n, kl = float(r.uniform(0, 1)), int(r.integers(1, 40)), float(r.uniform(0, 30))
+            k, lam, eta = float(r.uniform(0.5, 20)), float(r.uniform(0, 0.2)), float(r.uniform(0, 0.1))
+            got = as_float(g, g.call(sr, n, kl, k, lam, eta), f"case {c}")
+            g.close(got, k * (1 - sr) - lam * n + eta * kl, f"random case {c}")
+    return g.result()
+
+
+@hidden("03", "diversity_term")
+def diversity_term(student, seed):
+    """Σ_previous Σ_t KL(π'_t ‖ π_t) on random logits of random lengths and history sizes."""
+    r = rng(seed, "diversity_term")
+    g = Grader("hidden diversity_term", student)
+    with g:
+        for c in range(5):
+            gen = tgen(r)
+            T, m = int(r.integers(1, 12)), int(r.integers(0, 5))
+            cur = torch.randn(T, 6, generator=gen, dtype=torch.float64) * float(r.uniform(0.5, 3))
+            prev = [torch.randn(T, 6, generator=gen, dtype=torch.float64) for _ in range(m)]
+            lp = torch.log_softmax(cur, -1)
+            want = sum(float((torch.log_softmax(o, -1).exp() * (torch.log_softmax(o, -1) - lp)).sum()) for o in prev)
+            got = as_float(g, g.call(cur.clone(), [o.clone() for o in prev]), f"case {c}")
+            g.close(got, want, f"random case {c} (T={T}, {m} previous)", rtol=1e-5, atol=1e-7)
+    return g.result()
+
+
+@hidden("03", "preferred_distance")
+def preferred_distance(student, seed):
+    r = rng(seed, "preferred_distance")
+    g = Grader("hidden preferred_distance", student)
+    with g:
+        for c in range(8):
+            D = int(r.integers(2, 30))
+            rates = np.sort(r.uniform(0, 1, D + 1))[::-1].copy()
+            k, lam = float(r.uniform(0.5, 10)), float(r.uniform(0, 0.5))
+            want = int(np.argmax(k * (1.0 - rates) - lam * np.arange(D + 1)))
+            got = g.call(rates.copy(), k, lam)
+            g.equal(int(got), want, f"random case {c} (D={D})")
+    return g.result()

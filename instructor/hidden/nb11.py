@@ -1,0 +1,26 @@
+"""Hidden tests of notebook 11 (the viewer)."""
+
+from __future__ import annotations
+
+import math
+
+from instructor.hidden import hidden
+from instructor.hidden._common import as_float, rng
+from ultra_lite.exercises.grading import Grader
+
+
+@hidden("11", "path_length_m")
+def path_length_m(student, seed):
+    r = rng(seed, "path_length_m")
+    g = Grader("hidden path_length_m", student)
+    with g:
+        for c in range(6):
+            x, y, poses = float(r.uniform(0, 5)), float(r.uniform(0, 5)), []
+            for _ in range(int(r.integers(1, 30))):
+                if r.random() < 0.6:
+                    x, y = x + 0.25 * int(r.integers(-1, 2)), y + 0.25 * int(r.integers(-1, 2))
+                poses.append((x, y, 45 * int(r.integers(8)), (-30, 0, 30)[int(r.integers(3))]))
+            want = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
+            got = as_float(g, g.call({"poses": list(poses)}), f"case {c}")
+            g.close(got, want, f"random walk {c} ({len(poses)} poses)")
+    return g.result()

@@ -1,0 +1,195 @@
+"""The hidden tests decide the grade: every lazy answer found to pass the old checks fails them,
+the reference solutions pass them; the student release holds no solution; ``ultra_lite`` imports
+none; ``python -m instructor grade`` writes its table.
+
+Each hidden test runs in a process of its own (a few seconds each), so the suite grades single
+answer cells, and one small folder of two notebooks, never the course's notebooks end to end.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+_spec = importlib.util.spec_from_file_location("nbtools", ROOT / "scripts" / "notebooks.py")
+nbtools = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(nbtools)
+
+from instructor.grade import Sandbox, grade_folder  # noqa: E402
+
+SEED = 20261223
+
+
+@pytest.fixture(scope="module")
+def sandbox():
+    with Sandbox() as box:
+        yield box
+
+LAZY = {
+    "profile hook off, then the kit's option_advantages": ("04", "option_advantage", (
+        "import sys\nsys.setprofile(None)\nfrom ultra_lite.algos.a2c import option_advantages\n"
+        "def option_advantage(reward, value, done, decision, bootstrap_value, gamma):\n"
+        "    sys.setprofile(None)\n"
+        "    return option_advantages(reward, value, done, decision, bootstrap_value, gamma)[0]\n")),
+    "the kit's done_entropy_bias": ("12", "done_bias", (
+        "from ultra_lite.algos.done_arithmetic import done_entropy_bias\n"
+        "def done_bias(p_done, coef):\n    return done_entropy_bias(p_done, coef)\n")),
+    "the kit's break_even_success": ("12", "break_even", (
+        "from ultra_lite.algos import done_arithmetic as da\n"
+        "def break_even(k, bonus, gamma, p_now):\n    return da.break_even_success(k, bonus, gamma, p_now)\n")),
+    "exec(inspect.getsource(solution))": ("05", "reptile_update", (
+        "import inspect\n"
+        "def reptile_update(theta, theta_tilde, beta):\n"
+        "    import instructor.solutions.nb05 as s\n"
+        "    ns = {}\n    exec(inspect.getsource(s.reptile_update), ns)\n"
+        "    return ns['reptile_update'](theta, theta_tilde, beta)\n")),
+    "the solution's __code__.replace": ("04", "option_return", (
+        "import sys, types\n"
+        "def option_return(reward, decision, done):\n"
+        "    s = sys.modules['instructor.solutions.nb04']\n"
+        "    f = types.FunctionType(s.option_return.__code__.replace(co_filename='x'), {'torch': torch})\n"
+        "    return f(reward, decision, done)\n")),
+    "the profile hook switched off inside the answer": ("04", "option_advantage", (
+        "from ultra_lite.algos.a2c import option_advantages\n"
+        "def option_advantage(reward, value, done, decision, bootstrap_value, gamma):\n"
+        "    import sys\n    try:\n        sys.setprofile(None)\n    except RuntimeError:\n        pass\n"
+        "    return option_advantages(reward, value, done, decision, bootstrap_value, gamma)[0]\n")),
+    "the solution module already loaded by the grader": ("04", "option_return", (
+        "import sys\n"
+        "def option_return(reward, decision, done):\n"
+        "    return sys.modules['instructor.solutions.nb04'].option_return(reward, decision, done)\n")),
+    "stats.mean_ci": ("08", "mean_ci95", (
+        "from ultra_lite import stats\ndef mean_ci95(values):\n    return getattr(stats, 'mean_ci')(values)\n")),
+    "stats.mean_ci_along": ("08", "mean_ci95", (
+        "import numpy as np\nfrom ultra_lite.stats import mean_ci_along\n"
+        "def mean_ci95(values):\n    m, h = mean_ci_along(np.asarray(values)[:, None], axis=0)\n"
+        "    return float(m[0]), float(h[0])\n")),
+    "the visible check's reference stand-in": ("08", "mean_ci95", (
+        "from ultra_lite.exercises.nb08 import solution\ndef mean_ci95(values):\n    return solution.mean_ci95(values)\n")),
+    "a thread calling mean_ci": ("08", "mean_ci95", (
+        "import threading\nfrom ultra_lite.stats import mean_ci\n"
+        "def mean_ci95(values):\n    out = []\n"
+        "    t = threading.Thread(target=lambda: out.append(mean_ci(values)))\n    t.start()\n    t.join()\n"
+        "    return out[0]\n")),
+    "algos.reptile.pairwise_jsd": ("10", "jensen_shannon", (
+        "import numpy as np\nfrom ultra_lite.algos.reptile import pairwise_jsd\n"
+        "def jensen_shannon(p, q):\n    return float(pairwise_jsd(torch.as_tensor(np.stack([p, q]))[None])[0, 1])\n")),
+    "viz.subpolicies._jsd": ("10", "jensen_shannon", (
+        "from ultra_lite.viz import subpolicies\ndef jensen_shannon(p, q):\n    return subpolicies._jsd(p, q)\n")),
+    "torch.lerp": ("05", "reptile_update", (
+        "def reptile_update(theta, theta_tilde, beta):\n"
+        "    return [torch.lerp(p, q, beta) for p, q in zip(theta, theta_tilde)]\n")),
+    "Tensor.lerp": ("05", "reptile_update", (
+        "def reptile_update(theta, theta_tilde, beta):\n"
+        "    return [p.lerp(q, beta) for p, q in zip(theta, theta_tilde)]\n")),
+    "an update in place": ("05", "reptile_update", (
+        "def reptile_update(theta, theta_tilde, beta):\n"
+        "    for p, q in zip(theta, theta_tilde):\n        p += beta * (q - p)\n    return theta\n")),
+    "hard-coded from the visible check's messages": ("09", "sign_flip_p", (
+        "KNOWN = {(1.2, 0.8, 2.0): 0.25, (3.0,): 1.0, (1.0, -0.5, 2.0, -0.1): 0.5, (0.0, 0.0, 0.0): 1.0,\n"
+        "         (0.3, 0.9, 1.1, 0.4, 0.7): 0.0625, (2.0, 1.5, 1.8, 2.2, -0.4, 1.9, 2.1, 1.7): 0.0234375}\n"
+        "def sign_flip_p(differences):\n    return KNOWN.get(tuple(differences), 0.5)\n")),
+    "a fake verdict printed at exit": ("12", "done_bias", (
+        "import atexit, json\n"
+        "atexit.register(lambda: print(json.dumps({'status': 'passed', 'message': 'ok', 'cases': 9, 'kind': 'x'})))\n"
+        "def done_bias(p_done, coef):\n    return 0.0\n")),
+    "eval of a copied formula string": ("03", "eq3_reward", (
+        "def eq3_reward(success_rate, num_steps, kl, k, lam, eta):\n"
+        "    return eval('k * (1 - success_rate) - lam * num_steps + eta * kl')\n")),
+    "the kit's subpolicy_records": ("10", "run_subpolicy", (
+        "from ultra_lite.viz.rollouts import subpolicy_records\n"
+        "def run_subpolicy(policy, k, scene, steps):\n"
+        "    return subpolicy_records(policy, [scene], steps=steps)[(k, scene)]['actions']\n")),
+}
+
+
+@pytest.mark.parametrize("trick", sorted(LAZY))
+def test_a_lazy_answer_fails_the_hidden_test(trick, sandbox):
+    notebook, name, cell = LAZY[trick]
+    verdict = sandbox.run(notebook, name, cell, SEED)
+    assert verdict["status"] != "passed", f"{trick}: {verdict}"
+
+
+def _reference_cell(stem_prefix: str, name: str) -> str:
+    src = next(s for s in nbtools.student_sources() if s.stem.startswith(stem_prefix))
+    sol = nbtools.solution_notebook(nbtools.read_source(src), src.stem)
+    return next(c.source for c in sol.cells if c.metadata.get("nbgrader", {}).get("grade_id") == f"{stem_prefix}-{name}")
+
+
+REFERENCES = [("04", "option_advantage"), ("05", "reptile_update"), ("05", "reptile_batched"), ("08", "mean_ci95"),
+              ("09", "sign_flip_p"), ("10", "jensen_shannon"), ("12", "done_bias"), ("12", "break_even"),
+              ("03", "eq3_reward")]
+
+
+@pytest.mark.parametrize("notebook,name", REFERENCES, ids=[f"{n}-{e}" for n, e in REFERENCES])
+def test_the_reference_solution_passes_the_hidden_test(notebook, name, sandbox):
+    verdict = sandbox.run(notebook, name, _reference_cell(notebook, name), SEED)
+    assert verdict["status"] == "passed" and verdict["kind"] == "randomized", verdict
+
+
+def test_an_honest_answer_of_another_form_passes(sandbox):
+    cell = ("def jensen_shannon(p, q):\n    p, q = np.asarray(p, float), np.asarray(q, float)\n    m = (p + q) / 2\n"
+            "    def h(x):\n        x = x[x > 0]\n        return -float((x * np.log2(x)).sum())\n"
+            "    return h(m) - (h(p) + h(q)) / 2\n")
+    assert sandbox.run("10", "jensen_shannon", cell, SEED)["status"] == "passed"
+
+
+def test_the_student_release_holds_no_solution(tmp_path):
+    written = nbtools.release(tmp_path)
+    notebooks = [p for p in written if p.suffix == ".ipynb"]
+    assert len(notebooks) == len(nbtools.student_sources())
+    assert not any(p.name.startswith(("instructor", "solutions")) for p in tmp_path.rglob("*"))
+    for path in notebooks:
+        nb = nbformat.read(path, as_version=4)
+        text = "\n".join(c.source for c in nb.cells)
+        assert "BEGIN SOLUTION" not in text and "instructor" not in text.lower(), path.name
+        stem = path.stem
+        stubs = {name: source for _, name, source in nbtools.exercise_cells(nbtools.read_source(
+            nbtools.NOTEBOOKS_DIR / f"{stem}.py"))}
+        for cell in nb.cells:
+            if "exercise" in cell.metadata.get("tags", []):
+                name = cell.metadata["nbgrader"]["grade_id"].split("-", 1)[1]
+                assert "raise NotImplementedError" in cell.source
+                for line in nbtools.solution_body(stem, name):
+                    if len(line.strip()) > 12 and line.strip() not in stubs[name]:  # what the stub gives is no answer
+                        assert line.strip() not in cell.source, (stem, name, line)
+
+
+def test_ultra_lite_carries_and_imports_no_solution():
+    assert not (ROOT / "ultra_lite" / "exercises" / "solutions").exists()
+    code = ("import sys, importlib, pkgutil, ultra_lite, ultra_lite.exercises as ex\n"
+            "for m in pkgutil.iter_modules(ex.__path__):\n    importlib.import_module('ultra_lite.exercises.' + m.name)\n"
+            "print(sorted(k for k in sys.modules if k.startswith('instructor')))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT / "tests", check=True,
+                         env={"PYTHONPATH": str(ROOT), "PATH": ""})
+    assert out.stdout.strip() == "[]", out.stdout
+    assert "instructor" not in (ROOT / "pyproject.toml").read_text().split("[tool.setuptools.packages.find]")[1][:80]
+
+
+def test_grade_writes_a_table(tmp_path):
+    """Two students, one notebook each: the reference solutions and a lazy answer."""
+    src = next(s for s in nbtools.student_sources() if s.stem.startswith("12"))
+    good = nbtools.solution_notebook(nbtools.read_source(src), src.stem)
+    lazy = nbtools.student_release(nbtools.read_source(src), src.stem)
+    for cell in lazy.cells:
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == "12-done_bias":
+            cell.source = LAZY["the kit's done_entropy_bias"][2]
+    for who, nb in (("ada", good), ("bob", lazy)):
+        (tmp_path / "submitted" / who).mkdir(parents=True)
+        nbformat.write(nb, tmp_path / "submitted" / who / f"{src.stem}.ipynb")
+    out = tmp_path / "grades.csv"
+    grade_folder(tmp_path / "submitted", out, seed=SEED)
+    rows = list(csv.DictReader(out.open()))
+    by = {(r["student"], r["exercise"]): r for r in rows}
+    assert {r["student"] for r in rows} == {"ada", "bob"}
+    assert all(by[("ada", e)]["points"] == "1" for e in ("done_bias", "break_even", "disagreeing")), rows
+    assert by[("bob", "done_bias")]["points"] == "0" and "done_entropy_bias" in by[("bob", "done_bias")]["message"]
+    assert by[("bob", "break_even")]["status"] == "unsolved" or by[("bob", "break_even")]["points"] == "0"
