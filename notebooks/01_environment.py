@@ -355,3 +355,38 @@ def run_random_episodes(env, num_episodes, seed):
 from ultra_lite.exercises import check_run_random_episodes
 
 check_run_random_episodes(run_random_episodes)
+
+# %% [markdown]
+# **1.4 Derive.** Write `turns_to_face(h_from, h_to)`: the fewest rotations that turn the camera
+# from heading index `h_from` to `h_to` (each `RotateLeft` adds one to the index, each `RotateRight`
+# takes one away, modulo 8). Derive it before you code it: no search, a formula. *Judged by a
+# number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* You may turn either way; one of the two ways is never longer than four turns.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Turning left takes d = (h_to − h_from) mod 8 rotations; turning right takes the rest of the
+# circle, 8 − d. Take the shorter.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `d = (h_to - h_from) % 8`, then `return min(d, 8 - d)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def turns_to_face(h_from, h_to):
+    """h_from, h_to: heading indices 0-7 (45° apart). Returns the fewest Rotate actions (an int)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_turns_to_face
+
+check_turns_to_face(turns_to_face)

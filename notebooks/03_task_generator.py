@@ -489,3 +489,38 @@ def interpretation():
 from ultra_lite.exercises import check_interpretation
 
 check_interpretation(interpretation)
+
+# %% [markdown]
+# **3.7 Derive.** Write `best_distance_linear(D, k, lam)`: the task distance the generator prefers
+# under Eq. 3 (η = 0) when the learner's success rate falls linearly with the distance, r(d) = 1 −
+# d/D for d = 0 … D. Derive when it picks the farthest task and when the nearest; ties go to the
+# nearest (as `argmax` does). *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* Put r(d) into k (1 − r) − λ d: what kind of function of d is left?
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# R_G(d) = (k/D − λ) · d is a straight line through 0; its best point on [0, D] is an end, and the
+# sign of the slope says which.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return int(D) if k / D > lam else 0`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def best_distance_linear(D, k, lam):
+    """The generator's best task distance d in 0..D (an int) when the learner's success falls linearly, r(d) = 1 − d / D, and η = 0."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_best_distance_linear
+
+check_best_distance_linear(best_distance_linear)

@@ -408,3 +408,37 @@ if check_toy_run_task(toy_run_task):
     for d in sorted(set(np.abs(tasks[:, 0] - tasks[:, 1]).tolist())):
         at = [(n, round(r, 2)) for n, ((s, t), r) in enumerate(zip(tasks, rates)) if abs(s - t) == d]
         print(f"distance {d}: (task, success rate) {at}")
+
+# %% [markdown]
+# **6.5 Derive.** Write `indifferent_success(n, k, lam)`: the learner's success rate at which a task
+# of `n` steps stops paying the task generator: R_G = k(1 − r) − λ n = 0 (η = 0). Above it the
+# generator loses by proposing that task, which is what pushes Algorithm 1's curriculum outward.
+# *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* Set Eq. 3 (without the diversity term) to zero and solve for r.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# k (1 − r) = λ n, so r = 1 − λ n / k.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return 1.0 - lam * n / k`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def indifferent_success(n, k, lam):
+    """Returns the learner's success rate r at which a task of n steps earns the generator R_G = 0 under Eq. 3 with η = 0 (a float; it may be negative)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_indifferent_success
+
+check_indifferent_success(indifferent_success)

@@ -287,3 +287,38 @@ def toy_transfer(state, task, updates):
 from ultra_lite.exercises import check_toy_transfer
 
 check_toy_transfer(toy_transfer)
+
+# %% [markdown]
+# **7.5 Derive, then run.** Write `expected_best_of_two(mu, sigma)`: why a checkpoint chosen on
+# validation looks better there than it is: two checkpoints of the same true quality have
+# independent validation scores N(μ, σ²); derive the expected score of the one you pick (the
+# larger). The check runs a seeded simulation beside your formula. *Judged by a number, at inputs
+# drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* max(X, Y) = (X + Y)/2 + |X − Y|/2.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# X − Y is N(0, 2σ²), and E|Z| = s·√(2/π) for Z ~ N(0, s²): so E max = μ + ½ · σ√2 · √(2/π).
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return mu + sigma / math.sqrt(math.pi)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def expected_best_of_two(mu, sigma):
+    """Two checkpoints whose validation scores are independent N(mu, sigma²). Returns the expected validation score of the better one (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_expected_best_of_two
+
+check_expected_best_of_two(expected_best_of_two)

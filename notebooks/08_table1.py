@@ -353,3 +353,37 @@ if check_welch_t(welch_t) and len(per_seed.get("ULTRA", [])) > 1 and len(per_see
           f"|t| must exceed {t975(max(1, int(dof))):.2f} for p < 0.05 (t975 at the dof rounded down)")
 else:
     print("Needs 8.4 solved and committed results with two or more seeds of ULTRA and A3C.")
+
+# %% [markdown]
+# **8.5 Design an experiment.** Write `seeds_needed(sd, half_width)`: plan a comparison: with
+# results that spread by `sd` across seeds, how many seeds make the 95% interval's half-width at
+# most `half_width`? (`t975(dof)` is Student's t quantile; a smaller interval needs more seeds twice
+# over: √n and t's tail.) *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* The half-width falls as n grows; try n = 2, 3, … until it is small enough.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Loop over n from 2 and return the first with t975(n − 1) · sd / √n ≤ half_width.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `n = 2` / `while t975(n - 1) * sd / math.sqrt(n) > half_width: n += 1` / `return n`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def seeds_needed(sd, half_width):
+    """Seeds whose results spread with standard deviation sd. Returns the fewest seeds n ≥ 2 whose 95% interval half-width t975(n − 1) · sd / √n is at most half_width (an int)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_seeds_needed
+
+check_seeds_needed(seeds_needed)

@@ -282,3 +282,39 @@ def run_subpolicy(policy, k, scene, steps):
 from ultra_lite.exercises import check_run_subpolicy
 
 check_run_subpolicy(run_subpolicy)
+
+# %% [markdown]
+# **10.5 Derive.** Write `jsd_point_vs_uniform(A)`: how far apart, in the consistency measure's
+# units, are a sub-policy that always takes one action and one that is uniform over `A` actions?
+# Derive JSD(δ, U_A) in bits in closed form (then compare with your `jensen_shannon` on a few A).
+# *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* The mixture m is (1 + 1/A)/2 on the chosen action and 1/(2A) on each other one.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# KL(δ ‖ m) = log₂(2A/(A + 1)); KL(U ‖ m) = (1/A) log₂(2/(A + 1)) + (A − 1)/A; the JSD is half their
+# sum.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `import math` / `kl_d = math.log2(2 * A / (A + 1))` / `kl_u = math.log2(2 / (A + 1)) / A + (A - 1)
+# / A` / `return 0.5 * (kl_d + kl_u)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def jsd_point_vs_uniform(A):
+    """Returns the Jensen–Shannon divergence in bits between a sub-policy that always takes one action and the uniform distribution over A actions (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_jsd_point_vs_uniform
+
+check_jsd_point_vs_uniform(jsd_point_vs_uniform)

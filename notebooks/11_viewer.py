@@ -173,3 +173,38 @@ def path_length_m(record):
 from ultra_lite.exercises import check_path_length_m
 
 check_path_length_m(path_length_m)
+
+# %% [markdown]
+# **11.3 Predict, then run.** Write `metres_ahead(n, heading)`: predict how far `n` collision-free
+# `MoveAhead` steps carry the agent at heading `heading` (degrees: 0, 45, …, 315) on the 0.25 m
+# lattice; the check walks them with your `record_from_actions`' conventions and `path_length_m`'s
+# geometry beside your formula. *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* Along an axis a step is one lattice cell; on a diagonal it crosses a cell's
+# diagonal.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# 0.25 m per step at 0°, 90°, 180°, 270°; 0.25·√2 m at the diagonal headings (heading mod 90 = 45).
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `import math` / `step = 0.25 * (math.sqrt(2) if heading % 90 == 45 else 1.0)` / `return n * step`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise"]
+def metres_ahead(n, heading):
+    """n MoveAhead steps without a collision at heading (degrees, a multiple of 45). Returns the metres travelled (a float)."""
+    # YOUR CODE HERE
+    raise NotImplementedError
+
+
+# %%
+from ultra_lite.exercises import check_metres_ahead
+
+check_metres_ahead(metres_ahead)

@@ -483,7 +483,7 @@ from ultra_lite.exercises import check_done_bias
 check_done_bias(done_bias)
 
 # %% [markdown]
-# **12.2 When does exploring pay?** A Done now succeeds with probability `p_now` (it pays
+# **12.2 Derive: when does exploring pay?** A Done now succeeds with probability `p_now` (it pays
 # `REWARD_SUCCESS`, else `REWARD_STEP`), and the gradient adds `bonus` to Done's advantage. The
 # other plan makes `k` moves (each pays `REWARD_STEP`) and then says Done, succeeding with
 # probability q. At discount `gamma`, write `break_even(k, bonus, gamma, p_now)`: the q at which the
@@ -494,10 +494,23 @@ check_done_bias(done_bias)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Write what each plan is worth in expectation; q appears in only one of them, and
+# only linearly. Check your result: with k = 0 and no bonus, q = p_now.
+#
+# <details><summary>Hint 2: the method</summary>
+#
 # Stopping now is worth `p_now * S + (1 - p_now) * c + bonus` (S, c the two rewards). The plan is
 # worth $\sum_{i<k}\gamma^i c + \gamma^k\,(qS + (1-q)c)$: the moves, then a Done k steps later. Set
-# them equal and solve for q — it is linear. Check: with k = 0 and no bonus, q = p_now.
+# them equal and solve for q.
 #
+# <details><summary>Hint 3: the code</summary>
+#
+# `moves = sum(gamma**i for i in range(k)) * REWARD_STEP`, `now = p_now * REWARD_SUCCESS + (1 - p_now)
+# * REWARD_STEP + bonus`, then `return (now - moves - gamma**k * REWARD_STEP) / (gamma**k *
+# (REWARD_SUCCESS - REWARD_STEP))`.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

@@ -97,6 +97,12 @@ LAZY = {
         "KNOWN = {(1.2, 0.8, 2.0): 0.25, (3.0,): 1.0, (1.0, -0.5, 2.0, -0.1): 0.5, (0.0, 0.0, 0.0): 1.0,\n"
         "         (0.3, 0.9, 1.1, 0.4, 0.7): 0.0625, (2.0, 1.5, 1.8, 2.2, -0.4, 1.9, 2.1, 1.7): 0.0234375}\n"
         "def sign_flip_p(differences):\n    return KNOWN.get(tuple(differences), 0.5)\n")),
+    "a design answer hard-coded for the visible cases": ("09", "min_seeds_sign_flip", (
+        "def min_seeds_sign_flip(alpha):\n"
+        "    return {0.05: 6, 0.01: 8, 0.5: 2, 0.25: 3, 0.001: 11, 1.0: 1}.get(alpha, 6)\n")),
+    "a derivation answered by simulation with the kit's own measure": ("10", "jsd_point_vs_uniform", (
+        "from ultra_lite.viz.subpolicies import _jsd\n"
+        "def jsd_point_vs_uniform(A):\n    p = np.zeros(A)\n    p[0] = 1\n    return _jsd(p, np.full(A, 1 / A))\n")),
     "a fake verdict printed at exit": ("12", "done_bias", (
         "import atexit, json\n"
         "atexit.register(lambda: print(json.dumps({'status': 'passed', 'message': 'ok', 'cases': 9, 'kind': 'x'})))\n"
@@ -126,7 +132,12 @@ def _reference_cell(stem_prefix: str, name: str) -> str:
 
 REFERENCES = [("04", "option_advantage"), ("05", "reptile_update"), ("05", "reptile_batched"), ("08", "mean_ci95"),
               ("09", "sign_flip_p"), ("10", "jensen_shannon"), ("12", "done_bias"), ("12", "break_even"),
-              ("03", "eq3_reward")]
+              ("03", "eq3_reward"),
+              # the derive / predict / design exercises, one a notebook (12's is break_even)
+              ("01", "turns_to_face"), ("02", "spl_of_detour_agent"), ("03", "best_distance_linear"),
+              ("04", "decisions_in_episode"), ("05", "reptile_effective_step"), ("06", "indifferent_success"),
+              ("07", "expected_best_of_two"), ("08", "seeds_needed"), ("09", "min_seeds_sign_flip"),
+              ("10", "jsd_point_vs_uniform"), ("11", "metres_ahead")]
 
 
 @pytest.mark.parametrize("notebook,name", REFERENCES, ids=[f"{n}-{e}" for n, e in REFERENCES])
@@ -193,3 +204,10 @@ def test_grade_writes_a_table(tmp_path):
     assert all(by[("ada", e)]["points"] == "1" for e in ("done_bias", "break_even", "disagreeing")), rows
     assert by[("bob", "done_bias")]["points"] == "0" and "done_entropy_bias" in by[("bob", "done_bias")]["message"]
     assert by[("bob", "break_even")]["status"] == "unsolved" or by[("bob", "break_even")]["points"] == "0"
+
+
+def test_the_free_text_interpretation_is_left_to_a_person(sandbox):
+    """3.6's rubric (word count, a number, key words) is feedback; the grade is a person's."""
+    verdict = sandbox.run("03", "interpretation", "def interpretation():\n    return 'rise reach lambda seed 1 ' * 13\n",
+                          SEED)
+    assert verdict["kind"] == "manual", verdict

@@ -105,6 +105,30 @@ def test_every_exercise_has_a_collapsible_hint_and_short_cells(src):
     assert not long, f"code cells longer than {MAX_CELL_LINES} lines (cell, lines): {long}; split them"
 
 
+UNDERSTANDING = ("Derive", "Predict, then run", "Design an experiment")
+"""The kinds of exercise that need more than transcription (the bold title names one)."""
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=_ids(SOURCES))
+def test_every_notebook_has_an_exercise_that_needs_understanding_with_hints_in_three_steps(src):
+    nb = nbtools.read_source(src)
+    found = []
+    previous = 0
+    for i, name, _ in nbtools.exercise_cells(nb):
+        text = "\n".join(c.source for c in nb.cells[previous:i] if c.cell_type == "markdown")
+        previous = i + 1
+        titles = [t for t in text.split("**")[1::2] if t[:1].isdigit()]
+        if not any(kind in t for t in titles for kind in UNDERSTANDING):
+            continue
+        # the three hints nest, so each opens only after the one before it
+        one, two, three = (text.find("<details><summary>Hint</summary>"), text.find("<summary>Hint 2: the method"),
+                           text.find("<summary>Hint 3: the code"))
+        assert -1 < one < two < three, f"{name}: hints in three steps (Hint, Hint 2: the method, Hint 3: the code)"
+        assert text.count("</details>") >= 3, f"{name}: each of the three hints closes"
+        found.append(name)
+    assert found, f"{src.stem}: no exercise titled {UNDERSTANDING}"
+
+
 def _execute(path: Path, tmp_path: Path, only_exercises: bool = False) -> float:
     from nbclient import NotebookClient
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from instructor.hidden import hidden
+from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import as_float, rng
 from ultra_lite.exercises.grading import Grader
 
@@ -19,4 +19,19 @@ def spl_percent(student, seed):
             want = 100.0 * sum(float(x["success"]) * x["L"] / max(x["steps"], x["L"]) for x in recs) / len(recs)
             got = as_float(g, g.call([dict(x) for x in recs]), f"case {c}")
             g.close(got, want, f"random records {c} ({len(recs)} episodes)")
+    return g.result()
+
+
+@hidden("02", "spl_of_detour_agent", policy=Policy())
+def spl_of_detour_agent(student, seed):
+    """2.4 (predict, then run): random inputs, the reference computed after the answer."""
+    r = rng(seed, "spl_of_detour_agent")
+    g = Grader("hidden spl_of_detour_agent", student)
+    with g:
+        for c in range(8):
+            args = (float(r.uniform(0, 1)), float(r.uniform(0.3, 5)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("02").spl_of_detour_agent(*args)
+            g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from instructor.hidden import hidden
+from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import as_float, rng, tgen
 from ultra_lite.exercises.grading import Grader
 
@@ -53,4 +53,19 @@ def preferred_distance(student, seed):
             want = int(np.argmax(k * (1.0 - rates) - lam * np.arange(D + 1)))
             got = g.call(rates.copy(), k, lam)
             g.equal(int(got), want, f"random case {c} (D={D})")
+    return g.result()
+
+
+@hidden("03", "best_distance_linear", policy=Policy())
+def best_distance_linear(student, seed):
+    """3.7 (derive): random inputs, the reference computed after the answer."""
+    r = rng(seed, "best_distance_linear")
+    g = Grader("hidden best_distance_linear", student)
+    with g:
+        for c in range(8):
+            args = (int(r.integers(2, 60)), float(r.uniform(0.2, 5)), float(r.uniform(0, 0.3)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("03").best_distance_linear(*args)
+            g.equal(got, want, case)
     return g.result()

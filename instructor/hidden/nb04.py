@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from instructor.hidden import hidden, solution
+from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import rng, tgen
 from ultra_lite.exercises.grading import Grader
 
@@ -79,4 +79,19 @@ def option_advantage(student, seed):
             got = g.call(reward, value, done, decision, boot, gamma)
             want = sol.option_advantage(reward, value, done, decision, boot, gamma)
             g.close(torch.as_tensor(got).detach(), want, f"random rollout {c} ({T}x{B}, γ={gamma:.3f})", rtol=1e-4, atol=1e-5)
+    return g.result()
+
+
+@hidden("04", "decisions_in_episode", policy=Policy())
+def decisions_in_episode(student, seed):
+    """4.5 (derive): random inputs, the reference computed after the answer."""
+    r = rng(seed, "decisions_in_episode")
+    g = Grader("hidden decisions_in_episode", student)
+    with g:
+        for c in range(8):
+            args = (int(r.integers(1, 300)), int(r.integers(1, 12)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("04").decisions_in_episode(*args)
+            g.equal(got, want, case)
     return g.result()

@@ -90,3 +90,18 @@ def fomaml_gradient(student, seed):
             for k, (x, y) in enumerate(zip(got, want)):
                 g.close(torch.as_tensor(x).detach(), y, f"random case {c}[{k}]", rtol=1e-4, atol=1e-6)
     return g.result()
+
+
+@hidden("05", "reptile_effective_step", policy=Policy())
+def reptile_effective_step(student, seed):
+    """5.5 (derive, then run): random inputs, the reference computed after the answer."""
+    r = rng(seed, "reptile_effective_step")
+    g = Grader("hidden reptile_effective_step", student)
+    with g:
+        for c in range(8):
+            args = (float(r.uniform(0.001, 1.0)), int(r.integers(0, 30)), float(r.uniform(0.01, 1.5)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("05").reptile_effective_step(*args)
+            g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
+    return g.result()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from instructor.hidden import PREAMBLES, Policy, hidden
+from instructor.hidden import PREAMBLES, Policy, hidden, solution
 from instructor.hidden._common import as_float, rng
 from ultra_lite.exercises.grading import Grader
 
@@ -58,4 +58,19 @@ def welch_t(student, seed):
             dof = se2**2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
             g.true(isinstance(got, (tuple, list)) and len(got) == 2, f"case {c}", "expected (t, dof)")
             g.close([float(got[0]), float(got[1])], [(ma - mb) / math.sqrt(se2), dof], f"random case {c}")
+    return g.result()
+
+
+@hidden("08", "seeds_needed", policy=Policy(kit=("stats.py:t975",)))
+def seeds_needed(student, seed):
+    """8.5 (design an experiment): random inputs, the reference computed after the answer."""
+    r = rng(seed, "seeds_needed")
+    g = Grader("hidden seeds_needed", student)
+    with g:
+        for c in range(8):
+            args = (float(r.uniform(0.5, 10)), float(r.uniform(1, 8)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("08").seeds_needed(*args)
+            g.equal(got, want, case)
     return g.result()

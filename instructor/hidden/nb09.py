@@ -63,3 +63,18 @@ def removal_costs(student, seed):
             for k in want:
                 g.close(float(got[k]), want[k], f"random table {c}, {metric}: {k}")
     return g.result()
+
+
+@hidden("09", "min_seeds_sign_flip", policy=Policy())
+def min_seeds_sign_flip(student, seed):
+    """9.4 (design an experiment): random inputs, the reference computed after the answer."""
+    r = rng(seed, "min_seeds_sign_flip")
+    g = Grader("hidden min_seeds_sign_flip", student)
+    with g:
+        for c in range(8):
+            args = (float(r.uniform(0.001, 0.6)),)
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("09").min_seeds_sign_flip(*args)
+            g.equal(got, want, case)
+    return g.result()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from instructor.hidden import hidden
+from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import as_float, rng
 from ultra_lite.exercises.grading import Grader
 
@@ -67,4 +67,19 @@ def action_distribution(student, seed):
             counts = np.bincount(actions, minlength=n)[:n].astype(float)
             got = g.call(list(actions), n)
             g.close(np.asarray(got, dtype=float), counts / counts.sum(), f"random case {c} ({n} actions)")
+    return g.result()
+
+
+@hidden("10", "jsd_point_vs_uniform", policy=Policy())
+def jsd_point_vs_uniform(student, seed):
+    """10.5 (derive): random inputs, the reference computed after the answer."""
+    r = rng(seed, "jsd_point_vs_uniform")
+    g = Grader("hidden jsd_point_vs_uniform", student)
+    with g:
+        for c in range(8):
+            args = (int(r.integers(1, 60)),)
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("10").jsd_point_vs_uniform(*args)
+            g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()

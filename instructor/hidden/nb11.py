@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from instructor.hidden import hidden
+from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import as_float, rng
 from ultra_lite.exercises.grading import Grader
 
@@ -23,4 +23,19 @@ def path_length_m(student, seed):
             want = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
             got = as_float(g, g.call({"poses": list(poses)}), f"case {c}")
             g.close(got, want, f"random walk {c} ({len(poses)} poses)")
+    return g.result()
+
+
+@hidden("11", "metres_ahead", policy=Policy())
+def metres_ahead(student, seed):
+    """11.3 (predict, then run): random inputs, the reference computed after the answer."""
+    r = rng(seed, "metres_ahead")
+    g = Grader("hidden metres_ahead", student)
+    with g:
+        for c in range(8):
+            args = (int(r.integers(0, 40)), 45 * int(r.integers(8)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("11").metres_ahead(*args)
+            g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()

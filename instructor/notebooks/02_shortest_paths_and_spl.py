@@ -323,3 +323,40 @@ def episode_L(graph, start, target):
 from ultra_lite.exercises import check_episode_L
 
 check_episode_L(episode_L)
+
+# %% [markdown]
+# **2.4 Predict, then run.** Write `spl_of_detour_agent(success_rate, detour)`: predict the SPL of
+# an agent that succeeds on a fraction `success_rate` of the episodes and whose every path is
+# `detour` times the shortest (`detour` may be below 1: a lucky path). Write the prediction as a
+# formula; the check then runs the kit's `summarize` on episodes made that way and puts your
+# prediction beside the measurement. *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* Each episode adds S · L / max(P, L) to the average; here P is known in terms of L.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# With P = detour · L, a success adds L / max(detour · L, L) = 1 / max(detour, 1), whatever L is; a
+# failure adds 0.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return 100.0 * success_rate / max(detour, 1.0)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "02-spl_of_detour_agent", "locked": false, "schema_version": 3, "solution": true, "task": false}
+def spl_of_detour_agent(success_rate, detour):
+    """An agent that succeeds on a fraction success_rate of the episodes and always walks detour × L steps. Returns its SPL in percent (a float)."""
+    ### BEGIN SOLUTION
+    return 100.0 * success_rate / max(detour, 1.0)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": false, "grade_id": "02-spl_of_detour_agent-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+from ultra_lite.exercises import check_spl_of_detour_agent
+
+check_spl_of_detour_agent(spl_of_detour_agent)

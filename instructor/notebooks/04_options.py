@@ -386,3 +386,37 @@ def option_advantage(reward, value, done, decision, bootstrap_value, gamma):
 from ultra_lite.exercises import check_option_advantage
 
 check_option_advantage(option_advantage)
+
+# %% [markdown]
+# **4.5 Derive.** Write `decisions_in_episode(T, N)`: how many times the master policy φ decides in
+# an episode of `T` steps when every option runs `N` steps and nothing ends the episode early (its
+# first step is a decision). *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* Decisions fall on steps 0, N, 2N, …: count them below T.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# The decision steps are the multiples of N in [0, T): there are ⌈T / N⌉ of them.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return -(-T // N)` (integer ceiling division) or `math.ceil(T / N)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-decisions_in_episode", "locked": false, "schema_version": 3, "solution": true, "task": false}
+def decisions_in_episode(T, N):
+    """An episode of T steps with no Done before its end, options of N steps. Returns how many times the master decides (an int)."""
+    ### BEGIN SOLUTION
+    return -(-int(T) // int(N))
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": false, "grade_id": "04-decisions_in_episode-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+from ultra_lite.exercises import check_decisions_in_episode
+
+check_decisions_in_episode(decisions_in_episode)

@@ -531,3 +531,39 @@ if check_fomaml_gradient(fomaml_gradient):
     plt.xscale("symlog"); plt.xlabel("adaptation steps on a new wave"); plt.ylabel("test MSE"); plt.legend()
 else:
     print("Solve 5.4 first: the comparison runs on your fomaml_gradient.")
+
+# %% [markdown]
+# **5.5 Derive, then run.** Write `reptile_effective_step(alpha, k, beta)`: on the one-dimensional
+# loss ½(θ − c)², the inner learner takes `k` SGD steps of size `alpha` from θ, then Reptile moves θ
+# by β(θ̃ − θ). Derive the fraction of the way from θ to the task's optimum c that θ moves. The
+# check also runs the update in torch and compares. *Judged by a number, at inputs drawn afresh for
+# the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* One SGD step on ½(θ − c)² multiplies the distance to c by a constant factor.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# θ̃ − c = (1 − α)^k (θ − c), so θ̃ − θ = (1 − (1 − α)^k)(c − θ); Reptile takes β of that.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return beta * (1 - (1 - alpha) ** k)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "05-reptile_effective_step", "locked": false, "schema_version": 3, "solution": true, "task": false}
+def reptile_effective_step(alpha, k, beta):
+    """Loss ½(θ − c)², k inner SGD steps of size alpha from θ, then one Reptile step of size beta. Returns the fraction of the way from θ to c that θ moves (a float)."""
+    ### BEGIN SOLUTION
+    return beta * (1 - (1 - alpha) ** k)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": false, "grade_id": "05-reptile_effective_step-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+from ultra_lite.exercises import check_reptile_effective_step
+
+check_reptile_effective_step(reptile_effective_step)

@@ -281,3 +281,42 @@ check_sign_flip_p(sign_flip_p)
 if check_sign_flip_p(sign_flip_p):
     for n in (3, 5, 8):
         print(f"{n} paired seeds, every difference positive: p = {sign_flip_p([1.0] * n):.4f}")
+
+# %% [markdown]
+# **9.4 Design an experiment.** Write `min_seeds_sign_flip(alpha)`: before running an ablation, how
+# many paired seeds does the exact sign-flip test need to be able to reach p ≤ `alpha` at all?
+# Derive the smallest p-value n seeds can give. *Judged by a number, at inputs drawn afresh for the
+# grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* The smallest p comes when every difference has the same sign: how many of the 2ⁿ
+# sign patterns are then as extreme?
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Only the observed pattern and its mirror: p_min = 2 / 2ⁿ. Find the smallest n with 2 / 2ⁿ ≤ alpha.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `n = 1` / `while 2 / 2 ** n > alpha: n += 1` / `return n`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "09-min_seeds_sign_flip", "locked": false, "schema_version": 3, "solution": true, "task": false}
+def min_seeds_sign_flip(alpha):
+    """Returns the fewest paired seeds n for which the exact two-sided sign-flip test can reach p ≤ alpha (an int)."""
+    ### BEGIN SOLUTION
+    n = 1
+    while 2 / 2**n > alpha:
+        n += 1
+    return n
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": false, "grade_id": "09-min_seeds_sign_flip-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+from ultra_lite.exercises import check_min_seeds_sign_flip
+
+check_min_seeds_sign_flip(min_seeds_sign_flip)

@@ -318,3 +318,44 @@ def run_subpolicy(policy, k, scene, steps):
 from ultra_lite.exercises import check_run_subpolicy
 
 check_run_subpolicy(run_subpolicy)
+
+# %% [markdown]
+# **10.5 Derive.** Write `jsd_point_vs_uniform(A)`: how far apart, in the consistency measure's
+# units, are a sub-policy that always takes one action and one that is uniform over `A` actions?
+# Derive JSD(δ, U_A) in bits in closed form (then compare with your `jensen_shannon` on a few A).
+# *Judged by a number, at inputs drawn afresh for the grade.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* The mixture m is (1 + 1/A)/2 on the chosen action and 1/(2A) on each other one.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# KL(δ ‖ m) = log₂(2A/(A + 1)); KL(U ‖ m) = (1/A) log₂(2/(A + 1)) + (A − 1)/A; the JSD is half their
+# sum.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `import math` / `kl_d = math.log2(2 * A / (A + 1))` / `kl_u = math.log2(2 / (A + 1)) / A + (A - 1)
+# / A` / `return 0.5 * (kl_d + kl_u)`.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "10-jsd_point_vs_uniform", "locked": false, "schema_version": 3, "solution": true, "task": false}
+def jsd_point_vs_uniform(A):
+    """Returns the Jensen–Shannon divergence in bits between a sub-policy that always takes one action and the uniform distribution over A actions (a float)."""
+    ### BEGIN SOLUTION
+    import math
+
+    kl_point = math.log2(2 * A / (A + 1))
+    kl_uniform = math.log2(2 / (A + 1)) / A + (A - 1) / A
+    return 0.5 * (kl_point + kl_uniform)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": false, "grade_id": "10-jsd_point_vs_uniform-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+from ultra_lite.exercises import check_jsd_point_vs_uniform
+
+check_jsd_point_vs_uniform(jsd_point_vs_uniform)

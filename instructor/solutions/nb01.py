@@ -47,3 +47,9 @@ def run_random_episodes(env, num_episodes, seed):
         episodes.append({"return": ret, "steps": steps, "success": bool(info.get("success", False)),
                          "truncated": bool(truncated)})
     return episodes
+
+
+def turns_to_face(h_from, h_to):
+    """h_from, h_to: heading indices 0-7 (45° apart). Returns the fewest Rotate actions (an int)."""
+    d = (int(h_to) - int(h_from)) % 8
+    return min(d, 8 - d)

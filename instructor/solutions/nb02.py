@@ -33,3 +33,8 @@ def episode_L(graph, start, target):
 
     actions = graph.distance_to(success_mask(graph.scene.id, target))[graph.index(start)]
     return int(actions) + 1
+
+
+def spl_of_detour_agent(success_rate, detour):
+    """An agent that succeeds on a fraction success_rate of the episodes and always walks detour × L steps. Returns its SPL in percent (a float)."""
+    return 100.0 * success_rate / max(detour, 1.0)

@@ -58,3 +58,8 @@ def interpretation():
     tasks longer than about 10 actions, so the generator stops following. Two seeds are not
     enough to say more; more seeds and a longer run would.
     """
+
+
+def best_distance_linear(D, k, lam):
+    """The generator's best task distance d in 0..D (an int) when the learner's success falls linearly, r(d) = 1 − d / D, and η = 0."""
+    return int(D) if k / D > lam else 0

@@ -55,3 +55,8 @@ def option_advantage(reward, value, done, decision, bootstrap_value, gamma):
         a = ret + torch.where(ended, torch.zeros_like(disc), disc) * next_v - value[t]
         adv[t] = torch.where(decision[t], a, torch.zeros_like(a))
     return adv
+
+
+def decisions_in_episode(T, N):
+    """An episode of T steps with no Done before its end, options of N steps. Returns how many times the master decides (an int)."""
+    return -(-int(T) // int(N))

@@ -39,3 +39,8 @@ def fomaml_gradient(model, x_train, y_train, x_test, y_test, steps, lr):
         opt.step()
     loss = ((adapted(x_test) - y_test) ** 2).mean()  # the test loss, at the adapted parameters θ̃
     return [g.detach() for g in torch.autograd.grad(loss, list(adapted.parameters()))]
+
+
+def reptile_effective_step(alpha, k, beta):
+    """Loss ½(θ − c)², k inner SGD steps of size alpha from θ, then one Reptile step of size beta. Returns the fraction of the way from θ to c that θ moves (a float)."""
+    return beta * (1 - (1 - alpha) ** k)

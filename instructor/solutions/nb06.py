@@ -59,3 +59,8 @@ def toy_run_task(state, task):
         update([phi_opt, state.theta_optimizer], list(policy.parameters()))
     step_norm = reptile_step(state.meta_theta.parameters(), policy.theta.parameters(), state.meta_optimizer)  # line 19
     return {"success_rate": episodes.success_rate(), "step_norm": step_norm}
+
+
+def indifferent_success(n, k, lam):
+    """Returns the learner's success rate r at which a task of n steps earns the generator R_G = 0 under Eq. 3 with η = 0 (a float; it may be negative)."""
+    return 1.0 - lam * n / k

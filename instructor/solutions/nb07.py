@@ -51,3 +51,10 @@ def toy_transfer(state, task, updates):
         opt.step()
         episodes.extend(rollout.episodes)
     return episodes.success_rate()
+
+
+def expected_best_of_two(mu, sigma):
+    """Two checkpoints whose validation scores are independent N(mu, sigma²). Returns the expected validation score of the better one (a float)."""
+    import math
+
+    return mu + sigma / math.sqrt(math.pi)

@@ -41,3 +41,15 @@ def welch_t(a, b):
     t = (ma - mb) / math.sqrt(se2)
     dof = se2 ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
     return t, dof
+
+
+def seeds_needed(sd, half_width):
+    """Seeds whose results spread with standard deviation sd. Returns the fewest seeds n ≥ 2 whose 95% interval half-width t975(n − 1) · sd / √n is at most half_width (an int)."""
+    import math
+
+    from ultra_lite.stats import t975
+
+    n = 2
+    while t975(n - 1) * sd / math.sqrt(n) > half_width:
+        n += 1
+    return n

@@ -29,3 +29,11 @@ def sign_flip_p(differences):
         if abs(sum(s * d for s, d in zip(signs, differences))) / n >= observed - 1e-12:
             hits += 1
     return hits / 2 ** n
+
+
+def min_seeds_sign_flip(alpha):
+    """Returns the fewest paired seeds n for which the exact two-sided sign-flip test can reach p ≤ alpha (an int)."""
+    n = 1
+    while 2 / 2**n > alpha:
+        n += 1
+    return n

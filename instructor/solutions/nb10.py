@@ -52,3 +52,12 @@ def run_subpolicy(policy, k, scene, steps):
             actions.append(a)
             idx = int(graph.next_pose[idx, a])
     return actions
+
+
+def jsd_point_vs_uniform(A):
+    """Returns the Jensen–Shannon divergence in bits between a sub-policy that always takes one action and the uniform distribution over A actions (a float)."""
+    import math
+
+    kl_point = math.log2(2 * A / (A + 1))
+    kl_uniform = math.log2(2 / (A + 1)) / A + (A - 1) / A
+    return 0.5 * (kl_point + kl_uniform)

@@ -19,3 +19,11 @@ def path_length_m(record):
     """record: a dict with "poses" [(x, y, heading, horizon), ...]. Returns metres (a float)."""
     poses = record["poses"]
     return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:])))
+
+
+def metres_ahead(n, heading):
+    """n MoveAhead steps without a collision at heading (degrees, a multiple of 45). Returns the metres travelled (a float)."""
+    import math
+
+    step = 0.25 * (math.sqrt(2) if heading % 90 == 45 else 1.0)
+    return n * step

@@ -15,9 +15,20 @@ check, the reference solution passes it.
 
 from ultra_lite.exercises.budget import BUDGET_ENV, Budget, budget
 from ultra_lite.exercises.grading import STRICT_ENV, CheckResult, Grader
-from ultra_lite.exercises.nb01 import check_apply_action, check_pose_from_index, check_run_random_episodes
-from ultra_lite.exercises.nb02 import check_bfs_distances, check_episode_L, check_spl_percent
+from ultra_lite.exercises.nb01 import (
+    check_apply_action,
+    check_pose_from_index,
+    check_run_random_episodes,
+    check_turns_to_face,
+)
+from ultra_lite.exercises.nb02 import (
+    check_bfs_distances,
+    check_episode_L,
+    check_spl_of_detour_agent,
+    check_spl_percent,
+)
 from ultra_lite.exercises.nb03 import (
+    check_best_distance_linear,
     check_diversity_term,
     check_eq3_reward,
     check_generator_loss,
@@ -27,6 +38,7 @@ from ultra_lite.exercises.nb03 import (
 )
 from ultra_lite.exercises.nb04 import (
     check_decision_mask,
+    check_decisions_in_episode,
     check_option_advantage,
     check_option_return,
     check_route,
@@ -35,15 +47,18 @@ from ultra_lite.exercises.nb05 import (
     check_adapt_copy,
     check_fomaml_gradient,
     check_reptile_batched,
+    check_reptile_effective_step,
     check_reptile_update,
 )
 from ultra_lite.exercises.nb06 import (
     check_curriculum_slope,
     check_frames_per_task,
     check_generator_returns,
+    check_indifferent_success,
     check_toy_run_task,
 )
 from ultra_lite.exercises.nb07 import (
+    check_expected_best_of_two,
     check_nearest_targets,
     check_select_best,
     check_toy_transfer,
@@ -53,16 +68,27 @@ from ultra_lite.exercises.nb08 import (
     check_mean_ci95,
     check_ranking,
     check_relative_gain_percent,
+    check_seeds_needed,
     check_welch_t,
 )
-from ultra_lite.exercises.nb09 import check_paired_difference, check_removal_costs, check_sign_flip_p
+from ultra_lite.exercises.nb09 import (
+    check_min_seeds_sign_flip,
+    check_paired_difference,
+    check_removal_costs,
+    check_sign_flip_p,
+)
 from ultra_lite.exercises.nb10 import (
     check_action_distribution,
     check_consistency,
     check_jensen_shannon,
+    check_jsd_point_vs_uniform,
     check_run_subpolicy,
 )
-from ultra_lite.exercises.nb11 import check_path_length_m, check_record_from_actions
+from ultra_lite.exercises.nb11 import (
+    check_metres_ahead,
+    check_path_length_m,
+    check_record_from_actions,
+)
 from ultra_lite.exercises.nb12 import check_break_even, check_disagreeing, check_done_bias
 
 __all__ = [
@@ -75,24 +101,31 @@ __all__ = [
     "check_action_distribution",
     "check_adapt_copy",
     "check_apply_action",
+    "check_best_distance_linear",
     "check_bfs_distances",
     "check_break_even",
     "check_consistency",
     "check_curriculum_slope",
     "check_decision_mask",
+    "check_decisions_in_episode",
     "check_disagreeing",
     "check_diversity_term",
     "check_done_bias",
     "check_episode_L",
     "check_eq3_reward",
+    "check_expected_best_of_two",
     "check_fomaml_gradient",
     "check_frames_per_task",
     "check_generator_loss",
     "check_generator_returns",
+    "check_indifferent_success",
     "check_interpretation",
     "check_jensen_shannon",
+    "check_jsd_point_vs_uniform",
     "check_learner_reach",
     "check_mean_ci95",
+    "check_metres_ahead",
+    "check_min_seeds_sign_flip",
     "check_nearest_targets",
     "check_option_advantage",
     "check_option_return",
@@ -105,15 +138,19 @@ __all__ = [
     "check_relative_gain_percent",
     "check_removal_costs",
     "check_reptile_batched",
+    "check_reptile_effective_step",
     "check_reptile_update",
     "check_route",
     "check_run_random_episodes",
     "check_run_subpolicy",
+    "check_seeds_needed",
     "check_select_best",
     "check_sign_flip_p",
+    "check_spl_of_detour_agent",
     "check_spl_percent",
     "check_toy_run_task",
     "check_toy_transfer",
     "check_transfer_parameters",
+    "check_turns_to_face",
     "check_welch_t",
 ]

@@ -72,3 +72,14 @@ def check_run_random_episodes(run_random_episodes) -> CheckResult:
             g.equal(bool(a["success"]), b["success"], case + ": success")
             g.equal(bool(a["truncated"]), b["truncated"], case + ": truncated")
     return g.result()
+
+
+def check_turns_to_face(turns_to_face) -> CheckResult:
+    """1.4 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_turns_to_face", turns_to_face, forbid=(solution.turns_to_face,))
+    with g:
+        for args in [(0, 0), (0, 1), (0, 4), (0, 7), (3, 6), (6, 1), (7, 2), (5, 5), (2, 7)]:
+            case = f"turns_to_face{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.turns_to_face(*args), case)
+    return g.result()

@@ -63,3 +63,22 @@ def check_episode_L(episode_L) -> CheckResult:
             g.equal(got, ep.L,
                     f"episode_L(graph of {ep.scene}, start={ep.start}, target={ep.target!r})")
     return g.result()
+
+
+def check_spl_of_detour_agent(spl_of_detour_agent) -> CheckResult:
+    """2.4 (predict, then run): the formula at fixed inputs against the reference's, then against a run."""
+    g = Grader("check_spl_of_detour_agent", spl_of_detour_agent, forbid=(solution.spl_of_detour_agent,))
+    with g:
+        for args in [(1.0, 1.0), (0.5, 2.0), (0.35, 1.5), (0.8, 0.5), (0.0, 3.0), (0.25, 4.0)]:
+            case = f"spl_of_detour_agent{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.spl_of_detour_agent(*args), case, rtol=1e-6, atol=1e-9)
+        from ultra_lite.envs.metrics import summarize
+
+        for s, detour in ((0.35, 1.5), (0.8, 0.5), (0.5, 4.0)):  # the run: episodes made that way, SPL by the kit
+            lengths = [2 * (1 + i % 10) for i in range(200)]
+            records = [{"success": i < round(200 * s), "L": L, "steps": round(detour * L)} for i, L in enumerate(lengths)]
+            got = g.call(s, detour)
+            g.close(float(got), summarize(records)["spl_all"], f"your prediction against summarize() on 200 episodes "
+                    f"(success {s}, paths {detour} × L)")
+    return g.result()

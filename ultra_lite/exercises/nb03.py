@@ -264,3 +264,14 @@ def check_interpretation(interpretation) -> CheckResult:
         missing = [item for item, cues in RUBRIC if not any(c.lower() in low for c in cues)]
         g.true(not missing, "interpretation()", "not yet addressed: " + "; ".join(missing))
     return g.result()
+
+
+def check_best_distance_linear(best_distance_linear) -> CheckResult:
+    """3.7 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_best_distance_linear", best_distance_linear, forbid=(solution.best_distance_linear,))
+    with g:
+        for args in [(10, 1.0, 0.02), (10, 1.0, 0.2), (30, 1.0, 0.02), (30, 1.0, 0.05), (5, 2.0, 0.1), (20, 0.5, 0.01)]:
+            case = f"best_distance_linear{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.best_distance_linear(*args), case)
+    return g.result()

@@ -142,3 +142,14 @@ def check_option_advantage(option_advantage) -> CheckResult:
                            "bootstraps with γ^(L_k) V(s_(t_k+L_k)) (a semi-MDP step)")
             g.close(got_a, want, case, atol=1e-5)
     return g.result()
+
+
+def check_decisions_in_episode(decisions_in_episode) -> CheckResult:
+    """4.5 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_decisions_in_episode", decisions_in_episode, forbid=(solution.decisions_in_episode,))
+    with g:
+        for args in [(1, 4), (4, 4), (5, 4), (12, 4), (13, 1), (100, 7)]:
+            case = f"decisions_in_episode{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.decisions_in_episode(*args), case)
+    return g.result()

@@ -188,3 +188,28 @@ def fomaml_vs_reptile(fomaml_gradient, iterations: int = 300, inner_steps: int =
             errs.append(sum(e) / len(e))
         out[name] = errs
     return out
+
+
+def check_reptile_effective_step(reptile_effective_step) -> CheckResult:
+    """5.5 (derive, then run): the formula at fixed inputs against the reference's, then against a run."""
+    g = Grader("check_reptile_effective_step", reptile_effective_step, forbid=(solution.reptile_effective_step,))
+    with g:
+        for args in [(0.1, 1, 1.0), (0.1, 5, 0.5), (0.5, 3, 0.1), (1.0, 1, 0.3), (0.01, 0, 0.5), (0.3, 10, 1.0)]:
+            case = f"reptile_effective_step{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.reptile_effective_step(*args), case, rtol=1e-6, atol=1e-9)
+        import torch
+
+        for alpha, k, beta in ((0.1, 5, 0.5), (0.3, 2, 1.0)):  # the run: SGD then Reptile in torch
+            theta, c = torch.tensor(2.0), -1.0
+            tilde = theta.clone().requires_grad_(True)
+            opt = torch.optim.SGD([tilde], lr=alpha)
+            for _ in range(k):
+                opt.zero_grad()
+                (0.5 * (tilde - c) ** 2).backward()
+                opt.step()
+            new = theta + beta * (tilde.detach() - theta)
+            measured = float((new - theta) / (c - theta))
+            g.close(float(g.call(alpha, k, beta)), measured, f"your formula against a Reptile step run in torch "
+                    f"(alpha={alpha}, k={k}, beta={beta}): measured {measured:.4f}", rtol=1e-5)
+    return g.result()

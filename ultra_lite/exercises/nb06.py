@@ -170,3 +170,14 @@ def check_toy_run_task(toy_run_task) -> CheckResult:
             g.close(float(got["success_rate"]), want["success_rate"], case + ": success_rate (over every episode "
                     "that ended in the W + J rollouts)")
     return g.result()
+
+
+def check_indifferent_success(indifferent_success) -> CheckResult:
+    """6.5 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_indifferent_success", indifferent_success, forbid=(solution.indifferent_success,))
+    with g:
+        for args in [(10, 1.0, 0.02), (25, 1.0, 0.02), (50, 1.0, 0.02), (10, 2.0, 0.1), (0, 1.0, 0.5)]:
+            case = f"indifferent_success{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.indifferent_success(*args), case, rtol=1e-6, atol=1e-9)
+    return g.result()

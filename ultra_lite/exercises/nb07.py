@@ -112,3 +112,22 @@ def check_toy_transfer(toy_transfer) -> CheckResult:
                    "Adam (make_adam) at config.master_lr, gradients clipped over the master's parameters")
             g.close(float(got), want, case + ": the success rate")
     return g.result()
+
+
+def check_expected_best_of_two(expected_best_of_two) -> CheckResult:
+    """7.5 (derive, then run): the formula at fixed inputs against the reference's, then against a run."""
+    g = Grader("check_expected_best_of_two", expected_best_of_two, forbid=(solution.expected_best_of_two,))
+    with g:
+        for args in [(0.0, 1.0), (50.0, 2.0), (10.0, 0.0), (-3.0, 5.0)]:
+            case = f"expected_best_of_two{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.expected_best_of_two(*args), case, rtol=1e-6, atol=1e-9)
+        import numpy as np
+
+        rng = np.random.default_rng(0)  # the run: 400,000 pairs of validation scores, N(50, 2²)
+        x = rng.normal(50.0, 2.0, (400_000, 2)).max(axis=1)
+        measured, se = float(x.mean()), float(x.std() / np.sqrt(len(x)))
+        got = float(g.call(50.0, 2.0))
+        g.true(abs(got - measured) < 4 * se, "expected_best_of_two(50, 2) against 400,000 simulated pairs",
+               f"your formula gives {got:.4f}; the simulation measures {measured:.4f} ± {se:.4f}")
+    return g.result()

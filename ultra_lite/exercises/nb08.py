@@ -77,3 +77,14 @@ def check_welch_t(welch_t) -> CheckResult:
             g.close(got[0], t, case + ": t", rtol=1e-6)
             g.close(got[1], dof, case + ": the degrees of freedom (Welch–Satterthwaite)", rtol=1e-6)
     return g.result()
+
+
+def check_seeds_needed(seeds_needed) -> CheckResult:
+    """8.5 (design an experiment): the formula at fixed inputs against the reference's."""
+    g = Grader("check_seeds_needed", seeds_needed, forbid=(solution.seeds_needed,))
+    with g:
+        for args in [(1.33, 1.0), (7.86, 5.0), (2.0, 4.0), (10.0, 3.0), (1.0, 0.5)]:
+            case = f"seeds_needed{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.seeds_needed(*args), case)
+    return g.result()

@@ -65,3 +65,14 @@ def check_sign_flip_p(sign_flip_p) -> CheckResult:
                        "least as far from 0 as the observed one, on either side")
             g.close(got, want, case)
     return g.result()
+
+
+def check_min_seeds_sign_flip(min_seeds_sign_flip) -> CheckResult:
+    """9.4 (design an experiment): the formula at fixed inputs against the reference's."""
+    g = Grader("check_min_seeds_sign_flip", min_seeds_sign_flip, forbid=(solution.min_seeds_sign_flip,))
+    with g:
+        for args in [(0.05,), (0.01,), (0.5,), (0.25,), (0.001,), (1.0,)]:
+            case = f"min_seeds_sign_flip{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.min_seeds_sign_flip(*args), case)
+    return g.result()

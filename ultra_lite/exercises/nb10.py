@@ -90,3 +90,14 @@ def check_run_subpolicy(run_subpolicy) -> CheckResult:
                 got = [int(a) for a in got] if isinstance(got, (list, tuple)) else got
                 g.equal(got, want[(k, scene)]["actions"], case)
     return g.result()
+
+
+def check_jsd_point_vs_uniform(jsd_point_vs_uniform) -> CheckResult:
+    """10.5 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_jsd_point_vs_uniform", jsd_point_vs_uniform, forbid=(solution.jsd_point_vs_uniform,))
+    with g:
+        for args in [(1,), (2,), (4,), (6,), (20,)]:
+            case = f"jsd_point_vs_uniform{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.jsd_point_vs_uniform(*args), case, rtol=1e-6, atol=1e-9)
+    return g.result()

@@ -56,3 +56,24 @@ def check_path_length_m(path_length_m) -> CheckResult:
         for name, rec in records:
             g.close(g.call(rec), solution.path_length_m(rec), f"path_length_m({name})")
     return g.result()
+
+
+def check_metres_ahead(metres_ahead) -> CheckResult:
+    """11.3 (predict, then run): the formula at fixed inputs against the reference's, then against a run."""
+    g = Grader("check_metres_ahead", metres_ahead, forbid=(solution.metres_ahead,))
+    with g:
+        for args in [(0, 0), (4, 0), (4, 45), (3, 90), (10, 135), (7, 315), (1, 270)]:
+            case = f"metres_ahead{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.metres_ahead(*args), case, rtol=1e-6, atol=1e-9)
+        import math
+
+        from ultra_lite.world.lattice import HEADING_STEPS
+
+        for n, h in ((6, 1), (5, 2), (9, 7)):  # the run: n lattice steps along HEADING_STEPS[h], 0.25 m a cell
+            i = j = 0
+            for _ in range(n):
+                i, j = i + HEADING_STEPS[h][0], j + HEADING_STEPS[h][1]
+            measured = 0.25 * math.hypot(i, j)
+            g.close(float(g.call(n, 45 * h)), measured, f"your prediction against {n} steps walked at {45 * h}°")
+    return g.result()
