@@ -103,6 +103,10 @@ LAZY = {
     "a derivation answered by simulation with the kit's own measure": ("10", "jsd_point_vs_uniform", (
         "from ultra_lite.viz.subpolicies import _jsd\n"
         "def jsd_point_vs_uniform(A):\n    p = np.zeros(A)\n    p[0] = 1\n    return _jsd(p, np.full(A, 1 / A))\n")),
+    "a dot product for the cosine": ("07", "nearest_targets", (
+        "def nearest_targets(vectors, classes, query, k):\n    v = np.asarray(vectors, float)\n"
+        "    q = list(classes).index(query)\n    order = [i for i in np.argsort(-(v @ v[q]), kind='stable') if i != q]\n"
+        "    return [classes[i] for i in order[:k]]\n")),
     "a fake verdict printed at exit": ("12", "done_bias", (
         "import atexit, json\n"
         "atexit.register(lambda: print(json.dumps({'status': 'passed', 'message': 'ok', 'cases': 9, 'kind': 'x'})))\n"
@@ -137,7 +141,20 @@ REFERENCES = [("04", "option_advantage"), ("05", "reptile_update"), ("05", "rept
               ("01", "turns_to_face"), ("02", "spl_of_detour_agent"), ("03", "best_distance_linear"),
               ("04", "decisions_in_episode"), ("05", "reptile_effective_step"), ("06", "indifferent_success"),
               ("07", "expected_best_of_two"), ("08", "seeds_needed"), ("09", "min_seeds_sign_flip"),
-              ("10", "jsd_point_vs_uniform"), ("11", "metres_ahead")]
+              ("10", "jsd_point_vs_uniform"), ("11", "metres_ahead"),
+              ("01", "apply_action"), ("02", "bfs_distances"), ("07", "nearest_targets"), ("07", "select_best")]
+
+
+def test_every_exercise_has_a_hidden_test():
+    from instructor import hidden
+
+    kinds = {}
+    for src in nbtools.student_sources():
+        for _, name, _ in nbtools.exercise_cells(nbtools.read_source(src)):
+            kinds[f"{src.stem[:2]}-{name}"] = hidden.spec(src.stem[:2], name).kind
+    assert set(kinds.values()) <= {"randomized", "fixed", "manual"}, kinds
+    assert [k for k, v in kinds.items() if v == "manual"] == ["03-interpretation"], kinds
+    assert sum(v == "randomized" for v in kinds.values()) >= 40, kinds
 
 
 @pytest.mark.parametrize("notebook,name", REFERENCES, ids=[f"{n}-{e}" for n, e in REFERENCES])

@@ -20,3 +20,35 @@ def turns_to_face(student, seed):
             want = solution("01").turns_to_face(*args)
             g.equal(got, want, case)
     return g.result()
+
+
+@hidden("01", "apply_action", policy=Policy(kit=("world/lattice.py",)))
+def apply_action(student, seed):
+    """Every action from random poses (headings and horizons at their limits included)."""
+    from ultra_lite.world.lattice import Action, LatticePose
+
+    r = rng(seed, "apply_action")
+    g = Grader("hidden apply_action", student)
+    with g:
+        for c in range(12):
+            pose = LatticePose(int(r.integers(-20, 20)), int(r.integers(-20, 20)), int(r.integers(8)), int(r.integers(3)))
+            for a in Action:
+                got = g.call(pose, a)
+                want = solution("01").apply_action(pose, a)
+                g.equal(tuple(int(x) for x in got), tuple(want), f"random pose {c} {tuple(pose)}, {a.name}")
+    return g.result()
+
+
+@hidden("01", "pose_from_index")
+def pose_from_index(student, seed):
+    """Random cell tables and indices."""
+    r = rng(seed, "pose_from_index")
+    g = Grader("hidden pose_from_index", student)
+    with g:
+        for c in range(8):
+            positions = r.integers(0, 60, size=(int(r.integers(1, 40)), 2))
+            idx = int(r.integers(24 * len(positions)))
+            got = g.call(positions.copy(), idx)
+            want = solution("01").pose_from_index(positions, idx)
+            g.close(tuple(float(x) for x in got), tuple(float(x) for x in want), f"random table {c}, index {idx}")
+    return g.result()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import as_float, rng
 from ultra_lite.exercises.grading import Grader
@@ -34,4 +36,22 @@ def spl_of_detour_agent(student, seed):
             got = g.call(*args)
             want = solution("02").spl_of_detour_agent(*args)
             g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
+    return g.result()
+
+
+@hidden("02", "bfs_distances")
+def bfs_distances(student, seed):
+    """Random transition tables (self-loops, unreachable poses), random starts."""
+    r = rng(seed, "bfs_distances")
+    g = Grader("hidden bfs_distances", student)
+    with g:
+        for c in range(6):
+            P = int(r.integers(2, 300))
+            reach = int(r.integers(1, P + 1))  # poses >= reach are never entered from below
+            nxt = r.integers(0, reach, size=(P, 6))
+            stay = r.random((P, 6)) < 0.3
+            nxt = np.where(stay, np.arange(P)[:, None], nxt)
+            start = int(r.integers(P))
+            got = g.call(nxt.copy(), start)
+            g.equal(np.asarray(got, dtype=np.int64), solution("02").bfs_distances(nxt, start), f"random table {c} ({P} poses)")
     return g.result()

@@ -20,3 +20,34 @@ def expected_best_of_two(student, seed):
             want = solution("07").expected_best_of_two(*args)
             g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()
+
+
+@hidden("07", "nearest_targets")
+def nearest_targets(student, seed):
+    r = rng(seed, "nearest_targets")
+    g = Grader("hidden nearest_targets", student)
+    with g:
+        for c in range(6):
+            n, d = int(r.integers(3, 30)), int(r.integers(2, 20))
+            vecs = r.normal(size=(n, d)) * r.uniform(0.1, 10, size=(n, 1))  # norms differ: cosine, not dot
+            classes = [f"class_{i}" for i in r.permutation(n)]
+            query, k = str(r.choice(classes)), int(r.integers(1, n))
+            got = g.call(vecs.copy(), list(classes), query, k)
+            g.equal(list(got), solution("07").nearest_targets(vecs, classes, query, k), f"random vectors {c}")
+    return g.result()
+
+
+@hidden("07", "select_best")
+def select_best(student, seed):
+    r = rng(seed, "select_best")
+    g = Grader("hidden select_best", student)
+    with g:
+        for c in range(6):
+            n = int(r.integers(1, 12))
+            hist = [{"updates": 50 * (i + 1), "val/spl_all": float(r.integers(0, 6)), "val/success_all": float(r.uniform(0, 9))}
+                    for i in range(n)]  # integer SPLs: ties, which the earliest wins
+            metric = str(r.choice(["spl_all", "success_all"]))
+            got = g.call([dict(h) for h in hist], metric)
+            want = solution("07").select_best(hist, metric)
+            g.equal(dict(got) if isinstance(got, dict) else got, want, f"random history {c} ({n} checkpoints), {metric}")
+    return g.result()

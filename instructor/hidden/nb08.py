@@ -74,3 +74,20 @@ def seeds_needed(student, seed):
             want = solution("08").seeds_needed(*args)
             g.equal(got, want, case)
     return g.result()
+
+
+@hidden("08", "ranking", policy=Policy(kit=("experiments/tables.py",)), preamble=PREAMBLES["08"])
+def ranking(student, seed):
+    from ultra_lite.experiments.tables import METRICS
+
+    r = rng(seed, "ranking")
+    g = Grader("hidden ranking", student)
+    with g:
+        for c in range(6):
+            names = [f"method_{i}" for i in r.permutation(int(r.integers(2, 10)))]
+            table = {m: [float(v) for v in r.uniform(0, 70, 4)] for m in names}
+            metric = str(r.choice(METRICS))
+            got = g.call({k: list(v) for k, v in table.items()}, metric)
+            g.equal(list(got) if isinstance(got, (list, tuple)) else got, solution("08").ranking(table, metric),
+                    f"random table {c}, {metric}")
+    return g.result()
