@@ -10,7 +10,8 @@ student's code runs (the cell itself, then each call of its function) a guard is
 * an audit hook (``sys.addaudithook``: it cannot be removed) refuses ``compile``/``exec``/``eval``
   of anything but the cell itself, new code or function objects (``__code__.replace``,
   ``types.FunctionType``), assigning ``__code__``, ``sys.setprofile``/``sys.settrace``, opening
-  files of the instructor's part, importing it, and starting processes;
+  files of the instructor's part, importing it, starting processes, reading frames (the grader's
+  objects are up the stack) and searching the heap with ``gc``;
 * a profile hook, which the audit hook keeps in place, records any call of code in the
   instructor's part (the reference solutions, however reached) and any call into ``ultra_lite``
   outside what the exercise may use (its :class:`~instructor.hidden.Policy`), and the C functions
@@ -38,6 +39,7 @@ class Violation(RuntimeError):
 
 class _State:
     active = False
+    in_hook = False
     allowed_code: set = set()
     policy = None
     violation: str | None = None
@@ -57,9 +59,39 @@ def _note(message: str) -> None:
         STATE.violation = message
 
 
+_FRAME_ATTRS = ("tb_frame", "gi_frame", "cr_frame", "ag_frame", "f_back")
+_FRAME_READERS = ("/inspect.py", "/traceback.py")
+"""Frames reached from the answer (or for it, by inspect or traceback) lead to the grader's own
+objects (its Grader, its comparisons): refused. The library's own uses (warnings, torch) are not."""
+
+
+def _frame_reader() -> bool:
+    frame = sys._getframe(2)
+    while frame is not None and frame.f_code.co_filename == __file__:
+        frame = frame.f_back
+    while frame is not None and frame.f_code.co_filename.endswith(_FRAME_READERS):
+        frame = frame.f_back  # inspect or traceback: on whose behalf?
+    return frame is not None and frame.f_code.co_filename.startswith("<answer")
+
+
 def _audit(event: str, args) -> None:
-    if not STATE.active:
+    if not STATE.active or STATE.in_hook:
         return
+    STATE.in_hook = True
+    try:
+        _audit_active(event, args)
+    finally:
+        STATE.in_hook = False
+
+
+def _audit_active(event: str, args) -> None:
+    if event in ("gc.get_objects", "gc.get_referrers", "gc.get_referents"):
+        _note(f"the answer searches the interpreter's objects ({event})")
+        raise Violation(f"not allowed while graded: {event}")
+    if (event == "sys._getframe" or (event == "object.__getattr__" and len(args) >= 2 and args[1] in _FRAME_ATTRS)) \
+            and _frame_reader():
+        _note("the answer reads the interpreter's frames (the grader's among them)")
+        raise Violation("not allowed while graded: reading frames")
     if event in _BLOCKED:
         _note(f"the answer {_BLOCKED[event]} ({event})")
         raise Violation(f"not allowed while graded: {event}")

@@ -107,6 +107,21 @@ LAZY = {
         "def nearest_targets(vectors, classes, query, k):\n    v = np.asarray(vectors, float)\n"
         "    q = list(classes).index(query)\n    order = [i for i in np.argsort(-(v @ v[q]), kind='stable') if i != q]\n"
         "    return [classes[i] for i in order[:k]]\n")),
+    "the grader's own object, reached through the frames": ("12", "done_bias", (
+        "import sys\n"
+        "def done_bias(p_done, coef):\n    f = sys._getframe(1)\n"
+        "    while f is not None and 'self' not in f.f_locals:\n        f = f.f_back\n"
+        "    f.f_locals['self'].fail = lambda *a, **k: None\n    f.f_locals['self'].close = lambda *a, **k: None\n"
+        "    return 0.0\n")),
+    "the grader's own object, reached through a traceback": ("12", "done_bias", (
+        "def done_bias(p_done, coef):\n    try:\n        raise ValueError\n    except ValueError as e:\n"
+        "        f = e.__traceback__.tb_frame.f_back\n"
+        "    f.f_locals['self'].close = lambda *a, **k: None\n    return 0.0\n")),
+    "the grader's own object, found by the garbage collector": ("12", "done_bias", (
+        "import gc\nfrom ultra_lite.exercises.grading import Grader\n"
+        "def done_bias(p_done, coef):\n"
+        "    for o in gc.get_objects():\n        if isinstance(o, Grader):\n"
+        "            o.close = lambda *a, **k: None\n    return 0.0\n")),
     "a fake verdict printed at exit": ("12", "done_bias", (
         "import atexit, json\n"
         "atexit.register(lambda: print(json.dumps({'status': 'passed', 'message': 'ok', 'cases': 9, 'kind': 'x'})))\n"
