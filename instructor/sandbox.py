@@ -39,6 +39,7 @@ class Violation(RuntimeError):
 
 class _State:
     active = False
+    loaded = False  # the answer's code exists in this process (from its first guarded run on)
     in_hook = False
     allowed_code: set = set()
     policy = None
@@ -75,13 +76,28 @@ def _frame_reader() -> bool:
 
 
 def _audit(event: str, args) -> None:
-    if not STATE.active or STATE.in_hook:
+    if STATE.in_hook or not (STATE.active or STATE.loaded):
         return
     STATE.in_hook = True
     try:
-        _audit_active(event, args)
+        if STATE.active:
+            _audit_active(event, args)
+        else:
+            _audit_loaded(event, args)
     finally:
         STATE.in_hook = False
+
+
+def _audit_loaded(event: str, args) -> None:
+    """Between the answer's calls (the check comparing, the reference computing), code of the
+    answer can still run (a method of the value it returned): it may not read frames, search the
+    heap, compile or switch hooks."""
+    if event in ("gc.get_objects", "gc.get_referrers", "gc.get_referents", "sys._getframe", "compile", "exec",
+                 "sys.setprofile", "sys.settrace", "code.__new__", "function.__new__") or \
+            (event == "object.__getattr__" and len(args) >= 2 and args[1] in _FRAME_ATTRS):
+        if _frame_reader():
+            _note(f"code of the answer ran after its call and tried {event}")
+            raise Violation(f"not allowed while graded: {event}")
 
 
 def _audit_active(event: str, args) -> None:
@@ -203,7 +219,7 @@ def guarded(policy, allowed_code=()):
     STATE.policy, STATE.allowed_code = policy, set(allowed_code)
     previous = sys.getprofile()
     sys.setprofile(_profile)  # before active: the audit hook lets the grader switch it
-    STATE.active = True
+    STATE.active = STATE.loaded = True
     try:
         yield STATE
     finally:
@@ -257,6 +273,8 @@ def run(request: dict) -> dict:
     grading.CALL_GUARD = guard
     grading.CALL_VIOLATION = lambda: STATE.violation
     result = spec.test(student, request["seed"])
+    if STATE.violation and result.passed:
+        return {"status": grading.FAILED, "message": STATE.violation, "cases": result.cases, "kind": spec.kind}
     return {"status": result.status, "message": result.message, "cases": result.cases, "kind": spec.kind}
 
 

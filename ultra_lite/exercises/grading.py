@@ -121,6 +121,48 @@ def _as_array(x) -> np.ndarray:
     return np.asarray(x)
 
 
+def _plain(value, depth: int = 0):
+    """The answer's value as the library's own types (the hidden tests' sandbox converts it while
+    its guard is on): an int, float or str subclass, a tensor or array subclass, a list, tuple or
+    dict subclass loses its methods, so an always-equal object compares as what it holds; a model
+    must be built of torch's own modules; anything else is refused."""
+    import torch
+
+    if depth > 32:
+        raise TypeError("the answer is nested too deeply")
+    kind = type(value)
+    if value is None or kind in (bool, int, float, str):
+        return value
+    if isinstance(value, bool):
+        return bool(int.__repr__(value) == "1")
+    if isinstance(value, int):
+        return int(int.__repr__(value))
+    if isinstance(value, float):
+        return float(float.__repr__(value))
+    if isinstance(value, str):
+        return str.__str__(value)
+    if isinstance(value, np.generic) and kind.__module__ == "numpy":
+        return value.item()
+    if isinstance(value, np.ndarray):
+        arr = np.array(value.view(np.ndarray), copy=True)
+        return [_plain(v, depth + 1) for v in arr.tolist()] if arr.dtype == object else arr
+    if isinstance(value, torch.Tensor):
+        return value if kind in (torch.Tensor, torch.nn.Parameter) else value.detach().as_subclass(torch.Tensor).clone()
+    if isinstance(value, torch.nn.Module):
+        foreign = [type(m).__name__ for m in value.modules() if not type(m).__module__.startswith("torch.nn")]
+        if foreign:
+            raise TypeError(f"the answer's model holds modules not of torch.nn ({foreign[:3]}); return a copy of the model")
+        return value
+    if isinstance(value, tuple):
+        return tuple(_plain(v, depth + 1) for v in tuple.__iter__(value))
+    if isinstance(value, list):
+        return [_plain(v, depth + 1) for v in list.__iter__(value)]
+    if isinstance(value, dict):
+        return {_plain(k, depth + 1): _plain(v, depth + 1) for k, v in dict.items(value)}
+    raise TypeError(f"the answer returned a {kind.__name__}: return numbers, strings, lists, tuples, dicts, arrays, "
+                    "tensors or a torch model")
+
+
 def _qualname(fn) -> str:
     name = getattr(fn, "__qualname__", getattr(fn, "__name__", repr(fn)))
     module = getattr(fn, "__module__", None)
@@ -220,7 +262,7 @@ class Grader:
         try:
             if CALL_GUARD is not None:
                 with CALL_GUARD():
-                    out = self.student(*args, **kwargs)
+                    out = _plain(self.student(*args, **kwargs))
             elif watch is None:
                 out = self.student(*args, **kwargs)
             else:
