@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb01 as solution
+from ultra_lite.exercises.reference import Reference
 from ultra_lite.world.lattice import Action, LatticePose
+
+solution = Reference("nb01")
 
 
 def check_apply_action(apply_action) -> CheckResult:
@@ -69,4 +71,15 @@ def check_run_random_episodes(run_random_episodes) -> CheckResult:
             g.close(float(a["return"]), b["return"], case + ": return")
             g.equal(bool(a["success"]), b["success"], case + ": success")
             g.equal(bool(a["truncated"]), b["truncated"], case + ": truncated")
+    return g.result()
+
+
+def check_turns_to_face(turns_to_face) -> CheckResult:
+    """1.4 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_turns_to_face", turns_to_face, forbid=(solution.turns_to_face,))
+    with g:
+        for args in [(0, 0), (0, 1), (0, 4), (0, 7), (3, 6), (6, 1), (7, 2), (5, 5), (2, 7)]:
+            case = f"turns_to_face{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.turns_to_face(*args), case)
     return g.result()

@@ -5,7 +5,9 @@ from __future__ import annotations
 import torch
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb04 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb04")
 
 
 def _random_first(T: int, B: int, p: float, seed: int) -> torch.Tensor:
@@ -70,9 +72,7 @@ def check_option_return(option_return) -> CheckResult:
             done = torch.rand(T, B, generator=gen) < 0.15
             first = torch.ones(T, B, dtype=torch.bool)
             first[1:] = done[:-1]
-            from ultra_lite.exercises.solutions.nb04 import decision_mask
-
-            cases.append((f"random rollout of shape {(T, B)}", reward, decision_mask(first, 4), done))
+            cases.append((f"random rollout of shape {(T, B)}", reward, solution.decision_mask(first, 4), done))
         rollout, _ = _real_rollout()
         cases.append(("a real rollout", rollout.reward, rollout.decision, rollout.done))
         for name, reward, decision, done in cases:
@@ -141,4 +141,15 @@ def check_option_advantage(option_advantage) -> CheckResult:
                     g.fail(f"{case} — the option's value is bootstrapped with γ; an option that ran L_k steps "
                            "bootstraps with γ^(L_k) V(s_(t_k+L_k)) (a semi-MDP step)")
             g.close(got_a, want, case, atol=1e-5)
+    return g.result()
+
+
+def check_decisions_in_episode(decisions_in_episode) -> CheckResult:
+    """4.5 (derive): the formula at fixed inputs against the reference's."""
+    g = Grader("check_decisions_in_episode", decisions_in_episode, forbid=(solution.decisions_in_episode,))
+    with g:
+        for args in [(1, 4), (4, 4), (5, 4), (12, 4), (13, 1), (100, 7)]:
+            case = f"decisions_in_episode{args}"
+            got = g.call(*args)
+            g.equal(got if not isinstance(got, bool) else got, solution.decisions_in_episode(*args), case)
     return g.result()

@@ -11,7 +11,9 @@ from __future__ import annotations
 import torch
 
 from ultra_lite.exercises.grading import CheckResult, Grader
-from ultra_lite.exercises.solutions import nb04b as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb04b")
 
 
 def _rollout(T: int, B: int, seed: int, p_done: float = 0.2):

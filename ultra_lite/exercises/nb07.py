@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ultra_lite.exercises.grading import CheckResult, Grader, describe
-from ultra_lite.exercises.solutions import nb07 as solution
+from ultra_lite.exercises.reference import Reference
+
+solution = Reference("nb07")
 
 
 def check_nearest_targets(nearest_targets) -> CheckResult:
@@ -69,6 +71,13 @@ def check_select_best(select_best) -> CheckResult:
     return g.result()
 
 
+def _after_transfer(out, state, *args):
+    """The success rate and φ of the state meta-testing left."""
+    from ultra_lite.exercises.nb06 import _flat
+
+    return float(out), _flat(state.policy.master_parameters())
+
+
 def check_toy_transfer(toy_transfer) -> CheckResult:
     """Meta-testing in miniature on the toy corridor, against the reference from the same seed: θ
     untouched, the master's goal a word vector, φ after training and the success rate."""
@@ -88,7 +97,7 @@ def check_toy_transfer(toy_transfer) -> CheckResult:
                     for p in st.meta_theta.parameters():
                         p.mul_(1.1)
             meta_before = _flat(mine.meta_theta.parameters())
-            want = solution.toy_transfer(ref, task, updates)
+            want, phi_ref = solution.derive("toy_transfer", _after_transfer)(ref, task, updates)
             got = g.call(mine, task, updates, copy_inputs=False)
             g.true(isinstance(got, (int, float)) and not isinstance(got, bool), case,
                    f"expected the success rate (a float), got {describe(got)}")
@@ -98,9 +107,27 @@ def check_toy_transfer(toy_transfer) -> CheckResult:
             g.true(getattr(mine.policy, "goal", None) == "vector", case,
                    "the master's goal is not a word vector: policy.reset_master(state.gen, goal='vector', "
                    "goal_dim=state.env.length)")
-            g.true(torch.allclose(_flat(mine.policy.master_parameters()), _flat(ref.policy.master_parameters()),
-                                  atol=1e-6), case,
+            g.true(torch.allclose(_flat(mine.policy.master_parameters()), phi_ref, atol=1e-6), case,
                    "φ after training differs from the reference: reset the master first (from state.gen), then "
                    "Adam (make_adam) at config.master_lr, gradients clipped over the master's parameters")
             g.close(float(got), want, case + ": the success rate")
+    return g.result()
+
+
+def check_expected_best_of_two(expected_best_of_two) -> CheckResult:
+    """7.5 (derive, then run): the formula at fixed inputs against the reference's, then against a run."""
+    g = Grader("check_expected_best_of_two", expected_best_of_two, forbid=(solution.expected_best_of_two,))
+    with g:
+        for args in [(0.0, 1.0), (50.0, 2.0), (10.0, 0.0), (-3.0, 5.0)]:
+            case = f"expected_best_of_two{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.expected_best_of_two(*args), case, rtol=1e-6, atol=1e-9)
+        import numpy as np
+
+        rng = np.random.default_rng(0)  # the run: 400,000 pairs of validation scores, N(50, 2²)
+        x = rng.normal(50.0, 2.0, (400_000, 2)).max(axis=1)
+        measured, se = float(x.mean()), float(x.std() / np.sqrt(len(x)))
+        got = float(g.call(50.0, 2.0))
+        g.true(abs(got - measured) < 4 * se, "expected_best_of_two(50, 2) against 400,000 simulated pairs",
+               f"your formula gives {got:.4f}; the simulation measures {measured:.4f} ± {se:.4f}")
     return g.result()
