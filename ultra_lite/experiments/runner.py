@@ -181,7 +181,7 @@ def _claim_run_dir(out_dir: Path, job: Job, fingerprint: str) -> Path:
 
     run_dir = out_dir / "runs" / job.key
     stamp = run_dir / FINGERPRINT_FILE
-    mark = _stamp_of(job, fingerprint)
+    mark = stamp_of(job, fingerprint)
     if run_dir.is_dir() and any(p.name != ".lock" for p in run_dir.iterdir()):
         acquire_lock(run_dir)  # a live writer of this job's directory: refused before anything moves
         old = stamp.read_text().strip() if stamp.is_file() and not stamp.is_symlink() else None
@@ -193,7 +193,7 @@ def _claim_run_dir(out_dir: Path, job: Job, fingerprint: str) -> Path:
     return run_dir
 
 
-def _stamp_of(job: Job, fingerprint: str) -> str:
+def stamp_of(job: Job, fingerprint: str) -> str:
     """What a job's run directory is stamped with (``fingerprint.txt``): the code's fingerprint and
     the job's identity (profile, overrides, encoder; :func:`_identity_tag`)."""
     return f"{fingerprint} {_identity_tag(job)}"
@@ -470,7 +470,7 @@ def _partial(out_dir: Path, job: Job, fingerprint: str) -> dict[str, bytes] | No
     directory holds an unfinished run of this code (else ``None``: the job starts afresh)."""
     run_dir = out_dir / "runs" / job.key
     stamp = run_dir / FINGERPRINT_FILE
-    if not stamp.is_file() or stamp.is_symlink() or stamp.read_text().strip() != _stamp_of(job, fingerprint):
+    if not stamp.is_file() or stamp.is_symlink() or stamp.read_text().strip() != stamp_of(job, fingerprint):
         return None
     return _read_tree(run_dir, lambda rel: not rel.name.startswith(".")) or None
 

@@ -25,8 +25,8 @@ import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
-from ultra_lite.experiments.runner import FINGERPRINT_FILE, Job
-from ultra_lite.provenance import atomic_write_json
+from ultra_lite.experiments.runner import FINGERPRINT_FILE, Job, stamp_of
+from ultra_lite.provenance import atomic_write_json, atomic_write_text
 
 PRETRAIN_FINAL = "pretrain_final"
 """The checkpoint (``checkpoints/<name>.pt`` and ``.json``) that holds a job's pre-trained θ."""
@@ -52,9 +52,10 @@ def _plan(src: Path, dst: Path, job: Job, fingerprint: str) -> tuple[Path, Path]
     if not side.is_file() or not side.with_suffix(".pt").is_file():
         return f"{job.key}: {side.with_suffix('.pt')} (and its sidecar) is not there: no finished pre-training to share"
     stamp = run / FINGERPRINT_FILE
-    made_by = stamp.read_text().strip() if stamp.is_file() else None
-    if made_by != fingerprint:
-        return f"{job.key}: {run} was made by other code (fingerprint {made_by!r}, this code's {fingerprint!r})"
+    made_by = stamp.read_text().strip() if stamp.is_file() and not stamp.is_symlink() else None
+    code = made_by.split()[0] if made_by else None  # the stamp: the code's fingerprint, then the job's identity
+    if code != fingerprint:
+        return f"{job.key}: {run} was made by other code (fingerprint {code!r}, this code's {fingerprint!r})"
     try:
         recorded = json.loads(side.read_text()).get("config_hash")
     except json.JSONDecodeError as e:
@@ -84,7 +85,8 @@ def share_pretraining(src: Path, dst: Path, jobs: Sequence[Job], fingerprint: st
             continue
         run, to = plan
         (to / "checkpoints").mkdir(parents=True, exist_ok=True)
-        shutil.copy2(run / FINGERPRINT_FILE, to / FINGERPRINT_FILE)
+        # stamped as this sweep's job (its own profile in the identity), so that the job resumes here
+        atomic_write_text(to / FINGERPRINT_FILE, stamp_of(next(j for j in jobs if j.key == key), fingerprint) + "\n")
         shutil.copy2(run / "checkpoints" / f"{PRETRAIN_FINAL}.pt", to / "checkpoints" / f"{PRETRAIN_FINAL}.pt")
         meta = json.loads((run / "checkpoints" / f"{PRETRAIN_FINAL}.json").read_text())
         meta.setdefault("summary", {})["shared_from"] = str(run)
