@@ -37,7 +37,7 @@ def course_exercises() -> dict[str, list[str]]:
     out: dict[str, list[str]] = {}
     for src in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py")):
         nb = jupytext.read(src, fmt="py:percent")
-        out[src.stem[:2]] = [_defined(c.source) for c in nb.cells
+        out[src.stem.split("_")[0]] = [_defined(c.source) for c in nb.cells
                              if c.cell_type == "code" and "exercise" in c.metadata.get("tags", [])]
     return out
 
@@ -53,7 +53,7 @@ def _defined(source: str) -> str | None:
 def answer_cells(path: Path, names: list[str]) -> dict[str, str | None]:
     """The source of each exercise's answer cell in a submitted notebook (None when absent)."""
     nb = nbformat.read(path, as_version=4)
-    stem = path.stem[:2]
+    stem = path.stem.split("_")[0]
     found: dict[str, str | None] = dict.fromkeys(names)
     for cell in nb.cells:
         if cell.cell_type != "code":
@@ -154,7 +154,7 @@ def grade_folder(submissions: Path, out: Path, seed: int | None = None, timeout:
 
 
 def _grade_notebook(box, path, submissions, exercises, table, seed, timeout) -> None:
-    nb_id = path.stem[:2]
+    nb_id = path.stem.split("_")[0]
     names = [n for n in exercises.get(nb_id, []) if n]
     try:
         cells = answer_cells(path, names)

@@ -314,7 +314,7 @@ def _preload() -> None:
                  "ultra_lite.envs.metrics", "ultra_lite.world.graph", "matplotlib.pyplot"):
         importlib.import_module(name)
     for path in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py")):  # the modules the preambles import
-        exec(compile(hidden.PREAMBLE + hidden.notebook_preamble(path.stem[:2]), f"<preamble {path.stem}>", "exec"), {})
+        exec(compile(hidden.PREAMBLE + hidden.notebook_preamble(path.stem.split("_")[0]), f"<preamble {path.stem}>", "exec"), {})
     x = torch.randn(3, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
     torch.where(x > 0, x.lerp(x, 0.5), torch.zeros_like(x)).sum().item()
     torch.log_softmax(x, -1).exp()

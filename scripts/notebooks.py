@@ -184,7 +184,7 @@ def with_solution(stub: str, body: list[str]) -> str:
 
 
 def grade_id(stem: str, name: str) -> str:
-    return f"{stem[:2]}-{name}"
+    return f"{notebook_number(stem)}-{name}"
 
 
 def nbgrader_meta(stem: str, name: str, *, solution: bool) -> dict:

@@ -218,7 +218,7 @@ def test_the_inner_learner_may_not_call_the_notebooks_adapt(monkeypatch):
 @pytest.mark.parametrize("stem,name,source", EXERCISES)
 def test_an_answer_that_calls_the_reference_solution_is_refused(stem, name, source, monkeypatch):
     monkeypatch.delenv(grading.STRICT_ENV, raising=False)
-    answer = _delegating(f"from ultra_lite.exercises.nb{stem[:2]} import solution as _sol\n"
+    answer = _delegating(f"from ultra_lite.exercises.nb{stem.split('_')[0]} import solution as _sol\n"
                          f"def {name}(*args, **kwargs):\n    return _sol.{name}(*args, **kwargs)\n")
     result = _check(name)(answer)
     assert result.status == grading.FAILED, str(result)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from ultra_lite.experiments.runner import Job, load_sweeps, result_path
+from ultra_lite.experiments.runner import Job, load_sweeps, result_path, stamp_of
 
 pytest.importorskip("dask.distributed")
 
@@ -85,7 +85,8 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
         assert res["metrics"]["success_all"] == 10.0 * s + 2
         # each job ran once to its end: a job cut off on its worker starts afresh in a new scratch directory
         assert (out / "runs" / f"cc__seed{s}" / "calls").read_text() == "1"
-        assert (out / "runs" / f"cc__seed{s}" / "fingerprint.txt").read_text().strip() == res["fingerprint"]
+        stamp = (out / "runs" / f"cc__seed{s}" / "fingerprint.txt").read_text().split()
+        assert stamp == stamp_of(Job("cc", s, "smoke"), res["fingerprint"]).split()  # the code's, then the job's identity
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp") or p.name == ".lock"]
     last = load_sweeps(out)[-1]
     assert last["files"] == "copied" and last["backend"] == "dask" and last["workers"] == 2
@@ -112,7 +113,7 @@ def test_a_worker_without_a_feature_cache_computes_one_of_its_own(tmp_path, perc
     from ultra_lite.provenance import code_fingerprint
 
     out = tmp_path / "client" / "out"
-    for seed, stamp in ((0, code_fingerprint()), (1, "0000000000000000")):
+    for seed, stamp in ((0, stamp_of(Job("ff", 0, "smoke"), code_fingerprint())), (1, "0000000000000000")):
         (out / "runs" / f"ff__seed{seed}").mkdir(parents=True)
         (out / "runs" / f"ff__seed{seed}" / "fingerprint.txt").write_text(stamp + "\n")
         (out / "runs" / f"ff__seed{seed}" / "earlier.txt").write_text(f"an earlier attempt of seed {seed}")

@@ -178,7 +178,7 @@ def test_every_exercise_has_a_hidden_test():
     kinds = {}
     for src in nbtools.student_sources():
         for _, name, _ in nbtools.exercise_cells(nbtools.read_source(src)):
-            kinds[f"{src.stem[:2]}-{name}"] = hidden.spec(src.stem[:2], name).kind
+            kinds[f"{src.stem.split('_')[0]}-{name}"] = hidden.spec(src.stem.split("_")[0], name).kind
     assert set(kinds.values()) <= {"randomized", "fixed", "manual"}, kinds
     assert [k for k, v in kinds.items() if v == "manual"] == ["03-interpretation"], kinds
     assert sum(v == "randomized" for v in kinds.values()) >= 40, kinds

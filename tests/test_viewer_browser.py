@@ -58,7 +58,7 @@ def _episode_near_the_near_wall(tmp_path: Path) -> Path:
     import ultra_lite  # noqa: F401
     from ultra_lite.envs.demo import shortest_path_actions
 
-    env = gym.make("UltraLite/ObjectGoal-v0", scenes=[SCENE]).unwrapped
+    env = gym.make("UltraLite/ObjectGoal-v1", scenes=[SCENE]).unwrapped
     best = None
     for seed in range(20):
         _, info = env.reset(seed=seed)

@@ -247,19 +247,33 @@ print({k: round(v, 4) for k, v in q10.items()}, "| plan(10, q=0):", round(plan_r
 #
 # ## Exercises
 #
-# **1. GAE by hand.** Write `gae_by_hand(reward, value, done, bootstrap_value, gamma, lam)` for
-# `(T, B)` float tensors `reward, value`, a `(T, B)` bool `done` and a `(B,)` `bootstrap_value`;
-# return the `(T, B)` advantages. Before you run the check, predict: for the toy rollout above at
-# λ = 0, which step has the largest advantage?
+# **4b.1 Predict, then run: GAE by hand.** Before you write any code, predict on paper: for the
+# toy rollout above at λ = 0, which step has the largest advantage, and is any advantage of a step
+# that ends an episode touched by the bootstrap value? Then write `gae_by_hand(reward, value, done,
+# bootstrap_value, gamma, lam)` for `(T, B)` float tensors `reward, value`, a `(T, B)` bool `done`
+# and a `(B,)` `bootstrap_value`, return the `(T, B)` advantages, and check your prediction against
+# its output. *Judged by the advantages, on rollouts drawn afresh for the grade.*
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* At λ = 0 each advantage is one TD error; the sum over later steps only enters as λ
+# grows, and a Done stops it.
+#
+# <details><summary>Hint 2: the method</summary>
+#
 # Go backwards in t. Keep the "next value" (the bootstrap at the end) and the running advantage;
-# where `done[t]` the next value and the running advantage both count zero: `live = ~done[t]`,
-# `delta = r[t] + γ · next_value · live − v[t]`, `A[t] = delta + γ λ · live · A[t+1]`.
+# where `done[t]` the next value and the running advantage both count zero.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `live = ~done[t]`, `delta = r[t] + γ · next_value · live − v[t]`, `A[t] = delta + γ λ · live ·
+# A[t+1]`, then `next_value = v[t]`.
+#
+# </details>
+# </details>
 # </details>
 
-# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-gae_by_hand", "locked": false, "schema_version": 3, "solution": true, "task": false}
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04b-gae_by_hand", "locked": false, "schema_version": 3, "solution": true, "task": false}
 def gae_by_hand(reward, value, done, bootstrap_value, gamma, lam):
     """(T, B) advantages GAE(gamma, lam); done[t] ends the episode after step t."""
     ### BEGIN SOLUTION
@@ -276,13 +290,13 @@ def gae_by_hand(reward, value, done, bootstrap_value, gamma, lam):
     return adv
     ### END SOLUTION
 
-# %% nbgrader={"grade": false, "grade_id": "04-gae_by_hand-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+# %% nbgrader={"grade": false, "grade_id": "04b-gae_by_hand-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
 from ultra_lite.exercises import check_gae_by_hand  # noqa: E402
 
 check_gae_by_hand(gae_by_hand)
 
 # %% [markdown]
-# **2. The actor-critic loss.** Write `actor_critic_loss(logp, value, returns, entropy,
+# **4b.2 The actor-critic loss.** Write `actor_critic_loss(logp, value, returns, entropy,
 # value_coef, entropy_coef)` for `(T, B)` tensors (`logp` and `value` carry a graph): return the
 # scalar $L$ above, with $A = \hat R - V$. The check also looks at the gradients: the actor term
 # must not train the critic.
@@ -294,7 +308,7 @@ check_gae_by_hand(gae_by_hand)
 # gradient into V.
 # </details>
 
-# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-actor_critic_loss", "locked": false, "schema_version": 3, "solution": true, "task": false}
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04b-actor_critic_loss", "locked": false, "schema_version": 3, "solution": true, "task": false}
 def actor_critic_loss(logp, value, returns, entropy, value_coef, entropy_coef):
     """The scalar A2C loss: actor (A = returns - value, a constant), value and entropy terms."""
     ### BEGIN SOLUTION
@@ -304,7 +318,7 @@ def actor_critic_loss(logp, value, returns, entropy, value_coef, entropy_coef):
     return actor + value_coef * critic - entropy_coef * entropy.mean()
     ### END SOLUTION
 
-# %% nbgrader={"grade": false, "grade_id": "04-actor_critic_loss-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+# %% nbgrader={"grade": false, "grade_id": "04b-actor_critic_loss-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
 from ultra_lite.exercises import check_actor_critic_loss  # noqa: E402
 
 check_actor_critic_loss(actor_critic_loss)

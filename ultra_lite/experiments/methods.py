@@ -126,7 +126,6 @@ def ultra_config(spec: MethodSpec, prof: Profile, seed: int) -> MetaTrainConfig:
         seed=seed, num_tasks=prof.ultra_tasks, num_envs=prof.num_envs, image_size=prof.image_size,
         perception=prof.perception, policy=spec.ultra_policy, num_options=_job_K(spec),
         warmup_updates=prof.warmup_updates, joint_updates=prof.joint_updates, generator=spec.ultra_generator,
-        generator_max_steps=prof.generator_max_steps,
         checkpoint_every_tasks=max(1, prof.checkpoint_every_updates // per_task),
         a2c=A2CConfig(rollout_steps=prof.rollout_steps))
 
@@ -264,8 +263,7 @@ def _profile_pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
     common = _pretrain_common(prof, seed, _job_K(spec))
     cls = pre.config_class()
     if issubclass(cls, NoMetaConfig):
-        return cls(**common, updates_per_task=prof.warmup_updates + prof.joint_updates,
-                   generator_max_steps=prof.generator_max_steps)
+        return cls(**common, updates_per_task=prof.warmup_updates + prof.joint_updates)
     return cls(**common)
 
 
@@ -324,12 +322,21 @@ PROFILE_RENAMES = {"checkpoint_every": "checkpoint_every_updates"}
 the name). A run directory written under the old name still matches its profile."""
 
 
+PROFILE_DROPPED = ("generator_max_steps",)
+"""Fields that left the profiles since results were recorded: the generator's step cap is
+Algorithm 1's setting (``MetaTrainConfig.generator_max_steps``, recorded in each job's pre-training
+config), not a budget; its default changed from 30 to 16 at commit 8bec129."""
+
+
 def renamed_profile_fields(recorded: dict) -> dict:
-    """A recorded profile with its fields under today's names (:data:`PROFILE_RENAMES`)."""
+    """A recorded profile with its fields under today's names (:data:`PROFILE_RENAMES`), without
+    the fields that left the profiles (:data:`PROFILE_DROPPED`)."""
     out = dict(recorded)
     for old, new in PROFILE_RENAMES.items():
         if old in out and new not in out:
             out[new] = out.pop(old)
+    for gone in PROFILE_DROPPED:
+        out.pop(gone, None)
     return out
 
 

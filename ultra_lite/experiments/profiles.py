@@ -10,7 +10,7 @@ Every budget is per (method, seed) job and the same for every method (fairness):
 
 * pre-training: ``pretrain_frames`` learner frames on the meta-training scenes for every method
   that pre-trains (ULTRA's tasks are sized so that tasks × (W + J) × T × B equals it; the
-  generator's own walk, at most ``generator_max_steps`` moves a task, is not counted);
+  generator's own walk, at most Algorithm 1's ``generator_max_steps`` moves a task, is not counted);
 * meta-testing: ``transfer_updates`` A2C updates of T × B frames on the training scenes, a
   validation every ``val_every`` updates on the same fixed validation episodes (the best one is
   kept), the same fixed test episodes, and the learning curve of Figure 3 (reward averaged over
@@ -175,8 +175,6 @@ class Profile:
     """W of Algorithm 1 (ULTRA and its ablations; ``no_meta`` uses W + J updates per task)."""
     joint_updates: int = default_of(MetaTrainConfig, "joint_updates")
     """J of Algorithm 1 (``algos.ultra.MetaTrainConfig.joint_updates``: why 12)."""
-    generator_max_steps: int = default_of(MetaTrainConfig, "generator_max_steps")
-    """Step cap of the task generator's walk."""
     image_size: int = default_of(MetaTrainConfig, "image_size")
     perception: str = default_of(MetaTrainConfig, "perception")
     """What every network reads: "features" (the frozen pretrained encoder's per-pose features) or
@@ -217,7 +215,7 @@ PROFILES: dict[str, Profile] = {
     # seconds per job: every code path, not a result (CI)
     "smoke": Profile("smoke", num_envs=4, rollout_steps=8, pretrain_frames=128, transfer_updates=4, val_every=2,
                      val_episodes=4, test_episodes=8, curve_points=2, curve_tasks=4, warmup_updates=1,
-                     joint_updates=1, generator_max_steps=6, eval_envs=8, checkpoint_every_updates=2),
+                     joint_updates=1, eval_envs=8, checkpoint_every_updates=2),
     # make reproduce: Table 1 at one seed in at most 15 minutes on two cores (module docstring)
     "quick": Profile("quick", num_envs=NUM_ENVS, rollout_steps=_T, pretrain_frames=QUICK_FRAMES,
                      transfer_updates=QUICK_FRAMES // _FPU, val_every=QUICK_FRAMES // _FPU // 4, val_episodes=100,
