@@ -46,7 +46,6 @@ from ultra_lite.agents.core import (
     lstm_sequence,
     make_perception,
     move_entropy,
-    obs_array,
     prev_action_onehot,
     stack_inputs,
 )
@@ -56,7 +55,7 @@ from ultra_lite.agents.hierarchical import (
     GOAL_MATCH_GAIN,
     MASTER_OBS_EMBED,
     GoalCache,
-    encode_goal,
+    observe,
 )
 from ultra_lite.world.lattice import NUM_ACTIONS
 
@@ -208,15 +207,8 @@ class FlatLSTMPolicy(nn.Module):
         return torch.func.functional_call(m, {k: v.detach() for k, v in m.named_parameters()}, args)
 
     def _inputs(self, obs: dict, state: FlatState):
-        """The observation's and the goal's features ``(B, F)``, ``(B, goal_dim)``."""
-        enc = self.theta["encoder"]
-        with self._shared_ctx():
-            x = enc.encode(obs_array(obs, enc.obs_key))
-            if self.phi.goal == "image":
-                g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
-            else:
-                g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
-        return x, g
+        """The observation's and the goal's features ``(B, F)``, ``(B, goal_dim)`` (``agents.hierarchical.observe``)."""
+        return observe(self.theta["encoder"], self.phi.goal, obs, state.goal_cache, self._shared_ctx())
 
     def _lstm_input(self, x, g, prev_action, first):
         with self._shared_ctx():

@@ -172,6 +172,20 @@ def encode_goal(encoder: nn.Module, goal: np.ndarray, cache: GoalCache) -> torch
     return feats
 
 
+def observe(encoder: nn.Module, goal: str, obs: dict, goal_cache: GoalCache, ctx) -> tuple[torch.Tensor, torch.Tensor]:
+    """The observation's and the goal's features ``(B, F)``, ``(B, goal_dim)`` for either policy
+    (hierarchical and flat): the view through ``encoder``, and the goal image's features
+    (:func:`encode_goal`, through ``goal_cache``) or the word vector, all within ``ctx`` (no graph
+    when θ is frozen)."""
+    with ctx:
+        x = encoder.encode(obs_array(obs, encoder.obs_key))
+        if goal == "image":
+            g = encode_goal(encoder, obs_array(obs, encoder.goal_key), goal_cache)
+        else:
+            g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
+    return x, g
+
+
 @dataclass
 class HierState:
     """Recurrent state of the hierarchical policy for B envs."""
@@ -430,14 +444,7 @@ class HierarchicalPolicy(nn.Module):
         return contextlib.nullcontext() if self.train_shared else torch.no_grad()
 
     def _features(self, obs: dict, state: HierState):
-        enc = self.theta["encoder"]
-        with self._shared_ctx():
-            x = enc.encode(obs_array(obs, enc.obs_key))
-            if self.phi.goal == "image":
-                g = encode_goal(enc, obs_array(obs, enc.goal_key), state.goal_cache)
-            else:
-                g = torch.as_tensor(obs["goal_vector"], dtype=torch.float32)
-        return x, g
+        return observe(self.theta["encoder"], self.phi.goal, obs, state.goal_cache, self._shared_ctx())
 
     def _master(self, x, g, state: HierState, first: torch.Tensor):
         keep = (~first).float().unsqueeze(-1)
