@@ -561,8 +561,10 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
 
     # Line 20: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G. r is over the episodes
     # that finished in the joint period: the learner the task trained, not the warm-up's fresh master.
-    if cfg.success_over == "task":
-        episodes = Episodes(*(getattr(warm_episodes, k) + getattr(episodes, k) for k in ("success", "length", "ret", "L")))
+    if cfg.success_over == "task":  # as first written: the warm-up's episodes count too
+        joint, episodes = episodes, Episodes()
+        episodes.extend(warm_episodes)
+        episodes.extend(joint)
     r = episodes.success_rate()
     record = {
         "task": task_index, "scene": scene_id, "start": list(task.start), "target": list(task.target),

@@ -529,18 +529,22 @@ def beyond_verdicts(results: Sequence[dict], key: str = "success_all") -> list[s
     """One line per (row beyond the paper, A3C or ULTRA) pair that ran: which is higher on
     ``key``, whether beyond noise (:func:`separated`: 95% intervals apart), and the comparison's
     power (:func:`detectable_difference`)."""
-    lines = []
     names = {r["method"] for r in results}
-    for row in (n for n in beyond_rows() if n in names):
-        for ref in (n for n in BEYOND_REFERENCES if n in names):
-            xr, xb = _values(results, ref, key), _values(results, row, key)
-            ok, why = separated(results, ref, row, key)
-            word = "above" if np.mean(xr) > np.mean(xb) else "below"
-            d = detectable_difference(xr, xb)
-            power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points of {HEADERS[key]}"
-            lines.append(f"**{ref} vs {row}:** {np.mean(xr):.2f} against {np.mean(xb):.2f} % {HEADERS[key]}, "
-                         f"{word} it {'beyond noise' if ok else f'within noise ({why})'}{power}.")
-    return lines
+    return [pair_verdict(results, ref, row, key) for row in beyond_rows() if row in names
+            for ref in BEYOND_REFERENCES if ref in names]
+
+
+def pair_verdict(results: Sequence[dict], a: str, b: str, key: str, label: str | None = None) -> str:
+    """One verdict line of ``a`` against ``b`` on ``key``: both means, which is higher, whether
+    beyond noise (:func:`separated`: 95% intervals apart), and the comparison's power
+    (:func:`detectable_difference`). ``label``: how the line names ``a`` (its name by default)."""
+    xa, xb = _values(results, a, key), _values(results, b, key)
+    ok, why = separated(results, a, b, key)
+    word = "above" if np.mean(xa) > np.mean(xb) else "below"
+    d = detectable_difference(xa, xb)
+    power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points of {HEADERS[key]}"
+    return (f"**{label or a} vs {b}:** {np.mean(xa):.2f} against {np.mean(xb):.2f} % {HEADERS[key]}, "
+            f"{word} it {'beyond noise' if ok else f'within noise ({why})'}{power}.")
 
 
 def job_frames(result: dict) -> tuple[int, int]:
@@ -623,15 +627,7 @@ def ablation_verdicts(results: Sequence[dict], key: str = "success_all") -> list
     """One line per (feature twin, pixel row) pair that ran: which is higher on ``key``, whether
     beyond noise (:func:`separated`: 95% intervals apart), and the comparison's power
     (:func:`detectable_difference`); then which pixel rows are above Random beyond noise."""
-    lines = []
-    for pix, feat in ablation_pairs(results):
-        xf, xp = _values(results, feat, key), _values(results, pix, key)
-        ok, why = separated(results, feat, pix, key)
-        word = "above" if np.mean(xf) > np.mean(xp) else "below"
-        d = detectable_difference(xf, xp)
-        power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points of {HEADERS[key]}"
-        lines.append(f"**{feat} on features vs {pix}:** {np.mean(xf):.2f} against {np.mean(xp):.2f} % "
-                     f"{HEADERS[key]}, {word} it {'beyond noise' if ok else f'within noise ({why})'}{power}.")
+    lines = [pair_verdict(results, feat, pix, key, f"{feat} on features") for pix, feat in ablation_pairs(results)]
     xr = _values(results, "Random", key)
     pix_rows = [pix for pix in PIXEL_ROWS if _values(results, pix, key)]
     if xr and pix_rows:
