@@ -193,7 +193,7 @@ print(f"{len(records)} tasks, {sum(r['charts/frames'] for r in records):,} learn
 # starts at the goal match (logit 500 · (cos(x, g) − 0.995)), so its episodes run on until the view
 # matches the goal image, and the tasks one action away are solved most of the time; longer tasks
 # are mostly failed at first, and pay the generator close to k. θ takes its Reptile step every
-# `config.meta_batch` = 4 tasks, along the mean of their θ̃ − θ (`reptile/outer_step` in the log). Any trend of the curriculum takes more tasks than fit in a notebook
+# `config.meta_batch` = 16 tasks (a shorter last batch too), along the mean of their θ̃ − θ (`reptile/outer_step` in the log). Any trend of the curriculum takes more tasks than fit in a notebook
 # (the `quick` profile runs 50, `ref2m` 400) — see the committed run below.
 #
 # The same tasks on the map, in the style of the paper's Figure 2: from each scene's fixed start,

@@ -169,6 +169,13 @@ def test_meta_batch_steps_theta_every_m_tasks_along_the_mean():
     assert r1["reptile/drift_ratio"] == pytest.approx(1.0, rel=1e-5)
 
 
+def test_a_short_last_meta_batch_is_stepped_not_dropped(tmp_path):
+    ms = meta_train(tiny(meta_batch=3, num_tasks=4), tmp_path, progress=False)  # batches of 3 and 1
+    recs = RunDir(tmp_path).read_log("meta_train")
+    assert [r["reptile/outer_step"] for r in recs] == [False, False, True, True]
+    assert ms.reptile.pending is None and ms.reptile.outer_steps == 2
+
+
 def test_meta_batch_resume_mid_batch_equals_uninterrupted(tmp_path):
     cfg = tiny(meta_batch=2, num_tasks=4)
     a = meta_train(cfg, tmp_path / "a", progress=False)

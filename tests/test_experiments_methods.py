@@ -76,6 +76,12 @@ def test_the_rows_beyond_the_paper_differ_from_ultra_where_they_say():
     assert dict(FIRST_WRITTEN) == {k: b[k] for k, _ in FIRST_WRITTEN}
     assert b["done_init"] == "prior" and b["generator_looks"] and b["generator_stop_at_start"]
     assert a["done_init"] == "goal_match" and not a["generator_looks"] and not a["generator_stop_at_start"]
+    # W = 4, J = 12 as first written, the same 400 tasks of 16 updates as today's W = 12, J = 4
+    assert (b["warmup_updates"], b["joint_updates"], b["num_tasks"]) == (4, 12, 400)
+    assert (a["warmup_updates"], a["joint_updates"], a["num_tasks"]) == (12, 4, 400)
+    # a profile's own W and J (smoke: 1 and 1) are the budget per task: the row keeps them
+    smoke = job_config(get_method("ultra_first"), get_profile("smoke"), 0)["pretrain"]["settings"]
+    assert (smoke["warmup_updates"], smoke["joint_updates"]) == (1, 1) and smoke["meta_batch"] == 1
     fine = get_method("ultra_finetune")
     assert fine.transfer == "finetune" and fine.pretrain == "ultra" and not fine.settings
     assert job_config(fine, prof, 0)["pretrain"] == ultra["pretrain"]  # the same θ's pre-training

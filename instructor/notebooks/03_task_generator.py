@@ -317,10 +317,10 @@ fig.tight_layout()
 
 # %% [markdown]
 # The sweeps above use this notebook's toy learner. Against the real meta-learner the kit uses
-# k = 1, λ = 0.06, η = 1 and a 16-step cap: one more step must lower r by 6 % to pay, which puts
+# k = 1, λ = 0.1, η = 1 and a 12-step cap: one more step must lower r by 10 % to pay, which puts
 # Eq. 3's optimum at tasks two or three actions away, where a fresh master succeeds a third to a
-# tenth of the time. At λ = 0.02 (Algorithm 1 as first written) most tasks had r = 0; eleven short
-# runs that led to the choice are in `docs/tuning.md`, "Algorithm 1's curriculum", and notebook 6
+# tenth of the time. At λ = 0.02 (Algorithm 1 as first written) most tasks had r = 0; the runs
+# that led to the choice are in `docs/tuning.md`, "Algorithm 1's curriculum", and notebook 6
 # shows the curriculum they give.
 #
 # ## Summary

@@ -198,21 +198,31 @@ class MetaTrainConfig:
     view matches the goal image; "prior", P(Done) = ``done_prior`` at every step, which ended
     meta-training episodes after 5.5 steps whatever the task (Algorithm 1 as first written). The
     paper is silent on how a fresh master stops."""
-    sub_init_gain: float = 1.0
+    sub_init_gain: float = 2.0
     """Scale of the sub-policies' initial output weights (``agents.hierarchical.SubPolicies``):
-    distinct random skills from the start, so that the first masters' choices matter."""
-    warmup_updates: int = 4
-    """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). A fresh master needs a few
-    updates before its gradients into θ̃ mean anything; 4 x 320 frames is ~25 episodes."""
-    joint_updates: int = 12
-    """J: joint rollouts updating φ and θ̃ (lines 14-18). Reptile's θ̃ − θ is J inner steps; with
-    J = 4 (before commit e096233) θ moved ~0.7 % a task and stayed a random walk about its start; at 12
-    it moves ~1 % a task and a fresh master does better with the learned θ than with θ_0 on the
-    run's tasks (``scripts/tuning/theta_trend.py --eval-tasks``). A task is then 16 updates
-    (5,120 frames), so 2 M pre-training frames are ~390 tasks."""
+    distinct random skills from the start, so that the first masters' choices matter. At 1.0
+    (Algorithm 1 as first written) a fresh master chose near uniformly among seven similar
+    sub-policies, each received about the same gradient, and every one became a mover. 2.0 is
+    chosen with the other settings of run t (``docs/tuning.md``, "Algorithm 1's curriculum"); it
+    did not by itself keep turners. Every hierarchical policy starts at this gain. A decision
+    where the paper is silent."""
+    warmup_updates: int = 12
+    """W: warm-up rollouts updating φ only (Algorithm 1, lines 9-12). The warm-up is where a fresh
+    master learns which sub-policy serves the task, before its choices route θ̃'s gradients: with
+    W = 4 (Algorithm 1 as first written) it still chose near uniformly when the joint period began,
+    so every sub-policy was trained towards the same moves. 12 x 320 frames is ~80 episodes; with
+    W = 12 more tasks sat at the learner's frontier than with W = 8 (runs r, s)."""
+    joint_updates: int = 4
+    """J: joint rollouts updating φ and θ̃ (lines 14-18); Reptile's θ̃ − θ is J inner steps. A task
+    is W + J = 16 updates (5,120 frames) as before, so 2 M pre-training frames are 400 tasks. With
+    one task an outer step J = 12 (first written) was needed for θ to move at all; with 16-task
+    meta-batches four inner steps a task gave θ as steady a direction as eight (runs r, s)."""
     master_lr: float = 3e-3
-    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~8 updates:
-    30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3; 1e-2 was not tried)."""
+    """α for φ (Adam). A master that starts from scratch on every task must adapt in ~16 updates:
+    30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3). 1e-2 with the settings here kept more
+    turners in one seed of two but put fewer tasks at the frontier (25-30 % against 36-38 %, runs
+    s and t of ``docs/tuning.md``); every pre-training loop shares this step
+    (``algos.baselines.PretrainConfig``)."""
     shared_lr: float = 3e-4
     """α for θ̃: the step of the run's one inner-loop Adam (β1 = 0, state kept across tasks, as
     Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
@@ -227,11 +237,12 @@ class MetaTrainConfig:
     generator: str = "adversarial"
     """"adversarial" (π_μ^G, Eq. 3) or "random" (uniform random targets: the "− adversarial
     training" ablation; μ is then not used)."""
-    generator_max_steps: int = 16
+    generator_max_steps: int = 12
     """The generator's step cap. A fresh master with W + J = 16 updates reaches targets 1-3 actions
     away (r ≈ 0.75, 0.3, 0.1 at distances 1, 2, 3 over the first 80 tasks) and almost never 5 or
-    more; a walk's distance is about half its steps, so 16 leaves room for the curriculum to grow
-    with the learner. At 30 (Algorithm 1 as first written) 81 % of the walks ran to the cap
+    more; a walk's distance is about half its steps, so 12 leaves room for the curriculum to grow
+    with the learner (over 400 tasks of run t the distance rose from 1.9-2.3 to 2.6-2.8 actions).
+    At 30 (Algorithm 1 as first written) 81 % of the walks ran to the cap
     (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     generator_looks: bool = False
     """Whether the generator's walk may LookUp / LookDown. Image-goal success ignores the horizon,
@@ -252,14 +263,15 @@ class MetaTrainConfig:
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
     """k of Eq. 3, the success-rate term's scale; sets the unit of R_G."""
-    lam: float = 0.06
-    """λ of Eq. 3: one extra step must lower r by 6 % to pay. Eq. 3's optimum for the generator is
+    lam: float = 0.1
+    """λ of Eq. 3: one extra step must lower r by 10 % to pay. Eq. 3's optimum for the generator is
     where r falls by λ/k a step; a walk's distance grows about one action per two steps and r falls
-    by 0.1-0.5 an action near the frontier here, so λ = 0.06 puts the optimum at distances 2-3 (r
-    0.1-0.3, the "easiest task it cannot complete"). At λ = 0.02 (Algorithm 1 as first written) the
+    by 0.1-0.5 an action near the frontier here, so λ = 0.06-0.1 puts the optimum at distances 2-3
+    (r 0.1-0.3, the "easiest task it cannot complete"). At λ = 0.02 (Algorithm 1 as first written) the
     optimum lay in r = 0's tail: 57 % of tasks had r = 0. Tried over 50-94 tasks: 0.06 and 0.1 put
     26-34 % of the tasks in r ∈ [0.2, 0.8] with 7-19 % at r = 0, 0.15 shortened the walks to one
-    action (``docs/tuning.md``, "Algorithm 1's curriculum")."""
+    action; over 400 tasks with the settings here, 0.1 put 36-38 % in [0.2, 0.8] and 24-25 % at
+    r = 0 (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     eta: float = 1.0
     """η of Eq. 3, set so that the diversity term is of the step term's order but below it. With Π
     the four previous policies, a walk's KL sum measured ~0.01 nats per state (0.02-0.25 a walk;
@@ -274,13 +286,14 @@ class MetaTrainConfig:
     """Which episodes r (Eq. 3's success rate, line 20) is taken over: "joint", those that finished
     in the joint period (lines 14-18), the learner the task trained; "task", every episode of the
     task's W + J rollouts, the warm-up's fresh master's included (Algorithm 1 as first written)."""
-    meta_batch: int = 4
+    meta_batch: int = 16
     """Tasks per Reptile outer step (line 19): each task of a meta-batch adapts θ̃ from the same θ,
-    and θ takes one step along the mean of their θ̃ − θ (Nichol et al. 2018's batched Reptile).
-    One task a step (Algorithm 1 as written) left θ a random walk: consecutive steps' cosine
-    0.00 ± 0.01 and θ's drift 1.0-1.1 times the random-walk prediction over 50-90 tasks; 4 tasks
-    at β = 1 gave a cosine of 0.075 and a drift 1.45 times it after 20 steps (80 tasks), and the
-    sub-policies' action mixes 2.1 times (``docs/tuning.md``, "Algorithm 1's curriculum")."""
+    and θ takes one step along the mean of their θ̃ − θ (Nichol et al. 2018's batched Reptile; a
+    shorter last batch is stepped too). One task a step (Algorithm 1 as written) left θ a random
+    walk: consecutive steps' cosine 0.00 ± 0.01 and θ's drift 1.0-1.1 times the random-walk
+    prediction. Over 400 tasks, two seeds each: 4 tasks a step gave a cosine of 0.01 and a drift
+    1.1 times it, 8 tasks 0.05-0.07 and 1.4-1.5, 16 tasks 0.10-0.13 and 1.8-1.9 (the sub-policies'
+    action mixes 2.3-2.6 times) (``docs/tuning.md``, "Algorithm 1's curriculum")."""
     start: str = "scene"
     """Where walks start: "scene" = one fixed start per scene (e_i.start_state; Figure 2 draws
     tasks from one start) or "random" = a new random start per task."""
@@ -367,16 +380,17 @@ def _flat(tensors) -> torch.Tensor:
     return torch.cat([t.reshape(-1) for t in tensors])
 
 
-def reptile_outer(ms: MetaLearnerState, delta: list) -> dict:
+def reptile_outer(ms: MetaLearnerState, delta: list, last: bool = False) -> dict:
     """Line 19 over a meta-batch: add this task's θ̃ − θ (``delta``) to the batch; when it holds
-    ``config.meta_batch`` tasks, step θ along their mean (an SGD step at β on the pseudo-gradient
+    ``config.meta_batch`` tasks, or this is the run's last task (``last``: a shorter final batch
+    is stepped too, not dropped), step θ along their mean (an SGD step at β on the pseudo-gradient
     θ − mean θ̃, ``algos.reptile.reptile_step``) and log the step's direction. Returns the log
     fields (``reptile/outer_step`` and, at an outer step, ``reptile/cosine_previous``,
     ``reptile/drift``, ``reptile/random_walk_drift``, ``reptile/drift_ratio``)."""
     log = ms.reptile
     log.pending = delta if log.pending is None else [a + b for a, b in zip(log.pending, delta)]
     log.pending_count += 1
-    if log.pending_count < ms.config.meta_batch:
+    if log.pending_count < ms.config.meta_batch and not last:
         return {"reptile/outer_step": False}
     params = list(ms.meta_theta.parameters())
     mean = [d / log.pending_count for d in log.pending]
@@ -556,7 +570,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     rel_change = relative_change(ms.meta_theta.parameters(), policy.theta.parameters())
     delta = [q.detach() - p.detach() for p, q in zip(ms.meta_theta.parameters(), policy.theta.parameters())]
     step_norm = float(_flat(delta).norm())
-    reptile_record = reptile_outer(ms, delta)
+    reptile_record = reptile_outer(ms, delta, last=task_index == cfg.num_tasks - 1)
     policy.theta.load_state_dict(ms.meta_theta.state_dict())
 
     # Line 20: evaluate R_G (Eq. 3) from the success rate r and update π_μ^G. r is over the episodes

@@ -253,7 +253,22 @@ def _base_pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
     if pre is None:
         return None
     cfg = _profile_pretrain_config(spec, prof, seed)
-    return dataclasses.replace(cfg, **dict(spec.settings)) if spec.settings else cfg
+    return dataclasses.replace(cfg, **_settings_for(spec, prof)) if spec.settings else cfg
+
+
+PER_TASK = ("warmup_updates", "joint_updates")
+"""Settings of a row that a profile may set too (``Profile.warmup_updates``, ``joint_updates``)."""
+
+
+def _settings_for(spec: MethodSpec, prof: Profile) -> dict:
+    """``spec.settings``, less its W and J where the profile sets its own (the smoke profile's
+    W = J = 1): a row's W and J replace Algorithm 1's defaults, not a profile's budget per task,
+    so the job's frames stay the profile's."""
+    out = dict(spec.settings)
+    if any(getattr(prof, f) != default_of(MetaTrainConfig, f) for f in PER_TASK):
+        for f in PER_TASK:
+            out.pop(f, None)
+    return out
 
 
 def _profile_pretrain_config(spec: MethodSpec, prof: Profile, seed: int):
@@ -340,6 +355,16 @@ def renamed_profile_fields(recorded: dict) -> dict:
     return out
 
 
+def budget_fields(profile: dict) -> dict:
+    """A profile's fields as budgets: W and J (Algorithm 1's split of a task's updates, whose
+    defaults changed from 4 + 12 to 12 + 4 at commit 9e1d7c2) count as their sum, the updates a
+    task (:data:`PER_TASK`), so a job recorded under the old split still reads as its profile."""
+    out = dict(profile)
+    if all(f in out for f in PER_TASK):
+        out["updates_per_task"] = sum(out.pop(f) for f in PER_TASK)
+    return out
+
+
 def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
     """``(spec, profile, seed)`` of a job's run directory, from its ``config.json``. A directory
     whose recorded budgets are not the profile table's any more is refused, naming the fields."""
@@ -352,7 +377,7 @@ def job_of(run_dir) -> tuple[MethodSpec, Profile, int]:
         raise ValueError(f"{run_dir}: config.json's job settings lack {missing}; not a run directory this code reads")
     spec, name, seed = get_method(method["key"]), profile["name"], cfg["seed"]
     prof = job_profile(spec, get_profile(name))
-    now, then = prof.as_dict(), renamed_profile_fields(cfg["profile"])
+    now, then = budget_fields(prof.as_dict()), budget_fields(renamed_profile_fields(cfg["profile"]))
     diff = sorted(k for k in set(now) | set(then) if now.get(k) != then.get(k))
     if diff:
         raise ValueError(f"{run_dir}: made with other {name!r} budgets than the profile table's now (differs in "

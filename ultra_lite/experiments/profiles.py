@@ -174,7 +174,7 @@ class Profile:
     warmup_updates: int = default_of(MetaTrainConfig, "warmup_updates")
     """W of Algorithm 1 (ULTRA and its ablations; ``no_meta`` uses W + J updates per task)."""
     joint_updates: int = default_of(MetaTrainConfig, "joint_updates")
-    """J of Algorithm 1 (``algos.ultra.MetaTrainConfig.joint_updates``: why 12)."""
+    """J of Algorithm 1 (``algos.ultra.MetaTrainConfig.joint_updates``: why 4)."""
     image_size: int = default_of(MetaTrainConfig, "image_size")
     perception: str = default_of(MetaTrainConfig, "perception")
     """What every network reads: "features" (the frozen pretrained encoder's per-pose features) or

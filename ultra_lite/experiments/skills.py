@@ -26,6 +26,7 @@ reads it back, :func:`skills_markdown` renders it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -76,6 +77,21 @@ def job_dirs(path) -> list[tuple[str, Path]]:
 
 def _subpolicies_of(policy):
     return policy.theta["subpolicies"]
+
+
+THETA_0_FIELDS = ("sub_init_gain",)
+"""What draws a job's θ_0 besides its seed, K and N, read from the job's recorded pre-training
+settings: the gain's default changed from 1 to 2 at commit 9e1d7c2."""
+
+
+def as_recorded(cfg, run_dir):
+    """``cfg`` (a job's pre-training config under today's defaults) with the :data:`THETA_0_FIELDS`
+    its run directory recorded: θ_0 as the job drew it."""
+    from ultra_lite.experiments.methods import recorded_job_config
+
+    recorded = (recorded_job_config(run_dir).get("pretrain") or {}).get("settings") or {}
+    init = {f: recorded[f] for f in THETA_0_FIELDS if f in recorded and recorded[f] != getattr(cfg, f)}
+    return dataclasses.replace(cfg, **init) if init else cfg
 
 
 def job_thetas(run_dir: Path) -> dict:
@@ -130,7 +146,7 @@ def job_thetas(run_dir: Path) -> dict:
     if spec.pretrain == "ultra":
         from ultra_lite.algos.ultra import make_learner
 
-        cfg = pretrain_config(spec, prof, seed, overrides)
+        cfg = as_recorded(pretrain_config(spec, prof, seed, overrides), run_dir)
         out["theta_0"] = make_learner(cfg, seeded(cfg.seed, STREAM_INIT)[1]).theta["subpolicies"]
     return out
 
