@@ -357,7 +357,7 @@ def renamed_profile_fields(recorded: dict) -> dict:
 
 def budget_fields(profile: dict) -> dict:
     """A profile's fields as budgets: W and J (Algorithm 1's split of a task's updates, whose
-    defaults changed from 4 + 12 to 12 + 4 at commit 9e1d7c2) count as their sum, the updates a
+    defaults changed from 4 + 12 to 12 + 4 at commit 5f16974) count as their sum, the updates a
     task (:data:`PER_TASK`), so a job recorded under the old split still reads as its profile."""
     out = dict(profile)
     if all(f in out for f in PER_TASK):

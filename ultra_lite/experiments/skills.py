@@ -81,7 +81,7 @@ def _subpolicies_of(policy):
 
 THETA_0_FIELDS = ("sub_init_gain",)
 """What draws a job's θ_0 besides its seed, K and N, read from the job's recorded pre-training
-settings: the gain's default changed from 1 to 2 at commit 9e1d7c2."""
+settings: the gain's default changed from 1 to 2 at commit 5f16974."""
 
 
 def as_recorded(cfg, run_dir):
