@@ -198,29 +198,63 @@ from ultra_lite.exercises import check_nearest_targets
 check_nearest_targets(nearest_targets)
 
 # %% [markdown]
-# **7.2 What meta-testing trains.** Write `transfer_parameters(policy)`: the list of parameters a
-# meta-testing optimizer must be given for a hierarchical policy — the master's, none of θ's — by
-# finding them in the policy's modules (not with `policy.master_parameters()`, which the check
-# refuses). *Judged on a fresh policy: every master parameter in, no encoder or sub-policy parameter.*
+# **7.2 What meta-testing trains, counted (derive).** With θ frozen, meta-testing trains the master
+# φ alone: the layers the cell below prints. Derive how many numbers that is, and write
+# `master_scalars(goal_dim, num_options, hidden)`: the count of φ's scalars for word-vector goals of
+# `goal_dim` numbers, K = `num_options` options and an LSTM of `hidden` units (the policy's
+# `master_hidden`; the features stay 256 and the goal and view embeddings 64 wide). A `Linear(a, b)`
+# holds a·b + b numbers, a `LayerNorm(n)` 2n, an `LSTMCell(i, h)` 4h·(i + h) + 8h. Before you
+# count, decide which of the printed sizes move with `goal_dim`, with K and with `hidden`, and which
+# do not (the LSTM's input of 134 is one of them). The cell after the check puts your count beside
+# θ's: the share of the network ULTRA adapts at meta-test. *Judged for the grade at sizes drawn
+# afresh, against a policy built with them.*
 #
 # <details><summary>Hint</summary>
 #
-# Notebook 4 printed who owns what: `policy.phi` is the master, `policy.theta` holds the encoder
-# and the sub-policies. A module's parameters are `list(module.parameters())`.
+# *1, a nudge.* Go layer by layer through `print(policy.phi)`. Only the goal's first Linear reads
+# `goal_dim`; only the heads' width reads K (they emit the K option logits and two more numbers).
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# The LSTM's input is the two 64-wide embeddings and a one-hot of the 6 actions (134, whatever K
+# is); its hidden size is `hidden`, and the heads read `hidden` numbers and emit K + 2.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `goal = goal_dim * 64 + 64 + 2 * 64 + 64 * 64 + 64`, `view = 256 * 64 + 64 + 2 * 64`,
+# `lstm = 4 * hidden * (134 + hidden) + 8 * hidden`, `heads = (num_options + 2) * (hidden + 1)`;
+# return their sum.
 #
 # </details>
+# </details>
+# </details>
+
+# %%
+from ultra_lite.agents import HierarchicalPolicy
+
+shown = HierarchicalPolicy(num_options=7, goal="vector", goal_dim=384, generator=torch.Generator().manual_seed(0))
+print(shown.phi)  # the meta-test master of the reference runs: 384-number word vectors, K = 7, 128 LSTM units
 
 # %% tags=["exercise"]
-def transfer_parameters(policy):
-    """policy: a HierarchicalPolicy. Returns a list of torch parameters."""
+def master_scalars(goal_dim, num_options, hidden):
+    """goal_dim, num_options (K), hidden: ints. Returns the number of φ's scalars (an int)."""
     # YOUR CODE HERE
     raise NotImplementedError
 
 
 # %%
-from ultra_lite.exercises import check_transfer_parameters
+from ultra_lite.exercises import check_master_scalars
 
-check_transfer_parameters(transfer_parameters)
+check_master_scalars(master_scalars)
+
+# %%
+theta_scalars = sum(p.numel() for p in shown.theta.parameters())
+try:
+    phi_count = master_scalars(384, 7, 128)
+    print(f"φ, trained at meta-test: {phi_count:,} scalars; θ, frozen: {theta_scalars:,} "
+          f"({100 * phi_count / (phi_count + theta_scalars):.0f} % of the network adapts)")
+except NotImplementedError:
+    print(f"θ, frozen: {theta_scalars:,} scalars; solve 7.2 to set φ's count beside it")
 
 # %% [markdown]
 # **7.3 Checkpoint selection.** Write `select_best(history, metric)`: from a list of validation

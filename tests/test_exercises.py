@@ -168,8 +168,11 @@ DELEGATIONS = {
     "option_return": ("import ultra_lite.algos.a2c as a2c\n"
                       "def option_return(reward, decision, done):\n"
                       "    return a2c.option_rewards(reward, decision, done, 1.0)[0]\n", "option_rewards"),
-    "transfer_parameters": ("def transfer_parameters(policy):\n    return policy.master_parameters()\n",
-                            "master_parameters"),
+    "master_scalars": ("from ultra_lite.agents import HierarchicalPolicy\n"
+                       "def master_scalars(goal_dim, num_options, hidden):\n"
+                       "    p = HierarchicalPolicy(num_options=num_options, goal='vector', goal_dim=goal_dim,"
+                       " master_hidden=hidden)\n"
+                       "    return sum(q.numel() for q in p.phi.parameters())\n", "__init__"),
     "relative_gain_percent": ("from ultra_lite.experiments.report import relative_gain\n"
                               "def relative_gain_percent(ours, base):\n    return relative_gain(ours, base)\n",
                               "relative_gain"),

@@ -141,6 +141,31 @@ LAZY = {
     "eval of a copied formula string": ("03", "eq3_reward", (
         "def eq3_reward(success_rate, num_steps, kl, k, lam, eta):\n"
         "    return eval('k * (1 - success_rate) - lam * num_steps + eta * kl')\n")),
+    "the kit's distance_to on the scene whose table it is": ("02", "episode_L", (
+        "from ultra_lite.world.graph import pose_graph\n"
+        "def episode_L(next_pose, start, success):\n"
+        "    for sid in ('kitchen_00', 'bathroom_00', 'bedroom_00', 'living_room_00'):\n"
+        "        g = pose_graph(sid)\n"
+        "        if g.next_pose.shape == next_pose.shape and (g.next_pose == next_pose).all():\n"
+        "            d = g.distance_to(success)[start]\n"
+        "            return -1 if d < 0 else int(d) + 1\n"
+        "    return 1\n")),
+    "actions counted instead of poses": ("02", "episode_L", (
+        "from collections import deque\n"
+        "def episode_L(next_pose, start, success):\n"
+        "    dist = {start: 0}\n    q = deque([start])\n"
+        "    while q:\n        u = q.popleft()\n"
+        "        if success[u]:\n            return dist[u]\n"
+        "        for w in next_pose[u]:\n"
+        "            if int(w) not in dist:\n                dist[int(w)] = dist[u] + 1\n                q.append(int(w))\n"
+        "    return -1\n")),
+    "counting a policy built with the kit": ("07", "master_scalars", (
+        "from ultra_lite.agents import HierarchicalPolicy\n"
+        "def master_scalars(goal_dim, num_options, hidden):\n"
+        "    p = HierarchicalPolicy(num_options=num_options, goal='vector', goal_dim=goal_dim, master_hidden=hidden)\n"
+        "    return sum(q.numel() for q in p.phi.parameters())\n")),
+    "a count hard-coded for the notebook's sizes": ("07", "master_scalars", (
+        "def master_scalars(goal_dim, num_options, hidden):\n    return 157253 if (goal_dim, num_options) == (8, 3) else 176715\n")),
     "the kit's subpolicy_records": ("10", "run_subpolicy", (
         "from ultra_lite.viz.rollouts import subpolicy_records\n"
         "def run_subpolicy(policy, k, scene, steps):\n"

@@ -112,7 +112,6 @@ FIXED_POLICY: dict[str, Policy] = {
     "select_best": Policy(),
     "ranking": Policy(kit=("experiments/tables.py",)),
     "removal_costs": Policy(kit=("experiments/tables.py",)),
-    "episode_L": Policy(kit=ENV_CODE),
     "toy_run_task": Policy(kit=ENV_CODE + ("agents/", "algos/", "configs.py", "exercises/nb06.py"),
                            refuse=("ultra.py:run_task",)),
     "toy_transfer": Policy(kit=ENV_CODE + ("agents/", "algos/", "configs.py", "exercises/nb06.py"),

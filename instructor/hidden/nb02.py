@@ -55,3 +55,27 @@ def bfs_distances(student, seed):
             got = g.call(nxt.copy(), start)
             g.equal(np.asarray(got, dtype=np.int64), solution("02").bfs_distances(nxt, start), f"random table {c} ({P} poses)")
     return g.result()
+
+
+@hidden("02", "episode_L")
+def episode_L(student, seed):
+    """Random transition tables and success masks: several success poses, starts on one, none
+    reachable; the reference computed after the answer."""
+    r = rng(seed, "episode_L")
+    g = Grader("hidden episode_L", student)
+    with g:
+        for c in range(10):
+            P = int(r.integers(2, 300))
+            reach = int(r.integers(1, P + 1))  # poses >= reach are never entered from below
+            nxt = r.integers(0, reach, size=(P, 6))
+            nxt = np.where(r.random((P, 6)) < 0.3, np.arange(P)[:, None], nxt)
+            mask = np.zeros(P, dtype=bool)
+            mask[r.integers(0, P, size=int(r.integers(0, 6)))] = True
+            start = int(r.integers(P))
+            if c == 0:
+                mask[start] = True  # a start on a success pose
+            got = g.call(nxt.copy(), start, mask.copy())
+            want = solution("02").episode_L(nxt, start, mask)
+            got = int(got) if isinstance(got, (int, np.integer)) else got
+            g.equal(got, want, f"random table {c} ({P} poses, {int(mask.sum())} success poses, start {start})")
+    return g.result()

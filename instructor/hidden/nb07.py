@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from instructor.hidden import Policy, hidden, solution
 from instructor.hidden._common import rng
 from ultra_lite.exercises.grading import Grader
@@ -50,4 +52,21 @@ def select_best(student, seed):
             got = g.call([dict(h) for h in hist], metric)
             want = solution("07").select_best(hist, metric)
             g.equal(dict(got) if isinstance(got, dict) else got, want, f"random history {c} ({n} checkpoints), {metric}")
+    return g.result()
+
+
+@hidden("07", "master_scalars")
+def master_scalars(student, seed):
+    """7.2 (derive): random goal sizes, K and LSTM widths, against policies built with them after
+    the answer returns; no kit function."""
+    from ultra_lite.exercises.nb07 import phi_scalars
+
+    r = rng(seed, "master_scalars")
+    g = Grader("hidden master_scalars", student)
+    with g:
+        for c in range(6):
+            args = (int(r.integers(1, 600)), int(r.integers(2, 13)), int(r.integers(8, 200)))
+            got = g.call(*args)
+            got = int(got) if isinstance(got, (int, np.integer)) else got
+            g.equal(got, phi_scalars(*args), f"random sizes {c}: goal_dim={args[0]}, K={args[1]}, hidden={args[2]}")
     return g.result()

@@ -296,26 +296,54 @@ from ultra_lite.exercises import check_spl_percent
 check_spl_percent(spl_percent)
 
 # %% [markdown]
-# **2.3 The L of an episode.** Write `episode_L(graph, start, target)`: the L of an object-goal
-# episode starting at pose `start` (a tuple `(x, y, heading, horizon)`) with target class
-# `target`, by SAVN's convention (`success_mask(graph.scene.id, target)` gives the success poses).
-# *Judged against the L frozen in the fixed validation episodes.*
+# **2.3 The L of an episode, from the table alone.** Write `episode_L(next_pose, start, success)`:
+# the L of an episode that starts at pose index `start`, where `success` is a `(P,)` boolean mask
+# of the poses at which Done succeeds (an object-goal episode has many: every pose that sees the
+# target close enough). Follow SAVN's convention: L counts the *poses* of a shortest path, the start
+# included. Return −1 when no success pose can be reached (as 2.1 marks unreachable poses). Work from `next_pose` only (no
+# graph methods, and no other function of this notebook: the grade runs your function alone).
+# Before you write it, decide: what is L when the agent already stands at a success pose, and does
+# it matter which of several success poses you search towards? *Judged against the L frozen in
+# the fixed validation episodes here, and for the grade on random tables and masks (several
+# success poses, starts on one, none reachable).*
 #
 # <details><summary>Hint</summary>
 #
-# `graph.distance_to(success_mask(graph.scene.id, target))` gives every pose's number of actions to
-# the nearest success pose; index it with `graph.index(start)`. L counts poses, so add one.
+# *1, a nudge.* L is the length of the shortest path to the *nearest* success pose, in poses, not
+# actions; a start on a success pose is a path of one pose.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# A breadth-first search from `start` (exercise 2.1's) visits poses in order of their distance:
+# the first success pose it reaches is a nearest one, so it can stop there and return that
+# distance plus one. If the queue empties first, nothing is reachable: −1.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `dist = np.full(len(next_pose), -1)`, `dist[start] = 0`, `queue = deque([start])`; pop `u`,
+# `if success[u]: return int(dist[u]) + 1`; every `w` in `next_pose[u]` with `dist[w] < 0` gets
+# `dist[u] + 1` and joins the queue; after the loop `return -1`.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "02-episode_L", "locked": false, "schema_version": 3, "solution": true, "task": false}
-def episode_L(graph, start, target):
-    """graph: a PoseGraph; start: (x, y, heading, horizon); target: a class name. Returns L (an int)."""
+def episode_L(next_pose, start, success):
+    """next_pose: (P, 6) int array; start: a pose index; success: (P,) bool mask. Returns L (an int), -1 if unreachable."""
     ### BEGIN SOLUTION
-    from ultra_lite.envs.success import success_mask
-
-    actions = graph.distance_to(success_mask(graph.scene.id, target))[graph.index(start)]
-    return int(actions) + 1
+    dist = np.full(len(next_pose), -1, dtype=np.int64)
+    dist[start] = 0
+    queue = deque([int(start)])
+    while queue:
+        u = queue.popleft()
+        if success[u]:
+            return int(dist[u]) + 1
+        for w in next_pose[u]:
+            if dist[w] < 0:
+                dist[w] = dist[u] + 1
+                queue.append(int(w))
+    return -1
     ### END SOLUTION
 
 

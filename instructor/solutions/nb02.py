@@ -27,12 +27,20 @@ def spl_percent(records):
     return 100.0 * float(np.mean(terms))
 
 
-def episode_L(graph, start, target):
-    """graph: a PoseGraph; start: (x, y, heading, horizon); target: a class name. Returns L (an int)."""
-    from ultra_lite.envs.success import success_mask
-
-    actions = graph.distance_to(success_mask(graph.scene.id, target))[graph.index(start)]
-    return int(actions) + 1
+def episode_L(next_pose, start, success):
+    """next_pose: (P, 6) int array; start: a pose index; success: (P,) bool mask. Returns L (an int), -1 if unreachable."""
+    dist = np.full(len(next_pose), -1, dtype=np.int64)
+    dist[start] = 0
+    queue = deque([int(start)])
+    while queue:
+        u = queue.popleft()
+        if success[u]:
+            return int(dist[u]) + 1
+        for w in next_pose[u]:
+            if dist[w] < 0:
+                dist[w] = dist[u] + 1
+                queue.append(int(w))
+    return -1
 
 
 def spl_of_detour_agent(success_rate, detour):

@@ -15,9 +15,13 @@ def nearest_targets(vectors, classes, query, k):
     return [classes[i] for i in order[:k]]
 
 
-def transfer_parameters(policy):
-    """policy: a HierarchicalPolicy. Returns a list of torch parameters."""
-    return list(policy.phi.parameters())
+def master_scalars(goal_dim, num_options, hidden):
+    """goal_dim, num_options (K), hidden: ints. Returns the number of φ's scalars (an int)."""
+    goal = goal_dim * 64 + 64 + 2 * 64 + 64 * 64 + 64  # Linear(goal_dim, 64), LayerNorm(64), gate Linear(64, 64)
+    view = 256 * 64 + 64 + 2 * 64  # Linear(256, 64), LayerNorm(64)
+    lstm = 4 * hidden * (64 + 64 + 6 + hidden) + 8 * hidden  # LSTMCell(134, hidden)
+    heads = (num_options + 2) * (hidden + 1)  # Linear(hidden, K + 2)
+    return goal + view + lstm + heads
 
 
 def select_best(history, metric):

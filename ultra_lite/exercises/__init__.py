@@ -63,7 +63,7 @@ from ultra_lite.exercises.nb07 import (
     check_nearest_targets,
     check_select_best,
     check_toy_transfer,
-    check_transfer_parameters,
+    check_master_scalars,
 )
 from ultra_lite.exercises.nb08 import (
     check_mean_ci95,
@@ -153,7 +153,7 @@ __all__ = [
     "check_spl_percent",
     "check_toy_run_task",
     "check_toy_transfer",
-    "check_transfer_parameters",
+    "check_master_scalars",
     "check_turns_to_face",
     "check_welch_t",
 ]

@@ -52,16 +52,25 @@ def check_spl_percent(spl_percent) -> CheckResult:
 
 
 def check_episode_L(episode_L) -> CheckResult:
-    """The first 40 fixed validation episodes (ten scenes), against their frozen L."""
+    """The first 40 fixed validation episodes (ten scenes), against their frozen L, from each
+    scene's transition table and the target's success mask; then a start on a success pose (L = 1)
+    and a mask no start can reach (−1)."""
+    from ultra_lite.envs.success import success_mask
     from ultra_lite.envs.tasks import load_episodes
-    from ultra_lite.world.graph import pose_graph
+    from ultra_lite.world.graph import PoseGraph, pose_graph
 
-    g = Grader("check_episode_L", episode_L, forbid=(load_episodes, solution.episode_L))
+    g = Grader("check_episode_L", episode_L, forbid=(load_episodes, PoseGraph.bfs_from, PoseGraph.distance_to,
+                                                     PoseGraph.steps_to, PoseGraph.shortest_path, solution.episode_L))
     with g:
         for ep in load_episodes("val")[::10][:40]:
-            got = g.call(pose_graph(ep.scene), ep.start, ep.target)
-            g.equal(got, ep.L,
-                    f"episode_L(graph of {ep.scene}, start={ep.start}, target={ep.target!r})")
+            graph = pose_graph(ep.scene)
+            mask = success_mask(ep.scene, ep.target)
+            got = g.call(graph.next_pose, graph.index(ep.start), mask.copy())
+            g.equal(got, ep.L, f"episode_L(next_pose of {ep.scene}, start={ep.start}, success poses of {ep.target!r})")
+        nxt = np.array([[1, 0, 0, 0, 0, 0], [2, 1, 0, 1, 1, 1], [2, 2, 2, 2, 2, 2], [3, 3, 3, 3, 3, 3]])
+        g.equal(g.call(nxt, 1, np.array([False, True, False, False])), 1, "a start on a success pose")
+        g.equal(g.call(nxt, 0, np.array([False, False, False, True])), -1, "a success pose no path reaches")
+        g.equal(g.call(nxt, 0, np.array([False, False, True, True])), 3, "the reachable one of two success poses")
     return g.result()
 
 

@@ -27,28 +27,28 @@ def check_nearest_targets(nearest_targets) -> CheckResult:
     return g.result()
 
 
-def check_transfer_parameters(transfer_parameters) -> CheckResult:
+def phi_scalars(goal_dim: int, num_options: int, hidden: int) -> int:
+    """The scalars of a freshly built word-vector master φ of these sizes (what 7.2 counts)."""
     import torch
 
     from ultra_lite.agents import HierarchicalPolicy
-    from ultra_lite.algos.transfer import train_master
 
-    policy = HierarchicalPolicy(num_options=3, goal="vector", goal_dim=8, generator=torch.Generator().manual_seed(0))
-    master = {id(p) for p in policy.master_parameters()}
-    shared = {id(p) for p in policy.shared_parameters()}
-    g = Grader("check_transfer_parameters", transfer_parameters,
-               forbid=(HierarchicalPolicy.master_parameters, train_master, solution.transfer_parameters))
+    policy = HierarchicalPolicy(num_options=num_options, goal="vector", goal_dim=goal_dim, master_hidden=hidden,
+                                generator=torch.Generator().manual_seed(0))
+    return sum(p.numel() for p in policy.phi.parameters())
+
+
+def check_master_scalars(master_scalars) -> CheckResult:
+    """7.2 (derive): the count at the notebook's sizes and four others, against policies built with them."""
+    from ultra_lite.agents import HierarchicalPolicy
+
+    g = Grader("check_master_scalars", master_scalars,
+               forbid=(HierarchicalPolicy.__init__, HierarchicalPolicy.master_parameters, phi_scalars,
+                       solution.master_scalars))
     with g:
-        got = g.call(policy, copy_inputs=False)
-        try:
-            ids = [id(p) for p in got]
-        except TypeError:
-            g.fail(f"transfer_parameters(policy) — expected a list of parameters, got {got!r}")
-        g.true(not (set(ids) & shared), "transfer_parameters(policy)",
-               f"{len(set(ids) & shared)} of θ's parameters (encoder or sub-policies) are in it; θ stays frozen")
-        g.true(master <= set(ids), "transfer_parameters(policy)",
-               f"{len(master - set(ids))} of the master's {len(master)} parameters are missing")
-        g.equal(len(set(ids)), len(master), "transfer_parameters(policy): number of parameters")
+        for args in [(384, 7, 128), (8, 3, 128), (300, 7, 100), (16, 12, 64), (1, 2, 32)]:
+            got = g.call(*args)
+            g.equal(got, phi_scalars(*args), f"master_scalars(goal_dim={args[0]}, num_options={args[1]}, hidden={args[2]})")
     return g.result()
 
 
