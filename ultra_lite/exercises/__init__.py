@@ -60,10 +60,10 @@ from ultra_lite.exercises.nb06 import (
 )
 from ultra_lite.exercises.nb07 import (
     check_expected_best_of_two,
+    check_master_scalars,
     check_nearest_targets,
     check_select_best,
     check_toy_transfer,
-    check_master_scalars,
 )
 from ultra_lite.exercises.nb08 import (
     check_mean_ci95,
