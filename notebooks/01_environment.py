@@ -281,10 +281,22 @@ print(f"{steps / (time.perf_counter() - t0):,.0f} single-env steps/s (features c
 #
 # <details><summary>Hint</summary>
 #
-# Unpack `i, j, h, v = pose` and branch on `Action(action)`. For MoveAhead, `di, dj = HEADING_STEPS[h]`.
-# Rotations wrap with `% 8`; the looks clamp with `max(v - 1, 0)` and `min(v + 1, 2)`. Return
-# `LatticePose(i, j, h, v)` with the new values.
+# *1, a nudge.* Each action changes one part of the pose (the cell, the heading or the horizon); two
+# of the parts live on a circle or an interval, and that is where the edge cases are.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# Unpack the pose and branch on `Action(action)`. The heading is an index modulo 8; the horizon an
+# index clamped to 0..2; the cell moves by the heading's step in `HEADING_STEPS`.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `i, j, h, v = pose`; for MoveAhead `di, dj = HEADING_STEPS[h]` and `i, j = i + di, j + dj`;
+# rotations `h = (h ± 1) % 8`; looks `v = max(v - 1, 0)` and `v = min(v + 1, 2)`; return
+# `LatticePose(i, j, h, v)`.
+#
+# </details>
+# </details>
 # </details>
 
 # %%
@@ -312,9 +324,20 @@ check_apply_action(apply_action)
 #
 # <details><summary>Hint</summary>
 #
-# `k, rest = divmod(index, 24)` gives the position and the rest; `h, v = divmod(rest, 3)` the heading
-# and horizon indices. Then `x = i * 0.25`, `heading = 45 * h`, `horizon = (-30, 0, 30)[v]`.
+# *1, a nudge.* The index is a mixed-radix number: 24 = 8 headings × 3 horizons per position.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# Undo the formula with two integer divisions (position, then heading and horizon from the rest),
+# then turn indices into units: 0.25 m a cell, 45° a heading step, horizons −30°, 0°, +30°.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `k, rest = divmod(index, 24)`, `h, v = divmod(rest, 3)`, `i, j = positions[k]`; return
+# `(i * 0.25, j * 0.25, 45 * h, (-30, 0, 30)[v])`.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -340,10 +363,23 @@ check_pose_from_index(pose_from_index)
 #
 # <details><summary>Hint</summary>
 #
-# Two loops: one over episodes, one over steps until `terminated or truncated`. Seed the action space
-# once, before the first episode; pass `seed=seed` to the first `reset` only. Accumulate the reward
-# as a float.
+# *1, a nudge.* Reproducibility comes from seeding each random source exactly once: the env's at
+# its first reset, the action space's before the first draw.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# Two loops: one over episodes, one over steps until `terminated or truncated`. Seed the action
+# space once, before the first episode; pass `seed=seed` to the first `reset` only. Accumulate the
+# reward as a float and read `success` from the last step's `info`.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `env.action_space.seed(seed)`; for each episode `e`: `obs, info = env.reset(seed=seed if e == 0
+# else None)`; then `obs, r, terminated, truncated, info = env.step(env.action_space.sample())`
+# until either is true, summing `r` and counting steps; append the dict.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

@@ -338,9 +338,20 @@ fig.tight_layout()
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Eq. 3 is a sum of three terms: one for how hard the task was, one for its length, one for
+# how new the walk is.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Reward failure with k(1 − r), charge λ per walk step, add η times the diversity sum.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # One line: `k * (1 - success_rate) - lam * num_steps + eta * kl`, returned as a `float`. The three
 # terms are those of the table printed in "Eq. 3, term by term".
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -366,11 +377,22 @@ check_eq3_reward(eq3_reward)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* The diversity term is a KL divergence per visited state, summed over the states and over Π.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# At each state compare each old policy's action distribution π' with the current one π by
+# KL(π'‖π) = Σ_a π'(a)(log π'(a) − log π(a)); work in log-softmax for stability.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # With `log_pi = torch.log_softmax(current_logits, -1)` and, for each old policy,
 # `log_old = torch.log_softmax(old, -1)`: KL(π'‖π) at a state is `Σ_a π'(a) (log π'(a) − log π(a))`,
 # that is `(log_old.exp() * (log_old - log_pi)).sum(-1)`. Sum it over the T states and over Π (an
 # empty Π gives 0), and return a `float`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -394,9 +416,19 @@ check_diversity_term(diversity_term)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* The generator trades the learner's failure rate against the walk's cost at every distance.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Score every distance d by k(1 − r_d) − λd and take the best; the first maximum breaks ties.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Build the array `k * (1 - r) - lam * d` with `d = np.arange(len(r))`. `np.argmax` returns the
 # *first* maximum, which is the tie rule asked for. Return an `int`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -428,11 +460,23 @@ check_preferred_distance(preferred_distance)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Two losses share one backward pass: the policy's, whose advantage must not train the
+# baseline, and the baseline's regression.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# The advantage is return minus value with the value detached, over the steps the walk took; the
+# policy term is −Σ log μ · A, the baseline's ½Σ(return − value)².
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `T, m = value.shape[0], logp.shape[0]` and `adv = (returns - value.detach())[:m]`. The policy term
 # is `-(logp * adv).sum()`, the value term `0.5 * ((returns - value) ** 2).sum()` (there `value` keeps
 # its gradient: that is what trains the baseline). The right loss value with a wrong gradient for the
 # baseline means a missing `.detach()`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -459,9 +503,20 @@ check_generator_loss(generator_loss)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Any learner whose reach grows with the task count will do; start simple.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Make the reach a function of the task index that rises and then saturates, and run the
+# curriculum against it at two or three speeds.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # A straight line that saturates is enough, e.g. `min(2 + 0.1 * task, 20)`. Try a faster and a
 # slower one too, and watch what the generator does when the learner outruns it.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

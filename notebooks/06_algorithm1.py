@@ -273,9 +273,20 @@ else:
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* A task is a fixed number of rollouts, and a rollout a fixed number of frames.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Multiply the rollouts a task runs (warm-up and joint) by the steps of a rollout and the envs
+# that run in parallel.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Count rollouts, then frames per rollout. There are `warmup_updates + joint_updates` rollouts per
 # task (the kit's reading of lines 9-18), each `a2c.rollout_steps` steps of `num_envs` envs.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -300,10 +311,21 @@ check_frames_per_task(frames_per_task)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* REINFORCE wants a reward at every state whose sum over the walk is R_G.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Give each state its diversity share, charge λ on every step but the last, put the success term
+# on the last state, then take returns-to-go.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Build the per-state rewards first: `eta * kl`, minus `lam` on all but the last entry, plus
 # `k * (1 - r)` on the last. The returns-to-go are a reversed cumulative sum:
 # `np.cumsum(reward[::-1])[::-1]`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -325,9 +347,20 @@ check_generator_returns(generator_returns)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* A trend is the slope of a straight line fitted through the points.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Fit a least-squares line of the value against the task index (in whatever order the records
+# come) and return its slope.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `np.polyfit(tasks, values, 1)[0]` is the slope of the least-squares line; the records may come in
 # any order and need not start at task 0.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -372,12 +405,23 @@ check_curriculum_slope(curriculum_slope)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* It is notebook 5's task loop with Algorithm 1's optimizers and bookkeeping.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# A fresh φ optimizer per task and the run's θ̃ optimizer; W updates of φ alone, J of both,
+# every draw from `state.gen` in the order above; then the episodes' success rate.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Notebook 5's `run_one_task` is most of it: what differs is the optimizers (φ's `make_adam` per
 # task, θ̃'s `state.theta_optimizer` for the whole run), the clipping, the episodes and the return
 # value. Draw every random number from `state.gen`, in the order above, or the rollouts will differ
 # from the reference's. `from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss,
 # collect_rollout, make_adam` and `from ultra_lite.algos.reptile import reptile_step` are all you need.
 #
+# </details>
+# </details>
 # </details>
 
 # %%

@@ -260,9 +260,19 @@ plot_learning_curves(curves)
 #
 # <details><summary>Hint</summary>
 #
-# The formula, nothing more: `100 * (ours - base) / base`. The paper's "53.34%" is
-# ULTRA's SPL 11.47 against A3C's 7.48.
+# *1, a nudge.* A relative gain is the difference measured in units of the baseline.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# Divide the gap by the baseline, then scale to percent. Check yourself on the paper: ULTRA's SPL
+# 11.47 against A3C's 7.48 is its "53.34%".
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `return 100 * (ours - base) / base`.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -286,9 +296,21 @@ check_relative_gain_percent(relative_gain_percent)
 #
 # <details><summary>Hint</summary>
 #
-# `mean = sum(values) / n`; the sample standard deviation divides by `n - 1`; the half-width is
-# `t975(n - 1) * sd / math.sqrt(n)`. Return `(mean, float("nan"))` when `n < 2`.
+# *1, a nudge.* The interval is the mean's standard error times a t quantile; one value has no spread to
+# estimate.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# The sample standard deviation divides by n − 1; the standard error is sd / √n; the quantile
+# has n − 1 degrees of freedom. With n < 2 the half-width is nan.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `mean = sum(values) / n`; `sd = math.sqrt(sum((x - mean) ** 2 for x in values) / (n - 1))`;
+# `return mean, t975(n - 1) * sd / math.sqrt(n)` (and `(mean, float("nan"))` when `n < 2`).
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -312,9 +334,19 @@ check_mean_ci95(mean_ci95)
 #
 # <details><summary>Hint</summary>
 #
-# `k = METRICS.index(metric)`, then `sorted(table, key=lambda name: -table[name][k])` (Python's sort
-# is stable: ties keep the table's order).
+# *1, a nudge.* Each row holds four numbers; the metric names which one to sort by, and higher is better.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# Find the metric's column in `METRICS`, then sort the names by that column, descending; Python's
+# sort is stable, so ties keep the table's order.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `k = METRICS.index(metric)`, then `return sorted(table, key=lambda name: -table[name][k])`.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -342,9 +374,21 @@ check_ranking(ranking)
 #
 # <details><summary>Hint</summary>
 #
-# Compute each sample's mean and variance (`sum((x - m) ** 2) / (n - 1)`), then `se2 = va / na + vb / nb`;
-# `t = (ma - mb) / math.sqrt(se2)` and `dof = se2 ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))`.
+# *1, a nudge.* Welch's statistic is the gap of the means over the standard error of that gap, each sample
+# keeping its own variance.
 #
+# <details><summary>Hint 2: the method</summary>
+#
+# Compute each side's mean and sample variance (ddof = 1), the squared standard error
+# se² = s_a²/n_a + s_b²/n_b, then t and ν from the two formulas above.
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `se2 = va / na + vb / nb`; `t = (ma - mb) / math.sqrt(se2)`;
+# `dof = se2 ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))`.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

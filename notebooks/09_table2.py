@@ -189,9 +189,20 @@ for r in smoke:
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* A removal's cost is how much the full method loses without that part, on one metric.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Pick the metric's column, then for every row named "ULTRA - ..." take ULTRA's value minus
+# that row's.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `k = METRICS.index(metric)`; a dict comprehension over the rows whose name starts with
 # `"ULTRA - "`: `table["ULTRA"][k] - row[k]`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -214,9 +225,20 @@ check_removal_costs(removal_costs)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Pairing compares the two methods seed by seed, so only seeds both have count.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Keep the common seeds, take one difference per seed, and summarise that one list by its mean
+# and 95% half-width (8.2).
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # The common seeds are `sorted(set(a) & set(b))`; the differences `a[s] - b[s]` over them are one
 # list, and `mean_ci` (or your 8.2) gives its mean and half-width.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -243,10 +265,21 @@ check_paired_difference(paired_difference)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Under the null, each seed's difference is as likely to have either sign.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Enumerate all 2ⁿ sign patterns, count those whose signed sum is at least as far from 0 as the
+# observed sum, and divide by 2ⁿ.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `itertools.product((1, -1), repeat=n)` enumerates the sign patterns. Compare
 # `abs(sum(s * d for s, d in zip(signs, differences)))` with the observed `abs(sum(differences))`
 # (allow for rounding: `>= observed - 1e-12`), and divide the count by `2 ** n`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

@@ -133,9 +133,20 @@ print("stopped:", handle.url)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* The graph's transition table already says where every action leads.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Walk a pose index from `start` through `graph.next_pose`, one action at a time, and keep the
+# public pose of every index visited, the start's included.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Keep a pose index `idx = start`; the poses list starts with `graph.pose_tuple(idx)`; for each
 # action, `idx = graph.next_pose[idx, a]` and append its pose tuple. Return the actions as ints.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -157,9 +168,19 @@ check_record_from_actions(record_from_actions)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Only the positions matter; turns and looks travel 0 m.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Sum the straight-line distance between consecutive poses' (x, y).
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Sum `math.hypot(x1 - x0, y1 - y0)` over consecutive poses (`zip(poses, poses[1:])`); a record
 # with one pose travelled 0 m.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

@@ -469,10 +469,21 @@ display(Markdown(
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* The entropy bonus pushes Done's logit like an advantage would; find the advantage it is worth.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Differentiate the Bernoulli entropy with respect to the logit and divide by what an advantage
+# A contributes to the same logit, A·p(1 − p).
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Differentiate $H(p) = -p\ln p - (1-p)\ln(1-p)$ with respect to the logit $z$ ($dp/dz = p(1-p)$),
 # and compare with the policy gradient of an advantage on Done, $A\,p(1-p)$. What is left is
 # `coef * math.log((1 - p_done) / p_done)`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]
@@ -543,9 +554,20 @@ check_break_even(break_even)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Each test gives a boolean per pose; disagreement is one true where the other is false.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Turn the pixel counts into the image test's booleans, then count each kind of disagreement
+# separately.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `image = counts >= min_pixels`; then `(geometric & ~image).sum()` and `(image & ~geometric).sum()`,
 # each wrapped in `int(...)`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise"]

@@ -100,11 +100,19 @@ def test_every_exercise_has_a_collapsible_hint_and_short_cells(src):
         between = [c for c in nb.cells[previous:i] if c.cell_type == "markdown"]
         assert any("<details><summary>Hint</summary>" in c.source and "</details>" in c.source for c in between), \
             f"exercise {name} has no <details><summary>Hint</summary> block in a markdown cell before it"
+        if name not in FREE_TEXT:  # a nudge, the method, the code, each opening after the one before
+            text = "\n".join(c.source for c in between)
+            one, two, three = (text.rfind("<details><summary>Hint</summary>"), text.rfind("<summary>Hint 2: the method"),
+                               text.rfind("<summary>Hint 3: the code"))
+            assert -1 < one < two < three, f"exercise {name}: hints in three steps (Hint, Hint 2: the method, Hint 3: the code)"
         previous = i + 1
     long = [(i, len(c.source.splitlines())) for i, c in enumerate(nb.cells)
             if c.cell_type == "code" and len(c.source.splitlines()) > MAX_CELL_LINES]
     assert not long, f"code cells longer than {MAX_CELL_LINES} lines (cell, lines): {long}; split them"
 
+
+FREE_TEXT = ("interpretation",)
+"""Exercises answered in words (graded by a person): one hint of questions to ask, not three steps."""
 
 UNDERSTANDING = ("Derive", "Predict, then run", "Design an experiment")
 """The kinds of exercise that need more than transcription (the bold title names one)."""

@@ -239,10 +239,22 @@ for cat, s in summarize_by(random_records, "category").items():
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Breadth-first search reaches poses in order of their distance, so the first time a pose is
+# reached is its shortest.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Keep a distance array at −1 (unvisited) and a FIFO queue seeded with the start at 0; each pose
+# popped gives its unvisited successors its distance plus one and queues them.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Start with `dist = np.full(len(next_pose), -1)`, `dist[start] = 0` and a queue holding `start`.
 # Pop a pose `u`; every `w` in `next_pose[u]` with `dist[w] < 0` gets `dist[u] + 1` and joins the
 # queue. (A collision leaves the pose where it is: `w == u`, already visited.)
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "02-bfs_distances", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -276,9 +288,20 @@ check_bfs_distances(bfs_distances)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* SPL weights each success by how close its path was to the shortest; a failure counts 0.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Average S · L / max(P, L) over the episodes and scale to percent; the max keeps a lucky path
+# shorter than L at 1.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Each record contributes `S · L / max(steps, L)` (0 for a failure); SPL is their mean, times 100.
 # `max(steps, L)` keeps a lucky path shorter than L at 1.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "02-spl_percent", "locked": false, "schema_version": 3, "solution": true, "task": false}

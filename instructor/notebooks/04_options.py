@@ -241,10 +241,21 @@ print("|gradient| per head:", [round(float(v), 4) for v in policy.theta["subpoli
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* The master decides at an episode's first step and whenever the running option has run N steps.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Walk forward in t with a per-env counter of the current option's steps; a decision resets it to
+# 1, any other step adds 1.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Walk forward in t, keeping for each env a counter of the steps the current option has run:
 # `decision[t] = first[t] | (count >= option_len)`, then `count = 1` where the master decided and
 # `count + 1` elsewhere (`torch.where`). Look at the figure above: every coloured run is N long.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-decision_mask", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -275,9 +286,20 @@ check_decision_mask(decision_mask)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Each step's action came from one sub-policy, the option then running, unless the master pressed Done.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Compare the option index with every k by broadcasting to (T, B, K), then mask out the steps
+# the sub-policies did not act.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Compare `option.unsqueeze(-1)` (shape `(T, B, 1)`) with `torch.arange(num_options)` (shape `(K,)`):
 # broadcasting gives `(T, B, K)`. Then `&` with `sub_acted.unsqueeze(-1)` removes the Done steps.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-route", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -303,11 +325,22 @@ check_route(route)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* An option's return is the sum of the rewards from its decision to its last step.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Go backwards in t with a running sum per env, restarting it where an option ends (a Done, the
+# next decision, the rollout's end), and keep it only at decision steps.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Go backwards in t with a running sum per env. The option running at t ends after t when
 # `done[t]`, or when the master decides at t + 1 (or t is the rollout's last step): there the running
 # sum restarts at `reward[t]`; elsewhere it is `reward[t] + running`. Write it out at decision steps
 # only (`torch.where(decision[t], running, 0)`).
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-option_return", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -349,12 +382,25 @@ check_option_return(option_return)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* With γ < 1 the option's return is discounted inside the option and bootstraps from the value
+# where it ends.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Extend 4.3's backward loop with the discount to the option's end and whether that end closed the
+# episode; the advantage at a decision step is the return plus the discounted next value (none if
+# the episode ended) minus the value there.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Extend your 4.3 backwards loop with two more running quantities per env: the discount to the
 # option's end (`gamma` at the option's last step, `gamma * disc` before it) and whether that last
 # step ended the episode. Also carry `next_v`: at the option's last step t it is `value[t + 1]` (or
 # `bootstrap_value` at t = T − 1). At a decision step the advantage is
 # `ret + (0 if ended else disc) * next_v - value[t]`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04-option_advantage", "locked": false, "schema_version": 3, "solution": true, "task": false}

@@ -303,9 +303,23 @@ check_gae_by_hand(gae_by_hand)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Three terms: the policy gradient, the critic's regression and the entropy bonus; the
+# advantage must not train the critic through the actor term.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# The advantage is the return minus the value, detached; the actor term is −mean(log π · A), the
+# critic's ½ mean squared error scaled by `value_coef`, the entropy's mean scaled by `entropy_coef`
+# and subtracted.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `adv = (returns - value).detach()`; then `-(logp * adv).mean() + value_coef * 0.5 * ((returns -
 # value) ** 2).mean() - entropy_coef * entropy.mean()`. Without `.detach()` the actor term sends a
 # gradient into V.
+#
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04b-actor_critic_loss", "locked": false, "schema_version": 3, "solution": true, "task": false}

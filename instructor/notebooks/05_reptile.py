@@ -393,9 +393,19 @@ print("task 2's θ̃ started from θ after task 1's Reptile step:",
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Reptile moves θ a fraction β of the way towards the adapted θ̃, parameter by parameter.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Build new tensors p + β(q − p) for each pair; never change the inputs in place.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # A list comprehension over `zip(theta, theta_tilde)`: `p + beta * (q - p)` makes a new tensor, so
 # the inputs stay as they were (`p.add_(...)` would change them).
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "05-reptile_update", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -419,9 +429,20 @@ check_reptile_update(reptile_update)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* With several tasks θ moves towards the mean of their adapted parameters.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Average, parameter by parameter, the differences θ̃_i − θ over the tasks, then take 5.1's step
+# along that average.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # For parameter k, average the n differences `a[k] - theta[k]` over the adapted lists, then take
 # the 5.1 step with that average. Your own `reptile_update` from 5.1 may help.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "05-reptile_batched", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -447,10 +468,21 @@ check_reptile_batched(reptile_batched)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* The inner loop must train a copy, so θ itself is untouched until Reptile's step.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Deep-copy the model, give an SGD optimizer the copy's parameters, and run `steps` plain
+# gradient steps of the mean squared error.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `copy.deepcopy(model)` first; then an `SGD` optimizer over the *copy's* parameters, and `steps`
 # times: `zero_grad()`, the loss `((copy(x) - y) ** 2).mean()`, `backward()`, `step()`. With
 # `steps=0` the copy equals the model.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "05-adapt_copy", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -486,10 +518,21 @@ check_adapt_copy(adapt_copy)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* First-order MAML evaluates the test gradient at the adapted weights and applies it to θ.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Adapt a copy with 5.3's loop, compute the test loss with the copy, and take its gradient with
+# respect to the copy's parameters, detached.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Reuse your 5.3 loop on a deep copy. Then `loss = ((adapted(x_test) - y_test) ** 2).mean()` and
 # `torch.autograd.grad(loss, list(adapted.parameters()))`: the gradient is taken *at θ̃*, and it is
 # used as if it were θ's. Detach the results.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "05-fomaml_gradient", "locked": false, "schema_version": 3, "solution": true, "task": false}

@@ -182,10 +182,21 @@ plot_episode_strip(episode["scene"], episode, n_frames=8)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Cosine similarity ignores the vectors' lengths; a plain dot product does not.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Normalise every row to unit length, score every class by its dot product with the query, sort
+# from most similar, and leave out the query itself.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # Normalise the rows (`v / np.linalg.norm(v, axis=1, keepdims=True)`); the cosine similarities to the
 # query are then one matrix-vector product. Sort by decreasing similarity (`np.argsort(-sim,
 # kind="stable")`), drop the query's own row, keep k names.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "07-nearest_targets", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -278,9 +289,20 @@ except NotImplementedError:
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Keep the best record seen so far; think about what a tie should do.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# One pass over the history, replacing the best only on a strictly higher validation value, so
+# the earliest wins ties.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # One pass over the history, keeping the best record so far; replace it only on a *strictly* higher
 # `record[f"val/{metric}"]`, so that the earliest wins a tie.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "07-select_best", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -316,10 +338,21 @@ check_select_best(select_best)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Meta-testing is a warm-up without a joint period: only the new master trains.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Set the task, load the meta-trained θ, and run `updates` A2C updates of the master alone,
+# drawing everything from `state.gen`; return the success rate.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # It is notebook 6's warm-up period with a master of another goal type, run for `updates`
 # updates, and nothing after it. Everything random comes from `state.gen`, in the order above.
 # `from ultra_lite.algos.a2c import Episodes, Runner, a2c_loss, collect_rollout, make_adam`.
 #
+# </details>
+# </details>
 # </details>
 
 # %%

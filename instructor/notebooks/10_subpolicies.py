@@ -236,9 +236,19 @@ for label, heads in (("θ (above)", policy.theta["subpolicies"]), ("θ_0 (untrai
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* A distribution over actions is each action's count over the total.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Count every action index, unused ones included, and divide by the number of actions taken.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `np.bincount(np.asarray(actions), minlength=num_actions)` counts each action; divide by the total
 # (as floats).
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "10-action_distribution", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -263,9 +273,20 @@ check_action_distribution(action_distribution)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* JSD compares each distribution with their average, so it never divides by zero.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Form the mixture m = (p + q)/2, take the two KL divergences to it in bits (skipping zero
+# entries of the first argument), and average them.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `m = (p + q) / 2`; a KL in bits is `sum(a * log2(a / b))` over the entries where `a > 0` (those
 # terms where a = 0 are 0; m > 0 wherever p or q is). Average the two KLs.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "10-jensen_shannon", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -296,9 +317,20 @@ check_jensen_shannon(jensen_shannon)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* Consistency is one minus how much a sub-policy's behaviour differs between scenes.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# Average 10.2's JSD over every unordered pair of scenes and subtract it from 1; with a single
+# scene there is no pair.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # List the scenes, form every unordered pair (`i < j`), take your `jensen_shannon` of each pair's
 # distributions, and return `1 - mean`. No pair (one scene): `float("nan")`.
 #
+# </details>
+# </details>
 # </details>
 
 # %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "10-consistency", "locked": false, "schema_version": 3, "solution": true, "task": false}
@@ -331,10 +363,21 @@ check_consistency(consistency)
 #
 # <details><summary>Hint</summary>
 #
+# *1, a nudge.* A sub-policy sees only the view's features: no master, no goal.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# From the scene's central start, repeat: observe, encode, take the sub-policy's most likely move,
+# step the pose graph.
+#
+# <details><summary>Hint 3: the code</summary>
+#
 # `graph = get_runtime(scene).graph`, `idx = central_start(graph)`. Inside `torch.no_grad()`, loop
 # `steps` times: observe, encode, `move = int(logits.argmax())`, `a = int(MOVE_ACTIONS[move])`,
 # append `a`, `idx = int(graph.next_pose[idx, a])`. The imports are in the cell below.
 #
+# </details>
+# </details>
 # </details>
 
 # %%
