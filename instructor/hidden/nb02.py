@@ -39,6 +39,15 @@ def spl_of_detour_agent(student, seed):
     return g.result()
 
 
+def random_table(r):
+    """A random transition table (P, 6) with self-loops (30 % of the moves) and poses never entered
+    from below (those at and above a random ``reach``), and a random start."""
+    P = int(r.integers(2, 300))
+    reach = int(r.integers(1, P + 1))
+    nxt = np.where(r.random((P, 6)) < 0.3, np.arange(P)[:, None], r.integers(0, reach, size=(P, 6)))
+    return nxt, int(r.integers(P))
+
+
 @hidden("02", "bfs_distances")
 def bfs_distances(student, seed):
     """Random transition tables (self-loops, unreachable poses), random starts."""
@@ -46,12 +55,8 @@ def bfs_distances(student, seed):
     g = Grader("hidden bfs_distances", student)
     with g:
         for c in range(6):
-            P = int(r.integers(2, 300))
-            reach = int(r.integers(1, P + 1))  # poses >= reach are never entered from below
-            nxt = r.integers(0, reach, size=(P, 6))
-            stay = r.random((P, 6)) < 0.3
-            nxt = np.where(stay, np.arange(P)[:, None], nxt)
-            start = int(r.integers(P))
+            nxt, start = random_table(r)
+            P = len(nxt)
             got = g.call(nxt.copy(), start)
             g.equal(np.asarray(got, dtype=np.int64), solution("02").bfs_distances(nxt, start), f"random table {c} ({P} poses)")
     return g.result()
@@ -65,13 +70,10 @@ def episode_L(student, seed):
     g = Grader("hidden episode_L", student)
     with g:
         for c in range(10):
-            P = int(r.integers(2, 300))
-            reach = int(r.integers(1, P + 1))  # poses >= reach are never entered from below
-            nxt = r.integers(0, reach, size=(P, 6))
-            nxt = np.where(r.random((P, 6)) < 0.3, np.arange(P)[:, None], nxt)
+            nxt, start = random_table(r)
+            P = len(nxt)
             mask = np.zeros(P, dtype=bool)
             mask[r.integers(0, P, size=int(r.integers(0, 6)))] = True
-            start = int(r.integers(P))
             if c == 0:
                 mask[start] = True  # a start on a success pose
             got = g.call(nxt.copy(), start, mask.copy())
