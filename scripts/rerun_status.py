@@ -1,0 +1,80 @@
+"""How far a rerun of the reference results has come, and what Algorithm 1 did in its ULTRA jobs.
+
+    python scripts/rerun_status.py data/results/ref2m_rerun
+
+Prints, for every row ``scripts/rerun_reference.sh`` runs at ``ref2m``, the seeds finished of
+those it needs and their mean Success (All) on the test episodes; the job-minutes spent and the
+job-minutes left by the committed reference results' times for the rows not yet run (a rough
+guide: Algorithm 1's jobs take longer now); then, for each finished job that meta-trained with
+Algorithm 1, ``algos.ultra.meta_training_stats`` of its log (the curriculum's and Reptile's
+numbers) beside its test Success.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ultra_lite.algos.ultra import meta_training_stats
+from ultra_lite.experiments.registry import TABLES
+from ultra_lite.runs import RunDir
+
+PIXEL_SEEDS = 3
+"""The "from pixels" rows run three seeds (the script's ``--seeds 0,1,2``); every other row five."""
+OLD = Path(__file__).resolve().parents[1] / "data" / "results" / "ref2m"
+"""The committed reference results, whose job times estimate what is left."""
+STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_third", "drift_ratio",
+         "mix_drift_ratio", "cosine_previous")
+
+
+def needed() -> dict[str, int]:
+    rows = list(dict.fromkeys(TABLES["all"]))
+    return {**{k: 5 for k in rows}, **{k: PIXEL_SEEDS for k in TABLES["pixels"]}}
+
+
+def load(out: Path) -> dict[str, list[dict]]:
+    jobs: dict[str, list[dict]] = {}
+    for path in sorted((out / "jobs").glob("*.json")):
+        res = json.loads(path.read_text())
+        jobs.setdefault(res["method_key"], []).append(res)
+    return jobs
+
+
+def old_minutes(key: str) -> float:
+    times = [json.loads(p.read_text()).get("wall_time_s", 0.0) / 60 for p in (OLD / "jobs").glob(f"{key}__seed*.json")]
+    return float(np.mean(times)) if times else float("nan")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("results", type=Path)
+    args = ap.parse_args(argv)
+    jobs = load(args.results)
+    spent = left = 0.0
+    print(f"{'row':<24} {'seeds':>7}  Success (All)")
+    for key, n in needed().items():
+        done = jobs.get(key, [])
+        spent += sum(r.get("wall_time_s", 0.0) for r in done) / 60
+        missing = max(0, n - len(done))
+        per = np.mean([r["wall_time_s"] / 60 for r in done]) if done else old_minutes(key)
+        left += missing * (0.0 if np.isnan(per) else per)
+        success = ", ".join(f"{r['metrics']['success_all']:.1f}" for r in sorted(done, key=lambda r: r["seed"]))
+        print(f"{key:<24} {len(done):>3} of {n}  {success}")
+    print(f"job-minutes spent: {spent:.0f}; left (estimated): {left:.0f}, {left / 2:.0f} min of two workers")
+    print("\nAlgorithm 1 in each finished job (algos.ultra.meta_training_stats of its log):")
+    for key in sorted(jobs):
+        for res in sorted(jobs[key], key=lambda r: r["seed"]):
+            log = args.results / "runs" / f"{key}__seed{res['seed']}" / "pretrain"
+            if not (log / "meta_train.jsonl").is_file():
+                continue
+            st = meta_training_stats(RunDir(log).read_log("meta_train"))
+            print(f"{key}__seed{res['seed']}: " + ", ".join(f"{k} {st[k]:.3f}" for k in STATS)
+                  + f"; test Success {res['metrics']['success_all']:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,30 @@
+"""scripts/rerun_status.py: how far a rerun has come, read from its jobs."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("rerun_status", ROOT / "scripts" / "rerun_status.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_it_counts_the_seeds_finished_of_those_each_row_needs(tmp_path, capsys):
+    (tmp_path / "jobs").mkdir()
+    for key, seed, success in (("a3c", 0, 62.7), ("a3c", 1, 57.3), ("ultra_pixels", 2, 40.0)):
+        (tmp_path / "jobs" / f"{key}__seed{seed}.json").write_text(json.dumps(
+            {"method_key": key, "seed": seed, "metrics": {"success_all": success}, "wall_time_s": 120.0}))
+    assert _script().main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    lines = {line.split()[0]: line for line in out.splitlines() if line[:1].isalpha() and " of " in line}
+    assert lines["a3c"].split()[1:4] == ["2", "of", "5"] and "62.7, 57.3" in lines["a3c"]
+    assert lines["ultra_pixels"].split()[1:4] == ["1", "of", "3"]
+    assert lines["random"].split()[1:4] == ["0", "of", "5"]
+    assert "job-minutes spent: 6;" in out
