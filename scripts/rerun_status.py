@@ -7,7 +7,8 @@ those it needs and their mean Success (All) on the test episodes; the job-minute
 job-minutes left by the committed reference results' times for the rows not yet run (a rough
 guide: Algorithm 1's jobs take longer now); then, for each finished job that meta-trained with
 Algorithm 1, ``algos.ultra.meta_training_stats`` of its log (the curriculum's and Reptile's
-numbers) beside its test Success.
+numbers) beside its test Success. It also says whether this checkout's code can continue the
+rerun (the runner reuses a finished job only under the code fingerprint it was made with).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from ultra_lite.algos.ultra import meta_training_stats
 from ultra_lite.experiments.registry import TABLES
+from ultra_lite.provenance import code_fingerprint
 from ultra_lite.runs import RunDir
 
 PIXEL_SEEDS = 3
@@ -64,6 +66,13 @@ def main(argv=None) -> int:
         success = ", ".join(f"{r['metrics']['success_all']:.1f}" for r in sorted(done, key=lambda r: r["seed"]))
         print(f"{key:<24} {len(done):>3} of {n}  {success}")
     print(f"job-minutes spent: {spent:.0f}; left (estimated): {left:.0f}, {left / 2:.0f} min of two workers")
+    made = sorted({(r.get("fingerprint"), r.get("provenance", {}).get("git_commit")) for rs in jobs.values() for r in rs},
+                  key=str)
+    here = code_fingerprint()
+    for fingerprint, commit in made:
+        verdict = ("this checkout's code: the rerun continues here" if fingerprint == here else
+                   f"not this checkout's code ({here}): continue it in a worktree at that commit, or its jobs run again")
+        print(f"jobs made by code {fingerprint} (commit {commit}): {verdict}")
     print("\nAlgorithm 1 in each finished job (algos.ultra.meta_training_stats of its log):")
     for key in sorted(jobs):
         for res in sorted(jobs[key], key=lambda r: r["seed"]):

@@ -28,3 +28,4 @@ def test_it_counts_the_seeds_finished_of_those_each_row_needs(tmp_path, capsys):
     assert lines["ultra_pixels"].split()[1:4] == ["1", "of", "3"]
     assert lines["random"].split()[1:4] == ["0", "of", "5"]
     assert "job-minutes spent: 6;" in out
+    assert "jobs made by code None" in out and "not this checkout's code" in out  # made-up jobs: no fingerprint
