@@ -280,6 +280,11 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     assert {r["method_key"] for r in load_results(results / "long")} == {"random", "a3c", "ultra"}
     assert main(["report", "--results", "data/results/long", "--readme", "README.md", "--section", "long",
                  "--against", "data/results/ref2m", "--check"]) == 0
+    # The rerun with today's Algorithm 1, in progress: its finished jobs, all of one code.
+    rerun = load_results(results / "ref2m_rerun")
+    assert rerun and {r["profile"] for r in rerun} == {"ref2m"} and len({r["fingerprint"] for r in rerun}) == 1
+    assert main(["report", "--results", "data/results/ref2m_rerun", "--readme", "README.md", "--section", "rerun",
+                 "--check"]) == 0
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):
