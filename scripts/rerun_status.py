@@ -14,13 +14,13 @@ rerun (the runner reuses a finished job only under the code fingerprint it was m
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ultra_lite.algos.ultra import meta_training_stats
 from ultra_lite.experiments.registry import TABLES
+from ultra_lite.experiments.runner import load_results
 from ultra_lite.provenance import code_fingerprint
 from ultra_lite.runs import RunDir
 
@@ -33,35 +33,33 @@ STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_
 
 
 def needed() -> dict[str, int]:
-    rows = list(dict.fromkeys(TABLES["all"]))
-    return {**{k: 5 for k in rows}, **{k: PIXEL_SEEDS for k in TABLES["pixels"]}}
+    return {**{k: 5 for k in TABLES["all"]}, **{k: PIXEL_SEEDS for k in TABLES["pixels"]}}
 
 
-def load(out: Path) -> dict[str, list[dict]]:
+def by_method(out: Path) -> dict[str, list[dict]]:
+    """The finished jobs of a results directory (``runner.load_results``), grouped by row."""
     jobs: dict[str, list[dict]] = {}
-    for path in sorted((out / "jobs").glob("*.json")):
-        res = json.loads(path.read_text())
+    for res in load_results(out):
         jobs.setdefault(res["method_key"], []).append(res)
     return jobs
 
 
-def old_minutes(key: str) -> float:
-    times = [json.loads(p.read_text()).get("wall_time_s", 0.0) / 60 for p in (OLD / "jobs").glob(f"{key}__seed*.json")]
-    return float(np.mean(times)) if times else float("nan")
+def mean_minutes(jobs: list[dict]) -> float:
+    return float(np.mean([r.get("wall_time_s", 0.0) / 60 for r in jobs])) if jobs else float("nan")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", type=Path)
     args = ap.parse_args(argv)
-    jobs = load(args.results)
+    jobs, old = by_method(args.results), by_method(OLD)
     spent = left = 0.0
     print(f"{'row':<24} {'seeds':>7}  Success (All)")
     for key, n in needed().items():
         done = jobs.get(key, [])
         spent += sum(r.get("wall_time_s", 0.0) for r in done) / 60
         missing = max(0, n - len(done))
-        per = np.mean([r["wall_time_s"] / 60 for r in done]) if done else old_minutes(key)
+        per = mean_minutes(done or old.get(key, []))
         left += missing * (0.0 if np.isnan(per) else per)
         success = ", ".join(f"{r['metrics']['success_all']:.1f}" for r in sorted(done, key=lambda r: r["seed"]))
         print(f"{key:<24} {len(done):>3} of {n}  {success}")

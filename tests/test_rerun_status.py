@@ -20,7 +20,7 @@ def test_it_counts_the_seeds_finished_of_those_each_row_needs(tmp_path, capsys):
     (tmp_path / "jobs").mkdir()
     for key, seed, success in (("a3c", 0, 62.7), ("a3c", 1, 57.3), ("ultra_pixels", 2, 40.0)):
         (tmp_path / "jobs" / f"{key}__seed{seed}.json").write_text(json.dumps(
-            {"method_key": key, "seed": seed, "metrics": {"success_all": success}, "wall_time_s": 120.0}))
+            {"method_key": key, "method": key, "seed": seed, "metrics": {"success_all": success}, "wall_time_s": 120.0}))
     assert _script().main([str(tmp_path)]) == 0
     out = capsys.readouterr().out
     lines = {line.split()[0]: line for line in out.splitlines() if line[:1].isalpha() and " of " in line}
