@@ -74,6 +74,10 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
     # a job that came back brought its run directory; the workers wrote nothing of theirs beside the client's
     assert all((out / "runs" / name.removesuffix(".json") / "calls").read_text() == "1" for name in done_before)
     assert not (tmp_path / "worker" / "out").exists()
+    # a worker killed mid-job cannot remove its scratch directory (SIGKILL runs no `finally`): what the
+    # killed sweep left there is set aside, and only the second sweep's directories must be gone
+    scratch = tmp_path / "worker_tmp" / "ultra-lite-scratch"
+    left_by_the_kill = set(scratch.iterdir()) if scratch.is_dir() else set()
 
     subprocess.run([sys.executable, "-c", script], env={**env, "FAKE_JOB_SLEEP": "0"}, check=True, timeout=300)
     after = {p.name: p.stat().st_mtime_ns for p in (out / "jobs").glob("*.json")}
@@ -92,9 +96,9 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
     assert last["files"] == "copied" and last["backend"] == "dask" and last["workers"] == 2
     assert last["jobs"] == 4 and last["already_done"] == len(done_before) and sum(last["hosts"].values()) == 4 - len(done_before)
     assert not (out / ".dask-sweep").exists()
-    # the jobs ran under the workers' temporary directory, and their scratch directories are gone
-    scratch = tmp_path / "worker_tmp" / "ultra-lite-scratch"
-    assert scratch.is_dir() and not any(p.name.startswith("cc__seed") and (p / "jobs").exists() for p in scratch.iterdir())
+    # the jobs ran under the workers' temporary directory, and the second sweep's scratch directories are gone
+    assert scratch.is_dir()
+    assert not [p for p in set(scratch.iterdir()) - left_by_the_kill if p.name.startswith("cc__seed")]
 
 
 def feature_job(method, seed, profile, run_dir):
