@@ -8,8 +8,9 @@ and per job its ``config.json``, ``provenance.json``, ``test.json`` (every test 
 and logs (``*.jsonl``). Of the checkpoints only what the notebooks and README pictures read is
 kept: every ULTRA row's pre-trained θ (``ultra*__seed*/checkpoints/pretrain_final.*``: ULTRA, its
 ablations, the K sweep and the rows beyond the paper; what the skill report measures), ULTRA seed
-0's transferred policy and A3C's (``ultra__seed0``, ``a3c__seed*``: ``checkpoints/transfer_best.*``,
-the skill report's A3C θ). The rest (intermediate
+0's transferred policy, A3C's and the fine-tuned row's (``ultra__seed0``, ``a3c__seed*``,
+``ultra_finetune__seed*``: ``checkpoints/transfer_best.*``, the skill report's A3C θ and the θ that
+fine-tuning at meta-test ends with). The rest (intermediate
 checkpoints, every other method's weights: ~10 MB a job) and ``stale/`` (results of older code
 that the runner kept aside) are left out, and listed in
 ``DST/LEFT_OUT.txt``; rerunning the reproduce command at the recorded commit recreates them. From
@@ -28,7 +29,7 @@ from pathlib import Path
 
 KEEP_CHECKPOINTS = {
     "pretrain_final": lambda job: job.startswith("ultra"),
-    "transfer_best": lambda job: job == "ultra__seed0" or job.startswith("a3c__seed"),
+    "transfer_best": lambda job: job == "ultra__seed0" or job.startswith(("a3c__seed", "ultra_finetune__seed")),
 }
 
 

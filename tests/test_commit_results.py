@@ -28,6 +28,8 @@ def test_keep_rules():
     assert keep(Path("runs/ultra_k4__seed0/checkpoints/pretrain_final.pt"))  # every ULTRA row's θ
     assert keep(Path("runs/ultra_first__seed3/checkpoints/pretrain_final.pt"))
     assert keep(Path("runs/a3c__seed2/checkpoints/transfer_best.pt"))  # A3C's θ for the skill report
+    assert keep(Path("runs/ultra_finetune__seed3/checkpoints/transfer_best.pt"))  # the θ fine-tuning ends with
+    assert not keep(Path("runs/ultra_first__seed3/checkpoints/transfer_best.pt"))
     assert not keep(Path("runs/a3c__seed2/checkpoints/transfer_000004.pt"))
     assert not keep(Path("runs/diayn__seed0/checkpoints/pretrain_final.pt"))
     assert not keep(Path("runs/ultra__seed0/checkpoints/transfer_000004.pt"))
