@@ -144,6 +144,8 @@ def test_the_sweep_writes_the_skill_report(smoke_sweep):
     report = load_skill_report(smoke_sweep)
     (job,) = report["jobs"]
     assert job["job"] == "ultra__seed0" and job["theta_source"] == "checkpoints/pretrain_final.pt"
+    assert (smoke_sweep / "runs" / "ultra__seed0" / "checkpoints" / "transfer_best.pt").is_file()
+    assert job["theta_tested"] is None and job["theta_tested_source"] is None  # θ frozen: the same θ was tested
     for which in ("theta", "theta_0"):
         m = job[which]
         assert len(m["subpolicies"]) == job["K"] == 7 and m["option_len"] == 4
@@ -201,3 +203,22 @@ def test_a3c_theta_is_its_meta_test_policy(perception_sandbox, tmp_path, capsys)
     assert job["method"] == "a3c" and job["theta_source"] == "checkpoints/transfer_best.pt"
     assert job["theta"] is not None and job["theta_0"] is not None and job["skipped"] is None
     assert job["theta"] != job["theta_0"]  # four updates moved the heads
+
+
+def test_a_fine_tuned_theta_is_measured_after_meta_test_too(perception_sandbox, tmp_path):
+    """A row that fine-tunes its pre-trained θ at meta-test: θ is the pre-trained one, θ after
+    meta-test the tested policy's (transfer_best); the frozen row has none (test above)."""
+    from ultra_lite.cli import main
+    from ultra_lite.experiments.skills import load_skill_report, skills_markdown
+
+    probe = ["--scenes", SCENE, "--starts-per-scene", "2", "--probes-per-scene", "2", "--no-progress"]
+    run = tmp_path / "ultra_finetune__seed0"
+    assert main(["train", "ultra_finetune", "--profile", "smoke", "--seed", "0", "--out", str(run), "--quiet"]) == 0
+    assert main(["skills", str(run), *probe]) == 0
+    (job,) = load_skill_report(run)["jobs"]
+    assert job["theta_source"] == "checkpoints/pretrain_final.pt"
+    assert job["theta_tested_source"] == "checkpoints/transfer_best.pt"
+    assert job["theta"] is not None and job["theta_tested"] is not None
+    assert job["theta_tested"]["subpolicies"] != job["theta"]["subpolicies"]  # meta-testing moved the heads
+    assert "ultra_finetune__seed0 | θ after meta-test |" in skills_markdown(load_skill_report(run))
+

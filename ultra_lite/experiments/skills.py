@@ -9,6 +9,11 @@ directory. For every job whose policy is hierarchical and reads the frozen featu
   hierarchical policy from scratch at meta-test (A3C) the sub-policies of the policy meta-testing
   ends with, the one the test episodes score (``checkpoints/transfer_best.pt``: meta-testing
   loads its best validation state at the end);
+* **θ after meta-test** (``theta_tested``), for a method that pre-trains θ and then trains it again
+  at meta-test (ULTRA with θ fine-tuned, DIAYN, Curiosity, the generator rows): the sub-policies of
+  the policy meta-testing ends with (``checkpoints/transfer_best.pt``), measured where the
+  directory keeps that checkpoint (the committed results keep it for "ULTRA, θ fine-tuned at
+  meta-test": whether the object-goal tasks change what the meta-trained skills do);
 * **θ_0** is the θ the run started from, rebuilt from its seed and config: Algorithm 1's
   learner as ``algos.ultra.init_meta_learner`` draws it (``seeded(seed, STREAM_INIT)``), or the
   meta-test policy as ``experiments.methods.run_method`` draws it (``seeded(seed,
@@ -79,6 +84,20 @@ def _subpolicies_of(policy):
     return policy.theta["subpolicies"]
 
 
+THETAS = (("theta", "θ"), ("theta_tested", "θ after meta-test"), ("theta_0", "θ_0 (untrained)"))
+"""The θ a report entry may measure, in the order the tables list them, with their labels."""
+
+
+def _meta_test_subpolicies(spec, prof, seed, overrides, path: Path, expect: dict):
+    """The sub-policies of the meta-test policy saved at ``path`` (``transfer_best.pt``)."""
+    from ultra_lite.experiments.methods import make_policy
+
+    state, _ = load_checkpoint(path, expect)
+    trained = make_policy(spec, prof, seeded(seed, STREAM_TRANSFER)[1], overrides)
+    load_state(trained, state["policy"], "the meta-test policy", path)
+    return _subpolicies_of(trained)
+
+
 THETA_0_FIELDS = ("sub_init_gain",)
 """What draws a job's θ_0 besides its seed, K and N, read from the job's recorded pre-training
 settings: the gain's default changed from 1 to 2 at commit 5f16974."""
@@ -96,8 +115,9 @@ def as_recorded(cfg, run_dir):
 
 def job_thetas(run_dir: Path) -> dict:
     """What :func:`skill_report` measures of one job: ``{"method", "name", "seed", "K",
-    "option_len", "theta", "theta_source", "theta_0", "skipped"}`` with ``theta`` / ``theta_0``
-    the ``SubPolicies`` modules (None where not available; ``skipped`` says why)."""
+    "option_len", "theta", "theta_source", "theta_tested", "theta_tested_source", "theta_0",
+    "skipped"}`` with ``theta`` / ``theta_tested`` / ``theta_0`` the ``SubPolicies`` modules (None
+    where not available; ``skipped`` says why)."""
     from ultra_lite.experiments.methods import job_of, job_overrides, make_policy, pretrain_config
     from ultra_lite.runs import perception_record
 
@@ -106,7 +126,7 @@ def job_thetas(run_dir: Path) -> dict:
         return {"skipped": f"no run directory ({run_dir / CONFIG} is missing)"}
     spec, prof, seed = job_of(run_dir)
     out = {"method": spec.key, "name": spec.name, "seed": seed, "K": spec.K, "theta": None, "theta_0": None,
-           "theta_source": None, "skipped": None}
+           "theta_source": None, "theta_tested": None, "theta_tested_source": None, "skipped": None}
     if spec.policy != "hierarchical":
         out["skipped"] = f"a {spec.policy} policy: no sub-policies"
         return out
@@ -121,10 +141,8 @@ def job_thetas(run_dir: Path) -> dict:
     if spec.pretrain == "none":
         path = ckpts / f"{TRANSFER_BEST}.pt"
         if path.with_suffix(".json").is_file():
-            state, _ = load_checkpoint(path, expect)
-            trained = make_policy(spec, prof, seeded(seed, STREAM_TRANSFER)[1], overrides)
-            load_state(trained, state["policy"], "the meta-test policy", path)
-            out["theta"], out["theta_source"] = _subpolicies_of(trained), str(path.relative_to(run_dir))
+            out["theta"] = _meta_test_subpolicies(spec, prof, seed, overrides, path, expect)
+            out["theta_source"] = str(path.relative_to(run_dir))
             out["theta_0"] = _subpolicies_of(policy)
         else:
             out["skipped"] = f"no meta-test checkpoint in {ckpts} (not kept in this directory)"
@@ -143,6 +161,10 @@ def job_thetas(run_dir: Path) -> dict:
         return out
     load_state(policy.theta, theta, "θ", path)
     out["theta"], out["theta_source"] = _subpolicies_of(policy), str(path.relative_to(run_dir))
+    tested = ckpts / f"{TRANSFER_BEST}.pt"
+    if "theta" in spec.meta_testing.trains and tested.with_suffix(".json").is_file():
+        out["theta_tested"] = _meta_test_subpolicies(spec, prof, seed, overrides, tested, expect)
+        out["theta_tested_source"] = str(tested.relative_to(run_dir))
     if spec.pretrain == "ultra":
         from ultra_lite.algos.ultra import make_learner
 
@@ -165,15 +187,15 @@ def skill_report(path, scenes=SKILL_SCENES, starts_per_scene: int = STARTS_PER_S
     path = Path(path)
     found = job_dirs(path)
     jobs = [(key, job_thetas(run_dir)) for key, run_dir in found]
-    todo = sum((j.get("theta") is not None) + (j.get("theta_0") is not None) for _, j in jobs)
+    todo = sum(j.get(which) is not None for _, j in jobs for which, _ in THETAS)
     if probe is None and todo:
         probe = SkillProbe(scenes, starts_per_scene, probes_per_scene, long_steps)
     entries = []
     bar = tqdm(total=todo, desc="skills", unit="θ", disable=not progress or not todo)
     for key, j in jobs:
         entry = {"job": key, **{k: j.get(k) for k in ("method", "name", "seed", "K", "option_len", "theta_source",
-                                                      "skipped")}}
-        for which in ("theta", "theta_0"):
+                                                      "theta_tested_source", "skipped")}}
+        for which, _ in THETAS:
             sub = j.get(which)
             if sub is None:
                 entry[which] = None
@@ -257,13 +279,13 @@ SUMMARY_HEAD = ("| job | θ | movers | left turners | right turners | lookers | 
 
 
 def summary_table(report: dict, jobs=None) -> str:
-    """One row a measured θ (θ and θ_0 of each job): class counts and headline figures."""
+    """One row a measured θ (θ, θ after meta-test and θ_0 of each job): class counts and headline figures."""
     L = (report.get("probe") or {}).get("long_steps", LONG_STEPS)
     rows = []
     for e in report["jobs"]:
         if jobs is not None and e["job"] not in jobs:
             continue
-        for which, label in (("theta", "θ"), ("theta_0", "θ_0 (untrained)")):
+        for which, label in THETAS:
             m = e.get(which)
             if m is None:
                 continue
@@ -307,7 +329,8 @@ def definitions(report: dict) -> str:
             f"displacement ≥ {t['mover_displacement_m']} m. **Left / right turner**: mean net rotation over N "
             f"steps ≥ +{t['turner_deg']:.0f}° / ≤ −{t['turner_deg']:.0f}°. **Looker**: P(LookUp) + P(LookDown) ≥ "
             f"{t['looker_p_look']} and off level after N steps on ≥ {t['looker_off_level']:.0%} of the starts. "
-            "θ_0 is the run's untrained initial θ, rebuilt from its seed and config.")
+            "θ after meta-test is the θ that meta-testing trained further (a row that fine-tunes its "
+            "pre-trained θ), θ_0 the run's untrained initial θ, rebuilt from its seed and config.")
 
 
 def skills_markdown(report: dict, level: int = 2, per_subpolicy=True) -> str:
@@ -322,10 +345,11 @@ def skills_markdown(report: dict, level: int = 2, per_subpolicy=True) -> str:
     for e in report["jobs"]:
         if per_subpolicy is not True and e["job"] not in (per_subpolicy or ()):
             continue
-        for which, label in (("theta", "θ"), ("theta_0", "θ_0 (untrained)")):
+        for which, label in THETAS:
             m = e.get(which)
             if m is not None:
-                src = f" (`{e['theta_source']}`)" if which == "theta" and e.get("theta_source") else ""
+                src = e.get(f"{which}_source")
+                src = f" (`{src}`)" if src else ""
                 parts.append(f"{h}# {e['job']}: {label}{src}\n\n{subpolicy_table(m)}")
     skipped = [e for e in report["jobs"] if e.get("skipped")]
     if skipped:
@@ -337,7 +361,7 @@ def console_summary(report: dict) -> str:
     """A few plain lines for the terminal: each measured θ's class counts."""
     lines = []
     for e in report["jobs"]:
-        for which, label in (("theta", "θ  "), ("theta_0", "θ_0")):
+        for which, label in (("theta", "θ  "), ("theta_tested", "θ meta-tested"), ("theta_0", "θ_0")):
             m = e.get(which)
             if m is not None:
                 s = theta_summary(m)
@@ -395,6 +419,10 @@ def skills_sentences(report: dict) -> str:
                 f"{entries[0]['K']}, left turners {per_seed('theta', 'left_turner')}, right turners "
                 f"{per_seed('theta', 'right_turner')}, mean {L}-step displacement "
                 f"{per_seed('theta', 'mean_displacement_m', '{:.2f}')} m")
+        if any(e.get("theta_tested") for e in entries):
+            text += (f"; after meta-testing fine-tuned it: movers {per_seed('theta_tested', 'mover')}, left turners "
+                     f"{per_seed('theta_tested', 'left_turner')}, right turners "
+                     f"{per_seed('theta_tested', 'right_turner')}")
         if any(e.get("theta_0") for e in entries):
             text += (f"; their untrained θ_0: movers {per_seed('theta_0', 'mover')}, left turners "
                      f"{per_seed('theta_0', 'left_turner')}, right turners {per_seed('theta_0', 'right_turner')}, "
