@@ -209,7 +209,7 @@ def test_a_fine_tuned_theta_is_measured_after_meta_test_too(perception_sandbox, 
     """A row that fine-tunes its pre-trained θ at meta-test: θ is the pre-trained one, θ after
     meta-test the tested policy's (transfer_best); the frozen row has none (test above)."""
     from ultra_lite.cli import main
-    from ultra_lite.experiments.skills import load_skill_report, skills_markdown
+    from ultra_lite.experiments.skills import load_skill_report, skills_markdown, skills_sentences
 
     probe = ["--scenes", SCENE, "--starts-per-scene", "2", "--probes-per-scene", "2", "--no-progress"]
     run = tmp_path / "ultra_finetune__seed0"
@@ -221,4 +221,5 @@ def test_a_fine_tuned_theta_is_measured_after_meta_test_too(perception_sandbox, 
     assert job["theta"] is not None and job["theta_tested"] is not None
     assert job["theta_tested"]["subpolicies"] != job["theta"]["subpolicies"]  # meta-testing moved the heads
     assert "ultra_finetune__seed0 | θ after meta-test |" in skills_markdown(load_skill_report(run))
+    assert "; after meta-testing fine-tuned it: movers " in skills_sentences(load_skill_report(run))
 
