@@ -78,6 +78,9 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
     # killed sweep left there is set aside, and only the second sweep's directories must be gone
     scratch = tmp_path / "worker_tmp" / "ultra-lite-scratch"
     left_by_the_kill = set(scratch.iterdir()) if scratch.is_dir() else set()
+    # a job whose files the client had written but not yet its result (the result comes last) is
+    # unfinished: the second sweep resumes it from those files, so its counter reads 2
+    cut_off = {p.name for p in (out / "runs").iterdir() if (p / "calls").is_file() and f"{p.name}.json" not in done_before}
 
     subprocess.run([sys.executable, "-c", script], env={**env, "FAKE_JOB_SLEEP": "0"}, check=True, timeout=300)
     after = {p.name: p.stat().st_mtime_ns for p in (out / "jobs").glob("*.json")}
@@ -88,7 +91,7 @@ def test_workers_without_the_clients_directory_send_every_job_back_and_a_killed_
         res = json.loads(result_path(out, Job("cc", s, "smoke")).read_text())
         assert res["metrics"]["success_all"] == 10.0 * s + 2
         # each job ran once to its end: a job cut off on its worker starts afresh in a new scratch directory
-        assert (out / "runs" / f"cc__seed{s}" / "calls").read_text() == "1"
+        assert (out / "runs" / f"cc__seed{s}" / "calls").read_text() == ("2" if f"cc__seed{s}" in cut_off else "1")
         stamp = (out / "runs" / f"cc__seed{s}" / "fingerprint.txt").read_text().split()
         assert stamp == stamp_of(Job("cc", s, "smoke"), res["fingerprint"]).split()  # the code's, then the job's identity
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp") or p.name == ".lock"]
