@@ -78,7 +78,8 @@ def main(argv=None) -> int:
             if not (log / "meta_train.jsonl").is_file():
                 continue
             st = meta_training_stats(RunDir(log).read_log("meta_train"))
-            print(f"{key}__seed{res['seed']}: " + ", ".join(f"{k} {st[k]:.3f}" for k in STATS)
+            # a flat learner (the "− hierarchical policy" row) has no sub-policies' action mixes
+            print(f"{key}__seed{res['seed']}: " + ", ".join(f"{k} {st[k]:.3f}" if k in st else f"{k} –" for k in STATS)
                   + f"; test Success {res['metrics']['success_all']:.1f}")
     return 0
 

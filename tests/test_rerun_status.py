@@ -29,3 +29,18 @@ def test_it_counts_the_seeds_finished_of_those_each_row_needs(tmp_path, capsys):
     assert lines["random"].split()[1:4] == ["0", "of", "5"]
     assert "job-minutes spent: 6;" in out
     assert "jobs made by code None" in out and "not this checkout's code" in out  # made-up jobs: no fingerprint
+
+
+def test_a_flat_learners_log_prints_without_the_action_mixes(tmp_path, capsys):
+    """The "− hierarchical policy" row meta-trains a flat learner: no sub-policies, so no mix drift."""
+    import shutil
+
+    src = ROOT / "data" / "results" / "ref2m_rerun"
+    job = "ultra_no_hier__seed0"
+    (tmp_path / "jobs").mkdir()
+    shutil.copy(src / "jobs" / f"{job}.json", tmp_path / "jobs")
+    (tmp_path / "runs" / job / "pretrain").mkdir(parents=True)
+    shutil.copy(src / "runs" / job / "pretrain" / "meta_train.jsonl", tmp_path / "runs" / job / "pretrain")
+    assert _script().main([str(tmp_path)]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith(f"{job}: "))
+    assert "mix_drift_ratio –" in line and "frontier_share 0." in line and "test Success" in line
