@@ -41,22 +41,15 @@ def choice_evenness(log: Path) -> dict:
 
 
 def finetuned_counts(run_dir: Path, probe) -> dict | None:
-    """The class counts of the meta-trained θ and of the fine-tuned θ of one ultra_finetune job."""
-    from ultra_lite.experiments.methods import job_of, job_overrides, make_policy
+    """The class counts of the meta-trained θ and of the fine-tuned θ of one ultra_finetune job
+    (``experiments.skills.job_thetas``' ``theta`` and ``theta_tested``); None without the latter."""
     from ultra_lite.experiments.skills import job_thetas
-    from ultra_lite.records import CHECKPOINTS, TRANSFER_BEST
-    from ultra_lite.runs import STREAM_TRANSFER, load_checkpoint, load_state, perception_record, seeded
 
-    path = run_dir / CHECKPOINTS / f"{TRANSFER_BEST}.pt"
-    if not path.is_file():
+    j = job_thetas(run_dir)
+    if j.get("theta_tested") is None:
         return None
-    meta = job_thetas(run_dir)
-    spec, prof, seed = job_of(run_dir)
-    policy = make_policy(spec, prof, seeded(seed, STREAM_TRANSFER)[1], job_overrides(run_dir))
-    state, _ = load_checkpoint(path, perception_record(prof.perception))
-    load_state(policy, state["policy"], "the fine-tuned policy", path)
-    return {"meta_trained": probe.measure(meta["theta"], meta["option_len"])["counts"],
-            "fine_tuned": probe.measure(policy.theta["subpolicies"], policy.option_len)["counts"]}
+    return {"meta_trained": probe.measure(j["theta"], j["option_len"])["counts"],
+            "fine_tuned": probe.measure(j["theta_tested"], j["option_len"])["counts"]}
 
 
 def counts_cell(c: dict) -> str:
@@ -74,6 +67,10 @@ def main(argv=None) -> int:
         raise SystemExit(f"{args.results}: no runs/ directory (expected a results directory)")
     print("| job | tasks | option-share entropy / log K | largest share (uniform 1/K) |\n|---|---|---|---|")
     for log in sorted(runs.glob("*/pretrain/meta_train.jsonl")):
+        first = json.loads(log.read_text().split("\n", 1)[0])
+        if "master/option_share" not in first:  # a flat learner ("− hierarchical policy"): no options
+            print(f"| {log.parents[1].name} | (a flat learner: no options) | | |")
+            continue
         ev = choice_evenness(log)
         print(f"| {log.parents[1].name} | {ev['tasks']} | {ev['entropy_over_log_k']:.3f} | "
               f"{ev['largest_share']:.3f} ({ev['uniform_share']:.3f}) |")

@@ -138,11 +138,11 @@ def job_thetas(run_dir: Path) -> dict:
     out["option_len"] = policy.option_len
     expect = perception_record(prof.perception)
     ckpts = run_dir / CHECKPOINTS
+    best = ckpts / f"{TRANSFER_BEST}.pt"
     if spec.pretrain == "none":
-        path = ckpts / f"{TRANSFER_BEST}.pt"
-        if path.with_suffix(".json").is_file():
-            out["theta"] = _meta_test_subpolicies(spec, prof, seed, overrides, path, expect)
-            out["theta_source"] = str(path.relative_to(run_dir))
+        if best.with_suffix(".json").is_file():
+            out["theta"] = _meta_test_subpolicies(spec, prof, seed, overrides, best, expect)
+            out["theta_source"] = str(best.relative_to(run_dir))
             out["theta_0"] = _subpolicies_of(policy)
         else:
             out["skipped"] = f"no meta-test checkpoint in {ckpts} (not kept in this directory)"
@@ -161,10 +161,9 @@ def job_thetas(run_dir: Path) -> dict:
         return out
     load_state(policy.theta, theta, "θ", path)
     out["theta"], out["theta_source"] = _subpolicies_of(policy), str(path.relative_to(run_dir))
-    tested = ckpts / f"{TRANSFER_BEST}.pt"
-    if "theta" in spec.meta_testing.trains and tested.with_suffix(".json").is_file():
-        out["theta_tested"] = _meta_test_subpolicies(spec, prof, seed, overrides, tested, expect)
-        out["theta_tested_source"] = str(tested.relative_to(run_dir))
+    if "theta" in spec.meta_testing.trains and best.with_suffix(".json").is_file():
+        out["theta_tested"] = _meta_test_subpolicies(spec, prof, seed, overrides, best, expect)
+        out["theta_tested_source"] = str(best.relative_to(run_dir))
     if spec.pretrain == "ultra":
         from ultra_lite.algos.ultra import make_learner
 
