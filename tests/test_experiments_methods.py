@@ -68,6 +68,29 @@ def test_registry_methods_differ_only_where_the_paper_says():
         assert get_method(k).transfer == "finetune"
 
 
+@pytest.mark.parametrize("profile", ["smoke", "ref2m"])
+def test_only_the_generator_rows_pretrain_with_the_done_prior(profile):
+    """The Done prior (``A2CConfig.done_kl_coef``) is in the two generator rows' image-goal
+    pre-training and nowhere else: not in meta-testing, which every method shares, nor in
+    Algorithm 1's loops or the skill-discovery baselines; the profile's rollout length is kept."""
+    from ultra_lite.algos.baselines import IMAGE_GOAL_DONE_KL
+    from ultra_lite.experiments.methods import job_configs
+
+    prof = get_profile(profile)
+    assert IMAGE_GOAL_DONE_KL > 0
+    for key in METHODS:
+        pre, tr = job_configs(key, profile, 0)
+        assert tr.a2c.done_kl_coef == 0.0, key
+        if pre is None or not hasattr(pre, "a2c"):
+            continue
+        want = IMAGE_GOAL_DONE_KL if get_method(key).pretrain in ("random_gen", "handcrafted") else 0.0
+        assert pre.a2c.done_kl_coef == want, key
+        assert pre.a2c.rollout_steps == prof.rollout_steps, key
+    # an override still reaches the pre-training alone
+    pre, tr = job_configs("a3c_random_gen", profile, 0, {"random_gen.a2c.done_kl_coef": "0"})
+    assert pre.a2c.done_kl_coef == 0.0 and tr.a2c.done_kl_coef == 0.0
+
+
 def test_the_rows_beyond_the_paper_differ_from_ultra_where_they_say():
     prof = get_profile("ref2m")
     ultra, first = job_config(get_method("ultra"), prof, 0), job_config(get_method("ultra_first"), prof, 0)
@@ -210,7 +233,13 @@ def test_every_method_gets_the_same_budgets(profile):
     assert frames == {prof.pretrain_frames}
     hyper = {json.dumps(_hyperparameters(c)["transfer"], sort_keys=True) for c in configs.values()}
     assert len(hyper) == 1
-    pre = {json.dumps(_hyperparameters(c)["pretrain"], sort_keys=True) for c in configs.values() if c["pretrain"]}
+    # the same pre-training hyperparameters but one: the generator rows' Done prior (the test
+    # test_only_the_generator_rows_pretrain_with_the_done_prior pins where it is)
+    pre = set()
+    for c in configs.values():
+        if c["pretrain"]:
+            h = _hyperparameters(c)["pretrain"]
+            pre.add(json.dumps({**h, "a2c": {**h["a2c"], "done_kl_coef": None}}, sort_keys=True))
     assert len(pre) == 1
 
 

@@ -6,6 +6,10 @@ collapsed loop ends every episode at once: 1-1.5 frames an episode and no succes
 
     python scripts/tuning/image_goal_pretraining.py a3c_random_gen --updates 200
     python scripts/tuning/image_goal_pretraining.py a3c_handcrafted_gen --updates 200 --set done_init=prior
+
+The rows' default has the Done prior (``algos.baselines.IMAGE_GOAL_DONE_KL``);
+``--set a2c.done_kl_coef=0`` runs the loop without it, which collapsed the random generator's
+between 800 and 1,600 updates (docs/tuning.md).
 """
 
 from __future__ import annotations

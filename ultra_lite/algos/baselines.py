@@ -153,8 +153,31 @@ class PretrainConfig:
     a2c: A2CConfig = field(default_factory=A2CConfig)
 
 
+IMAGE_GOAL_DONE_KL = 0.1
+"""Weight of the Done prior (``A2CConfig.done_kl_coef``) in the generator rows' image-goal
+pre-training. Even with a goal-match Done the random generator's loop collapsed to an immediate
+Done between 800 and 1,600 of its 6,400 updates (1.3 frames an episode, success below 0.01 %):
+its targets are random locations, almost never reached, so stopping at once is the best return
+the step cost allows. The KL to Bernoulli(1/6) holds that off (35.9 frames an episode, success
+0.52 % over the 6,400 updates; docs/tuning.md). A decision where the paper is silent; it applies
+to these two rows' pre-training only: meta-testing, which every method shares, and Algorithm 1's
+loops (ULTRA and "ULTRA − meta-RL update", which do not collapse) keep ``done_kl_coef = 0``."""
+
+
+def _image_goal_a2c() -> A2CConfig:
+    return A2CConfig(done_kl_coef=IMAGE_GOAL_DONE_KL)
+
+
 @dataclass
-class CurriculumConfig(PretrainConfig):
+class ImageGoalConfig(PretrainConfig):
+    """"A3C + random generator" (``pretrain_image_goal``): a new random target every episode."""
+
+    a2c: A2CConfig = field(default_factory=_image_goal_a2c)
+    """A2C with the Done prior at :data:`IMAGE_GOAL_DONE_KL`."""
+
+
+@dataclass
+class CurriculumConfig(ImageGoalConfig):
     """The hand-crafted generator's schedule (``pretrain_image_goal(curriculum=True)``)."""
 
     start_distance: int = 1
@@ -326,7 +349,7 @@ def curriculum_distance(update: int, config: CurriculumConfig) -> int:
     return int(round(config.start_distance + frac * (config.final_distance - config.start_distance)))
 
 
-def pretrain_image_goal(config: PretrainConfig, curriculum: bool = False, run_dir=None) -> tuple[dict, dict]:
+def pretrain_image_goal(config: ImageGoalConfig, curriculum: bool = False, run_dir=None) -> tuple[dict, dict]:
     """"A3C + random generator" / "A3C + hand-crafted generator" pre-training (module docstring).
     Returns ``(θ state dict, summary)``."""
     _, gen = seeded(config.seed, STREAM_PRETRAIN)
@@ -355,7 +378,7 @@ def pretrain_image_goal(config: PretrainConfig, curriculum: bool = False, run_di
                                                   final_distance=getattr(env, "max_distance", None))
 
 
-def pretrain_random_gen(config: PretrainConfig, run_dir=None, log=None) -> tuple[dict, dict]:
+def pretrain_random_gen(config: ImageGoalConfig, run_dir=None, log=None) -> tuple[dict, dict]:
     """"A3C + random generator" (``experiments.registry.Pretraining``'s signature; ``log`` unused)."""
     return pretrain_image_goal(config, curriculum=False, run_dir=run_dir)
 

@@ -103,7 +103,7 @@ PRETRAININGS: dict[str, Pretraining] = {p.kind: p for p in (
     Pretraining("ultra", "ultra", "ultra_lite.algos.ultra:MetaTrainConfig", "ultra_lite.algos.ultra:pretrain"),
     Pretraining("no_meta", "no_meta", "ultra_lite.algos.baselines:NoMetaConfig",
                 "ultra_lite.algos.baselines:pretrain_no_meta"),
-    Pretraining("random_gen", "random_gen", "ultra_lite.algos.baselines:PretrainConfig",
+    Pretraining("random_gen", "random_gen", "ultra_lite.algos.baselines:ImageGoalConfig",
                 "ultra_lite.algos.baselines:pretrain_random_gen"),
     Pretraining("handcrafted", "handcrafted", "ultra_lite.algos.baselines:CurriculumConfig",
                 "ultra_lite.algos.baselines:pretrain_handcrafted"),
