@@ -170,6 +170,27 @@ def test_skills_cli_on_a_run_directory(smoke_sweep, tmp_path, capsys):
     assert report["jobs"][0]["theta"]["counts"]["none"] <= 7
 
 
+def test_skills_cli_writes_into_another_directory(smoke_sweep, tmp_path, capsys):
+    """``--out``: the report of one directory written into another (a committed copy of a sweep
+    whose checkpoints stay behind); the measured directory is left as it was."""
+    from ultra_lite.cli import main
+
+    run = tmp_path / "ultra__seed0"
+    shutil.copytree(smoke_sweep / "runs" / "ultra__seed0", run)
+    before = sorted(p.name for p in run.iterdir())
+    into = tmp_path / "committed" / "copy"
+    probe = ["--scenes", SCENE, "--starts-per-scene", "2", "--probes-per-scene", "2", "--no-progress"]
+    assert main(["skills", str(run), *probe, "--out", str(into)]) == 0
+    assert f"wrote {into / 'skills.json'}" in capsys.readouterr().out
+    assert sorted(p.name for p in run.iterdir()) == before
+    report = json.loads((into / "skills.json").read_text())
+    assert report["jobs"][0]["job"] == "ultra__seed0" and report["jobs"][0]["theta"] is not None
+    assert "ultra__seed0 | θ_0 (untrained)" in (into / "skills.md").read_text()
+    # --out with --no-write is refused before anything is measured
+    assert main(["skills", str(run), *probe, "--out", str(tmp_path / "x"), "--no-write"]) == 1
+    assert "--no-write" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
 def test_skills_cli_bad_input_names_the_path(smoke_sweep, tmp_path, capsys):
     from ultra_lite.cli import main
 
