@@ -62,10 +62,14 @@
 # generator's curriculum as it happens.
 #
 # **What the reference run shows, in brief** (the next cell writes it from the committed result
-# files): each reference ULTRA job ran 400 tasks of Algorithm 1; the generator's tasks did grow
-# longer, but the learner's success rate fell as they did, so the generator ran ahead of its
-# learner rather than building a curriculum it could keep up with. How sure that is, with five
-# seeds, is in the paragraph's intervals.
+# files): each reference ULTRA job ran 400 tasks of Algorithm 1 with the settings below. The
+# generator's tasks stay short (two or three actions) and lengthen only slowly; in three seeds of
+# five a third or more of the tasks sit at the learner's frontier (r between 0.2 and 0.8), in the
+# other two fewer, with more tasks the learner never solves. Reptile's steps have some direction
+# (θ drifts further than a random walk of the same steps would) but less than twice as far. The
+# paragraph gives each seed's numbers against the kit's targets; `docs/tuning.md` logs how the
+# settings were chosen, and the row "ULTRA (Algorithm 1 as first written)" keeps the old ones, whose
+# generator ran ahead of its learner.
 
 # %%
 # %matplotlib inline
@@ -231,10 +235,10 @@ with tempfile.TemporaryDirectory() as tmp:
 # A trend in the curriculum needs hundreds of tasks: more than a notebook should run. The kit's
 # reference results (`ultra-lite reproduce table1 --profile ref2m`, committed under
 # `data/results/ref2m/`) keep each ULTRA job's meta-training log; this cell reads seed 0's. Read the
-# two curves together: the generator's distance rises over the 400 tasks while the learner's
-# success rate r falls. Eq. 3 pays the generator for the learner's *failures* (the k(1 − r) term,
-# notebook 3), so nothing in it holds the tasks at the edge of what the learner can do once the
-# learner stops keeping up.
+# two curves together: the generator's distance and the learner's success rate r over the 400
+# tasks. Eq. 3 pays the generator for the learner's *failures* (the k(1 − r) term, notebook 3) and
+# λ charges it for every step it walks, so what keeps the tasks at the edge of what the learner can
+# do is the balance of k and λ against the generator's cap, all three left unstated by the paper.
 
 # %%
 logs = sorted(reference_results_dir().glob("**/meta_train.jsonl"))
@@ -260,9 +264,9 @@ else:
 #   generator with the learner's success rate; Π keeps its last four policies.
 # * `run_task` is one iteration and returns a log record; `meta_train` is the loop, logged,
 #   checkpointed and resumable.
-# * The generator starts with short tasks by construction. In the reference run it lengthens
-#   them over 400 tasks while the learner's success rate falls: the tasks outrun the learner,
-#   which is not the curriculum Section 3.3 describes. In a notebook-sized run no trend shows.
+# * The generator starts with short tasks by construction. In the reference run its tasks stay
+#   near the learner's frontier in most seeds and lengthen slowly; as first written they outran
+#   the learner. In a notebook-sized run no trend shows.
 #
 # ## Exercises
 #

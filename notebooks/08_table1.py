@@ -29,10 +29,11 @@
 #
 # **What the reference run shows, in brief** (the cell after the imports writes it from the
 # result files): every learning method is far above Random, so the task is learnable and the
-# table measures methods, not noise; A3C is above Curiosity on Success (all episodes and L ≥ 5), with
-# DIAYN level with both; ULTRA is
-# above Random but below all three, with the widest spread across seeds. None of the paper's
-# claims about ULTRA holds here.
+# table measures methods, not noise; A3C, DIAYN and Curiosity are level with each other; ULTRA is
+# above Random and the lowest of the learners, below A3C within noise on Success and beyond it on
+# SPL. None of the paper's claims about ULTRA holds here. Beyond the paper, the same θ trained on
+# at meta-test reaches A3C's level, and seven hand-written skills, frozen, are above frozen ULTRA:
+# the frozen-option design is not what holds ULTRA back, its meta-trained θ is.
 
 # %%
 # %matplotlib inline
@@ -130,7 +131,8 @@ display(Markdown("\n".join(f"* **{get_method(k).name}** — pre-trained by `{get
 # (`ultra-lite reproduce table1 --profile ref2m`: five seeds, 2,048,000 pre-training and 2,048,000
 # meta-testing frames a job, all 1000 test episodes), Table 2's other rows and Figure 5's K sweep
 # at five seeds on the same budget (notebooks 9 and 10), and the two "from pixels" rows at three
-# (notebook 12). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
+# (notebook 12), all made at one commit (`notes.md` there names it and says which sweeps have
+# finished). An earlier run of every row, made before the frozen perception (commit 2e36add), when every
 # agent learned its encoder from pixels on a far smaller budget, had no method above Random: its
 # verdicts were tested on noise (it stays in git history: `git show 2e36add:README.md`).
 #
@@ -180,21 +182,21 @@ if table1:
     plot_beside_paper(table1, "table1", "Table 1: the paper (AI2-THOR) beside ultra_lite (64×64 raster rooms)")
 
 # %% [markdown]
-# ### The same rows at 0.7 times the budget
+# ### The same θ on 15 % of the meta-testing
 #
-# **`data/results/ref/`** holds every row of both tables at 1,433,600 pre-training and 1,433,600
-# meta-testing frames a job (`ultra-lite reproduce table1 --profile ref`, the same seeds): the
-# reference budget before it was raised to the "at least 2 M + 2 M" the rerun asked for. Does
-# 1.43 times the training move any row? `reference_findings("budget")` compares each row with
-# itself at the two budgets (the same seed starts from the same weights at both, so the paired
-# change is shown too).
+# The paper's headline is fast adaptation. **`data/results/low/`** meta-tests the very θ of the
+# reference results on 307,200 frames instead of 2,048,000 (profile `low`: `ultra-lite reproduce
+# table1 --methods random,a3c,ultra,handwritten --profile low --pretrained-from OUT`, the same
+# seeds; the pre-training is copied, not rerun). If ULTRA's θ were a head start, it would show here
+# first. `reference_findings("budget")` compares each row with itself at the two budgets (the same
+# seed starts from the same weights at both, so the paired change is shown too).
 
 # %%
-LOWER = budget_results_dir()  # data/results/ref
+LOWER = budget_results_dir()  # data/results/low
 display(Markdown(reference_findings("budget")))
 lower = [r for r in load_results(LOWER) if r["method"] in paper] if (LOWER / "jobs").is_dir() else []
 if lower:
-    display(Markdown("**Table 1 at 1.4 M + 1.4 M:**\n\n" + render_table("table1", lower)[0]))
+    display(Markdown("**Table 1 on 15 % of the meta-testing frames:**\n\n" + render_table("table1", lower)[0]))
 
 # %% [markdown]
 # ## A rerun you can afford
@@ -226,9 +228,9 @@ print(f"Random at the quick profile, {m['n_all']} test episodes: Success {m['suc
 # with about one start in thirteen already seeing its target, as SAVN's random starts allow.
 # Levels differ between AI2-THOR and these rooms, so compare the *ordering* and the *gaps*
 # between methods, and count a gap only where the seeds' 95 % intervals separate. On the
-# reference run two gaps do (every learning method over Random; the three baselines over ULTRA)
-# and so does A3C's over Curiosity on Success, while DIAYN's intervals overlap both of theirs. Each verdict above states its power: the
-# smallest difference its seeds could have told from noise.
+# reference run every learning method's gap over Random does; among the learners only SPL
+# separates ULTRA from the others. Each verdict above states its power: the smallest difference
+# its seeds could have told from noise.
 #
 # ## Figure 3: meta-testing learning curves
 #

@@ -29,9 +29,12 @@
 # Figure 4 we need one θ: the committed one if it is there, else a short meta-training here.
 #
 # **What the reference run shows, in brief** (the cell after the imports writes it from the result
-# files, and the Figure 4 cells measure it live): the committed θ of seed 0 is not the paper's
-# picture of a few clear skills. Run alone, its sub-policies turn or look in place, so a score that
-# asks a skill to be the same in every room *and* to go somewhere finds little to praise.
+# files, and the Figure 4 cells measure it live): the committed θ of every seed has walking skills
+# — four to six of its seven sub-policies move ahead and end half a metre or more from their start —
+# but almost no turning: one left turner in five seeds and no right turner, where the untrained θ_0
+# had both in most seeds. Half of the paper's Figure 4 ("goes straight") is there, the other half
+# ("turns right", "turns left") is not. The same θ, trained on at meta-test with object goals,
+# gains both turners in every seed: the section "What meta-testing makes of the same θ" below.
 
 # %%
 # %matplotlib inline
@@ -154,10 +157,14 @@ plot_action_distributions(result)
 # paper's Figure 4 shows that picture: a few clear behaviours ("go straight and bypass
 # obstacles", "turn right"), each the same in every room. The committed θ, when it is loaded
 # above, is a test of that claim on this kit, not an illustration of it: the line printed after
-# the scores counts the sub-policies that go anywhere at all. Why a Reptile θ here learns to look
-# around rather than walk is not measured; one guess to test (notebook 12's exercises are a
-# start): the generator's first tasks are a few actions long, and many of them are solved by
-# turning or tilting alone.
+# the scores counts the sub-policies that go anywhere at all. As first written, Algorithm 1 taught
+# θ to look around rather than walk; it walks now, because its tasks ask the learner to move (no
+# target at the start's position, no looks in the generator's walk) and a fresh master's Done
+# waits for the goal (`docs/design.md`). Why it still does not turn is measured
+# (`docs/tuning.md`, "Why no turners"): each task's new master chooses between the sub-policies almost evenly
+# over its 16 updates, so every sub-policy receives about the same gradient and all drift towards
+# what successful episodes do most, moving ahead; and the generator's two- or three-action walks
+# ask for little turning.
 #
 # ## Figure 4 as numbers: the skill report
 #
@@ -180,7 +187,8 @@ from ultra_lite.runs import STREAM_INIT
 
 if (REF / "skills.json").is_file():
     skills = load_skill_report(REF)
-    display(Markdown(summary_table(skills) + f"\n¹ {DIAGNOSTICS_NOTE}."))
+    shown = [e["job"] for e in skills["jobs"] if e["method"] in ("ultra", "a3c")]  # every row's: skills.md
+    display(Markdown(summary_table(skills, jobs=shown) + f"\n¹ {DIAGNOSTICS_NOTE}."))
     seed0 = next((e for e in skills["jobs"] if e["job"] == "ultra__seed0" and e["theta"]), None)
     if seed0:
         display(Markdown("**ULTRA seed 0, θ** (each sub-policy: action mix on the probe poses, then its runs alone)\n\n"
@@ -207,6 +215,33 @@ for label, heads in (("θ (above)", policy.theta["subpolicies"]), ("θ_0 (untrai
                      + subpolicy_table(live)))
 
 # %% [markdown]
+# ## What meta-testing makes of the same θ
+#
+# The row "ULTRA, θ fine-tuned at meta-test" (beyond the paper) starts from the very θ of the row
+# "ULTRA" (the same seed and config: the same meta-training) and trains it on during meta-testing,
+# under one master for all 6,400 updates, with word-vector goals. The skill report measures the θ
+# that meta-test ends with too (**θ after meta-test**). Set the two side by side:
+
+# %%
+if (REF / "skills.json").is_file():
+    fine = [e for e in skills["jobs"] if e["method"] == "ultra_finetune" and e.get("theta_tested")]
+    if fine:
+        display(Markdown(summary_table(skills, jobs=[e["job"] for e in fine])))
+        for e in fine:
+            before, after = e["theta"]["counts"], e["theta_tested"]["counts"]
+            print(f"{e['job']}: movers, left, right turners {before['mover']}, {before['left_turner']}, "
+                  f"{before['right_turner']} -> {after['mover']}, {after['left_turner']}, {after['right_turner']}")
+    else:
+        print("the committed skill report has no θ after meta-test (`ultra-lite skills` on the sweep's own directory "
+              "measures it where transfer_best.pt is kept)")
+
+# %% [markdown]
+# Meta-testing searches for an object the agent cannot yet see: it turns on the spot to look
+# around, then walks. One master trained throughout learns which sub-policy does which, and the
+# sub-policies it calls for turning become turners. So the architecture and the sub-policies'
+# capacity can hold Figure 4's skills; Algorithm 1's meta-training, as run here, does not make the
+# turning half of them.
+#
 # Algorithm 1's log keeps two numbers about θ at every task, the sub-policies' mean action entropy
 # and their mean pairwise Jensen–Shannon divergence on fixed frames (`theta/mean_entropy`,
 # `theta/pairwise_jsd`), with targets of ≤ 0.8·ln 5 nats and ≥ 0.1 bits. They are **met by an
@@ -218,8 +253,8 @@ for label, heads in (("θ (above)", policy.theta["subpolicies"]), ("θ_0 (untrai
 # * Figure 5: the number of sub-policies is a trade-off; the paper finds K = 7 best, and the kit
 #   uses K = 7 by default (the paragraph at the top says what the reference run's sweep shows,
 #   if it has one).
-# * The committed θ's sub-policies, run alone, mostly stay where they start: consistent, perhaps,
-#   but not the walking skills of the paper's Figure 4.
+# * The committed θ's sub-policies, run alone, mostly walk: the "go straight" skills of the paper's
+#   Figure 4, without its turning ones. Trained on at meta-test, the same θ gains both turners.
 # * Figure 4: a sub-policy run alone shows its skill; consistency across scenes is measured with
 #   the Jensen–Shannon divergence between its action distributions.
 # * The skill report counts the skills: movers, left and right turners and lookers of every θ,

@@ -1,6 +1,6 @@
 """How far a rerun of the reference results has come, and what Algorithm 1 did in its ULTRA jobs.
 
-    python scripts/rerun_status.py data/results/ref2m_rerun
+    python scripts/rerun_status.py data/results/ref2m
 
 Prints, for every row ``scripts/rerun_reference.sh`` runs at ``ref2m``, the seeds finished of
 those it needs and their mean Success (All) on the test episodes; the job-minutes spent and the
@@ -8,12 +8,16 @@ job-minutes left by the committed reference results' times for the rows not yet 
 guide: Algorithm 1's jobs take longer now); then, for each finished job that meta-trained with
 Algorithm 1, ``algos.ultra.meta_training_stats`` of its log (the curriculum's and Reptile's
 numbers) beside its test Success. It also says whether this checkout's code can continue the
-rerun (the runner reuses a finished job only under the code fingerprint it was made with).
+rerun (the runner reuses a finished job only under the code fingerprint it was made with). A row
+with no finished job yet is estimated by the same row's time in the earlier reference results
+(``data/results/ref2m`` at commit 956a252, read with git; K does not make a job slower, pixels do).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -26,8 +30,10 @@ from ultra_lite.runs import RunDir
 
 PIXEL_SEEDS = 3
 """The "from pixels" rows run three seeds (the script's ``--seeds 0,1,2``); every other row five."""
-OLD = Path(__file__).resolve().parents[1] / "data" / "results" / "ref2m"
-"""The committed reference results, whose job times estimate what is left."""
+ROOT = Path(__file__).resolve().parents[1]
+OLD_COMMIT, OLD_DIR = "956a252", "data/results/ref2m"
+"""The earlier reference results (Algorithm 1 as first written), whose job times estimate the rows
+not yet run: ``OLD_DIR`` at ``OLD_COMMIT``."""
 STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_third", "drift_ratio",
          "mix_drift_ratio", "cosine_previous")
 
@@ -44,6 +50,23 @@ def by_method(out: Path) -> dict[str, list[dict]]:
     return jobs
 
 
+def old_jobs() -> dict[str, list[dict]]:
+    """The earlier reference results' jobs by row, read from git ({} where git or the commit is
+    not there: a shallow clone)."""
+    def git(*args):
+        return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True, check=True).stdout
+
+    try:
+        names = git("ls-tree", "--name-only", f"{OLD_COMMIT}:{OLD_DIR}/jobs").split()
+        jobs: dict[str, list[dict]] = {}
+        for name in names:
+            res = json.loads(git("show", f"{OLD_COMMIT}:{OLD_DIR}/jobs/{name}"))
+            jobs.setdefault(res["method_key"], []).append(res)
+        return jobs
+    except (OSError, subprocess.CalledProcessError, json.JSONDecodeError, KeyError):
+        return {}
+
+
 def mean_minutes(jobs: list[dict]) -> float:
     return float(np.mean([r.get("wall_time_s", 0.0) / 60 for r in jobs])) if jobs else float("nan")
 
@@ -52,7 +75,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", type=Path)
     args = ap.parse_args(argv)
-    jobs, old = by_method(args.results), by_method(OLD)
+    jobs = by_method(args.results)
+    old = old_jobs() if any(len(jobs.get(k, [])) == 0 for k in needed()) else {}
     spent = left = 0.0
     print(f"{'row':<24} {'seeds':>7}  Success (All)")
     for key, n in needed().items():

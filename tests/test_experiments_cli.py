@@ -204,6 +204,10 @@ def test_report_against_another_budget_compares_each_trained_row(tmp_path, capsy
     assert "against 60.00 ± 1.24 % at 0 + 1,433,600: above it beyond noise" in a3c
     assert "paired on 3 seeds 10.00 ± 0.00 points" in a3c and "the seeds could tell apart 2.48 points" in a3c
     assert "within noise (the 95% intervals overlap" in ultra and "2,048,000 + 2,048,000" in ultra
+    # the same budget on both sides (another setting): said once, not as two budgets
+    _write(tmp_path / "same", jobs(2_048_000, 60.0))
+    a3c_same = budget_verdicts(load_results(tmp_path / "big"), load_results(tmp_path / "same"))[0]
+    assert "70.00 ± 1.24 % Success (All) against 60.00 ± 1.24 % there, both at 0 + 2,048,000 frames" in a3c_same
     readme = tmp_path / "README.md"
     readme.write_text("# T\n\n<!-- big:start -->\n<!-- big:end -->\n")
     assert main(["report", "--results", str(tmp_path / "big"), "--readme", str(readme), "--section", "big",
@@ -265,26 +269,61 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     root = Path(__file__).resolve().parents[1]
     monkeypatch.chdir(root)  # the section names the results directory as the README's reader sees it
     results = reference_results_dir().parent
-    # The one results section: every row at 2 M + 2 M frames a job (profile ref2m), each beside
-    # itself at the lower budget of data/results/ref (profile ref).
-    assert reference_results_dir() == results / "ref2m" and budget_results_dir() == results / "ref"
-    assert {r["profile"] for r in load_results(results / "ref2m")} == {"ref2m"}
-    assert {r["profile"] for r in load_results(results / "ref")} == {"ref"}
-    assert main(["report", "--results", "data/results/ref2m", "--readme", "README.md", "--against", "data/results/ref",
+    # The one results section: every row at 2 M + 2 M frames a job (profile ref2m), all of one code,
+    # each beside the same θ meta-tested on 15 % of the frames (data/results/low, profile low).
+    assert reference_results_dir() == results / "ref2m" and budget_results_dir() == results / "low"
+    ref = load_results(results / "ref2m")
+    assert {r["profile"] for r in ref} == {"ref2m"} and len({r["fingerprint"] for r in ref}) == 1
+    low = load_results(results / "low")
+    assert {r["profile"] for r in low} == {"low"} and {r["fingerprint"] for r in low} == {ref[0]["fingerprint"]}
+    assert main(["report", "--results", "data/results/ref2m", "--readme", "README.md", "--against", "data/results/low",
                  "--check"]) == 0
     readme = (root / "README.md").read_text()
     assert "Generated from the result files in `data/results/ref2m`" in readme
-    assert "Generated from the result files in `data/results/ref` " not in readme  # superseded: no section of its own
-    # Random, A3C and ULTRA at ten times full's budget (profile long), beside themselves at ref2m.
+    assert main(["report", "--results", "data/results/low", "--readme", "README.md", "--section", "low",
+                 "--check"]) == 0
+    # Table 2's generator rows with the Done prior, beside themselves without it
+    prior = load_results(results / "ref2m_done_prior")
+    assert {r["method_key"] for r in prior} == {"a3c_random_gen", "a3c_handcrafted_gen"}
+    assert {r["fingerprint"] for r in prior} == {ref[0]["fingerprint"]}
+    assert main(["report", "--results", "data/results/ref2m_done_prior", "--readme", "README.md", "--section",
+                 "generators", "--against", "data/results/ref2m", "--check"]) == 0
+    # Random, A3C and ULTRA at ten times full's budget (profile long), of an earlier commit
     assert {r["profile"] for r in load_results(results / "long")} == {"long"}
     assert {r["method_key"] for r in load_results(results / "long")} == {"random", "a3c", "ultra"}
     assert main(["report", "--results", "data/results/long", "--readme", "README.md", "--section", "long",
-                 "--against", "data/results/ref2m", "--check"]) == 0
-    # The rerun with today's Algorithm 1, in progress: its finished jobs, all of one code.
-    rerun = load_results(results / "ref2m_rerun")
-    assert rerun and {r["profile"] for r in rerun} == {"ref2m"} and len({r["fingerprint"] for r in rerun}) == 1
-    assert main(["report", "--results", "data/results/ref2m_rerun", "--readme", "README.md", "--section", "rerun",
                  "--check"]) == 0
+    assert "ref2m_rerun" not in readme and "rerun:start" not in readme
+
+
+def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
+    """``data/results/ref2m_done_prior`` was made at the reference results' commit with the Done
+    prior as an override; today that setting is the rows' default, so each job's recorded
+    pre-training config is what ``job_configs`` gives now, and the prior is all it changed."""
+    import json
+    from dataclasses import asdict
+    from pathlib import Path
+
+    from ultra_lite.algos.baselines import IMAGE_GOAL_DONE_KL
+    from ultra_lite.experiments.methods import job_configs
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
+
+    root = reference_results_dir().parent
+    ref = {(r["method_key"], r["seed"]): r for r in load_results(root / "ref2m")}
+    for r in load_results(root / "ref2m_done_prior"):
+        section = r["config"]["method"]["pretrain"]
+        assert r["identity"]["overrides"] == {f"{section}.a2c.done_kl_coef": IMAGE_GOAL_DONE_KL}
+        recorded = r["config"]["pretrain"]["settings"]
+        now = json.loads(json.dumps(asdict(job_configs(r["method_key"], "ref2m", r["seed"]).pretrain)))
+        assert recorded == now, r["method_key"]
+        before = ref[r["method_key"], r["seed"]]["config"]["pretrain"]["settings"]
+        assert {k for k in recorded if recorded[k] != before[k]} == {"a2c"}
+        assert {k for k in recorded["a2c"] if recorded["a2c"][k] != before["a2c"][k]} == {"done_kl_coef"}
+        assert r["config"]["transfer"] == ref[r["method_key"], r["seed"]]["config"]["transfer"]
+        # and the pre-training did not collapse: longer episodes than an immediate Done, some successes
+        pre = r["pretrain"]
+        assert pre["frames"] / pre["episodes"] > 3 and pre["success_rate"] > 0, r["method_key"]
+    assert Path(root / "ref2m_done_prior" / "notes.md").is_file()
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):

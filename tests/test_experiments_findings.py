@@ -100,3 +100,27 @@ def test_budget_compares_each_row_with_the_lower_budget_run(results, tmp_path, m
     assert "Random:" not in text  # Random trains nothing: no row of its own
     assert "Beyond noise, 1 of 2 rows rose with the budget (A3C (learn from scratch)) and 0 fell." in text
     assert "At this budget A3C 61.00 ± 2.48 % (3 seeds) is above Random" in text
+
+
+def test_algorithm1_counts_the_curriculum_targets_met_per_seed(results):
+    """The curriculum numbers of each ULTRA job's log against the kit's targets: a seed whose r
+    sits at 0.5 on every task meets the frontier target, one at r = 0 meets neither; a seed whose
+    distance falls is not counted as rising."""
+    from ultra_lite.experiments.findings import _frontier_text
+
+    def log(r, d0, d1, n=60):
+        return [{"learner/success_rate": r, "generator/distance": d0 + (d1 - d0) * i / (n - 1), "generator/steps": 3}
+                for i in range(n)]
+
+    text = _frontier_text([log(0.5, 2, 4), log(0.0, 3, 2)])
+    assert "on 100, 0 % of them" in text and "met in 1 of 2" in text
+    assert "r = 0 on 0, 100 %" in text
+    assert "+3.39, -1.69 actions per 100 tasks (positive in 1 of 2)" in text
+    assert "Reptile" not in text  # no Reptile numbers in these logs: nothing said of them
+    for seed, (r, d0, d1) in enumerate(((0.5, 2, 4), (0.1, 2, 2.5), (0.3, 3, 3.5))):
+        run = results / "runs" / f"ultra__seed{seed}" / "pretrain"
+        run.mkdir(parents=True)
+        (run / "meta_train.jsonl").write_text("".join(json.dumps(x) + "\n" for x in log(r, d0, d1)))
+    text = reference_findings("algorithm1", results)
+    assert "Each of the 3 reference ULTRA jobs ran 60 tasks" in text
+    assert "on 100, 0, 100 % of them (the kit's target ≥ 30 %: met in 2 of 3)" in text

@@ -85,6 +85,9 @@ def test_dask_backend_runs_a_two_job_sweep(tmp_path):
 
 
 def test_the_committed_reference_results_hold_both_tables():
+    """Every row of Tables 1 and 2 and the rows beyond the paper at five seeds; the K sweep's rows
+    at five and the pixel rows at three once they have run, and until then ``notes.md`` says they
+    are still running (and stops saying so once every row is in)."""
     from ultra_lite.experiments.registry import TABLES
     from ultra_lite.experiments.runner import reference_results_dir
 
@@ -94,10 +97,11 @@ def test_the_committed_reference_results_hold_both_tables():
     seeds = {}
     for r in results:
         seeds.setdefault(r["method_key"], set()).add(r["seed"])
-    assert set(TABLES["table1"]) | set(TABLES["table2"]) <= set(seeds)  # every row of both tables
-    rows = set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["fig5"])
-    assert all(len(seeds[k]) >= 5 for k in rows)  # five seeds: every row of both tables and the K sweep
-    assert all(len(s) >= 3 for s in seeds.values())  # three seeds or more, every method (the pixel rows)
+    done = set(TABLES["table1"]) | set(TABLES["table2"]) | set(TABLES["beyond"])
+    assert all(seeds.get(k) == set(range(5)) for k in done), {k: seeds.get(k) for k in done}
+    wanted = {**{k: 5 for k in TABLES["fig5"]}, **{k: 3 for k in TABLES["pixels"] if k not in done}}
+    running = [k for k, n in wanted.items() if len(seeds.get(k, ())) < n]
+    assert ("**Still running:**" in (ref / "notes.md").read_text()) == bool(running), running
 
 
 def test_finished_jobs_of_other_code_are_run_again_and_kept_aside(tmp_path, capsys):

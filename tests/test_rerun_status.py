@@ -35,7 +35,7 @@ def test_a_flat_learners_log_prints_without_the_action_mixes(tmp_path, capsys):
     """The "− hierarchical policy" row meta-trains a flat learner: no sub-policies, so no mix drift."""
     import shutil
 
-    src = ROOT / "data" / "results" / "ref2m_rerun"
+    src = ROOT / "data" / "results" / "ref2m"
     job = "ultra_no_hier__seed0"
     (tmp_path / "jobs").mkdir()
     shutil.copy(src / "jobs" / f"{job}.json", tmp_path / "jobs")

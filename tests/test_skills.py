@@ -119,7 +119,7 @@ def test_theta_0_is_what_algorithm_1_starts_from(perception_sandbox):
 
 
 def test_theta_0_of_a_committed_job_is_drawn_at_its_recorded_gain():
-    """A committed ULTRA job recorded sub_init_gain = 1 (the default then): the skill report draws
+    """A committed job of Algorithm 1 as first written recorded sub_init_gain = 1: the skill report draws
     its θ_0 at 1, not at today's default; a job of today's defaults keeps them."""
     from ultra_lite.algos.ultra import MetaTrainConfig
     from ultra_lite.configs import default_of
@@ -128,11 +128,12 @@ def test_theta_0_of_a_committed_job_is_drawn_at_its_recorded_gain():
     from ultra_lite.experiments.registry import get_method
     from ultra_lite.experiments.skills import as_recorded
 
-    run = Path("data/results/ref2m/runs/ultra__seed0")
+    run = Path("data/results/ref2m/runs/ultra_first__seed0")  # Algorithm 1 as first written: gain 1
     today = pretrain_config(get_method("ultra"), get_profile("ref2m"), 0)
     assert today.sub_init_gain == default_of(MetaTrainConfig, "sub_init_gain") == 2.0
     assert as_recorded(today, run).sub_init_gain == 1.0
     assert as_recorded(today, run).seed == today.seed and as_recorded(today, run).num_options == today.num_options
+    assert as_recorded(today, Path("data/results/ref2m/runs/ultra__seed0")).sub_init_gain == 2.0
 
 
 # --------------------------------------------------------------------------- on a real smoke sweep

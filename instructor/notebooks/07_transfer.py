@@ -32,8 +32,9 @@
 #
 # **What the reference run shows, in brief** (the cell after the imports writes it from the
 # committed result files): meta-testing over ULTRA's frozen θ learns — every seed ends far above
-# Random — but it ends far below A3C, which trains the whole policy from scratch, and the five seeds
-# disagree widely. Freezing θ, as the paper prescribes, costs ULTRA here.
+# Random — but it ends below A3C, which trains the whole policy from scratch, and the same θ
+# trained on at meta-test (a row beyond the paper) does better than frozen. Freezing θ, as the
+# paper prescribes, costs ULTRA here.
 
 # %%
 # %matplotlib inline
@@ -162,7 +163,7 @@ plot_episode_strip(episode["scene"], episode, n_frames=8)
 # read anything into these numbers. The
 # comparison the paper makes — ULTRA's θ against DIAYN's, Curiosity's, and against learning from
 # scratch, all with the same meta-testing budget — is Table 1, in notebook 8, and its first lines
-# above: on the reference run, the frozen θ is a handicap, not a head start.
+# above: on the reference run, the frozen θ is no head start over learning from scratch.
 #
 # ## Summary
 #

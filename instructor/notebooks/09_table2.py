@@ -36,8 +36,11 @@
 #
 # **What the reference run shows, in brief**: the cell after the imports writes it from the result
 # files — each ablation's Success, ULTRA minus it on paired seeds, and how many removals cost
-# ULTRA anything beyond noise. Read it before the paper's table: here ULTRA is itself far below
-# A3C (notebook 8), so the question is whether its parts help it at all.
+# ULTRA anything beyond noise. Read it before the paper's table: here ULTRA is itself below A3C
+# (notebook 8), so the question is whether its parts help it at all. The paragraph also reads the
+# generator rows' image-goal pre-training: at the commit of the reference results the random
+# generator's collapsed to an immediate Done, and the section "The generator rows with a Done
+# prior" below sets those rows beside the same rows pre-trained with the kit's fix.
 
 # %%
 # %matplotlib inline
@@ -153,6 +156,45 @@ else:
 plot_table2_costs()
 
 # %% [markdown]
+# ## The generator rows with a Done prior
+#
+# The paragraph at the top reads each generator row's image-goal pre-training from its job's
+# summary. At the commit of the reference results the random generator's collapsed to an immediate
+# Done: its targets are random locations, almost never reached, so stopping at once was the best
+# return the step cost allowed (notebook 12 does that arithmetic for the entropy bonus). The kit's
+# default now holds P(Done) near its prior during these rows' pre-training with a KL penalty
+# (`algos.baselines.IMAGE_GOAL_DONE_KL`; meta-testing, which every method shares, keeps none).
+# `data/results/ref2m_done_prior` has the two rows with that setting, at the same commit, budget and
+# seeds. Does a pre-training that does not collapse change what the row scores after meta-testing?
+
+# %%
+PRIOR = REF.parent / "ref2m_done_prior"
+prior = load_results(PRIOR) if (PRIOR / "jobs").is_dir() else []
+
+
+def pretraining_row(label, jobs):
+    per_episode = [r["pretrain"]["frames"] / max(1, r["pretrain"]["episodes"]) for r in jobs]
+    pm, ph = mean_ci(per_episode)
+    sm, sh = mean_ci([100 * r["pretrain"]["success_rate"] for r in jobs])
+    tm, th = mean_ci([r["metrics"]["success_all"] for r in jobs])
+    return f"| {label} | {len(jobs)} | {pm:.2f} ± {ph:.2f} | {sm:.2f} ± {sh:.2f} | {tm:.2f} ± {th:.2f} |"
+
+
+if prior:
+    lines = ["| row | seeds | pre-training: frames an episode | pre-training: success (%) | test Success (All, %) |",
+             "|---|---|---|---|---|"]
+    for key in ("a3c_random_gen", "a3c_handcrafted_gen"):
+        name = get_method(key).name
+        lines.append(pretraining_row(f"{name}, as in the reference results", [r for r in committed if r["method_key"] == key]))
+        lines.append(pretraining_row(f"{name}, with the Done prior", [r for r in prior if r["method_key"] == key]))
+    display(Markdown("\n".join(lines)))
+else:
+    print(f"{PRIOR.relative_to(DATA_DIR.parent)} is not committed: the README's section on it says how it is made")
+
+# %% [markdown]
+# The pre-training changes a great deal (episodes dozens of frames long instead of one, and some
+# successes); read the last column with its intervals before concluding that the score did.
+#
 # ## A smoke rerun
 #
 # Every row at the smoke profile: the whole pipeline of each ablation runs (pre-training with its

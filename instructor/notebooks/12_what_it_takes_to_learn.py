@@ -218,19 +218,17 @@ if not era:
 # %% [markdown]
 # On today's task the same question has a direct answer: the perception ablation trains A3C and
 # ULTRA twice at one budget and on the same seeds, once on the frozen features and once learning a
-# conv encoder from RGB by reward alone. It was run at two budgets: 1,433,600 + 1,433,600 frames a
-# job (`data/results/ref`) and the reference results' 2,048,000 + 2,048,000 (`data/results/ref2m`,
-# beside Tables 1 and 2). The paragraphs below are written from their result files
-# (`reference_findings("pixels", DIR)`):
+# conv encoder from RGB by reward alone, at the reference results' 2,048,000 + 2,048,000 frames a
+# job (`data/results/ref2m`, beside Tables 1 and 2; earlier runs of it, by earlier code, are in
+# git history: `data/results/ref2m` and `data/results/ref` at commit 956a252). The paragraph below
+# is written from the result files (`reference_findings("pixels")`):
 
 # %%
 from ultra_lite.experiments.findings import reference_findings
-from ultra_lite.experiments.runner import budget_results_dir
 
 display(Markdown(
     f"With {probes['pixels']['steps']} steps of supervision the pixel probe reaches AUC {probes['pixels']['auc']:.3f}, "
-    f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n"
-    + "\n\n".join(reference_findings("pixels", d) for d in (budget_results_dir(), REF))))
+    f"the frozen-feature probe {probes['features']['auc']:.3f}.\n\n" + reference_findings("pixels", REF)))
 
 # %% [markdown]
 # ## 3. The oracle random walker versus the Random row
@@ -429,6 +427,17 @@ first = {s: rows[0]["theta/mean_entropy"] for s, rows in logs.items()}
 rc_end = moved
 beta = run_config["reptile_beta"]
 low = min(rc_end, key=rc_end.get)
+
+# %%
+from ultra_lite.experiments.skills import SKILLS_JSON, load_skill_report  # noqa: E402
+
+report = load_skill_report(REF) if (REF / SKILLS_JSON).is_file() else None
+seed0 = next((e for e in report["jobs"] if e["job"] == "ultra__seed0" and e["theta"] and e["theta_0"]), None) if report else None
+movers = (f"seed 0's θ has {seed0['theta']['counts']['mover']} movers of {len(seed0['theta']['subpolicies'])} and "
+          f"{seed0['theta']['counts']['left_turner'] + seed0['theta']['counts']['right_turner']} turners, its untrained "
+          f"θ_0 {seed0['theta_0']['counts']['mover']} movers and "
+          f"{seed0['theta_0']['counts']['left_turner'] + seed0['theta_0']['counts']['right_turner']} turners"
+          if seed0 else "no skill report is committed")
 display(Markdown(
     f"**{len(ok)} of {len(last)} seeds meet both targets at the last task** ({', '.join(map(str, ok)) or 'none'}). "
     f"But an untrained θ {'already meets them' if max(ent0) <= ENT_TARGET and min(jsd0) >= JSD_TARGET else 'is at'} "
@@ -439,8 +448,8 @@ display(Markdown(
     f"{max(rc_end.values()):.2%} of its norm (mean over the last 20 tasks; least: seed {low}), and Reptile "
     f"(β = {beta}) keeps {beta:.0%} of that; how far θ ends from its start is not logged (the steps' directions "
     f"are not), so the pixel-era run's \"5–10 % from the initial value\" has no counterpart here. "
-    f"Low entropy is not usefulness either: run alone, seed 0's sub-policies turn or look in place and never "
-    f"leave their start (`data/results/ref2m/notes.md`, `docs/img/subpolicy_grid.png`; notebook 10), and the "
+    f"Low entropy is not usefulness either: the two numbers cannot tell a sub-policy that walks from one that "
+    f"spins on the spot; the skill report can ({movers}; `skills.md`, notebook 10), and the "
     f"master spreads its choices almost evenly (largest share at the last task "
     f"{min(max(r['master/option_share']) for r in last.values()):.2f}–{max(max(r['master/option_share']) for r in last.values()):.2f}, "
     f"uniform is {1 / len(next(iter(last.values()))['master/option_share']):.2f})."))

@@ -1,7 +1,7 @@
 """Why Algorithm 1's θ has movers but no turners: how evenly each task's fresh master chooses its
 options during meta-training, and what the same θ becomes when meta-testing fine-tunes it.
 
-    python scripts/tuning/skills_at_meta_test.py data/results/ref2m_rerun
+    python scripts/tuning/skills_at_meta_test.py data/results/ref2m
 
 1. For every job with an Algorithm 1 log (``runs/<job>/pretrain/meta_train.jsonl``): the master's
    option shares of each task (``master/option_share``: the share of the task's option choices

@@ -10,8 +10,8 @@ files' and the words follow when the results change::
 
 Topics: ``algorithm1`` (notebook 6), ``transfer`` (7), ``table1`` (8), ``table2`` (9),
 ``subpolicies`` (10), ``pixels`` (notebook 12: the two "from pixels" rows beside their twins on
-the features), ``budget`` (notebooks 8 and 12: each row against the same row at 1,433,600 +
-1,433,600 frames a job, :func:`~ultra_lite.experiments.runner.budget_results_dir`) and
+the features), ``budget`` (notebook 8: each row against the same θ meta-tested on 15 % of the frames,
+:func:`~ultra_lite.experiments.runner.budget_results_dir`) and
 ``efficiency`` (the paper's fast-adaptation claim: each row's meta-testing frames to reach 50 % and
 90 % of A3C's final Success, :func:`~ultra_lite.experiments.report.efficiency_rows`). "Beyond noise"
 means what the claim verdicts mean (:func:`~ultra_lite.experiments.report.separated_values`): 95%
@@ -137,12 +137,56 @@ def _algorithm1(results: Sequence[dict], root: Path) -> str:
                  "learner rather than with it, the opposite of a curriculum the learner keeps up with. ")
     elif md > hd:
         text += "The tasks grew longer while the learner kept up: a curriculum, as Section 3.3 intends. "
+    text += _frontier_text(logs)
     if ent and jsd:
         text += (f"At the last task, the sub-policies' mean action entropy was {fmt_ci(*mean_ci(ent))} nats "
                  f"(target ≤ {ENTROPY_TARGET:.2f}) and their mean pairwise Jensen–Shannon divergence "
                  f"{fmt_ci(*mean_ci(jsd), digits=3)} (target ≥ {JSD_TARGET}), targets met by an untrained θ too "
                  "(notebook 12; the θ_0 rows of `skills.md`), so they say little about what θ learned.")
     return text
+
+
+FRONTIER_TARGET = 0.30
+"""A curriculum at the learner's frontier (Figure 2's claim; ``docs/tuning.md``): at least this
+share of a run's tasks with the learner's r in [0.2, 0.8] (``algos.ultra.FRONTIER``) ..."""
+ZERO_TARGET = 0.25
+"""... at most this share with r = 0, and a proposed distance that rises over the run."""
+DRIFT_TARGET = 2.0
+"""A Reptile step with a direction: θ's drift from θ_0 at least this many times what a random walk
+of the same steps predicts (a random walk gives 1 by construction)."""
+
+
+def _frontier_text(logs: Sequence[Sequence[dict]]) -> str:
+    """Each job's curriculum and Reptile numbers (``algos.ultra.meta_training_stats``) against the
+    kit's targets, one value a seed."""
+    from ultra_lite.algos.ultra import meta_training_stats
+
+    stats = [meta_training_stats(list(log)) for log in logs]
+    n = len(stats)
+
+    def seeds(key, scale=1.0, fmt="{:.0f}"):
+        return ", ".join(fmt.format(scale * st[key]) for st in stats)
+
+    front = sum(st["frontier_share"] >= FRONTIER_TARGET for st in stats)
+    zero = sum(st["zero_share"] <= ZERO_TARGET for st in stats)
+    rising = sum(st["distance_trend"] > 0 for st in stats)
+    text = (f"Over each job's tasks (seeds in order), r lay in [0.2, 0.8] on {seeds('frontier_share', 100)} % of them (the kit's target "
+            f"≥ {100 * FRONTIER_TARGET:.0f} %: met in {front} of {n}) and r = 0 on {seeds('zero_share', 100)} % (target "
+            f"≤ {100 * ZERO_TARGET:.0f} %: met in {zero} of {n}); the proposed distance's trend was "
+            f"{seeds('distance_trend', fmt='{:+.2f}')} actions per 100 tasks (positive in {rising} of {n}). ")
+    drift = [st for st in stats if "drift_ratio" in st]
+    if drift:
+        met = sum(st["drift_ratio"] >= DRIFT_TARGET for st in drift)
+        ratios = ", ".join(f"{st['drift_ratio']:.2f}" for st in drift)
+        text += (f"Reptile moved θ {ratios} times as far from "
+                 f"θ_0 as a random walk of the same steps would (target ≥ {DRIFT_TARGET:.0f}: met in {met} of "
+                 f"{len(drift)}). ")
+    return text
+
+
+def _percent(x: float) -> str:
+    """A share in percent to two decimals; a share above 0 that would print as 0.00 prints as "< 0.01"."""
+    return "< 0.01" if 0 < x < 0.005 else f"{x:.2f}"
 
 
 def _transfer(results: Sequence[dict], root: Path) -> str:
@@ -157,7 +201,16 @@ def _transfer(results: Sequence[dict], root: Path) -> str:
         m_u, m_a = np.mean(_success(results, ULTRA)), np.mean(_success(results, A3C))
         word = "below" if m_u < m_a else "above"
         text += (f"ULTRA is {word} A3C {'beyond noise' if ok else f'within noise ({why})'}. ")
-    text += ("The seeds disagree widely, so one seed's θ (the one this notebook loads) says little about another's.")
+    xs = _success(results, ULTRA)
+    text += (f"ULTRA's seeds span {min(xs):.1f}-{max(xs):.1f} %: the θ this notebook loads (seed 0's) is one draw "
+             "among them. ")
+    fine = "ULTRA, θ fine-tuned at meta-test"
+    if fine in by_method(results):
+        ok, why = separated(results, fine, ULTRA, "success_all")
+        m_f, m_u = np.mean(_success(results, fine)), np.mean(xs)
+        text += (f"Trained on at meta-test instead of frozen (the row beyond the paper \"{fine}\"), the same θ "
+                 f"reaches {_row(results, fine)}: {'above' if m_f > m_u else 'below'} frozen ULTRA "
+                 f"{'beyond noise' if ok else f'within noise ({why})'}.")
     return text
 
 
@@ -215,7 +268,7 @@ def _pretrain_episodes(results: Sequence[dict], names: Sequence[str]) -> str:
     if not found:
         return ""
     text = " Their image-goal pre-training, read from the jobs' summaries: " + "; ".join(
-        f"{n} {steps:.2f} frames an episode, {succ:.2f} % of episodes successful" for n, (steps, succ) in found.items())
+        f"{n} {steps:.2f} frames an episode, {_percent(succ)} % of episodes successful" for n, (steps, succ) in found.items())
     if all(steps < 2 for steps, _ in found.values()):
         text += (". Most pre-training episodes ended at their first step: with targets the untrained policy "
                  "almost never reaches, an immediate Done is the best reply to the step cost (notebook 12's "
@@ -232,7 +285,8 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
         c = {c.key: c for c in claims(results)}["k_curve"]
         text += f"Figure 5's claim: {c.verdict}. "
     else:
-        text = "The K sweep has not been run on the reference results' frozen features, so Figure 5 cannot be read here. "
+        text = (f"`{_shown(root)}` holds no K sweep (Figure 5 needs ULTRA at K = 4, 7 and more), so Figure 5 "
+                "cannot be read here. ")
     text += ("Figure 4 below runs seed 0's committed θ: whether its sub-policies are skills a master can compose "
              "is measured there, by a consistency weighted by how far each one moves.")
     if (root / SKILLS_JSON).is_file():

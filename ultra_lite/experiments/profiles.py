@@ -1,10 +1,11 @@
 """Budgets of ``ultra-lite reproduce``: ``smoke`` (tests), ``quick`` (``make reproduce``), ``ref2m``
 (the committed reference results, ``data/results/ref2m``: every row of Tables 1 and 2, Figure 5's
 K sweep and the two "from pixels" rows at 2,048,000 + 2,048,000 frames a job), ``ref`` (the same
-rows at 1,433,600 + 1,433,600, ``data/results/ref``, kept for the budget comparison), ``full``
+rows at 1,433,600 + 1,433,600; results of an earlier commit in git history, commit 956a252), ``full``
 (every row and the K sweep at 460,800 + 460,800, what fits a 150-minute budget of two workers),
 ``long`` (ten times full's per-job budgets, for Random, A3C and ULTRA, ``data/results/long``) and
-``low`` (``ref2m``'s pre-training and 15 % of its meta-testing: the low-resource setting).
+``low`` (``ref2m``'s pre-training and 15 % of its meta-testing: the low-resource setting,
+``data/results/low``).
 
 Every budget is per (method, seed) job and the same for every method (fairness):
 
@@ -27,7 +28,7 @@ quick     Table 1 (``make reproduce``)  1      256,000 + 256,000; 400 test episo
                                                                                             from
                                                                                             empty)
 ref       the same rows (``reproduce    5      1,433,600 + 1,433,600; all 1000 test         ≈ 60 min
-          table1 --profile ref``)              episodes (``data/results/ref``)              (Table 1)
+          table1 --profile ref``)              episodes                                     (Table 1)
 ref2m     every row, the K sweep,       5 (3)  2,048,000 + 2,048,000; all 1000 test         57.9 min
           the pixel rows (``reproduce          episodes (``data/results/ref2m``, the        (Table 1)
           table1|table2|fig5|pixels            reference results; 3 seeds for the
@@ -44,7 +45,7 @@ low       Random, A3C, ULTRA and any    5      2,048,000 (ref2m's, shareable) + 
           row given (``reproduce               (15 % of ref2m's), 10 validations; all       (shared
           table1 --methods                     1000 test episodes                           pre-
           random,a3c,ultra --profile                                                        training),
-          low --pretrained-from                                                             ≈ 12 min
+          low --pretrained-from                (``data/results/low``)                       ≈ 12 min
           REF2M_OUT``)                                                                      (not)
 ========  ============================  =====  ===========================================  =========
 
@@ -82,7 +83,9 @@ history since, commit b2b4aa0).
 
 ``ref2m`` is ``ref`` at 2,048,000 + 2,048,000 frames a job (400 Algorithm-1 tasks, 6,400 A2C
 updates), the "at least 2 M + 2 M" target of every row, everything else equal.
-Measured 2026-12-18 with two workers on the two cores (``sweeps.jsonl`` of ``data/results/ref2m``):
+Measured 2026-12-18 with two workers on the two cores, on the reference results of Algorithm 1 as
+first written (``sweeps.jsonl`` of ``data/results/ref2m`` at commit 956a252; today's, of commit
+1494046, records its own sweeps):
 Table 1's 25 jobs 57.9 min on a fresh machine (its first jobs filled the feature and success
 caches: DIAYN's and Curiosity's seed 0 took 600 s, their later seeds 340-430 s), Table 2's three
 ULTRA ablations (15 jobs) 48.3 min, Table 2's two generator rows 40.6 min for seeds 0 and 1 (4

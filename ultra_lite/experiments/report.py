@@ -617,8 +617,10 @@ def budget_lines(changes: Sequence[BudgetChange], key: str = "success_all") -> l
         power = "" if math.isnan(d) else f"; the seeds could tell apart {d:.2f} points"
         a, b = np.mean(c.here), np.mean(c.there)
         word = "above" if a > b else "below" if a < b else "level with"
-        lines.append(f"**{c.name}:** {fmt_ci(*mean_ci(c.here))} % {HEADERS[key]} at {c.frames_here} frames "
-                     f"against {fmt_ci(*mean_ci(c.there))} % at {c.frames_there}: {word} it "
+        where = (f"at {c.frames_here} frames against {fmt_ci(*mean_ci(c.there))} % at {c.frames_there}"
+                 if c.frames_here != c.frames_there else
+                 f"against {fmt_ci(*mean_ci(c.there))} % there, both at {c.frames_here} frames")
+        lines.append(f"**{c.name}:** {fmt_ci(*mean_ci(c.here))} % {HEADERS[key]} {where}: {word} it "
                      f"{'beyond noise' if c.separated else f'within noise ({c.why})'}{paired}{power}.")
     return lines
 
@@ -973,8 +975,9 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         if not other:
             raise ValueError(f"against={against}: no finished jobs (expected {against}/jobs/*.json)")
         lines = budget_verdicts(results, other)
-        parts.append(f"{h} Against `{against}`\n\nThe same rows at the other directory's budget (mean ± 95% CI "
-                     "across seeds, percent, the fixed test episodes; beyond noise = intervals apart):\n\n"
+        parts.append(f"{h} Against `{against}`\n\nThe same rows in that directory, at its budget or, where the "
+                     "budgets are equal, with its settings (mean ± 95% CI across seeds, percent, the fixed test "
+                     "episodes; beyond noise = intervals apart):\n\n"
                      + ("\n".join(f"- {line}" for line in lines) if lines else "No trained row ran in both.") + "\n")
     from ultra_lite.experiments.skills import skills_section
 

@@ -80,23 +80,25 @@ class Job:
 
 def reference_results_dir() -> Path:
     """The committed reference results the notebooks and README read: ``data/results/ref2m``, every
-    row of Tables 1 and 2, Figure 5's K sweep and the two "from pixels" rows at 2,048,000 + 2,048,000
-    frames a job, 5 seeds (3 for the pixel rows), all 1000 test episodes (``ultra-lite reproduce
-    table1|table2|fig5|pixels --profile ref2m`` into one directory, copied by
-    ``scripts/commit_results.py``; its ``notes.md`` lists each sweep's command and commit)."""
+    row of Tables 1 and 2, the rows beyond the paper, Figure 5's K sweep and the two "from pixels"
+    rows at 2,048,000 + 2,048,000 frames a job, 5 seeds (3 for the pixel rows), all 1000 test
+    episodes (``scripts/rerun_reference.sh``: ``ultra-lite reproduce beyond|table1|table2|fig5|pixels
+    --profile ref2m`` into one directory, copied by ``scripts/commit_results.py``; its ``notes.md``
+    names the commit and says which sweeps have finished)."""
     from ultra_lite.world.scene import DATA_DIR
 
     return DATA_DIR / "results" / "ref2m"
 
 
 def budget_results_dir() -> Path:
-    """The same rows at the lower budget of 1,433,600 + 1,433,600 frames a job (profile ``ref``):
-    ``data/results/ref``, kept (its job results, tables and notes; the run directories are in git
-    history, commit b2b4aa0) for one comparison, each row of the reference results beside itself at
-    0.7 times the budget (``ultra-lite report --against``, ``reference_findings("budget")``)."""
+    """The same θ meta-tested on a smaller budget: ``data/results/low`` (profile ``low``: the
+    reference results' pre-training, shared with ``--pretrained-from``, and 15 % of their
+    meta-testing frames; Random, A3C, ULTRA and the hand-written skills), for one comparison, each
+    row of the reference results beside itself at the low budget (``ultra-lite report --against``,
+    ``reference_findings("budget")``)."""
     from ultra_lite.world.scene import DATA_DIR
 
-    return DATA_DIR / "results" / "ref"
+    return DATA_DIR / "results" / "low"
 
 
 def result_path(out_dir: Path, job: Job) -> Path:
