@@ -202,6 +202,20 @@ if lower:
     display(Markdown("**Table 1 on 15 % of the meta-testing frames:**\n\n" + render_table("table1", lower)[0]))
 
 # %% [markdown]
+# The paper measures fast adaptation in iterations: "about one-third of the iterations" the
+# baselines need. `reference_findings("efficiency", DIR)` reads it off the meta-testing learning
+# curves: the frames each row needs to reach 50 % and 90 % of A3C's final Success, each seed at its
+# first validation at or above the mark (a seed that never gets there is counted at its budget, so
+# the mean becomes a lower bound, "≥"), with the verdict against A3C and its power. The low
+# profile validates every 30,720 frames where the reference results validate every 512,000, so its
+# curves are the finer ruler:
+
+# %%
+if lower:
+    display(Markdown(reference_findings("efficiency", LOWER)))
+display(Markdown(reference_findings("efficiency")))
+
+# %% [markdown]
 # ## A rerun you can afford
 #
 # `ultra-lite reproduce table1 --profile P` runs one job per (method, seed) through
@@ -252,10 +266,12 @@ plot_learning_curves(curves)
 #   meta-testing budget: Success and SPL, all episodes and L ≥ 5, on fixed test episodes.
 # * The numbers to read are the committed reference results (five seeds, mean ± 95% CI); a
 #   notebook reruns only the smoke profile, which checks the plumbing, not the claims.
-# * On them every learning method is far above Random, and ULTRA is below every baseline: the
-#   paper's ordering does not reproduce here, and that is this kit's finding.
+# * On them every learning method is far above Random, and ULTRA is the lowest of the learners
+#   (below every baseline on SPL beyond noise): the paper's ordering does not reproduce here, and
+#   that is this kit's finding.
 # * The claims tested on our numbers (`experiments.report.claims`): the ordering, the relative SPL
-#   gain over A3C, the larger gap on L ≥ 5, the faster convergence, the K curve.
+#   gain over A3C, the larger gap on L ≥ 5, the faster convergence, the K curve; the fast
+#   adaptation is also read as frames to a share of A3C's Success, at two meta-testing budgets.
 #
 # ## Exercises
 #
