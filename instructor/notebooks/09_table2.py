@@ -168,16 +168,18 @@ plot_table2_costs()
 # seeds. Does a pre-training that does not collapse change what the row scores after meta-testing?
 
 # %%
+from ultra_lite.experiments.findings import pretrain_episodes
+
 PRIOR = REF.parent / "ref2m_done_prior"
 prior = load_results(PRIOR) if (PRIOR / "jobs").is_dir() else []
 
 
-def pretraining_row(label, jobs):
-    per_episode = [r["pretrain"]["frames"] / max(1, r["pretrain"]["episodes"]) for r in jobs]
-    pm, ph = mean_ci(per_episode)
-    sm, sh = mean_ci([100 * r["pretrain"]["success_rate"] for r in jobs])
-    tm, th = mean_ci([r["metrics"]["success_all"] for r in jobs])
-    return f"| {label} | {len(jobs)} | {pm:.2f} ± {ph:.2f} | {sm:.2f} ± {sh:.2f} | {tm:.2f} ± {th:.2f} |"
+def pretraining_row(label, results, name):
+    per_seed = pretrain_episodes(results, name)  # (frames an episode, success %) a seed
+    pm, ph = mean_ci([f for f, _ in per_seed])
+    sm, sh = mean_ci([s for _, s in per_seed])
+    tm, th = mean_ci([r["metrics"]["success_all"] for r in results if r["method"] == name])
+    return f"| {label} | {len(per_seed)} | {pm:.2f} ± {ph:.2f} | {sm:.2f} ± {sh:.2f} | {tm:.2f} ± {th:.2f} |"
 
 
 if prior:
@@ -185,8 +187,8 @@ if prior:
              "|---|---|---|---|---|"]
     for key in ("a3c_random_gen", "a3c_handcrafted_gen"):
         name = get_method(key).name
-        lines.append(pretraining_row(f"{name}, as in the reference results", [r for r in committed if r["method_key"] == key]))
-        lines.append(pretraining_row(f"{name}, with the Done prior", [r for r in prior if r["method_key"] == key]))
+        lines.append(pretraining_row(f"{name}, as in the reference results", committed, name))
+        lines.append(pretraining_row(f"{name}, with the Done prior", prior, name))
     display(Markdown("\n".join(lines)))
 else:
     print(f"{PRIOR.relative_to(DATA_DIR.parent)} is not committed: the README's section on it says how it is made")

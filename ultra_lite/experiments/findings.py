@@ -192,24 +192,23 @@ def _percent(x: float) -> str:
 def _transfer(results: Sequence[dict], root: Path) -> str:
     if ULTRA not in by_method(results):
         return "The reference results hold no ULTRA row."
-    per_seed = ", ".join(f"{x:.1f}" for x in _success(results, ULTRA))
+    xs = _success(results, ULTRA)
+    per_seed = ", ".join(f"{x:.1f}" for x in xs)
     text = (f"Meta-testing trains a new master over the frozen θ. On the reference run ULTRA reaches {_row(results, ULTRA)} "
             f"(seeds: {per_seed}), A3C trained whole from scratch {_row(results, A3C)}, Random "
             f"{_row(results, 'Random')}. ")
     ok, why = separated(results, ULTRA, A3C, "success_all")
     if A3C in by_method(results):
-        m_u, m_a = np.mean(_success(results, ULTRA)), np.mean(_success(results, A3C))
-        word = "below" if m_u < m_a else "above"
+        word = "below" if np.mean(xs) < np.mean(_success(results, A3C)) else "above"
         text += (f"ULTRA is {word} A3C {'beyond noise' if ok else f'within noise ({why})'}. ")
-    xs = _success(results, ULTRA)
     text += (f"ULTRA's seeds span {min(xs):.1f}-{max(xs):.1f} %: the θ this notebook loads (seed 0's) is one draw "
              "among them. ")
     fine = "ULTRA, θ fine-tuned at meta-test"
     if fine in by_method(results):
         ok, why = separated(results, fine, ULTRA, "success_all")
-        m_f, m_u = np.mean(_success(results, fine)), np.mean(xs)
+        above = np.mean(_success(results, fine)) > np.mean(xs)
         text += (f"Trained on at meta-test instead of frozen (the row beyond the paper \"{fine}\"), the same θ "
-                 f"reaches {_row(results, fine)}: {'above' if m_f > m_u else 'below'} frozen ULTRA "
+                 f"reaches {_row(results, fine)}: {'above' if above else 'below'} frozen ULTRA "
                  f"{'beyond noise' if ok else f'within noise ({why})'}.")
     return text
 
@@ -251,15 +250,20 @@ def _table2(results: Sequence[dict], root: Path) -> str:
     return text + _pretrain_episodes(results, a3c_rows)
 
 
+def pretrain_episodes(results: Sequence[dict], name: str) -> list[tuple[float, float]]:
+    """Each of ``name``'s seeds' frames per pre-training episode and pre-training success rate
+    (percent), from its job's ``pretrain`` summary (seeds without one are left out)."""
+    return [(p["frames"] / p["episodes"], 100 * p["success_rate"])
+            for p in (r.get("pretrain") or {} for r in by_method(results).get(name, []))
+            if p.get("episodes") and "success_rate" in p]
+
+
 def pretrain_episode_length(results: Sequence[dict], name: str) -> tuple[float, float] | None:
-    """Mean frames per pre-training episode and the pre-training success rate (percent), averaged
-    over ``name``'s seeds, from each job's ``pretrain`` summary; None without such summaries."""
-    rows = [r["pretrain"] for r in by_method(results).get(name, [])
-            if (r.get("pretrain") or {}).get("episodes") and "success_rate" in r["pretrain"]]
+    """:func:`pretrain_episodes` averaged over the seeds; None without such summaries."""
+    rows = pretrain_episodes(results, name)
     if not rows:
         return None
-    return (float(np.mean([p["frames"] / p["episodes"] for p in rows])),
-            float(np.mean([100 * p["success_rate"] for p in rows])))
+    return float(np.mean([f for f, _ in rows])), float(np.mean([s for _, s in rows]))
 
 
 def _pretrain_episodes(results: Sequence[dict], names: Sequence[str]) -> str:

@@ -98,12 +98,12 @@ def job_profile(spec: MethodSpec, prof: Profile) -> Profile:
     return dataclasses.replace(prof, perception=spec.perception)
 
 
-def _pretrain_common(prof: Profile, seed: int, K: int, a2c: A2CConfig | None = None) -> dict:
+def _pretrain_common(prof: Profile, seed: int, K: int, a2c: A2CConfig) -> dict:
     """The profile's share of a pre-training config; ``a2c``: the config class's own A2C settings
     (the generator rows' Done prior) with the profile's rollout length."""
     return dict(seed=seed, updates=prof.pretrain_updates, num_envs=prof.num_envs, image_size=prof.image_size,
                 perception=prof.perception, num_options=K, checkpoint_every_updates=prof.checkpoint_every_updates,
-                a2c=dataclasses.replace(a2c or A2CConfig(), rollout_steps=prof.rollout_steps))
+                a2c=dataclasses.replace(a2c, rollout_steps=prof.rollout_steps))
 
 
 def _job_K(spec: MethodSpec) -> int:
