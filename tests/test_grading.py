@@ -8,6 +8,7 @@ answer cells, and one small folder of two notebooks, never the course's notebook
 
 from __future__ import annotations
 
+import copy
 import csv
 import importlib.util
 import subprocess
@@ -180,6 +181,38 @@ def test_a_lazy_answer_fails_the_hidden_test(trick, sandbox):
     assert verdict["status"] != "passed", f"{trick}: {verdict}"
 
 
+REPLAYED = {
+    # exercise: (its parameters, the key of a call, as the answer cell would write it)
+    ("01", "run_random_episodes"): ("env, num_episodes, seed", "(num_episodes, seed)"),
+    ("06", "frames_per_task"): ("config", "(config.warmup_updates, config.joint_updates, config.num_envs, "
+                                          "config.a2c.rollout_steps)"),
+    ("11", "record_from_actions"): ("graph, start, actions", "(int(start), tuple(int(a) for a in actions))"),
+}
+
+
+@pytest.mark.parametrize("notebook,name", sorted(REPLAYED), ids=[f"{n}-{e}" for n, e in sorted(REPLAYED)])
+def test_an_answer_that_replays_the_visible_check_fails_the_hidden_test(notebook, name, sandbox):
+    """The answers the visible check saw, kept in a table keyed by the call: it passes the visible
+    check (which has fixed inputs) and fails the hidden test, whose inputs are drawn afresh."""
+    params, key = REPLAYED[(notebook, name)]
+    reference = getattr(importlib.import_module(f"instructor.solutions.nb{notebook}"), name)
+    keyf = eval(f"lambda {params}: {key}")  # noqa: S307 - the test's own source
+    table = {}
+
+    def recorder(*args):
+        table[keyf(*args)] = out = reference(*args)
+        return out
+
+    check = getattr(importlib.import_module(f"ultra_lite.exercises.nb{notebook}"), f"check_{name}")
+    assert check(recorder), "the reference solution fails the visible check"
+    cell = f"TABLE = {table!r}\ndef {name}({params}):\n    return copy.deepcopy(TABLE[{key}])\n"
+    namespace = {"copy": copy}
+    exec(cell, namespace)  # noqa: S102 - the lazy answer, run here once to show the visible check passes it
+    assert check(namespace[name]), "the replaying answer should pass the visible check"
+    verdict = sandbox.run(notebook, name, cell, SEED)
+    assert verdict["status"] != "passed", verdict
+
+
 def _reference_cell(stem_prefix: str, name: str) -> str:
     src = next(s for s in nbtools.student_sources() if s.stem.startswith(stem_prefix))
     sol = nbtools.solution_notebook(nbtools.read_source(src), src.stem)
@@ -194,7 +227,9 @@ REFERENCES = [("04", "option_advantage"), ("05", "reptile_update"), ("05", "rept
               ("04", "decisions_in_episode"), ("05", "reptile_effective_step"), ("06", "indifferent_success"),
               ("07", "expected_best_of_two"), ("08", "seeds_needed"), ("09", "min_seeds_sign_flip"),
               ("10", "jsd_point_vs_uniform"), ("11", "metres_ahead"),
-              ("01", "apply_action"), ("02", "bfs_distances"), ("07", "nearest_targets"), ("07", "select_best")]
+              ("01", "apply_action"), ("02", "bfs_distances"), ("07", "nearest_targets"), ("07", "select_best"),
+              # exercises whose hidden test calls the visible check at drawn inputs
+              ("03", "generator_loss"), ("06", "frames_per_task"), ("10", "run_subpolicy"), ("11", "record_from_actions")]
 
 
 def test_every_exercise_has_a_hidden_test():
@@ -204,9 +239,10 @@ def test_every_exercise_has_a_hidden_test():
     for src in nbtools.student_sources():
         for _, name, _ in nbtools.exercise_cells(nbtools.read_source(src)):
             kinds[f"{src.stem.split('_')[0]}-{name}"] = hidden.spec(src.stem.split("_")[0], name).kind
-    assert set(kinds.values()) <= {"randomized", "fixed", "manual"}, kinds
+    assert set(kinds.values()) <= {"randomized", "exhaustive", "manual"}, kinds
     assert [k for k, v in kinds.items() if v == "manual"] == ["03-interpretation"], kinds
-    assert sum(v == "randomized" for v in kinds.values()) >= 40, kinds
+    assert [k for k, v in kinds.items() if v == "exhaustive"] == ["03-learner_reach"], kinds
+    assert sum(v == "randomized" for v in kinds.values()) == len(kinds) - 2, kinds
 
 
 @pytest.mark.parametrize("notebook,name", REFERENCES, ids=[f"{n}-{e}" for n, e in REFERENCES])

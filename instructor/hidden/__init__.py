@@ -7,9 +7,12 @@ the names the answer cell may assume (``preamble``), what in ``ultra_lite`` the 
 * ``randomized`` — new inputs drawn from the seed each grading run (shapes, sizes and values), the
   reference solution run on them *after* the student's call; a value copied from a message, or
   hard-coded for the visible check's fixed inputs, does not pass;
+* ``exhaustive`` — a design whose every input is checked (notebook 3's reach schedule, judged at
+  each of the experiment's tasks): nothing is left to draw, and any function with the properties
+  is an answer;
 * ``fixed`` — the visible check's own cases, run here with the solutions live and the same guard
-  (no delegation, no re-compiled reference); these are the exercises not yet given randomized
-  inputs, listed in ``instructor/README.md``;
+  (no delegation, no re-compiled reference): the fallback for an exercise that has no hidden test
+  of its own (none has, today);
 * ``manual`` — free text (notebook 3's interpretation): graded by a person, reported as such.
 
 They run only in :mod:`instructor.sandbox`'s process (``python -m instructor grade``), never in
@@ -96,32 +99,6 @@ def hidden(notebook: str, name: str, policy: Policy | None = None, preamble: str
     return wrap
 
 
-FIXED_POLICY: dict[str, Policy] = {
-    "apply_action": Policy(kit=("world/lattice.py",)),
-    "pose_from_index": Policy(),
-    "run_random_episodes": Policy(kit=ENV_CODE),
-    "bfs_distances": Policy(),
-    "generator_loss": Policy(),
-    "learner_reach": Policy(),
-    "adapt_copy": Policy(),
-    "fomaml_gradient": Policy(),
-    "frames_per_task": Policy(),
-    "generator_returns": Policy(),
-    "curriculum_slope": Policy(),
-    "nearest_targets": Policy(),
-    "select_best": Policy(),
-    "ranking": Policy(kit=("experiments/tables.py",)),
-    "removal_costs": Policy(kit=("experiments/tables.py",)),
-    "toy_run_task": Policy(kit=ENV_CODE + ("agents/", "algos/", "configs.py", "exercises/nb06.py"),
-                           refuse=("ultra.py:run_task",)),
-    "toy_transfer": Policy(kit=ENV_CODE + ("agents/", "algos/", "configs.py", "exercises/nb06.py"),
-                           refuse=("transfer.py:train_master", "transfer.py:meta_test")),
-    "run_subpolicy": Policy(kit=ENV_CODE + ("agents/", "viz/rollouts.py:central_start"),
-                            refuse=("rollouts.py:subpolicy_records",)),
-    "record_from_actions": Policy(kit=("world/",)),
-}
-"""The policies of the ``fixed`` exercises (those without a randomized test yet)."""
-
 PREAMBLES = {
     "01": PREAMBLE + "from ultra_lite.world.lattice import HEADING_STEPS, Action, LatticePose\n",
     "09": PREAMBLE + "from ultra_lite.experiments.tables import METRICS\n",
@@ -137,7 +114,7 @@ def _fixed(notebook: str, name: str) -> Spec:
     def test(student, seed):
         return check(student)
 
-    return Spec(notebook, name, test, kind, FIXED_POLICY.get(name, Policy()), PREAMBLES.get(notebook, PREAMBLE))
+    return Spec(notebook, name, test, kind, Policy(), PREAMBLES.get(notebook, PREAMBLE))
 
 
 def notebook_preamble(notebook: str) -> str:

@@ -20,3 +20,11 @@ def as_float(g, got, case):
         return float(got)
     except (TypeError, ValueError):
         g.fail(f"{case} — expected a number, got {type(got).__name__}")
+
+
+def rooms(r: np.random.Generator, n: int) -> list[str]:
+    """``n`` distinct single-room scenes (the apartments are left out: the tests stay quick)."""
+    from ultra_lite.world.scene import scene_ids
+
+    ids = [s for s in scene_ids() if not s.startswith("apartment")]
+    return [ids[i] for i in r.choice(len(ids), size=n, replace=False)]

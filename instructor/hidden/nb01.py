@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from instructor.hidden import Policy, hidden, solution
-from instructor.hidden._common import rng
+from instructor.hidden import ENV_CODE, PREAMBLES, Policy, hidden, solution
+from instructor.hidden._common import rng, rooms
 from ultra_lite.exercises.grading import Grader
 
 
@@ -52,3 +52,15 @@ def pose_from_index(student, seed):
             want = solution("01").pose_from_index(positions, idx)
             g.close(tuple(float(x) for x in got), tuple(float(x) for x in want), f"random table {c}, index {idx}")
     return g.result()
+
+
+@hidden("01", "run_random_episodes", policy=Policy(kit=ENV_CODE), preamble=PREAMBLES["01"])
+def run_random_episodes(student, seed):
+    """The visible check at drawn scenes, episode count and env seed (the reference run after the
+    answer, on an env of its own)."""
+    from ultra_lite.exercises.nb01 import check_run_random_episodes
+
+    r = rng(seed, "run_random_episodes")
+    return check_run_random_episodes(student, scenes=tuple(rooms(r, int(r.integers(1, 4)))),
+                                     num_episodes=int(r.integers(2, 7)), seed=int(r.integers(10_000)),
+                                     name="hidden run_random_episodes")

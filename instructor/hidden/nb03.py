@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from instructor.hidden import Policy, hidden, solution
-from instructor.hidden._common import as_float, rng, tgen
+from instructor.hidden._common import as_float, rng, rooms, tgen
 from ultra_lite.exercises.grading import Grader
 
 
@@ -69,3 +69,29 @@ def best_distance_linear(student, seed):
             want = solution("03").best_distance_linear(*args)
             g.equal(got, want, case)
     return g.result()
+
+
+@hidden("03", "generator_loss")
+def generator_loss(student, seed):
+    """The visible check's value-and-gradient comparisons on drawn walks (lengths, capped or not,
+    coefficients), then a real walk from a drawn scene, seed and Eq. 3 constants."""
+    from ultra_lite.exercises.nb03 import check_generator_loss
+
+    r = rng(seed, "generator_loss")
+    cases = []
+    for _ in range(5):
+        T = int(r.integers(1, 25))
+        m = T if r.random() < 0.5 else max(T - 1, 1)  # a walk whose last state was capped has m = T
+        cases.append((m, T, int(r.integers(10_000)), (float(r.uniform(0, 0.2)), float(r.uniform(0, 2)))))
+    walk = {"scene": rooms(r, 1)[0], "seed": int(r.integers(10_000)), "k": float(r.uniform(0.5, 5)),
+            "lam": float(r.uniform(0, 0.2)), "eta": float(r.uniform(0, 0.2)), "r": float(r.uniform(0, 1))}
+    return check_generator_loss(student, cases=tuple(cases), walk=walk, name="hidden generator_loss")
+
+
+@hidden("03", "learner_reach", policy=Policy(), kind="exhaustive")
+def learner_reach(student, seed):
+    """A design: any schedule with the experiment's properties is an answer, and the visible check
+    tests them at every task the experiment has (0-149), so there is nothing left to draw."""
+    from ultra_lite.exercises.nb03 import check_learner_reach
+
+    return check_learner_reach(student)

@@ -105,3 +105,17 @@ def reptile_effective_step(student, seed):
             want = solution("05").reptile_effective_step(*args)
             g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()
+
+
+@hidden("05", "adapt_copy")
+def adapt_copy(student, seed):
+    """The visible check with a drawn width, initialisation, data set and (steps, lr) cases."""
+    from ultra_lite.exercises.nb05 import check_adapt_copy
+
+    r = rng(seed, "adapt_copy")
+    gen = tgen(r)
+    x = torch.rand(int(r.integers(3, 30)), 1, generator=gen) * 8 - 4
+    y = float(r.uniform(0.5, 3)) * torch.sin(x + float(r.uniform(0, 3)))
+    cases = tuple((int(r.integers(0, 8)), float(r.uniform(0.005, 0.2))) for _ in range(3))
+    return check_adapt_copy(student, width=int(r.integers(2, 24)), seed=int(r.integers(10_000)), x=x, y=y,
+                            cases=cases, name="hidden adapt_copy")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from instructor.hidden import Policy, hidden, solution
-from instructor.hidden._common import rng
+from instructor.hidden import ENV_CODE, Policy, hidden, solution
+from instructor.hidden._common import rng, rooms
 from ultra_lite.exercises.grading import Grader
 
 
@@ -50,3 +50,26 @@ def curriculum_slope(student, seed):
             got = g.call([dict(x) for x in recs], key)
             g.close(float(got), solution("06").curriculum_slope(recs, key), f"random log {c} ({n} tasks)", atol=1e-8)
     return g.result()
+
+
+@hidden("06", "frames_per_task")
+def frames_per_task(student, seed):
+    """The profiles' configs, four drawn ones (W, J, B and the rollout length) and a real task in a
+    drawn scene."""
+    from ultra_lite.exercises.nb06 import check_frames_per_task
+
+    r = rng(seed, "frames_per_task")
+    odd = tuple((int(r.integers(0, 12)), int(r.integers(1, 30)), int(r.integers(1, 17)), int(r.integers(2, 40)))
+                for _ in range(4))
+    return check_frames_per_task(student, odd=odd, scene=rooms(r, 1)[0], name="hidden frames_per_task")
+
+
+@hidden("06", "toy_run_task", policy=Policy(kit=ENV_CODE + ("agents/", "algos/", "configs.py", "exercises/nb06.py"),
+                                            refuse=("ultra.py:run_task",)))
+def toy_run_task(student, seed):
+    """The visible check from a drawn seed, on two or three drawn tasks in a row."""
+    from ultra_lite.exercises.nb06 import check_toy_run_task
+
+    r = rng(seed, "toy_run_task")
+    tasks = tuple((int(a), int(b)) for a, b in (r.choice(6, size=2, replace=False) for _ in range(int(r.integers(2, 4)))))
+    return check_toy_run_task(student, seed=int(r.integers(10_000)), tasks=tasks, name="hidden toy_run_task")

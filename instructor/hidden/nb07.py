@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from instructor.hidden import Policy, hidden, solution
+from instructor.hidden import ENV_CODE, Policy, hidden, solution
 from instructor.hidden._common import rng
 from ultra_lite.exercises.grading import Grader
 
@@ -70,3 +70,15 @@ def master_scalars(student, seed):
             got = int(got) if isinstance(got, (int, np.integer)) else got
             g.equal(got, phi_scalars(*args), f"random sizes {c}: goal_dim={args[0]}, K={args[1]}, hidden={args[2]}")
     return g.result()
+
+
+@hidden("07", "toy_transfer", policy=Policy(kit=ENV_CODE + ("agents/", "algos/", "configs.py", "exercises/nb06.py"),
+                                            refuse=("transfer.py:train_master", "transfer.py:meta_test")))
+def toy_transfer(student, seed):
+    """The visible check at two drawn (seed, task, updates)."""
+    from ultra_lite.exercises.nb07 import check_toy_transfer
+
+    r = rng(seed, "toy_transfer")
+    cases = tuple((int(r.integers(10_000)), tuple(int(c) for c in r.choice(6, size=2, replace=False)),
+                   int(r.integers(2, 8))) for _ in range(2))
+    return check_toy_transfer(student, cases=cases, name="hidden toy_transfer")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from instructor.hidden import Policy, hidden, solution
-from instructor.hidden._common import as_float, rng
+from instructor.hidden import ENV_CODE, Policy, hidden, solution
+from instructor.hidden._common import as_float, rng, rooms
 from ultra_lite.exercises.grading import Grader
 
 
@@ -83,3 +83,15 @@ def jsd_point_vs_uniform(student, seed):
             want = solution("10").jsd_point_vs_uniform(*args)
             g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()
+
+
+@hidden("10", "run_subpolicy", policy=Policy(kit=ENV_CODE + ("agents/", "viz/rollouts.py:central_start"),
+                                             refuse=("rollouts.py:subpolicy_records",)))
+def run_subpolicy(student, seed):
+    """Every sub-policy of a θ drawn from a drawn seed, with a drawn K, in two drawn scenes, for a
+    drawn number of steps, against ``subpolicy_records``."""
+    from ultra_lite.exercises.nb10 import check_run_subpolicy
+
+    r = rng(seed, "run_subpolicy")
+    return check_run_subpolicy(student, seed=int(r.integers(10_000)), num_options=int(r.integers(2, 7)),
+                               scenes=tuple(rooms(r, 2)), steps=int(r.integers(3, 16)), name="hidden run_subpolicy")

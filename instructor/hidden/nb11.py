@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from instructor.hidden import Policy, hidden, solution
-from instructor.hidden._common import as_float, rng
+from instructor.hidden._common import as_float, rng, rooms
 from ultra_lite.exercises.grading import Grader
 
 
@@ -39,3 +39,14 @@ def metres_ahead(student, seed):
             want = solution("11").metres_ahead(*args)
             g.close(float(got), want, case, rtol=1e-7, atol=1e-9)
     return g.result()
+
+
+@hidden("11", "record_from_actions", policy=Policy(kit=("world/",)))
+def record_from_actions(student, seed):
+    """Walks of drawn lengths from drawn starts in three drawn scenes."""
+    from ultra_lite.exercises.nb11 import _walks, check_record_from_actions
+
+    r = rng(seed, "record_from_actions")
+    lengths = tuple(int(n) for n in r.integers(0, 40, size=3))
+    walks = _walks(seed=int(r.integers(10_000)), scenes=tuple(rooms(r, 3)), lengths=lengths)
+    return check_record_from_actions(student, walks=walks, name="hidden record_from_actions")

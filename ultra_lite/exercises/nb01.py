@@ -49,23 +49,27 @@ def check_pose_from_index(pose_from_index) -> CheckResult:
     return g.result()
 
 
-def check_run_random_episodes(run_random_episodes) -> CheckResult:
-    """Five episodes of ``UltraLite/ObjectGoal-v1`` in two kitchens, seed 7, against the reference loop."""
+def check_run_random_episodes(run_random_episodes, scenes=("kitchen_00", "kitchen_01"), num_episodes: int = 5,
+                              seed: int = 7, name: str = "check_run_random_episodes") -> CheckResult:
+    """Five episodes of ``UltraLite/ObjectGoal-v1`` in two kitchens, seed 7, against the reference loop
+    (the hidden test draws the scenes, the number of episodes and the seed)."""
     import gymnasium as gym
 
     import ultra_lite  # noqa: F401 - registers the envs
 
     def make():
-        return gym.make("UltraLite/ObjectGoal-v1", scenes=["kitchen_00", "kitchen_01"])
+        return gym.make("UltraLite/ObjectGoal-v1", scenes=list(scenes))
 
-    g = Grader("check_run_random_episodes", run_random_episodes, forbid=(solution.run_random_episodes,))
+    g = Grader(name, run_random_episodes, forbid=(solution.run_random_episodes,))
+    call = f"run_random_episodes(env of {', '.join(scenes)}, {num_episodes}, seed={seed})"
     with g:
-        want = solution.run_random_episodes(make(), 5, 7)
-        got = g.call(make(), 5, 7)
-        g.true(isinstance(got, list) and len(got) == 5, "run_random_episodes(env, 5, seed=7)",
-               f"expected a list of 5 dicts, got {type(got).__name__} of length {len(got) if hasattr(got, '__len__') else '?'}")
+        got = g.call(make(), num_episodes, seed)
+        want = solution.run_random_episodes(make(), num_episodes, seed)
+        g.true(isinstance(got, list) and len(got) == num_episodes, call,
+               f"expected a list of {num_episodes} dicts, got {type(got).__name__} of length "
+               f"{len(got) if hasattr(got, '__len__') else '?'}")
         for n, (a, b) in enumerate(zip(got, want)):
-            case = f"episode {n} of run_random_episodes(env, 5, seed=7)"
+            case = f"episode {n} of {call}"
             g.true(isinstance(a, dict) and set(b) <= set(a), case, f"expected a dict with keys {sorted(b)}, got {a!r}")
             g.equal(int(a["steps"]), b["steps"], case + ": steps")
             g.close(float(a["return"]), b["return"], case + ": return")

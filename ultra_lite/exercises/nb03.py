@@ -95,15 +95,19 @@ def _loss_and_grads(loss, logp, value, entropy, *rest):
     return loss.detach(), [torch.zeros_like(x) if gr is None else gr for gr, x in zip(grads, (logp, value, entropy))]
 
 
-def check_generator_loss(generator_loss) -> CheckResult:
+LOSS_CASES = ((4, 5, 0, (0.01, 0.5)), (6, 6, 1, (0.01, 0.5)), (1, 2, 2, (0.1, 1.0)), (9, 10, 3, (0.0, 0.0)))
+"""The visible check's made-up walks: (actions chosen m, states T, seed, (entropy_coef, value_coef))."""
+
+
+def check_generator_loss(generator_loss, cases=LOSS_CASES, walk=None, name: str = "check_generator_loss") -> CheckResult:
     """Made-up walks (with and without a capped last state), then a real walk against the gradients
-    ``generator_update`` sends to π_μ^G."""
+    ``generator_update`` sends to π_μ^G. The hidden test draws ``cases`` and ``walk`` (see
+    :func:`_real_walk_case`)."""
     from ultra_lite.algos.task_generator import generator_update
 
-    g = Grader("check_generator_loss", generator_loss, forbid=(generator_update, solution.generator_loss))
+    g = Grader(name, generator_loss, forbid=(generator_update, solution.generator_loss))
     with g:
-        for m, T, seed, (ec, vc) in ((4, 5, 0, (0.01, 0.5)), (6, 6, 1, (0.01, 0.5)), (1, 2, 2, (0.1, 1.0)),
-                                     (9, 10, 3, (0.0, 0.0))):
+        for m, T, seed, (ec, vc) in cases:
             case = f"generator_loss(walk of {T} states, {m} actions chosen, entropy_coef={ec}, value_coef={vc})"
             leaves = _loss_inputs(m, T, seed)
             want, want_g = solution.derive("generator_loss", _loss_and_grads)(*leaves, ec, vc)
@@ -126,12 +130,14 @@ def check_generator_loss(generator_loss) -> CheckResult:
                     g.fail(f"{case} — the loss's value is right but its gradient with respect to {name} is not "
                            f"(expected {describe(b)}, got {describe(a)}): {why}")
             g.cases += 1
-        _real_walk_case(g, generator_loss)
+        _real_walk_case(g, generator_loss, **(walk or {}))
     return g.result()
 
 
-def _real_walk_case(g: Grader, generator_loss) -> None:
-    """The gradients of the student's loss on a real walk, against generator_update's."""
+def _real_walk_case(g: Grader, generator_loss, scene: str = "living_room_00", seed: int = 4, k: float = 1.0,
+                    lam: float = 0.02, eta: float = 0.05, r: float = 0.25) -> None:
+    """The gradients of the student's loss on a real walk, against generator_update's (π_μ^G, the
+    walk and the previous policy drawn from ``seed``, ``seed + 1`` and ``seed + 2``)."""
     from ultra_lite.agents import GeneratorPolicy
     from ultra_lite.algos.task_generator import (
         PolicyHistory,
@@ -141,14 +147,13 @@ def _real_walk_case(g: Grader, generator_loss) -> None:
     )
     from ultra_lite.envs.scene_cache import get_runtime
 
-    runtime = get_runtime("living_room_00")
-    k, lam, eta, r = 1.0, 0.02, 0.05, 0.25
+    runtime = get_runtime(scene)
 
     def walk():
-        mu = GeneratorPolicy(30, generator=torch.Generator().manual_seed(4))
-        w = generator_rollout(mu, runtime, 0, torch.Generator().manual_seed(5))
+        mu = GeneratorPolicy(30, generator=torch.Generator().manual_seed(seed))
+        w = generator_rollout(mu, runtime, 0, torch.Generator().manual_seed(seed + 1))
         history = PolicyHistory(4)
-        history.append(GeneratorPolicy(30, generator=torch.Generator().manual_seed(6)))
+        history.append(GeneratorPolicy(30, generator=torch.Generator().manual_seed(seed + 2)))
         return mu, w, diversity_kl(mu, history, w.images, w.step_frac).detach()
 
     mu, w, kl = walk()

@@ -64,16 +64,22 @@ def check_reptile_batched(reptile_batched) -> CheckResult:
     return g.result()
 
 
-def check_adapt_copy(adapt_copy) -> CheckResult:
+def check_adapt_copy(adapt_copy, width: int = 8, seed: int = 0, x=None, y=None,
+                     cases=((1, 0.1), (5, 0.05), (0, 0.1)), name: str = "check_adapt_copy") -> CheckResult:
+    """A 1-``width``-1 tanh MLP drawn from ``seed`` adapted on (x, y) (default: sin on 10 points of
+    [−2, 2]) for each ``(steps, lr)`` of ``cases``; the hidden test draws all of them."""
     def model():
-        torch.manual_seed(0)
-        return nn.Sequential(nn.Linear(1, 8), nn.Tanh(), nn.Linear(8, 1))
+        gen = torch.Generator().manual_seed(seed)
+        net = nn.Sequential(nn.Linear(1, width), nn.Tanh(), nn.Linear(width, 1))
+        for p in net.parameters():
+            nn.init.normal_(p, std=0.5, generator=gen)
+        return net
 
-    x = torch.linspace(-2, 2, 10).unsqueeze(1)
-    y = torch.sin(x)
-    g = Grader("check_adapt_copy", adapt_copy, forbid=(solution.adapt_copy,), forbid_globals=("adapt",))
+    x = torch.linspace(-2, 2, 10).unsqueeze(1) if x is None else x
+    y = torch.sin(x) if y is None else y
+    g = Grader(name, adapt_copy, forbid=(solution.adapt_copy,), forbid_globals=("adapt",))
     with g:
-        for steps, lr in ((1, 0.1), (5, 0.05), (0, 0.1)):
+        for steps, lr in cases:
             original = model()
             before = [p.detach().clone() for p in original.parameters()]
             case = f"adapt_copy(model, x, y, steps={steps}, lr={lr})"

@@ -12,19 +12,23 @@ from ultra_lite.exercises.reference import Reference
 solution = Reference("nb06")
 
 
-def check_frames_per_task(frames_per_task) -> CheckResult:
-    """The profiles' configs, a modified one, and the frames of a real smoke task."""
+def check_frames_per_task(frames_per_task, odd=((3, 7, 5, None),), scene: str = "bathroom_00",
+                          name: str = "check_frames_per_task") -> CheckResult:
+    """The profiles' configs, modified ones (``odd``: (W, J, B, rollout steps or None)), and the
+    frames of a real smoke task in ``scene``; the hidden test draws ``odd`` and ``scene``."""
     from ultra_lite.algos.ultra import init_meta_learner, run_task
     from ultra_lite.experiments.methods import job_configs
 
-    g = Grader("check_frames_per_task", frames_per_task, forbid=(run_task, solution.frames_per_task))
+    g = Grader(name, frames_per_task, forbid=(run_task, solution.frames_per_task))
     with g:
         configs = {p: job_configs("ultra", p).pretrain for p in ("smoke", "quick", "full")}
-        odd = dataclasses.replace(configs["quick"], warmup_updates=3, joint_updates=7, num_envs=5)
-        configs["quick with W=3, J=7, B=5"] = odd
-        for name, cfg in configs.items():
-            g.equal(g.call(cfg), solution.frames_per_task(cfg), f"frames_per_task({name} config)")
-        cfg = dataclasses.replace(configs["smoke"], scenes=["bathroom_00"], num_tasks=1)
+        for W, J, B, steps in odd:
+            a2c = configs["quick"].a2c if steps is None else dataclasses.replace(configs["quick"].a2c, rollout_steps=steps)
+            label = f"quick with W={W}, J={J}, B={B}" + ("" if steps is None else f", rollout_steps={steps}")
+            configs[label] = dataclasses.replace(configs["quick"], warmup_updates=W, joint_updates=J, num_envs=B, a2c=a2c)
+        for label, cfg in configs.items():
+            g.equal(g.call(cfg), solution.frames_per_task(cfg), f"frames_per_task({label} config)")
+        cfg = dataclasses.replace(configs["smoke"], scenes=[scene], num_tasks=1)
         record = run_task(init_meta_learner(cfg), 0)
         g.equal(g.call(cfg), int(record["charts/frames"]), "frames_per_task(smoke config) against a real run_task")
     return g.result()
@@ -129,19 +133,21 @@ def _after_task(out, state, *args):
             _flat(state.policy.master_parameters()))
 
 
-def check_toy_run_task(toy_run_task) -> CheckResult:
-    """Two tasks in a row from the same seed, the student's against the reference: θ after each
-    task (the meta parameters, exactly), φ, and the success rate; the usual slips named."""
+def check_toy_run_task(toy_run_task, seed: int = 0, tasks=((0, 3), (5, 1)),
+                       name: str = "check_toy_run_task") -> CheckResult:
+    """Tasks in a row (``(start, target)`` pairs) from ``toy_state(seed)``, the student's against
+    the reference: θ after each task (the meta parameters, exactly), φ, and the success rate; the
+    usual slips named. The hidden test draws the seed and the tasks."""
     import torch
 
     from ultra_lite.algos.ultra import run_task
     from ultra_lite.envs.toy import ToyTask
 
-    g = Grader("check_toy_run_task", toy_run_task, forbid=(run_task, solution.toy_run_task))
+    g = Grader(name, toy_run_task, forbid=(run_task, solution.toy_run_task))
     with g:
-        ref, mine = toy_state(0), toy_state(0)
-        for n, task in enumerate((ToyTask(start=0, target=3), ToyTask(start=5, target=1))):
-            case = f"toy_run_task(state, {task}) as task {n + 1} of 2"
+        ref, mine = toy_state(seed), toy_state(seed)
+        for n, task in enumerate(ToyTask(start=a, target=b) for a, b in tasks):
+            case = f"toy_run_task(toy_state({seed}), {task}) as task {n + 1} of {len(tasks)}"
             theta_before = _flat(mine.meta_theta.parameters())
             want, theta_ref, phi_ref = solution.derive("toy_run_task", _after_task)(ref, task)
             got = g.call(mine, task, copy_inputs=False)

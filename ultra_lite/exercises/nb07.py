@@ -78,18 +78,21 @@ def _after_transfer(out, state, *args):
     return float(out), _flat(state.policy.master_parameters())
 
 
-def check_toy_transfer(toy_transfer) -> CheckResult:
+def check_toy_transfer(toy_transfer, cases=((0, (0, 4), 6), (1, (5, 2), 4)),
+                       name: str = "check_toy_transfer") -> CheckResult:
     """Meta-testing in miniature on the toy corridor, against the reference from the same seed: θ
-    untouched, the master's goal a word vector, φ after training and the success rate."""
+    untouched, the master's goal a word vector, φ after training and the success rate. ``cases``
+    are (seed, (start, target), updates); the hidden test draws them."""
     import torch
 
     from ultra_lite.algos.transfer import train_master
     from ultra_lite.envs.toy import ToyTask
     from ultra_lite.exercises.nb06 import _flat, toy_state
 
-    g = Grader("check_toy_transfer", toy_transfer, forbid=(train_master, solution.toy_transfer))
+    g = Grader(name, toy_transfer, forbid=(train_master, solution.toy_transfer))
     with g:
-        for seed, task, updates in ((0, ToyTask(start=0, target=4), 6), (1, ToyTask(start=5, target=2), 4)):
+        for seed, (start, target), updates in cases:
+            task = ToyTask(start=start, target=target)
             case = f"toy_transfer(toy_state({seed}), {task}, updates={updates})"
             ref, mine = toy_state(seed), toy_state(seed)
             for st in (ref, mine):  # a meta-trained θ: the meta parameters differ from the working copy's

@@ -71,22 +71,23 @@ def check_consistency(consistency) -> CheckResult:
     return g.result()
 
 
-def check_run_subpolicy(run_subpolicy) -> CheckResult:
-    """Every sub-policy of a random θ in two scenes, against ``subpolicy_records``' actions."""
+def check_run_subpolicy(run_subpolicy, seed: int = 0, num_options: int = 4, scenes=("kitchen_00", "bathroom_02"),
+                        steps: int = 8, name: str = "check_run_subpolicy") -> CheckResult:
+    """Every sub-policy of a random θ (drawn from ``seed``) in two scenes, against
+    ``subpolicy_records``' actions; the hidden test draws the seed, K, the scenes and the steps."""
     import torch
 
     from ultra_lite.agents import HierarchicalPolicy
     from ultra_lite.viz.rollouts import subpolicy_records
 
-    policy = HierarchicalPolicy(num_options=4, generator=torch.Generator().manual_seed(0))
-    scenes = ["kitchen_00", "bathroom_02"]
-    g = Grader("check_run_subpolicy", run_subpolicy, forbid=(subpolicy_records, solution.run_subpolicy))
+    policy = HierarchicalPolicy(num_options=num_options, generator=torch.Generator().manual_seed(seed))
+    g = Grader(name, run_subpolicy, forbid=(subpolicy_records, solution.run_subpolicy))
     with g:
-        want = subpolicy_records(policy, scenes, steps=8)
+        want = subpolicy_records(policy, list(scenes), steps=steps)
         for scene in scenes:
-            for k in range(4):
-                case = f"run_subpolicy(policy, k={k}, scene={scene!r}, steps=8)"
-                got = g.call(policy, k, scene, 8, copy_inputs=False)
+            for k in range(num_options):
+                case = f"run_subpolicy(policy, k={k}, scene={scene!r}, steps={steps})"
+                got = g.call(policy, k, scene, steps, copy_inputs=False)
                 got = [int(a) for a in got] if isinstance(got, (list, tuple)) else got
                 g.equal(got, want[(k, scene)]["actions"], case)
     return g.result()

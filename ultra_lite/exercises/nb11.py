@@ -10,24 +10,27 @@ from ultra_lite.exercises.reference import Reference
 solution = Reference("nb11")
 
 
-def _walks():
+def _walks(seed: int = 0, scenes=("kitchen_00", "bathroom_02"), lengths=(0, 1, 25)):
+    """Random walks: for each scene, a start and random actions of each length, drawn from ``seed``."""
     from ultra_lite.world.graph import pose_graph
 
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     out = []
-    for sid in ("kitchen_00", "bathroom_02"):
+    for sid in scenes:
         graph = pose_graph(sid)
-        for n in (0, 1, 25):
+        for n in lengths:
             start = int(rng.integers(graph.num_poses))
             actions = rng.integers(0, 6, n).tolist()
             out.append((sid, graph, start, actions))
     return out
 
 
-def check_record_from_actions(record_from_actions) -> CheckResult:
-    g = Grader("check_record_from_actions", record_from_actions, forbid=(solution.record_from_actions,))
+def check_record_from_actions(record_from_actions, walks=None, name: str = "check_record_from_actions") -> CheckResult:
+    """Random walks in two scenes against the reference's record; the hidden test draws the walks
+    (:func:`_walks` at its own seed, scenes and lengths)."""
+    g = Grader(name, record_from_actions, forbid=(solution.record_from_actions,))
     with g:
-        for sid, graph, start, actions in _walks():
+        for sid, graph, start, actions in (_walks() if walks is None else walks):
             case = f"record_from_actions(graph of {sid}, start={start}, {len(actions)} actions)"
             got = g.call(graph, start, list(actions), copy_inputs=False)
             want = solution.record_from_actions(graph, start, actions)
