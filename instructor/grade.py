@@ -19,6 +19,7 @@ import ast
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 from dataclasses import dataclass, field
@@ -28,6 +29,14 @@ import nbformat
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("student", "notebook", "exercise", "kind", "status", "points", "message")
+_NUMBER = re.compile(r"[0-9][0-9][a-z]?")
+
+
+def course_paths(folder: Path, suffix: str, recursive: bool = False) -> list[Path]:
+    """The course's ``NN_name`` (and ``NNb_name``, notebook 4b's kind) files with ``suffix`` in
+    ``folder`` (``recursive``: at any depth, checkpoints left out), sorted."""
+    found = (folder.rglob if recursive else folder.glob)(f"[0-9][0-9]*_*{suffix}")
+    return sorted(p for p in found if _NUMBER.fullmatch(p.stem.split("_")[0]) and ".ipynb_checkpoints" not in p.parts)
 
 
 def course_exercises() -> dict[str, list[str]]:
@@ -35,7 +44,7 @@ def course_exercises() -> dict[str, list[str]]:
     import jupytext
 
     out: dict[str, list[str]] = {}
-    for src in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py")):
+    for src in course_paths(ROOT / "notebooks", ".py"):
         nb = jupytext.read(src, fmt="py:percent")
         out[src.stem.split("_")[0]] = [_defined(c.source) for c in nb.cells
                              if c.cell_type == "code" and "exercise" in c.metadata.get("tags", [])]
@@ -138,7 +147,7 @@ def grade_folder(submissions: Path, out: Path, seed: int | None = None, timeout:
         seed = int.from_bytes(os.urandom(4), "little")
     exercises = course_exercises()
     table = Table()
-    paths = sorted(p for p in submissions.rglob("[0-9][0-9]_*.ipynb") if ".ipynb_checkpoints" not in p.parts)
+    paths = course_paths(submissions, ".ipynb", recursive=True)
     if not paths:
         raise SystemExit(f"submissions={str(submissions)!r}: no NN_name.ipynb notebook in it")
     with Sandbox() as box:

@@ -303,9 +303,9 @@ def _preload() -> None:
     torch.set_num_threads(1)
     import instructor.hidden as hidden
 
-    for path in sorted(Path(hidden.__file__).parent.glob("nb[0-9][0-9].py")):
+    for path in sorted(Path(hidden.__file__).parent.glob("nb[0-9][0-9]*.py")):
         importlib.import_module(f"instructor.hidden.{path.stem}")
-    for path in sorted((ROOT / "ultra_lite" / "exercises").glob("nb[0-9][0-9].py")):
+    for path in sorted((ROOT / "ultra_lite" / "exercises").glob("nb[0-9][0-9]*.py")):
         importlib.import_module(f"ultra_lite.exercises.{path.stem}")
     # What answers commonly import, so that a child finds it loaded (an import under the profile
     # hook is slow): the kit's subpackages, matplotlib; and torch's first operations.
@@ -313,7 +313,9 @@ def _preload() -> None:
                  "ultra_lite.stats", "ultra_lite.viz.subpolicies", "ultra_lite.viz.rollouts", "ultra_lite.agents",
                  "ultra_lite.envs.metrics", "ultra_lite.world.graph", "matplotlib.pyplot"):
         importlib.import_module(name)
-    for path in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py")):  # the modules the preambles import
+    from instructor.grade import course_paths
+
+    for path in course_paths(ROOT / "notebooks", ".py"):  # the modules the preambles import
         exec(compile(hidden.PREAMBLE + hidden.notebook_preamble(path.stem.split("_")[0]), f"<preamble {path.stem}>", "exec"), {})
     x = torch.randn(3, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
     torch.where(x > 0, x.lerp(x, 0.5), torch.zeros_like(x)).sum().item()

@@ -311,6 +311,22 @@ def test_grade_writes_a_table(tmp_path):
     assert by[("bob", "break_even")]["status"] == "unsolved" or by[("bob", "break_even")]["points"] == "0"
 
 
+def test_grade_finds_every_notebook_of_the_course(tmp_path):
+    """Notebook 4b's number has a letter: ``grade`` reads its exercises and finds its submissions
+    at any depth, beside the others, and passes over checkpoint copies."""
+    from instructor.grade import course_exercises, course_paths
+
+    numbers = [nbtools.notebook_number(s.stem) for s in nbtools.student_sources()]
+    assert sorted(course_exercises()) == sorted(numbers) and "04b" in numbers
+    assert course_exercises()["04b"] == ["gae_by_hand", "actor_critic_loss"]
+    for rel in ("ada/04b_actor_critic.ipynb", "ada/12_what_it_takes_to_learn.ipynb", "bob/x/04_options.ipynb",
+                "ada/.ipynb_checkpoints/04b_actor_critic-checkpoint.ipynb", "ada/notes_04.ipynb", "ada/4_options.ipynb"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("{}")
+    found = [p.relative_to(tmp_path).as_posix() for p in course_paths(tmp_path, ".ipynb", recursive=True)]
+    assert found == ["ada/04b_actor_critic.ipynb", "ada/12_what_it_takes_to_learn.ipynb", "bob/x/04_options.ipynb"]
+
+
 def test_the_free_text_interpretation_is_left_to_a_person(sandbox):
     """3.6's rubric (word count, a number, key words) is feedback; the grade is a person's."""
     verdict = sandbox.run("03", "interpretation", "def interpretation():\n    return 'rise reach lambda seed 1 ' * 13\n",
