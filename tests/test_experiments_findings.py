@@ -124,3 +124,25 @@ def test_algorithm1_counts_the_curriculum_targets_met_per_seed(results):
     text = reference_findings("algorithm1", results)
     assert "Each of the 3 reference ULTRA jobs ran 60 tasks" in text
     assert "on 100, 0, 100 % of them (the kit's target ≥ 30 %: met in 2 of 3)" in text
+
+
+def test_subpolicies_reads_the_k_sweep_against_k7(tmp_path):
+    """Figure 5's paragraph names the claim's reason and where Success peaks and bottoms, each
+    against K = 7 by the noise rule; with no sweep it says Figure 5 cannot be read."""
+    import json as _json
+
+    base = {7: 50.0, 4: 30.0, 5: 40.0, 9: 51.0}
+    for k, s in base.items():
+        if k == 4:  # ULTRA alone so far
+            assert "holds no K sweep" in reference_findings("subpolicies", tmp_path)
+        for seed in range(3):
+            key = "ultra" if k == 7 else f"ultra_k{k}"
+            name = "ULTRA" if k == 7 else f"ULTRA (K={k})"
+            metrics = {m: s + seed for m in METRICS} | {"n_all": 1000, "n_l5": 500}
+            (tmp_path / "jobs").mkdir(parents=True, exist_ok=True)
+            (tmp_path / "jobs" / f"{key}__seed{seed}.json").write_text(_json.dumps(
+                {"method_key": key, "method": name, "seed": seed, "profile": "ref", "K": k, "metrics": metrics}))
+    text = reference_findings("subpolicies", tmp_path)
+    assert "K = 4: 31.00 ± 2.48 (3 seeds)" in text and "Figure 5's claim: does not hold (" in text
+    # K = 4 (30-32) is apart from K = 7 (50-52); K = 9 (51-53) overlaps it
+    assert "lowest at K = 4 (beyond noise of K = 7) and highest at K = 9 (within noise of K = 7)" in text

@@ -43,6 +43,7 @@ from ultra_lite.experiments.report import (
     final_success,
     k_groups,
     separated,
+    separated_values,
 )
 from ultra_lite.experiments.runner import budget_results_dir, load_results, reference_results_dir
 from ultra_lite.experiments.skills import SKILLS_JSON, load_skill_report, skills_sentences
@@ -280,6 +281,22 @@ def _pretrain_episodes(results: Sequence[dict], names: Sequence[str]) -> str:
     return text + "."
 
 
+def _k_shape(per_k: dict) -> str:
+    """Where Success peaks and bottoms over K, each against K = 7's by the kit's noise rule."""
+    succ = {k: [m["success_all"] for m in v] for k, v in per_k.items()}
+    if 7 not in succ:
+        return ""
+    by_mean = sorted(succ, key=lambda k: float(np.mean(succ[k])))
+    ends = [(what, k) for what, k in (("lowest", by_mean[0]), ("highest", by_mean[-1])) if k != 7]
+    if not ends:
+        return "Success is highest and lowest at K = 7 alike. "
+    parts = []
+    for what, k in ends:
+        apart, _ = separated_values(succ[k], succ[7])
+        parts.append(f"{what} at K = {k} ({'beyond' if apart else 'within'} noise of K = 7)")
+    return "Success is " + " and ".join(parts) + ". "
+
+
 def _subpolicies(results: Sequence[dict], root: Path) -> str:
     per_k = k_groups(results)
     if len(per_k) >= 3:
@@ -287,7 +304,9 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
                 + "; ".join(f"K = {k}: {fmt_ci(*mean_ci([m['success_all'] for m in v]))} ({len(v)} seeds)"
                             for k, v in sorted(per_k.items())) + ". ")
         c = {c.key: c for c in claims(results)}["k_curve"]
-        text += f"Figure 5's claim: {c.verdict}. "
+        why = c.text.split(". ", 1)[1].rstrip(".") if ". " in c.text else ""
+        why = why[:1].lower() + why[1:]
+        text += f"Figure 5's claim: {c.verdict}" + (f" ({why})" if why else "") + ". " + _k_shape(per_k)
     else:
         text = (f"`{_shown(root)}` holds no K sweep (Figure 5 needs ULTRA at K = 4, 7 and more), so Figure 5 "
                 "cannot be read here. ")
