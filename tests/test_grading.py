@@ -224,7 +224,7 @@ REFERENCES = [("04", "option_advantage"), ("05", "reptile_update"), ("05", "rept
               ("03", "eq3_reward"),
               # the derive / predict / design exercises, one a notebook (12's is break_even)
               ("01", "turns_to_face"), ("02", "spl_of_detour_agent"), ("03", "best_distance_linear"),
-              ("04", "decisions_in_episode"), ("05", "reptile_effective_step"), ("06", "indifferent_success"),
+              ("04", "decisions_in_episode"), ("04b", "gae_constant_delta"), ("05", "reptile_effective_step"), ("06", "indifferent_success"),
               ("07", "expected_best_of_two"), ("08", "seeds_needed"), ("09", "min_seeds_sign_flip"),
               ("10", "jsd_point_vs_uniform"), ("11", "metres_ahead"),
               ("01", "apply_action"), ("02", "bfs_distances"), ("07", "nearest_targets"), ("07", "select_best"),

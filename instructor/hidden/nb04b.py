@@ -59,3 +59,19 @@ def actor_critic_loss(student, seed):
                 g.close(a if a is not None else torch.zeros_like(b), b, f"random case {c}: the gradient in {name}",
                         rtol=1e-5, atol=1e-6)
     return g.result()
+
+
+@hidden("04b", "gae_constant_delta", policy=Policy())
+def gae_constant_delta(student, seed):
+    """4b.3 (derive, then run): random δ, γ, λ (γλ = 1 included) and T, the reference after."""
+    r = rng(seed, "gae_constant_delta")
+    g = Grader("hidden gae_constant_delta", student)
+    with g:
+        for c in range(8):
+            gamma, lam = (1.0, 1.0) if c == 0 else (float(r.uniform(0.3, 1.0)), float(r.uniform(0.0, 1.0)))
+            args = (float(r.normal(0, 2)), gamma, lam, int(r.integers(1, 60)))
+            case = f"random case {c} {args}"
+            got = g.call(*args)
+            want = solution("04b").gae_constant_delta(*args)
+            g.close(float(got), want, case, rtol=1e-6, atol=1e-9)
+    return g.result()

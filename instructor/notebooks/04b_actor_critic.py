@@ -336,3 +336,44 @@ def actor_critic_loss(logp, value, returns, entropy, value_coef, entropy_coef):
 from ultra_lite.exercises import check_actor_critic_loss  # noqa: E402
 
 check_actor_critic_loss(actor_critic_loss)
+
+# %% [markdown]
+# **4b.3 Derive, then run.** Suppose every TD error of a rollout is the same number δ: T steps, no
+# episode end in them. Derive the first step's GAE advantage $A_0$ in closed form as a function of
+# δ, γ, λ and T, and write `gae_constant_delta(delta, gamma, lam, T)`; then check it against
+# `gae_by_hand` (or the kit's GAE) on a rollout you build so that every δ_t = δ. What does it
+# become as T grows, and what does that say about how far λ < 1 lets the advantage look ahead?
+# *Judged by a number, at inputs drawn afresh for the grade; the check also runs the kit's GAE.*
+#
+# <details><summary>Hint</summary>
+#
+# *1, a nudge.* With no Done, $A_0 = \sum_l (\gamma\lambda)^l \delta_l$ over the rollout's steps.
+#
+# <details><summary>Hint 2: the method</summary>
+#
+# All the δ_l are equal, so $A_0$ is δ times a finite geometric series in γλ with T terms; treat
+# γλ = 1 on its own (T terms of 1).
+#
+# <details><summary>Hint 3: the code</summary>
+#
+# `x = gamma * lam` / `return delta * T if x == 1 else delta * (1 - x ** T) / (1 - x)`. As T grows
+# it tends to δ / (1 − γλ): the advantage looks about 1 / (1 − γλ) steps ahead.
+#
+# </details>
+# </details>
+# </details>
+
+# %% tags=["exercise", "solution"] nbgrader={"grade": false, "grade_id": "04b-gae_constant_delta", "locked": false, "schema_version": 3, "solution": true, "task": false}
+def gae_constant_delta(delta, gamma, lam, T):
+    """T steps, no episode end, every TD error delta. Returns the first step's GAE advantage (a float)."""
+    ### BEGIN SOLUTION
+    x = gamma * lam
+    if x == 1.0:
+        return float(delta * T)
+    return float(delta * (1.0 - x**T) / (1.0 - x))  # Σ_{l<T} (γλ)^l δ, a geometric series
+    ### END SOLUTION
+
+# %% nbgrader={"grade": false, "grade_id": "04b-gae_constant_delta-check", "locked": true, "schema_version": 3, "solution": false, "task": false}
+from ultra_lite.exercises import check_gae_constant_delta  # noqa: E402
+
+check_gae_constant_delta(gae_constant_delta)

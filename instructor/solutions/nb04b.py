@@ -26,3 +26,11 @@ def actor_critic_loss(logp, value, returns, entropy, value_coef, entropy_coef):
     actor = -(logp * adv).mean()
     critic = 0.5 * ((returns - value) ** 2).mean()
     return actor + value_coef * critic - entropy_coef * entropy.mean()
+
+
+def gae_constant_delta(delta, gamma, lam, T):
+    """The first advantage of T steps with no episode end and every TD error delta (a float)."""
+    x = gamma * lam
+    if x == 1.0:
+        return float(delta * T)
+    return float(delta * (1.0 - x**T) / (1.0 - x))  # Σ_{l<T} (γλ)^l δ, a geometric series

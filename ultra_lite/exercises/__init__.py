@@ -43,7 +43,7 @@ from ultra_lite.exercises.nb04 import (
     check_option_return,
     check_route,
 )
-from ultra_lite.exercises.nb04b import check_actor_critic_loss, check_gae_by_hand
+from ultra_lite.exercises.nb04b import check_actor_critic_loss, check_gae_by_hand, check_gae_constant_delta
 from ultra_lite.exercises.nb05 import (
     check_adapt_copy,
     check_fomaml_gradient,
@@ -119,6 +119,7 @@ __all__ = [
     "check_fomaml_gradient",
     "check_frames_per_task",
     "check_gae_by_hand",
+    "check_gae_constant_delta",
     "check_generator_loss",
     "check_generator_returns",
     "check_indifferent_success",

@@ -100,3 +100,32 @@ def check_actor_critic_loss(actor_critic_loss) -> CheckResult:
                            f"reference{why}")
                 g.cases += 1
     return g.result()
+
+
+def _constant_delta_rollout(delta: float, gamma: float, T: int, seed: int = 0):
+    """A one-env rollout of T steps, no episode end, whose every TD error is ``delta``: random
+    values, and rewards r_t = δ − γ·v_{t+1} + v_t (v_T the bootstrap value)."""
+    g = torch.Generator().manual_seed(seed)
+    v = torch.randn(T + 1, 1, generator=g, dtype=torch.float64)
+    reward = delta - gamma * v[1:] + v[:-1]
+    return reward, v[:-1], torch.zeros(T, 1, dtype=torch.bool), v[-1]
+
+
+def check_gae_constant_delta(gae_constant_delta) -> CheckResult:
+    """4b.3 (derive, then run): the closed form at fixed inputs against the reference's, then
+    against the kit's GAE on rollouts built so that every TD error is δ."""
+    from ultra_lite.algos.a2c import gae
+
+    g = Grader("check_gae_constant_delta", gae_constant_delta, forbid=(solution.gae_constant_delta, gae))
+    cases = [(1.0, 0.99, 1.0, 10), (0.5, 0.9, 0.0, 5), (-0.2, 0.99, 0.95, 1), (2.0, 1.0, 1.0, 7), (0.1, 0.5, 0.5, 40)]
+    with g:
+        for args in cases:
+            case = f"gae_constant_delta{args}"
+            got = g.call(*args)
+            g.close(float(got), solution.gae_constant_delta(*args), case, rtol=1e-6, atol=1e-9)
+        for n, (delta, gamma, lam, T) in enumerate(cases):
+            rollout = _constant_delta_rollout(delta, gamma, T, seed=n)
+            a0 = float(gae(*rollout, gamma, lam)[0, 0])
+            g.close(float(g.call(delta, gamma, lam, T)), a0, f"gae_constant_delta{(delta, gamma, lam, T)} against "
+                    f"algos.a2c.gae's first advantage on a rollout whose every TD error is {delta}", rtol=1e-4, atol=1e-5)
+    return g.result()
