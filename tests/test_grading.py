@@ -318,7 +318,9 @@ def test_grade_finds_every_notebook_of_the_course(tmp_path):
 
     numbers = [nbtools.notebook_number(s.stem) for s in nbtools.student_sources()]
     assert sorted(course_exercises()) == sorted(numbers) and "04b" in numbers
-    assert course_exercises()["04b"] == ["gae_by_hand", "actor_critic_loss"]
+    src = next(s for s in nbtools.student_sources() if nbtools.notebook_number(s.stem) == "04b")
+    assert course_exercises()["04b"] == [name for _, name, _ in nbtools.exercise_cells(nbtools.read_source(src))]
+    assert course_exercises()["04b"][:2] == ["gae_by_hand", "actor_critic_loss"]
     for rel in ("ada/04b_actor_critic.ipynb", "ada/12_what_it_takes_to_learn.ipynb", "bob/x/04_options.ipynb",
                 "ada/.ipynb_checkpoints/04b_actor_critic-checkpoint.ipynb", "ada/notes_04.ipynb", "ada/4_options.ipynb"):
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
