@@ -41,6 +41,7 @@ from ultra_lite.experiments.report import (
     efficiency_rows,
     efficiency_verdict,
     final_success,
+    k_curve_shape,
     k_groups,
     separated,
     separated_values,
@@ -289,7 +290,7 @@ def _k_shape(per_k: dict) -> str:
     by_mean = sorted(succ, key=lambda k: float(np.mean(succ[k])))
     ends = [(what, k) for what, k in (("lowest", by_mean[0]), ("highest", by_mean[-1])) if k != 7]
     if not ends:
-        return "Success is highest and lowest at K = 7 alike. "
+        return ""
     parts = []
     for what, k in ends:
         apart, _ = separated_values(succ[k], succ[7])
@@ -304,9 +305,9 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
                 + "; ".join(f"K = {k}: {fmt_ci(*mean_ci([m['success_all'] for m in v]))} ({len(v)} seeds)"
                             for k, v in sorted(per_k.items())) + ". ")
         c = {c.key: c for c in claims(results)}["k_curve"]
-        why = c.text.split(". ", 1)[1].rstrip(".") if ". " in c.text else ""
-        why = why[:1].lower() + why[1:]
-        text += f"Figure 5's claim: {c.verdict}" + (f" ({why})" if why else "") + ". " + _k_shape(per_k)
+        why = k_curve_shape(per_k) if c.holds is not None else ""
+        text += f"Figure 5's claim: {c.verdict}" + (f" ({why[:1].lower() + why[1:]})" if why else "") + ". "
+        text += _k_shape(per_k)
     else:
         text = (f"`{_shown(root)}` holds no K sweep (Figure 5 needs ULTRA at K = 4, 7 and more), so Figure 5 "
                 "cannot be read here. ")

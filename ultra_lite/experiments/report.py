@@ -226,15 +226,27 @@ def claim_k_curve(results: Sequence[dict]) -> Claim:
     per_k = k_groups(results)
     if not {4, 7} <= set(per_k) or len(per_k) < 3:
         return Claim("k_curve", paper, None, "the K sweep was not run (needs K = 4, 7 and more).")
-    s = {k: float(np.mean([x["success_all"] for x in v])) for k, v in sorted(per_k.items())}
-    p = {k: float(np.mean([x["spl_all"] for x in v])) for k, v in sorted(per_k.items())}
+    s, p = k_curve_means(per_k)
     rise = s[7] > s[4] and p[7] > p[4]
     best = max(p, key=p.get) == 7
     text = ("Success by K: " + ", ".join(f"{k}: {v:.2f}" for k, v in s.items()) + "; SPL by K: "
-            + ", ".join(f"{k}: {v:.2f}" for k, v in p.items()) + ". "
-            + ("Both rise from 4 to 7" if rise else "They do not both rise from 4 to 7")
-            + ("; K = 7 has the best SPL." if best else f"; the best SPL is at K = {max(p, key=p.get)}, not 7."))
+            + ", ".join(f"{k}: {v:.2f}" for k, v in p.items()) + ". " + k_curve_shape(per_k) + ".")
     return Claim("k_curve", paper, rise and best, text)
+
+
+def k_curve_means(per_k: dict[int, list[dict]]) -> tuple[dict[int, float], dict[int, float]]:
+    """Mean Success (All) and SPL (All) per K, in K order."""
+    return ({k: float(np.mean([x["success_all"] for x in v])) for k, v in sorted(per_k.items())},
+            {k: float(np.mean([x["spl_all"] for x in v])) for k, v in sorted(per_k.items())})
+
+
+def k_curve_shape(per_k: dict[int, list[dict]]) -> str:
+    """Figure 5's shape in words (K = 4 and 7 needed): whether Success and SPL both rise from K = 4
+    to 7, and whether K = 7 has the best SPL."""
+    s, p = k_curve_means(per_k)
+    top = max(p, key=p.get)
+    return (("Both rise from 4 to 7" if s[7] > s[4] and p[7] > p[4] else "They do not both rise from 4 to 7")
+            + ("; K = 7 has the best SPL" if top == 7 else f"; the best SPL is at K = {top}, not 7"))
 
 
 def separated_values(xa: Sequence[float], xb: Sequence[float]) -> tuple[bool, str]:
