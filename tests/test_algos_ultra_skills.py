@@ -12,7 +12,13 @@ from ultra_lite.agents.flat import FlatLSTMPolicy
 from ultra_lite.agents.hierarchical import GOAL_MATCH_AT, GOAL_MATCH_GAIN, HierarchicalPolicy
 from ultra_lite.agents.task_generator import STOP, GeneratorPolicy
 from ultra_lite.algos.a2c import A2CConfig
-from ultra_lite.algos.task_generator import MASKED_LOGIT, allowed_actions, diversity_kl, generator_rollout
+from ultra_lite.algos.task_generator import (
+    MASKED_LOGIT,
+    allowed_actions,
+    diversity_kl,
+    generator_rollout,
+    heading_change,
+)
 from ultra_lite.algos.ultra import (
     MetaTrainConfig,
     init_meta_learner,
@@ -134,6 +140,38 @@ def test_allowed_actions_masks():
     assert allowed_actions(G, 2, 0).tolist() == [True, True, True, False, False, True]
     assert allowed_actions(G, 1, 0, looks=True, stop_at_start=True).all()
     assert MASKED_LOGIT < -1e6
+
+
+def test_min_turn_holds_stop_until_the_heading_has_turned_far_enough():
+    class G:  # start heading 0 at (0, 0); elsewhere at headings 1 (45°), 2 (90°), 6 (270° = 90° right), 4 (180°)
+        poses = np.array([[0, 0, 0, 1], [1, 0, 1, 1], [1, 0, 2, 1], [1, 0, 6, 1], [1, 0, 4, 1], [1, 0, 0, 1]])
+
+    assert [heading_change(G, k, 0) for k in range(6)] == [0, 45, 90, 90, 180, 0]
+    stop = lambda k, turn: bool(allowed_actions(G, k, 0, min_turn=turn)[STOP])  # noqa: E731
+    assert [stop(k, 0) for k in range(1, 6)] == [True] * 5
+    assert [stop(k, 45) for k in range(1, 6)] == [True, True, True, True, False]
+    assert [stop(k, 90) for k in range(1, 6)] == [False, True, True, True, False]
+    assert [stop(k, 180) for k in range(1, 6)] == [False, False, False, True, False]
+    assert not stop(0, 0)  # at the start's position the other rule still holds
+
+
+def test_a_min_turn_walk_ends_turned_unless_the_cap_ends_it(table):
+    rt = table.runtimes[0]
+    graph = rt.graph
+    level = graph.poses_at_horizon(1)
+    mu = GeneratorPolicy(12, generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():  # a walker that wants to stop at once
+        mu.policy_head.bias[STOP] = 6.0
+    views = lambda idx: torch.from_numpy(table.features(np.asarray(idx)))  # noqa: E731
+    g = torch.Generator().manual_seed(0)
+    walks = [generator_rollout(mu, rt, int(level[k]), g, views=views, min_turn=90) for k in range(30)]
+    for w in walks:
+        turned = heading_change(graph, w.pose_indices[-1], w.pose_indices[0])
+        assert turned >= 90 or w.num_steps == mu.max_steps
+    assert sum(w.num_steps < mu.max_steps for w in walks) > 10  # most walks stop once turned (18 of 30)
+    assert min(w.num_steps for w in walks) >= 3  # two turns and a move at the least
+    free = [generator_rollout(mu, rt, int(level[k]), g, views=views) for k in range(30)]
+    assert min(w.num_steps for w in free) == 1  # without it the same walker stops after one move
 
 
 def test_r_is_the_joint_periods_and_task_keeps_the_first_rule():

@@ -7,6 +7,8 @@ for ``--tasks`` tasks and prints ``algos.ultra.meta_training_stats`` of its log,
     python scripts/tuning/frontier.py --tasks 120 --try "" --try "lam=0.05" --try "meta_batch=4"
 
 ``--out DIR`` keeps each try's run directory (``DIR/<n>``; an existing one is resumed).
+``--skills`` adds the skill report's class counts of the last θ (``algos.skills.SkillProbe``, its
+default probe) and of θ_0.
 """
 
 from __future__ import annotations
@@ -16,10 +18,11 @@ import json
 import tempfile
 from pathlib import Path
 
-from ultra_lite.algos.ultra import meta_train, meta_training_stats
+from ultra_lite.algos.skills import SkillProbe
+from ultra_lite.algos.ultra import make_learner, meta_train, meta_training_stats
 from ultra_lite.configs import override
 from ultra_lite.experiments.methods import job_configs
-from ultra_lite.runs import RunDir
+from ultra_lite.runs import STREAM_INIT, RunDir, seeded
 
 
 def config_for(overrides: str, tasks: int, seed: int):
@@ -37,12 +40,19 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--try", dest="tries", action="append", default=None)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--skills", action="store_true")
     args = ap.parse_args()
+    probe = SkillProbe() if args.skills else None
     for n, tried in enumerate(args.tries or [""]):
         cfg = config_for(tried, args.tasks, args.seed)
         out = (args.out / str(n)) if args.out else Path(tempfile.mkdtemp(prefix="frontier-"))
-        meta_train(cfg, out=out, progress=False)
+        ms = meta_train(cfg, out=out, progress=False)
         stats = meta_training_stats(RunDir(out).read_log("meta_train"))
+        if probe is not None:
+            n = ms.policy.option_len
+            stats["skill_counts"] = probe.measure(ms.meta_theta["subpolicies"], n)["counts"]
+            theta_0 = make_learner(cfg, seeded(cfg.seed, STREAM_INIT)[1]).theta["subpolicies"]
+            stats["skill_counts_theta_0"] = probe.measure(theta_0, n)["counts"]
         print(json.dumps({"try": tried or "(defaults)", "seed": args.seed, **{k: round(v, 4) if isinstance(v, float)
                                                                           else v for k, v in stats.items()}}))
 

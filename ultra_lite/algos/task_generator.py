@@ -60,7 +60,7 @@ from ultra_lite.agents.core import (
 from ultra_lite.agents.task_generator import STOP, GeneratorPolicy
 from ultra_lite.algos.a2c import apply_gradients
 from ultra_lite.envs.tasks import ImageGoalTask
-from ultra_lite.world.lattice import Action
+from ultra_lite.world.lattice import HEADING_STEP_DEG, NUM_HEADINGS, Action
 
 MASKED_LOGIT = -1e9
 """The logit of an action the walker may not take (:func:`allowed_actions`): probability 0, and
@@ -122,15 +122,26 @@ def _default_views(policy: GeneratorPolicy, runtime) -> Callable[[list], torch.T
     return scene_views(_feature_table(runtime.scene.id, cam.width, cam.height), 0, "features")
 
 
-def allowed_actions(graph, pose: int, start: int, looks: bool = False, stop_at_start: bool = False) -> torch.Tensor:
+def heading_change(graph, pose: int, start: int) -> int:
+    """The turn, in degrees (0-180, either way), between the headings of scene-local poses
+    ``start`` and ``pose``."""
+    dh = int(graph.poses[pose, 2] - graph.poses[start, 2]) % NUM_HEADINGS
+    return min(dh, NUM_HEADINGS - dh) * HEADING_STEP_DEG
+
+
+def allowed_actions(graph, pose: int, start: int, looks: bool = False, stop_at_start: bool = False,
+                    min_turn: int = 0) -> torch.Tensor:
     """``(6,)`` bool: the actions a walker at scene-local ``pose`` that started at ``start`` may
     take (module docstring, "Tasks that ask the learner to move"): without ``looks`` no LookUp /
     LookDown; without ``stop_at_start`` no Stop while at the start's position (any heading or
-    horizon)."""
+    horizon); and no Stop while the walker's heading is less than ``min_turn`` degrees from the
+    start's (:func:`heading_change`; 0, the default, asks for no turn)."""
     ok = torch.ones(len(Action), dtype=torch.bool)
     if not looks:
         ok[Action.LookUp] = ok[Action.LookDown] = False
     if not stop_at_start and tuple(graph.poses[pose, :2]) == tuple(graph.poses[start, :2]):
+        ok[STOP] = False
+    if min_turn and heading_change(graph, pose, start) < min_turn:
         ok[STOP] = False
     return ok
 
@@ -142,12 +153,13 @@ def masked(logits: torch.Tensor, allowed: torch.Tensor | None) -> torch.Tensor:
 
 def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator,
                       views: Callable[[list], torch.Tensor] | None = None, looks: bool = False,
-                      stop_at_start: bool = False) -> GeneratorRollout:
+                      stop_at_start: bool = False, min_turn: int = 0) -> GeneratorRollout:
     """Walk π_μ^G in ``runtime`` (an ``envs.scene_cache.SceneRuntime``) from pose ``start_index``
     until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8). ``views``: what the walker
     sees at scene-local pose indices (:func:`scene_views` of the env's table); by default the
-    scene's frozen features, or its images for a pixels generator. ``looks``, ``stop_at_start``:
-    the walker's action set (:func:`allowed_actions`; both False by default, module docstring)."""
+    scene's frozen features, or its images for a pixels generator. ``looks``, ``stop_at_start``,
+    ``min_turn``: the walker's action set (:func:`allowed_actions`; False, False and 0 by default,
+    module docstring)."""
     graph, cap = runtime.graph, policy.max_steps
     views = views if views is not None else _default_views(policy, runtime)
     poses, actions, logps, ents, values, imgs, fracs, oks = [int(start_index)], [], [], [], [], [], [], []
@@ -155,7 +167,7 @@ def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, genera
         n = len(poses) - 1
         img = views([poses[-1]])
         frac = torch.tensor([n / cap])
-        ok = allowed_actions(graph, poses[-1], poses[0], looks, stop_at_start)
+        ok = allowed_actions(graph, poses[-1], poses[0], looks, stop_at_start, min_turn)
         logits, value = policy(img, frac)
         logits = masked(logits, ok)
         imgs.append(img)

@@ -160,7 +160,8 @@ class MetaTrainConfig:
         "sub_init_gain": positive("a gain"), "warmup_updates": NONNEG, "joint_updates": COUNT,
         "master_lr": LEARNING_RATE, "shared_lr": LEARNING_RATE,
         "reptile_beta": Range(0, 1, open_low=True, what="Reptile's outer step"),
-        "generator_max_steps": at_least(1, 1000), "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG,
+        "generator_max_steps": at_least(1, 1000),
+        "generator_min_turn": Range(0, 180, what="a turn in degrees"), "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG,
         "eta": NONNEG, "history": at_least(1, 64), "checkpoint_every_tasks": COUNT,
         "generator_stop_prior": Range(0, 1, open_low=True, open_high=True, what="a probability"),
         "meta_batch": at_least(1, 64)}
@@ -259,6 +260,12 @@ class MetaTrainConfig:
     target is at another position unless the cap ends the walk there; with True, 16-57 % of the
     targets sat at the start and gave 87-99 % of the successes. A decision where the paper is
     silent."""
+    generator_min_turn: int = 0
+    """Degrees (0, 45, 90, 135 or 180) the target's heading must differ from the start's before the
+    walk may Stop (``algos.task_generator.allowed_actions``; the cap still ends a walk wherever it
+    is): at 90, every task the walk ends asks for two or more turns of the same way. 0 (the
+    default) asks for none. An opt-in test of a cause ("Why no turners" in ``docs/tuning.md``),
+    not a setting of any method; the paper is silent."""
     generator_lr: float = 1e-3
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
@@ -514,7 +521,8 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     # Lines 5-8: walk π_μ^G from s_0; s* <- s_T, o* <- o_T; SetTask(s_0, s*, o*)
     if cfg.generator == "adversarial":
         walk = generator_rollout(ms.mu, runtime, s0, gen, views=scene_views(env.table, scene_idx, cfg.perception),
-                                 looks=cfg.generator_looks, stop_at_start=cfg.generator_stop_at_start)
+                                 looks=cfg.generator_looks, stop_at_start=cfg.generator_stop_at_start,
+                                 min_turn=cfg.generator_min_turn)
         task = walk.task
         gen_steps, distance = walk.num_steps, walk.distance
     elif cfg.generator == "random":
