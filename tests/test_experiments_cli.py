@@ -326,6 +326,40 @@ def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
     assert Path(root / "ref2m_done_prior" / "notes.md").is_file()
 
 
+def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch):
+    """``data/results/ref2m_turn90`` is the row "ULTRA" with ``generator_min_turn = 90`` given as an
+    override, every other setting the reference results' (and today's default) for the same seed;
+    its README section is what ``report`` writes, and its skill report says what its notes say."""
+    import json
+    from dataclasses import asdict
+
+    from ultra_lite.cli import main
+    from ultra_lite.experiments.methods import job_configs
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
+    from ultra_lite.experiments.skills import load_skill_report
+
+    root = reference_results_dir().parent
+    ref = {r["seed"]: r for r in load_results(root / "ref2m") if r["method_key"] == "ultra"}
+    turns = load_results(root / "ref2m_turn90")
+    assert sorted(r["seed"] for r in turns) == [0, 1, 2, 3, 4] and {r["method_key"] for r in turns} == {"ultra"}
+    for r in turns:
+        assert r["identity"]["overrides"] == {"ultra.generator_min_turn": 90} and r["profile"] == "ref2m"
+        recorded = r["config"]["pretrain"]["settings"]
+        now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        assert {k for k in now if now[k] != recorded[k]} == {"generator_min_turn"} and now["generator_min_turn"] == 0
+        before = ref[r["seed"]]["config"]["pretrain"]["settings"]
+        assert {k for k in set(recorded) | set(before) if recorded.get(k) != before.get(k)} == {"generator_min_turn"}
+        assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]
+    counts = [j["theta"]["counts"] for j in load_skill_report(root / "ref2m_turn90")["jobs"]]
+    assert len(counts) == 5 and all(c["left_turner"] and c["right_turner"] and c["mover"] >= 2 for c in counts)
+    before = [j["theta"]["counts"] for j in load_skill_report(root / "ref2m")["jobs"] if j["method"] == "ultra"]
+    assert len(before) == 5 and not any(c["right_turner"] for c in before)
+    assert (root / "ref2m_turn90" / "notes.md").is_file()
+    monkeypatch.chdir(root.parents[1])  # the section names the results directory as the README's reader sees it
+    assert main(["report", "--results", "data/results/ref2m_turn90", "--readme", "README.md", "--section", "turns",
+                 "--against", "data/results/ref2m", "--check"]) == 0
+
+
 def _fake_pixel_job(method, seed, profile, run_dir):
     """A stand-in for ``run_method`` (a real pixel job renders every pose of ~50 scenes first: a
     minute under smoke): the row's label, fixed figures and its config's perception."""

@@ -265,7 +265,10 @@ class MetaTrainConfig:
     walk may Stop (``algos.task_generator.allowed_actions``; the cap still ends a walk wherever it
     is): at 90, every task the walk ends asks for two or more turns of the same way. 0 (the
     default) asks for none. An opt-in test of a cause ("Why no turners" in ``docs/tuning.md``),
-    not a setting of any method; the paper is silent."""
+    not a setting of any method; the paper is silent. At 90, over the reference budget's five
+    seeds, every θ kept a left and a right turner (the default's had no right turner), but only
+    6-10.5 % of the tasks had r in [0.2, 0.8] (22-46 % at 0, the reference results) and test
+    Success did not change beyond noise (``data/results/ref2m_turn90``)."""
     generator_lr: float = 1e-3
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
