@@ -18,10 +18,12 @@ $(STAMP): requirements.txt pyproject.toml
 browser:
 	@scripts/install_browser.sh
 
-## make test: lint, then the whole test suite (notebooks included; the viewer in headless chromium)
+## make test: lint, then the whole test suite (notebooks included; the viewer in headless chromium),
+## in PYTEST_WORKERS processes (pytest-xdist; default 2, one a core of the CI machine; 1: one process)
+PYTEST_WORKERS ?= 2
 test: $(STAMP) browser
 	$(BIN)/ruff check ultra_lite tests scripts instructor
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q $(if $(filter 1,$(PYTEST_WORKERS)),,-n $(PYTEST_WORKERS))
 
 ## make reproduce: the quick profile of Table 1 (one seed, 256k + 256k frames a job; target at most 15 minutes on two cores: 5 min 42 s on a fresh clone at 1878fb4, 2026-12-18, the venv built and the feature and success caches filled from empty, the sweep itself 4 min 28 s)
 reproduce: $(STAMP)

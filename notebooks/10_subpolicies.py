@@ -240,7 +240,10 @@ if (REF / "skills.json").is_file():
 # around, then walks. One master trained throughout learns which sub-policy does which, and the
 # sub-policies it calls for turning become turners. So the architecture and the sub-policies'
 # capacity can hold Figure 4's skills; Algorithm 1's meta-training, as run here, does not make the
-# turning half of them.
+# turning half of them. Asked for turns (every task's target faces 90° or more away from the start:
+# `generator_min_turn=90`, off by default; `data/results/ref2m_turn90/notes.md`), it keeps a left
+# and a right turner in every seed, but its curriculum leaves the learner's frontier and the test
+# Success does not change beyond noise: turners alone are not what the frozen θ lacks here.
 #
 # Algorithm 1's log keeps two numbers about θ at every task, the sub-policies' mean action entropy
 # and their mean pairwise Jensen–Shannon divergence on fixed frames (`theta/mean_entropy`,

@@ -243,3 +243,33 @@ def test_each_sweep_records_its_wall_time(tmp_path):
     assert all(s["wall_s"] >= 0 and s["workers"] == 1 and s["profiles"] == ["smoke"] for s in sweeps)
     (tmp_path / "sweeps.jsonl").write_text((tmp_path / "sweeps.jsonl").read_text() + '{"torn')
     assert len(load_sweeps(tmp_path)) == 2  # a torn line is skipped, not an error
+
+
+def test_git_commit_reads_the_checkout_without_writing_its_index(tmp_path):
+    """``provenance.git_commit`` runs while the user may be committing in the same checkout: it must
+    not take ``.git/index.lock`` or rewrite ``.git/index`` (a plain ``git status`` refreshes a stale
+    index, and one killed meanwhile leaves the lock behind)."""
+    import os
+    import subprocess
+
+    from ultra_lite.provenance import git_commit
+
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
+
+    git("init", "-q")
+    (tmp_path / "a.txt").write_text("one\n")
+    git("add", "a.txt")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "one")
+    sha = git("rev-parse", "HEAD").strip()
+    index = tmp_path / ".git" / "index"
+    st = (tmp_path / "a.txt").stat()
+    os.utime(tmp_path / "a.txt", (st.st_atime + 5, st.st_mtime + 5))  # the index's stat data is now stale
+    os.utime(index, (1_000_000_000, 1_000_000_000))
+    assert git_commit(tmp_path) == sha  # content unchanged: clean
+    assert index.stat().st_mtime == 1_000_000_000 and not (tmp_path / ".git" / "index.lock").exists()
+    (tmp_path / "a.txt").write_text("two\n")
+    assert git_commit(tmp_path) == sha + "-dirty"
+    assert index.stat().st_mtime == 1_000_000_000
+    subprocess.run(["git", "status", "--porcelain"], cwd=tmp_path, capture_output=True, check=True)
+    assert index.stat().st_mtime != 1_000_000_000  # the null: a plain status does write it

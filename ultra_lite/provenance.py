@@ -17,10 +17,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def git_commit(root: Path = ROOT) -> str:
-    """The checkout's commit, with ``-dirty`` when the tree has uncommitted changes ("unknown" outside git)."""
+    """The checkout's commit, with ``-dirty`` when the tree has uncommitted changes ("unknown" outside git).
+    Read-only: ``git --no-optional-locks status`` neither takes ``.git/index.lock`` nor rewrites the
+    index, so a sweep's jobs never collide with a ``git commit`` in the same checkout, and a job
+    killed mid-call leaves no stale lock."""
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True).stdout.strip()
         return sha + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"

@@ -440,7 +440,7 @@ def _generator_commit() -> str:
     try:
         r = subprocess.run(["git", "log", "-1", "--format=%H %s", "--", "ultra_lite/world/scene_generator.py"],
                            cwd=ROOT, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ultra_lite/world/scene_generator.py"],
+        dirty = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain", "--", "ultra_lite/world/scene_generator.py"],
                                cwd=ROOT, capture_output=True, text=True).stdout.strip()
         return r.stdout.strip()[:120] + (" (+ uncommitted changes)" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
