@@ -34,8 +34,8 @@ ROOT = Path(__file__).resolve().parents[1]
 OLD_COMMIT, OLD_DIR = "956a252", "data/results/ref2m"
 """The earlier reference results (Algorithm 1 as first written), whose job times estimate the rows
 not yet run: ``OLD_DIR`` at ``OLD_COMMIT``."""
-STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_third", "drift_ratio",
-         "mix_drift_ratio", "cosine_previous")
+STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_third", "near_r_first_half",
+         "near_r_second_half", "drift_ratio", "mix_drift_ratio", "cosine_previous")
 
 
 def needed() -> dict[str, int]:
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
                 continue
             st = meta_training_stats(RunDir(log).read_log("meta_train"))
             # a flat learner (the "− hierarchical policy" row) has no sub-policies' action mixes
-            print(f"{key}__seed{res['seed']}: " + ", ".join(f"{k} {st[k]:.3f}" if k in st else f"{k} –" for k in STATS)
+            print(f"{key}__seed{res['seed']}: " + ", ".join(f"{k} {st[k]:.3f}" if st.get(k) is not None else f"{k} –" for k in STATS)
                   + f"; test Success {res['metrics']['success_all']:.1f}")
     return 0
 

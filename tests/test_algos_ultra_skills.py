@@ -242,8 +242,19 @@ def test_meta_training_stats_counts_what_it_says():
     assert st["distance_trend"] == pytest.approx(100.0)  # one action a task
     assert st["distance_first_third"] == 2 and st["distance_last_third"] == 6
     assert st["drift_ratio"] == 3.0 and st["cosine_previous"] == 0.5
+    assert st["near_r_first_half"] is None and st["near_r_gain"] is None  # no task one action away
     with pytest.raises(ValueError, match="no records"):
         meta_training_stats([])
+
+
+def test_near_r_compares_the_one_action_tasks_of_the_two_halves():
+    recs = [_rec(0, 0.4, 1), _rec(1, 0.0, 3), _rec(2, 0.6, 1), _rec(3, 0.9, 1), _rec(4, 0.1, 2), _rec(5, 0.7, 1)]
+    st = meta_training_stats(recs)
+    assert st["near_r_first_half"] == pytest.approx(0.5)  # tasks 0 and 2 (task 1 is 3 actions away)
+    assert st["near_r_second_half"] == pytest.approx(0.8)  # tasks 3 and 5
+    assert st["near_r_gain"] == pytest.approx(0.3)
+    flat = meta_training_stats([_rec(i, 0.5, 1) for i in range(6)])
+    assert flat["near_r_gain"] == 0.0
 
 
 def test_mix_drift_tells_a_steady_change_from_a_random_walk():

@@ -756,6 +756,13 @@ def meta_training_stats(records: list[dict]) -> dict:
 
     - ``frontier_share``: tasks with r in :data:`FRONTIER`; ``zero_share``: tasks with r = 0;
       ``mean_r``;
+    - ``near_r_first_half`` / ``near_r_second_half``: the mean r of the tasks one action away
+      (``generator/distance`` = 1) in the first and second half of the run, and ``near_r_gain``,
+      the second less the first: whether the learner θ gives a task's fresh master gets better at
+      the tasks it can do at all. The frontier and r = 0 shares are passed by a θ that never moves
+      (θ held at θ_0, ``reptile_beta`` ≈ 0) on some seeds and so are no evidence that θ learns;
+      ``near_r_gain`` told the two apart on all five seeds of the reference results
+      (``docs/tuning.md``, "What a θ that never moves passes"). None where a half has no such task;
     - ``other_position_share``: targets at another position than the start;
     - ``distance_first_third`` / ``distance_last_third``: the proposed distance (actions) early and
       late, and ``distance_trend``: the least-squares slope of distance against the task index,
@@ -789,6 +796,11 @@ def meta_training_stats(records: list[dict]) -> dict:
         "generator_steps": float(np.mean([x["generator/steps"] for x in records])),
     }
     out["distance_first_third"], out["distance_last_third"] = _thirds(dist)
+    half = len(records) // 2
+    near = [r[sl][dist[sl] == 1] for sl in (slice(0, half), slice(half, None))]
+    out["near_r_first_half"], out["near_r_second_half"] = (float(v.mean()) if len(v) else None for v in near)
+    out["near_r_gain"] = (None if None in (out["near_r_first_half"], out["near_r_second_half"])
+                          else out["near_r_second_half"] - out["near_r_first_half"])
     same = [x["generator/same_position"] for x in records if "generator/same_position" in x]
     if same:
         out["other_position_share"] = float(1 - np.mean(same))
