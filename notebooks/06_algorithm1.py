@@ -66,7 +66,10 @@
 # generator's tasks stay short (two or three actions) and lengthen only slowly; in three seeds of
 # five a third or more of the tasks sit at the learner's frontier (r between 0.2 and 0.8), in the
 # other two fewer, with more tasks the learner never solves. Reptile's steps have some direction
-# (θ drifts further than a random walk of the same steps would) but less than twice as far. The
+# (θ drifts further than a random walk of the same steps would) but less than twice as far. Both
+# kinds of number are met by a θ that never moves on some seeds (θ held at θ_0), so neither shows
+# that θ learns; what does is the learner's r on the tasks one action away, which rises over every
+# reference run and not over the held θ_0's. The
 # paragraph gives each seed's numbers against the kit's targets; `docs/tuning.md` logs how the
 # settings were chosen, and the row "ULTRA (Algorithm 1 as first written)" keeps the old ones, whose
 # generator ran ahead of its learner.

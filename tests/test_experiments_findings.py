@@ -117,6 +117,12 @@ def test_algorithm1_counts_the_curriculum_targets_met_per_seed(results):
     assert "r = 0 on 0, 100 %" in text
     assert "+3.39, -1.69 actions per 100 tasks (positive in 1 of 2)" in text
     assert "Reptile" not in text  # no Reptile numbers in these logs: nothing said of them
+    assert "one action away" not in text  # no task one action away in these logs
+    assert "A θ held at θ_0 meets the frontier and r = 0 targets on some seeds" in text  # the null, always said
+    near = [{"learner/success_rate": 0.4 if i < 30 else 0.7, "generator/distance": 1, "generator/steps": 2}
+            for i in range(60)]
+    text = _frontier_text([near, log(0.5, 2, 4)])
+    assert "r went from the run's first half to its second 0.40 → 0.70 (up in 1 of 1)" in text
     for seed, (r, d0, d1) in enumerate(((0.5, 2, 4), (0.1, 2, 2.5), (0.3, 3, 3.5))):
         run = results / "runs" / f"ultra__seed{seed}" / "pretrain"
         run.mkdir(parents=True)

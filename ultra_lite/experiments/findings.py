@@ -176,6 +176,12 @@ def _frontier_text(logs: Sequence[Sequence[dict]]) -> str:
             f"≥ {100 * FRONTIER_TARGET:.0f} %: met in {front} of {n}) and r = 0 on {seeds('zero_share', 100)} % (target "
             f"≤ {100 * ZERO_TARGET:.0f} %: met in {zero} of {n}); the proposed distance's trend was "
             f"{seeds('distance_trend', fmt='{:+.2f}')} actions per 100 tasks (positive in {rising} of {n}). ")
+    near = [st for st in stats if st.get("near_r_gain") is not None]
+    if near:
+        pairs = ", ".join(f"{st['near_r_first_half']:.2f} → {st['near_r_second_half']:.2f}" for st in near)
+        up = sum(st["near_r_gain"] > 0 for st in near)
+        text += (f"On the tasks one action away, r went from the run's first half to its second {pairs} "
+                 f"(up in {up} of {len(near)}). ")
     drift = [st for st in stats if "drift_ratio" in st]
     if drift:
         met = sum(st["drift_ratio"] >= DRIFT_TARGET for st in drift)
@@ -183,6 +189,10 @@ def _frontier_text(logs: Sequence[Sequence[dict]]) -> str:
         text += (f"Reptile moved θ {ratios} times as far from "
                  f"θ_0 as a random walk of the same steps would (target ≥ {DRIFT_TARGET:.0f}: met in {met} of "
                  f"{len(drift)}). ")
+    text += ("A θ held at θ_0 meets the frontier and r = 0 targets on some seeds, and one that barely moves has a "
+             "drift ratio above 2 (`docs/tuning.md`, \"What a θ that never moves passes\"): those numbers say where "
+             "the tasks sit, not that θ learns; the rise of r on the one-action tasks, which the held θ_0 did not "
+             "show, is the sign that it does. ")
     return text
 
 
