@@ -360,6 +360,36 @@ def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch)
                  "--against", "data/results/ref2m", "--check"]) == 0
 
 
+def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
+    """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
+    β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference
+    ULTRA's meta-testing exactly; its README section is what ``report`` writes and names the
+    5,120 pre-training frames it ran, not the profile's budget."""
+    from ultra_lite.cli import main
+    from ultra_lite.experiments.report import job_frames
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
+    from ultra_lite.experiments.skills import load_skill_report
+
+    root = reference_results_dir().parent
+    ref = {r["seed"]: r for r in load_results(root / "ref2m") if r["method_key"] == "ultra"}
+    null = load_results(root / "ref2m_theta0")
+    assert sorted(r["seed"] for r in null) == [0, 1, 2, 3, 4] and {r["method_key"] for r in null} == {"ultra"}
+    for r in null:
+        assert r["identity"]["overrides"] == {"ultra.num_tasks": 1, "ultra.reptile_beta": 1e-9}
+        assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]
+        assert r["pretrain"]["tasks"] == 1 and job_frames(r) == (5120, 2_048_000)
+        assert job_frames(ref[r["seed"]]) == (2_048_000, 2_048_000)
+    for j in load_skill_report(root / "ref2m_theta0")["jobs"]:
+        assert j["theta"]["counts"] == j["theta_0"]["counts"], j["job"]
+        for a, b in zip(j["theta"]["subpolicies"], j["theta_0"]["subpolicies"], strict=True):  # float32 noise apart
+            assert a["action_mix"] == pytest.approx(b["action_mix"], abs=1e-5)
+    assert (root / "ref2m_theta0" / "notes.md").is_file()
+    monkeypatch.chdir(root.parents[1])
+    assert main(["report", "--results", "data/results/ref2m_theta0", "--readme", "README.md", "--section", "null",
+                 "--against", "data/results/ref2m", "--check"]) == 0
+    assert "54.98 ± 3.36 % Success (All) at 5,120 + 2,048,000 frames" in (root.parents[1] / "README.md").read_text()
+
+
 def _fake_pixel_job(method, seed, profile, run_dir):
     """A stand-in for ``run_method`` (a real pixel job renders every pose of ~50 scenes first: a
     minute under smoke): the row's label, fixed figures and its config's perception."""

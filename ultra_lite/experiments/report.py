@@ -560,9 +560,16 @@ def pair_verdict(results: Sequence[dict], a: str, b: str, key: str, label: str |
 
 
 def job_frames(result: dict) -> tuple[int, int]:
-    """``(pre-training, meta-testing)`` frames of one job, from its config's fairness record."""
+    """``(pre-training, meta-testing)`` frames of one job: its config's fairness record (the
+    profile's budgets), with the pre-training frames the job's summary recorded where it has them
+    (``result["pretrain"]["frames"]``): a ``--set`` override of the pre-training's length (fewer
+    Algorithm 1 tasks, say) changes what was run, not the profile's budget."""
     f = (result.get("config") or {}).get("fairness") or {}
-    return int(f.get("pretrain_frames", 0)), int(f.get("meta_test_frames", 0))
+    pre = int(f.get("pretrain_frames", 0))
+    ran = (result.get("pretrain") or {}).get("frames") if isinstance(result.get("pretrain"), dict) else None
+    if pre and isinstance(ran, (int, float)) and not isinstance(ran, bool) and ran > 0:
+        pre = int(ran)
+    return pre, int(f.get("meta_test_frames", 0))
 
 
 def _frames_text(results: Sequence[dict]) -> str:
