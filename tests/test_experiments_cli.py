@@ -388,6 +388,14 @@ def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_t
     assert main(["report", "--results", "data/results/ref2m_theta0", "--readme", "README.md", "--section", "null",
                  "--against", "data/results/ref2m", "--check"]) == 0
     assert "54.98 ± 3.36 % Success (All) at 5,120 + 2,048,000 frames" in (root.parents[1] / "README.md").read_text()
+    # the same null at the low-resource budget, beside the reference θs meta-tested so
+    low = {r["seed"]: r for r in load_results(root / "low") if r["method_key"] == "ultra"}
+    for r in load_results(root / "low_theta0"):
+        assert r["identity"]["overrides"] == {"ultra.num_tasks": 1, "ultra.reptile_beta": 1e-9}
+        assert r["profile"] == "low" and r["config"]["transfer"] == low[r["seed"]]["config"]["transfer"]
+    assert len(load_results(root / "low_theta0")) == 5 and (root / "low_theta0" / "notes.md").is_file()
+    assert main(["report", "--results", "data/results/low_theta0", "--readme", "README.md", "--section", "null-low",
+                 "--against", "data/results/low", "--check"]) == 0
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):
