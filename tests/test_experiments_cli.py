@@ -326,6 +326,28 @@ def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
     assert Path(root / "ref2m_done_prior" / "notes.md").is_file()
 
 
+def _ultra_beside(name: str, against: str, overrides: dict, section: str, monkeypatch):
+    """The five ULTRA rows of ``data/results/<name>``, each made with ``overrides`` at the profile of
+    ``data/results/<against>`` and meta-tested as the same seed's ULTRA there; its ``notes.md``
+    exists and its README section (``section``) is what ``report --against`` writes. Returns
+    ``(rows, the against directory's ULTRA rows by seed)``."""
+    from ultra_lite.cli import main
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
+
+    root = reference_results_dir().parent
+    ref = {r["seed"]: r for r in load_results(root / against) if r["method_key"] == "ultra"}
+    rows = load_results(root / name)
+    assert sorted(r["seed"] for r in rows) == [0, 1, 2, 3, 4] and {r["method_key"] for r in rows} == {"ultra"}
+    for r in rows:
+        assert r["identity"]["overrides"] == overrides and r["profile"] == ref[r["seed"]]["profile"]
+        assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]
+    assert (root / name / "notes.md").is_file()
+    monkeypatch.chdir(root.parents[1])  # the section names the results directory as the README's reader sees it
+    assert main(["report", "--results", f"data/results/{name}", "--readme", "README.md", "--section", section,
+                 "--against", f"data/results/{against}", "--check"]) == 0
+    return rows, ref
+
+
 def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch):
     """``data/results/ref2m_turn90`` is the row "ULTRA" with ``generator_min_turn = 90`` given as an
     override, every other setting the reference results' (and today's default) for the same seed;
@@ -333,69 +355,47 @@ def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch)
     import json
     from dataclasses import asdict
 
-    from ultra_lite.cli import main
     from ultra_lite.experiments.methods import job_configs
-    from ultra_lite.experiments.runner import load_results, reference_results_dir
+    from ultra_lite.experiments.runner import reference_results_dir
     from ultra_lite.experiments.skills import load_skill_report
 
     root = reference_results_dir().parent
-    ref = {r["seed"]: r for r in load_results(root / "ref2m") if r["method_key"] == "ultra"}
-    turns = load_results(root / "ref2m_turn90")
-    assert sorted(r["seed"] for r in turns) == [0, 1, 2, 3, 4] and {r["method_key"] for r in turns} == {"ultra"}
+    turns, ref = _ultra_beside("ref2m_turn90", "ref2m", {"ultra.generator_min_turn": 90}, "turns", monkeypatch)
     for r in turns:
-        assert r["identity"]["overrides"] == {"ultra.generator_min_turn": 90} and r["profile"] == "ref2m"
         recorded = r["config"]["pretrain"]["settings"]
         now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
         assert {k for k in now if now[k] != recorded[k]} == {"generator_min_turn"} and now["generator_min_turn"] == 0
         before = ref[r["seed"]]["config"]["pretrain"]["settings"]
         assert {k for k in set(recorded) | set(before) if recorded.get(k) != before.get(k)} == {"generator_min_turn"}
-        assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]
     counts = [j["theta"]["counts"] for j in load_skill_report(root / "ref2m_turn90")["jobs"]]
     assert len(counts) == 5 and all(c["left_turner"] and c["right_turner"] and c["mover"] >= 2 for c in counts)
     before = [j["theta"]["counts"] for j in load_skill_report(root / "ref2m")["jobs"] if j["method"] == "ultra"]
     assert len(before) == 5 and not any(c["right_turner"] for c in before)
-    assert (root / "ref2m_turn90" / "notes.md").is_file()
-    monkeypatch.chdir(root.parents[1])  # the section names the results directory as the README's reader sees it
-    assert main(["report", "--results", "data/results/ref2m_turn90", "--readme", "README.md", "--section", "turns",
-                 "--against", "data/results/ref2m", "--check"]) == 0
 
 
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
     """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
     β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference
     ULTRA's meta-testing exactly; its README section is what ``report`` writes and names the
-    5,120 pre-training frames it ran, not the profile's budget."""
-    from ultra_lite.cli import main
+    5,120 pre-training frames it ran, not the profile's budget. ``low_theta0`` is the same null at
+    the low-resource budget, beside the reference θs meta-tested so."""
     from ultra_lite.experiments.report import job_frames
-    from ultra_lite.experiments.runner import load_results, reference_results_dir
+    from ultra_lite.experiments.runner import reference_results_dir
     from ultra_lite.experiments.skills import load_skill_report
 
     root = reference_results_dir().parent
-    ref = {r["seed"]: r for r in load_results(root / "ref2m") if r["method_key"] == "ultra"}
-    null = load_results(root / "ref2m_theta0")
-    assert sorted(r["seed"] for r in null) == [0, 1, 2, 3, 4] and {r["method_key"] for r in null} == {"ultra"}
+    null_overrides = {"ultra.num_tasks": 1, "ultra.reptile_beta": 1e-9}
+    null, ref = _ultra_beside("ref2m_theta0", "ref2m", null_overrides, "null", monkeypatch)
     for r in null:
-        assert r["identity"]["overrides"] == {"ultra.num_tasks": 1, "ultra.reptile_beta": 1e-9}
-        assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]
         assert r["pretrain"]["tasks"] == 1 and job_frames(r) == (5120, 2_048_000)
         assert job_frames(ref[r["seed"]]) == (2_048_000, 2_048_000)
     for j in load_skill_report(root / "ref2m_theta0")["jobs"]:
         assert j["theta"]["counts"] == j["theta_0"]["counts"], j["job"]
         for a, b in zip(j["theta"]["subpolicies"], j["theta_0"]["subpolicies"], strict=True):  # float32 noise apart
             assert a["action_mix"] == pytest.approx(b["action_mix"], abs=1e-5)
-    assert (root / "ref2m_theta0" / "notes.md").is_file()
-    monkeypatch.chdir(root.parents[1])
-    assert main(["report", "--results", "data/results/ref2m_theta0", "--readme", "README.md", "--section", "null",
-                 "--against", "data/results/ref2m", "--check"]) == 0
     assert "54.98 ± 3.36 % Success (All) at 5,120 + 2,048,000 frames" in (root.parents[1] / "README.md").read_text()
-    # the same null at the low-resource budget, beside the reference θs meta-tested so
-    low = {r["seed"]: r for r in load_results(root / "low") if r["method_key"] == "ultra"}
-    for r in load_results(root / "low_theta0"):
-        assert r["identity"]["overrides"] == {"ultra.num_tasks": 1, "ultra.reptile_beta": 1e-9}
-        assert r["profile"] == "low" and r["config"]["transfer"] == low[r["seed"]]["config"]["transfer"]
-    assert len(load_results(root / "low_theta0")) == 5 and (root / "low_theta0" / "notes.md").is_file()
-    assert main(["report", "--results", "data/results/low_theta0", "--readme", "README.md", "--section", "null-low",
-                 "--against", "data/results/low", "--check"]) == 0
+    low, _ = _ultra_beside("low_theta0", "low", null_overrides, "null-low", monkeypatch)
+    assert {r["profile"] for r in low} == {"low"}
 
 
 def _fake_pixel_job(method, seed, profile, run_dir):

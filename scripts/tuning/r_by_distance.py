@@ -16,28 +16,26 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
+from ultra_lite.algos.ultra import halves_at_distance
+from ultra_lite.runs import RunDir
 
 
-def log_of(run: Path) -> Path:
-    for p in (run / "pretrain" / "meta_train.jsonl", run / "meta_train.jsonl"):
-        if p.is_file():
-            return p
+def log_dir(run: Path) -> Path:
+    for d in (run / "pretrain", run):
+        if (d / "meta_train.jsonl").is_file():
+            return d
     raise SystemExit(f"{run}: no pretrain/meta_train.jsonl or meta_train.jsonl")
 
 
-def r_by_distance(path: Path, distances=(1, 2, 3)) -> dict:
-    recs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    recs = [x for x in recs if "learner/success_rate" in x and "generator/distance" in x]
-    r = np.array([x["learner/success_rate"] for x in recs], dtype=float)
-    d = np.array([x["generator/distance"] for x in recs], dtype=int)
-    half = len(r) // 2
-    out = {"tasks": len(r), "distance_1_share": round(float(np.mean(d == 1)), 3)}
+def r_by_distance(records: list[dict], distances=(1, 2, 3)) -> dict:
+    recs = [x for x in records if "learner/success_rate" in x and "generator/distance" in x]
+    r = [x["learner/success_rate"] for x in recs]
+    d = [x["generator/distance"] for x in recs]
+    out = {"tasks": len(r), "distance_1_share": round(sum(k == 1 for k in d) / max(1, len(d)), 3)}
     for k in distances:
-        for name, sl in (("first", slice(0, half)), ("second", slice(half, None))):
-            m = d[sl] == k
-            out[f"r_d{k}_{name}_half"] = round(float(r[sl][m].mean()), 3) if m.any() else None
-            out[f"n_d{k}_{name}_half"] = int(m.sum())
+        for name, v in zip(("first", "second"), halves_at_distance(r, d, k)):
+            out[f"r_d{k}_{name}_half"] = round(float(v.mean()), 3) if len(v) else None
+            out[f"n_d{k}_{name}_half"] = len(v)
     return out
 
 
@@ -46,7 +44,7 @@ def main() -> None:
     ap.add_argument("runs", nargs="+", type=Path)
     args = ap.parse_args()
     for run in args.runs:
-        print(json.dumps({"run": str(run), **r_by_distance(log_of(run))}))
+        print(json.dumps({"run": str(run), **r_by_distance(RunDir(log_dir(run)).read_log("meta_train"))}))
 
 
 if __name__ == "__main__":

@@ -160,9 +160,8 @@ class MetaTrainConfig:
         "sub_init_gain": positive("a gain"), "warmup_updates": NONNEG, "joint_updates": COUNT,
         "master_lr": LEARNING_RATE, "shared_lr": LEARNING_RATE,
         "reptile_beta": Range(0, 1, open_low=True, what="Reptile's outer step"),
-        "generator_max_steps": at_least(1, 1000),
-        "generator_min_turn": Range(0, 180, what="a turn in degrees"), "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG,
-        "eta": NONNEG, "history": at_least(1, 64), "checkpoint_every_tasks": COUNT,
+        "generator_max_steps": at_least(1, 1000), "generator_min_turn": Range(0, 180, what="a turn in degrees"),
+        "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG, "eta": NONNEG, "history": at_least(1, 64), "checkpoint_every_tasks": COUNT,
         "generator_stop_prior": Range(0, 1, open_low=True, open_high=True, what="a probability"),
         "meta_batch": at_least(1, 64)}
     """The range of each numeric field (``configs.Range``; checked by ``configs.override``)."""
@@ -750,6 +749,14 @@ def _thirds(values) -> tuple[float, float]:
     return float(v[:k].mean()), float(v[-k:].mean())
 
 
+def halves_at_distance(r, dist, distance: int) -> tuple[np.ndarray, np.ndarray]:
+    """The r of the tasks ``distance`` actions away, in the first and in the second half of a run's
+    tasks (``r`` and ``dist``: one value a task, in task order)."""
+    r, dist = np.asarray(r, dtype=float), np.asarray(dist)
+    half = len(r) // 2
+    return r[:half][dist[:half] == distance], r[half:][dist[half:] == distance]
+
+
 def meta_training_stats(records: list[dict]) -> dict:
     """What a meta-training log (``meta_train.jsonl``'s records, :func:`run_task`) says about the
     curriculum, the learner's episodes and Reptile:
@@ -796,8 +803,7 @@ def meta_training_stats(records: list[dict]) -> dict:
         "generator_steps": float(np.mean([x["generator/steps"] for x in records])),
     }
     out["distance_first_third"], out["distance_last_third"] = _thirds(dist)
-    half = len(records) // 2
-    near = [r[sl][dist[sl] == 1] for sl in (slice(0, half), slice(half, None))]
+    near = halves_at_distance(r, dist, 1)
     out["near_r_first_half"], out["near_r_second_half"] = (float(v.mean()) if len(v) else None for v in near)
     out["near_r_gain"] = (None if None in (out["near_r_first_half"], out["near_r_second_half"])
                           else out["near_r_second_half"] - out["near_r_first_half"])

@@ -566,9 +566,10 @@ def job_frames(result: dict) -> tuple[int, int]:
     Algorithm 1 tasks, say) changes what was run, not the profile's budget."""
     f = (result.get("config") or {}).get("fairness") or {}
     pre = int(f.get("pretrain_frames", 0))
-    ran = (result.get("pretrain") or {}).get("frames") if isinstance(result.get("pretrain"), dict) else None
-    if pre and isinstance(ran, (int, float)) and not isinstance(ran, bool) and ran > 0:
-        pre = int(ran)
+    summary = result.get("pretrain")
+    ran = summary.get("frames") if isinstance(summary, dict) else None
+    if pre and isinstance(ran, int) and ran > 0:
+        pre = ran
     return pre, int(f.get("meta_test_frames", 0))
 
 
