@@ -25,6 +25,7 @@ from ultra_lite.algos.ultra import (
     meta_train,
     meta_training_stats,
     run_task,
+    task_turn_rules,
 )
 from ultra_lite.envs.scene_cache import SceneTable
 from ultra_lite.provenance import setup_torch
@@ -142,6 +143,16 @@ def test_allowed_actions_masks():
     assert MASKED_LOGIT < -1e6
 
 
+def test_turn_at_start_allows_a_stop_in_place_only_once_turned():
+    class G:  # the start (0, 0) at heading 0; the same position at headings 1 and 7; another position
+        poses = np.array([[0, 0, 0, 1], [0, 0, 1, 1], [0, 0, 7, 1], [1, 0, 0, 1]])
+
+    stop = lambda k, **kw: bool(allowed_actions(G, k, 0, **kw)[STOP])  # noqa: E731
+    assert [stop(k) for k in range(4)] == [False, False, False, True]
+    assert [stop(k, turn_at_start=True) for k in range(4)] == [False, True, True, True]  # never the start itself
+    assert [stop(k, stop_at_start=True) for k in range(4)] == [True] * 4
+
+
 def test_min_turn_holds_stop_until_the_heading_has_turned_far_enough():
     class G:  # start heading 0 at (0, 0); elsewhere at headings 1 (45°), 2 (90°), 6 (270° = 90° right), 4 (180°)
         poses = np.array([[0, 0, 0, 1], [1, 0, 1, 1], [1, 0, 2, 1], [1, 0, 6, 1], [1, 0, 4, 1], [1, 0, 0, 1]])
@@ -172,6 +183,47 @@ def test_a_min_turn_walk_ends_turned_unless_the_cap_ends_it(table):
     assert min(w.num_steps for w in walks) >= 3  # two turns and a move at the least
     free = [generator_rollout(mu, rt, int(level[k]), g, views=views) for k in range(30)]
     assert min(w.num_steps for w in free) == 1  # without it the same walker stops after one move
+
+
+def test_a_turn_share_asks_a_share_of_the_tasks_for_the_turn_and_leaves_other_runs_draws_alone():
+    draws = lambda cfg: [task_turn_rules(cfg, np.random.default_rng(k)) for k in range(400)]  # noqa: E731
+    shared = draws(tiny(generator_min_turn=90, generator_turn_share=0.3))
+    assert set(shared) == {(0, False), (90, False)}
+    assert 0.2 < shared.count((90, False)) / 400 < 0.4  # 100 of 400 here (binomial sd 9)
+    both = draws(tiny(generator_min_turn=45, generator_turn_at_start=True, generator_turn_share=0.3))
+    assert set(both) == {(0, False), (45, True)}  # the rules hold together or not at all
+    assert draws(tiny(generator_min_turn=90)) == [(90, False)] * 400  # share 1: every task
+    assert draws(tiny(generator_turn_share=0.3)) == [(0, False)] * 400  # no turn rule on: nothing to share
+    for cfg in (tiny(generator_min_turn=90), tiny(generator_turn_share=0.3), tiny()):
+        rng = np.random.default_rng(5)
+        task_turn_rules(cfg, rng)
+        assert rng.random() == np.random.default_rng(5).random()  # no draw taken from the task's stream
+    ms = init_meta_learner(tiny(generator_min_turn=90, generator_turn_share=0.5, num_tasks=6))
+    recs = [run_task(ms, i) for i in range(6)]
+    graph = {rt.scene.id: rt.graph for rt in ms.env.table.runtimes}
+    for rec in recs:
+        g = graph[rec["scene"]]
+        start, target = (g.index(tuple(rec[k])) for k in ("start", "target"))
+        assert heading_change(g, target, start) >= rec["generator/min_turn"] or rec["generator/steps"] == 8
+    assert {rec["generator/min_turn"] for rec in recs} == {0, 90}
+    st = meta_training_stats(recs)
+    assert st["turn_task_share"] == np.mean([rec["generator/min_turn"] == 90 for rec in recs])
+    plain = run_task(init_meta_learner(tiny()), 0)
+    assert "generator/min_turn" not in plain and "generator/turn_at_start" not in plain
+    ms = init_meta_learner(tiny(generator_turn_at_start=True, num_tasks=8))
+    recs = [run_task(ms, i) for i in range(8)]
+    assert all(rec["generator/turn_at_start"] for rec in recs)
+    for rec in recs:  # in place only once turned; never the start itself (unless the cap ends the walk)
+        assert rec["target"] != rec["start"] or rec["generator/steps"] == 8
+    assert any(rec["generator/same_position"] for rec in recs)  # 6 of 8 turn in place here
+
+
+def test_turn_task_r_splits_r_by_what_the_task_asked():
+    recs = [_rec(i, r, 2, **{"generator/min_turn": t}) for i, (r, t) in enumerate([(0.1, 90), (0.5, 0), (0.3, 90), (0.7, 0)])]
+    st = meta_training_stats(recs)
+    assert st["turn_task_share"] == 0.5
+    assert st["turn_task_r"] == pytest.approx(0.2) and st["other_task_r"] == pytest.approx(0.6)
+    assert "turn_task_share" not in meta_training_stats([_rec(0, 0.5, 1)])
 
 
 def test_r_is_the_joint_periods_and_task_keeps_the_first_rule():

@@ -364,6 +364,9 @@ def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch)
     for r in turns:
         recorded = r["config"]["pretrain"]["settings"]
         now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        added = {k: now.pop(k) for k in set(now) - set(recorded)}
+        # fields made since, at the values that ask what the run asked
+        assert added == {"generator_turn_share": 1.0, "generator_turn_at_start": False}
         assert {k for k in now if now[k] != recorded[k]} == {"generator_min_turn"} and now["generator_min_turn"] == 0
         before = ref[r["seed"]]["config"]["pretrain"]["settings"]
         assert {k for k in set(recorded) | set(before) if recorded.get(k) != before.get(k)} == {"generator_min_turn"}

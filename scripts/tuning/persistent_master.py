@@ -1,6 +1,6 @@
 """Does a master that is *not* fresh for every task let Algorithm 1's sub-policies differentiate?
 
-    python scripts/tuning/persistent_master.py --tasks 400 --seed 0 [--persistent | --fresh]
+    python scripts/tuning/persistent_master.py --tasks 400 --seed 0 [--persistent | --fresh] [--try "FIELD=VALUE,..."]
 
 Runs ``algos.ultra.meta_train`` at the ref2m profile's settings (``job_configs("ultra", "ref2m")``,
 today's defaults) for ``--tasks`` tasks. With ``--persistent`` the master φ is drawn once, for the
@@ -8,6 +8,7 @@ first task, and then kept from task to task (its Adam is still new each task): a
 Algorithm 1 (section 3.4 re-initialises φ for every task), made here only to test a cause — that
 a fresh master chooses its options near evenly over a task's W + J updates, so every sub-policy
 receives about the same gradient. ``--fresh`` (the default) is Algorithm 1 itself, the control.
+``--try``: overrides of ``MetaTrainConfig``, as ``frontier.py``'s (a comma-separated list).
 Prints ``algos.ultra.meta_training_stats`` of the log, the master's option-choice evenness
 (``skills_at_meta_test.choice_evenness``) and the skill report's class counts of the last θ
 (``algos.skills.SkillProbe``, its default probe), one JSON line.
@@ -54,17 +55,22 @@ def main() -> None:
     mode.add_argument("--persistent", action="store_true")
     mode.add_argument("--fresh", action="store_true")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--try", dest="tried", default="")
     args = ap.parse_args()
     if args.persistent:
         keep_the_first_master()
     cfg = job_configs("ultra", "ref2m", args.seed).pretrain
     cfg = override(cfg, "num_tasks", str(args.tasks), "num_tasks")[0]
+    for item in filter(None, (x.strip() for x in args.tried.split(","))):
+        field, _, value = item.partition("=")
+        cfg = override(cfg, field, value, field)[0]
     out = args.out or Path(tempfile.mkdtemp(prefix="persistent-master-"))
     ms = meta_train(cfg, out=out, progress=False)
     stats = meta_training_stats(RunDir(out).read_log("meta_train"))
     even = _sibling.choice_evenness(out / "meta_train.jsonl")
     counts = SkillProbe().measure(ms.meta_theta["subpolicies"], ms.policy.option_len)["counts"]
-    print(json.dumps({"master": "persistent" if args.persistent else "fresh", "seed": args.seed, "tasks": args.tasks,
+    print(json.dumps({"master": "persistent" if args.persistent else "fresh", "try": args.tried or "(defaults)",
+                      "seed": args.seed, "tasks": args.tasks,
                       **{k: round(v, 4) if isinstance(v, float) else v for k, v in stats.items()},
                       "option_share_entropy_over_log_k": round(even["entropy_over_log_k"], 4),
                       "largest_option_share": round(even["largest_share"], 4), "skill_counts": counts}))

@@ -130,16 +130,19 @@ def heading_change(graph, pose: int, start: int) -> int:
 
 
 def allowed_actions(graph, pose: int, start: int, looks: bool = False, stop_at_start: bool = False,
-                    min_turn: int = 0) -> torch.Tensor:
+                    min_turn: int = 0, turn_at_start: bool = False) -> torch.Tensor:
     """``(6,)`` bool: the actions a walker at scene-local ``pose`` that started at ``start`` may
     take (module docstring, "Tasks that ask the learner to move"): without ``looks`` no LookUp /
     LookDown; without ``stop_at_start`` no Stop while at the start's position (any heading or
-    horizon); and no Stop while the walker's heading is less than ``min_turn`` degrees from the
-    start's (:func:`heading_change`; 0, the default, asks for no turn)."""
+    horizon), unless ``turn_at_start`` and the heading differs from the start's (a task of turning
+    in place; never a target equal to the start); and no Stop while the walker's heading is less
+    than ``min_turn`` degrees from the start's (:func:`heading_change`; 0, the default, asks for no
+    turn)."""
     ok = torch.ones(len(Action), dtype=torch.bool)
     if not looks:
         ok[Action.LookUp] = ok[Action.LookDown] = False
-    if not stop_at_start and tuple(graph.poses[pose, :2]) == tuple(graph.poses[start, :2]):
+    at_start = tuple(graph.poses[pose, :2]) == tuple(graph.poses[start, :2])
+    if not stop_at_start and at_start and not (turn_at_start and heading_change(graph, pose, start) > 0):
         ok[STOP] = False
     if min_turn and heading_change(graph, pose, start) < min_turn:
         ok[STOP] = False
@@ -153,13 +156,13 @@ def masked(logits: torch.Tensor, allowed: torch.Tensor | None) -> torch.Tensor:
 
 def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, generator: torch.Generator,
                       views: Callable[[list], torch.Tensor] | None = None, looks: bool = False,
-                      stop_at_start: bool = False, min_turn: int = 0) -> GeneratorRollout:
+                      stop_at_start: bool = False, min_turn: int = 0, turn_at_start: bool = False) -> GeneratorRollout:
     """Walk π_μ^G in ``runtime`` (an ``envs.scene_cache.SceneRuntime``) from pose ``start_index``
     until it chooses Stop or reaches its cap (Algorithm 1, lines 4-8). ``views``: what the walker
     sees at scene-local pose indices (:func:`scene_views` of the env's table); by default the
     scene's frozen features, or its images for a pixels generator. ``looks``, ``stop_at_start``,
-    ``min_turn``: the walker's action set (:func:`allowed_actions`; False, False and 0 by default,
-    module docstring)."""
+    ``min_turn``, ``turn_at_start``: the walker's action set (:func:`allowed_actions`; False, False,
+    0 and False by default, module docstring)."""
     graph, cap = runtime.graph, policy.max_steps
     views = views if views is not None else _default_views(policy, runtime)
     poses, actions, logps, ents, values, imgs, fracs, oks = [int(start_index)], [], [], [], [], [], [], []
@@ -167,7 +170,7 @@ def generator_rollout(policy: GeneratorPolicy, runtime, start_index: int, genera
         n = len(poses) - 1
         img = views([poses[-1]])
         frac = torch.tensor([n / cap])
-        ok = allowed_actions(graph, poses[-1], poses[0], looks, stop_at_start, min_turn)
+        ok = allowed_actions(graph, poses[-1], poses[0], looks, stop_at_start, min_turn, turn_at_start)
         logits, value = policy(img, frac)
         logits = masked(logits, ok)
         imgs.append(img)

@@ -161,6 +161,7 @@ class MetaTrainConfig:
         "master_lr": LEARNING_RATE, "shared_lr": LEARNING_RATE,
         "reptile_beta": Range(0, 1, open_low=True, what="Reptile's outer step"),
         "generator_max_steps": at_least(1, 1000), "generator_min_turn": Range(0, 180, what="a turn in degrees"),
+        "generator_turn_share": Range(0, 1, what="a share of tasks"),
         "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG, "eta": NONNEG, "history": at_least(1, 64), "checkpoint_every_tasks": COUNT,
         "generator_stop_prior": Range(0, 1, open_low=True, open_high=True, what="a probability"),
         "meta_batch": at_least(1, 64)}
@@ -259,6 +260,14 @@ class MetaTrainConfig:
     target is at another position unless the cap ends the walk there; with True, 16-57 % of the
     targets sat at the start and gave 87-99 % of the successes. A decision where the paper is
     silent."""
+    generator_turn_at_start: bool = False
+    """Whether the walk may Stop at s_0's position once its heading differs from the start's (with
+    ``generator_stop_at_start`` False): tasks of turning in place, one RotateLeft or RotateRight
+    away at the least, beside the tasks at another position, and never a target equal to the
+    start (``generator_stop_at_start`` True allows that: 23-28 % of the tasks over 400 had
+    distance 0). Without it the only tasks one action away are a MoveAhead. An opt-in test of a
+    cause ("Why no turners" in ``docs/tuning.md``), not a setting of any method; the paper is
+    silent."""
     generator_min_turn: int = 0
     """Degrees (0, 45, 90, 135 or 180) the target's heading must differ from the start's before the
     walk may Stop (``algos.task_generator.allowed_actions``; the cap still ends a walk wherever it
@@ -268,6 +277,13 @@ class MetaTrainConfig:
     seeds, every θ kept a left and a right turner (the default's had no right turner), but only
     6-10.5 % of the tasks had r in [0.2, 0.8] (22-46 % at 0, the reference results) and test
     Success did not change beyond noise (``data/results/ref2m_turn90``)."""
+    generator_turn_share: float = 1.0
+    """The share of tasks on which the turn rules (``generator_min_turn``,
+    ``generator_turn_at_start``) hold: each task draws it from its own seeded stream (a draw made
+    only when the share is below 1 and a turn rule is on, so every other run draws as before); the
+    others follow neither. 1 (the default): every task. An opt-in test of a cause, as those fields:
+    tasks of both kinds in one run ask the sub-policies for moving and for turning at once
+    (``docs/tuning.md``, "Why no turners"). The paper is silent."""
     generator_lr: float = 1e-3
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
@@ -505,6 +521,17 @@ def _mean_stats(all_stats: list[dict], prefix: str) -> dict:
     return out
 
 
+def task_turn_rules(cfg: MetaTrainConfig, rng: np.random.Generator) -> tuple[int, bool]:
+    """``(min_turn, turn_at_start)`` for this task's walk: ``generator_min_turn`` and
+    ``generator_turn_at_start`` on a ``generator_turn_share`` of the tasks, (0, False) on the
+    others; drawn from the task's ``rng`` only where the share is strictly below 1 and a turn rule
+    is on (so no other run's draws move)."""
+    rules = (cfg.generator_min_turn, cfg.generator_turn_at_start)
+    if any(rules) and cfg.generator_turn_share < 1:
+        return rules if rng.random() < cfg.generator_turn_share else (0, False)
+    return rules
+
+
 def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     """One iteration of Algorithm 1's while loop (lines 4-24) for task ``task_index``; returns
     its log record. All draws come from generators seeded by (seed, task_index)."""
@@ -522,9 +549,10 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         s0 = int(level[rng.integers(len(level))])
     # Lines 5-8: walk π_μ^G from s_0; s* <- s_T, o* <- o_T; SetTask(s_0, s*, o*)
     if cfg.generator == "adversarial":
+        min_turn, turn_at_start = task_turn_rules(cfg, rng)
         walk = generator_rollout(ms.mu, runtime, s0, gen, views=scene_views(env.table, scene_idx, cfg.perception),
                                  looks=cfg.generator_looks, stop_at_start=cfg.generator_stop_at_start,
-                                 min_turn=cfg.generator_min_turn)
+                                 min_turn=min_turn, turn_at_start=turn_at_start)
         task = walk.task
         gen_steps, distance = walk.num_steps, walk.distance
     elif cfg.generator == "random":
@@ -598,6 +626,10 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
         "learner/mean_length": float(np.mean(episodes.length)) if episodes.length else 0.0,
         "learner/warmup_success_rate": warm_episodes.success_rate(), "learner/warmup_episodes": warm_episodes.count,
     }
+    if walk is not None and cfg.generator_min_turn:
+        record["generator/min_turn"] = min_turn
+    if walk is not None and cfg.generator_turn_at_start:
+        record["generator/turn_at_start"] = turn_at_start
     if walk is not None:
         # Eq. 2 over τ and Π: Π holds the policies of the four previous tasks, ms.mu walked this one
         kl = diversity_kl(ms.mu, ms.history, walk.images, walk.step_frac, walk.allowed)
@@ -771,6 +803,8 @@ def meta_training_stats(records: list[dict]) -> dict:
       ``near_r_gain`` told the two apart on all five seeds of the reference results
       (``docs/tuning.md``, "What a θ that never moves passes"). None where a half has no such task;
     - ``other_position_share``: targets at another position than the start;
+    - ``turn_task_share``, ``turn_task_r`` and ``other_task_r`` (runs with ``generator_min_turn``
+      only): the share of tasks that asked for a turn, and the mean r of those and of the others;
     - ``distance_first_third`` / ``distance_last_third``: the proposed distance (actions) early and
       late, and ``distance_trend``: the least-squares slope of distance against the task index,
       per 100 tasks;
@@ -807,6 +841,10 @@ def meta_training_stats(records: list[dict]) -> dict:
     out["near_r_first_half"], out["near_r_second_half"] = (float(v.mean()) if len(v) else None for v in near)
     out["near_r_gain"] = (None if None in (out["near_r_first_half"], out["near_r_second_half"])
                           else out["near_r_second_half"] - out["near_r_first_half"])
+    turn = np.array([x.get("generator/min_turn", 0) > 0 for x in records])
+    if "generator/min_turn" in records[0]:
+        out["turn_task_share"] = float(turn.mean())
+        out["turn_task_r"], out["other_task_r"] = (float(r[m].mean()) if m.any() else None for m in (turn, ~turn))
     same = [x["generator/same_position"] for x in records if "generator/same_position" in x]
     if same:
         out["other_position_share"] = float(1 - np.mean(same))
