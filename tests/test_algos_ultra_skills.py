@@ -224,6 +224,8 @@ def test_turn_task_r_splits_r_by_what_the_task_asked():
     assert st["turn_task_share"] == 0.5
     assert st["turn_task_r"] == pytest.approx(0.2) and st["other_task_r"] == pytest.approx(0.6)
     assert "turn_task_share" not in meta_training_stats([_rec(0, 0.5, 1)])
+    in_place = [_rec(i, r, 1, **{"generator/turn_at_start": t}) for i, (r, t) in enumerate([(0.9, True), (0.3, False)])]
+    assert meta_training_stats(in_place)["turn_task_r"] == pytest.approx(0.9)
 
 
 def test_r_is_the_joint_periods_and_task_keeps_the_first_rule():

@@ -804,7 +804,8 @@ def meta_training_stats(records: list[dict]) -> dict:
       (``docs/tuning.md``, "What a θ that never moves passes"). None where a half has no such task;
     - ``other_position_share``: targets at another position than the start;
     - ``turn_task_share``, ``turn_task_r`` and ``other_task_r`` (runs with ``generator_min_turn``
-      only): the share of tasks that asked for a turn, and the mean r of those and of the others;
+      or ``generator_turn_at_start`` only): the share of tasks whose walk followed the turn rules
+      (:func:`task_turn_rules`), and the mean r of those and of the others;
     - ``distance_first_third`` / ``distance_last_third``: the proposed distance (actions) early and
       late, and ``distance_trend``: the least-squares slope of distance against the task index,
       per 100 tasks;
@@ -841,8 +842,8 @@ def meta_training_stats(records: list[dict]) -> dict:
     out["near_r_first_half"], out["near_r_second_half"] = (float(v.mean()) if len(v) else None for v in near)
     out["near_r_gain"] = (None if None in (out["near_r_first_half"], out["near_r_second_half"])
                           else out["near_r_second_half"] - out["near_r_first_half"])
-    turn = np.array([x.get("generator/min_turn", 0) > 0 for x in records])
-    if "generator/min_turn" in records[0]:
+    turn = np.array([bool(x.get("generator/min_turn", 0) or x.get("generator/turn_at_start", False)) for x in records])
+    if {"generator/min_turn", "generator/turn_at_start"} & set(records[0]):
         out["turn_task_share"] = float(turn.mean())
         out["turn_task_r"], out["other_task_r"] = (float(r[m].mean()) if m.any() else None for m in (turn, ~turn))
     same = [x["generator/same_position"] for x in records if "generator/same_position" in x]
