@@ -244,6 +244,10 @@ if (REF / "skills.json").is_file():
 # `generator_min_turn=90`, off by default; `data/results/ref2m_turn90/notes.md`), it keeps a left
 # and a right turner in every seed, but its curriculum leaves the learner's frontier and the test
 # Success does not change beyond noise: turners alone are not what the frozen θ lacks here.
+# Given tasks of turning in place on a third of its tasks (one RotateLeft or RotateRight can be a
+# whole task: `generator_turn_at_start`, off by default; `data/results/ref2m_turn_in_place/notes.md`),
+# it keeps and makes turners in four seeds of five with its curriculum at the frontier: the tasks a
+# fresh master can solve decide which skills survive. That θ too transfers no better than θ_0.
 #
 # Algorithm 1's log keeps two numbers about θ at every task, the sub-policies' mean action entropy
 # and their mean pairwise Jensen–Shannon divergence on fixed frames (`theta/mean_entropy`,

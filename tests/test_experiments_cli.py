@@ -376,6 +376,44 @@ def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch)
     assert len(before) == 5 and not any(c["right_turner"] for c in before)
 
 
+def test_the_turn_in_place_rows_are_the_reference_ultra_but_for_the_turn_rule(monkeypatch):
+    """``data/results/ref2m_turn_in_place`` is the row "ULTRA" with ``generator_turn_at_start`` on a
+    0.35 share of the tasks, given as overrides, every other setting the reference results' for
+    the same seed; its logs record the rule task by task, and its skill report and curriculum are
+    what its notes say: turners on four seeds of five (seed 4 has no right turner), fewer targets
+    at another position than the reference's."""
+    import json
+    from dataclasses import asdict
+
+    from ultra_lite.algos.ultra import meta_training_stats
+    from ultra_lite.experiments.methods import job_configs
+    from ultra_lite.experiments.runner import reference_results_dir
+    from ultra_lite.experiments.skills import load_skill_report
+    from ultra_lite.runs import RunDir
+
+    root = reference_results_dir().parent
+    overrides = {"ultra.generator_turn_at_start": True, "ultra.generator_turn_share": 0.35}
+    rows, ref = _ultra_beside("ref2m_turn_in_place", "ref2m", overrides, "in-place", monkeypatch)
+    changed = {"generator_turn_at_start", "generator_turn_share"}
+    for r in rows:
+        recorded = r["config"]["pretrain"]["settings"]
+        now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        assert {k for k in now if now[k] != recorded[k]} == changed
+        before = ref[r["seed"]]["config"]["pretrain"]["settings"]
+        assert {k for k in before if recorded[k] != before[k]} == set()  # the reference's every field
+        assert {k: recorded[k] for k in set(recorded) - set(before)} == {  # and the fields made since
+            "generator_min_turn": 0, "generator_turn_at_start": True, "generator_turn_share": 0.35}
+        job = f"ultra__seed{r['seed']}"
+        stats = meta_training_stats(RunDir(root / "ref2m_turn_in_place" / "runs" / job / "pretrain").read_log("meta_train"))
+        assert 0.3 < stats["turn_task_share"] < 0.45 and stats["other_position_share"] < 0.85
+        ref_log = RunDir(root / "ref2m" / "runs" / job / "pretrain").read_log("meta_train")
+        assert meta_training_stats(ref_log)["other_position_share"] > 0.9
+    jobs = sorted(load_skill_report(root / "ref2m_turn_in_place")["jobs"], key=lambda j: j["job"])
+    counts = [j["theta"]["counts"] for j in jobs]
+    both = [bool(c["left_turner"] and c["right_turner"] and c["mover"] >= 2) for c in counts]
+    assert both == [True, True, True, True, False]
+
+
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
     """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
     β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference

@@ -266,8 +266,11 @@ class MetaTrainConfig:
     away at the least, beside the tasks at another position, and never a target equal to the
     start (``generator_stop_at_start`` True allows that: 23-28 % of the tasks over 400 had
     distance 0). Without it the only tasks one action away are a MoveAhead. An opt-in test of a
-    cause ("Why no turners" in ``docs/tuning.md``), not a setting of any method; the paper is
-    silent."""
+    cause (``docs/tuning.md``, "Tasks of turning in place"), not a setting of any method; the paper
+    is silent. On a ``generator_turn_share`` of 0.35, over the reference budget's five seeds, four
+    θs of five kept or made a left and a right turner with the curriculum at the frontier, but only
+    64-81 % of the targets were at another position and test Success was level with θ_0's
+    (``data/results/ref2m_turn_in_place``)."""
     generator_min_turn: int = 0
     """Degrees (0, 45, 90, 135 or 180) the target's heading must differ from the start's before the
     walk may Stop (``algos.task_generator.allowed_actions``; the cap still ends a walk wherever it
