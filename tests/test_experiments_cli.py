@@ -414,6 +414,37 @@ def test_the_turn_in_place_rows_are_the_reference_ultra_but_for_the_turn_rule(mo
     assert both == [True, True, True, True, False]
 
 
+def test_the_32_update_rows_are_the_reference_ultra_at_its_frames_but_for_the_per_task_budget(monkeypatch):
+    """``data/results/ref2m_w24`` is the row "ULTRA" with W = 24, J = 8 over 200 tasks in
+    meta-batches of 8 (the same 25 outer steps), given as overrides: every other setting the
+    reference results' for the same seed, the pre-training's frames the profile's, and its learner
+    succeeds more often one action away than the reference's did."""
+    import json
+    from dataclasses import asdict
+
+    import numpy as np
+
+    from ultra_lite.experiments.methods import job_configs
+    from ultra_lite.experiments.report import job_frames
+    from ultra_lite.experiments.runner import reference_results_dir
+    from ultra_lite.runs import RunDir
+
+    root = reference_results_dir().parent
+    overrides = {"ultra.warmup_updates": 24, "ultra.joint_updates": 8, "ultra.num_tasks": 200, "ultra.meta_batch": 8}
+    rows, ref = _ultra_beside("ref2m_w24", "ref2m", overrides, "updates", monkeypatch)
+    changed = {k.split(".")[1] for k in overrides}
+    for r in rows:
+        recorded = r["config"]["pretrain"]["settings"]
+        now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        assert {k for k in now if now[k] != recorded[k]} == changed
+        assert job_frames(r) == job_frames(ref[r["seed"]]) == (2_048_000, 2_048_000)
+        near = []
+        for d in (root / "ref2m_w24", root / "ref2m"):
+            log = RunDir(d / "runs" / f"ultra__seed{r['seed']}" / "pretrain").read_log("meta_train")
+            near.append(np.mean([x["learner/success_rate"] for x in log if x["generator/distance"] == 1]))
+        assert near[0] > 0.75 > near[1], near
+
+
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
     """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
     β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference
