@@ -247,7 +247,9 @@ if (REF / "skills.json").is_file():
 # Given tasks of turning in place on a third of its tasks (one RotateLeft or RotateRight can be a
 # whole task: `generator_turn_at_start`, off by default; `data/results/ref2m_turn_in_place/notes.md`),
 # it keeps and makes turners in four seeds of five with its curriculum at the frontier: the tasks a
-# fresh master can solve decide which skills survive. That θ too transfers no better than θ_0.
+# fresh master can solve decide which skills survive. That θ too transfers no better than θ_0,
+# nor does one meta-trained with twice the updates a task, whose learner reaches two actions
+# (`data/results/ref2m_w24/notes.md`).
 #
 # Algorithm 1's log keeps two numbers about θ at every task, the sub-policies' mean action entropy
 # and their mean pairwise Jensen–Shannon divergence on fixed frames (`theta/mean_entropy`,
