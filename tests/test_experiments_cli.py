@@ -300,12 +300,9 @@ def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
     """``data/results/ref2m_done_prior`` was made at the reference results' commit with the Done
     prior as an override; today that setting is the rows' default, so each job's recorded
     pre-training config is what ``job_configs`` gives now, and the prior is all it changed."""
-    import json
-    from dataclasses import asdict
     from pathlib import Path
 
     from ultra_lite.algos.baselines import IMAGE_GOAL_DONE_KL
-    from ultra_lite.experiments.methods import job_configs
     from ultra_lite.experiments.runner import load_results, reference_results_dir
 
     root = reference_results_dir().parent
@@ -313,8 +310,7 @@ def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
     for r in load_results(root / "ref2m_done_prior"):
         section = r["config"]["method"]["pretrain"]
         assert r["identity"]["overrides"] == {f"{section}.a2c.done_kl_coef": IMAGE_GOAL_DONE_KL}
-        recorded = r["config"]["pretrain"]["settings"]
-        now = json.loads(json.dumps(asdict(job_configs(r["method_key"], "ref2m", r["seed"]).pretrain)))
+        recorded, now = _pretrain_settings(r)
         assert recorded == now, r["method_key"]
         before = ref[r["method_key"], r["seed"]]["config"]["pretrain"]["settings"]
         assert {k for k in recorded if recorded[k] != before[k]} == {"a2c"}
@@ -324,6 +320,18 @@ def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
         pre = r["pretrain"]
         assert pre["frames"] / pre["episodes"] > 3 and pre["success_rate"] > 0, r["method_key"]
     assert Path(root / "ref2m_done_prior" / "notes.md").is_file()
+
+
+def _pretrain_settings(result: dict) -> tuple[dict, dict]:
+    """``(the pre-training settings a job recorded, today's for the same method, profile and seed)``,
+    both as the job's JSON holds them."""
+    import json
+    from dataclasses import asdict
+
+    from ultra_lite.experiments.methods import job_configs
+
+    now = asdict(job_configs(result["method_key"], result["profile"], result["seed"]).pretrain)
+    return result["config"]["pretrain"]["settings"], json.loads(json.dumps(now))
 
 
 def _ultra_beside(name: str, against: str, overrides: dict, section: str, monkeypatch):
@@ -352,18 +360,14 @@ def test_the_turn_rows_are_the_reference_ultra_but_for_the_min_turn(monkeypatch)
     """``data/results/ref2m_turn90`` is the row "ULTRA" with ``generator_min_turn = 90`` given as an
     override, every other setting the reference results' (and today's default) for the same seed;
     its README section is what ``report`` writes, and its skill report says what its notes say."""
-    import json
-    from dataclasses import asdict
 
-    from ultra_lite.experiments.methods import job_configs
     from ultra_lite.experiments.runner import reference_results_dir
     from ultra_lite.experiments.skills import load_skill_report
 
     root = reference_results_dir().parent
     turns, ref = _ultra_beside("ref2m_turn90", "ref2m", {"ultra.generator_min_turn": 90}, "turns", monkeypatch)
     for r in turns:
-        recorded = r["config"]["pretrain"]["settings"]
-        now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        recorded, now = _pretrain_settings(r)
         added = {k: now.pop(k) for k in set(now) - set(recorded)}
         # fields made since, at the values that ask what the run asked
         assert added == {"generator_turn_share": 1.0, "generator_turn_at_start": False}
@@ -382,11 +386,8 @@ def test_the_turn_in_place_rows_are_the_reference_ultra_but_for_the_turn_rule(mo
     the same seed; its logs record the rule task by task, and its skill report and curriculum are
     what its notes say: turners on four seeds of five (seed 4 has no right turner), fewer targets
     at another position than the reference's."""
-    import json
-    from dataclasses import asdict
 
     from ultra_lite.algos.ultra import meta_training_stats
-    from ultra_lite.experiments.methods import job_configs
     from ultra_lite.experiments.runner import reference_results_dir
     from ultra_lite.experiments.skills import load_skill_report
     from ultra_lite.runs import RunDir
@@ -396,8 +397,7 @@ def test_the_turn_in_place_rows_are_the_reference_ultra_but_for_the_turn_rule(mo
     rows, ref = _ultra_beside("ref2m_turn_in_place", "ref2m", overrides, "in-place", monkeypatch)
     changed = {"generator_turn_at_start", "generator_turn_share"}
     for r in rows:
-        recorded = r["config"]["pretrain"]["settings"]
-        now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        recorded, now = _pretrain_settings(r)
         assert {k for k in now if now[k] != recorded[k]} == changed
         before = ref[r["seed"]]["config"]["pretrain"]["settings"]
         assert {k for k in before if recorded[k] != before[k]} == set()  # the reference's every field
@@ -419,12 +419,9 @@ def test_the_32_update_rows_are_the_reference_ultra_at_its_frames_but_for_the_pe
     meta-batches of 8 (the same 25 outer steps), given as overrides: every other setting the
     reference results' for the same seed, the pre-training's frames the profile's, and its learner
     succeeds more often one action away than the reference's did."""
-    import json
-    from dataclasses import asdict
 
     import numpy as np
 
-    from ultra_lite.experiments.methods import job_configs
     from ultra_lite.experiments.report import job_frames
     from ultra_lite.experiments.runner import reference_results_dir
     from ultra_lite.runs import RunDir
@@ -434,8 +431,7 @@ def test_the_32_update_rows_are_the_reference_ultra_at_its_frames_but_for_the_pe
     rows, ref = _ultra_beside("ref2m_w24", "ref2m", overrides, "updates", monkeypatch)
     changed = {k.split(".")[1] for k in overrides}
     for r in rows:
-        recorded = r["config"]["pretrain"]["settings"]
-        now = json.loads(json.dumps(asdict(job_configs("ultra", "ref2m", r["seed"]).pretrain)))
+        recorded, now = _pretrain_settings(r)
         assert {k for k in now if now[k] != recorded[k]} == changed
         assert job_frames(r) == job_frames(ref[r["seed"]]) == (2_048_000, 2_048_000)
         near = []

@@ -8,7 +8,7 @@ first task, and then kept from task to task (its Adam is still new each task): a
 Algorithm 1 (section 3.4 re-initialises φ for every task), made here only to test a cause — that
 a fresh master chooses its options near evenly over a task's W + J updates, so every sub-policy
 receives about the same gradient. ``--fresh`` (the default) is Algorithm 1 itself, the control.
-``--try``: overrides of ``MetaTrainConfig``, as ``frontier.py``'s (a comma-separated list).
+``--try``: overrides of ``MetaTrainConfig``, read by ``frontier.py``'s ``config_for`` (a comma-separated list).
 Prints ``algos.ultra.meta_training_stats`` of the log, the master's option-choice evenness
 (``skills_at_meta_test.choice_evenness``) and the skill report's class counts of the last θ
 (``algos.skills.SkillProbe``, its default probe), one JSON line.
@@ -25,13 +25,18 @@ from pathlib import Path
 from ultra_lite.agents.hierarchical import HierarchicalPolicy
 from ultra_lite.algos.skills import SkillProbe
 from ultra_lite.algos.ultra import meta_train, meta_training_stats
-from ultra_lite.configs import override
-from ultra_lite.experiments.methods import job_configs
 from ultra_lite.runs import RunDir
 
-_spec = importlib.util.spec_from_file_location("skills_at_meta_test", Path(__file__).with_name("skills_at_meta_test.py"))
-_sibling = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_sibling)
+
+def _sibling_script(name: str):
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name(f"{name}.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_sibling = _sibling_script("skills_at_meta_test")
+_frontier = _sibling_script("frontier")
 
 
 def keep_the_first_master() -> None:
@@ -59,11 +64,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.persistent:
         keep_the_first_master()
-    cfg = job_configs("ultra", "ref2m", args.seed).pretrain
-    cfg = override(cfg, "num_tasks", str(args.tasks), "num_tasks")[0]
-    for item in filter(None, (x.strip() for x in args.tried.split(","))):
-        field, _, value = item.partition("=")
-        cfg = override(cfg, field, value, field)[0]
+    cfg = _frontier.config_for(args.tried, args.tasks, args.seed)  # the ref2m job's config, its overrides
     out = args.out or Path(tempfile.mkdtemp(prefix="persistent-master-"))
     ms = meta_train(cfg, out=out, progress=False)
     stats = meta_training_stats(RunDir(out).read_log("meta_train"))

@@ -845,8 +845,8 @@ def meta_training_stats(records: list[dict]) -> dict:
     out["near_r_first_half"], out["near_r_second_half"] = (float(v.mean()) if len(v) else None for v in near)
     out["near_r_gain"] = (None if None in (out["near_r_first_half"], out["near_r_second_half"])
                           else out["near_r_second_half"] - out["near_r_first_half"])
-    turn = np.array([bool(x.get("generator/min_turn", 0) or x.get("generator/turn_at_start", False)) for x in records])
     if {"generator/min_turn", "generator/turn_at_start"} & set(records[0]):
+        turn = np.array([bool(x.get("generator/min_turn") or x.get("generator/turn_at_start")) for x in records])
         out["turn_task_share"] = float(turn.mean())
         out["turn_task_r"], out["other_task_r"] = (float(r[m].mean()) if m.any() else None for m in (turn, ~turn))
     same = [x["generator/same_position"] for x in records if "generator/same_position" in x]
