@@ -149,6 +149,40 @@ def test_policy_spec_round_trip_and_checkpoint(tmp_path):
         _policy(skills=("forward_left", "moonwalk"))
 
 
+def test_the_blind_variant_never_reads_move_ahead_as_blocked(table):
+    blocked = _level_starts(table, True)
+    obs = table.privileged(np.array(blocked[:3]))
+    sighted, blind = _policy(), _policy(reads_walls=False)
+    x = torch.zeros(3, 4)
+    seen, unseen = sighted.subpolicy_input(obs, x), blind.subpolicy_input(obs, x)
+    assert (seen[:, 0] == 1).all() and (unseen[:, 0] == 0).all()  # the sighted read the walls, the blind never
+    assert torch.equal(seen[:, 1], unseen[:, 1])  # the horizon read stays
+    assert (obs["privileged_blocked"] == 1).all()  # and the observation itself was left as it was
+    # where MoveAhead is blocked: the sighted forward skills turn, the blind ones press on
+    def forward_moves(pol):
+        logits = pol.theta["subpolicies"](pol.subpolicy_input(obs, x))[:, :2]  # forward_left, forward_right
+        return [[MOVE_ACTIONS[int(m)] for m in row] for row in logits.argmax(-1)]
+
+    assert forward_moves(sighted) == [[Action.RotateLeft, Action.RotateRight]] * 3
+    assert forward_moves(blind) == [[Action.MoveAhead, Action.MoveAhead]] * 3
+    # its spec says so and rebuilds it; the sighted spec is the one it always was (no reads_walls key)
+    spec = policy_spec(blind)
+    assert spec["reads_walls"] is False and "reads_walls" not in policy_spec(sighted)
+    assert make_policy(json.loads(json.dumps(spec))).reads_walls is False
+    with pytest.raises(ValueError, match="reads_walls='no'"):
+        _policy(reads_walls="no")
+
+
+def test_the_blind_row_builds_the_blind_policy():
+    from ultra_lite.experiments.methods import meta_test_policy_spec
+    from ultra_lite.experiments.profiles import PROFILES
+    from ultra_lite.experiments.registry import METHODS
+
+    prof = PROFILES["smoke"]
+    blind, sighted = (meta_test_policy_spec(METHODS[k], prof) for k in ("handwritten_blind", "handwritten"))
+    assert blind == {**sighted, "reads_walls": False} and sighted["policy"] == "handwritten"
+
+
 def test_only_the_handwritten_policy_gets_the_true_state():
     assert reads_true_state(_policy())
     assert not any(reads_true_state(p) for p in (HierarchicalPolicy(goal="vector", goal_dim=8),

@@ -29,6 +29,13 @@ The seven skills (:data:`SKILLS`; index k is option k)
                    out where it is blocked); no looks, so the horizon stays as it is
 =================  ==============================================================================
 
+**The blind variant** (``reads_walls=False``; the row "Hand-written skills, blind (frozen)"): the
+same seven skills with the blocked flag always read as 0, so ``forward_left`` and ``forward_right``
+are MoveAhead alone and the wander may walk into a wall, as a learned sub-policy that sees only its
+view's features may. The horizon read stays: the glances still return to level, which a
+sub-policy could do by counting its own looks. The gap between the two rows is what the read of
+the walls buys the frozen-option design.
+
 Every episode starts level and, with N even, every skill leaves the camera level at the end of
 its option, so every option starts level (an option cut short ends its episode). A deterministic
 skill's move has logit 0 and the other four ``-SKILL_LOGIT_GAP`` (30): the Gumbel-max draw of
@@ -126,22 +133,36 @@ class HandwrittenSkillsPolicy(HierarchicalPolicy):
     hand-written skills, which read the env's true state (module docstring). Every other argument
     is :class:`HierarchicalPolicy`'s; ``num_options`` must be ``len(skills)`` when given.
 
+    ``reads_walls=False`` gives the blind variant (module docstring): MoveAhead is never read as
+    blocked. Its spec records ``reads_walls`` only when False, so the sighted row's specs and
+    sidecars are those it always had.
+
     ``privileged = True`` tells meta-testing (``algos.transfer``) to make its envs with
     ``privileged=True``."""
 
     privileged = True
     """Its envs must add the true-state keys (:data:`PRIVILEGED_KEYS`)."""
 
-    def __init__(self, skills=SKILLS, num_options: int | None = None, **kwargs):
+    def __init__(self, skills=SKILLS, num_options: int | None = None, reads_walls: bool = True, **kwargs):
         skills = tuple(skills)
         if num_options is not None and num_options != len(skills):
             raise ValueError(f"num_options={num_options}: the hand-written policy has one option per skill "
                              f"({len(skills)}: {', '.join(skills)})")
+        if not isinstance(reads_walls, bool):
+            raise ValueError(f"reads_walls={reads_walls!r}: expected true or false")
         subs = ScriptedSkills(skills)  # checks the names first
         super().__init__(num_options=len(skills), **kwargs)
         self.theta["subpolicies"] = subs
+        self.reads_walls = reads_walls
         self.init_args["skills"] = list(skills)
+        if not reads_walls:
+            self.init_args["reads_walls"] = False
 
     def subpolicy_input(self, obs: dict, x: torch.Tensor) -> torch.Tensor:
-        """The skills read the env's true state (:func:`privileged_flags`), not the features."""
-        return privileged_flags(obs)
+        """The skills read the env's true state (:func:`privileged_flags`), not the features; the
+        blind variant reads MoveAhead as never blocked."""
+        flags = privileged_flags(obs)
+        if not self.reads_walls:
+            flags = flags.clone()
+            flags[:, 0] = 0.0
+        return flags

@@ -466,8 +466,9 @@ def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | Non
     gain, perception and image size (Algorithm 1's defaults where a pre-training does not set
     them; the profile's without pre-training), so that the θ it pre-trained fits. Meta-testing
     settings that contradict the pre-training's networks (another perception or image size) are
-    a ``ValueError`` naming both, before anything runs. The hand-written skills' row gets the same
-    master and N over its scripted θ (``agents.skills.HandwrittenSkillsPolicy``)."""
+    a ``ValueError`` naming both, before anything runs. The hand-written skills' rows get the same
+    master and N over their scripted θ (``agents.skills.HandwrittenSkillsPolicy``; the blind row's
+    with ``reads_walls=False``)."""
     prof = job_profile(spec, prof)
     dim = word_vectors()[0].shape[1]
     pre, tr, _ = _configs(spec, prof, 0, overrides)
@@ -482,10 +483,11 @@ def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | Non
     K = pre.num_options if hasattr(pre, "num_options") else _job_K(spec)
     # The hand-written skills' policy (agents.skills) is the same master over scripted θ: the same K, N
     # and Done prior as the hierarchical rows.
-    kind = "handwritten" if spec.policy == "handwritten" else "hierarchical"
+    kind = "handwritten" if spec.policy.startswith("handwritten") else "hierarchical"
+    blind = {"reads_walls": False} if spec.policy == "handwritten_blind" else {}
     return policy_spec_for(kind, num_options=K, option_len=setting("option_len"), goal="vector",
                            goal_dim=dim, height=s, width=s, done_prior=setting("done_prior"),
-                           sub_init_gain=setting("sub_init_gain"), perception=perception)
+                           sub_init_gain=setting("sub_init_gain"), perception=perception, **blind)
 
 
 def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator, overrides: dict | None = None):

@@ -145,8 +145,9 @@ class MethodSpec:
     transfer: str
     """``frozen``, ``finetune``, ``scratch``, ``none``."""
     policy: str = "hierarchical"
-    """``hierarchical``, ``flat``, ``random``, or ``handwritten`` (the kit's master over the
-    hand-written skills of ``agents.skills``, which read the env's true state)."""
+    """``hierarchical``, ``flat``, ``random``, ``handwritten`` (the kit's master over the
+    hand-written skills of ``agents.skills``, which read the env's true state) or
+    ``handwritten_blind`` (the same skills, MoveAhead never read as blocked)."""
     K: int | None = DEFAULT_K
     """Sub-policies (None for the flat and random policies)."""
     ultra_policy: str = "hierarchical"
@@ -239,6 +240,12 @@ _SPECS = (
                            "no pre-training (agents.skills). The skills read the env's true state (whether "
                            "MoveAhead is blocked, the camera's horizon), which no learner does: the ceiling of the "
                            "frozen-option design, beyond the paper"),
+    MethodSpec("handwritten_blind", "Hand-written skills, blind (frozen)", "none", "frozen",
+               policy="handwritten_blind",
+               description="the hand-written skills' row with MoveAhead never read as blocked: the two forward "
+                           "skills are MoveAhead alone and the wander may walk into a wall, as a sub-policy that "
+                           "sees only its view's features may; the horizon read stays (agents.skills, reads_walls="
+                           "False). Against the sighted row: what the read of the walls buys, beyond the paper"),
     # The perception ablation (beyond the paper): the same rows learning a conv encoder from RGB.
     MethodSpec("a3c_pixels", "A3C from pixels", "none", "scratch", perception="pixels",
                description="A3C (learn from scratch) with a conv encoder learned from RGB instead of the frozen "
@@ -262,11 +269,11 @@ TABLES: dict[str, list[str]] = {
 # Beyond the paper (ours only, no paper number): what Algorithm 1's changes bought, θ fine-tuned
 # at meta-test, and the ceiling of the frozen-option design, beside the rows they bound (ULTRA's
 # frozen θ) and A3C.
-BEYOND_PAPER: tuple[str, ...] = ("ultra_first", "ultra_finetune", "handwritten")
+BEYOND_PAPER: tuple[str, ...] = ("ultra_first", "ultra_finetune", "handwritten", "handwritten_blind")
 """Keys of the rows beyond the paper: the report shows them in a table of their own (ours only),
 beside the A3C and ULTRA rows when those ran too."""
 TABLES["beyond"] = ["a3c", "ultra", *BEYOND_PAPER]
-TABLES["ceiling"] = ["a3c", "ultra", "handwritten"]
+TABLES["ceiling"] = ["a3c", "ultra", "handwritten", "handwritten_blind"]
 TABLES["all"] = list(dict.fromkeys(TABLES["table1"] + TABLES["table2"] + TABLES["fig5"] + TABLES["beyond"]))
 # Its own sweep (``ultra-lite reproduce pixels``), not part of "all": the perception ablation.
 TABLES["pixels"] = ["a3c_pixels", "ultra_pixels"]

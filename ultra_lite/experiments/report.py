@@ -505,6 +505,10 @@ BEYOND_TITLE = "Beyond the paper"
 BEYOND = "beyond"
 """The table of the rows beyond the paper (``registry.BEYOND_PAPER``; ``beyond.md`` / ``beyond.csv``)."""
 HANDWRITTEN = METHODS["handwritten"].name
+HANDWRITTEN_BLIND = METHODS["handwritten_blind"].name
+BEYOND_PAIRS = ((HANDWRITTEN, HANDWRITTEN_BLIND),)
+"""Pairs of rows beyond the paper judged against each other too: the sighted hand-written skills
+against the blind ones (what the read of the walls buys)."""
 BEYOND_REFERENCES = (A3C, ULTRA)
 """The paper's rows the beyond-the-paper rows are shown and judged beside (when they ran)."""
 
@@ -542,8 +546,9 @@ def beyond_verdicts(results: Sequence[dict], key: str = "success_all") -> list[s
     ``key``, whether beyond noise (:func:`separated`: 95% intervals apart), and the comparison's
     power (:func:`detectable_difference`)."""
     names = {r["method"] for r in results}
-    return [pair_verdict(results, ref, row, key) for row in beyond_rows() if row in names
-            for ref in BEYOND_REFERENCES if ref in names]
+    return ([pair_verdict(results, ref, row, key) for row in beyond_rows() if row in names
+             for ref in BEYOND_REFERENCES if ref in names]
+            + [pair_verdict(results, a, b, key) for a, b in BEYOND_PAIRS if a in names and b in names])
 
 
 def pair_verdict(results: Sequence[dict], a: str, b: str, key: str, label: str | None = None) -> str:
@@ -983,6 +988,9 @@ def results_markdown(out_dir: Path, results: Sequence[dict], link_base: Path | N
         why = (" Hand-written skills (frozen): the kit's master over seven scripted sub-policies that read the env's "
                "true state (whether MoveAhead is blocked, the camera's horizon), which no learner does: the ceiling "
                "of the frozen-option design." if HANDWRITTEN in rows else "")
+        why += (" Hand-written skills, blind (frozen): the same skills with MoveAhead never read as blocked (the "
+                "horizon read stays), as a sub-policy that sees only its view's features may walk into a wall."
+                if HANDWRITTEN_BLIND in rows else "")
         parts.append(f"{h} {BEYOND_TITLE}\n\nOurs only (the paper has no such rows; mean ± 95% CI across seeds, "
                      f"percent, the fixed test episodes), beside A3C and ULTRA where they ran.{why}\n\n{beyond[0]}"
                      + ("\n" + "\n".join(f"- {line}" for line in verdicts) + "\n" if verdicts else ""))
