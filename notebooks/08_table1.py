@@ -33,10 +33,12 @@
 # above Random and the lowest of the learners, below A3C within noise on Success and beyond it on
 # SPL. None of the paper's claims about ULTRA holds here. Beyond the paper, the same θ trained on
 # at meta-test reaches A3C's level, and seven hand-written skills, frozen, are above frozen ULTRA:
-# the frozen-option design is not what holds ULTRA back, its meta-trained θ is. And the null of
-# meta-training: the same meta-testing over the *untrained* θ_0 is not below the meta-trained ULTRA
-# (`data/results/ref2m_theta0/notes.md`): here, Algorithm 1 gives the frozen θ nothing a random θ
-# lacks.
+# the frozen-option design is not what holds ULTRA back, its meta-trained θ is. Most of those
+# skills' edge is that they read whether MoveAhead is blocked, which no learner does: the same
+# skills blind to the walls ("Hand-written skills, blind (frozen)") score lower on every seed. And
+# the null of meta-training: the same meta-testing over the *untrained* θ_0 is not below the
+# meta-trained ULTRA (`data/results/ref2m_theta0/notes.md`), and level with the blind skills: here,
+# Algorithm 1 gives the frozen θ nothing a random θ lacks.
 
 # %%
 # %matplotlib inline

@@ -273,3 +273,28 @@ def test_the_row_runs_end_to_end_under_smoke(tmp_path, capsys):
     assert render_beyond(rows[1:]) is None
     assert "### Beyond the paper" in results_markdown(tmp_path, rows) and "Beyond the paper" in console_report(rows)
     assert "Beyond the paper" not in console_report(rows[1:])
+
+
+def test_the_committed_blind_rows_are_the_sighted_rows_but_for_the_read_of_the_walls():
+    """The reference results' "Hand-written skills, blind (frozen)" jobs: the sighted row's jobs,
+    seed for seed, but for the method (its meta-testing config, profile and test episodes the
+    same), and without the read of the walls the row scores lower on average."""
+    from ultra_lite import records as R
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
+
+    ref = reference_results_dir()
+    by = {}
+    for r in load_results(ref):
+        by.setdefault(r["method_key"], {})[r["seed"]] = r
+    blind, sighted = by["handwritten_blind"], by["handwritten"]
+    assert sorted(blind) == sorted(sighted) == list(range(5))
+    for seed, r in blind.items():
+        assert r["config"]["method"]["policy"] == "handwritten_blind"
+        assert r["config"]["method"]["key"] != sighted[seed]["config"]["method"]["key"]
+        for part in ("profile", "transfer", "architecture", "fairness", "perception"):
+            assert r["config"][part] == sighted[seed]["config"][part], part
+        tests = [R.read_test(ref / "runs" / f"{k}__seed{seed}")["records"] for k in ("handwritten_blind", "handwritten")]
+        episodes = [[(e["scene"], e["target"], e["L"]) for e in t] for t in tests]
+        assert episodes[0] == episodes[1] and len(episodes[0]) == 1000
+    mean = lambda rows: np.mean([r["metrics"]["success_all"] for r in rows.values()])  # noqa: E731
+    assert mean(blind) < mean(sighted)

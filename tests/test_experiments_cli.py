@@ -269,13 +269,21 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     root = Path(__file__).resolve().parents[1]
     monkeypatch.chdir(root)  # the section names the results directory as the README's reader sees it
     results = reference_results_dir().parent
-    # The one results section: every row at 2 M + 2 M frames a job (profile ref2m), all of one code,
-    # each beside the same θ meta-tested on 15 % of the frames (data/results/low, profile low).
+    # The one results section: every row at 2 M + 2 M frames a job (profile ref2m), all of one code
+    # but the row added later (the blind hand-written skills: no pre-training, the sighted row's
+    # meta-testing), each beside the same θ meta-tested on 15 % of the frames (data/results/low).
+    from ultra_lite.experiments.registry import METHODS
+
     assert reference_results_dir() == results / "ref2m" and budget_results_dir() == results / "low"
-    ref = load_results(results / "ref2m")
-    assert {r["profile"] for r in ref} == {"ref2m"} and len({r["fingerprint"] for r in ref}) == 1
-    low = load_results(results / "low")
-    assert {r["profile"] for r in low} == {"low"} and {r["fingerprint"] for r in low} == {ref[0]["fingerprint"]}
+    later = {"handwritten_blind"}
+    assert all(METHODS[k].pretrain == "none" for k in later)
+    ref, low = load_results(results / "ref2m"), load_results(results / "low")
+    assert {r["profile"] for r in ref} == {"ref2m"} and {r["profile"] for r in low} == {"low"}
+    codes = {}
+    for r in ref + low:
+        codes.setdefault(r["method_key"] in later, set()).add(r["fingerprint"])
+    assert len(codes[False]) == len(codes[True]) == 1 and codes[False] != codes[True], codes
+    ref_code, = codes[False]
     assert main(["report", "--results", "data/results/ref2m", "--readme", "README.md", "--against", "data/results/low",
                  "--check"]) == 0
     readme = (root / "README.md").read_text()
@@ -285,7 +293,7 @@ def test_readme_results_section_is_what_report_writes(monkeypatch):
     # Table 2's generator rows with the Done prior, beside themselves without it
     prior = load_results(results / "ref2m_done_prior")
     assert {r["method_key"] for r in prior} == {"a3c_random_gen", "a3c_handcrafted_gen"}
-    assert {r["fingerprint"] for r in prior} == {ref[0]["fingerprint"]}
+    assert {r["fingerprint"] for r in prior} == {ref_code}
     assert main(["report", "--results", "data/results/ref2m_done_prior", "--readme", "README.md", "--section",
                  "generators", "--against", "data/results/ref2m", "--check"]) == 0
     # Random, A3C and ULTRA at ten times full's budget (profile long), of an earlier commit

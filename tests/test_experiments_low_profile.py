@@ -17,7 +17,7 @@ from ultra_lite.provenance import code_fingerprint
 
 def test_low_is_ref2m_pretraining_and_a_sixth_to_a_tenth_of_its_meta_testing():
     low, ref2m = get_profile("low"), get_profile(LOW_SHARES_PRETRAINING_WITH)
-    assert LOW_SHARES_PRETRAINING_WITH == "ref2m" and set(LOW_METHODS) == {"random", "a3c", "ultra", "handwritten"} <= set(METHODS)
+    assert LOW_SHARES_PRETRAINING_WITH == "ref2m" and set(LOW_METHODS) == {"random", "a3c", "ultra", "handwritten", "handwritten_blind"} <= set(METHODS)
     assert 0.10 <= low.transfer_frames / ref2m.transfer_frames <= 0.20
     assert low.transfer_updates // low.val_every >= 8  # enough validations for the frames-to-reach verdicts
     assert (low.default_seeds, low.test_episodes, low.val_episodes) == (5, 0, ref2m.val_episodes)

@@ -248,9 +248,9 @@ PROFILES: dict[str, Profile] = {
 }
 LONG_METHODS = ("random", "a3c", "ultra")
 """The rows the ``long`` profile is meant for (``--methods random,a3c,ultra``)."""
-LOW_METHODS = ("random", "a3c", "ultra", "handwritten")
-"""The rows the ``low`` profile is meant for (``--methods random,a3c,ultra,handwritten``; the
-profile takes any other row it is given)."""
+LOW_METHODS = ("random", "a3c", "ultra", "handwritten", "handwritten_blind")
+"""The rows the ``low`` profile is meant for (``--methods random,a3c,ultra,handwritten,handwritten_blind``;
+the profile takes any other row it is given)."""
 LOW_SHARES_PRETRAINING_WITH = "ref2m"
 """The profile whose pre-training ``low``'s is, config for config (tested)."""
 
