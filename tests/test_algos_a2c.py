@@ -95,3 +95,30 @@ def test_actor_critic_learns_the_toy_corridor():
         eps.extend(r.episodes)
     assert np.mean(eps.success[:100]) < 0.4
     assert np.mean(eps.success[-100:]) >= 0.6
+
+
+def test_a_collision_penalty_is_taken_exactly_at_the_refused_moves():
+    """``collect_rollout(..., collision_penalty)``: the same actions (the same seeded draws), the
+    reward lower by the penalty exactly at the steps whose move the walls refused, and nowhere
+    else; 0 leaves the env's reward as it is."""
+
+    class Recording(ToyCorridorEnv):
+        def step(self, actions):
+            out = super().step(actions)
+            self.collided_log.append(out[-1]["collided"].copy())
+            return out
+
+    def rollout(penalty):
+        g = torch.Generator().manual_seed(3)
+        env = Recording(num_envs=8, length=4, seed=0, task=ToyTask(0, 3))
+        env.collided_log = []
+        pol = HierarchicalPolicy(goal="image", generator=torch.Generator().manual_seed(0))
+        r = collect_rollout(Runner.start(env, pol), pol, 40, g, collision_penalty=penalty)
+        return r, np.stack(env.collided_log)
+
+    plain, collided = rollout(0.0)
+    penalised, again = rollout(0.25)
+    assert (collided == again).all() and collided.any() and not collided.all()
+    assert torch.equal(plain.option, penalised.option)  # the same draws
+    diff = (penalised.reward - plain.reward).numpy()
+    np.testing.assert_allclose(diff, np.where(collided, -0.25, 0.0), atol=1e-6)

@@ -330,16 +330,25 @@ def test_the_done_prior_rows_were_pretrained_as_the_kit_now_pretrains_them():
     assert Path(root / "ref2m_done_prior" / "notes.md").is_file()
 
 
+LATER_FIELDS = {"collision_penalty": 0.0}
+"""Algorithm 1's fields made after every committed ULTRA run, at the value that leaves a run as
+it was (an opt-in test of a cause each)."""
+
+
 def _pretrain_settings(result: dict) -> tuple[dict, dict]:
     """``(the pre-training settings a job recorded, today's for the same method, profile and seed)``,
-    both as the job's JSON holds them."""
+    both as the job's JSON holds them; today's without :data:`LATER_FIELDS`, once checked to be at
+    the values that change nothing."""
     import json
     from dataclasses import asdict
 
     from ultra_lite.experiments.methods import job_configs
 
-    now = asdict(job_configs(result["method_key"], result["profile"], result["seed"]).pretrain)
-    return result["config"]["pretrain"]["settings"], json.loads(json.dumps(now))
+    recorded = result["config"]["pretrain"]["settings"]
+    now = json.loads(json.dumps(asdict(job_configs(result["method_key"], result["profile"], result["seed"]).pretrain)))
+    for k in (k for k in LATER_FIELDS if k in now and k not in recorded):  # Algorithm 1's configs only
+        assert now.pop(k) == LATER_FIELDS[k], k
+    return recorded, now
 
 
 def _ultra_beside(name: str, against: str, overrides: dict, section: str, monkeypatch):

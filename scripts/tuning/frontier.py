@@ -8,7 +8,8 @@ for ``--tasks`` tasks and prints ``algos.ultra.meta_training_stats`` of its log,
 
 ``--out DIR`` keeps each try's run directory (``DIR/<n>``; an existing one is resumed).
 ``--skills`` adds the skill report's class counts of the last θ (``algos.skills.SkillProbe``, its
-default probe) and of θ_0.
+default probe) and of θ_0, and the share of their movers' MoveAhead tries the walls refused over
+40 steps (a pure MoveAhead: 0.86-0.89 from the probe's starts; a mover that reads the walls, less).
 """
 
 from __future__ import annotations
@@ -50,9 +51,12 @@ def main() -> None:
         stats = meta_training_stats(RunDir(out).read_log("meta_train"))
         if probe is not None:
             n = ms.policy.option_len
-            stats["skill_counts"] = probe.measure(ms.meta_theta["subpolicies"], n)["counts"]
             theta_0 = make_learner(cfg, seeded(cfg.seed, STREAM_INIT)[1]).theta["subpolicies"]
-            stats["skill_counts_theta_0"] = probe.measure(theta_0, n)["counts"]
+            for suffix, subs in (("", ms.meta_theta["subpolicies"]), ("_theta_0", theta_0)):
+                measured = probe.measure(subs, n)
+                stats["skill_counts" + suffix] = measured["counts"]
+                stats["mover_blocked_40" + suffix] = [round(sp["steps_40"]["blocked_move_share"], 3)
+                                                      for sp in measured["subpolicies"] if "mover" in sp["classes"]]
         print(json.dumps({"try": tried or "(defaults)", "seed": args.seed, **{k: round(v, 4) if isinstance(v, float)
                                                                           else v for k, v in stats.items()}}))
 

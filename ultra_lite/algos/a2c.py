@@ -190,9 +190,12 @@ _STACKED = ("value", "logp_step", "entropy_step", "logp_option", "entropy_option
             "sub_acted", "logp_sub")
 
 
-def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Generator) -> Rollout:
+def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Generator,
+                    collision_penalty: float = 0.0) -> Rollout:
     """Step ``runner.env`` for ``num_steps`` with ``policy``; the rollout's log-probabilities,
     entropies and values carry the autograd graph that :func:`a2c_loss` back-propagates.
+    ``collision_penalty`` is subtracted from the reward of every step whose MoveAhead the walls
+    refused (``info["collided"]``; 0, the default, leaves the env's reward as it is).
 
     A policy with ``act_step`` / ``step_terms`` (the kit's two) draws every step's action without
     graph and keeps the step's inputs; ``step_terms`` then recomputes the whole rollout with graph
@@ -213,6 +216,8 @@ def collect_rollout(runner: Runner, policy, num_steps: int, generator: torch.Gen
         else:
             out, runner.state = policy.act(runner.obs, runner.state, runner.first, generator)
         runner.obs, reward, terminated, truncated, info = env.step(out.action.numpy())
+        if collision_penalty:
+            reward = reward - np.float32(collision_penalty) * info["collided"].astype(np.float32)
         done = terminated | truncated
         runner.ep_return += reward
         runner.ep_length += 1

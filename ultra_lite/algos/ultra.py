@@ -162,6 +162,7 @@ class MetaTrainConfig:
         "reptile_beta": Range(0, 1, open_low=True, what="Reptile's outer step"),
         "generator_max_steps": at_least(1, 1000), "generator_min_turn": Range(0, 180, what="a turn in degrees"),
         "generator_turn_share": Range(0, 1, what="a share of tasks"),
+        "collision_penalty": Range(0, 5, what="a reward penalty"),
         "generator_lr": LEARNING_RATE, "k": NONNEG, "lam": NONNEG, "eta": NONNEG, "history": at_least(1, 64), "checkpoint_every_tasks": COUNT,
         "generator_stop_prior": Range(0, 1, open_low=True, open_high=True, what="a probability"),
         "meta_batch": at_least(1, 64)}
@@ -287,6 +288,13 @@ class MetaTrainConfig:
     others follow neither. 1 (the default): every task. An opt-in test of a cause, as those fields:
     tasks of both kinds in one run ask the sub-policies for moving and for turning at once
     (``docs/tuning.md``, "Why no turners"). The paper is silent."""
+    collision_penalty: float = 0.0
+    """Subtracted from the learner's reward at every MoveAhead the walls refuse, in each task's
+    episodes (warm-up and joint periods; ``algos.a2c.collect_rollout``). 0 (the default): the
+    reward is SAVN's, success and the step cost only. The frozen features tell a blocked pose from
+    a free one (a linear probe's ROC AUC 0.89-0.91 on the validation scenes), yet no learned
+    sub-policy reads it; a penalty gives θ a reason to. An opt-in test of a cause ("Is the wall in
+    the features?" in ``docs/tuning.md``), not a setting of any method; the paper is silent."""
     generator_lr: float = 1e-3
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
@@ -585,7 +593,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     phi_opt = make_adam(policy.master_parameters(), lr=cfg.master_lr)
     warm_stats = []
     for _w in range(cfg.warmup_updates):
-        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 10
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen, cfg.collision_penalty)  # line 10
         stats = a2c_update(policy, phi_opt, rollout, cfg.a2c, policy.master_parameters(), num_options=K)  # line 11
         warm_episodes.extend(rollout.episodes)
         frames += rollout.num_frames
@@ -598,7 +606,7 @@ def run_task(ms: MetaLearnerState, task_index: int) -> dict:
     # run's one inner-loop optimizer (its state carries over from earlier tasks: Nichol et al. 2018).
     joint_stats = []
     for _j in range(cfg.joint_updates):
-        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen)  # line 15
+        rollout = collect_rollout(runner, policy, cfg.a2c.rollout_steps, gen, cfg.collision_penalty)  # line 15
         stats = a2c_update(policy, [phi_opt, ms.theta_optimizer], rollout, cfg.a2c, list(policy.parameters()),
                            num_options=K)  # lines 16-17
         episodes.extend(rollout.episodes)
