@@ -249,7 +249,11 @@ if (REF / "skills.json").is_file():
 # it keeps and makes turners in four seeds of five with its curriculum at the frontier: the tasks a
 # fresh master can solve decide which skills survive. That θ too transfers no better than θ_0,
 # nor does one meta-trained with twice the updates a task, whose learner reaches two actions
-# (`data/results/ref2m_w24/notes.md`).
+# (`data/results/ref2m_w24/notes.md`). Nor does one meta-trained with a penalty for walking into
+# walls (`collision_penalty`, off by default; `data/results/ref2m_collision/notes.md`), whose
+# sub-policies move less where MoveAhead is blocked than θ_0's, with both turners on four seeds of
+# five: the walls are in the frozen features, and A3C's θ, trained at meta-test, has one head a
+# seed that reads them well.
 #
 # Algorithm 1's log keeps two numbers about θ at every task, the sub-policies' mean action entropy
 # and their mean pairwise Jensen–Shannon divergence on fixed frames (`theta/mean_entropy`,

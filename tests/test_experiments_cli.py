@@ -458,6 +458,31 @@ def test_the_32_update_rows_are_the_reference_ultra_at_its_frames_but_for_the_pe
         assert near[0] > 0.75 > near[1], near
 
 
+def test_the_collision_rows_are_the_reference_ultra_but_for_the_penalty(monkeypatch):
+    """``data/results/ref2m_collision`` is the row "ULTRA" with ``collision_penalty = 0.1`` given as
+    an override, every other setting the reference results' for the same seed; its logs' tasks
+    sit elsewhere than the start, and its skill report is what its notes say: both turners on four
+    seeds of five (seed 4 has none, nor had its θ_0), where the reference ULTRA has them on none."""
+    from ultra_lite.algos.ultra import meta_training_stats
+    from ultra_lite.experiments.runner import reference_results_dir
+    from ultra_lite.experiments.skills import load_skill_report
+    from ultra_lite.runs import RunDir
+
+    root = reference_results_dir().parent
+    rows, ref = _ultra_beside("ref2m_collision", "ref2m", {"ultra.collision_penalty": 0.1}, "collision", monkeypatch)
+    for r in rows:
+        recorded, now = _pretrain_settings(r)
+        assert recorded["collision_penalty"] == 0.1 and now["collision_penalty"] == 0.0
+        assert {k for k in now if now[k] != recorded[k]} == {"collision_penalty"}
+        before = ref[r["seed"]]["config"]["pretrain"]["settings"]
+        assert {k for k in before if recorded[k] != before[k]} == set()
+        log = RunDir(root / "ref2m_collision" / "runs" / f"ultra__seed{r['seed']}" / "pretrain").read_log("meta_train")
+        assert meta_training_stats(log)["other_position_share"] >= 0.8
+    both = [c["mover"] >= 2 and c["left_turner"] >= 1 and c["right_turner"] >= 1
+            for c in (j["theta"]["counts"] for j in load_skill_report(root / "ref2m_collision")["jobs"])]
+    assert both == [True, True, True, True, False]
+
+
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
     """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
     β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference

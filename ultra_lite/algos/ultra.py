@@ -292,9 +292,13 @@ class MetaTrainConfig:
     """Subtracted from the learner's reward at every MoveAhead the walls refuse, in each task's
     episodes (warm-up and joint periods; ``algos.a2c.collect_rollout``). 0 (the default): the
     reward is SAVN's, success and the step cost only. The frozen features tell a blocked pose from
-    a free one (a linear probe's ROC AUC 0.89-0.91 on the validation scenes), yet no learned
-    sub-policy reads it; a penalty gives θ a reason to. An opt-in test of a cause ("Is the wall in
-    the features?" in ``docs/tuning.md``), not a setting of any method; the paper is silent."""
+    a free one (a linear probe's ROC AUC 0.89-0.91 on the validation scenes), and training at
+    meta-test makes a head that reads it, but Algorithm 1's heads stay about as blind as θ_0's; a
+    penalty gives θ a reason to read it. An opt-in test of a cause ("Is the wall in the features?"
+    in ``docs/tuning.md``), not a setting of any method; the paper is silent. At 0.1, over the
+    reference budget's five seeds, the heads read the walls more than θ_0's on every seed, four θs
+    of five have both turners, but test Success is level with θ_0's
+    (``data/results/ref2m_collision``)."""
     generator_lr: float = 1e-3
     """Adam step of μ: one walk per update, so a moderately fast learner."""
     k: float = 1.0
