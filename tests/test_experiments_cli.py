@@ -481,6 +481,13 @@ def test_the_collision_rows_are_the_reference_ultra_but_for_the_penalty(monkeypa
     both = [c["mover"] >= 2 and c["left_turner"] >= 1 and c["right_turner"] >= 1
             for c in (j["theta"]["counts"] for j in load_skill_report(root / "ref2m_collision")["jobs"])]
     assert both == [True, True, True, True, False]
+    # the same θs at the low-resource budget: the pre-training these jobs ran, shared job for job
+    low, _ = _ultra_beside("low_collision", "low", {"ultra.collision_penalty": 0.1}, "collision-low", monkeypatch)
+    for r in low:
+        shared = r["pretrain"].pop("shared_from")
+        assert shared.endswith(f"ref2m_collision/runs/ultra__seed{r['seed']}")
+        mine = {x["seed"]: x for x in rows}[r["seed"]]["pretrain"]
+        assert r["pretrain"] == mine and r["profile"] == "low"
 
 
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
