@@ -7,10 +7,10 @@ The hand-written skills read whether MoveAhead is blocked at the pose from the e
 its view. This fits a logistic regression (full batch, L-BFGS, a small L2 penalty) from the
 features of every pose of the meta-testing training scenes to that flag, and scores it on the
 validation scenes: accuracy against the majority class, and ROC AUC (the chance that a blocked
-pose scores above a free one). Level poses only (horizon 0: where the skills spend every option's
-start) and all poses. A high AUC means the fact is in the features, so a sub-policy could learn
-"forward unless blocked"; a low one, that the sighted skills' edge is out of every learner's
-reach. A second probe with a two-layer MLP (128 hidden) bounds what a nonlinear read could get;
+pose scores above a free one; ``perception.pretrain.roc_auc``). Level poses only (horizon 0: where
+the skills spend every option's start) and all poses. A high AUC means the fact is in the
+features, so a sub-policy could learn "forward unless blocked"; a low one, that the sighted
+skills' edge is out of every learner's reach. A second probe with a two-layer MLP (128 hidden) bounds what a nonlinear read could get;
 the null, the linear probe fitted to the training labels shuffled, must score an AUC near 0.5.
 Seeded (torch's seed 0 for the probes' initial weights, numpy's generator 0 for the shuffle); one
 thread.
@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from ultra_lite.envs.scene_cache import SceneTable
+from ultra_lite.perception.pretrain import roc_auc
 from ultra_lite.world import split_scenes
 
 L2 = 1e-3
@@ -35,18 +36,6 @@ def data(split: str):
     x = torch.as_tensor(table.features(g), dtype=torch.float32)
     p = table.privileged(g)
     return x, torch.as_tensor(p["privileged_blocked"], dtype=torch.float32), p["privileged_horizon"] == 0
-
-
-def auc(score: torch.Tensor, y: torch.Tensor) -> float:
-    """ROC AUC by ranks (ties averaged)."""
-    s, y = score.double().numpy(), y.numpy().astype(bool)
-    order = s.argsort()
-    ranks = np.empty(len(s))
-    ranks[order] = np.arange(1, len(s) + 1)
-    for v in np.unique(s[np.r_[np.diff(np.sort(s)) == 0, False]]):  # average tied ranks
-        ranks[s == v] = ranks[s == v].mean()
-    n1, n0 = y.sum(), (~y).sum()
-    return float((ranks[y].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
 
 
 def fit(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, steps: int) -> torch.nn.Module:
@@ -90,7 +79,7 @@ def main() -> None:
             base = float(max(y.mean(), 1 - y.mean()))
             print(json.dumps({"probe": name, "poses": subset, "train_poses": int(mt.sum()), "val_poses": int(mv.sum()),
                               "blocked_share_val": round(float(y.mean()), 4), "val_accuracy": round(acc, 4),
-                              "majority_accuracy": round(base, 4), "val_auc": round(auc(sv, y), 4)}), flush=True)
+                              "majority_accuracy": round(base, 4), "val_auc": round(roc_auc(sv.numpy(), y.numpy()), 4)}), flush=True)
 
 
 if __name__ == "__main__":

@@ -161,8 +161,7 @@ class HandwrittenSkillsPolicy(HierarchicalPolicy):
     def subpolicy_input(self, obs: dict, x: torch.Tensor) -> torch.Tensor:
         """The skills read the env's true state (:func:`privileged_flags`), not the features; the
         blind variant reads MoveAhead as never blocked."""
-        flags = privileged_flags(obs)
+        flags = privileged_flags(obs)  # a new tensor: the observation is not written
         if not self.reads_walls:
-            flags = flags.clone()
             flags[:, 0] = 0.0
         return flags

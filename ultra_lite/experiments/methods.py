@@ -460,6 +460,11 @@ def _check_meta_test_fits(spec: MethodSpec, pre, tr) -> None:
                              f"both ({section}.{name} and transfer.{name}) or neither")
 
 
+HANDWRITTEN_POLICIES = {"handwritten": ("handwritten", {}), "handwritten_blind": ("handwritten", {"reads_walls": False})}
+"""``MethodSpec.policy`` of the hand-written rows -> (the policy kind of ``agents.policies``, the
+constructor arguments that row sets)."""
+
+
 def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | None = None) -> dict:
     """The spec (``agents.policies``) of ``spec``'s meta-testing policy (word-vector goal), built
     from the job's own pre-training config, overrides included: its K, N, Done prior, sub-policy
@@ -483,11 +488,10 @@ def meta_test_policy_spec(spec: MethodSpec, prof: Profile, overrides: dict | Non
     K = pre.num_options if hasattr(pre, "num_options") else _job_K(spec)
     # The hand-written skills' policy (agents.skills) is the same master over scripted θ: the same K, N
     # and Done prior as the hierarchical rows.
-    kind = "handwritten" if spec.policy.startswith("handwritten") else "hierarchical"
-    blind = {"reads_walls": False} if spec.policy == "handwritten_blind" else {}
+    kind, extra = HANDWRITTEN_POLICIES.get(spec.policy, ("hierarchical", {}))
     return policy_spec_for(kind, num_options=K, option_len=setting("option_len"), goal="vector",
                            goal_dim=dim, height=s, width=s, done_prior=setting("done_prior"),
-                           sub_init_gain=setting("sub_init_gain"), perception=perception, **blind)
+                           sub_init_gain=setting("sub_init_gain"), perception=perception, **extra)
 
 
 def make_policy(spec: MethodSpec, prof: Profile, generator: torch.Generator, overrides: dict | None = None):
