@@ -263,6 +263,31 @@ else:
           "curriculum.")
 
 # %% [markdown]
+# ### Every setting tried, against the kit's targets
+#
+# The reference run is one setting of Algorithm 1. The kit committed others at the same budget
+# (tasks that ask for a turn, tasks of turning in place, twice the updates a task, a penalty for
+# walking into walls) and the null of them all: the same meta-testing over the untrained θ_0. This
+# cell judges each job by what the kit asks of meta-training (two movers and both turners in θ; a
+# curriculum at the frontier with a rising distance; targets elsewhere; Reptile's drift) and sets
+# the test Success beside θ_0's (`ultra-lite targets`, `experiments/targets.py`). Read the θ_0
+# column first: an untrained θ meets the skill target on some seeds, so a setting that meets it
+# there has shown nothing.
+
+# %%
+from ultra_lite.experiments.targets import settings_rows, targets_markdown
+
+committed = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_theta0"]
+found = [reference_results_dir().parent / d for d in committed if (reference_results_dir().parent / d / "jobs").is_dir()]
+null = reference_results_dir().parent / "ref2m_theta0"
+if found:
+    rows = settings_rows(found, null=null if null in found else None)
+    display(Markdown(targets_markdown(rows, ceiling=reference_results_dir() if reference_results_dir() in found else None)))
+else:
+    print("No committed results of Algorithm 1's settings (data/results/ref2m*/jobs).")
+
+
+# %% [markdown]
 # ## Summary
 #
 # * Algorithm 1 per task: the generator proposes (s_0, s*, o*); a fresh master warms up on θ; a
@@ -273,6 +298,9 @@ else:
 # * The generator starts with short tasks by construction. In the reference run its tasks stay
 #   near the learner's frontier in most seeds and lengthen slowly; as first written they outran
 #   the learner. In a notebook-sized run no trend shows.
+# * No committed setting meets the skill and curriculum targets on every seed, and none is above
+#   the untrained θ_0 at meta-test: the table above, and the README's "Algorithm 1's settings
+#   against the kit's targets".
 #
 # ## Exercises
 #

@@ -3,8 +3,8 @@
 One module of this package per command group adds its sub-commands through a
 ``register(subparsers)`` function: :mod:`.demo` (``demo``), :mod:`.bench` (``bench``),
 :mod:`.experiments` (``train``, ``transfer``, ``evaluate``, ``reproduce``, ``report``), :mod:`.viz`
-(``view``, ``figures``), :mod:`.perception` (``pretrain-encoder``) and :mod:`.skills`
-(``skills``). The CLI is the top layer: it may import every other, and nothing of the library
+(``view``, ``figures``), :mod:`.perception` (``pretrain-encoder``), :mod:`.skills`
+(``skills``) and :mod:`.targets` (``targets``). The CLI is the top layer: it may import every other, and nothing of the library
 imports it (``docs/design.md``).
 
 What every command shares is here:
@@ -33,6 +33,7 @@ COMMAND_MODULES = (
     "ultra_lite.cli.viz",  # view, figures
     "ultra_lite.cli.perception",  # pretrain-encoder
     "ultra_lite.cli.skills",  # skills
+    "ultra_lite.cli.targets",  # targets
 )
 
 SEED_MAX = 2**32 - 1

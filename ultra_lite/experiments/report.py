@@ -1143,9 +1143,21 @@ def markers(section: str = "results") -> tuple[str, str]:
 def update_readme(results_dir: Path, readme: Path, check: bool = False, section: str = "results",
                   against: Path | None = None) -> bool:
     """Replace the README's text between the ``section`` markers (:func:`markers`; for the main
-    ``results`` section appended under ``## Results`` when the markers are absent). Returns
-    whether the README changed (with ``check``: would change)."""
+    ``results`` section appended under ``## Results`` when the markers are absent) with the
+    results section of ``results_dir``. Returns whether the README changed (with ``check``: would
+    change)."""
     results_dir, readme = Path(results_dir), Path(readme)
+    if not readme.is_file():
+        raise FileNotFoundError(f"{readme}: no such README")
+    return replace_section(readme, section, lambda: readme_section(results_dir, readme, check, against), check=check)
+
+
+def replace_section(readme: Path, section: str, content, check: bool = False) -> bool:
+    """Replace the README's text between the ``section`` markers with ``content()`` (a callable,
+    called once the markers are found sound). The main ``results`` section is appended under
+    ``## Results`` when its markers are absent; any other section needs its markers. Returns
+    whether the README changed (with ``check``: would change; nothing is written)."""
+    readme = Path(readme)
     if not readme.is_file():
         raise FileNotFoundError(f"{readme}: no such README")
     start, end = markers(section)
@@ -1154,15 +1166,16 @@ def update_readme(results_dir: Path, readme: Path, check: bool = False, section:
         if text.count(m) > 1:
             raise ValueError(f"{readme}: the marker {m} appears {text.count(m)} times; keep one {section} section "
                              "(only one would be rewritten)")
-    body = f"{start}\n{readme_section(results_dir, readme, check, against)}{end}"
-    if start in text and end in text and text.index(start) < text.index(end):
-        new = text[: text.index(start)] + body + text[text.index(end) + len(end):]
-    elif start in text or end in text:
+    both = start in text and end in text and text.index(start) < text.index(end)
+    if not both and (start in text or end in text):
         raise ValueError(f"{readme}: has only one of the markers {start} / {end}, or them in the wrong order")
-    elif section == "results":
-        new = text.rstrip("\n") + f"\n\n## Results\n\n{body}\n"
-    else:
+    if not both and section != "results":
         raise ValueError(f"{readme}: no markers {start} / {end} to write the section {section!r} between")
+    body = f"{start}\n{content()}{end}"
+    if both:
+        new = text[: text.index(start)] + body + text[text.index(end) + len(end):]
+    else:
+        new = text.rstrip("\n") + f"\n\n## Results\n\n{body}\n"
     if check or new == text:
         return new != text
     atomic_write_text(readme, new)

@@ -1,0 +1,113 @@
+"""``experiments.targets`` and ``ultra-lite targets``: Algorithm 1's settings against the kit's
+targets, read from the committed results, each beside its θ_0 null."""
+
+import json
+
+import pytest
+
+from ultra_lite.cli import main
+from ultra_lite.experiments.runner import reference_results_dir
+from ultra_lite.experiments.targets import (
+    MIN_TASKS,
+    JobTargets,
+    curriculum_met,
+    settings_rows,
+    skills_met,
+    targets_markdown,
+)
+
+ROOT = reference_results_dir().parent
+SETTINGS = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_theta0"]
+"""The directories the README's section judges, in its order (its command names them)."""
+COMMAND = ["targets", *(f"data/results/{d}" for d in SETTINGS), "--null", "data/results/ref2m_theta0",
+           "--ceiling", "data/results/ref2m", "--readme", "README.md", "--section", "targets"]
+
+
+def _stats(**kw):
+    base = {"tasks": 400, "frontier_share": 0.30, "zero_share": 0.25, "distance_trend": 0.01,
+            "other_position_share": 0.80, "drift_ratio": 1.0}
+    return {**base, **kw}
+
+
+def test_the_skill_target_is_two_movers_and_a_turner_each_way():
+    assert skills_met({"mover": 2, "left_turner": 1, "right_turner": 1, "looker": 0, "none": 3})
+    assert not skills_met({"mover": 1, "left_turner": 1, "right_turner": 1})
+    assert not skills_met({"mover": 6, "left_turner": 1, "right_turner": 0})
+    assert not skills_met({"mover": 6, "left_turner": 0, "right_turner": 2})
+    assert skills_met(None) is None and skills_met({}) is None
+
+
+def test_the_curriculum_target_needs_all_three_and_a_log_long_enough_to_judge():
+    assert curriculum_met(_stats())  # each threshold exactly met
+    assert not curriculum_met(_stats(frontier_share=0.299))
+    assert not curriculum_met(_stats(zero_share=0.251))
+    assert not curriculum_met(_stats(distance_trend=0.0))  # a flat distance does not rise
+    assert curriculum_met(_stats(tasks=MIN_TASKS - 1)) is None
+    assert curriculum_met(None) is None
+    job = JobTargets(seed=0, success=50.0, counts=None, counts_theta_0=None, stats=_stats(other_position_share=0.79))
+    assert job.elsewhere is False and job.curriculum is True and job.skills is None
+
+
+def test_the_null_reads_as_its_own_theta_0_and_a_trained_theta_does_not():
+    """The skill counts come from the report's θ and θ_0 entries, not one twice: the null's θ
+    (one task at β = 1e-9) has its θ_0's counts seed for seed, the reference ULTRA's θ differs from
+    its θ_0 on some seed; every job of the null pairs with itself at 0."""
+    null, ultra = settings_rows([ROOT / "ref2m_theta0", ROOT / "ref2m"], null=ROOT / "ref2m_theta0", keys=["ultra"])
+    assert null.is_null and not ultra.is_null and [j.seed for j in null.jobs] == [0, 1, 2, 3, 4]
+    assert all(j.counts == j.counts_theta_0 for j in null.jobs)
+    assert all(j.success == j.null_success for j in null.jobs)
+    assert all(j.curriculum is None for j in null.jobs)  # one task: nothing to judge
+    assert any(j.counts != j.counts_theta_0 for j in ultra.jobs)
+    assert [j.counts_theta_0 for j in ultra.jobs] == [j.counts for j in null.jobs]  # the same seeds' θ_0
+
+
+def test_the_readme_targets_section_is_what_the_command_writes_and_its_words_hold(monkeypatch):
+    """The section is the command's output for the committed directories, and the paragraph above it
+    says what the files say: no setting meets the skill and curriculum targets on every seed, none
+    the drift target, θ_0 meets the skill target on three seeds of five, and no setting's test
+    Success is above θ_0's (the mean paired difference)."""
+    monkeypatch.chdir(ROOT.parents[1])
+    assert main([*COMMAND, "--check"]) == 0
+    readme = (ROOT.parents[1] / "README.md").read_text()
+    assert " ".join(["ultra-lite", *COMMAND]) in " ".join(readme.split())
+    settings = settings_rows([ROOT / d for d in SETTINGS], null=ROOT / "ref2m_theta0")
+    trained = [s for s in settings if not s.is_null]
+    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 6
+    assert not any(all(j.skills and j.curriculum for j in s.jobs) for s in trained)
+    assert all(j.stats["drift_ratio"] < 2 for s in trained for j in s.jobs)
+    null = next(s for s in settings if s.is_null)
+    assert sum(j.skills for j in null.jobs) == 3 and len(null.jobs) == 5
+    assert all(sum(j.success - j.null_success for j in s.jobs) <= 0 for s in trained)
+
+
+def test_the_tables_count_what_the_jobs_meet(tmp_path):
+    """A setting's summary counts its jobs' marks, and a job without a skill report or a log shows
+    a dash, not a pass."""
+    from ultra_lite.experiments.targets import Setting
+
+    jobs = [JobTargets(0, 50.0, {"mover": 2, "left_turner": 1, "right_turner": 1}, {"mover": 0, "left_turner": 0,
+                       "right_turner": 0}, _stats(drift_ratio=2.5), null_success=45.0),
+            JobTargets(1, 40.0, {"mover": 1, "left_turner": 1, "right_turner": 1}, None, _stats(zero_share=0.5),
+                       null_success=45.0),
+            JobTargets(2, 60.0, None, None, None, null_success=None)]
+    text = targets_markdown([Setting(tmp_path, "ultra", "ULTRA", {"ultra.lam": 0.07}, jobs)])
+    summary = next(line for line in text.splitlines() if line.startswith("| ULTRA, lam=0.07 |"))
+    cells = [c.strip() for c in summary.strip("|").split("|")]
+    assert cells[2:8] == ["3", "1 of 2 (0 of 1)", "1 of 2", "1 of 2", "2 of 2", "1 of 2"]
+    assert cells[9].startswith("+0.00 ±")  # (50 − 45) and (40 − 45); seed 2 has no null
+    rows = [line for line in text.splitlines() if line.startswith("| ULTRA, lam=0.07 | 2 |")]
+    assert rows and "– (0 tasks)" in rows[0] and "– (–)" in rows[0]
+
+
+def test_bad_input_names_the_directory_and_row(tmp_path, capsys):
+    (tmp_path / "jobs").mkdir()
+    (tmp_path / "jobs" / "a3c__seed0.json").write_text(json.dumps(
+        {"method": "A3C", "method_key": "a3c", "seed": 0, "metrics": {"success_all": 1.0}}))
+    assert main(["targets", str(tmp_path)]) == 1
+    assert "no job of the rows ultra_first, ultra in" in capsys.readouterr().err
+    assert main(["targets", str(tmp_path / "nowhere")]) == 1
+    assert "no finished jobs" in capsys.readouterr().err
+    assert main(["targets", str(ROOT / "ref2m_collision"), "--check"]) == 1
+    assert "--check needs --readme" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="no finished ULTRA job to be the θ_0 null"):
+        settings_rows([ROOT / "ref2m_collision"], null=tmp_path)
