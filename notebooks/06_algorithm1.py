@@ -297,7 +297,9 @@ else:
 #   the learner. In a notebook-sized run no trend shows.
 # * No committed setting meets the skill and curriculum targets on every seed, and none is above
 #   the untrained θ_0 at meta-test: the table above, and the README's "Algorithm 1's settings
-#   against the kit's targets".
+#   against the kit's targets". Skills A3C learned on the object-goal task, frozen the same way,
+#   are above θ_0 on SPL on every seed (`docs/tuning.md`, "Skills learned on the task itself,
+#   frozen"): the comparison can see skills; Algorithm 1's θ has none it can see.
 #
 # ## Exercises
 #

@@ -65,7 +65,7 @@ def test_the_readme_targets_section_is_what_the_command_writes_and_its_words_hol
     """The section is the command's output for the committed directories, and the paragraph above it
     says what the files say: no setting meets the skill and curriculum targets on every seed, none
     the drift target, θ_0 meets the skill target on three seeds of five, and no setting's test
-    Success is above θ_0's (the mean paired difference)."""
+    Success or SPL is above θ_0's (the mean paired difference)."""
     monkeypatch.chdir(ROOT.parents[1])
     assert main([*COMMAND, "--check"]) == 0
     readme = (ROOT.parents[1] / "README.md").read_text()
@@ -78,6 +78,9 @@ def test_the_readme_targets_section_is_what_the_command_writes_and_its_words_hol
     null = next(s for s in settings if s.is_null)
     assert sum(j.skills for j in null.jobs) == 3 and len(null.jobs) == 5
     assert all(sum(j.success - j.null_success for j in s.jobs) <= 0 for s in trained)
+    assert all(sum(j.spl - j.null_spl for j in s.jobs) <= 0 for s in trained)  # "... or SPL is above θ_0's"
+    ultra = next(s for s in trained if s.key == "ultra" and s.directory.name == "ref2m")
+    assert all(j.spl < j.null_spl for j in ultra.jobs)  # "below it beyond noise" (the table says beyond)
 
 
 def test_the_tables_count_what_the_jobs_meet(tmp_path):
@@ -86,15 +89,16 @@ def test_the_tables_count_what_the_jobs_meet(tmp_path):
     from ultra_lite.experiments.targets import Setting
 
     jobs = [JobTargets(0, 50.0, {"mover": 2, "left_turner": 1, "right_turner": 1}, {"mover": 0, "left_turner": 0,
-                       "right_turner": 0}, _stats(drift_ratio=2.5), null_success=45.0),
+                       "right_turner": 0}, _stats(drift_ratio=2.5), null_success=45.0, spl=30.0, null_spl=25.0),
             JobTargets(1, 40.0, {"mover": 1, "left_turner": 1, "right_turner": 1}, None, _stats(zero_share=0.5),
-                       null_success=45.0),
+                       null_success=45.0, spl=26.0, null_spl=25.0),
             JobTargets(2, 60.0, None, None, None, null_success=None)]
     text = targets_markdown([Setting(tmp_path, "ultra", "ULTRA", {"ultra.lam": 0.07}, jobs)])
     summary = next(line for line in text.splitlines() if line.startswith("| ULTRA, lam=0.07 |"))
     cells = [c.strip() for c in summary.strip("|").split("|")]
     assert cells[2:8] == ["3", "1 of 2 (0 of 1)", "1 of 2", "1 of 2", "2 of 2", "1 of 2"]
-    assert cells[9].startswith("+0.00 ±")  # (50 − 45) and (40 − 45); seed 2 has no null
+    assert cells[9].startswith("+0.00 ±") and cells[9].endswith("higher on 1 of 2)")  # 50 − 45, 40 − 45; no null for 2
+    assert cells[10].startswith("+3.00 ±") and cells[10].endswith("higher on 2 of 2)")  # SPL: 30 − 25, 26 − 25
     rows = [line for line in text.splitlines() if line.startswith("| ULTRA, lam=0.07 | 2 |")]
     assert rows and "– (0 tasks)" in rows[0] and "– (–)" in rows[0]
 
@@ -111,3 +115,36 @@ def test_bad_input_names_the_directory_and_row(tmp_path, capsys):
     assert "--check needs --readme" in capsys.readouterr().err
     with pytest.raises(ValueError, match="no finished ULTRA job to be the θ_0 null"):
         settings_rows([ROOT / "ref2m_collision"], null=tmp_path)
+
+
+def _frozen_learned_skills():
+    import importlib.util
+
+    path = ROOT.parents[1] / "scripts" / "tuning" / "frozen_learned_skills.py"
+    spec = importlib.util.spec_from_file_location("frozen_learned_skills", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_positive_control_is_frozen_and_the_readme_gives_its_summary():
+    """The committed positive control (A3C's meta-tested sub-policies, frozen under a fresh master)
+    ran five seeds with θ frozen at the ULTRA row's meta-testing, and the README's figures are what
+    the script's ``--summary`` prints of those files: above θ_0 on SPL beyond noise on every seed,
+    within noise on Success."""
+    module = _frozen_learned_skills()
+    out = ROOT / "diagnostics" / "frozen_a3c_theta"
+    for seed in range(5):
+        config = json.loads((out / f"seed{seed}" / "config.json").read_text())["transfer"]
+        result = json.loads((out / f"seed{seed}" / "result.json").read_text())
+        assert config["freeze_shared"] is True and config["seed"] == seed and result["seed"] == seed
+        assert result["theta_from"] == "a3c (meta-tested)" and result["profile"] == "ref2m"
+    got = module.summary(out, ROOT / "ref2m", ROOT / "ref2m_theta0")
+    spl, success = got["spl_all"], got["success_all"]
+    assert spl["theta_0"]["beyond_noise"] and spl["theta_0"]["higher_on"] == 5
+    assert not success["theta_0"]["beyond_noise"]
+    readme = " ".join((ROOT.parents[1] / "README.md").read_text().split())
+    for text in (success["ours"], spl["ours"], spl["theta_0"]["theirs"], f"+{spl['theta_0']['paired']}",
+                 f"power {spl['theta_0']['power']:.2f}", f"+{success['theta_0']['paired']}",
+                 f"power {success['theta_0']['power']:.2f}"):
+        assert text in readme, text

@@ -92,6 +92,10 @@ class JobTargets:
     """``algos.ultra.meta_training_stats`` of its log (None: no log)."""
     null_success: float | None = None
     """Test Success of the same seed's meta-testing over θ_0 (None: no null results)."""
+    spl: float | None = None
+    """Test SPL (All), percent."""
+    null_spl: float | None = None
+    """The same seed's SPL over θ_0."""
 
     @property
     def skills(self) -> bool | None:
@@ -150,11 +154,10 @@ def settings_rows(directories: Sequence[Path], null: Path | None = None,
     same seed's Success in ``null`` (the meta-testing over θ_0, its row "ULTRA") where given."""
     from ultra_lite.algos.ultra import meta_training_stats
 
-    null_success = {}
+    null_metrics = {}
     if null is not None:
-        null_success = {r["seed"]: r["metrics"]["success_all"] for r in load_results(Path(null))
-                        if r["method_key"] == "ultra"}
-        if not null_success:
+        null_metrics = {r["seed"]: r["metrics"] for r in load_results(Path(null)) if r["method_key"] == "ultra"}
+        if not null_metrics:
             raise ValueError(f"{null}: no finished ULTRA job to be the θ_0 null (expected {null}/jobs/ultra__seed*.json)")
     out = []
     for directory in map(Path, directories):
@@ -175,7 +178,8 @@ def settings_rows(directories: Sequence[Path], null: Path | None = None,
                     seed=r["seed"], success=float(r["metrics"]["success_all"]),
                     counts=_counts(entry, "theta"), counts_theta_0=_counts(entry, "theta_0"),
                     stats=meta_training_stats(list(log)) if log else None,
-                    null_success=null_success.get(r["seed"])))
+                    null_success=null_metrics.get(r["seed"], {}).get("success_all"),
+                    spl=r["metrics"].get("spl_all"), null_spl=null_metrics.get(r["seed"], {}).get("spl_all")))
             out.append(setting)
     if not out:
         raise ValueError(f"no job of the rows {', '.join(keys)} in {', '.join(map(str, directories))}")
@@ -201,17 +205,20 @@ def _both(jobs: Sequence[JobTargets]) -> str:
     return "–" if not judged else f"{sum(j.skills and j.curriculum for j in judged)} of {len(judged)}"
 
 
-def _null_text(setting: Setting) -> str:
+def _null_text(setting: Setting, ours: str = "success", theirs: str = "null_success") -> str:
+    """The paired difference of ``ours`` (a :class:`JobTargets` field) against the null's, over
+    the seeds with both, with the seeds it is higher on."""
     if setting.is_null:
         return "(the null)"
-    jobs = setting.jobs
-    diffs = [j.success - j.null_success for j in jobs if j.null_success is not None]
+    pairs = [(getattr(j, ours), getattr(j, theirs)) for j in setting.jobs]
+    diffs = [a - b for a, b in pairs if a is not None and b is not None]
     if not diffs:
         return "–"
     m, h = mean_ci(diffs)
+    higher = f"higher on {sum(d > 0 for d in diffs)} of {len(diffs)}"
     if math.isnan(h):
         return f"{m:+.2f} (one seed)"
-    return f"{m:+.2f} ± {h:.2f} ({'beyond' if abs(m) > h else 'within'} noise)"
+    return f"{m:+.2f} ± {h:.2f} ({'beyond' if abs(m) > h else 'within'} noise; {higher})"
 
 
 def _ceiling_text(jobs: Sequence[JobTargets], ceiling: Sequence[float]) -> str:
@@ -255,11 +262,12 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
         f"**elsewhere**, at least {100 * OTHER_POSITION_TARGET:.0f} % of the targets at another position than the "
         f"start; **drift**, θ at least {DRIFT_TARGET:.0f} times as far from θ_0 as a random walk of the same steps; "
         f"**transfer**, test Success not below the hand-written skills beyond noise ({hand_text}). \"Against θ_0\": "
-        "the paired difference of test Success from the same meta-testing over the same seed's untrained θ_0.",
+        "the paired difference of test Success (and of SPL) from the same meta-testing over the same seed's "
+        "untrained θ_0, and the seeds on which it is higher.",
         "",
         "| setting | results | seeds | skills met (θ_0's) | curriculum met | both | elsewhere met | drift met | "
-        "test Success | against θ_0 | against the hand-written skills |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "test Success | against θ_0 | SPL against θ_0 | against the hand-written skills |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in settings:
         drift = [j.stats["drift_ratio"] >= DRIFT_TARGET for j in s.jobs
@@ -268,7 +276,7 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
             f"| {s.label} | `{_shown(s.directory)}` | {len(s.jobs)} | {_met(s.jobs, 'skills')} "
             f"({_met(s.jobs, 'skills_theta_0')}) | {_met(s.jobs, 'curriculum')} | {_both(s.jobs)} | "
             f"{_met(s.jobs, 'elsewhere')} | {f'{sum(drift)} of {len(drift)}' if drift else '–'} | "
-            f"{fmt_ci(*mean_ci([j.success for j in s.jobs]))} | {_null_text(s)} | "
+            f"{fmt_ci(*mean_ci([j.success for j in s.jobs]))} | {_null_text(s)} | {_null_text(s, 'spl', 'null_spl')} | "
             f"{_ceiling_text(s.jobs, hand)} |")
     lines += [
         "",
