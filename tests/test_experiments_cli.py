@@ -490,6 +490,34 @@ def test_the_collision_rows_are_the_reference_ultra_but_for_the_penalty(monkeypa
         assert r["pretrain"] == mine and r["profile"] == "low"
 
 
+def test_the_w24_collision_rows_are_the_two_tried_settings_together(monkeypatch):
+    """``data/results/ref2m_w24_collision`` is the row "ULTRA" with the settings of ``ref2m_w24``
+    and of ``ref2m_collision`` together, given as overrides, every other setting the reference
+    results' for the same seed; its logs' targets sit elsewhere, the distance rises on every job,
+    and its skill report is what its notes say: two movers and both turners on seeds 0, 2 and 3."""
+    from ultra_lite.algos.ultra import meta_training_stats
+    from ultra_lite.experiments.runner import reference_results_dir
+    from ultra_lite.experiments.skills import load_skill_report
+    from ultra_lite.runs import RunDir
+
+    root = reference_results_dir().parent
+    overrides = {"ultra.warmup_updates": 24, "ultra.joint_updates": 8, "ultra.num_tasks": 200, "ultra.meta_batch": 8,
+                 "ultra.collision_penalty": 0.1}
+    rows, ref = _ultra_beside("ref2m_w24_collision", "ref2m", overrides, "updates-collision", monkeypatch)
+    changed = {k.split(".")[1] for k in overrides}
+    for r in rows:
+        recorded, now = _pretrain_settings(r)
+        assert {k for k in now if now[k] != recorded[k]} == changed
+        before = ref[r["seed"]]["config"]["pretrain"]["settings"]
+        assert {k for k in before if recorded[k] != before[k]} == changed - {"collision_penalty"}
+        log = RunDir(root / "ref2m_w24_collision" / "runs" / f"ultra__seed{r['seed']}" / "pretrain").read_log("meta_train")
+        stats = meta_training_stats(log)
+        assert len(log) == 200 and stats["other_position_share"] >= 0.8 and stats["distance_trend"] > 0
+    both = [c["mover"] >= 2 and c["left_turner"] >= 1 and c["right_turner"] >= 1
+            for c in (j["theta"]["counts"] for j in load_skill_report(root / "ref2m_w24_collision")["jobs"])]
+    assert both == [True, False, True, True, False]
+
+
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
     """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
     β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference

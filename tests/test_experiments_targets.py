@@ -17,7 +17,8 @@ from ultra_lite.experiments.targets import (
 )
 
 ROOT = reference_results_dir().parent
-SETTINGS = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_theta0"]
+SETTINGS = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_w24_collision",
+            "ref2m_theta0"]
 """The directories the README's section judges, in its order (its command names them)."""
 COMMAND = ["targets", *(f"data/results/{d}" for d in SETTINGS), "--null", "data/results/ref2m_theta0",
            "--ceiling", "data/results/ref2m", "--readme", "README.md", "--section", "targets"]
@@ -72,7 +73,7 @@ def test_the_readme_targets_section_is_what_the_command_writes_and_its_words_hol
     assert " ".join(["ultra-lite", *COMMAND]) in " ".join(readme.split())
     settings = settings_rows([ROOT / d for d in SETTINGS], null=ROOT / "ref2m_theta0")
     trained = [s for s in settings if not s.is_null]
-    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 6
+    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 7
     assert not any(all(j.skills and j.curriculum for j in s.jobs) for s in trained)
     assert all(j.stats["drift_ratio"] < 2 for s in trained for j in s.jobs)
     null = next(s for s in settings if s.is_null)
