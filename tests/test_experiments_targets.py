@@ -110,6 +110,8 @@ def test_bad_input_names_the_directory_and_row(tmp_path, capsys):
         {"method": "A3C", "method_key": "a3c", "seed": 0, "metrics": {"success_all": 1.0}}))
     assert main(["targets", str(tmp_path)]) == 1
     assert "no job of the rows ultra_first, ultra in" in capsys.readouterr().err
+    assert main(["targets", str(ROOT / "ref2m_collision"), str(tmp_path)]) == 1  # not skipped beside another
+    assert f"in {tmp_path} (its rows: a3c)" in capsys.readouterr().err
     assert main(["targets", str(tmp_path / "nowhere")]) == 1
     assert "no finished jobs" in capsys.readouterr().err
     assert main(["targets", str(ROOT / "ref2m_collision"), "--check"]) == 1

@@ -165,6 +165,9 @@ def settings_rows(directories: Sequence[Path], null: Path | None = None,
         if not results:
             raise ValueError(f"{directory}: no finished jobs (expected {directory}/jobs/*.json)")
         skills = _skill_entries(directory)
+        if not any(r["method_key"] in keys for r in results):
+            raise ValueError(f"no job of the rows {', '.join(keys)} in {directory} (its rows: "
+                             f"{', '.join(sorted({r['method_key'] for r in results}))})")
         for key in keys:
             rows = sorted((r for r in results if r["method_key"] == key), key=lambda r: r["seed"])
             if not rows:
@@ -182,7 +185,7 @@ def settings_rows(directories: Sequence[Path], null: Path | None = None,
                     spl=r["metrics"].get("spl_all"), null_spl=null_metrics.get(r["seed"], {}).get("spl_all")))
             out.append(setting)
     if not out:
-        raise ValueError(f"no job of the rows {', '.join(keys)} in {', '.join(map(str, directories))}")
+        raise ValueError("no results directory given")
     return out
 
 
