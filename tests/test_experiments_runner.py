@@ -64,6 +64,26 @@ def test_resume_after_kill_keeps_finished_jobs(tmp_path):
     assert not list((tmp_path / "jobs").glob(".*.tmp"))  # no half-written files
 
 
+def test_a_finished_jobs_lock_left_by_a_kill_is_cleared_on_resume(tmp_path):
+    """A kill between a job's result and the release of its run directory's lock leaves a ``.lock``
+    whose lock died with the process; the next sweep skips the finished job and removes the file.
+    A lock still held (here by this process) is left alone."""
+    from ultra_lite.runs import LOCK_FILE, acquire_lock, release_lock
+
+    jobs = [Job("aa", s, "smoke") for s in range(2)]
+    run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False)
+    dead = tmp_path / "runs" / jobs[0].key / LOCK_FILE
+    dead.write_text("999999\n")  # what a killed process leaves: the file, no lock on it
+    live = tmp_path / "runs" / jobs[1].key
+    acquire_lock(live)  # this process holds it, as a live writer would
+    try:
+        run_sweep(jobs, counting_job, tmp_path, workers=1, progress=False)
+        assert not dead.exists() and (live / LOCK_FILE).is_file()
+    finally:
+        release_lock(live)
+    assert all((tmp_path / "runs" / j.key / "calls").read_text() == "1" for j in jobs)  # nothing ran again
+
+
 def test_bad_arguments_are_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="backend='slurm'"):
         run_sweep([Job("aa", 0, "smoke")], counting_job, tmp_path, backend="slurm", progress=False)
