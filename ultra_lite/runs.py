@@ -181,6 +181,17 @@ def release_lock(path: str | Path) -> None:
     os.close(fd)
 
 
+def clear_dead_lock(path: str | Path) -> None:
+    """Remove the ``.lock`` of run directory ``path`` that a dead process left (its lock died with
+    it, the file stays): take the lock and give it back. A lock still held is left alone, and so
+    is one this process holds."""
+    if not (Path(path) / LOCK_FILE).is_file():
+        return
+    with contextlib.suppress(RunDirLocked):
+        if acquire_lock(path):
+            release_lock(path)
+
+
 @contextlib.contextmanager
 def locked(*paths: str | Path):
     """Hold the locks of the run directories ``paths`` (:func:`acquire_lock`) for the block, and

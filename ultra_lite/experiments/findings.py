@@ -53,7 +53,7 @@ from ultra_lite.records import job_dirs, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
 from ultra_lite.world.scene import DATA_DIR
 
-__all__ = ["TOPICS", "reference_findings", "curriculum_change", "paired_difference"]
+__all__ = ["TOPICS", "reference_findings", "curriculum_change", "paired_difference", "shown_path"]
 
 ENTROPY_TARGET = 0.8 * math.log(5)
 """The kit's target for a meta-trained θ: mean sub-policy action entropy at most 0.8·ln 5 nats."""
@@ -104,7 +104,7 @@ def _change_text(changes: Sequence[float], unit: str) -> str:
     return f"{m:+.2f} ± {h:.2f} {unit} ({sure})"
 
 
-def _shown(path: Path) -> Path:
+def shown_path(path: Path) -> Path:
     """``path`` as the reader of the repository sees it (``data/results/...``), else as given."""
     try:
         return path.resolve().relative_to(DATA_DIR.parent.resolve())
@@ -114,7 +114,7 @@ def _shown(path: Path) -> Path:
 
 def _header(results: Sequence[dict], root: Path) -> str:
     profiles = ", ".join(sorted({str(r.get("profile", "?")) for r in results}))
-    return (f"*Read from `{_shown(root)}` ({len(results)} jobs, profile {profiles}; mean ± 95% interval across seeds; "
+    return (f"*Read from `{shown_path(root)}` ({len(results)} jobs, profile {profiles}; mean ± 95% interval across seeds; "
             f"Success in percent on the fixed test episodes).*")
 
 
@@ -319,7 +319,7 @@ def _subpolicies(results: Sequence[dict], root: Path) -> str:
         text += f"Figure 5's claim: {c.verdict}" + (f" ({why[:1].lower() + why[1:]})" if why else "") + ". "
         text += _k_shape(per_k)
     else:
-        text = (f"`{_shown(root)}` holds no K sweep (Figure 5 needs ULTRA at K = 4, 7 and more), so Figure 5 "
+        text = (f"`{shown_path(root)}` holds no K sweep (Figure 5 needs ULTRA at K = 4, 7 and more), so Figure 5 "
                 "cannot be read here. ")
     text += ("Figure 4 below runs seed 0's committed θ: whether its sub-policies are skills a master can compose "
              "is measured there, by a consistency weighted by how far each one moves.")
@@ -357,10 +357,10 @@ def _budget(results: Sequence[dict], root: Path) -> str:
     changes = budget_changes(results, other)
     lines = budget_lines(changes)
     if not lines:
-        return f"No trained row of `{_shown(root)}` is also in the lower-budget results (`{_shown(low)}`)."
+        return f"No trained row of `{shown_path(root)}` is also in the lower-budget results (`{shown_path(low)}`)."
     up = [c.name for c in changes if c.moved == "up"]
     down = [c.name for c in changes if c.moved == "down"]
-    text = (f"Each row against itself at the lower budget (`{_shown(low)}`):\n\n"
+    text = (f"Each row against itself at the lower budget (`{shown_path(low)}`):\n\n"
             + "\n".join(f"- {line}" for line in lines) + "\n\n"
             f"Beyond noise, {len(up)} of {len(lines)} rows rose with the budget{' (' + ', '.join(up) + ')' if up else ''} "
             f"and {len(down)} fell{' (' + ', '.join(down) + ')' if down else ''}. ")

@@ -1147,8 +1147,6 @@ def update_readme(results_dir: Path, readme: Path, check: bool = False, section:
     results section of ``results_dir``. Returns whether the README changed (with ``check``: would
     change)."""
     results_dir, readme = Path(results_dir), Path(readme)
-    if not readme.is_file():
-        raise FileNotFoundError(f"{readme}: no such README")
     return replace_section(readme, section, lambda: readme_section(results_dir, readme, check, against), check=check)
 
 

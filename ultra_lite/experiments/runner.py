@@ -314,27 +314,13 @@ def load_sweeps(out_dir: Path) -> list[dict]:
     return out
 
 
-def _clear_dead_lock(run_dir: Path) -> None:
-    """Remove the ``.lock`` a killed sweep left in a finished job's run directory: a job is
-    finished once its result is written, and a kill between that write and the lock's release
-    leaves the file (its lock died with the process). Taking the lock and giving it back removes
-    it; a live holder is left alone."""
-    from ultra_lite.runs import LOCK_FILE, RunDirLocked, acquire_lock, release_lock
-
-    if not (run_dir / LOCK_FILE).is_file():
-        return
-    try:
-        if acquire_lock(run_dir):
-            release_lock(run_dir)
-    except RunDirLocked:
-        pass
-
-
 def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerprint,
            record: dict) -> tuple[list[dict], int]:
     """Run the jobs not finished under ``fingerprint``; return every job's result and how many
     were already finished under it (a result of other code is run again, not counted). What the
     sweep record gains (``job_s``, the Dask backend's ``files``, ...) goes into ``record``."""
+    from ultra_lite.runs import clear_dead_lock
+
     (out_dir / "jobs").mkdir(parents=True, exist_ok=True)
     fingerprint = fingerprint or code_fingerprint()
     todo, stale = [], []
@@ -344,7 +330,7 @@ def _sweep(jobs, job_fn, out_dir, workers, backend, scheduler, progress, fingerp
             res = _read_result(path)
             old = res.get("fingerprint")
             if old == fingerprint and _same_identity(res, j):
-                _clear_dead_lock(out_dir / "runs" / j.key)
+                clear_dead_lock(out_dir / "runs" / j.key)  # a kill between its result and its lock's release
                 continue
             _move_to_stale(out_dir, path, old)
             stale.append(j.key)

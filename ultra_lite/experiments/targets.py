@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ultra_lite.experiments.findings import DRIFT_TARGET, FRONTIER_TARGET, ZERO_TARGET, shown_path
 from ultra_lite.experiments.report import detectable_difference, separated_values
 from ultra_lite.experiments.runner import load_results
 from ultra_lite.experiments.skills import SKILLS_JSON, load_skill_report
@@ -43,7 +44,7 @@ from ultra_lite.records import job_dir, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
 
 __all__ = ["ALGORITHM1_ROWS", "SKILL_TARGET", "OTHER_POSITION_TARGET", "JobTargets", "Setting", "settings_rows",
-           "targets_markdown", "skills_met", "curriculum_met"]
+           "targets_markdown", "skills_met", "curriculum_met", "judged"]
 
 ALGORITHM1_ROWS = ("ultra_first", "ultra")
 """The rows whose θ Algorithm 1 meta-trains at K = 7 on the frozen features, in the order shown:
@@ -59,6 +60,11 @@ HANDWRITTEN = "handwritten"
 """The row key of "Hand-written skills (frozen)", the ceiling of the frozen-option design."""
 
 
+def judged(stats: dict | None) -> dict | None:
+    """``stats`` (``meta_training_stats``) when its log is long enough to judge (:data:`MIN_TASKS`), else None."""
+    return stats if stats and stats["tasks"] >= MIN_TASKS else None
+
+
 def skills_met(counts: dict | None) -> bool | None:
     """Whether skill counts (``skills.json``'s ``counts``) meet :data:`SKILL_TARGET`; None: none."""
     if not counts:
@@ -69,9 +75,8 @@ def skills_met(counts: dict | None) -> bool | None:
 def curriculum_met(stats: dict | None) -> bool | None:
     """Whether ``meta_training_stats`` meet the curriculum targets (frontier share, r = 0 share,
     a rising distance); None where the log is too short to judge (:data:`MIN_TASKS`)."""
-    from ultra_lite.experiments.findings import FRONTIER_TARGET, ZERO_TARGET
-
-    if not stats or stats["tasks"] < MIN_TASKS:
+    stats = judged(stats)
+    if stats is None:
         return None
     return (stats["frontier_share"] >= FRONTIER_TARGET and stats["zero_share"] <= ZERO_TARGET
             and stats["distance_trend"] > 0)
@@ -111,9 +116,8 @@ class JobTargets:
 
     @property
     def elsewhere(self) -> bool | None:
-        if not self.stats or self.stats["tasks"] < MIN_TASKS:
-            return None
-        return self.stats["other_position_share"] >= OTHER_POSITION_TARGET
+        stats = judged(self.stats)
+        return None if stats is None else stats["other_position_share"] >= OTHER_POSITION_TARGET
 
 
 @dataclass
@@ -235,27 +239,16 @@ def _ceiling_text(jobs: Sequence[JobTargets], ceiling: Sequence[float]) -> str:
     return f"{word}, {'beyond' if ok else 'within'} noise{power}"
 
 
-def _shown(path: Path) -> str:
-    from ultra_lite.world.scene import DATA_DIR
-
-    try:
-        return str(Path(path).resolve().relative_to(DATA_DIR.parent.resolve()))
-    except ValueError:
-        return str(path)
-
-
 def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -> str:
     """The summary table (one line a setting) and the job table (one line a job) of ``settings``;
     ``ceiling``: the results directory whose "Hand-written skills (frozen)" row the transfer
     target compares with."""
-    from ultra_lite.experiments.findings import DRIFT_TARGET, FRONTIER_TARGET, ZERO_TARGET
-
     hand = []
     if ceiling is not None:
         hand = [r["metrics"]["success_all"] for r in load_results(Path(ceiling)) if r["method_key"] == HANDWRITTEN]
         if not hand:
             raise ValueError(f"{ceiling}: no finished job of the row {HANDWRITTEN!r} to compare with")
-    hand_text = (f"Hand-written skills (frozen): {fmt_ci(*mean_ci(hand))} % in `{_shown(ceiling)}`" if hand
+    hand_text = (f"Hand-written skills (frozen): {fmt_ci(*mean_ci(hand))} % in `{shown_path(Path(ceiling))}`" if hand
                  else "no hand-written row given")
     lines = [
         f"Targets: **skills**, at least {SKILL_TARGET['mover']} movers and a left and a right turner in the "
@@ -273,10 +266,10 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in settings:
-        drift = [j.stats["drift_ratio"] >= DRIFT_TARGET for j in s.jobs
-                 if j.stats and j.stats["tasks"] >= MIN_TASKS and "drift_ratio" in j.stats]
+        drift = [st["drift_ratio"] >= DRIFT_TARGET for st in (judged(j.stats) for j in s.jobs)
+                 if st and "drift_ratio" in st]
         lines.append(
-            f"| {s.label} | `{_shown(s.directory)}` | {len(s.jobs)} | {_met(s.jobs, 'skills')} "
+            f"| {s.label} | `{shown_path(s.directory)}` | {len(s.jobs)} | {_met(s.jobs, 'skills')} "
             f"({_met(s.jobs, 'skills_theta_0')}) | {_met(s.jobs, 'curriculum')} | {_both(s.jobs)} | "
             f"{_met(s.jobs, 'elsewhere')} | {f'{sum(drift)} of {len(drift)}' if drift else '–'} | "
             f"{fmt_ci(*mean_ci([j.success for j in s.jobs]))} | {_null_text(s)} | {_null_text(s, 'spl', 'null_spl')} | "
@@ -293,7 +286,7 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
     ]
     for s in settings:
         for j in s.jobs:
-            st = j.stats if j.stats and j.stats["tasks"] >= MIN_TASKS else None
+            st = judged(j.stats)
             near = ("–" if st is None or st.get("near_r_gain") is None
                     else f"{st['near_r_first_half']:.2f} → {st['near_r_second_half']:.2f}")
             lines.append(
