@@ -35,7 +35,8 @@ OLD_COMMIT, OLD_DIR = "956a252", "data/results/ref2m"
 """The earlier reference results (Algorithm 1 as first written), whose job times estimate the rows
 not yet run: ``OLD_DIR`` at ``OLD_COMMIT``."""
 STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_third", "near_r_first_half",
-         "near_r_second_half", "drift_ratio", "mix_drift_ratio", "cosine_previous")
+         "near_r_second_half", "drift_ratio", "mix_drift_ratio", "cosine_previous", "option_share_max", "jsd_first",
+         "jsd_last")
 
 
 def needed() -> dict[str, int]:
@@ -104,7 +105,7 @@ def main(argv=None) -> int:
             st = meta_training_stats(RunDir(log).read_log("meta_train"))
             # a flat learner (the "− hierarchical policy" row) has no sub-policies' action mixes
             print(f"{key}__seed{res['seed']}: " + ", ".join(f"{k} {st[k]:.3f}" if st.get(k) is not None else f"{k} –" for k in STATS)
-                  + f"; test Success {res['metrics']['success_all']:.1f}")
+                  + f"; test Success {res['metrics']['success_all']:.1f}, SPL {res['metrics']['spl_all']:.2f}")
     return 0
 
 

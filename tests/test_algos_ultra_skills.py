@@ -322,6 +322,16 @@ def test_mix_drift_tells_a_steady_change_from_a_random_walk():
     assert a["move_ahead_last"][0] == pytest.approx(0.28)
 
 
+def test_the_options_stats_say_how_decided_the_master_was_and_how_alike_the_skills_grew():
+    even = [_rec(i, 0.5, 2, **{"master/option_share": [0.25] * 4, "theta/pairwise_jsd": 0.7 - 0.1 * i})
+            for i in range(3)]
+    st = meta_training_stats(even + [_rec(3, 0.5, 2, **{"master/option_share": [1.0, 0, 0, 0]})])
+    assert st["option_share_max"] == pytest.approx((3 * 0.25 + 1.0) / 4)  # the task without the field adds nothing
+    assert st["jsd_first"] == pytest.approx(0.7) and st["jsd_last"] == pytest.approx(0.5)
+    flat = meta_training_stats([_rec(0, 0.5, 2)])  # a flat learner logs neither
+    assert "option_share_max" not in flat and "jsd_first" not in flat
+
+
 def test_a_fresh_generator_stops_with_the_prior_it_is_given(table):
     from ultra_lite.agents.task_generator import stop_bias_for
 

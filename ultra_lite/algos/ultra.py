@@ -833,7 +833,12 @@ def meta_training_stats(records: list[dict]) -> dict:
       ``mix_drift`` and ``mix_drift_ratio``, the same in what the sub-policies do (their probe
       action mixes, ``theta/action_mix``, from the first task's to the last's, against the
       per-task changes added in quadrature), and ``move_ahead_last``, each sub-policy's
-      P(MoveAhead) on the probe frames at the end.
+      P(MoveAhead) on the probe frames at the end;
+    - the options: ``option_share_max``, the mean over tasks of the largest share of a task's
+      master decisions one option took (``master/option_share``; 1/K for a master that never
+      prefers one, 1 for one that always takes the same), and ``jsd_first`` / ``jsd_last``, the
+      sub-policies' mean pairwise JSD on the probe frames (``theta/pairwise_jsd``, bits) after the
+      first task and the last: a fall is the sub-policies growing alike.
     """
     if not records:
         raise ValueError("meta_training_stats: no records (an empty meta_train.jsonl?)")
@@ -879,6 +884,12 @@ def meta_training_stats(records: list[dict]) -> dict:
         out["mix_drift"] = float(np.linalg.norm(mixes[-1] - mixes[0]))
         out["mix_drift_ratio"] = out["mix_drift"] / walk if walk > 0 else 0.0
         out["move_ahead_last"] = [round(float(p), 3) for p in mixes[-1][:, 0]]
+    shares = [max(x["master/option_share"]) for x in records if x.get("master/option_share")]
+    if shares:
+        out["option_share_max"] = float(np.mean(shares))
+    jsd = [x["theta/pairwise_jsd"] for x in records if "theta/pairwise_jsd" in x]
+    if jsd:
+        out["jsd_first"], out["jsd_last"] = float(jsd[0]), float(jsd[-1])
     outer = [x for x in records if "reptile/drift" in x]
     if outer:
         for k in ("drift", "random_walk_drift", "drift_ratio"):
