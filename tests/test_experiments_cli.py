@@ -518,6 +518,45 @@ def test_the_w24_collision_rows_are_the_two_tried_settings_together(monkeypatch)
     assert both == [True, False, True, True, False]
 
 
+@pytest.mark.parametrize("name, overrides", [
+    ("ref2m_ent0", {"ultra.a2c.entropy_coef": 0.0}),
+    ("ref2m_mlr_ent0", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01}),
+])
+def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name, overrides):
+    """``data/results/ref2m_ent0`` and ``ref2m_mlr_ent0`` are the row "ULTRA" with the entropy bonus
+    off (and each task's master stepping at 1e-2) in Algorithm 1's task loops, given as overrides;
+    meta-testing (its bonus, its master's step) and every other setting are the reference results'
+    for the same seed. Their notes hold on the logs: the reference's and the bonus-less masters
+    choose near evenly and their sub-policies grow alike; the faster master decides, and its
+    sub-policies end less alike than the reference's on every seed."""
+    from ultra_lite.algos.ultra import meta_training_stats
+    from ultra_lite.experiments.runner import load_results, reference_results_dir
+    from ultra_lite.runs import RunDir
+
+    root = reference_results_dir().parent
+    ref = {r["seed"]: r for r in load_results(root / "ref2m") if r["method_key"] == "ultra"}
+    rows = load_results(root / name)
+    assert sorted(r["seed"] for r in rows) == [0, 1, 2, 3, 4] and {r["method_key"] for r in rows} == {"ultra"}
+    assert (root / name / "notes.md").is_file()
+
+    def stats(directory, seed):
+        return meta_training_stats(RunDir(root / directory / "runs" / f"ultra__seed{seed}" / "pretrain").read_log("meta_train"))
+
+    changed = {k.split(".")[1] for k in overrides}
+    for r in rows:
+        assert r["identity"]["overrides"] == overrides and r["profile"] == ref[r["seed"]]["profile"]
+        assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]  # meta-testing as the reference's
+        recorded, before = r["config"]["pretrain"]["settings"], ref[r["seed"]]["config"]["pretrain"]["settings"]
+        assert {k for k in before if recorded[k] != before[k]} == changed
+        assert recorded["a2c"] == {**before["a2c"], "entropy_coef": 0.0}
+        mine, theirs = stats(name, r["seed"]), stats("ref2m", r["seed"])
+        assert theirs["option_share_max"] < 0.18 and theirs["jsd_last"] < theirs["jsd_first"] - 0.05
+        if "ultra.master_lr" in overrides:
+            assert mine["option_share_max"] > 0.25 and mine["jsd_last"] > theirs["jsd_last"]
+        else:
+            assert mine["option_share_max"] < 0.18 and mine["jsd_last"] < mine["jsd_first"]
+
+
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):
     """``data/results/ref2m_theta0`` is the row "ULTRA" with its pre-training cut to one task at
     β = 1e-9 (θ stays θ_0: the skill report finds every θ equal to its θ_0) and the reference

@@ -15,10 +15,11 @@ from ultra_lite.experiments.targets import (
     skills_met,
     targets_markdown,
 )
+from ultra_lite.stats import mean_ci
 
 ROOT = reference_results_dir().parent
 SETTINGS = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_w24_collision",
-            "ref2m_theta0"]
+            "ref2m_ent0", "ref2m_mlr_ent0", "ref2m_theta0"]
 """The directories the README's section judges, in its order (its command names them)."""
 COMMAND = ["targets", *(f"data/results/{d}" for d in SETTINGS), "--null", "data/results/ref2m_theta0",
            "--ceiling", "data/results/ref2m", "--readme", "README.md", "--section", "targets"]
@@ -64,24 +65,38 @@ def test_the_null_reads_as_its_own_theta_0_and_a_trained_theta_does_not():
 
 def test_the_readme_targets_section_is_what_the_command_writes_and_its_words_hold(monkeypatch):
     """The section is the command's output for the committed directories, and the paragraph above it
-    says what the files say: no setting meets the skill and curriculum targets on every seed, none
-    the drift target, θ_0 meets the skill target on three seeds of five, and no setting's test
-    Success or SPL is above θ_0's (the mean paired difference)."""
+    says what the files say: no setting meets the skill and curriculum targets on every seed, one
+    job reaches the drift target, θ_0 meets the skill target on three seeds of five, no setting's
+    test Success or SPL is above θ_0's beyond noise (the paired difference's interval), and the
+    decided master's SPL is above the reference ULTRA's on every seed, beyond noise."""
     monkeypatch.chdir(ROOT.parents[1])
     assert main([*COMMAND, "--check"]) == 0
     readme = (ROOT.parents[1] / "README.md").read_text()
     assert " ".join(["ultra-lite", *COMMAND]) in " ".join(readme.split())
     settings = settings_rows([ROOT / d for d in SETTINGS], null=ROOT / "ref2m_theta0")
     trained = [s for s in settings if not s.is_null]
-    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 7
+    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 9
     assert not any(all(j.skills and j.curriculum for j in s.jobs) for s in trained)
-    assert all(j.stats["drift_ratio"] < 2 for s in trained for j in s.jobs)
+    at_drift = [(s.directory.name, j.seed) for s in trained for j in s.jobs if j.stats["drift_ratio"] >= 2]
+    assert at_drift == [("ref2m_ent0", 2)]
     null = next(s for s in settings if s.is_null)
     assert sum(j.skills for j in null.jobs) == 3 and len(null.jobs) == 5
-    assert all(sum(j.success - j.null_success for j in s.jobs) <= 0 for s in trained)
-    assert all(sum(j.spl - j.null_spl for j in s.jobs) <= 0 for s in trained)  # "... or SPL is above θ_0's"
+
+    def paired(pairs):
+        return mean_ci([a - b for a, b in pairs])
+
+    for s in trained:  # "... above θ_0's beyond noise": the paired mean never clears its interval
+        for ours, theirs in (("success", "null_success"), ("spl", "null_spl")):
+            m, h = paired([(getattr(j, ours), getattr(j, theirs)) for j in s.jobs])
+            assert not m > h, (s.directory.name, ours)
     ultra = next(s for s in trained if s.key == "ultra" and s.directory.name == "ref2m")
     assert all(j.spl < j.null_spl for j in ultra.jobs)  # "below it beyond noise" (the table says beyond)
+    decided = next(s for s in trained if s.directory.name == "ref2m_mlr_ent0")
+    m, h = paired([(j.spl, j.null_spl) for j in decided.jobs])
+    assert 0 < m < h and sum(j.spl > j.null_spl for j in decided.jobs) == 4  # level with θ_0, higher on four
+    reference = {j.seed: j.spl for j in ultra.jobs}
+    m, h = paired([(j.spl, reference[j.seed]) for j in decided.jobs])
+    assert m > h and all(j.spl > reference[j.seed] for j in decided.jobs)  # above the reference, every seed
 
 
 def test_the_tables_count_what_the_jobs_meet(tmp_path):

@@ -224,7 +224,11 @@ class MetaTrainConfig:
     30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3). 1e-2 with the settings here kept more
     turners in one seed of two but put fewer tasks at the frontier (25-30 % against 36-38 %, runs
     s and t of ``docs/tuning.md``); every pre-training loop shares this step
-    (``algos.baselines.PretrainConfig``)."""
+    (``algos.baselines.PretrainConfig``). At 3e-3 each task's master chooses near evenly among the
+    options (the largest option share of a task 0.17-0.18), so the sub-policies grow alike; 1e-2
+    with ``a2c.entropy_coef`` 0 decides (0.27-0.29) and its θ meta-tests above the default's on
+    SPL on every seed, level with θ_0 (``data/results/ref2m_mlr_ent0``; ``docs/tuning.md``, "A
+    master that decides")."""
     shared_lr: float = 3e-4
     """α for θ̃: the step of the run's one inner-loop Adam (β1 = 0, state kept across tasks, as
     Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
@@ -340,7 +344,10 @@ class MetaTrainConfig:
     checkpoint_every_tasks: int = 25
     """Tasks between checkpoints (a resumed run restarts at the last one)."""
     a2c: A2CConfig = field(default_factory=A2CConfig)
-    """Actor-critic settings shared by warm-up and joint period."""
+    """Actor-critic settings shared by warm-up and joint period (meta-testing has its own). Its
+    entropy bonus (0.01) pushes every sub-policy towards the uniform mix in every task alike, a
+    push Reptile's average keeps; at 0 the frozen θ meta-tests level with θ_0 where the default's
+    is below it on SPL (``data/results/ref2m_ent0``)."""
 
 
 
