@@ -264,7 +264,8 @@ else:
 #
 # The reference run is one setting of Algorithm 1. The kit committed others at the same budget
 # (tasks that ask for a turn, tasks of turning in place, twice the updates a task, a penalty for
-# walking into walls, the last two together, no entropy bonus, a master that decides) and the null
+# walking into walls, the last two together, no entropy bonus, a master that decides, with more
+# joint updates) and the null
 # of them all: the same meta-testing over the untrained θ_0. This cell judges each job by what the kit asks of meta-training (two movers
 # and both turners in θ; a curriculum at the frontier with a rising distance; targets elsewhere;
 # Reptile's drift) and sets the test Success and SPL beside θ_0's (`ultra-lite targets`,
@@ -275,7 +276,7 @@ else:
 from ultra_lite.experiments.targets import settings_rows, targets_markdown
 
 committed = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_w24_collision",
-             "ref2m_ent0", "ref2m_mlr_ent0", "ref2m_theta0"]
+             "ref2m_ent0", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_theta0"]
 found = [reference_results_dir().parent / d for d in committed if (reference_results_dir().parent / d / "jobs").is_dir()]
 null = reference_results_dir().parent / "ref2m_theta0"
 if found:

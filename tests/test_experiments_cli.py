@@ -521,14 +521,17 @@ def test_the_w24_collision_rows_are_the_two_tried_settings_together(monkeypatch)
 @pytest.mark.parametrize("name, overrides", [
     ("ref2m_ent0", {"ultra.a2c.entropy_coef": 0.0}),
     ("ref2m_mlr_ent0", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01}),
+    ("ref2m_mlr_ent0_w8", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01, "ultra.warmup_updates": 8,
+                           "ultra.joint_updates": 8}),
 ])
 def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name, overrides):
-    """``data/results/ref2m_ent0`` and ``ref2m_mlr_ent0`` are the row "ULTRA" with the entropy bonus
-    off (and each task's master stepping at 1e-2) in Algorithm 1's task loops, given as overrides;
-    meta-testing (its bonus, its master's step) and every other setting are the reference results'
-    for the same seed. Their notes hold on the logs: the reference's and the bonus-less masters
-    choose near evenly and their sub-policies grow alike; the faster master decides, and its
-    sub-policies end less alike than the reference's on every seed."""
+    """``data/results/ref2m_ent0``, ``ref2m_mlr_ent0`` and ``ref2m_mlr_ent0_w8`` are the row "ULTRA"
+    with the entropy bonus off (each task's master stepping at 1e-2; and W = J = 8) in Algorithm 1's
+    task loops, given as overrides; meta-testing (its bonus, its master's step) and every other
+    setting are the reference results' for the same seed. Their notes hold on the logs: the
+    reference's and the bonus-less masters choose near evenly and their sub-policies grow alike;
+    the faster master decides, and its sub-policies end less alike than the reference's on every
+    seed, and with twice the joint updates more alike than with four."""
     from ultra_lite.algos.ultra import meta_training_stats
     from ultra_lite.experiments.runner import load_results, reference_results_dir
     from ultra_lite.runs import RunDir
@@ -553,6 +556,8 @@ def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name,
         assert theirs["option_share_max"] < 0.18 and theirs["jsd_last"] < theirs["jsd_first"] - 0.05
         if "ultra.master_lr" in overrides:
             assert mine["option_share_max"] > 0.25 and mine["jsd_last"] > theirs["jsd_last"]
+            if "ultra.joint_updates" in overrides:
+                assert mine["jsd_last"] < stats("ref2m_mlr_ent0", r["seed"])["jsd_last"]
         else:
             assert mine["option_share_max"] < 0.18 and mine["jsd_last"] < mine["jsd_first"]
 
