@@ -520,14 +520,15 @@ def test_the_w24_collision_rows_are_the_two_tried_settings_together(monkeypatch)
 
 @pytest.mark.parametrize("name, overrides", [
     ("ref2m_ent0", {"ultra.a2c.entropy_coef": 0.0}),
+    ("ref2m_mlr", {"ultra.master_lr": 0.01}),
     ("ref2m_mlr_ent0", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01}),
     ("ref2m_mlr_ent0_w8", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01, "ultra.warmup_updates": 8,
                            "ultra.joint_updates": 8}),
 ])
 def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name, overrides):
-    """``data/results/ref2m_ent0``, ``ref2m_mlr_ent0`` and ``ref2m_mlr_ent0_w8`` are the row "ULTRA"
-    with the entropy bonus off (each task's master stepping at 1e-2; and W = J = 8) in Algorithm 1's
-    task loops, given as overrides; meta-testing (its bonus, its master's step) and every other
+    """``data/results/ref2m_ent0``, ``ref2m_mlr``, ``ref2m_mlr_ent0`` and ``ref2m_mlr_ent0_w8`` are
+    the row "ULTRA" with the entropy bonus off, each task's master stepping at 1e-2, both, and both
+    with W = J = 8, in Algorithm 1's task loops, given as overrides; meta-testing (its bonus, its master's step) and every other
     setting are the reference results' for the same seed. Their notes hold on the logs: the
     reference's and the bonus-less masters choose near evenly and their sub-policies grow alike;
     the faster master decides, and its sub-policies end less alike than the reference's on every
@@ -551,7 +552,7 @@ def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name,
         assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]  # meta-testing as the reference's
         recorded, before = r["config"]["pretrain"]["settings"], ref[r["seed"]]["config"]["pretrain"]["settings"]
         assert {k for k in before if recorded[k] != before[k]} == changed
-        assert recorded["a2c"] == {**before["a2c"], "entropy_coef": 0.0}
+        assert recorded["a2c"] == {**before["a2c"], **({"entropy_coef": 0.0} if "a2c" in changed else {})}
         mine, theirs = stats(name, r["seed"]), stats("ref2m", r["seed"])
         assert theirs["option_share_max"] < 0.18 and theirs["jsd_last"] < theirs["jsd_first"] - 0.05
         if "ultra.master_lr" in overrides:

@@ -19,7 +19,7 @@ from ultra_lite.stats import mean_ci
 
 ROOT = reference_results_dir().parent
 SETTINGS = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_w24_collision",
-            "ref2m_ent0", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_theta0"]
+            "ref2m_ent0", "ref2m_mlr", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_theta0"]
 """The directories the README's section judges, in its order (its command names them)."""
 COMMAND = ["targets", *(f"data/results/{d}" for d in SETTINGS), "--null", "data/results/ref2m_theta0",
            "--ceiling", "data/results/ref2m", "--readme", "README.md", "--section", "targets"]
@@ -75,7 +75,7 @@ def test_the_readme_targets_section_is_what_the_command_writes_and_its_words_hol
     assert " ".join(["ultra-lite", *COMMAND]) in " ".join(readme.split())
     settings = settings_rows([ROOT / d for d in SETTINGS], null=ROOT / "ref2m_theta0")
     trained = [s for s in settings if not s.is_null]
-    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 10
+    assert {s.key for s in trained} == {"ultra", "ultra_first"} and len(trained) == 11
     assert not any(all(j.skills and j.curriculum for j in s.jobs) for s in trained)
     at_drift = [(s.directory.name, j.seed) for s in trained for j in s.jobs if j.stats["drift_ratio"] >= 2]
     assert at_drift == [("ref2m_ent0", 2)]

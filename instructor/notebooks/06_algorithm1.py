@@ -279,7 +279,7 @@ else:
 from ultra_lite.experiments.targets import settings_rows, targets_markdown
 
 committed = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_w24_collision",
-             "ref2m_ent0", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_theta0"]
+             "ref2m_ent0", "ref2m_mlr", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_theta0"]
 found = [reference_results_dir().parent / d for d in committed if (reference_results_dir().parent / d / "jobs").is_dir()]
 null = reference_results_dir().parent / "ref2m_theta0"
 if found:

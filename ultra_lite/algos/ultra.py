@@ -227,8 +227,8 @@ class MetaTrainConfig:
     (``algos.baselines.PretrainConfig``). At 3e-3 each task's master chooses near evenly among the
     options (the largest option share of a task 0.17-0.18), so the sub-policies grow alike; 1e-2
     with ``a2c.entropy_coef`` 0 decides (0.27-0.29) and its θ meta-tests above the default's on
-    SPL on every seed, level with θ_0 (``data/results/ref2m_mlr_ent0``; ``docs/tuning.md``, "A
-    master that decides")."""
+    SPL on every seed, level with θ_0 (``data/results/ref2m_mlr_ent0``; with the bonus kept
+    ``ref2m_mlr``, the same; ``docs/tuning.md``, "A master that decides")."""
     shared_lr: float = 3e-4
     """α for θ̃: the step of the run's one inner-loop Adam (β1 = 0, state kept across tasks, as
     Nichol et al. 2018; ``algos.reptile.inner_optimizer``). On the frozen features (norm ~36) a
