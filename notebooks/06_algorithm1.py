@@ -265,7 +265,7 @@ else:
 # The reference run is one setting of Algorithm 1. The kit committed others at the same budget
 # (tasks that ask for a turn, tasks of turning in place, twice the updates a task, a penalty for
 # walking into walls, the last two together, no entropy bonus, a master that decides, with more
-# joint updates) and the null
+# joint updates, with tasks of turning in place) and the null
 # of them all: the same meta-testing over the untrained θ_0. This cell judges each job by what the kit asks of meta-training (two movers
 # and both turners in θ; a curriculum at the frontier with a rising distance; targets elsewhere;
 # Reptile's drift) and sets the test Success and SPL beside θ_0's (`ultra-lite targets`,
@@ -276,7 +276,8 @@ else:
 from ultra_lite.experiments.targets import settings_rows, targets_markdown
 
 committed = ["ref2m", "ref2m_turn90", "ref2m_turn_in_place", "ref2m_w24", "ref2m_collision", "ref2m_w24_collision",
-             "ref2m_ent0", "ref2m_mlr", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_theta0"]
+             "ref2m_ent0", "ref2m_mlr", "ref2m_mlr_ent0", "ref2m_mlr_ent0_w8", "ref2m_mlr_ent0_turn25",
+             "ref2m_mlr_turn25", "ref2m_theta0"]
 found = [reference_results_dir().parent / d for d in committed if (reference_results_dir().parent / d / "jobs").is_dir()]
 null = reference_results_dir().parent / "ref2m_theta0"
 if found:
@@ -297,15 +298,19 @@ else:
 # * The generator starts with short tasks by construction. In the reference run its tasks stay
 #   near the learner's frontier in most seeds and lengthen slowly; as first written they outran
 #   the learner. In a notebook-sized run no trend shows.
-# * No committed setting meets the skill and curriculum targets on every seed, and none is above
-#   the untrained θ_0 at meta-test beyond noise: the table above, and the README's "Algorithm 1's
-#   settings against the kit's targets". Skills A3C learned on the object-goal task, frozen the
+# * No committed setting meets the skill and curriculum targets on every seed, and only one is
+#   above the untrained θ_0 at meta-test beyond noise (on SPL, below): the table above, and the
+#   README's "Algorithm 1's settings against the kit's targets". Skills A3C learned on the object-goal task, frozen the
 #   same way, are above θ_0 on SPL on every seed (`docs/tuning.md`, "Skills learned on the task
 #   itself, frozen"): the comparison can see skills; Algorithm 1's θ has none it can see.
 # * Why the reference θ is worse than θ_0: each task's fresh master chooses near evenly among the
 #   options, so every sub-policy is trained towards the same moves and they grow alike. A master
 #   that decides (a faster step, no entropy bonus) keeps them apart and removes that harm, and is
 #   still only level with θ_0 (`docs/tuning.md`, "A master that decides").
+# * With tasks of turning in place on a quarter of the tasks as well, the decided master's θ is
+#   the one setting above θ_0 beyond noise, on SPL only, by about a point and a half over ten
+#   seeds (confirmed on seeds 5-9, chosen before they ran): a quarter of what skills learned on
+#   the task itself give (`docs/tuning.md`, "A decided master with tasks of turning in place").
 #
 # ## Exercises
 #

@@ -524,16 +524,22 @@ def test_the_w24_collision_rows_are_the_two_tried_settings_together(monkeypatch)
     ("ref2m_mlr_ent0", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01}),
     ("ref2m_mlr_ent0_w8", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01, "ultra.warmup_updates": 8,
                            "ultra.joint_updates": 8}),
+    ("ref2m_mlr_ent0_turn25", {"ultra.a2c.entropy_coef": 0.0, "ultra.master_lr": 0.01,
+                               "ultra.generator_turn_at_start": True, "ultra.generator_turn_share": 0.25}),
 ])
 def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name, overrides):
-    """``data/results/ref2m_ent0``, ``ref2m_mlr``, ``ref2m_mlr_ent0`` and ``ref2m_mlr_ent0_w8`` are
-    the row "ULTRA" with the entropy bonus off, each task's master stepping at 1e-2, both, and both
-    with W = J = 8, in Algorithm 1's task loops, given as overrides; meta-testing (its bonus, its master's step) and every other
-    setting are the reference results' for the same seed. Their notes hold on the logs: the
-    reference's and the bonus-less masters choose near evenly and their sub-policies grow alike;
-    the faster master decides, and its sub-policies end less alike than the reference's on every
-    seed, and with twice the joint updates more alike than with four."""
-    from ultra_lite.algos.ultra import meta_training_stats
+    """``data/results/ref2m_ent0``, ``ref2m_mlr``, ``ref2m_mlr_ent0``, ``ref2m_mlr_ent0_w8`` and
+    ``ref2m_mlr_ent0_turn25`` are the row "ULTRA" with the entropy bonus off, each task's master
+    stepping at 1e-2, both, both with W = J = 8, and both with tasks of turning in place on a
+    quarter of the tasks, in Algorithm 1's task loops, given as overrides; meta-testing (its bonus,
+    its master's step) and every other setting are the reference results' for the same seed. Their
+    notes hold on the logs: the reference's and the bonus-less masters choose near evenly and their
+    sub-policies grow alike; the faster master decides, and its sub-policies end less alike than
+    the reference's on every seed, and with twice the joint updates more alike than with four; the
+    turn tasks' share of the tasks is about the one asked for."""
+    from dataclasses import asdict
+
+    from ultra_lite.algos.ultra import MetaTrainConfig, meta_training_stats
     from ultra_lite.experiments.runner import load_results, reference_results_dir
     from ultra_lite.runs import RunDir
 
@@ -547,11 +553,13 @@ def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name,
         return meta_training_stats(RunDir(root / directory / "runs" / f"ultra__seed{seed}" / "pretrain").read_log("meta_train"))
 
     changed = {k.split(".")[1] for k in overrides}
+    defaults = asdict(MetaTrainConfig())
     for r in rows:
         assert r["identity"]["overrides"] == overrides and r["profile"] == ref[r["seed"]]["profile"]
         assert r["config"]["transfer"] == ref[r["seed"]]["config"]["transfer"]  # meta-testing as the reference's
         recorded, before = r["config"]["pretrain"]["settings"], ref[r["seed"]]["config"]["pretrain"]["settings"]
-        assert {k for k in before if recorded[k] != before[k]} == changed
+        # fields added since the reference results count at their defaults there
+        assert {k for k in recorded if recorded[k] != before.get(k, defaults.get(k))} == changed
         assert recorded["a2c"] == {**before["a2c"], **({"entropy_coef": 0.0} if "a2c" in changed else {})}
         mine, theirs = stats(name, r["seed"]), stats("ref2m", r["seed"])
         assert theirs["option_share_max"] < 0.18 and theirs["jsd_last"] < theirs["jsd_first"] - 0.05
@@ -561,6 +569,10 @@ def test_the_entropy_and_master_rows_change_only_meta_trainings_task_loops(name,
                 assert mine["jsd_last"] < stats("ref2m_mlr_ent0", r["seed"])["jsd_last"]
         else:
             assert mine["option_share_max"] < 0.18 and mine["jsd_last"] < mine["jsd_first"]
+        if "ultra.generator_turn_share" in overrides:
+            assert abs(mine["turn_task_share"] - overrides["ultra.generator_turn_share"]) < 0.08
+        else:
+            assert mine.get("turn_task_share") is None
 
 
 def test_the_null_rows_meta_test_theta_0_as_the_reference_ultra_meta_tests_its_theta(monkeypatch):

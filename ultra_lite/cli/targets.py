@@ -9,7 +9,9 @@ meta-testing over θ_0) and against the hand-written skills (``--ceiling``, a re
 with the row "Hand-written skills (frozen)"); then one line a job (``experiments.targets``).
 Prints the two tables; ``--readme FILE --section NAME`` writes them between the README's
 ``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` instead (``--check``: only say whether it is
-up to date, exit 1 if not).
+up to date, exit 1 if not). ``--plot FILE`` (with ``--null``) also draws every setting's paired
+differences from θ_0 in test Success and SPL, seed by seed, with the frozen-θ controls of
+``--control DIR`` beside them (``viz.plots.plot_paired_differences``); ``--check`` draws nothing.
 """
 
 from __future__ import annotations
@@ -19,12 +21,26 @@ from pathlib import Path
 
 def cmd_targets(args) -> int:
     from ultra_lite.experiments.report import replace_section
-    from ultra_lite.experiments.targets import settings_rows, targets_markdown
+    from ultra_lite.experiments.targets import paired_rows, settings_rows, targets_markdown
+
+    if (args.plot or args.control) and not args.null:
+        raise ValueError("--plot and --control need --null (the θ_0 results the differences are taken from)")
+    if args.control and not args.plot:
+        raise ValueError("--control is drawn by --plot FILE only")
+
+    def rows():
+        return settings_rows([Path(d) for d in args.results], null=Path(args.null) if args.null else None,
+                             keys=[k.strip() for k in args.rows.split(",") if k.strip()])
 
     def text() -> str:
-        rows = settings_rows([Path(d) for d in args.results], null=Path(args.null) if args.null else None,
-                             keys=[k.strip() for k in args.rows.split(",") if k.strip()])
-        return targets_markdown(rows, ceiling=Path(args.ceiling) if args.ceiling else None)
+        return targets_markdown(rows(), ceiling=Path(args.ceiling) if args.ceiling else None)
+
+    if args.plot and not args.check:
+        from ultra_lite.viz import plot_paired_differences, save_figure
+
+        paired = paired_rows(rows(), Path(args.null), [Path(c) for c in args.control])
+        path = save_figure(plot_paired_differences(paired), args.plot, dpi=110, close=True)
+        print(f"wrote {path}")
 
     if args.readme is None:
         if args.check:
@@ -54,4 +70,8 @@ def register(subparsers) -> None:
     p.add_argument("--readme", default=None, help="write the tables into this README's section instead of printing")
     p.add_argument("--section", default="targets", help="the README section (default targets)")
     p.add_argument("--check", action="store_true", help="with --readme: only say whether the section is up to date")
+    p.add_argument("--plot", default=None, metavar="FILE",
+                   help="also draw each setting's paired differences from --null in Success and SPL (PNG)")
+    p.add_argument("--control", action="append", default=[], metavar="DIR",
+                   help="a frozen-θ control to draw beside the settings (seed*/result.json; repeatable)")
     p.set_defaults(func=cmd_targets)

@@ -23,12 +23,16 @@ apart, and it is printed beside them.
 
     ultra-lite targets data/results/ref2m data/results/ref2m_collision ...
     ultra-lite targets DIR ... --readme README.md --section targets [--check]
+    ultra-lite targets DIR ... --null THETA0_DIR --plot FILE.png [--control DIR]
 
-:func:`settings_rows` reads the files, :func:`targets_markdown` writes the two tables.
+:func:`settings_rows` reads the files, :func:`targets_markdown` writes the two tables,
+:func:`paired_rows` gives each setting's (and each control's) seed-by-seed differences from the
+null, which ``viz.plots.plot_paired_differences`` draws.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -44,7 +48,7 @@ from ultra_lite.records import job_dir, read_tasks
 from ultra_lite.stats import fmt_ci, mean_ci
 
 __all__ = ["ALGORITHM1_ROWS", "SKILL_TARGET", "OTHER_POSITION_TARGET", "JobTargets", "Setting", "settings_rows",
-           "targets_markdown", "skills_met", "curriculum_met", "judged"]
+           "targets_markdown", "skills_met", "curriculum_met", "judged", "Paired", "paired_rows", "control_metrics"]
 
 ALGORITHM1_ROWS = ("ultra_first", "ultra")
 """The rows whose θ Algorithm 1 meta-trains at K = 7 on the frozen features, in the order shown:
@@ -297,3 +301,67 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
                    f"{st['drift_ratio']:.2f} | " if st else f"– ({j.stats['tasks'] if j.stats else 0} tasks) | – | – | – | – | – | – | ")
                 + f"{j.success:.1f} | {'–' if j.null_success is None else f'{j.null_success:.1f}'} |")
     return "\n".join(lines) + "\n"
+
+
+PAIRED_METRICS = (("success", "success_all"), ("spl", "spl_all"))
+"""The metrics :func:`paired_rows` pairs: a :class:`JobTargets` field and the results' metric key."""
+
+
+@dataclass
+class Paired:
+    """One setting's (or control's) paired differences from the null, seed by seed, in points."""
+
+    label: str
+    seeds: list[int]
+    diffs: dict[str, list[float]]
+    """``"success"`` and ``"spl"``: this row's value minus the null's, one per seed of ``seeds``."""
+    control: bool = False
+    """A control (a frozen θ that was not meta-trained), not a setting of Algorithm 1."""
+
+
+def control_metrics(directory: Path) -> tuple[str, dict[int, dict]]:
+    """A control's label and test metrics by seed: the ``seed*/result.json`` files of a frozen-θ
+    run (``scripts/tuning/frozen_learned_skills.py``: the sub-policies another row learned, frozen
+    under a fresh master and meta-tested as ULTRA's θ is)."""
+    directory = Path(directory)
+    files = sorted(directory.glob("seed*/result.json"))
+    if not files:
+        raise ValueError(f"--control {directory}: no seed*/result.json (a run of "
+                         "scripts/tuning/frozen_learned_skills.py)")
+    metrics, sources = {}, set()
+    for f in files:
+        try:
+            r = json.loads(f.read_text())
+            metrics[int(r["seed"])] = r["metrics"]
+            sources.add(str(r.get("theta_from", directory.name)))
+        except (ValueError, KeyError, TypeError) as e:
+            raise ValueError(f"--control {f}: not a frozen-θ result ({type(e).__name__}: {e})") from None
+    from ultra_lite.experiments.registry import METHODS
+
+    keys = sorted(src.replace(" (meta-tested)", "") for src in sources)
+    names = ", ".join(METHODS[k].name if k in METHODS else k for k in keys)
+    return f"θ of {names}, frozen (a control)", metrics
+
+
+def paired_rows(settings: Sequence[Setting], null: Path, controls: Sequence[Path] = ()) -> list[Paired]:
+    """Each trained setting's test Success and SPL minus the same seed's in ``null`` (the
+    meta-testing over θ_0), then each control's the same way. The null itself is left out; a
+    seed the null lacks is skipped."""
+    null_metrics = {r["seed"]: r["metrics"] for r in load_results(Path(null)) if r["method_key"] == "ultra"}
+    if not null_metrics:
+        raise ValueError(f"{null}: no finished ULTRA job to be the θ_0 null (expected {null}/jobs/ultra__seed*.json)")
+    out = []
+    for s in settings:
+        if s.is_null:
+            continue
+        jobs = [j for j in s.jobs if j.seed in null_metrics]
+        out.append(Paired(s.label, [j.seed for j in jobs], {
+            name: [float(getattr(j, name)) - float(null_metrics[j.seed][key]) for j in jobs]
+            for name, key in PAIRED_METRICS}))
+    for directory in controls:
+        label, metrics = control_metrics(directory)
+        seeds = sorted(k for k in metrics if k in null_metrics)
+        out.append(Paired(label, seeds, {
+            name: [float(metrics[k][key]) - float(null_metrics[k][key]) for k in seeds]
+            for name, key in PAIRED_METRICS}, control=True))
+    return out

@@ -5,7 +5,8 @@
   (Figure 2), ``plot_episode_strip``.
 * :mod:`ultra_lite.viz.subpolicies`: ``plot_subpolicy_grid`` / ``plot_action_distributions`` /
   ``subpolicy_consistency`` (Figure 4).
-* :mod:`ultra_lite.viz.plots`: ``plot_learning_curves`` (Figure 3), ``plot_k_sweep`` (Figure 5).
+* :mod:`ultra_lite.viz.plots`: ``plot_learning_curves`` (Figure 3), ``plot_k_sweep`` (Figure 5),
+  ``plot_paired_differences`` (settings against a null, ``ultra-lite targets --plot``).
 * :mod:`ultra_lite.viz.common`: colours, ``NotebookFigure``, ``save_figure``.
 * :mod:`ultra_lite.viz.diagrams`: the notebooks' explanatory diagrams.
 * :mod:`ultra_lite.viz.run_figures`: ``make_figures(run_dir, out_dir)``, every figure a real run
@@ -19,7 +20,7 @@ pay for it.
 
 from .common import save_figure
 from .loaders import as_tasks, load_jobs, load_records, load_tasks
-from .plots import plot_k_sweep, plot_learning_curves
+from .plots import plot_k_sweep, plot_learning_curves, plot_paired_differences
 from .scene_drawing import plot_curriculum, plot_episode_strip, plot_trajectories
 from .subpolicies import plot_action_distributions, plot_subpolicy_grid, subpolicy_consistency
 
@@ -33,6 +34,7 @@ __all__ = [
     "plot_episode_strip",
     "plot_k_sweep",
     "plot_learning_curves",
+    "plot_paired_differences",
     "plot_subpolicy_grid",
     "plot_trajectories",
     "save_figure",

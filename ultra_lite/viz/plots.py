@@ -173,3 +173,38 @@ def plot_k_sweep(run_dir_or_jobs, methods: Sequence[str] | None = None, percent:
         ax.legend(fontsize=7)
     fig.suptitle("Number of sub-policies (mean ± 95% CI across seeds)", fontsize=11)
     return fig
+
+
+def plot_paired_differences(rows, null_label: str = "θ_0",
+                            panels: Sequence[tuple[str, str]] = (("success", "test Success"), ("spl", "test SPL")),
+                            title: str | None = None) -> Figure:
+    """Each row's paired differences from a null (``experiments.targets.paired_rows``: one a seed),
+    one panel a metric: the seeds as dots, their mean ± 95% CI as a bar, 0 (level with the null)
+    as a line. A row whose interval clears 0 differs from the null beyond noise. Controls (rows
+    with ``control`` set) are drawn in another colour below the settings."""
+    rows = list(rows)
+    if not rows:
+        raise ValueError("plot_paired_differences: no rows to draw")
+    ordered = [r for r in rows if not r.control] + [r for r in rows if r.control]
+    fig = _new_figure(11.0, 0.9 + 0.42 * len(ordered))
+    axes = [fig.add_subplot(1, len(panels), i + 1) for i in range(len(panels))]
+    y = np.arange(len(ordered))[::-1].astype(float)
+    for ax, (key, name) in zip(axes, panels):
+        ax.axvline(0.0, color="0.3", lw=1.0, zorder=1)
+        for yi, r in zip(y, ordered):
+            diffs = [d for d in r.diffs.get(key, []) if d is not None]
+            if not diffs:
+                continue
+            col = "#D55E00" if r.control else "#0072B2"
+            m, h = mean_ci(diffs)
+            ax.scatter(diffs, np.full(len(diffs), yi), s=12, color=col, alpha=0.45, zorder=2, gid=f"paired:{key}:seeds")
+            ax.errorbar([m], [yi], xerr=None if np.isnan(h) else [[h], [h]], fmt="o", color=col, ms=5, capsize=3,
+                        lw=1.6, zorder=3, gid=f"paired:{key}")
+        ax.set_yticks(y)
+        ax.set_yticklabels([r.label for r in ordered] if ax is axes[0] else [], fontsize=7)
+        ax.set_xlabel(f"{name} minus {null_label}'s, same seed (points)", fontsize=8)
+        ax.grid(axis="x", alpha=0.3)
+        ax.tick_params(axis="x", labelsize=8)
+        ax.set_ylim(-0.7, len(ordered) - 0.3)
+    fig.suptitle(title or f"Against {null_label}: seeds (dots), mean ± 95% CI (bars)", fontsize=10)
+    return fig
