@@ -28,17 +28,16 @@ def cmd_targets(args) -> int:
     if args.control and not args.plot:
         raise ValueError("--control is drawn by --plot FILE only")
 
-    def rows():
-        return settings_rows([Path(d) for d in args.results], null=Path(args.null) if args.null else None,
-                             keys=[k.strip() for k in args.rows.split(",") if k.strip()])
+    rows = settings_rows([Path(d) for d in args.results], null=Path(args.null) if args.null else None,
+                         keys=[k.strip() for k in args.rows.split(",") if k.strip()])
 
     def text() -> str:
-        return targets_markdown(rows(), ceiling=Path(args.ceiling) if args.ceiling else None)
+        return targets_markdown(rows, ceiling=Path(args.ceiling) if args.ceiling else None)
 
     if args.plot and not args.check:
         from ultra_lite.viz import plot_paired_differences, save_figure
 
-        paired = paired_rows(rows(), Path(args.null), [Path(c) for c in args.control])
+        paired = paired_rows(rows, Path(args.null), [Path(c) for c in args.control])
         path = save_figure(plot_paired_differences(paired), args.plot, dpi=110, close=True)
         print(f"wrote {path}")
 

@@ -304,7 +304,8 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
 
 
 PAIRED_METRICS = (("success", "success_all"), ("spl", "spl_all"))
-"""The metrics :func:`paired_rows` pairs: a :class:`JobTargets` field and the results' metric key."""
+"""The metrics :func:`paired_rows` pairs: a :class:`JobTargets` field (its null's is ``null_`` +
+the name) and the results' metric key."""
 
 
 @dataclass
@@ -344,24 +345,25 @@ def control_metrics(directory: Path) -> tuple[str, dict[int, dict]]:
 
 
 def paired_rows(settings: Sequence[Setting], null: Path, controls: Sequence[Path] = ()) -> list[Paired]:
-    """Each trained setting's test Success and SPL minus the same seed's in ``null`` (the
-    meta-testing over θ_0), then each control's the same way. The null itself is left out; a
-    seed the null lacks is skipped."""
-    null_metrics = {r["seed"]: r["metrics"] for r in load_results(Path(null)) if r["method_key"] == "ultra"}
-    if not null_metrics:
-        raise ValueError(f"{null}: no finished ULTRA job to be the θ_0 null (expected {null}/jobs/ultra__seed*.json)")
+    """Each trained setting's test Success and SPL minus the same seed's over θ_0 (the null's
+    figures its jobs carry: ``settings_rows(..., null=null)``), then each control's minus the
+    same seed's in ``null``. The null itself is left out; a seed the null lacks is skipped."""
     out = []
     for s in settings:
         if s.is_null:
             continue
-        jobs = [j for j in s.jobs if j.seed in null_metrics]
+        jobs = [j for j in s.jobs if j.null_success is not None]
         out.append(Paired(s.label, [j.seed for j in jobs], {
-            name: [float(getattr(j, name)) - float(null_metrics[j.seed][key]) for j in jobs]
-            for name, key in PAIRED_METRICS}))
-    for directory in controls:
-        label, metrics = control_metrics(directory)
-        seeds = sorted(k for k in metrics if k in null_metrics)
-        out.append(Paired(label, seeds, {
-            name: [float(metrics[k][key]) - float(null_metrics[k][key]) for k in seeds]
-            for name, key in PAIRED_METRICS}, control=True))
+            name: [float(getattr(j, name)) - float(getattr(j, "null_" + name)) for j in jobs]
+            for name, _ in PAIRED_METRICS}))
+    if controls:
+        null_metrics = {r["seed"]: r["metrics"] for r in load_results(Path(null)) if r["method_key"] == "ultra"}
+        if not null_metrics:
+            raise ValueError(f"{null}: no finished ULTRA job to be the θ_0 null (expected {null}/jobs/ultra__seed*.json)")
+        for directory in controls:
+            label, metrics = control_metrics(directory)
+            seeds = sorted(k for k in metrics if k in null_metrics)
+            out.append(Paired(label, seeds, {
+                name: [float(metrics[k][key]) - float(null_metrics[k][key]) for k in seeds]
+                for name, key in PAIRED_METRICS}, control=True))
     return out
