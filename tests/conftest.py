@@ -15,6 +15,22 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+FIRST = ("tests/test_viewer_browser.py", "tests/test_viz_run_figures.py::test_figures_of_a_real_sweep",
+         "tests/test_experiments_cluster.py", "tests/test_notebooks.py::test_student_notebook_runs_under_ci_budget")
+"""The longest tests (``pytest --durations``: the browser test alone 45-120 s), started first, so
+that with two workers (``make test``) none of them begins near the end while the other worker
+idles. Only the order changes: every test still runs."""
+
+
+def pytest_collection_modifyitems(items):
+    rank = {prefix: i for i, prefix in enumerate(FIRST)}
+
+    def key(item):
+        return min((rank[p] for p in FIRST if item.nodeid.startswith(p)), default=len(FIRST))
+
+    items.sort(key=key)  # stable: within a rank the collection order stays
+
+
 @pytest.fixture(scope="session", autouse=True)
 def perception_sandbox(pytestconfig, tmp_path_factory):
     """``{"encoder": path, "cache": dir}``: the test run's random encoder and feature cache."""
