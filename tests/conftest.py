@@ -23,10 +23,8 @@ idles. Only the order changes: every test still runs."""
 
 
 def pytest_collection_modifyitems(items):
-    rank = {prefix: i for i, prefix in enumerate(FIRST)}
-
     def key(item):
-        return min((rank[p] for p in FIRST if item.nodeid.startswith(p)), default=len(FIRST))
+        return min((i for i, prefix in enumerate(FIRST) if item.nodeid.startswith(prefix)), default=len(FIRST))
 
     items.sort(key=key)  # stable: within a rank the collection order stays
 

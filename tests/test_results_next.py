@@ -53,8 +53,7 @@ def test_every_finished_job_is_its_reference_row_but_for_the_adopted_settings():
         assert r["config"]["transfer"] == ref[key]["config"]["transfer"], key
         recorded, before = r["config"]["pretrain"]["settings"], ref[key]["config"]["pretrain"]["settings"]
         # fields added since the reference results count at their defaults there
-        assert {k for k in recorded if recorded[k] != before.get(k, defaults.get(k))} == {
-            "master_lr", "generator_turn_at_start", "generator_turn_share"}, key
+        assert {k for k in recorded if recorded[k] != before.get(k, defaults.get(k))} == {k.split(".")[1] for k in OVERRIDES}, key
 
 
 def test_its_ultra_row_is_the_tried_settings_jobs_and_its_notes_name_every_finished_row():
