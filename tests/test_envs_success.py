@@ -126,3 +126,28 @@ def test_disk_cache_is_keyed_atomic_and_recovers_from_a_bad_file(tmp_path, monke
         assert [p.name for p in (tmp_path / "success").iterdir()] == [path.name]  # the stale key is gone
     finally:
         S.success_table.cache_clear()
+
+
+def test_a_table_another_holder_is_filling_is_waited_for_and_read(tmp_path, monkeypatch):
+    import threading
+
+    from ultra_lite.perception.features import fill_lock
+
+    monkeypatch.setenv(S.CACHE_ENV, str(tmp_path))
+    S.success_table.cache_clear()
+    scene, graph = load_scene(SMALL), pose_graph(SMALL)
+    key = S._table_key(scene, graph)
+    planted = np.zeros((graph.num_poses, len(ALL_TARGETS)), dtype=bool)
+    planted[::3, 0] = True  # no real table looks like this
+    got = {}
+    try:
+        with fill_lock("success", SMALL):
+            thread = threading.Thread(target=lambda: got.update(table=S.success_table(SMALL)))
+            thread.start()
+            thread.join(timeout=0.5)
+            assert thread.is_alive(), "success_table did not wait for the scene's lock"
+            S._write_cached(S.cache_dir() / f"{SMALL}-{key}.npz", key, planted)
+        thread.join(timeout=60)
+        assert np.array_equal(got["table"], planted)
+    finally:
+        S.success_table.cache_clear()

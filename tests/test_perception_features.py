@@ -116,6 +116,46 @@ def test_an_unwritable_cache_costs_time_not_correctness(tmp_path, monkeypatch):
     F.clear_memory_cache()
 
 
+def test_a_process_that_needs_a_scene_being_filled_waits_and_reads_it(cache):
+    """While another holder fills a scene (here: this thread, holding the scene's lock and then
+    writing a file of its own making), scene_features waits for it and serves that file: it does
+    not compute the scene a second time. Without the lock it would compute (source "computed")."""
+    import threading
+
+    scene = load_scene(SCENE)
+    poses = pose_graph(scene).poses
+    enc = F.default_encoder()
+    key = F.feature_key(scene, poses, enc, enc.image_size[1], enc.image_size[0], F.FOV_DEG)
+    planted = np.full((len(poses), enc.feature_dim), 0.5, dtype=np.float16)
+    got: dict = {}
+
+    def reader():
+        got["feats"] = F.scene_features(scene, info=got)
+
+    with F.fill_lock("features", SCENE):
+        assert F.being_filled("features", SCENE)  # another open of the lock file sees it held
+        assert list(F.in_fill_order("features", ["kitchen_00", SCENE, "bedroom_00"])) == [
+            "kitchen_00", "bedroom_00", SCENE]  # the scene being filled comes last
+        thread = threading.Thread(target=reader)
+        thread.start()
+        thread.join(timeout=0.5)
+        assert thread.is_alive(), "scene_features did not wait for the scene's lock"
+        F._write(F.cache_path(SCENE, key), key, planted, {"scene": SCENE})
+    thread.join(timeout=60)
+    assert got["source"] == "disk"
+    np.testing.assert_array_equal(got["feats"], planted.astype(np.float32))
+    assert not F.being_filled("features", SCENE)
+    assert list(F.in_fill_order("features", ["a", "b"])) == ["a", "b"]
+
+
+def test_without_a_writable_cache_no_lock_is_taken_and_nothing_waits(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv(F.CACHE_ENV, str(blocker))
+    with F.fill_lock("features", SCENE), F.fill_lock("features", SCENE):  # no lock: no self-deadlock
+        assert not F.being_filled("features", SCENE)
+
+
 def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.setenv(F.CACHE_ENV, str(tmp_path / "a"))
     assert F.cache_dir() == tmp_path / "a"

@@ -17,8 +17,9 @@ import numpy as np
 
 from ultra_lite.envs.metrics import path_length_from_actions
 from ultra_lite.envs.scene_cache import SceneTable, word_vectors
-from ultra_lite.envs.success import distance_to_success, success_mask
+from ultra_lite.envs.success import distance_to_success, success_mask, success_table
 from ultra_lite.envs.tasks import REWARD_STEP, REWARD_SUCCESS, ImageGoalTask, ObjectGoalEpisode
+from ultra_lite.perception.features import in_fill_order
 from ultra_lite.world.lattice import NUM_ACTIONS, Action, LatticePose, PoseError, from_lattice, to_lattice
 from ultra_lite.world.scene import ALL_TARGETS
 
@@ -136,6 +137,8 @@ class ObjectGoalSpec:
         self._starts: dict[tuple[int, str], np.ndarray] = {}
         self.success: list[dict[str, np.ndarray]] = []
         self.dist: list[dict[str, np.ndarray]] = []
+        for sid in in_fill_order("success", [rt.scene.id for rt in table.runtimes]):
+            success_table(sid)  # a scene another process is computing comes last, by then on disk
         for rt in table.runtimes:
             ok, dist = {}, {}
             for cls in rt.scene.target_classes:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ultra_lite.perception.features import check_observation, resolve_encoder, scene_features
+from ultra_lite.perception.features import check_observation, in_fill_order, resolve_encoder, scene_features
 from ultra_lite.render.cache import PoseImageCache
 from ultra_lite.render.camera import Camera
 from ultra_lite.world.graph import PoseGraph, pose_graph
@@ -180,7 +180,10 @@ class SceneTable:
 
     def _prepare_for(self, scenes: np.ndarray) -> None:
         if not self._all_ready:
-            for s in np.unique(scenes):
+            todo = [s for s in np.unique(scenes) if not self._ready[s]]
+            if self.use_features:  # scenes another process is computing last: by then they are on disk
+                todo = in_fill_order("features", todo, lambda s: self.runtimes[s].scene.id)
+            for s in todo:
                 self.prepare(s)
 
     # ------------------------------------------------------------------ look-ups

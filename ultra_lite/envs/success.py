@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ultra_lite.perception.features import CACHE_ENV, remove_stale_tmp, warn_cache_once
+from ultra_lite.perception.features import CACHE_ENV, fill_lock, remove_stale_tmp, warn_cache_once
 from ultra_lite.perception.features import cache_dir as features_cache_dir
 from ultra_lite.render.camera import Camera
 from ultra_lite.render.labels import MIN_TARGET_PIXELS, SUCCESS_IMAGE_SIZE, class_success
@@ -144,8 +144,11 @@ def success_table(scene_id: str) -> np.ndarray:
     shape = (graph.num_poses, len(ALL_TARGETS))
     table = _read_cached(path, key, shape)
     if table is None:
-        table = compute_success_table(scene, graph)
-        _write_cached(path, key, table)
+        with fill_lock("success", scene_id):  # one process computes a scene's table; the others wait, then read it
+            table = _read_cached(path, key, shape)
+            if table is None:
+                table = compute_success_table(scene, graph)
+                _write_cached(path, key, table)
     table.setflags(write=False)
     return table
 

@@ -7,7 +7,8 @@ are rendered and encoded in one batch, chunk by chunk; the result is kept in the
 disk, so an env step becomes a table look-up.
 
 Where: ``$ULTRA_LITE_CACHE`` if set, else ``$XDG_CACHE_HOME/ultra_lite``, else
-``~/.cache/ultra_lite``; files ``features/<scene id>-<key[:16]>.ulf``.
+``~/.cache/ultra_lite``; files ``features/<scene id>-<key[:16]>.ulf``. One process fills a
+scene at a time (:func:`fill_lock`): the others wait for its file rather than compute it again.
 
 Key: the SHA-256 of the scene's content (its JSON), the poses, the encoder's fingerprint (the
 SHA-256 of its weights file), the image size and field of view, and the source of the camera and
@@ -29,6 +30,7 @@ Encoder: ``$ULTRA_LITE_ENCODER`` if set (a path to an encoder file), else the co
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -220,6 +222,78 @@ def remove_stale_tmp(directory: Path, older_than_s: float = STALE_TMP_S) -> int:
     return n
 
 
+def _lock_file(kind: str, scene_id: str) -> Path:
+    return cache_dir() / "locks" / f"{kind}-{_safe_id(scene_id)}.lock"
+
+
+@contextlib.contextmanager
+def fill_lock(kind: str, scene_id: str):
+    """Held while this process fills a scene's cache file (``kind``: ``"features"`` or
+    ``"success"``, its table): another process that needs the same scene waits, then reads what
+    this one wrote, instead of computing it too. Two sweep workers started together on an empty
+    cache (``make reproduce`` on a fresh clone, the test suite's two workers) need the same scenes
+    at the same moment; without the lock each scene was computed once a process. An advisory
+    ``fcntl.flock`` on the empty file ``locks/<kind>-<scene id>.lock`` of the cache directory,
+    released by the kernel when its holder dies (a killed worker leaves no stale lock); where
+    none can be taken (no ``fcntl``, an unwritable directory, a file system without locks) the
+    fill goes on unlocked: a missing lock costs time, never correctness."""
+    fd = _open_lock(kind, scene_id)
+    try:
+        if fd is not None:
+            try:
+                import fcntl
+
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError:
+                pass
+        yield
+    finally:
+        if fd is not None:
+            os.close(fd)  # closing the descriptor releases the lock
+
+
+def _open_lock(kind: str, scene_id: str) -> int | None:
+    try:
+        import fcntl  # noqa: F401 - POSIX only: elsewhere no lock is taken
+
+        path = _lock_file(kind, scene_id)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except (ImportError, OSError):
+        return None
+
+
+def being_filled(kind: str, scene_id: str) -> bool:
+    """True while another process holds :func:`fill_lock` for this scene (False where no lock
+    can be taken). Only an ordering hint: the answer may be stale the moment it is given."""
+    fd = _open_lock(kind, scene_id)
+    if fd is None:
+        return False
+    try:
+        import fcntl
+
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except OSError:
+        return True
+    finally:
+        os.close(fd)
+
+
+def in_fill_order(kind: str, items, scene_id_of=lambda item: item):
+    """``items`` (scenes to make ready, in their order), those another process is filling at the
+    moment their turn comes moved to the end: two workers that need the same scenes then fill
+    different ones side by side, and by the time a worker comes back to a deferred scene it is
+    usually on disk. A lazy iterator: each scene is checked just before it is yielded."""
+    deferred = []
+    for item in items:
+        if being_filled(kind, scene_id_of(item)):
+            deferred.append(item)
+        else:
+            yield item
+    yield from deferred
+
+
 def _write(path: Path, key: str, arr: np.ndarray, meta: dict) -> None:
     data = np.ascontiguousarray(arr, dtype=arr.dtype.newbyteorder("<")).tobytes()
     head = {
@@ -332,6 +406,41 @@ def _compute(poses: np.ndarray, encoder: FrozenEncoder, renders: list, info: dic
     return out
 
 
+def _compute_and_store(scene, poses, enc, path, key, info, why, use_disk, render, camera, threads, size):
+    """Render and encode ``scene``'s ``poses`` (:func:`_compute`) and write them to ``path``
+    (``use_disk``): :func:`scene_features`'s miss, run under the scene's :func:`fill_lock`. Returns
+    the float16 array as stored."""
+    height, width = size
+    if render is not None:
+        renders = [render, None][:threads]
+    else:
+        from ..render.camera import Camera
+
+        if camera is None:
+            camera = Camera(scene, width=width, height=height)
+        cameras = [camera] + [Camera(scene, width=camera.width, height=camera.height, fov_deg=camera.fov_deg)
+                              for _ in range(threads - 1)]  # one camera per thread: render_batch is not reentrant
+        renders = [lambda a, b, cam=cam: cam.render_batch(poses[a:b]) for cam in cameras]
+    t0 = time.perf_counter()
+    feats = _compute(poses, enc, renders, info)
+    if not np.isfinite(feats).all():
+        raise ValueError(f"{enc.path or 'the encoder (in memory)'}: its features of scene {scene.id} hold NaN or "
+                         "infinite values; rebuild or restore the encoder")
+    info["compute_s"] = time.perf_counter() - t0
+    arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
+    info.update(source="computed", why=why)
+    if use_disk:
+        try:
+            _write(path, key, arr, {"scene": scene.id, "encoder": enc.fingerprint,
+                                    "image_size": [height, width]})
+        except OSError as e:  # an unwritable cache costs time, never correctness
+            info["write_error"] = f"{path}: {e.strerror or e}"
+            warn_cache_once(path.parent, f"{path.parent}: the feature cache cannot be written "
+                            f"({e.strerror or e}); every process recomputes its scenes' features. "
+                            f"Point ${CACHE_ENV} at a writable directory")
+    return arr
+
+
 def scene_features(
     scene,
     poses: np.ndarray | None = None,
@@ -393,33 +502,14 @@ def scene_features(
     if arr is not None:
         info["source"] = "disk"
     else:
-        if render is not None:
-            renders = [render, None][:threads]
-        else:
-            from ..render.camera import Camera
-
-            if camera is None:
-                camera = Camera(scene, width=width, height=height)
-            cameras = [camera] + [Camera(scene, width=camera.width, height=camera.height, fov_deg=camera.fov_deg)
-                                  for _ in range(threads - 1)]  # one camera per thread: render_batch is not reentrant
-            renders = [lambda a, b, cam=cam: cam.render_batch(poses[a:b]) for cam in cameras]
-        t0 = time.perf_counter()
-        feats = _compute(poses, enc, renders, info)
-        if not np.isfinite(feats).all():
-            raise ValueError(f"{enc.path or 'the encoder (in memory)'}: its features of scene {scene.id} hold NaN or "
-                             "infinite values; rebuild or restore the encoder")
-        info["compute_s"] = time.perf_counter() - t0
-        arr = np.minimum(feats, FEATURE_MAX).astype(np.float16)
-        info.update(source="computed", why=why)
-        if use_disk:
-            try:
-                _write(path, key, arr, {"scene": scene.id, "encoder": enc.fingerprint,
-                                        "image_size": [height, width]})
-            except OSError as e:  # an unwritable cache costs time, never correctness
-                info["write_error"] = f"{path}: {e.strerror or e}"
-                warn_cache_once(path.parent, f"{path.parent}: the feature cache cannot be written "
-                                f"({e.strerror or e}); every process recomputes its scenes' features. "
-                                f"Point ${CACHE_ENV} at a writable directory")
+        with fill_lock("features", scene.id) if use_disk else contextlib.nullcontext():
+            if use_disk:  # another process may have written it while this one waited for the lock
+                arr, why = _read(path, key, shape)
+            if arr is not None:
+                info["source"] = "disk"
+            else:
+                arr = _compute_and_store(scene, poses, enc, path, key, info, why, use_disk, render, camera,
+                                         threads, (height, width))
     arr = arr.astype(np.float32)  # served as float32: numpy's float16 gathers are 7x slower
     arr.setflags(write=False)
     _MEMORY[key] = arr
