@@ -78,3 +78,22 @@ def test_the_notes_give_each_rows_mean_as_the_jobs_hold_it(name):
         pytest.skip(f"{name}: {len(done)} of 5 seeds finished in the committed rerun")
     m, h = mean_ci(done)
     assert f"{m:.2f} ± {h:.2f}" in (NEXT / "notes.md").read_text()
+
+
+def test_its_low_budget_row_meta_tests_the_rerun_theta_and_its_notes_give_the_mean():
+    """``data/results/ref2m_next_low``: ULTRA at profile ``low``, each seed's pre-training the one
+    of ``ref2m_next``'s job of that seed (copied, not run again), the same overrides."""
+    from ultra_lite.experiments.runner import load_results
+    from ultra_lite.stats import mean_ci
+
+    low_dir = NEXT.parent / "ref2m_next_low"
+    low = load_results(low_dir)
+    pretrained = {r["seed"]: r["pretrain"] for r in load_results(NEXT) if r["method_key"] == "ultra"}
+    assert sorted(r["seed"] for r in low) == sorted(pretrained) and {r["method_key"] for r in low} == {"ultra"}
+    for r in low:
+        assert r["profile"] == "low" and r["identity"]["overrides"] == OVERRIDES, r["seed"]
+        summary = dict(r["pretrain"])
+        assert summary.pop("shared_from") == f"runs/ref2m_next/runs/ultra__seed{r['seed']}"
+        assert summary == {k: v for k, v in pretrained[r["seed"]].items() if k != "shared_from"}, r["seed"]
+    m, h = mean_ci([r["metrics"]["success_all"] for r in low])
+    assert f"{m:.2f} ± {h:.2f}" in (low_dir / "notes.md").read_text()
