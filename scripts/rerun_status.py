@@ -1,8 +1,11 @@
 """How far a rerun of the reference results has come, and what Algorithm 1 did in its ULTRA jobs.
 
     python scripts/rerun_status.py data/results/ref2m
+    python scripts/rerun_status.py data/results/ref2m_next --rows algorithm1
 
-Prints, for every row ``scripts/rerun_reference.sh`` runs at ``ref2m``, the seeds finished of
+Prints, for every row ``scripts/rerun_reference.sh`` runs at ``ref2m`` (``--rows algorithm1``:
+only the rows whose pre-training is Algorithm 1's, those ``scripts/rerun_ultra_rows.sh`` runs
+again; the K = 7 row is "ULTRA" itself), the seeds finished of
 those it needs and their mean Success (All) on the test episodes; the job-minutes spent and the
 job-minutes left by the committed reference results' times for the rows not yet run (a rough
 guide: Algorithm 1's jobs take longer now); then, for each finished job that meta-trained with
@@ -23,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ultra_lite.algos.ultra import meta_training_stats
-from ultra_lite.experiments.registry import TABLES
+from ultra_lite.experiments.registry import METHODS, TABLES
 from ultra_lite.experiments.runner import load_results
 from ultra_lite.provenance import code_fingerprint
 from ultra_lite.runs import RunDir
@@ -39,8 +42,14 @@ STATS = ("frontier_share", "zero_share", "distance_first_third", "distance_last_
          "jsd_last")
 
 
-def needed() -> dict[str, int]:
-    return {**{k: 5 for k in TABLES["all"]}, **{k: PIXEL_SEEDS for k in TABLES["pixels"]}}
+def needed(rows: str = "all") -> dict[str, int]:
+    """Seeds each row needs: every tabled row (``rows="all"``), or those whose pre-training is
+    Algorithm 1's with its own settings (``"algorithm1"``: not "as first written", which fixes
+    its own)."""
+    every = {**{k: 5 for k in TABLES["all"]}, **{k: PIXEL_SEEDS for k in TABLES["pixels"]}}
+    if rows == "all":
+        return every
+    return {k: n for k, n in every.items() if METHODS[k].pretrain == "ultra" and not METHODS[k].settings}
 
 
 def by_method(out: Path) -> dict[str, list[dict]]:
@@ -75,12 +84,15 @@ def mean_minutes(jobs: list[dict]) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", type=Path)
+    ap.add_argument("--rows", choices=("all", "algorithm1"), default="all",
+                    help="every row of the reference results, or only those Algorithm 1 pre-trains")
     args = ap.parse_args(argv)
     jobs = by_method(args.results)
-    old = old_jobs() if any(len(jobs.get(k, [])) == 0 for k in needed()) else {}
+    rows = needed(args.rows)
+    old = old_jobs() if any(len(jobs.get(k, [])) == 0 for k in rows) else {}
     spent = left = 0.0
     print(f"{'row':<24} {'seeds':>7}  Success (All)")
-    for key, n in needed().items():
+    for key, n in rows.items():
         done = jobs.get(key, [])
         spent += sum(r.get("wall_time_s", 0.0) for r in done) / 60
         missing = max(0, n - len(done))

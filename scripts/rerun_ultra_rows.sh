@@ -15,6 +15,7 @@
 # absent there) wherever it is continued. Stop it at any point; run it again to go on. Commit what
 # it has finished with `python scripts/commit_results.py WORKTREE/OUT data/results/ref2m_next`.
 # WORKERS sets the processes (default 2), EXTRA further reproduce options (docs/cluster.md).
+# `python scripts/rerun_status.py WORKTREE/OUT --rows algorithm1` says how far it has come.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 COMMIT=4362678

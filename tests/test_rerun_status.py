@@ -31,6 +31,19 @@ def test_it_counts_the_seeds_finished_of_those_each_row_needs(tmp_path, capsys):
     assert "jobs made by code None" in out and "not this checkout's code" in out  # made-up jobs: no fingerprint
 
 
+def test_the_algorithm_1_rows_are_those_the_rows_script_reruns(tmp_path, capsys):
+    from ultra_lite.experiments.registry import METHODS
+
+    rows = _script().needed("algorithm1")
+    assert {"ultra", "ultra_no_adv", "ultra_no_hier", "ultra_finetune", "ultra_k4", "ultra_k10", "ultra_pixels"} <= set(rows)
+    assert not {"a3c", "handwritten", "a3c_pixels", "ultra_first"} & set(rows)
+    assert all(METHODS[k].pretrain == "ultra" for k in rows) and rows["ultra_pixels"] == 3
+    (tmp_path / "jobs").mkdir()
+    assert _script().main([str(tmp_path), "--rows", "algorithm1"]) == 0
+    printed = {line.split()[0] for line in capsys.readouterr().out.splitlines() if " 0 of " in line}
+    assert printed == set(rows)  # no job finished: every row it needs, at 0 seeds
+
+
 def test_a_flat_learners_log_prints_without_the_action_mixes(tmp_path, capsys):
     """The "− hierarchical policy" row meta-trains a flat learner: no sub-policies, so no mix drift."""
     import shutil
