@@ -6,8 +6,9 @@ For each run directory (a job's, whose log is ``pretrain/meta_train.jsonl``, or 
 ``scripts/tuning/frontier.py --out`` directory's ``meta_train.jsonl``): the task's success rate r
 (``learner/success_rate``, Eq. 3's r over the joint period) by the task's distance (fewest actions
 from s_0 to s*, ``generator/distance``) in the first and the second half of the run's tasks, with
-how many tasks each mean is over, and the share of the run's tasks at distance 1. One line a
-directory.
+how many tasks each mean is over, the share of the run's tasks at distance 1, and at each
+distance the share of the run's tasks with r = 0 (``zero_dK``; ``zero_d4+``: distance 4 or more).
+One line a directory.
 """
 
 from __future__ import annotations
@@ -36,6 +37,11 @@ def r_by_distance(records: list[dict], distances=(1, 2, 3)) -> dict:
         for name, v in zip(("first", "second"), halves_at_distance(r, d, k)):
             out[f"r_d{k}_{name}_half"] = round(float(v.mean()), 3) if len(v) else None
             out[f"n_d{k}_{name}_half"] = len(v)
+    for k in distances:
+        at = [x == 0 for x, dk in zip(r, d) if dk == k]
+        out[f"zero_d{k}"] = round(sum(at) / len(at), 3) if at else None
+    far = [x == 0 for x, dk in zip(r, d) if dk > max(distances)]
+    out[f"zero_d{max(distances) + 1}+"] = round(sum(far) / len(far), 3) if far else None
     return out
 
 
