@@ -45,6 +45,11 @@ from pathlib import Path
 
 import numpy as np
 
+try:
+    import fcntl  # POSIX only: elsewhere no cache lock is taken (fill_lock)
+except ImportError:  # pragma: no cover - Windows
+    fcntl = None
+
 from ..world.lattice import FOV_DEG
 from . import encoder as _encoder_module
 from .encoder import FrozenEncoder, load_encoder
@@ -226,41 +231,39 @@ def _lock_file(kind: str, scene_id: str) -> Path:
     return cache_dir() / "locks" / f"{kind}-{_safe_id(scene_id)}.lock"
 
 
+def _open_lock(kind: str, scene_id: str) -> int | None:
+    """A descriptor of the scene's lock file, or None where no lock can be taken (no ``fcntl``:
+    not POSIX; an unwritable cache directory)."""
+    if fcntl is None:
+        return None
+    try:
+        path = _lock_file(kind, scene_id)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError:
+        return None
+
+
 @contextlib.contextmanager
 def fill_lock(kind: str, scene_id: str):
     """Held while this process fills a scene's cache file (``kind``: ``"features"`` or
     ``"success"``, its table): another process that needs the same scene waits, then reads what
     this one wrote, instead of computing it too. Two sweep workers started together on an empty
     cache (``make reproduce`` on a fresh clone, the test suite's two workers) need the same scenes
-    at the same moment; without the lock each scene was computed once a process. An advisory
-    ``fcntl.flock`` on the empty file ``locks/<kind>-<scene id>.lock`` of the cache directory,
-    released by the kernel when its holder dies (a killed worker leaves no stale lock); where
-    none can be taken (no ``fcntl``, an unwritable directory, a file system without locks) the
-    fill goes on unlocked: a missing lock costs time, never correctness."""
+    at the same moment. An advisory ``fcntl.flock`` on the empty file
+    ``locks/<kind>-<scene id>.lock`` of the cache directory, released by the kernel when its
+    holder dies (a killed worker leaves no stale lock); where none can be taken (no ``fcntl``, an
+    unwritable directory, a file system without locks) the fill goes on unlocked: a missing lock
+    costs time, never correctness."""
     fd = _open_lock(kind, scene_id)
     try:
         if fd is not None:
-            try:
-                import fcntl
-
+            with contextlib.suppress(OSError):  # a file system without locks: go on unlocked
                 fcntl.flock(fd, fcntl.LOCK_EX)
-            except OSError:
-                pass
         yield
     finally:
         if fd is not None:
             os.close(fd)  # closing the descriptor releases the lock
-
-
-def _open_lock(kind: str, scene_id: str) -> int | None:
-    try:
-        import fcntl  # noqa: F401 - POSIX only: elsewhere no lock is taken
-
-        path = _lock_file(kind, scene_id)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        return os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    except (ImportError, OSError):
-        return None
 
 
 def being_filled(kind: str, scene_id: str) -> bool:
@@ -270,8 +273,6 @@ def being_filled(kind: str, scene_id: str) -> bool:
     if fd is None:
         return False
     try:
-        import fcntl
-
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         return False
     except OSError:
