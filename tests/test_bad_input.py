@@ -280,6 +280,23 @@ def test_summaries_name_the_overrides_and_mixed_profiles(tmp_path):
     assert "transfer.scenes='test'" in console_report(results)
 
 
+def test_overrides_that_todays_defaults_equal_are_named_apart():
+    from ultra_lite.algos.ultra import MetaTrainConfig
+    from ultra_lite.configs import default_of
+    from ultra_lite.experiments.report import adopted_overrides, overrides_note
+
+    beta = default_of(MetaTrainConfig, "reptile_beta")
+    same = [dict(_fake_result("ULTRA", s, {"ultra.reptile_beta": beta}), profile="ref2m") for s in (0, 1)]
+    other = dict(_fake_result("ULTRA", 2, {"ultra.reptile_beta": beta / 2}), profile="ref2m")
+    assert all(adopted_overrides(r) for r in same) and not adopted_overrides(other)
+    assert not adopted_overrides(dict(_fake_result("Nope", 0, {"ultra.reptile_beta": beta}), profile="ref2m"))
+    note = overrides_note(same)
+    assert "Settings changed" not in note
+    assert f"**Made with --set ultra.reptile_beta={beta!r} before these became the defaults**" in note
+    changed, adopted = overrides_note(same + [other]).split("**Made with --set")
+    assert f"ULTRA (seed 2): ultra.reptile_beta={beta / 2!r}" in changed and adopted.endswith(": ULTRA (seeds 0, 1).")
+
+
 def test_a_readme_with_two_results_sections_is_refused(tmp_path):
     from ultra_lite.experiments.report import markers, update_readme
 

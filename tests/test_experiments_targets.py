@@ -128,6 +128,10 @@ def test_the_tables_count_what_the_jobs_meet(tmp_path):
     assert cells[10].startswith("+3.00 ±") and cells[10].endswith("higher on 2 of 2)")  # SPL: 30 − 25, 26 − 25
     rows = [line for line in text.splitlines() if line.startswith("| ULTRA, lam=0.07 | 2 |")]
     assert rows and "– (0 tasks)" in rows[0] and "– (–)" in rows[0]
+    # overrides that today's defaults equal are named so (report.adopted_overrides)
+    assert Setting(tmp_path, "ultra", "ULTRA", {"ultra.lam": 0.07}, jobs, adopted=True).label == (
+        "ULTRA, lam=0.07 (today's defaults)")
+    assert Setting(tmp_path, "ultra", "ULTRA", {}, jobs, adopted=True).label == "ULTRA"
 
 
 def test_bad_input_names_the_directory_and_row(tmp_path, capsys):

@@ -59,7 +59,7 @@ from ultra_lite.algos.task_generator import (
     generator_update,
     scene_views,
 )
-from ultra_lite.algos.ultra import MetaTrainConfig, make_generator
+from ultra_lite.algos.ultra import MASTER_LR, MetaTrainConfig, make_generator
 from ultra_lite.configs import (
     COUNT,
     ENVS_RANGE,
@@ -143,8 +143,9 @@ class PretrainConfig:
     Done: +5 was never seen, the critic learnt V ≈ −0.01 × the remaining steps, below a failed
     Done's −0.01, and every Done had a positive advantage. A goal-match Done is saturated near 0
     away from the goal, so that arithmetic has no gradient to push it up with."""
-    master_lr: float = default_of(MetaTrainConfig, "master_lr")
-    """Adam step of the master φ (and of other small heads)."""
+    master_lr: float = MASTER_LR
+    """Adam step of the master φ (and of other small heads), one trained over the whole run
+    (``algos.ultra.MASTER_LR``)."""
     shared_lr: float = default_of(MetaTrainConfig, "shared_lr")
     """Adam step of θ (the sub-policies, and with pixels the encoder)."""
     checkpoint_every_updates: int = 50

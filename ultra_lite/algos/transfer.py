@@ -50,7 +50,7 @@ from ultra_lite.algos.a2c import (
     collect_rollout,
     make_adam,
 )
-from ultra_lite.algos.ultra import MetaTrainConfig
+from ultra_lite.algos.ultra import MASTER_LR, MetaTrainConfig
 from ultra_lite.configs import (
     COUNT,
     ENVS_RANGE,
@@ -107,8 +107,9 @@ class TransferConfig:
     """B envs."""
     updates: int = 300
     """A2C updates of the master (each (T, B) frames)."""
-    master_lr: float = default_of(MetaTrainConfig, "master_lr")
-    """Adam step of the new master: meta-training's α_φ (``MetaTrainConfig.master_lr``)."""
+    master_lr: float = MASTER_LR
+    """Adam step of the new master, one trained over the whole run (``algos.ultra.MASTER_LR``; not
+    Algorithm 1's step for a fresh master of 16 updates, ``MetaTrainConfig.master_lr``)."""
     shared_lr: float = default_of(MetaTrainConfig, "shared_lr")
     """Adam step of θ when it is not frozen (fine-tuned and from-scratch baselines):
     meta-training's θ̃ step (``MetaTrainConfig.shared_lr``)."""

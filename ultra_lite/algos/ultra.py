@@ -143,6 +143,13 @@ from ultra_lite.runs import (
 )
 from ultra_lite.world.lattice import NUM_ACTIONS
 
+MASTER_LR = 3e-3
+"""Adam's step for a master that trains over a whole run: meta-testing's new master
+(``algos.transfer.TransferConfig``) and every image-goal pre-training loop
+(``algos.baselines.PretrainConfig``). 30x SAVN's 1e-4; on short tasks 3e-3 beat 1e-3. Algorithm
+1's masters, one fresh for each task's 16 updates, step at ``MetaTrainConfig.master_lr``, a
+setting of its own."""
+
 
 @dataclass
 class MetaTrainConfig:
@@ -219,12 +226,12 @@ class MetaTrainConfig:
     is W + J = 16 updates (5,120 frames) as before, so 2 M pre-training frames are 400 tasks. With
     one task an outer step J = 12 (first written) was needed for θ to move at all; with 16-task
     meta-batches four inner steps a task gave θ as steady a direction as eight (runs r, s)."""
-    master_lr: float = 3e-3
+    master_lr: float = MASTER_LR
     """α for φ (Adam). A master that starts from scratch on every task must adapt in ~16 updates:
     30x SAVN's 1e-4 (on short tasks 3e-3 beat 1e-3). 1e-2 with the settings here kept more
     turners in one seed of two but put fewer tasks at the frontier (25-30 % against 36-38 %, runs
-    s and t of ``docs/tuning.md``); every pre-training loop shares this step
-    (``algos.baselines.PretrainConfig``). At 3e-3 each task's master chooses near evenly among the
+    s and t of ``docs/tuning.md``); meta-testing and the other pre-training loops step at
+    :data:`MASTER_LR` whatever this is. At 3e-3 each task's master chooses near evenly among the
     options (the largest option share of a task 0.17-0.18), so the sub-policies grow alike; 1e-2
     with ``a2c.entropy_coef`` 0 decides (0.27-0.29) and its θ meta-tests above the default's on
     SPL on every seed, level with θ_0 (``data/results/ref2m_mlr_ent0``; with the bonus kept

@@ -59,7 +59,8 @@ FIRST_WRITTEN = (("done_init", "prior"), ("generator_looks", True), ("generator_
                  ("generator_stop_prior", 1 / 6),
                  ("lam", 0.02), ("generator_max_steps", 30), ("success_over", "task"), ("meta_batch", 1),
                  ("reptile_beta", 0.5), ("warmup_updates", 4), ("joint_updates", 12),
-                 ("sub_init_gain", 1.0))
+                 ("sub_init_gain", 1.0), ("master_lr", 3e-3), ("generator_turn_at_start", False),
+                 ("generator_turn_share", 1.0))
 """Algorithm 1's settings as the kit first ran them (``algos.ultra.MetaTrainConfig``'s docstrings
 say what each did): the "ULTRA (Algorithm 1 as first written)" row. Its W and J apply where the
 profile keeps Algorithm 1's defaults (every profile but ``smoke``, whose W = J = 1 stay:
@@ -226,7 +227,8 @@ _SPECS = (
                description="Algorithm 1 with the kit's first settings: masters' Done at the prior 1/6 a step, a "
                            "generator that may look up/down and stop at the start's position, lambda = 0.02 and a "
                            "30-step cap, r over the warm-up and joint periods, one task per Reptile step at beta = 0.5, "
-                           "W = 4 and J = 12, sub-policies at gain 1; "
+                           "W = 4 and J = 12, sub-policies at gain 1, each task's master at 3e-3 and no tasks of "
+                           "turning in place; "
                            "then θ frozen"),
     MethodSpec("ultra_finetune", "ULTRA, θ fine-tuned at meta-test", "ultra", "finetune",
                description="Algorithm 1, then at meta-test a new master and θ fine-tuned at A3C's learning rate "

@@ -886,23 +886,58 @@ def efficiency_lines(results: Sequence[dict], names: Sequence[str] | None = None
     return out
 
 
+def adopted_overrides(result: dict) -> bool:
+    """Whether a job's ``--set`` overrides all set what today's defaults are for its method,
+    profile and seed: settings a later commit adopted, so that the job ran the profile's own
+    settings of today (compared on the configs the job would be given, pre-training and
+    meta-testing). False for a job without overrides, or of a method or profile the kit no longer
+    has."""
+    from dataclasses import asdict
+
+    from ultra_lite.experiments.methods import job_configs
+
+    ov = result.get("overrides") or {}
+    if not ov:
+        return False
+    try:
+        args = (result["method_key"], result["profile"], int(result.get("seed", 0)))
+        plain, given = job_configs(*args), job_configs(*args, overrides=ov)
+    except (KeyError, ValueError, TypeError):
+        return False
+    as_dicts = [[asdict(c) if c is not None else None for c in cfgs] for cfgs in (plain, given)]
+    return as_dicts[0] == as_dicts[1]
+
+
 def overrides_note(results: Sequence[dict]) -> str | None:
     """One sentence naming every ``--set`` override the results were made with (per method, with
     its seeds), and the profiles when they are mixed; None when every job ran the profile's own
-    settings under one profile. A table made with overrides must say so wherever it is read."""
+    settings under one profile. A table made with overrides must say so wherever it is read.
+    Overrides that today's defaults equal (:func:`adopted_overrides`) are named apart: those rows
+    are the profile's results."""
     groups: dict = {}
     for r in results:
         ov = r.get("overrides") or {}
         if ov:
-            key = (r.get("method", r.get("method_key", "?")), json.dumps(ov, sort_keys=True))
+            key = (adopted_overrides(r), r.get("method", r.get("method_key", "?")), json.dumps(ov, sort_keys=True))
             groups.setdefault(key, []).append(r.get("seed"))
+    def rows(method, seeds):
+        return f"{method} (seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, sorted(seeds)))})"
+
+    def settings(ov):
+        return ", ".join(f"{k}={v!r}" for k, v in json.loads(ov).items())
+
     parts = []
-    if groups:
-        items = [f"{method} (seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, sorted(seeds)))}): "
-                 + ", ".join(f"{k}={v!r}" for k, v in json.loads(ov).items())
-                 for (method, ov), seeds in sorted(groups.items())]
+    changed = [f"{rows(method, seeds)}: {settings(ov)}" for (a, method, ov), seeds in sorted(groups.items()) if not a]
+    if changed:
         parts.append("**Settings changed with --set** (not the profile's; these rows are not the profile's "
-                     "results): " + "; ".join(items) + ".")
+                     "results): " + "; ".join(changed) + ".")
+    adopted: dict = {}  # one sentence per set of overrides, naming every row made with it
+    for (a, method, ov), seeds in sorted(groups.items()):
+        if a:
+            adopted.setdefault(ov, []).append(rows(method, seeds))
+    for ov, names in adopted.items():
+        parts.append(f"**Made with --set {settings(ov)} before these became the defaults** (today's defaults "
+                     f"equal them: these rows are the profile's results): {'; '.join(names)}.")
     profiles = sorted({str(r.get("profile", "?")) for r in results})
     if len(profiles) > 1:
         parts.append(f"**Mixed profiles:** the jobs ran under {', '.join(profiles)}; rows of different budgets are "

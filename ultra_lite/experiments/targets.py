@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ultra_lite.experiments.findings import DRIFT_TARGET, FRONTIER_TARGET, ZERO_TARGET, shown_path
-from ultra_lite.experiments.report import detectable_difference, separated_values
+from ultra_lite.experiments.report import adopted_overrides, detectable_difference, separated_values
 from ultra_lite.experiments.runner import load_results
 from ultra_lite.experiments.skills import SKILLS_JSON, load_skill_report
 from ultra_lite.records import job_dir, read_tasks
@@ -135,12 +135,16 @@ class Setting:
     jobs: list[JobTargets] = field(default_factory=list)
     is_null: bool = False
     """Whether this is the θ_0 null itself (the directory passed as ``null``)."""
+    adopted: bool = False
+    """Whether the overrides are today's defaults (``report.adopted_overrides``, every job):
+    settings adopted after the jobs ran, so that the row is today's method."""
 
     @property
     def label(self) -> str:
         text = self.name
         if self.overrides:
             text += ", " + ", ".join(f"{k.split('.', 1)[-1]}={v}" for k, v in self.overrides.items())
+            text += " (today's defaults)" if self.adopted else ""
         return f"θ_0, the null ({text})" if self.is_null else text
 
 
@@ -181,7 +185,8 @@ def settings_rows(directories: Sequence[Path], null: Path | None = None,
             if not rows:
                 continue
             setting = Setting(directory, key, rows[0]["method"], dict(rows[0].get("overrides") or {}),
-                              is_null=null is not None and directory.resolve() == Path(null).resolve())
+                              is_null=null is not None and directory.resolve() == Path(null).resolve(),
+                              adopted=all(map(adopted_overrides, rows)))
             for r in rows:
                 log = read_tasks(job_dir(directory, key, r["seed"]))
                 entry = skills.get(f"{key}__seed{r['seed']}")
@@ -263,7 +268,8 @@ def targets_markdown(settings: Sequence[Setting], ceiling: Path | None = None) -
         f"start; **drift**, θ at least {DRIFT_TARGET:.0f} times as far from θ_0 as a random walk of the same steps; "
         f"**transfer**, test Success not below the hand-written skills beyond noise ({hand_text}). \"Against θ_0\": "
         "the paired difference of test Success (and of SPL) from the same meta-testing over the same seed's "
-        "untrained θ_0, and the seeds on which it is higher.",
+        "untrained θ_0, and the seeds on which it is higher. A setting is named by the `--set` overrides its jobs "
+        "ran with, over the defaults of the code that ran them (each job's `provenance`).",
         "",
         "| setting | results | seeds | skills met (θ_0's) | curriculum met | both | elsewhere met | drift met | "
         "test Success | against θ_0 | SPL against θ_0 | against the hand-written skills |",
