@@ -22,12 +22,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
+
+from commit_results import LEFT_OUT_HEAD  # noqa: E402
 
 from ultra_lite.experiments.report import write_outputs  # noqa: E402
 from ultra_lite.experiments.skills import SKILLS_JSON, load_skill_report, write_skill_report  # noqa: E402
 
 LEFT_OUT = "LEFT_OUT.txt"
-LEFT_OUT_HEAD = "files of the run not committed (path, bytes); rerun to recreate"
 
 
 def job_keys(d: Path) -> list[str]:
@@ -56,8 +58,10 @@ def _move_job(src: Path, dst: Path, key: str, copy: bool) -> None:
     for rel in (Path("jobs") / f"{key}.json", Path("runs") / key):
         if not (src / rel).exists():
             continue
-        if (dst / rel).exists():
-            shutil.rmtree(dst / rel) if (dst / rel).is_dir() else (dst / rel).unlink()
+        if (dst / rel).is_dir():
+            shutil.rmtree(dst / rel)
+        elif (dst / rel).exists():
+            (dst / rel).unlink()
         (dst / rel).parent.mkdir(parents=True, exist_ok=True)
         if copy:
             (shutil.copytree if (src / rel).is_dir() else shutil.copy2)(src / rel, dst / rel)
@@ -65,16 +69,20 @@ def _move_job(src: Path, dst: Path, key: str, copy: bool) -> None:
             shutil.move(str(src / rel), str(dst / rel))
 
 
-def _merge_skills(into: Path, frm: Path, keys: set, drop: set) -> dict | None:
-    """``into``'s skill report without the entries of ``drop``, with ``frm``'s entries of ``keys``."""
-    have_into, have_from = (into / SKILLS_JSON).is_file(), (frm / SKILLS_JSON).is_file()
-    if not (have_into or have_from):
+def _skill_report(d: Path) -> dict | None:
+    return load_skill_report(d) if (d / SKILLS_JSON).is_file() else None
+
+
+def _merge_skills(into: dict | None, frm: dict | None, keys: set, drop: set, where: tuple) -> dict | None:
+    """Skill report ``into`` without the entries of ``drop``, with ``frm``'s entries of ``keys``
+    (``where``: the two directories, for the error)."""
+    if into is None and frm is None:
         return None
-    base = load_skill_report(into) if have_into else dict(load_skill_report(frm), jobs=[])
-    extra = [e for e in load_skill_report(frm)["jobs"] if e["job"] in keys] if have_from else []
-    if extra and base["probe"] != load_skill_report(frm)["probe"]:
-        raise SystemExit(f"{frm}: its skill report's probe differs from {into}'s; measure again with "
-                         f"`ultra-lite skills {into}`")
+    base = into if into is not None else dict(frm, jobs=[])
+    extra = [e for e in frm["jobs"] if e["job"] in keys] if frm is not None else []
+    if extra and base["probe"] != frm["probe"]:
+        raise SystemExit(f"{where[1]}: its skill report's probe differs from {where[0]}'s; measure again with "
+                         f"`ultra-lite skills {where[0]}`")
     jobs = [e for e in base["jobs"] if e["job"] not in drop] + extra
     return dict(base, jobs=sorted(jobs, key=lambda e: e["job"]))
 
@@ -87,30 +95,34 @@ def _sweeps(d: Path) -> list[str]:
 def adopt(rows: Path, target: Path, superseded: Path) -> dict:
     """Move TARGET's jobs that ROWS replaces into SUPERSEDED, copy ROWS' jobs in -> what moved."""
     new, old = job_keys(rows), set(job_keys(target))
-    replaced = sorted(set(new) & old)
+    new_set = set(new)
+    replaced = sorted(new_set & old)
+    moved = set(replaced)
     # the skill reports first: they read the job lists as they stand, and refuse before anything moves
-    kept_skills = _merge_skills(superseded, target, set(replaced), set()) if replaced else None
-    target_skills = _merge_skills(target, rows, set(new), set(new))
+    reports = {d: _skill_report(d) for d in (rows, target, superseded)}
+    kept_skills = (_merge_skills(reports[superseded], reports[target], moved, set(), (superseded, target))
+                   if replaced else None)
+    target_skills = _merge_skills(reports[target], reports[rows], new_set, new_set, (target, rows))
     left_target, left_rows, left_sup = _left_out(target), _left_out(rows), _left_out(superseded)
+    sweeps_target = _sweeps(target)
     superseded.mkdir(parents=True, exist_ok=True)
     for key in replaced:
         _move_job(target, superseded, key, copy=False)
     for key in new:
         _move_job(rows, target, key, copy=True)
-    moved = set(replaced)
     _write_left_out(superseded, left_sup + [line for line in left_target if _job_of(line) in moved])
-    _write_left_out(target, [line for line in left_target if _job_of(line) not in set(new)]
-                    + [line for line in left_rows if _job_of(line) in set(new)])
+    _write_left_out(target, [line for line in left_target if _job_of(line) not in new_set]
+                    + [line for line in left_rows if _job_of(line) in new_set])
     if kept_skills is not None:
         write_skill_report(superseded, kept_skills)
     if target_skills is not None:
         write_skill_report(target, target_skills)
     if replaced:
-        (superseded / "sweeps.jsonl").write_text("".join(line + "\n" for line in _sweeps(superseded) + _sweeps(target)))
+        (superseded / "sweeps.jsonl").write_text("".join(line + "\n" for line in _sweeps(superseded) + sweeps_target))
     rows_sweeps = [json.dumps(dict(json.loads(line), into=str(rows))) for line in _sweeps(rows)]
-    (target / "sweeps.jsonl").write_text("".join(line + "\n" for line in _sweeps(target) + rows_sweeps))
+    (target / "sweeps.jsonl").write_text("".join(line + "\n" for line in sweeps_target + rows_sweeps))
     write_outputs(target)
-    return {"copied": new, "replaced": replaced, "added": sorted(set(new) - old)}
+    return {"copied": new, "replaced": replaced, "added": sorted(new_set - old)}
 
 
 def main(argv=None) -> int:

@@ -27,6 +27,9 @@ import shutil
 import sys
 from pathlib import Path
 
+LEFT_OUT_HEAD = "files of the run not committed (path, bytes); rerun to recreate"
+"""The first line of ``DST/LEFT_OUT.txt`` (``scripts/adopt_rows.py`` writes the same)."""
+
 KEEP_CHECKPOINTS = {
     "pretrain_final": lambda job: job.startswith("ultra"),
     "transfer_best": lambda job: job == "ultra__seed0" or job.startswith(("a3c__seed", "ultra_finetune__seed")),
@@ -75,7 +78,7 @@ def main(argv=None) -> int:
         if line and rel not in listed and not (a.src / rel).exists():
             left_out.append(line)
             listed.add(rel)
-    (a.dst / "LEFT_OUT.txt").write_text("files of the run not committed (path, bytes); rerun to recreate\n"
+    (a.dst / "LEFT_OUT.txt").write_text(LEFT_OUT_HEAD + "\n"
                                         + "\n".join(left_out) + "\n")
     size = sum(p.stat().st_size for p in a.dst.rglob("*") if p.is_file())
     print(f"copied {a.src} -> {a.dst}: {size / 1e6:.1f} MB; left out {len(left_out)} files")

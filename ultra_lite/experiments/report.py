@@ -920,6 +920,7 @@ def overrides_note(results: Sequence[dict]) -> str | None:
         if ov:
             key = (adopted_overrides(r), r.get("method", r.get("method_key", "?")), json.dumps(ov, sort_keys=True))
             groups.setdefault(key, []).append(r.get("seed"))
+
     def rows(method, seeds):
         return f"{method} (seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, sorted(seeds)))})"
 
